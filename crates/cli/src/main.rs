@@ -1,0 +1,45 @@
+//! The `softswitch` binary.
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "softswitch",
+    version,
+    about = "Simulator and design tool for switch-mode hydraulic circuits with a lock-release soft switch"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate one preset to cyclic steady state and report the last period.
+    Simulate,
+    /// Sweep parameters of a preset into efficiency maps.
+    Sweep,
+    /// Reproduce the thesis' model figures and tables.
+    Reproduce,
+    /// List every preset key with its unit, range and source.
+    Keys,
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate => softswitch_cli::simulate_cmd::run(),
+        Command::Sweep => softswitch_cli::sweep::run(),
+        Command::Reproduce => softswitch_cli::reproduce::run(),
+        Command::Keys => {
+            for (k, v) in softswitch_core::preset::key_table() {
+                println!("{k:28} {v}");
+            }
+            Ok(())
+        }
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(softswitch_cli::exit_code(&e));
+    }
+}

@@ -1,0 +1,55 @@
+//! Errors of the model layer.
+
+use crate::state::State;
+
+/// Everything that can go wrong in the core.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A parameter is outside its documented range.
+    #[error("{key} = {value} is out of range: allowed {min} to {max} {unit}")]
+    InvalidParam {
+        /// Preset key of the parameter.
+        key: &'static str,
+        /// Offending value, in the key's unit.
+        value: f64,
+        /// Smallest allowed value, key units.
+        min: f64,
+        /// Largest allowed value, key units.
+        max: f64,
+        /// Unit of the key.
+        unit: &'static str,
+    },
+    /// Parameters are each valid but do not fit together.
+    #[error("inconsistent parameters: {what}")]
+    Inconsistent {
+        /// What relation is broken.
+        what: &'static str,
+    },
+    /// The state became NaN or infinite.
+    #[error("numerical blow-up at t = {t:.6} s: state is not finite ({state})")]
+    NonFinite {
+        /// Simulated time, s.
+        t: f64,
+        /// The state at that time.
+        state: State,
+    },
+    /// A pressure ran past the sane bound `pressure_limit_mpa`.
+    #[error("numerical blow-up at t = {t:.6} s: pressure beyond {limit:.3e} Pa ({state})")]
+    Runaway {
+        /// Simulated time, s.
+        t: f64,
+        /// The bound that was crossed, Pa.
+        limit: f64,
+        /// The state at that time.
+        state: State,
+    },
+    /// The adaptive solver could not keep its step above the minimum.
+    #[error("step size too small at t = {t:.6} s ({state})")]
+    StepTooSmall {
+        /// Simulated time, s.
+        t: f64,
+        /// The state at that time.
+        state: State,
+    },
+}

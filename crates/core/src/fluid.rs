@@ -1,0 +1,51 @@
+//! Oil with entrained air: the effective bulk modulus of Cho et al. (Eq 2.10).
+
+use crate::math;
+
+/// Constants of Eq 2.10 for one chamber, precomputed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BulkModulus {
+    /// Bulk modulus of air-free oil beta, Pa.
+    pub beta: f64,
+    /// 1 / beta.
+    pub inv_beta: f64,
+    /// 1 / gamma.
+    pub inv_gamma: f64,
+    /// Atmospheric pressure P0, Pa absolute.
+    pub p0: f64,
+    /// 1 / P0.
+    pub inv_p0: f64,
+    /// Entrained air fraction R.
+    pub air: f64,
+    /// R / gamma * beta.
+    pub air_beta_over_gamma: f64,
+    /// Pressure floor used as a guard, Pa absolute.
+    pub p_floor: f64,
+}
+
+impl BulkModulus {
+    /// Precompute Eq 2.10's constants.
+    pub fn new(beta: f64, gamma: f64, p0: f64, air: f64, p_floor: f64) -> Self {
+        BulkModulus {
+            beta,
+            inv_beta: 1.0 / beta,
+            inv_gamma: 1.0 / gamma,
+            p0,
+            inv_p0: 1.0 / p0,
+            air,
+            air_beta_over_gamma: air / gamma * beta,
+            p_floor,
+        }
+    }
+
+    /// Eq 2.10: effective bulk modulus at absolute pressure `p`, evaluated at max(p, p_floor).
+    ///
+    /// beta_e = beta * (X + R) / (R/gamma * beta/P + X), X = (P/P0)^(1/gamma) e^((P0-P)/beta),
+    /// with X computed as one `exp` of (ln(P/P0)/gamma + (P0-P)/beta).
+    #[inline]
+    pub fn at(&self, p: f64) -> f64 {
+        let p = if p > self.p_floor { p } else { self.p_floor };
+        let x = math::exp(math::ln(p * self.inv_p0) * self.inv_gamma + (self.p0 - p) * self.inv_beta);
+        self.beta * (x + self.air) / (self.air_beta_over_gamma / p + x)
+    }
+}

@@ -1,0 +1,79 @@
+//! Laminar leakage past the soft switch piston (Eqs 2.20-2.24).
+//!
+//! Every leakage length is floored at `min_len` (model-notes: Eq 2.24's left length goes to zero
+//! exactly at the unlock point, which would make the leakage infinite). The floor is our
+//! regularisation, not the thesis'.
+
+/// Geometry of the leakage paths, SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LeakGeometry {
+    /// Front land length x_pre,p.
+    pub front_land: f64,
+    /// Rear land length x_post,p.
+    pub rear_land: f64,
+    /// Sleeve shim x_s.
+    pub shim: f64,
+    /// Travel to start closing the tank port l_pre,l.
+    pub close_travel: f64,
+    /// Travel to open the tank port l_pre,r.
+    pub open_travel: f64,
+    /// Floor on every length.
+    pub min_len: f64,
+    /// Eq 2.20's coefficient for the annulus: 2 pi d_p h_p^3 / (3 mu), h_p = c_p / 2.
+    pub conductance: f64,
+}
+
+#[inline]
+fn floor_len(l: f64, min_len: f64) -> f64 {
+    if l > min_len { l } else { min_len }
+}
+
+/// Eq 2.20 coefficient for an annulus of diameter `d`, radial clearance `c` (h = c/2), viscosity `mu`.
+pub fn annulus_conductance(d: f64, c: f64, mu: f64) -> f64 {
+    let h = 0.5 * c;
+    2.0 * core::f64::consts::PI * d * h * h * h / (3.0 * mu)
+}
+
+impl LeakGeometry {
+    /// Eq 2.21: length of the front path (switched volume to the groove), floored.
+    pub fn front_length(&self, x: f64) -> f64 {
+        let l = if x < self.shim {
+            self.front_land - self.shim + x
+        } else if x < self.close_travel + self.shim {
+            self.front_land
+        } else {
+            self.front_land + self.close_travel + self.shim - x
+        };
+        floor_len(l, self.min_len)
+    }
+
+    /// Eq 2.22a: length of the right-hand back path, floored.
+    pub fn back_right_length(&self, x: f64) -> f64 {
+        let half = 0.5 * self.rear_land;
+        let l = if x < half + self.shim { half - self.shim + x } else { self.rear_land };
+        floor_len(l, self.min_len)
+    }
+
+    /// Eq 2.22b: length of the left-hand back path (to the sleeve holes), floored.
+    pub fn back_left_length(&self, x: f64) -> f64 {
+        floor_len(self.open_travel + self.shim - x, self.min_len)
+    }
+
+    /// Eq 2.23: leakage from the switched volume to the back volume, m^3/s.
+    pub fn front_flow(&self, x: f64, p_switch: f64, p_back: f64) -> f64 {
+        self.conductance * (p_switch - p_back) / self.front_length(x)
+    }
+
+    /// Eq 2.24: leakage from the back volume to tank, m^3/s: two paths in parallel before the
+    /// unlock point, the right-hand path alone beyond it.
+    pub fn back_flow(&self, x: f64, p_back: f64, p_tank: f64) -> f64 {
+        let dp = p_back - p_tank;
+        let right = self.back_right_length(x);
+        if x < self.open_travel + self.shim {
+            let left = self.back_left_length(x);
+            self.conductance * dp * (left + right) / (right * left)
+        } else {
+            self.conductance * dp / right
+        }
+    }
+}

@@ -1,0 +1,52 @@
+//! # softswitch-core
+//!
+//! The lumped model of a "virtually variable" displacement pump: a fixed pump switched between
+//! load and tank by a high-speed 3-way valve under PWM, with a spring-loaded lock-release soft
+//! switch piston that absorbs the pump flow while the valve transitions to tank.
+//!
+//! The model follows the thesis' Chapter 2 (Eqs 2.1-2.35) with the updates of section 4.2
+//! (Eqs 4.2, 4.3), read with the project's model notes. Each function that implements an
+//! equation names it in its first doc line, so `grep "Eq 2.16"` finds it.
+//!
+//! - Components are plain functions of state and parameters: [`valve`], [`orifice`], [`fluid`],
+//!   [`pressure`], [`leakage`], [`piston`], [`check_valve`].
+//! - [`model::Model`] assembles them into areas, flows and a right-hand side.
+//! - [`solver::euler`] is the thesis' explicit Euler scheme; [`simulate`] runs it period after
+//!   period to cyclic steady state; [`metrics`] reports one period.
+//!
+//! ```
+//! use softswitch_core::{Case, simulate::simulate};
+//! let mut case = Case::default(); // the design model, soft switch active
+//! case.settings.max_periods = 2;  // keep the doctest short
+//! let outcome = simulate(&case).unwrap();
+//! assert!(outcome.report.efficiency > 0.0 && outcome.report.efficiency < 1.0);
+//! ```
+//!
+//! The crate is `no_std` without the default `std` feature; all transcendental math goes through
+//! `libm` so results are bit-identical on every target.
+#![cfg_attr(not(feature = "std"), no_std)]
+#![warn(missing_docs)]
+
+pub mod check_valve;
+pub mod error;
+pub mod fluid;
+pub mod leakage;
+mod math;
+pub mod metrics;
+pub mod model;
+pub mod orifice;
+pub mod params;
+pub mod piston;
+#[cfg(feature = "preset")]
+pub mod preset;
+pub mod pressure;
+pub mod simulate;
+pub mod solver;
+pub mod state;
+pub mod valve;
+
+pub use error::Error;
+pub use metrics::{CycleReport, Ledger, Verdict};
+pub use model::Model;
+pub use params::{Case, CheckValveParams, Circuit, Params, Settings};
+pub use state::State;

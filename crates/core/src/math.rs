@@ -1,0 +1,59 @@
+//! How each elementary function is computed, so results are bit-identical on every target.
+//!
+//! Transcendental functions go through the `libm` crate everywhere (platform math libraries
+//! differ in the last bit). `sqrt` is correctly rounded by IEEE 754, so the hardware instruction
+//! is used: `f64::sqrt` with `std`, the wasm32 instruction or `libm` (SSE2 on x86-64) without.
+//! The model never calls float methods for these directly.
+
+/// Square root (correctly rounded, hardware instruction).
+#[inline(always)]
+pub fn sqrt(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    {
+        x.sqrt()
+    }
+    #[cfg(all(not(feature = "std"), target_arch = "wasm32"))]
+    {
+        core::arch::wasm32::f64_sqrt(x)
+    }
+    #[cfg(all(not(feature = "std"), not(target_arch = "wasm32")))]
+    {
+        libm::sqrt(x)
+    }
+}
+
+/// e^x through `libm`.
+#[inline(always)]
+pub fn exp(x: f64) -> f64 {
+    libm::exp(x)
+}
+
+/// Natural logarithm through `libm`.
+#[inline(always)]
+pub fn ln(x: f64) -> f64 {
+    libm::log(x)
+}
+
+/// Arc cosine through `libm`.
+#[inline(always)]
+pub fn acos(x: f64) -> f64 {
+    libm::acos(x)
+}
+
+/// Cosine through `libm`.
+#[inline(always)]
+pub fn cos(x: f64) -> f64 {
+    libm::cos(x)
+}
+
+/// Floating remainder `x mod y` (exact in IEEE 754).
+#[inline(always)]
+pub fn fmod(x: f64, y: f64) -> f64 {
+    libm::fmod(x, y)
+}
+
+/// sqrt(|x|) * sgn(x): the signed square root of the orifice law.
+#[inline(always)]
+pub fn signed_sqrt(x: f64) -> f64 {
+    if x >= 0.0 { sqrt(x) } else { -sqrt(-x) }
+}

@@ -1,0 +1,417 @@
+//! The circuit model: coefficients precomputed once per run, and the right-hand side assembled
+//! from the component functions. Solvers step any state through [`Model`].
+
+use crate::check_valve::{self, DiscDynamics};
+use crate::error::Error;
+use crate::fluid::BulkModulus;
+use crate::leakage::{LeakGeometry, annulus_conductance};
+use crate::math;
+use crate::orifice;
+use crate::params::Case;
+use crate::piston::{self, PistonDynamics};
+use crate::pressure;
+use crate::state::State;
+use crate::valve::{self, Schedule, SpoolMotion};
+
+/// Geometric open areas at one instant, m^2 (not multiplied by Cd).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Areas {
+    /// Valve load port A_l (Eq 2.5).
+    pub load_port: f64,
+    /// Valve tank port A_t (Eq 2.6).
+    pub tank_port: f64,
+    /// Sleeve lock port A_lock (Eq 2.8).
+    pub lock_port: f64,
+    /// Back-to-load check valve (Eq 2.7).
+    pub load_cv: f64,
+    /// Tank-to-back check valve (Eq 2.7).
+    pub tank_cv: f64,
+}
+
+/// Volume flows at one instant, m^3/s, each positive in its named direction.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Flows {
+    /// Pump into the switched volume.
+    pub pump: f64,
+    /// Switched volume to load through the valve and load-line check valve (Eq 2.16).
+    pub valve_load: f64,
+    /// Switched volume to tank through the valve (Eq 2.14).
+    pub valve_tank: f64,
+    /// Back volume to load through the back check valve (Eq 2.17).
+    pub load_cv: f64,
+    /// Tank into the back volume through the tank check valve (Eq 2.18).
+    pub tank_cv: f64,
+    /// Back volume to tank through the lock port (Eqs 2.19, 4.2).
+    pub lock: f64,
+    /// Switched volume to back volume past the piston (Eq 2.23).
+    pub leak_front: f64,
+    /// Back volume to tank past the piston (Eq 2.24).
+    pub leak_back: f64,
+}
+
+/// Coefficients built once per run from a [`Case`]; the hot loop reads only these.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coeffs {
+    /// Valve schedule.
+    pub schedule: Schedule,
+    /// Spool stroke x_max.
+    pub spool_stroke: f64,
+    /// Spool speed toward load x_max / tt_l.
+    pub spool_speed_load: f64,
+    /// Spool speed toward tank x_max / tt_t.
+    pub spool_speed_tank: f64,
+    /// x_l.
+    pub load_port_height: f64,
+    /// b_l.
+    pub load_port_base: f64,
+    /// x_l + x_tt.
+    pub tank_start: f64,
+    /// r_t (1 - cos(theta/2)) / x_t.
+    pub tank_depth_per_travel: f64,
+    /// r_t.
+    pub tank_port_radius: f64,
+    /// Cd.
+    pub cd: f64,
+    /// sqrt(2 / rho).
+    pub sqrt_2_rho: f64,
+    /// Cd*A of the load-line check valve.
+    pub load_line_cda: f64,
+    /// P_load + P_ll.
+    pub load_path_threshold: f64,
+    /// P_load.
+    pub load_pressure: f64,
+    /// P_tank.
+    pub tank_pressure: f64,
+    /// Q_pump.
+    pub pump_flow: f64,
+    /// Unlock distance x_s + l_pre,r.
+    pub unlock_distance: f64,
+    /// Sleeve hole diameter.
+    pub hole_diameter: f64,
+    /// Groove width w.
+    pub groove_width: f64,
+    /// Number of sleeve holes.
+    pub hole_count: f64,
+    /// Cd * A_t,in when the internal port is in series (Eq 4.2), else `None` (Eq 2.19).
+    pub internal_port_cda: Option<f64>,
+    /// Leakage paths.
+    pub leak: LeakGeometry,
+    /// Piston dynamics.
+    pub piston: PistonDynamics,
+    /// A_p.
+    pub piston_area: f64,
+    /// Piston mass.
+    pub piston_mass: f64,
+    /// Viscous friction coefficient mu A_p,surf / c_p, N s/m.
+    pub piston_friction: f64,
+    /// Spring rate k_s.
+    pub spring_rate: f64,
+    /// Preload F_s.
+    pub preload: f64,
+    /// x_p,max.
+    pub max_displacement: f64,
+    /// Held piston displacement (locked or no soft switch), or `None` for a free piston.
+    pub piston_hold: Option<f64>,
+    /// Load check valve disc.
+    pub load_disc: DiscDynamics,
+    /// Tank check valve disc.
+    pub tank_disc: DiscDynamics,
+    /// Effective disc diameter of the load check valve.
+    pub load_cv_diameter: f64,
+    /// Effective disc diameter of the tank check valve.
+    pub tank_cv_diameter: f64,
+    /// Load check valve cracking pressure P_l.
+    pub load_cv_crack: f64,
+    /// Tank check valve cracking pressure P_t.
+    pub tank_cv_crack: f64,
+    /// Bulk modulus of the switched volume.
+    pub bulk_switch: BulkModulus,
+    /// Bulk modulus of the back volume.
+    pub bulk_back: BulkModulus,
+    /// V_switch.
+    pub switch_volume: f64,
+    /// V_dead.
+    pub dead_volume: f64,
+    /// Pressure floor (cavitation clamp), Pa.
+    pub pressure_floor: f64,
+    /// Blow-up bound, Pa.
+    pub pressure_limit: f64,
+}
+
+impl Coeffs {
+    /// Validate a case and precompute its coefficients.
+    pub fn new(case: &Case) -> Result<Self, Error> {
+        case.validate()?;
+        let p = &case.params;
+        let x_max = p.spool_stroke();
+        let cd = p.discharge_coefficient;
+        let disc = |cv: &crate::params::CheckValveParams| DiscDynamics {
+            area_over_mass: cv.face_area / cv.mass,
+            rate_over_mass: cv.spring_rate / cv.mass,
+            crack_over_mass: cv.crack_pressure * cv.face_area / cv.mass,
+            friction_over_mass: p.viscosity * cv.surface_area / (cv.clearance * cv.mass),
+            max_lift: cv.max_lift,
+        };
+        let friction = p.viscosity * p.piston_surface / p.piston_gap;
+        Ok(Coeffs {
+            schedule: Schedule {
+                period: p.period,
+                t_off: p.duty * p.period,
+                load_delay: p.load_delay,
+                tank_delay: p.tank_delay,
+            },
+            spool_stroke: x_max,
+            spool_speed_load: x_max / p.load_transition,
+            spool_speed_tank: x_max / p.tank_transition,
+            load_port_height: p.load_port_height,
+            load_port_base: p.load_port_base,
+            tank_start: valve::tank_port_start(p.load_port_height, p.port_overlap),
+            tank_depth_per_travel: valve::tank_depth_per_travel(
+                p.tank_port_radius,
+                p.tank_port_angle,
+                p.tank_port_height,
+            ),
+            tank_port_radius: p.tank_port_radius,
+            cd,
+            sqrt_2_rho: math::sqrt(2.0 / p.density),
+            load_line_cda: p.load_line_cda,
+            load_path_threshold: p.load_pressure + p.load_line_crack,
+            load_pressure: p.load_pressure,
+            tank_pressure: p.tank_pressure,
+            pump_flow: p.pump_flow,
+            unlock_distance: p.unlock_distance(),
+            hole_diameter: p.sleeve_hole_diameter,
+            groove_width: p.groove_width,
+            hole_count: p.sleeve_hole_count as f64,
+            internal_port_cda: if p.lock_port_series { Some(cd * p.internal_port_area) } else { None },
+            leak: LeakGeometry {
+                front_land: p.front_land,
+                rear_land: p.rear_land,
+                shim: p.sleeve_shim,
+                close_travel: p.lock_close_travel(),
+                open_travel: p.lock_open_travel,
+                min_len: p.min_leak_length,
+                conductance: annulus_conductance(p.piston_diameter, p.piston_gap, p.viscosity),
+            },
+            piston: PistonDynamics {
+                area_over_mass: p.piston_area / p.piston_mass,
+                rate_over_mass: p.spring_rate / p.piston_mass,
+                preload_over_mass: p.preload / p.piston_mass,
+                friction_over_mass: friction / p.piston_mass,
+            },
+            piston_area: p.piston_area,
+            piston_mass: p.piston_mass,
+            piston_friction: friction,
+            spring_rate: p.spring_rate,
+            preload: p.preload,
+            max_displacement: p.max_displacement,
+            piston_hold: case.circuit.held_at(),
+            load_disc: disc(&p.load_cv),
+            tank_disc: disc(&p.tank_cv),
+            load_cv_diameter: p.load_cv.diameter,
+            tank_cv_diameter: p.tank_cv.diameter,
+            load_cv_crack: p.load_cv.crack_pressure,
+            tank_cv_crack: p.tank_cv.crack_pressure,
+            bulk_switch: BulkModulus::new(
+                p.bulk_modulus,
+                p.gamma,
+                p.atmospheric_pressure,
+                p.air_switch,
+                p.pressure_floor,
+            ),
+            bulk_back: BulkModulus::new(p.bulk_modulus, p.gamma, p.atmospheric_pressure, p.air_back, p.pressure_floor),
+            switch_volume: p.switch_volume,
+            dead_volume: p.dead_volume,
+            pressure_floor: p.pressure_floor,
+            pressure_limit: p.pressure_limit,
+        })
+    }
+}
+
+/// What the right-hand side needs beyond the state: areas and flows at that state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Eval {
+    /// Open areas.
+    pub areas: Areas,
+    /// Flows.
+    pub flows: Flows,
+}
+
+/// The circuit as a dynamical system: state, right-hand side and events.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Model {
+    /// Precomputed coefficients.
+    pub c: Coeffs,
+    /// The case it was built from.
+    pub case: Case,
+}
+
+impl Model {
+    /// Build the model of a case (validates it).
+    pub fn new(case: &Case) -> Result<Self, Error> {
+        Ok(Model { c: Coeffs::new(case)?, case: *case })
+    }
+
+    /// Initial state (model-notes): spool at tank, both pressures at tank pressure, piston seated
+    /// (or at its held displacement), discs closed.
+    pub fn initial_state(&self) -> State {
+        State {
+            spool: self.c.spool_stroke,
+            p_switch: self.c.tank_pressure,
+            p_back: self.c.tank_pressure,
+            x_piston: self.c.piston_hold.unwrap_or(0.0),
+            ..State::default()
+        }
+    }
+
+    /// Phase of time `t` within the period, t mod T.
+    #[inline]
+    pub fn phase(&self, t: f64) -> f64 {
+        math::fmod(t, self.c.schedule.period)
+    }
+
+    /// Commanded spool motion at time `t` (Eq 4.3).
+    #[inline]
+    pub fn motion(&self, t: f64) -> SpoolMotion {
+        self.c.schedule.motion(self.phase(t))
+    }
+
+    /// Eqs 2.4-2.8: open areas at a state.
+    #[inline]
+    pub fn areas(&self, y: &State) -> Areas {
+        let c = &self.c;
+        let depth = valve::tank_port_depth(y.spool, c.tank_start, c.tank_depth_per_travel);
+        Areas {
+            load_port: valve::load_port_area(y.spool, c.load_port_height, c.load_port_base),
+            tank_port: valve::tank_port_area(depth, c.tank_port_radius),
+            lock_port: piston::lock_port_area(
+                y.x_piston - c.unlock_distance,
+                c.hole_diameter,
+                c.groove_width,
+                c.hole_count,
+            ),
+            load_cv: check_valve::open_area(c.load_cv_diameter, y.x_load_cv),
+            tank_cv: check_valve::open_area(c.tank_cv_diameter, y.x_tank_cv),
+        }
+    }
+
+    /// Eqs 2.14-2.24 and 4.2: every flow at a state, given its open areas.
+    #[inline]
+    pub fn flows(&self, y: &State, a: &Areas) -> Flows {
+        let c = &self.c;
+        let k = c.sqrt_2_rho;
+        let lock_cda = match c.internal_port_cda {
+            Some(cda_in) => orifice::series(cda_in, c.cd * a.lock_port),
+            None => c.cd * a.lock_port,
+        };
+        Flows {
+            pump: c.pump_flow,
+            valve_load: orifice::load_path_flow(
+                c.cd * a.load_port,
+                c.load_line_cda,
+                k,
+                y.p_switch - c.load_path_threshold,
+            ),
+            valve_tank: orifice::flow(c.cd * a.tank_port, k, y.p_switch - c.tank_pressure),
+            load_cv: check_valve::flow(c.cd * a.load_cv, k, y.p_back - c.load_pressure - c.load_cv_crack),
+            tank_cv: check_valve::flow(c.cd * a.tank_cv, k, c.tank_pressure - y.p_back - c.tank_cv_crack),
+            lock: orifice::flow(lock_cda, k, y.p_back - c.tank_pressure),
+            leak_front: c.leak.front_flow(y.x_piston, y.p_switch, y.p_back),
+            leak_back: c.leak.back_flow(y.x_piston, y.p_back, c.tank_pressure),
+        }
+    }
+
+    /// Areas and flows at a state.
+    #[inline]
+    pub fn eval(&self, y: &State) -> Eval {
+        let areas = self.areas(y);
+        Eval { areas, flows: self.flows(y, &areas) }
+    }
+
+    /// Eq 2.25: piston acceleration (zero when the piston is held).
+    #[inline]
+    pub fn piston_acceleration(&self, y: &State) -> f64 {
+        if self.c.piston_hold.is_some() {
+            0.0
+        } else {
+            self.c.piston.acceleration(y.p_switch, y.p_back, y.x_piston, y.v_piston)
+        }
+    }
+
+    /// Eq 2.32: load check valve disc acceleration (opened by P_back - P_load).
+    #[inline]
+    pub fn load_disc_acceleration(&self, y: &State) -> f64 {
+        self.c.load_disc.acceleration(y.p_back - self.c.load_pressure, y.x_load_cv, y.v_load_cv)
+    }
+
+    /// Eq 2.29: tank check valve disc acceleration (opened by P_tank - P_back).
+    #[inline]
+    pub fn tank_disc_acceleration(&self, y: &State) -> f64 {
+        self.c.tank_disc.acceleration(self.c.tank_pressure - y.p_back, y.x_tank_cv, y.v_tank_cv)
+    }
+
+    /// Eqs 2.12-2.13: net inflows of the two chambers with the given flows and piston velocity.
+    #[inline]
+    pub fn net_inflows(&self, f: &Flows, v_piston: f64) -> (f64, f64) {
+        let a_p = self.c.piston_area;
+        (
+            pressure::switch_net_inflow(f.pump, f.valve_load, f.valve_tank, f.leak_front, a_p, v_piston),
+            pressure::back_net_inflow(f.tank_cv, f.leak_front, f.load_cv, f.lock, f.leak_back, a_p, v_piston),
+        )
+    }
+
+    /// Eqs 2.12-2.13: the chamber volumes at piston displacement `x`.
+    #[inline]
+    pub fn volumes(&self, x: f64) -> (f64, f64) {
+        let c = &self.c;
+        (
+            pressure::switch_volume(c.switch_volume, c.piston_area, x),
+            pressure::back_volume(c.dead_volume, c.piston_area, c.max_displacement, x),
+        )
+    }
+
+    /// Eq 2.10 at both chamber pressures.
+    #[inline]
+    pub fn bulk_moduli(&self, y: &State) -> (f64, f64) {
+        (self.c.bulk_switch.at(y.p_switch), self.c.bulk_back.at(y.p_back))
+    }
+
+    /// The continuous-time right-hand side dy/dt at time `t`, for solvers other than the thesis
+    /// Euler scheme. Stops are not applied here: a solver handles them as events.
+    pub fn rhs(&self, t: f64, y: &State) -> (State, Eval) {
+        let c = &self.c;
+        let e = self.eval(y);
+        let (q_s, q_b) = self.net_inflows(&e.flows, y.v_piston);
+        let (b_s, b_b) = self.bulk_moduli(y);
+        let (v_s, v_b) = self.volumes(y.x_piston);
+        let motion = self.motion(t);
+        let held = c.piston_hold.is_some();
+        let d = State {
+            spool: valve::spool_velocity(y.spool, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank),
+            p_switch: pressure::rate(b_s, v_s, q_s),
+            p_back: pressure::rate(b_b, v_b, q_b),
+            x_piston: if held { 0.0 } else { y.v_piston },
+            v_piston: self.piston_acceleration(y),
+            x_load_cv: y.v_load_cv,
+            v_load_cv: self.load_disc_acceleration(y),
+            x_tank_cv: y.v_tank_cv,
+            v_tank_cv: self.tank_disc_acceleration(y),
+        };
+        (d, e)
+    }
+
+    /// Check a state for NaN or a runaway pressure; the error names the time and the state.
+    #[inline]
+    pub fn check(&self, t: f64, y: &State) -> Result<(), Error> {
+        if !y.is_finite() {
+            return Err(Error::NonFinite { t, state: *y });
+        }
+        let limit = self.c.pressure_limit;
+        if y.p_switch > limit || y.p_back > limit {
+            return Err(Error::Runaway { t, limit, state: *y });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,530 @@
+//! User-facing parameters (SI) of the circuit, with one table that names, scales and bounds them.
+//!
+//! Every numeric parameter has a [`ParamSpec`]: its preset key (thesis units in the name, e.g.
+//! `load_pressure_mpa`), the factor to SI, the allowed range in the key's units, and its source.
+//! Preset loading, `--set`, validation, sweeps and the web sliders all read this one table.
+
+use crate::error::Error;
+
+/// Parameters of one check valve disc (Eqs 2.7, 2.17-2.18, 2.29-2.35), SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct CheckValveParams {
+    /// Effective disc diameter d_ch for the open area pi*d*x, m (Table 2.1).
+    pub diameter: f64,
+    /// Disc face area A_d, m^2 (Table 2.4).
+    pub face_area: f64,
+    /// Disc surface area exposed to the body A_surf, m^2 (Table 2.4).
+    pub surface_area: f64,
+    /// Disc mass, kg (Table 2.4).
+    pub mass: f64,
+    /// Disc/body clearance for viscous friction, m (Table 2.4).
+    pub clearance: f64,
+    /// Cracking pressure, Pa (Tables 2.3, 2.4).
+    pub crack_pressure: f64,
+    /// Spring rate, N/m (Table 2.4).
+    pub spring_rate: f64,
+    /// Maximum disc lift, m (Table 2.4).
+    pub max_lift: f64,
+}
+
+/// Every physical parameter of the circuit model, SI units (Tables 2.1-2.4 and 4.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Params {
+    /// Switching period T, s (Table 2.1).
+    pub period: f64,
+    /// Command duty ratio (fraction of the period the load command is on), 0..1 (Table 2.1).
+    pub duty: f64,
+    /// Axial length of the load port x_l, m (Table 2.1).
+    pub load_port_height: f64,
+    /// Axial length of the tank port x_t, m (Table 2.1).
+    pub tank_port_height: f64,
+    /// Overlap between tank and load ports x_tt, m (Table 2.1).
+    pub port_overlap: f64,
+    /// Central angle theta of the fully open tank port segment, rad (Table 2.1).
+    pub tank_port_angle: f64,
+    /// Effective base b_l of the rectangular load port, m (Table 2.1).
+    pub load_port_base: f64,
+    /// Effective radius r_t of the circular tank port, m (Table 2.1).
+    pub tank_port_radius: f64,
+    /// Full-stroke transition time toward load tt_l, s (Table 2.1).
+    pub load_transition: f64,
+    /// Full-stroke transition time toward tank tt_t, s (Table 2.1).
+    pub tank_transition: f64,
+    /// Delay l_d from the load command to spool motion, s (Table 4.4, Eq 4.3).
+    pub load_delay: f64,
+    /// Delay t_d from the tank command to spool motion, s (Table 4.4, Eq 4.3).
+    pub tank_delay: f64,
+    /// Lumped Cd*A of the load-line check valve, m^2 (Tables 2.3, 4.4).
+    pub load_line_cda: f64,
+    /// Cracking pressure of the load-line check valve P_ll, Pa (Tables 2.3, 4.4).
+    pub load_line_crack: f64,
+    /// Generic discharge coefficient Cd of every orifice (Table 2.3).
+    pub discharge_coefficient: f64,
+    /// Oil density rho, kg/m^3 (Table 2.3).
+    pub density: f64,
+    /// Dynamic viscosity mu, Pa s (Tables 2.4, 4.4).
+    pub viscosity: f64,
+    /// Tangent bulk modulus of air-free oil beta, Pa (Table 2.2).
+    pub bulk_modulus: f64,
+    /// Ratio of specific heats of air gamma (Table 2.2).
+    pub gamma: f64,
+    /// Atmospheric pressure P0 (reference of Eq 2.10), Pa absolute (Table 2.2).
+    pub atmospheric_pressure: f64,
+    /// Entrained air volume fraction in the switched volume R_switch (Tables 2.2, 4.4).
+    pub air_switch: f64,
+    /// Entrained air volume fraction behind the piston R_back (Tables 2.2, 4.4).
+    pub air_back: f64,
+    /// Load pressure P_load (held by the accumulator), Pa absolute (Tables 2.3, 4.4).
+    pub load_pressure: f64,
+    /// Tank (return line) pressure P_tank, Pa absolute (Tables 2.3, 4.4).
+    pub tank_pressure: f64,
+    /// Pump flow Q_pump, m^3/s (Table 2.2).
+    pub pump_flow: f64,
+    /// Switched volume V_switch (pump to valve and piston face), m^3 (Table 2.2).
+    pub switch_volume: f64,
+    /// Dead volume behind the piston V_dead, m^3 (Table 2.2; printed as cm^2, a volume).
+    pub dead_volume: f64,
+    /// Piston diameter d_p, m (Table 2.3).
+    pub piston_diameter: f64,
+    /// Piston face area A_p, m^2 (Table 2.4).
+    pub piston_area: f64,
+    /// Piston surface area facing the sleeve A_p,surf, m^2 (Table 2.4).
+    pub piston_surface: f64,
+    /// Piston mass m_p, kg (Table 2.4).
+    pub piston_mass: f64,
+    /// Piston/sleeve radial clearance c_p, m (Tables 2.3, 2.4, 4.4); leakage uses h_p = c_p/2.
+    pub piston_gap: f64,
+    /// Spring preload F_s, N (Tables 2.4, 4.1, 4.4).
+    pub preload: f64,
+    /// Spring rate k_s, N/m (Tables 2.4, 4.4).
+    pub spring_rate: f64,
+    /// Maximum piston displacement x_p,max, m (Table 2.4).
+    pub max_displacement: f64,
+    /// Length of the piston land before the groove x_pre,p, m (Table 2.3).
+    pub front_land: f64,
+    /// Length of the piston land after the groove x_post,p, m (Table 2.3).
+    pub rear_land: f64,
+    /// Axial width w of the piston groove, m (Table 2.3, printed as "A_lock").
+    pub groove_width: f64,
+    /// Piston travel l_pre,r to the edge of the sleeve holes with no shim, m (Table 2.3).
+    pub lock_open_travel: f64,
+    /// Sleeve shim x_s, m (Tables 2.3, 4.4); unlock distance is x_s + l_pre,r.
+    pub sleeve_shim: f64,
+    /// Diameter of the sleeve tank-port holes d_s,in, m (Tables 2.1, 4.4).
+    pub sleeve_hole_diameter: f64,
+    /// Number of sleeve tank-port holes n_s,in (Table 2.1).
+    pub sleeve_hole_count: u32,
+    /// Area of the internal piston port to tank A_t,in, m^2 (section 4.2: six 2.54 mm holes less 45.7 %).
+    pub internal_port_area: f64,
+    /// Whether the lock flow passes the internal port in series with the lock port (Eq 4.2) or
+    /// the lock port alone (Eq 2.19, design model).
+    pub lock_port_series: bool,
+    /// Check valve from the back volume to the load line (Tables 2.1, 2.4).
+    pub load_cv: CheckValveParams,
+    /// Check valve from tank into the back volume (Tables 2.1, 2.4).
+    pub tank_cv: CheckValveParams,
+    /// Floor on every leakage length, m. Our regularisation (model-notes), not the thesis'.
+    pub min_leak_length: f64,
+    /// Pressure floor (cavitation clamp and bulk-modulus guard), Pa absolute (model-notes).
+    pub pressure_floor: f64,
+    /// Pressure above which a run is stopped as a numerical blow-up, Pa.
+    pub pressure_limit: f64,
+}
+
+/// Which variant of the circuit is simulated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case", tag = "kind"))]
+pub enum Circuit {
+    /// The soft switch piston moves freely (Figs 2.9, 4.2).
+    SoftSwitch,
+    /// The piston is locked at a displacement below the unlock point (thesis control case).
+    Locked {
+        /// Locked piston displacement, m.
+        displacement: f64,
+    },
+    /// PWM without a soft switch (Fig 4.13): the piston is held at zero.
+    /// Same dynamics as `Locked { displacement: 0.0 }`.
+    NoSoftSwitch,
+}
+
+impl Circuit {
+    /// The piston displacement at which the piston is held, or `None` when it moves freely.
+    pub fn held_at(&self) -> Option<f64> {
+        match *self {
+            Circuit::SoftSwitch => None,
+            Circuit::Locked { displacement } => Some(displacement),
+            Circuit::NoSoftSwitch => Some(0.0),
+        }
+    }
+
+    /// Short name used in presets, tables and file names.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Circuit::SoftSwitch => "soft-switch",
+            Circuit::Locked { .. } => "locked",
+            Circuit::NoSoftSwitch => "none",
+        }
+    }
+}
+
+/// Settings of a run: solver step and the cyclic-steady-state criterion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Settings {
+    /// Euler time step, s (Table 2.1: 1e-6).
+    pub time_step: f64,
+    /// Most periods simulated before giving up on cyclic steady state.
+    pub max_periods: u32,
+    /// Change in efficiency and flow duty between consecutive periods that counts as steady.
+    pub steady_tolerance: f64,
+}
+
+/// A complete simulation case: parameters, circuit variant and run settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Case {
+    /// Physical parameters.
+    pub params: Params,
+    /// Circuit variant.
+    pub circuit: Circuit,
+    /// Run settings.
+    pub settings: Settings,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings { time_step: 1e-6, max_periods: 60, steady_tolerance: 1e-4 }
+    }
+}
+
+impl Default for Case {
+    fn default() -> Self {
+        Case { params: Params::design(), circuit: Circuit::SoftSwitch, settings: Settings::default() }
+    }
+}
+
+impl Params {
+    /// The design model: Tables 2.1-2.4 with Table 4.4's "Design Model" column.
+    pub fn design() -> Self {
+        const MM: f64 = 1e-3;
+        const UM: f64 = 1e-6;
+        const MM2: f64 = 1e-6;
+        Params {
+            period: 0.15,
+            duty: 0.6,
+            load_port_height: 660.0 * UM,
+            tank_port_height: 787.0 * UM,
+            port_overlap: 127.0 * UM,
+            tank_port_angle: 2.36,
+            load_port_base: 16.0 * MM,
+            tank_port_radius: 3.47 * MM,
+            load_transition: 12e-3,
+            tank_transition: 22e-3,
+            load_delay: 0.0,
+            tank_delay: 0.0,
+            load_line_cda: 7.375 * MM2,
+            load_line_crack: 103e3,
+            discharge_coefficient: 0.6,
+            density: 876.0,
+            viscosity: 0.0404,
+            bulk_modulus: 1.9e9,
+            gamma: 1.4,
+            atmospheric_pressure: 101e3,
+            air_switch: 0.02,
+            air_back: 0.02,
+            load_pressure: 6.89e6,
+            tank_pressure: 101e3,
+            pump_flow: 3.786e-3 / 60.0,
+            switch_volume: 30e-6,
+            dead_volume: 1.87e-6,
+            piston_diameter: 12.7 * MM,
+            piston_area: 127.0 * MM2,
+            piston_surface: 790.0 * MM2,
+            piston_mass: 17.0e-3,
+            piston_gap: 12.7 * UM,
+            preload: 22.2,
+            spring_rate: 5.0e3,
+            max_displacement: 12.7 * MM,
+            front_land: 7.62 * MM,
+            rear_land: 15.2 * MM,
+            groove_width: 5.08 * MM,
+            lock_open_travel: 2.54 * MM,
+            sleeve_shim: 0.0,
+            sleeve_hole_diameter: 5.08 * MM,
+            sleeve_hole_count: 6,
+            internal_port_area: 16.5 * MM2,
+            lock_port_series: false,
+            load_cv: CheckValveParams {
+                diameter: 3.09 * MM,
+                face_area: 26.1 * MM2,
+                surface_area: 13.8 * MM2,
+                mass: 155e-6,
+                clearance: 1.44 * MM,
+                crack_pressure: 103e3,
+                spring_rate: 225.0,
+                max_lift: 1.02 * MM,
+            },
+            tank_cv: CheckValveParams {
+                diameter: 5.47 * MM,
+                face_area: 48.7 * MM2,
+                surface_area: 32.7 * MM2,
+                mass: 502e-6,
+                clearance: 1.71 * MM,
+                crack_pressure: 20.7e3,
+                spring_rate: 170.0,
+                max_lift: 1.52 * MM,
+            },
+            min_leak_length: 10.0 * UM,
+            pressure_floor: 1e3,
+            pressure_limit: 1e9,
+        }
+    }
+
+    /// Full spool stroke x_max = x_t + x_l + x_tt (Eq 2.1).
+    pub fn spool_stroke(&self) -> f64 {
+        self.tank_port_height + self.load_port_height + self.port_overlap
+    }
+
+    /// Piston travel at which the groove starts to open the sleeve holes, x_unlock = x_s + l_pre,r.
+    pub fn unlock_distance(&self) -> f64 {
+        self.sleeve_shim + self.lock_open_travel
+    }
+
+    /// Travel l_pre,l at which the groove's far edge reaches the holes: l_pre,r + w (model-notes).
+    pub fn lock_close_travel(&self) -> f64 {
+        self.lock_open_travel + self.groove_width
+    }
+
+    /// Check every value against its range, then the relations between values.
+    pub fn validate(&self) -> Result<(), Error> {
+        let case = Case { params: *self, circuit: Circuit::SoftSwitch, settings: Settings::default() };
+        for spec in PARAM_SPECS.iter().filter(|s| s.group != Group::Run) {
+            spec.check((spec.get)(&case))?;
+        }
+        if self.tank_pressure >= self.load_pressure {
+            return Err(Error::Inconsistent { what: "tank_pressure_kpa must be below load_pressure_mpa" });
+        }
+        if self.pressure_floor >= self.tank_pressure {
+            return Err(Error::Inconsistent { what: "pressure_floor_kpa must be below tank_pressure_kpa" });
+        }
+        if self.pressure_limit <= self.load_pressure {
+            return Err(Error::Inconsistent { what: "pressure_limit_mpa must be above load_pressure_mpa" });
+        }
+        Ok(())
+    }
+}
+
+impl Case {
+    /// Validate parameters, settings and the circuit variant together.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.params.validate()?;
+        for spec in PARAM_SPECS.iter().filter(|s| s.group == Group::Run) {
+            spec.check((spec.get)(self))?;
+        }
+        if self.settings.time_step * 100.0 > self.params.period {
+            return Err(Error::Inconsistent { what: "time_step_s must be at most 1/100 of period_s" });
+        }
+        if let Circuit::Locked { displacement } = self.circuit {
+            if !(displacement >= 0.0 && displacement < self.params.unlock_distance()) {
+                return Err(Error::InvalidParam {
+                    key: "locked_displacement_mm",
+                    value: displacement * 1e3,
+                    min: 0.0,
+                    max: self.params.unlock_distance() * 1e3,
+                    unit: "mm (below the unlock distance)",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Which part of a [`Case`] a parameter belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Group {
+    /// Operating point: period, duty, pressures, flow.
+    Operating,
+    /// 3-way valve and load line.
+    Valve,
+    /// Oil and entrained air.
+    Fluid,
+    /// Soft switch piston, spring and sleeve.
+    Piston,
+    /// Check valves behind the piston.
+    CheckValve,
+    /// Numerical regularisation and guards.
+    Numerics,
+    /// Run settings (solver step, steady-state criterion).
+    Run,
+}
+
+/// What kind of value a preset key takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A real number.
+    Real,
+    /// A whole number.
+    Integer,
+    /// `true` or `false` (stored as 1.0 / 0.0 through `get`/`set`).
+    Bool,
+}
+
+/// One numeric parameter: its preset key, unit, scale to SI, range and accessors.
+#[derive(Clone, Copy)]
+pub struct ParamSpec {
+    /// Preset key, with the unit in its name (e.g. `load_pressure_mpa`).
+    pub key: &'static str,
+    /// Unit of the preset key (e.g. "MPa").
+    pub unit: &'static str,
+    /// Multiply a preset value by this to get SI.
+    pub scale: f64,
+    /// Smallest allowed value, in the key's unit.
+    pub min: f64,
+    /// Largest allowed value, in the key's unit.
+    pub max: f64,
+    /// Whether `min` itself is excluded.
+    pub min_exclusive: bool,
+    /// Kind of value.
+    pub kind: Kind,
+    /// Which group it belongs to.
+    pub group: Group,
+    /// One-line description with the thesis source.
+    pub doc: &'static str,
+    /// Read the value, SI.
+    pub get: fn(&Case) -> f64,
+    /// Write the value, SI.
+    pub set: fn(&mut Case, f64),
+}
+
+impl core::fmt::Debug for ParamSpec {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ParamSpec").field("key", &self.key).field("unit", &self.unit).finish()
+    }
+}
+
+impl ParamSpec {
+    /// Check an SI value against the range; the error names the key and range in key units.
+    pub fn check(&self, si_value: f64) -> Result<(), Error> {
+        let v = si_value / self.scale;
+        let above_min = if self.min_exclusive { v > self.min } else { v >= self.min };
+        let integral = self.kind != Kind::Integer || v == libm::round(v);
+        if v.is_finite() && above_min && v <= self.max && integral {
+            Ok(())
+        } else {
+            Err(Error::InvalidParam {
+                key: self.key,
+                value: v,
+                min: self.min,
+                max: self.max,
+                unit: if self.kind == Kind::Integer { "(whole number)" } else { self.unit },
+            })
+        }
+    }
+
+    /// The allowed range as text, e.g. `0 < load_pressure_mpa <= 100 MPa`.
+    #[cfg(feature = "std")]
+    pub fn allowed(&self) -> std::string::String {
+        let op = if self.min_exclusive { "<" } else { "<=" };
+        std::format!("{} {op} {} <= {} {}", self.min, self.key, self.max, self.unit)
+    }
+}
+
+/// Find the spec of a preset key.
+pub fn spec(key: &str) -> Option<&'static ParamSpec> {
+    PARAM_SPECS.iter().find(|s| s.key == key)
+}
+
+macro_rules! specs {
+    ($( $key:literal, $unit:literal, $scale:expr, $min:expr, $max:expr, $excl:expr, $kind:ident, $group:ident,
+        |$c:ident| $field:expr, $doc:literal; )*) => {
+        /// The table of every numeric preset key.
+        pub static PARAM_SPECS: &[ParamSpec] = &[
+            $( ParamSpec {
+                key: $key, unit: $unit, scale: $scale, min: $min, max: $max, min_exclusive: $excl,
+                kind: Kind::$kind, group: Group::$group, doc: $doc,
+                get: |$c: &Case| specs!(@get $kind, $field),
+                set: |$c: &mut Case, v: f64| specs!(@set $kind, $field, v),
+            }, )*
+        ];
+    };
+    (@get Real, $field:expr) => { $field };
+    (@get Integer, $field:expr) => { $field as f64 };
+    (@get Bool, $field:expr) => { if $field { 1.0 } else { 0.0 } };
+    (@set Real, $field:expr, $v:ident) => { $field = $v };
+    (@set Integer, $field:expr, $v:ident) => { $field = $v as _ };
+    (@set Bool, $field:expr, $v:ident) => { $field = $v != 0.0 };
+}
+
+const PI2: f64 = 2.0 * core::f64::consts::PI;
+
+specs! {
+    "period_s", "s", 1.0, 0.0, 10.0, true, Real, Operating, |c| c.params.period, "Switching period T (Table 2.1)";
+    "duty", "(fraction)", 1.0, 0.0, 1.0, false, Real, Operating, |c| c.params.duty, "Command duty ratio (Table 2.1)";
+    "load_pressure_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, Operating, |c| c.params.load_pressure, "Load pressure, absolute (Tables 2.3, 4.4)";
+    "tank_pressure_kpa", "kPa", 1e3, 0.0, 10000.0, true, Real, Operating, |c| c.params.tank_pressure, "Tank (return line) pressure, absolute (Tables 2.3, 4.4)";
+    "pump_flow_lpm", "L/min", 1e-3 / 60.0, 0.0, 1000.0, true, Real, Operating, |c| c.params.pump_flow, "Pump flow (Table 2.2)";
+    "load_port_height_um", "um", 1e-6, 0.0, 10000.0, true, Real, Valve, |c| c.params.load_port_height, "Load port axial length x_l (Table 2.1)";
+    "tank_port_height_um", "um", 1e-6, 0.0, 10000.0, true, Real, Valve, |c| c.params.tank_port_height, "Tank port axial length x_t (Table 2.1)";
+    "port_overlap_um", "um", 1e-6, 0.0, 10000.0, false, Real, Valve, |c| c.params.port_overlap, "Overlap between the ports x_tt (Table 2.1)";
+    "tank_port_angle_rad", "rad", 1.0, 0.0, PI2, true, Real, Valve, |c| c.params.tank_port_angle, "Central angle of the open tank segment (Table 2.1)";
+    "load_port_base_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Valve, |c| c.params.load_port_base, "Effective load port base b_l (Table 2.1)";
+    "tank_port_radius_mm", "mm", 1e-3, 0.0, 100.0, true, Real, Valve, |c| c.params.tank_port_radius, "Effective tank port radius r_t (Table 2.1)";
+    "load_transition_ms", "ms", 1e-3, 0.0, 1000.0, true, Real, Valve, |c| c.params.load_transition, "Spool full-stroke time toward load tt_l (Table 2.1)";
+    "tank_transition_ms", "ms", 1e-3, 0.0, 1000.0, true, Real, Valve, |c| c.params.tank_transition, "Spool full-stroke time toward tank tt_t (Table 2.1)";
+    "load_delay_ms", "ms", 1e-3, 0.0, 1000.0, false, Real, Valve, |c| c.params.load_delay, "Delay of the load command l_d (Table 4.4)";
+    "tank_delay_ms", "ms", 1e-3, 0.0, 1000.0, false, Real, Valve, |c| c.params.tank_delay, "Delay of the tank command t_d (Table 4.4)";
+    "load_line_cv_cda_mm2", "mm^2", 1e-6, 0.0, 1000.0, true, Real, Valve, |c| c.params.load_line_cda, "Cd*A of the load-line check valve (Tables 2.3, 4.4)";
+    "load_line_cv_crack_kpa", "kPa", 1e3, 0.0, 10000.0, false, Real, Valve, |c| c.params.load_line_crack, "Cracking pressure of the load-line check valve P_ll (Tables 2.3, 4.4)";
+    "discharge_coefficient", "(-)", 1.0, 0.0, 1.0, true, Real, Fluid, |c| c.params.discharge_coefficient, "Generic discharge coefficient Cd (Table 2.3)";
+    "density_kg_m3", "kg/m^3", 1.0, 500.0, 2000.0, false, Real, Fluid, |c| c.params.density, "Oil density (Table 2.3)";
+    "viscosity_pa_s", "Pa s", 1.0, 0.0, 10.0, true, Real, Fluid, |c| c.params.viscosity, "Dynamic viscosity (Tables 2.4, 4.4)";
+    "bulk_modulus_gpa", "GPa", 1e9, 0.1, 10.0, false, Real, Fluid, |c| c.params.bulk_modulus, "Bulk modulus of air-free oil (Table 2.2)";
+    "gamma_air", "(-)", 1.0, 1.0, 2.0, false, Real, Fluid, |c| c.params.gamma, "Ratio of specific heats of air (Table 2.2)";
+    "atmospheric_kpa", "kPa", 1e3, 50.0, 200.0, false, Real, Fluid, |c| c.params.atmospheric_pressure, "Atmospheric pressure P0 of Eq 2.10 (Table 2.2)";
+    "air_switch_pct", "%", 1e-2, 0.0, 50.0, false, Real, Fluid, |c| c.params.air_switch, "Entrained air in the switched volume (Tables 2.2, 4.4)";
+    "air_back_pct", "%", 1e-2, 0.0, 50.0, false, Real, Fluid, |c| c.params.air_back, "Entrained air behind the piston (Tables 2.2, 4.4)";
+    "switch_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, Fluid, |c| c.params.switch_volume, "Switched volume (Table 2.2)";
+    "dead_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, Fluid, |c| c.params.dead_volume, "Dead volume behind the piston (Table 2.2)";
+    "piston_diameter_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.piston_diameter, "Piston diameter d_p (Table 2.3)";
+    "piston_area_mm2", "mm^2", 1e-6, 0.0, 1e6, true, Real, Piston, |c| c.params.piston_area, "Piston face area A_p (Table 2.4)";
+    "piston_surface_mm2", "mm^2", 1e-6, 0.0, 1e7, true, Real, Piston, |c| c.params.piston_surface, "Piston surface facing the sleeve (Table 2.4)";
+    "piston_mass_g", "g", 1e-3, 0.0, 1e5, true, Real, Piston, |c| c.params.piston_mass, "Piston mass (Table 2.4)";
+    "gap_um", "um", 1e-6, 0.0, 1000.0, true, Real, Piston, |c| c.params.piston_gap, "Piston/sleeve radial clearance c_p (Tables 2.3, 4.4)";
+    "preload_n", "N", 1.0, 0.0, 1e5, false, Real, Piston, |c| c.params.preload, "Spring preload F_s (Tables 2.4, 4.1)";
+    "spring_rate_kn_m", "kN/m", 1e3, 0.0, 1e4, false, Real, Piston, |c| c.params.spring_rate, "Spring rate k_s (Tables 2.4, 4.4)";
+    "max_displacement_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.max_displacement, "Maximum piston displacement (Table 2.4)";
+    "front_land_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.front_land, "Piston land before the groove x_pre,p (Table 2.3)";
+    "rear_land_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.rear_land, "Piston land after the groove x_post,p (Table 2.3)";
+    "groove_width_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.groove_width, "Piston groove width w (Table 2.3)";
+    "lock_open_travel_mm", "mm", 1e-3, 0.0, 1000.0, false, Real, Piston, |c| c.params.lock_open_travel, "Travel to the sleeve hole edge without shim l_pre,r (Table 2.3)";
+    "sleeve_shim_mm", "mm", 1e-3, 0.0, 1000.0, false, Real, Piston, |c| c.params.sleeve_shim, "Sleeve shim x_s (Tables 2.3, 4.4)";
+    "sleeve_hole_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, Piston, |c| c.params.sleeve_hole_diameter, "Sleeve tank-port hole diameter (Tables 2.1, 4.4)";
+    "sleeve_hole_count", "(count)", 1.0, 1.0, 100.0, false, Integer, Piston, |c| c.params.sleeve_hole_count, "Number of sleeve tank-port holes (Table 2.1)";
+    "internal_port_area_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, Piston, |c| c.params.internal_port_area, "Internal piston port area A_t,in (section 4.2)";
+    "lock_port_series", "(bool)", 1.0, 0.0, 1.0, false, Bool, Piston, |c| c.params.lock_port_series, "Lock flow through the internal port in series (Eq 4.2) or not (Eq 2.19)";
+    "load_cv_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.load_cv.diameter, "Load check valve effective disc diameter (Table 2.1)";
+    "load_cv_face_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.load_cv.face_area, "Load check valve disc face area (Table 2.4)";
+    "load_cv_surface_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.load_cv.surface_area, "Load check valve disc surface area (Table 2.4)";
+    "load_cv_mass_mg", "mg", 1e-6, 0.0, 1e6, true, Real, CheckValve, |c| c.params.load_cv.mass, "Load check valve disc mass (Table 2.4)";
+    "load_cv_clearance_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.load_cv.clearance, "Load check valve disc clearance (Table 2.4)";
+    "load_cv_crack_kpa", "kPa", 1e3, 0.0, 10000.0, false, Real, CheckValve, |c| c.params.load_cv.crack_pressure, "Load check valve cracking pressure P_l (Table 2.4)";
+    "load_cv_spring_n_m", "N/m", 1.0, 0.0, 1e6, false, Real, CheckValve, |c| c.params.load_cv.spring_rate, "Load check valve spring rate (Table 2.4)";
+    "load_cv_max_lift_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.load_cv.max_lift, "Load check valve maximum lift (Table 2.4)";
+    "tank_cv_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.tank_cv.diameter, "Tank check valve effective disc diameter (Table 2.1)";
+    "tank_cv_face_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.tank_cv.face_area, "Tank check valve disc face area (Table 2.4)";
+    "tank_cv_surface_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.tank_cv.surface_area, "Tank check valve disc surface area (Table 2.4)";
+    "tank_cv_mass_mg", "mg", 1e-6, 0.0, 1e6, true, Real, CheckValve, |c| c.params.tank_cv.mass, "Tank check valve disc mass (Table 2.4)";
+    "tank_cv_clearance_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.tank_cv.clearance, "Tank check valve disc clearance (Table 2.4)";
+    "tank_cv_crack_kpa", "kPa", 1e3, 0.0, 10000.0, false, Real, CheckValve, |c| c.params.tank_cv.crack_pressure, "Tank check valve cracking pressure P_t (Table 2.4)";
+    "tank_cv_spring_n_m", "N/m", 1.0, 0.0, 1e6, false, Real, CheckValve, |c| c.params.tank_cv.spring_rate, "Tank check valve spring rate (Table 2.4)";
+    "tank_cv_max_lift_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.tank_cv.max_lift, "Tank check valve maximum lift (Table 2.4)";
+    "min_leak_length_um", "um", 1e-6, 0.0, 10000.0, true, Real, Numerics, |c| c.params.min_leak_length, "Floor on leakage lengths (our regularisation, model-notes)";
+    "pressure_floor_kpa", "kPa", 1e3, 0.0, 100.0, true, Real, Numerics, |c| c.params.pressure_floor, "Cavitation clamp and bulk-modulus guard, absolute (model-notes)";
+    "pressure_limit_mpa", "MPa", 1e6, 1.0, 10000.0, false, Real, Numerics, |c| c.params.pressure_limit, "Pressure that stops a run as a blow-up";
+    "time_step_s", "s", 1.0, 1e-9, 1e-4, false, Real, Run, |c| c.settings.time_step, "Euler time step (Table 2.1)";
+    "max_periods", "(count)", 1.0, 2.0, 1000.0, false, Integer, Run, |c| c.settings.max_periods, "Cap on periods run toward cyclic steady state";
+    "steady_tolerance", "(fraction)", 1.0, 1e-9, 0.1, false, Real, Run, |c| c.settings.steady_tolerance, "Period-to-period change in efficiency and flow duty that counts as steady";
+}

@@ -1,0 +1,322 @@
+//! Preset files: TOML parameter sets in the thesis' units, converted to SI once at load.
+//!
+//! Keys carry their unit in the name (`load_pressure_mpa`, `gap_um`, ...; see
+//! [`crate::params::PARAM_SPECS`]). Besides those, a preset may hold `extends = "other.toml"`
+//! (relative to the preset's folder), `name`, `description`, `circuit = "soft-switch" | "locked" |
+//! "none"`, `locked_displacement_mm`, and a `[sweep]` table (read by the CLI, not inherited).
+//! Keys a preset does not state keep the value of the preset it extends, or the design model's.
+//! Unknown keys are errors.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::string::{String, ToString};
+use std::vec::Vec;
+
+use crate::params::{Case, Circuit, Kind, PARAM_SPECS, ParamSpec, spec};
+
+/// A loaded preset.
+#[derive(Clone, Debug)]
+pub struct Preset {
+    /// The case it describes.
+    pub case: Case,
+    /// Its `[sweep]` table, if it has one.
+    pub sweep: Option<toml::Table>,
+    /// Short name (the `name` key, or the file stem).
+    pub name: String,
+    /// The `description` key, if any.
+    pub description: Option<String>,
+    /// The file and the files it extends, this one first.
+    pub chain: Vec<PathBuf>,
+}
+
+/// A problem with a preset file or an override, naming the file, key and line where known.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PresetError {
+    /// File (or `--set`) where the problem is.
+    pub file: String,
+    /// Line number (1-based), where known.
+    pub line: Option<usize>,
+    /// Key concerned, where known.
+    pub key: Option<String>,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+impl fmt::Display for PresetError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        if let Some(k) = &self.key {
+            write!(f, ": key `{k}`")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for PresetError {}
+
+const META_KEYS: &[&str] = &["extends", "name", "description", "circuit", "locked_displacement_mm", "sweep"];
+
+fn line_of(text: &str, key: &str) -> Option<usize> {
+    text.lines()
+        .position(|l| {
+            let t = l.trim_start();
+            t.strip_prefix(key).is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map(|i| i + 1)
+}
+
+fn describe(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::String(_) => "a string",
+        toml::Value::Integer(_) => "an integer",
+        toml::Value::Float(_) => "a number",
+        toml::Value::Boolean(_) => "a boolean",
+        toml::Value::Datetime(_) => "a date",
+        toml::Value::Array(_) => "an array",
+        toml::Value::Table(_) => "a table",
+    }
+}
+
+/// Convert a TOML value for `spec` to SI and range-check it. The error message names the range.
+pub fn value_to_si(spec: &ParamSpec, v: &toml::Value) -> Result<f64, String> {
+    let raw = match (spec.kind, v) {
+        (Kind::Real, toml::Value::Float(x)) => *x,
+        (Kind::Real | Kind::Integer, toml::Value::Integer(i)) => *i as f64,
+        (Kind::Bool, toml::Value::Boolean(b)) => {
+            if *b {
+                1.0
+            } else {
+                0.0
+            }
+        }
+        (Kind::Real, other) => return Err(format!("expected a number in {}, found {}", spec.unit, describe(other))),
+        (Kind::Integer, other) => return Err(format!("expected a whole number, found {}", describe(other))),
+        (Kind::Bool, other) => return Err(format!("expected true or false, found {}", describe(other))),
+    };
+    let si = raw * spec.scale;
+    spec.check(si).map_err(|_| format!("{raw} is out of range: allowed {}", spec.allowed()))?;
+    Ok(si)
+}
+
+/// Set one key of a case from a TOML value (numeric keys, `circuit`, `locked_displacement_mm`).
+pub fn set_key(case: &mut Case, key: &str, v: &toml::Value) -> Result<(), String> {
+    match key {
+        "circuit" => {
+            let s = v.as_str().ok_or_else(|| format!("expected a string, found {}", describe(v)))?;
+            let held = match case.circuit {
+                Circuit::Locked { displacement } => displacement,
+                _ => 0.0,
+            };
+            case.circuit = match s {
+                "soft-switch" => Circuit::SoftSwitch,
+                "locked" => Circuit::Locked { displacement: held },
+                "none" => Circuit::NoSoftSwitch,
+                _ => return Err(format!("unknown circuit \"{s}\": allowed \"soft-switch\", \"locked\", \"none\"")),
+            };
+            Ok(())
+        }
+        "locked_displacement_mm" => {
+            let x = match v {
+                toml::Value::Float(x) => *x,
+                toml::Value::Integer(i) => *i as f64,
+                other => return Err(format!("expected a number in mm, found {}", describe(other))),
+            };
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(format!("{x} is out of range: allowed 0 <= locked_displacement_mm < unlock distance (mm)"));
+            }
+            if let Circuit::Locked { displacement } = &mut case.circuit {
+                *displacement = x * 1e-3;
+            } else {
+                case.circuit = Circuit::Locked { displacement: x * 1e-3 };
+            }
+            Ok(())
+        }
+        _ => {
+            let s = spec(key).ok_or_else(|| unknown_key_message(key))?;
+            let si = value_to_si(s, v)?;
+            (s.set)(case, si);
+            Ok(())
+        }
+    }
+}
+
+fn unknown_key_message(key: &str) -> String {
+    let close: Vec<&str> = PARAM_SPECS
+        .iter()
+        .map(|s| s.key)
+        .chain(META_KEYS.iter().copied())
+        .filter(|k| {
+            let stem = key.split('_').next().unwrap_or(key);
+            k.starts_with(stem)
+        })
+        .take(6)
+        .collect();
+    if close.is_empty() {
+        "unknown key (see `softswitch keys` for the allowed keys)".to_string()
+    } else {
+        format!("unknown key; did you mean one of: {}?", close.join(", "))
+    }
+}
+
+fn read_table(path: &Path) -> Result<(toml::Table, String), PresetError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| PresetError {
+        file: file.clone(),
+        line: None,
+        key: None,
+        message: format!("cannot read preset: {e}"),
+    })?;
+    let table = text.parse::<toml::Table>().map_err(|e| PresetError {
+        file: file.clone(),
+        line: e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
+        key: None,
+        message: format!("malformed TOML: {}", e.message()),
+    })?;
+    Ok((table, text))
+}
+
+/// Load a preset file (following `extends`), validate it and convert it to SI.
+pub fn load(path: &Path) -> Result<Preset, PresetError> {
+    let mut chain: Vec<(PathBuf, toml::Table, String)> = Vec::new();
+    let mut next = Some(path.to_path_buf());
+    while let Some(p) = next.take() {
+        let canon = p.canonicalize().unwrap_or_else(|_| p.clone());
+        if chain.iter().any(|(q, _, _)| q.canonicalize().unwrap_or_else(|_| q.clone()) == canon) {
+            return Err(PresetError {
+                file: p.display().to_string(),
+                line: None,
+                key: Some("extends".into()),
+                message: "presets extend each other in a cycle".into(),
+            });
+        }
+        let (table, text) = read_table(&p)?;
+        if let Some(v) = table.get("extends") {
+            let rel = v.as_str().ok_or_else(|| PresetError {
+                file: p.display().to_string(),
+                line: line_of(&text, "extends"),
+                key: Some("extends".into()),
+                message: format!("expected a file name (string), found {}", describe(v)),
+            })?;
+            next = Some(p.parent().unwrap_or_else(|| Path::new(".")).join(rel));
+        }
+        chain.push((p, table, text));
+    }
+    let mut case = Case::default();
+    // Apply the most basic file first, `circuit` before `locked_displacement_mm` in each.
+    for (p, table, text) in chain.iter().rev() {
+        let file = p.display().to_string();
+        let mut keys: Vec<&String> = table.keys().collect();
+        keys.sort_by_key(|k| (k.as_str() != "circuit", k.as_str().to_string()));
+        for key in keys {
+            let v = &table[key.as_str()];
+            if matches!(key.as_str(), "extends" | "name" | "description" | "sweep") {
+                let ok = match key.as_str() {
+                    "sweep" => v.is_table(),
+                    _ => v.is_str(),
+                };
+                if !ok {
+                    return Err(PresetError {
+                        file,
+                        line: line_of(text, key),
+                        key: Some(key.clone()),
+                        message: format!("unexpected {}", describe(v)),
+                    });
+                }
+                continue;
+            }
+            set_key(&mut case, key, v).map_err(|message| PresetError {
+                file: file.clone(),
+                line: line_of(text, key),
+                key: Some(key.clone()),
+                message,
+            })?;
+        }
+    }
+    let (first_path, first_table, _) = &chain[0];
+    case.validate().map_err(|e| PresetError {
+        file: first_path.display().to_string(),
+        line: None,
+        key: None,
+        message: e.to_string(),
+    })?;
+    let stem = first_path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    Ok(Preset {
+        case,
+        sweep: first_table.get("sweep").and_then(|v| v.as_table()).cloned(),
+        name: first_table.get("name").and_then(|v| v.as_str()).map(String::from).unwrap_or(stem),
+        description: first_table.get("description").and_then(|v| v.as_str()).map(String::from),
+        chain: chain.into_iter().map(|(p, _, _)| p).collect(),
+    })
+}
+
+/// Parse `KEY=VALUE` (VALUE in TOML syntax; bare words are taken as strings) into a key and value.
+pub fn parse_assignment(s: &str) -> Result<(String, toml::Value), PresetError> {
+    let err = |m: String, k: Option<String>| PresetError { file: "--set".into(), line: None, key: k, message: m };
+    let (k, v) = s.split_once('=').ok_or_else(|| err(format!("expected KEY=VALUE, got \"{s}\""), None))?;
+    let key = k.trim().to_string();
+    let text = format!("v = {}", v.trim());
+    let value = match text.parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(v.trim().into())),
+        Err(_) => toml::Value::String(v.trim().to_string()),
+    };
+    if key.is_empty() {
+        return Err(err("empty key".into(), None));
+    }
+    Ok((key, value))
+}
+
+/// Apply `KEY=VALUE` overrides to a case, with the same units and validation as preset keys.
+pub fn apply_overrides(case: &mut Case, sets: &[String]) -> Result<(), PresetError> {
+    for s in sets {
+        let (key, value) = parse_assignment(s)?;
+        set_key(case, &key, &value).map_err(|message| PresetError {
+            file: "--set".into(),
+            line: None,
+            key: Some(key.clone()),
+            message,
+        })?;
+    }
+    case.validate().map_err(|e| PresetError { file: "--set".into(), line: None, key: None, message: e.to_string() })
+}
+
+/// Write a case as a self-contained preset (every key, thesis units), loadable by [`load`].
+pub fn to_toml(case: &Case, header: &str) -> String {
+    let mut out = String::new();
+    for line in header.lines() {
+        out.push_str("# ");
+        out.push_str(line);
+        out.push('\n');
+    }
+    out.push_str(&format!("circuit = \"{}\"\n", case.circuit.name()));
+    if let Circuit::Locked { displacement } = case.circuit {
+        out.push_str(&format!("locked_displacement_mm = {}\n", fmt_num(displacement * 1e3)));
+    }
+    for s in PARAM_SPECS {
+        let v = (s.get)(case);
+        match s.kind {
+            Kind::Bool => out.push_str(&format!("{} = {}\n", s.key, v != 0.0)),
+            Kind::Integer => out.push_str(&format!("{} = {}\n", s.key, v as i64)),
+            Kind::Real => out.push_str(&format!("{} = {}\n", s.key, fmt_num(v / s.scale))),
+        }
+    }
+    out
+}
+
+/// Shortest text that reads back as the same f64, always with a decimal point or exponent.
+fn fmt_num(v: f64) -> String {
+    let s = format!("{v:?}");
+    if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") { s } else { format!("{s}.0") }
+}
+
+/// Every key a preset may hold, with its unit, range and description (for `softswitch keys`).
+pub fn key_table() -> BTreeMap<&'static str, String> {
+    let mut m = BTreeMap::new();
+    for s in PARAM_SPECS {
+        m.insert(s.key, format!("{} [{}]: {}", s.doc, s.allowed(), s.unit));
+    }
+    m
+}

@@ -1,0 +1,21 @@
+//! Solvers that step a [`crate::model::Model`] and count their work.
+
+pub mod euler;
+
+/// Work counters of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SolveStats {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected steps (adaptive solvers).
+    pub rejected: u64,
+    /// Right-hand-side evaluations (areas + flows + rates).
+    pub rhs_evals: u64,
+    /// Jacobian evaluations.
+    pub jacobians: u64,
+    /// LU factorisations.
+    pub lu_factorizations: u64,
+    /// Located state or time events.
+    pub events: u64,
+}

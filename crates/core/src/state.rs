@@ -1,0 +1,84 @@
+//! The state vector of the circuit.
+
+/// Dynamic state of the circuit: spool, two pressures, piston and two check valve discs. SI.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct State {
+    /// Spool position s in [0, x_max]; 0 = load port fully open, x_max = tank port open, m.
+    pub spool: f64,
+    /// Switched-volume pressure P_switch, Pa absolute.
+    pub p_switch: f64,
+    /// Back-volume pressure P_back, Pa absolute.
+    pub p_back: f64,
+    /// Piston displacement x_p, m.
+    pub x_piston: f64,
+    /// Piston velocity, m/s.
+    pub v_piston: f64,
+    /// Load check valve disc lift, m.
+    pub x_load_cv: f64,
+    /// Load check valve disc velocity, m/s.
+    pub v_load_cv: f64,
+    /// Tank check valve disc lift, m.
+    pub x_tank_cv: f64,
+    /// Tank check valve disc velocity, m/s.
+    pub v_tank_cv: f64,
+}
+
+impl State {
+    /// Number of components.
+    pub const LEN: usize = 9;
+
+    /// The components in a fixed order (see [`State::from_array`]).
+    pub fn to_array(&self) -> [f64; Self::LEN] {
+        [
+            self.spool,
+            self.p_switch,
+            self.p_back,
+            self.x_piston,
+            self.v_piston,
+            self.x_load_cv,
+            self.v_load_cv,
+            self.x_tank_cv,
+            self.v_tank_cv,
+        ]
+    }
+
+    /// Build from the order of [`State::to_array`].
+    pub fn from_array(a: [f64; Self::LEN]) -> Self {
+        State {
+            spool: a[0],
+            p_switch: a[1],
+            p_back: a[2],
+            x_piston: a[3],
+            v_piston: a[4],
+            x_load_cv: a[5],
+            v_load_cv: a[6],
+            x_tank_cv: a[7],
+            v_tank_cv: a[8],
+        }
+    }
+
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.to_array().iter().all(|v| v.is_finite())
+    }
+}
+
+impl core::fmt::Display for State {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "spool {:.4e} m, P_switch {:.4e} Pa, P_back {:.4e} Pa, x_p {:.4e} m, v_p {:.4e} m/s, \
+             load disc {:.3e} m / {:.3e} m/s, tank disc {:.3e} m / {:.3e} m/s",
+            self.spool,
+            self.p_switch,
+            self.p_back,
+            self.x_piston,
+            self.v_piston,
+            self.x_load_cv,
+            self.v_load_cv,
+            self.x_tank_cv,
+            self.v_tank_cv
+        )
+    }
+}

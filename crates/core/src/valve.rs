@@ -1,0 +1,130 @@
+//! The high-speed 3-way valve: spool timing (Eqs 2.1-2.2, 4.3) and port areas (Eqs 2.4-2.6).
+
+use crate::math;
+
+/// Which way the spool is commanded to move at a given instant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum SpoolMotion {
+    /// Moving toward the load position (s decreasing).
+    TowardLoad,
+    /// Holding position during the tank delay t_d.
+    Hold,
+    /// Moving toward the tank position (s increasing).
+    TowardTank,
+}
+
+/// Valve timing within one period, s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Schedule {
+    /// Switching period T.
+    pub period: f64,
+    /// Load command length t_off = duty * T.
+    pub t_off: f64,
+    /// Load delay l_d.
+    pub load_delay: f64,
+    /// Tank delay t_d.
+    pub tank_delay: f64,
+}
+
+impl Schedule {
+    /// Eq 4.3 (Eq 2.2 without delays): the commanded spool motion at phase `phase` = t mod T.
+    ///
+    /// When t_off + t_d runs past the period, the hold and the delayed move toward tank carry
+    /// over into the next period instead of being cut at the boundary (model-notes).
+    pub fn motion(&self, phase: f64) -> SpoolMotion {
+        let carry = self.t_off + self.tank_delay - self.period;
+        if carry > 0.0 && phase < carry {
+            SpoolMotion::Hold
+        } else if phase < self.load_delay {
+            SpoolMotion::TowardTank
+        } else if phase < self.t_off {
+            SpoolMotion::TowardLoad
+        } else if phase < self.t_off + self.tank_delay {
+            SpoolMotion::Hold
+        } else {
+            SpoolMotion::TowardTank
+        }
+    }
+
+    /// Whether the load command is on at `phase` (the valve command signal of Fig 2.6).
+    pub fn load_command(&self, phase: f64) -> bool {
+        phase < self.t_off
+    }
+
+    /// The phases at which the commanded motion can change: known step boundaries for solvers.
+    /// Returned sorted, each in [0, T).
+    pub fn breakpoints(&self) -> [f64; 4] {
+        let wrap = |x: f64| if x >= self.period { x - self.period } else { x };
+        let mut b =
+            [self.load_delay.min(self.period), self.t_off.min(self.period), wrap(self.t_off + self.tank_delay), 0.0];
+        b.sort_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+        b
+    }
+}
+
+/// Eq 2.2 / 4.3: advance the spool one step at constant velocity, with its travel limits.
+pub fn spool_step(s: f64, motion: SpoolMotion, x_max: f64, v_load: f64, v_tank: f64, dt: f64) -> f64 {
+    match motion {
+        SpoolMotion::TowardLoad => {
+            let n = s - v_load * dt;
+            if n <= 0.0 { 0.0 } else { n }
+        }
+        SpoolMotion::Hold => s,
+        SpoolMotion::TowardTank => {
+            let n = s + v_tank * dt;
+            if n >= x_max { x_max } else { n }
+        }
+    }
+}
+
+/// Spool velocity for continuous-time solvers: the Eq 2.2 velocity, zero at a travel limit.
+pub fn spool_velocity(s: f64, motion: SpoolMotion, x_max: f64, v_load: f64, v_tank: f64) -> f64 {
+    match motion {
+        SpoolMotion::TowardLoad if s > 0.0 => -v_load,
+        SpoolMotion::TowardTank if s < x_max => v_tank,
+        _ => 0.0,
+    }
+}
+
+/// Eqs 2.4-2.5: load port area A_l = b_l * max(x_l - s, 0).
+pub fn load_port_area(s: f64, load_port_height: f64, load_port_base: f64) -> f64 {
+    let open = load_port_height - s;
+    if open > 0.0 { load_port_base * open } else { 0.0 }
+}
+
+/// Eq 2.4: effective opening depth of the tank port, scaled so the full stroke opens the
+/// circular port to depth r_t (1 - cos(theta/2)) (model-notes: theta/2, not theta).
+pub fn tank_port_depth(s: f64, tank_start: f64, depth_per_travel: f64) -> f64 {
+    let d = (s - tank_start) * depth_per_travel;
+    if d > 0.0 { d } else { 0.0 }
+}
+
+/// Eq 2.6: tank port area, a circle of radius r_t cut at depth h (see [`circular_segment`]).
+pub fn tank_port_area(depth: f64, radius: f64) -> f64 {
+    circular_segment(radius, depth)
+}
+
+/// Area of a circular segment of a circle of radius `r` cut at depth `h` from its edge:
+/// r^2 acos(1 - h/r) - (r - h) sqrt((2r - h) h); 0 for h <= 0, the full circle for h >= 2r.
+/// Used by Eq 2.6 (tank port) and Eq 2.8 (sleeve holes).
+pub fn circular_segment(r: f64, h: f64) -> f64 {
+    if h <= 0.0 {
+        0.0
+    } else if h >= 2.0 * r {
+        core::f64::consts::PI * r * r
+    } else {
+        r * r * math::acos(1.0 - h / r) - (r - h) * math::sqrt((2.0 * r - h) * h)
+    }
+}
+
+/// The spool position at which the tank port starts to open: x_l + x_tt.
+pub fn tank_port_start(load_port_height: f64, port_overlap: f64) -> f64 {
+    load_port_height + port_overlap
+}
+
+/// Depth per unit spool travel: r_t (1 - cos(theta/2)) / x_t (Eq 2.4, model-notes reading).
+pub fn tank_depth_per_travel(radius: f64, angle: f64, tank_port_height: f64) -> f64 {
+    radius * (1.0 - math::cos(angle / 2.0)) / tank_port_height
+}

@@ -1,0 +1,55 @@
+//! Every preset in `presets/` loads, validates and states what its header says.
+#![cfg(feature = "preset")]
+
+use softswitch_core::preset::load;
+use softswitch_core::{Circuit, Params};
+use std::path::PathBuf;
+
+fn preset(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets").join(name)
+}
+
+#[test]
+fn every_preset_loads() {
+    let dir = preset("");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            load(&p).unwrap_or_else(|e| panic!("{e}"));
+            n += 1;
+        }
+    }
+    assert_eq!(n, 16, "design, updated 1-3, baseline, control and ten cases");
+}
+
+#[test]
+fn design_preset_matches_design_params() {
+    let p = load(&preset("design.toml")).unwrap().case.params;
+    let d = Params::design();
+    let (a, b) = (format!("{p:?}"), format!("{d:?}"));
+    // values equal to rounding of the unit conversion
+    for spec in softswitch_core::params::PARAM_SPECS {
+        let case_a = softswitch_core::Case { params: p, ..Default::default() };
+        let case_b = softswitch_core::Case { params: d, ..Default::default() };
+        let (x, y) = ((spec.get)(&case_a), (spec.get)(&case_b));
+        assert!((x - y).abs() <= 1e-12 * y.abs().max(1e-30), "{}: {x} vs {y}\n{a}\n{b}", spec.key);
+    }
+}
+
+#[test]
+fn updated_model_3_and_cases() {
+    let u3 = load(&preset("updated-3.toml")).unwrap().case.params;
+    assert!((u3.unlock_distance() - 4.83e-3).abs() < 1e-9);
+    assert!(u3.lock_port_series);
+    assert_eq!(u3.tank_pressure, 827e3);
+    let hi = load(&preset("unlock-high.toml")).unwrap().case.params;
+    let lo = load(&preset("unlock-low.toml")).unwrap().case.params;
+    assert!((hi.unlock_distance() - u3.unlock_distance() - 0.635e-3).abs() < 1e-12);
+    assert!((u3.unlock_distance() - lo.unlock_distance() - 0.635e-3).abs() < 1e-12);
+    let control = load(&preset("control.toml")).unwrap().case;
+    assert_eq!(control.circuit, Circuit::Locked { displacement: 0.0 });
+    let fh = load(&preset("flow-high.toml")).unwrap().case.params;
+    assert_eq!(fh.tank_pressure, 1.03e6);
+    assert_eq!(fh.duty, 0.58);
+}
