@@ -16,11 +16,13 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Simulate one preset to cyclic steady state and report the last period.
-    Simulate,
+    Simulate(softswitch_cli::simulate_cmd::Args),
     /// Sweep parameters of a preset into efficiency maps.
-    Sweep,
+    Sweep(softswitch_cli::sweep::Args),
+    /// Merge the outputs of sweep shards into the files an unsharded run writes.
+    Merge(softswitch_cli::sweep::MergeArgs),
     /// Reproduce the thesis' model figures and tables.
-    Reproduce,
+    Reproduce(softswitch_cli::reproduce::Args),
     /// List every preset key with its unit, range and source.
     Keys,
 }
@@ -28,9 +30,10 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Simulate => softswitch_cli::simulate_cmd::run(),
-        Command::Sweep => softswitch_cli::sweep::run(),
-        Command::Reproduce => softswitch_cli::reproduce::run(),
+        Command::Simulate(a) => softswitch_cli::simulate_cmd::run(&a),
+        Command::Sweep(a) => softswitch_cli::sweep::run(&a),
+        Command::Merge(a) => softswitch_cli::sweep::merge(&a),
+        Command::Reproduce(a) => softswitch_cli::reproduce::run(&a),
         Command::Keys => {
             for (k, v) in softswitch_core::preset::key_table() {
                 println!("{k:28} {v}");

@@ -14,3 +14,144 @@ pub fn init_fonts() {
         let _ = register_font("sans-serif", FontStyle::Italic, dejavu::sans::oblique());
     });
 }
+
+use anyhow::{Result, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One line on a chart.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// (x, y) points in drawing order.
+    pub points: Vec<(f64, f64)>,
+    /// Index into the palette.
+    pub color: usize,
+}
+
+/// One chart panel: lines, optional vertical markers, axis labels with units.
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    /// Panel caption.
+    pub title: String,
+    /// X axis label with unit.
+    pub x_label: String,
+    /// Y axis label with unit.
+    pub y_label: String,
+    /// Lines.
+    pub series: Vec<Series>,
+    /// Vertical markers at x with a short label (e.g. valve events t1-t4).
+    pub markers: Vec<(f64, String)>,
+    /// Fixed y range, or automatic with a margin when `None`.
+    pub y_range: Option<(f64, f64)>,
+}
+
+/// The palette used by every plot (colour-blind friendly, Okabe-Ito).
+pub fn palette(i: usize) -> RGBColor {
+    const P: [RGBColor; 8] = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(230, 159, 0),
+        RGBColor(86, 180, 233),
+        RGBColor(0, 0, 0),
+        RGBColor(240, 228, 66),
+    ];
+    P[i % P.len()]
+}
+
+fn bounds(p: &Panel) -> (f64, f64, f64, f64) {
+    let pts = p.series.iter().flat_map(|s| s.points.iter()).filter(|(x, y)| x.is_finite() && y.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !x0.is_finite() {
+        return (0.0, 1.0, 0.0, 1.0);
+    }
+    if x1 <= x0 {
+        x1 = x0 + 1.0;
+    }
+    if let Some((a, b)) = p.y_range {
+        return (x0, x1, a, b);
+    }
+    let pad = if y1 > y0 { 0.05 * (y1 - y0) } else { 0.5 * y0.abs().max(1.0) };
+    (x0, x1, y0 - pad, y1 + pad)
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, panels: &[Panel]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {err:?}");
+    root.fill(&WHITE).map_err(e)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    for (area, p) in areas.iter().zip(panels) {
+        let (x0, x1, y0, y1) = bounds(p);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&p.title, ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc(p.x_label.as_str())
+            .y_desc(p.y_label.as_str())
+            .label_style(("sans-serif", 13))
+            .axis_desc_style(("sans-serif", 14))
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(e)?;
+        for (x, label) in &p.markers {
+            chart.draw_series(LineSeries::new(vec![(*x, y0), (*x, y1)], BLACK.mix(0.35).stroke_width(1))).map_err(e)?;
+            chart
+                .draw_series(std::iter::once(Text::new(label.clone(), (*x, y1), ("sans-serif", 13).into_font())))
+                .map_err(e)?;
+        }
+        let mut any_label = false;
+        for s in &p.series {
+            let c = palette(s.color);
+            let pts: Vec<(f64, f64)> =
+                s.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+            let drawn = chart.draw_series(LineSeries::new(pts, c.stroke_width(2))).map_err(e)?;
+            if !s.label.is_empty() {
+                any_label = true;
+                drawn
+                    .label(s.label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            }
+        }
+        if any_label {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.4))
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(e)?;
+        }
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Write stacked panels as `<stem>.png` and `<stem>.svg`, `panel_height` pixels per panel.
+pub fn save_panels(stem: &Path, title: &str, panels: &[Panel], width: u32, panel_height: u32) -> Result<()> {
+    init_fonts();
+    let size = (width, panel_height * panels.len().max(1) as u32 + 40);
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    draw(&BitMapBackend::new(&png, size).into_drawing_area(), title, panels)?;
+    draw(&SVGBackend::new(&svg, size).into_drawing_area(), title, panels)?;
+    Ok(())
+}

@@ -43,6 +43,8 @@ pub mod pressure;
 pub mod simulate;
 pub mod solver;
 pub mod state;
+#[cfg(feature = "std")]
+pub mod trace;
 pub mod valve;
 
 pub use error::Error;

@@ -1,0 +1,180 @@
+//! Decimated traces of a run: an [`Observer`] that keeps the last periods at a fixed interval.
+
+use std::collections::VecDeque;
+use std::vec::Vec;
+
+use crate::simulate::{Observer, Sample};
+
+/// One trace row, SI units (columns listed in [`TraceRow::COLUMNS`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct TraceRow {
+    /// Time since the start of the run, s.
+    pub t: f64,
+    /// Phase within the period, s.
+    pub phase: f64,
+    /// Zero-based period index.
+    pub period: u32,
+    /// Load command on (1) or off (0).
+    pub command: f64,
+    /// Spool position, m.
+    pub spool: f64,
+    /// Valve load port area, m^2.
+    pub area_load: f64,
+    /// Valve tank port area, m^2.
+    pub area_tank: f64,
+    /// Lock port area, m^2.
+    pub area_lock: f64,
+    /// Switched-volume pressure, Pa.
+    pub p_switch: f64,
+    /// Back-volume pressure, Pa.
+    pub p_back: f64,
+    /// Pump flow, m^3/s.
+    pub q_pump: f64,
+    /// Valve load-path flow, m^3/s.
+    pub q_valve_load: f64,
+    /// Valve tank-port flow, m^3/s.
+    pub q_valve_tank: f64,
+    /// Back-to-load check valve flow, m^3/s.
+    pub q_load_cv: f64,
+    /// Tank-to-back check valve flow, m^3/s.
+    pub q_tank_cv: f64,
+    /// Lock port flow, m^3/s.
+    pub q_lock: f64,
+    /// Front leakage, m^3/s.
+    pub q_leak_front: f64,
+    /// Back leakage, m^3/s.
+    pub q_leak_back: f64,
+    /// Piston displacement, m.
+    pub x_piston: f64,
+    /// Piston velocity, m/s.
+    pub v_piston: f64,
+    /// Load check valve disc lift, m.
+    pub x_load_cv: f64,
+    /// Tank check valve disc lift, m.
+    pub x_tank_cv: f64,
+}
+
+impl TraceRow {
+    /// Column names with units, in the order of [`TraceRow::values`].
+    pub const COLUMNS: [&'static str; 22] = [
+        "t_s",
+        "phase_s",
+        "period",
+        "command",
+        "spool_m",
+        "area_load_m2",
+        "area_tank_m2",
+        "area_lock_m2",
+        "p_switch_pa",
+        "p_back_pa",
+        "q_pump_m3s",
+        "q_valve_load_m3s",
+        "q_valve_tank_m3s",
+        "q_load_cv_m3s",
+        "q_tank_cv_m3s",
+        "q_lock_m3s",
+        "q_leak_front_m3s",
+        "q_leak_back_m3s",
+        "x_piston_m",
+        "v_piston_ms",
+        "x_load_cv_m",
+        "x_tank_cv_m",
+    ];
+
+    /// The values in the order of [`TraceRow::COLUMNS`].
+    pub fn values(&self) -> [f64; 22] {
+        [
+            self.t,
+            self.phase,
+            self.period as f64,
+            self.command,
+            self.spool,
+            self.area_load,
+            self.area_tank,
+            self.area_lock,
+            self.p_switch,
+            self.p_back,
+            self.q_pump,
+            self.q_valve_load,
+            self.q_valve_tank,
+            self.q_load_cv,
+            self.q_tank_cv,
+            self.q_lock,
+            self.q_leak_front,
+            self.q_leak_back,
+            self.x_piston,
+            self.v_piston,
+            self.x_load_cv,
+            self.x_tank_cv,
+        ]
+    }
+
+    /// Build a row from an observed sample.
+    pub fn from_sample(s: &Sample) -> Self {
+        let (y, a, f) = (s.state, &s.eval.areas, &s.eval.flows);
+        TraceRow {
+            t: s.t,
+            phase: s.phase,
+            period: s.period,
+            command: if s.load_command { 1.0 } else { 0.0 },
+            spool: y.spool,
+            area_load: a.load_port,
+            area_tank: a.tank_port,
+            area_lock: a.lock_port,
+            p_switch: y.p_switch,
+            p_back: y.p_back,
+            q_pump: f.pump,
+            q_valve_load: f.valve_load,
+            q_valve_tank: f.valve_tank,
+            q_load_cv: f.load_cv,
+            q_tank_cv: f.tank_cv,
+            q_lock: f.lock,
+            q_leak_front: f.leak_front,
+            q_leak_back: f.leak_back,
+            x_piston: y.x_piston,
+            v_piston: y.v_piston,
+            x_load_cv: y.x_load_cv,
+            x_tank_cv: y.x_tank_cv,
+        }
+    }
+}
+
+/// Records a row every `interval` seconds of simulated time and keeps the last `keep` periods.
+#[derive(Clone, Debug)]
+pub struct TraceRecorder {
+    interval: f64,
+    keep: usize,
+    next: f64,
+    periods: VecDeque<Vec<TraceRow>>,
+    current: Vec<TraceRow>,
+}
+
+impl TraceRecorder {
+    /// A recorder sampling every `interval` s (e.g. 1e-5) and keeping the last `keep` periods.
+    pub fn new(interval: f64, keep: usize) -> Self {
+        TraceRecorder { interval, keep: keep.max(1), next: 0.0, periods: VecDeque::new(), current: Vec::new() }
+    }
+
+    /// The rows of the kept periods, oldest first.
+    pub fn rows(&self) -> Vec<TraceRow> {
+        self.periods.iter().flatten().chain(self.current.iter()).copied().collect()
+    }
+}
+
+impl Observer for TraceRecorder {
+    fn observe(&mut self, s: &Sample) {
+        // 1e-9 of a sample interval absorbs rounding of n*dt against k*interval.
+        if s.t + 1e-9 * self.interval >= self.next {
+            self.current.push(TraceRow::from_sample(s));
+            self.next = (libm::floor(s.t / self.interval + 1e-9) + 1.0) * self.interval;
+        }
+    }
+
+    fn period_done(&mut self, _period: u32, _report: &crate::metrics::CycleReport) {
+        self.periods.push_back(core::mem::take(&mut self.current));
+        while self.periods.len() > self.keep {
+            self.periods.pop_front();
+        }
+    }
+}
