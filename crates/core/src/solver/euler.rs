@@ -25,7 +25,8 @@ pub struct StepOutcome {
     pub dp_unclamped: (f64, f64),
     /// Compliance V / beta_e of the two chambers used by the step, m^3/Pa.
     pub compliance: (f64, f64),
-    /// Kinetic energy the piston stops removed in this step, J.
+    /// Kinetic energy the piston brought into a stop in this step (from its velocity at the start
+    /// of the step; a piston resting on a stop brings none), J.
     pub stop_energy: f64,
     /// Whether the cavitation clamp acted on (switch, back).
     pub clamped: (bool, bool),
@@ -47,7 +48,7 @@ pub fn step(model: &Model, phase: f64, dt: f64, y: &State) -> StepOutcome {
         None => {
             let v = y.v_piston + model.piston_acceleration(y) * dt;
             let (x, v_after, stopped) = apply_stops(y.x_piston + v * dt, v, c.max_displacement);
-            (x, v_after, if stopped { 0.5 * c.piston_mass * v * v } else { 0.0 })
+            (x, v_after, if stopped { 0.5 * c.piston_mass * y.v_piston * y.v_piston } else { 0.0 })
         }
     };
     let v_l = y.v_load_cv + model.load_disc_acceleration(y) * dt;
