@@ -2,7 +2,9 @@
 //!
 //! Transcendental functions go through the `libm` crate everywhere (platform math libraries
 //! differ in the last bit). `sqrt` is correctly rounded by IEEE 754, so the hardware instruction
-//! is used: `f64::sqrt` with `std`, the wasm32 instruction or `libm` (SSE2 on x86-64) without.
+//! is used: `f64::sqrt` with `std` (one instruction on x86-64 and wasm32). Without `std`, `libm::sqrt`
+//! (the SSE2 instruction on x86-64; a correctly rounded software routine elsewhere, since the
+//! wasm32 intrinsic is not stable in `core`): the same bits, only slower. The web build uses `std`.
 //! The model never calls float methods for these directly.
 
 /// Square root (correctly rounded, hardware instruction).
@@ -12,11 +14,7 @@ pub fn sqrt(x: f64) -> f64 {
     {
         x.sqrt()
     }
-    #[cfg(all(not(feature = "std"), target_arch = "wasm32"))]
-    {
-        core::arch::wasm32::f64_sqrt(x)
-    }
-    #[cfg(all(not(feature = "std"), not(target_arch = "wasm32")))]
+    #[cfg(not(feature = "std"))]
     {
         libm::sqrt(x)
     }
