@@ -1,6 +1,27 @@
 //! `softswitch simulate`: one preset to cyclic steady state, report, trace and plots.
+//!
+//! The pieces are public so the golden tests build exactly what the command writes:
+//! [`JsonReport`] (the `--json` / `report.json` document), [`format_table`] (the printed
+//! report), [`write_trace_csv`] and the two plots ([`valve_panels`], [`piston_panels`]).
 
-use std::path::PathBuf;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use softswitch_core::metrics::CycleReport;
+use softswitch_core::simulate::{NoObserver, Outcome, simulate_with};
+use softswitch_core::solver::SolveStats;
+use softswitch_core::trace::{TraceRecorder, TraceRow};
+use softswitch_core::{Case, Circuit};
+
+use crate::UsageError;
+use crate::plot::{Panel, Series, save_panels};
+
+/// Most rows written to `trace.csv`; a finer sample interval is widened to fit (with a note).
+pub const MAX_TRACE_ROWS: f64 = 1_000_000.0;
 
 /// Arguments of `softswitch simulate`.
 #[derive(Debug, clap::Args)]
@@ -10,10 +31,466 @@ pub struct Args {
     /// Override a preset key, in the key's units (repeatable), e.g. --set duty=0.55.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Write report.json, trace.csv and the plots (PNG + SVG) into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print the report as JSON (SI units) instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Trace sample interval in microseconds of simulated time (trace.csv and plots).
+    #[arg(long, value_name = "N", default_value_t = 10.0)]
+    pub sample_interval_us: f64,
+    /// Also print the solver's work counters in the table.
+    #[arg(long)]
+    pub stats: bool,
+    /// Solver (same as --set solver=NAME).
+    #[arg(long, value_parser = ["euler", "adaptive"])]
+    pub solver: Option<String>,
+    /// Time step in seconds (same as --set time_step_s=S).
+    #[arg(long, value_name = "S")]
+    pub dt: Option<String>,
+    /// Relative tolerance of the adaptive solver (same as --set rtol=X).
+    #[arg(long, value_name = "X")]
+    pub rtol: Option<String>,
+    /// Absolute tolerance of the adaptive solver (same as --set atol=X).
+    #[arg(long, value_name = "X")]
+    pub atol: Option<String>,
+}
+
+impl Args {
+    /// The `--set` overrides followed by those the solver flags stand for (so the flags win).
+    pub fn overrides(&self) -> Vec<String> {
+        let mut sets = self.set.clone();
+        if let Some(s) = &self.solver {
+            sets.push(format!("solver={s}"));
+        }
+        if let Some(s) = &self.dt {
+            sets.push(format!("time_step_s={s}"));
+        }
+        if let Some(s) = &self.rtol {
+            sets.push(format!("rtol={s}"));
+        }
+        if let Some(s) = &self.atol {
+            sets.push(format!("atol={s}"));
+        }
+        sets
+    }
+}
+
+/// The JSON document of `--json` and `report.json`: the flattened [`CycleReport`] (SI units)
+/// plus what identifies the run and what it cost.
+#[derive(Clone, Debug, Serialize)]
+pub struct JsonReport {
+    /// Preset name (its `name` key or file stem).
+    pub preset: String,
+    /// Preset file as given on the command line.
+    pub preset_file: String,
+    /// `--set` overrides applied, in order (solver flags included).
+    pub overrides: Vec<String>,
+    /// Circuit variant: "soft-switch", "locked" or "none".
+    pub circuit: &'static str,
+    /// Locked piston displacement, m (locked circuit only, else null).
+    pub locked_displacement_m: Option<f64>,
+    /// The report of the last period.
+    #[serde(flatten)]
+    pub report: CycleReport,
+    /// The verdict in words.
+    pub verdict_text: &'static str,
+    /// Solver work counters of the whole run.
+    pub stats: SolveStats,
+    /// Wall-clock time of the simulation, s (not of writing files).
+    pub wall_time_s: f64,
+}
+
+impl JsonReport {
+    /// Assemble the document for a finished run.
+    pub fn new(
+        preset: &str,
+        preset_file: &Path,
+        overrides: &[String],
+        case: &Case,
+        outcome: &Outcome,
+        wall: f64,
+    ) -> Self {
+        JsonReport {
+            preset: preset.to_string(),
+            preset_file: preset_file.display().to_string(),
+            overrides: overrides.to_vec(),
+            circuit: case.circuit.name(),
+            locked_displacement_m: match case.circuit {
+                Circuit::Locked { displacement } => Some(displacement),
+                _ => None,
+            },
+            report: outcome.report,
+            verdict_text: outcome.report.verdict.describe(),
+            stats: outcome.stats,
+            wall_time_s: wall,
+        }
+    }
+
+    /// Pretty JSON; floats keep full round-trip precision (serde_json's default).
+    pub fn to_json(&self) -> Result<String> {
+        Ok(serde_json::to_string_pretty(self)?)
+    }
+}
+
+/// Names of the proper-operation criteria that failed (empty when none did).
+pub fn failing_criteria(r: &CycleReport) -> Vec<&'static str> {
+    let f = &r.failures;
+    let mut v = Vec::new();
+    if f.early_unlock {
+        v.push("early unlock");
+    }
+    if f.late_unlock {
+        v.push("late or no unlock");
+    }
+    if f.hits_stop {
+        v.push("hits stop");
+    }
+    if f.no_reseat {
+        v.push("no reseat");
+    }
+    v
+}
+
+fn ms(x: Option<f64>) -> String {
+    match x {
+        Some(t) => format!("{:.3} ms", t * 1e3),
+        None => "none".to_string(),
+    }
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.2} %", x * 100.0)
+}
+
+/// The report as a readable table (thesis units: %, J, MPa, mm, ms).
+pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
+    let r = &j.report;
+    let l = &r.ledger;
+    let mut s = String::new();
+    let mut row = |k: &str, v: String| {
+        let _ = writeln!(s, "  {k:<38} {v}");
+    };
+    let circuit = match j.locked_displacement_m {
+        Some(x) => format!("{} at {:.3} mm", j.circuit, x * 1e3),
+        None => j.circuit.to_string(),
+    };
+    let mut out = format!("softswitch simulate: {} ({}), circuit {circuit}\n", j.preset, j.preset_file);
+    if !j.overrides.is_empty() {
+        let _ = writeln!(out, "overrides: {}", j.overrides.join(" "));
+    }
+    out.push_str("\nPerformance (last period)\n");
+    row("efficiency (tank-referenced, Eq 4.1)", pct(r.efficiency));
+    row("efficiency (absolute pressures)", pct(r.efficiency_absolute));
+    row("efficiency incl. back-volume flow", pct(r.efficiency_with_back_flow));
+    row("flow duty", pct(r.flow_duty));
+    row("flow duty incl. back-volume flow", pct(r.flow_duty_with_back_flow));
+    row("control valve duty (A_l > 0)", pct(r.control_valve_duty));
+    row("energy to load", format!("{:.4} J", r.energy_load_j));
+    row("energy from pump", format!("{:.4} J", r.energy_pump_j));
+    row("pump volume", format!("{:.4} cm^3", r.volume_pump_m3 * 1e6));
+    row("volume to load (valve)", format!("{:.4} cm^3", r.volume_load_m3 * 1e6));
+    row("volume to load (back check valve)", format!("{:.4} cm^3", r.volume_back_to_load_m3 * 1e6));
+    out.push_str(&s);
+    s.clear();
+
+    out.push_str("\nEnergy ledger per period (tank-referenced)\n");
+    let pump = l.pump_j;
+    let share = |x: f64| if pump != 0.0 { format!("{:>8.3} %", 100.0 * x / pump) } else { String::new() };
+    let mut lrow = |k: &str, v: f64| {
+        let _ = writeln!(s, "  {k:<38} {v:>12.6} J {}", share(v));
+    };
+    lrow("from pump", l.pump_j);
+    lrow("to load via valve", l.load_j);
+    lrow("to load via back check valve", l.load_via_back_cv_j);
+    lrow("valve load path (throttling)", l.valve_load_path_j);
+    lrow("valve tank port (throttling)", l.valve_tank_port_j);
+    lrow("back check valves", l.back_check_valves_j);
+    lrow("lock port", l.lock_port_j);
+    lrow("piston leakage", l.piston_leakage_j);
+    lrow("viscous friction", l.viscous_friction_j);
+    lrow("piston stops", l.piston_stops_j);
+    lrow("change of stored energy", l.stored_change_j);
+    lrow("cavitation clamp", l.cavitation_j);
+    lrow("closure error", l.closure_error_j);
+    out.push_str(&s);
+    s.clear();
+
+    out.push_str("\nPressures and piston\n");
+    let mut row = |k: &str, v: String| {
+        let _ = writeln!(s, "  {k:<38} {v}");
+    };
+    row("peak P_switch (absolute)", format!("{:.3} MPa", r.peak_switch_pressure_pa * 1e-6));
+    row("peak P_back (absolute)", format!("{:.3} MPa", r.peak_back_pressure_pa * 1e-6));
+    row("max piston displacement", format!("{:.3} mm", r.max_piston_displacement_m * 1e3));
+    let rel = r.unlock_relative_s.map(|d| format!(" ({:+.3} ms from t_off + t_d)", d * 1e3)).unwrap_or_default();
+    row("unlock time (phase)", format!("{}{rel}", ms(r.unlock_time_s)));
+    row("reseat time (phase)", ms(r.reseat_time_s));
+    row("hits stop", if r.hits_stop { "yes".into() } else { "no".into() });
+    row("cavitation steps", r.cavitation_steps.to_string());
+    let ev = &r.valve_events;
+    row(
+        "valve events t1..t4 (phase)",
+        format!(
+            "tank closes {}, load opens {}, load closes {}, tank opens {}",
+            ms(ev.tank_close_s),
+            ms(ev.load_open_s),
+            ms(ev.load_close_s),
+            ms(ev.tank_open_s)
+        ),
+    );
+    let fails = failing_criteria(r);
+    let verdict = if fails.is_empty() {
+        r.verdict.describe().to_string()
+    } else {
+        format!("{} [failing: {}]", r.verdict.describe(), fails.join(", "))
+    };
+    row("verdict", verdict);
+    out.push_str(&s);
+    s.clear();
+
+    out.push_str("\nRun\n");
+    let mut row = |k: &str, v: String| {
+        let _ = writeln!(s, "  {k:<38} {v}");
+    };
+    row("periods simulated", r.periods_simulated.to_string());
+    row("steady state reached", if r.steady_state_reached { "yes".into() } else { "no (period cap reached)".into() });
+    row("steps (run / last period)", format!("{} / {}", r.steps, r.period_steps));
+    row("wall time", format!("{:.3} s", j.wall_time_s));
+    if show_stats {
+        let st = &j.stats;
+        row("solver steps", st.steps.to_string());
+        row("rejected steps", st.rejected.to_string());
+        row("rhs evaluations", st.rhs_evals.to_string());
+        row("jacobians", st.jacobians.to_string());
+        row("LU factorisations", st.lu_factorizations.to_string());
+        row("events located", st.events.to_string());
+    }
+    out.push_str(&s);
+    out
+}
+
+/// Shortest text that reads back as the same f64 (e.g. `0.5`, `1.25e-7`).
+pub fn fmt_f64(v: f64) -> String {
+    format!("{v:?}")
+}
+
+/// Write trace rows as CSV with the header [`TraceRow::COLUMNS`]; floats in full precision.
+pub fn write_trace_csv(path: &Path, rows: &[TraceRow]) -> Result<()> {
+    let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w = std::io::BufWriter::new(f);
+    writeln!(w, "{}", TraceRow::COLUMNS.join(","))?;
+    let mut line = String::new();
+    for r in rows {
+        line.clear();
+        for (i, v) in r.values().iter().enumerate() {
+            if i > 0 {
+                line.push(',');
+            }
+            // period and command are whole numbers
+            if i == 2 || i == 3 {
+                let _ = write!(line, "{}", *v as i64);
+            } else {
+                line.push_str(&fmt_f64(*v));
+            }
+        }
+        writeln!(w, "{line}")?;
+    }
+    w.flush().with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+/// Rows of the last `n` periods of the run (the recorder may hold fewer).
+fn last_periods(rows: &[TraceRow], last_period: u32, n: u32) -> Vec<TraceRow> {
+    let first = last_period.saturating_sub(n - 1);
+    rows.iter().filter(|r| r.period >= first && r.period <= last_period).copied().collect()
+}
+
+/// The valve figure (like thesis Fig 2.6): command, spool position and port areas over the
+/// rows given (two periods), time in ms from the start of the first of them.
+pub fn valve_panels(rows: &[TraceRow], period_s: f64) -> Vec<Panel> {
+    let p0 = rows.first().map(|r| r.period).unwrap_or(0);
+    let t = |r: &TraceRow| (r.t - p0 as f64 * period_s) * 1e3;
+    let series = |label: &str, color: usize, f: &dyn Fn(&TraceRow) -> f64| Series {
+        label: label.to_string(),
+        points: rows.iter().map(|r| (t(r), f(r))).collect(),
+        color,
+    };
+    let x_label = "time (ms)".to_string();
+    vec![
+        Panel {
+            title: "Valve command (1 = load, 0 = tank)".into(),
+            x_label: x_label.clone(),
+            y_label: "command".into(),
+            series: vec![series("", 6, &|r| r.command)],
+            markers: vec![],
+            y_range: Some((-0.1, 1.15)),
+        },
+        Panel {
+            title: "Spool position (0 = load port fully open)".into(),
+            x_label: x_label.clone(),
+            y_label: "spool (um)".into(),
+            series: vec![series("", 0, &|r| r.spool * 1e6)],
+            markers: vec![],
+            y_range: None,
+        },
+        Panel {
+            title: "Open areas".into(),
+            x_label,
+            y_label: "area (mm^2)".into(),
+            series: vec![
+                series("load port", 0, &|r| r.area_load * 1e6),
+                series("tank port", 1, &|r| r.area_tank * 1e6),
+                series("lock port", 2, &|r| r.area_lock * 1e6),
+            ],
+            markers: vec![],
+            y_range: None,
+        },
+    ]
+}
+
+/// The piston figure (like thesis Figs 2.9 and 4.2): piston displacement and both pressures
+/// over the rows given (the last period), against the phase in ms, with t1..t4 marked.
+pub fn piston_panels(rows: &[TraceRow], report: &CycleReport, unlock_distance_m: f64) -> Vec<Panel> {
+    let x = |r: &TraceRow| r.phase * 1e3;
+    let ev = &report.valve_events;
+    let mut markers: Vec<(f64, String)> =
+        [(ev.tank_close_s, "t1"), (ev.load_open_s, "t2"), (ev.load_close_s, "t3"), (ev.tank_open_s, "t4")]
+            .iter()
+            .filter_map(|(t, l)| t.map(|t| (t * 1e3, l.to_string())))
+            .collect();
+    markers.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let x_label = "time in period (ms)".to_string();
+    let mut disp = vec![Series {
+        label: "piston displacement".into(),
+        points: rows.iter().map(|r| (x(r), r.x_piston * 1e3)).collect(),
+        color: 0,
+    }];
+    if let (Some(a), Some(b)) = (rows.first(), rows.last()) {
+        disp.push(Series {
+            label: "unlock distance".into(),
+            points: vec![(x(a), unlock_distance_m * 1e3), (x(b), unlock_distance_m * 1e3)],
+            color: 6,
+        });
+    }
+    vec![
+        Panel {
+            title: "Soft switch piston".into(),
+            x_label: x_label.clone(),
+            y_label: "displacement (mm)".into(),
+            series: disp,
+            markers: markers.clone(),
+            y_range: None,
+        },
+        Panel {
+            title: "Pressures (absolute)".into(),
+            x_label,
+            y_label: "pressure (MPa)".into(),
+            series: vec![
+                Series {
+                    label: "P_switch".into(),
+                    points: rows.iter().map(|r| (x(r), r.p_switch * 1e-6)).collect(),
+                    color: 1,
+                },
+                Series {
+                    label: "P_back".into(),
+                    points: rows.iter().map(|r| (x(r), r.p_back * 1e-6)).collect(),
+                    color: 2,
+                },
+            ],
+            markers,
+            y_range: None,
+        },
+    ]
 }
 
 /// Run the command.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    let _ = args;
-    anyhow::bail!("simulate: not implemented yet")
+pub fn run(args: &Args) -> Result<()> {
+    let interval_us = args.sample_interval_us;
+    if !(interval_us.is_finite() && interval_us > 0.0) {
+        return Err(
+            UsageError(format!("--sample-interval-us {interval_us}: allowed a number of microseconds > 0")).into()
+        );
+    }
+    let overrides = args.overrides();
+    let (preset, case) = crate::load_case(&args.preset, &overrides)?;
+
+    let mut interval = interval_us * 1e-6;
+    let keep = 2u32;
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| UsageError(format!("--out {}: cannot create the folder: {e}", dir.display())))?;
+        let rows = keep as f64 * case.params.period / interval;
+        if rows > MAX_TRACE_ROWS {
+            interval = keep as f64 * case.params.period / MAX_TRACE_ROWS;
+            eprintln!(
+                "note: sample interval widened to {:.3} us to keep trace.csv under {} rows",
+                interval * 1e6,
+                MAX_TRACE_ROWS as u64
+            );
+        }
+    }
+
+    let start = Instant::now();
+    let (outcome, recorder) = if args.out.is_some() {
+        let mut rec = TraceRecorder::new(interval, keep as usize);
+        let o = simulate_with(&case, &mut rec);
+        (o, Some(rec))
+    } else {
+        (simulate_with(&case, &mut NoObserver), None)
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let outcome = outcome.with_context(|| format!("simulation of {} failed", args.preset.display()))?;
+    let doc = JsonReport::new(&preset.name, &args.preset, &overrides, &case, &outcome, wall);
+
+    if args.json {
+        println!("{}", doc.to_json()?);
+    } else {
+        print!("{}", format_table(&doc, args.stats));
+    }
+
+    if let (Some(dir), Some(rec)) = (&args.out, recorder) {
+        write_outputs(dir, &doc, &case, &rec.rows())?;
+        if !args.json {
+            println!("\nwrote {}: report.json, case.toml, trace.csv, valve.png/.svg, piston.png/.svg", dir.display());
+        }
+    }
+    Ok(())
+}
+
+/// Write report.json, case.toml (the resolved case), trace.csv and the two plots into `dir`.
+pub fn write_outputs(dir: &Path, doc: &JsonReport, case: &Case, rows: &[TraceRow]) -> Result<()> {
+    let write = |name: &str, text: &str| -> Result<()> {
+        let p = dir.join(name);
+        std::fs::write(&p, text).with_context(|| format!("cannot write {}", p.display()))
+    };
+    write("report.json", &(doc.to_json()? + "\n"))?;
+    let header = format!(
+        "Resolved case of `softswitch simulate {}{}{}` (every key, thesis units).",
+        doc.preset_file,
+        if doc.overrides.is_empty() { "" } else { " --set " },
+        doc.overrides.join(" --set ")
+    );
+    write("case.toml", &softswitch_core::preset::to_toml(case, &header))?;
+    let last = doc.report.periods_simulated.saturating_sub(1);
+    let two = last_periods(rows, last, 2);
+    write_trace_csv(&dir.join("trace.csv"), &two)?;
+    let title = format!("{}: valve over two periods", doc.preset);
+    save_panels(&dir.join("valve"), &title, &valve_panels(&two, case.params.period), 1000, 260)?;
+    let one = last_periods(rows, last, 1);
+    let title = format!(
+        "{}: soft switch over the last period (efficiency {:.1} %, {})",
+        doc.preset,
+        doc.report.efficiency * 100.0,
+        doc.report.verdict.name()
+    );
+    save_panels(
+        &dir.join("piston"),
+        &title,
+        &piston_panels(&one, &doc.report, case.params.unlock_distance()),
+        1000,
+        340,
+    )?;
+    Ok(())
 }
