@@ -48,5 +48,5 @@ pub mod valve;
 pub use error::Error;
 pub use metrics::{CycleReport, Ledger, Verdict};
 pub use model::Model;
-pub use params::{Case, CheckValveParams, Circuit, Params, Settings};
+pub use params::{Case, CheckValveParams, Circuit, Params, Settings, Solver};
 pub use state::State;

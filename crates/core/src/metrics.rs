@@ -1,7 +1,7 @@
 //! Per-period metrics: efficiency (Eq 4.1), flow and valve duty, the energy ledger, peaks,
 //! unlock and reseat events, and the proper-operation verdict of thesis section 4.1.
 
-use crate::model::{Eval, Model};
+use crate::model::{Eval, Flows, Model};
 use crate::state::State;
 use crate::valve::SpoolMotion;
 
@@ -236,6 +236,149 @@ pub struct StepRecord<'a> {
     pub prev_open: (bool, bool),
 }
 
+/// What [`PeriodAccumulator::track`] needs of one step.
+#[derive(Clone, Copy, Debug)]
+struct Track<'a> {
+    phase_end: f64,
+    event_phase: f64,
+    dt: f64,
+    before: &'a State,
+    after: &'a State,
+    motion: SpoolMotion,
+    load_open: bool,
+    tank_open: bool,
+    prev_open: (bool, bool),
+    clamped: bool,
+}
+
+/// Integrals over a span of time of the quantities the report needs (SI: J, m^3, m^9/s^2).
+/// Pressures in the energies are measured from the tank line unless named `_abs_`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Integrals {
+    /// (P_switch - P_tank) Q_pump.
+    pub pump_j: f64,
+    /// (P_load - P_tank) Q_HSV,l (numerator of Eq 4.1).
+    pub load_j: f64,
+    /// (P_load - P_tank) Q_l through the back check valve.
+    pub load_via_back_cv_j: f64,
+    /// (P_switch - P_load) Q_HSV,l.
+    pub valve_load_path_j: f64,
+    /// (P_switch - P_tank) Q_HSV,t.
+    pub valve_tank_port_j: f64,
+    /// (P_back - P_load) Q_l - (P_back - P_tank) Q_t.
+    pub back_check_valves_j: f64,
+    /// (P_back - P_tank) Q_lock.
+    pub lock_port_j: f64,
+    /// (P_switch - P_back) Q_leak,f + (P_back - P_tank) Q_leak,b.
+    pub piston_leakage_j: f64,
+    /// c v_p^2 (viscous friction on the piston).
+    pub viscous_friction_j: f64,
+    /// sum over chambers of (P - P_tank) V/beta_e dP/dt: the change of stored fluid energy.
+    pub fluid_storage_j: f64,
+    /// sum over clamped chambers of (P - P_tank) Q_net: the energy the cavitation clamp removes.
+    pub cavitation_j: f64,
+    /// P_switch Q_pump (absolute pressure).
+    pub pump_abs_j: f64,
+    /// P_load Q_HSV,l (absolute pressure).
+    pub load_abs_j: f64,
+    /// Q_pump.
+    pub volume_pump_m3: f64,
+    /// Q_HSV,l.
+    pub volume_load_m3: f64,
+    /// Q_l through the back check valve.
+    pub volume_back_load_m3: f64,
+    /// |Q_lock|^3.
+    pub lock_flow_cubed: f64,
+}
+
+impl Integrals {
+    /// Eqs 4.1 and 2.12-2.25 as power terms: the integrands at one instant, from the state, its
+    /// flows, the chambers' net inflows and whether each pressure is held by the cavitation clamp.
+    #[inline]
+    pub fn rates(model: &Model, y: &State, f: &Flows, net_inflow: (f64, f64), clamped: (bool, bool)) -> Self {
+        let c = &model.c;
+        let pt = c.tank_pressure;
+        let ps = y.p_switch - pt;
+        let pb = y.p_back - pt;
+        let pl = c.load_pressure - pt;
+        let (qs, qb) = net_inflow;
+        let store_s = if clamped.0 { 0.0 } else { ps * qs };
+        let store_b = if clamped.1 { 0.0 } else { pb * qb };
+        let cav_s = if clamped.0 { ps * qs } else { 0.0 };
+        let cav_b = if clamped.1 { pb * qb } else { 0.0 };
+        Integrals {
+            pump_j: ps * f.pump,
+            load_j: pl * f.valve_load,
+            load_via_back_cv_j: pl * f.load_cv,
+            valve_load_path_j: (ps - pl) * f.valve_load,
+            valve_tank_port_j: ps * f.valve_tank,
+            back_check_valves_j: (pb - pl) * f.load_cv - pb * f.tank_cv,
+            lock_port_j: pb * f.lock,
+            piston_leakage_j: (ps - pb) * f.leak_front + pb * f.leak_back,
+            viscous_friction_j: c.piston_friction * y.v_piston * y.v_piston,
+            fluid_storage_j: store_s + store_b,
+            cavitation_j: cav_s + cav_b,
+            pump_abs_j: y.p_switch * f.pump,
+            load_abs_j: c.load_pressure * f.valve_load,
+            volume_pump_m3: f.pump,
+            volume_load_m3: f.valve_load,
+            volume_back_load_m3: f.load_cv,
+            lock_flow_cubed: libm::fabs(f.lock * f.lock * f.lock),
+        }
+    }
+
+    /// self += w * other, component by component.
+    #[inline]
+    pub fn add_scaled(&mut self, w: f64, o: &Integrals) {
+        self.pump_j += w * o.pump_j;
+        self.load_j += w * o.load_j;
+        self.load_via_back_cv_j += w * o.load_via_back_cv_j;
+        self.valve_load_path_j += w * o.valve_load_path_j;
+        self.valve_tank_port_j += w * o.valve_tank_port_j;
+        self.back_check_valves_j += w * o.back_check_valves_j;
+        self.lock_port_j += w * o.lock_port_j;
+        self.piston_leakage_j += w * o.piston_leakage_j;
+        self.viscous_friction_j += w * o.viscous_friction_j;
+        self.fluid_storage_j += w * o.fluid_storage_j;
+        self.cavitation_j += w * o.cavitation_j;
+        self.pump_abs_j += w * o.pump_abs_j;
+        self.load_abs_j += w * o.load_abs_j;
+        self.volume_pump_m3 += w * o.volume_pump_m3;
+        self.volume_load_m3 += w * o.volume_load_m3;
+        self.volume_back_load_m3 += w * o.volume_back_load_m3;
+        self.lock_flow_cubed += w * o.lock_flow_cubed;
+    }
+}
+
+/// What one span of a variable-step solver contributes (see [`PeriodAccumulator::add_span`]).
+#[derive(Clone, Copy, Debug)]
+pub struct SpanRecord<'a> {
+    /// Phase (t mod T) at the start of the span, s.
+    pub phase_start: f64,
+    /// Phase at the end of the span (T at the period's end), s.
+    pub phase_end: f64,
+    /// Span length, s.
+    pub dt: f64,
+    /// State at the start of the span.
+    pub before: &'a State,
+    /// State at the end of the span (after any stop acted).
+    pub after: &'a State,
+    /// Integrals over the span.
+    pub integrals: &'a Integrals,
+    /// Spool motion during the span.
+    pub motion: SpoolMotion,
+    /// Whether the load port is open during the span (spans never straddle a port edge).
+    pub load_open: bool,
+    /// Whether the tank port is open during the span.
+    pub tank_open: bool,
+    /// Whether the load and tank ports were open in the previous span.
+    pub prev_open: (bool, bool),
+    /// Kinetic energy removed by a piston stop at the span's end, J.
+    pub stop_energy: f64,
+    /// Whether the cavitation clamp held a pressure during the span.
+    pub clamped: bool,
+}
+
 /// Kinetic plus spring energy of the piston, J.
 pub fn mechanical_energy(model: &Model, y: &State) -> f64 {
     let c = &model.c;
@@ -306,26 +449,91 @@ impl PeriodAccumulator {
         self.v_load += f.valve_load * dt;
         self.v_back_load += f.load_cv * dt;
         self.lock_cubed += libm::fabs(f.lock * f.lock * f.lock) * dt;
+        self.track(
+            model,
+            &Track {
+                phase_end: r.phase_end,
+                event_phase: r.phase_end,
+                dt,
+                before: y,
+                after: r.after,
+                motion: r.motion,
+                load_open: a.load_port > 0.0,
+                tank_open: a.tank_port > 0.0,
+                prev_open: r.prev_open,
+                clamped: r.clamped,
+            },
+        );
+    }
+
+    /// Add one span of a variable-step solver: its integrals come from the solver's quadrature
+    /// of [`Integrals::rates`]; events, peaks and duties are tracked as in [`Self::add`], with
+    /// the valve port events dated at the span's start (spans begin at port openings).
+    pub fn add_span(&mut self, model: &Model, r: &SpanRecord) {
+        let q = r.integrals;
+        let l = &mut self.ledger;
+        l.pump_j += q.pump_j;
+        l.load_j += q.load_j;
+        l.load_via_back_cv_j += q.load_via_back_cv_j;
+        l.valve_load_path_j += q.valve_load_path_j;
+        l.valve_tank_port_j += q.valve_tank_port_j;
+        l.back_check_valves_j += q.back_check_valves_j;
+        l.lock_port_j += q.lock_port_j;
+        l.piston_leakage_j += q.piston_leakage_j;
+        l.viscous_friction_j += q.viscous_friction_j;
+        l.piston_stops_j += r.stop_energy;
+        l.cavitation_j += q.cavitation_j;
+        self.fluid_storage += q.fluid_storage_j;
+        self.pump_abs += q.pump_abs_j;
+        self.load_abs += q.load_abs_j;
+        self.v_pump += q.volume_pump_m3;
+        self.v_load += q.volume_load_m3;
+        self.v_back_load += q.volume_back_load_m3;
+        self.lock_cubed += q.lock_flow_cubed;
+        self.track(
+            model,
+            &Track {
+                phase_end: r.phase_end,
+                event_phase: r.phase_start,
+                dt: r.dt,
+                before: r.before,
+                after: r.after,
+                motion: r.motion,
+                load_open: r.load_open,
+                tank_open: r.tank_open,
+                prev_open: r.prev_open,
+                clamped: r.clamped,
+            },
+        );
+    }
+
+    /// Duties, valve events, peaks, stops, cavitation count, unlock and reseat of one step.
+    #[inline]
+    fn track(&mut self, model: &Model, r: &Track) {
+        let c = &model.c;
+        let y = r.before;
+        let dt = r.dt;
+        let load_open = r.load_open;
+        let tank_open = r.tank_open;
         self.duration += dt;
         self.steps += 1;
-        let load_open = a.load_port > 0.0;
-        let tank_open = a.tank_port > 0.0;
         if load_open {
             self.load_open_time += dt;
         }
         let ph = r.phase_end;
         let ev = &mut self.events;
+        let eph = r.event_phase;
         if r.prev_open.1 && !tank_open && ev.tank_close_s.is_none() {
-            ev.tank_close_s = Some(ph);
+            ev.tank_close_s = Some(eph);
         }
         if !r.prev_open.0 && load_open && ev.load_open_s.is_none() {
-            ev.load_open_s = Some(ph);
+            ev.load_open_s = Some(eph);
         }
         if r.prev_open.0 && !load_open && ev.load_close_s.is_none() {
-            ev.load_close_s = Some(ph);
+            ev.load_close_s = Some(eph);
         }
         if !r.prev_open.1 && tank_open && ev.tank_open_s.is_none() {
-            ev.tank_open_s = Some(ph);
+            ev.tank_open_s = Some(eph);
         }
         let n = r.after;
         if n.p_switch > self.peak_ps {
@@ -352,6 +560,17 @@ impl PeriodAccumulator {
             if self.unlock.is_some() && self.reseat_after_unlock.is_none() {
                 self.reseat_after_unlock = Some(ph);
             }
+        }
+    }
+
+    /// Note pressures seen between a solver's output points (dense output) for the peaks.
+    #[inline]
+    pub fn note_pressures(&mut self, p_switch: f64, p_back: f64) {
+        if p_switch > self.peak_ps {
+            self.peak_ps = p_switch;
+        }
+        if p_back > self.peak_pb {
+            self.peak_pb = p_back;
         }
     }
 

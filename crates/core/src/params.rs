@@ -170,16 +170,83 @@ impl Circuit {
     }
 }
 
-/// Settings of a run: solver step and the cyclic-steady-state criterion.
+/// Which solver steps the model (preset key `solver`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Solver {
+    /// The thesis' explicit Euler at the fixed step `time_step` (section 2.3): exact thesis mode.
+    #[default]
+    Euler,
+    /// The adaptive embedded Runge-Kutta solver with events ([`crate::solver::adaptive`]),
+    /// controlled by `rtol` and `atol`.
+    Adaptive,
+}
+
+impl Solver {
+    /// Short name used in presets and `--set solver=...`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Solver::Euler => "euler",
+            Solver::Adaptive => "adaptive",
+        }
+    }
+
+    /// Parse a name given by [`Solver::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "euler" => Some(Solver::Euler),
+            "adaptive" => Some(Solver::Adaptive),
+            _ => None,
+        }
+    }
+}
+
+/// Settings of a run: solver choice and step or tolerances, and the cyclic-steady-state criterion.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Settings {
-    /// Euler time step, s (Table 2.1: 1e-6).
+    /// Euler time step, s (Table 2.1: 1e-6). Used by [`Solver::Euler`] only.
     pub time_step: f64,
     /// Most periods simulated before giving up on cyclic steady state.
     pub max_periods: u32,
     /// Change in efficiency and flow duty between consecutive periods that counts as steady.
     pub steady_tolerance: f64,
+    /// Which solver runs the case.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub solver: Solver,
+    /// Relative tolerance of the adaptive solver's local error test (fraction).
+    #[cfg_attr(feature = "serde", serde(default = "default_rtol"))]
+    pub rtol: f64,
+    /// Absolute tolerance of the adaptive solver, as a fraction of each state component's
+    /// nominal scale (pressures: load pressure; positions: their travel; velocities: travel per
+    /// millisecond), so one dimensionless number serves every component.
+    #[cfg_attr(feature = "serde", serde(default = "default_atol"))]
+    pub atol: f64,
+}
+
+/// Default relative tolerance of the adaptive solver (meets the accuracy bar, docs/solver.md).
+pub const DEFAULT_RTOL: f64 = 1e-5;
+/// Default absolute tolerance of the adaptive solver (fraction of nominal scales).
+pub const DEFAULT_ATOL: f64 = 1e-6;
+
+#[cfg(feature = "serde")]
+fn default_rtol() -> f64 {
+    DEFAULT_RTOL
+}
+
+#[cfg(feature = "serde")]
+fn default_atol() -> f64 {
+    DEFAULT_ATOL
+}
+
+impl Settings {
+    /// The fast setting for sweeps and the browser explorer: the adaptive solver at its default
+    /// tolerances (checked against converged Euler on every preset, docs/solver.md). Golden
+    /// traces and exact thesis mode stay on [`Settings::default`] (Euler, 1e-6 s).
+    pub fn fast() -> Self {
+        Settings { solver: Solver::Adaptive, ..Settings::default() }
+    }
 }
 
 /// A complete simulation case: parameters, circuit variant and run settings.
@@ -196,7 +263,14 @@ pub struct Case {
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { time_step: 1e-6, max_periods: 60, steady_tolerance: 1e-4 }
+        Settings {
+            time_step: 1e-6,
+            max_periods: 60,
+            steady_tolerance: 1e-4,
+            solver: Solver::Euler,
+            rtol: DEFAULT_RTOL,
+            atol: DEFAULT_ATOL,
+        }
     }
 }
 
@@ -357,7 +431,7 @@ pub enum Group {
     CheckValve,
     /// Numerical regularisation and guards.
     Numerics,
-    /// Run settings (solver step, steady-state criterion).
+    /// Run settings (solver, step or tolerances, steady-state criterion).
     Run,
 }
 
@@ -527,4 +601,6 @@ specs! {
     "time_step_s", "s", 1.0, 1e-9, 1e-4, false, Real, Run, |c| c.settings.time_step, "Euler time step (Table 2.1)";
     "max_periods", "(count)", 1.0, 2.0, 1000.0, false, Integer, Run, |c| c.settings.max_periods, "Cap on periods run toward cyclic steady state";
     "steady_tolerance", "(fraction)", 1.0, 1e-9, 0.1, false, Real, Run, |c| c.settings.steady_tolerance, "Period-to-period change in efficiency and flow duty that counts as steady";
+    "rtol", "(fraction)", 1.0, 1e-12, 0.1, false, Real, Run, |c| c.settings.rtol, "Relative tolerance of the adaptive solver (solver = \"adaptive\")";
+    "atol", "(fraction of scale)", 1.0, 1e-15, 0.1, false, Real, Run, |c| c.settings.atol, "Absolute tolerance of the adaptive solver, fraction of each component's nominal scale";
 }

@@ -3,7 +3,7 @@
 //! Keys carry their unit in the name (`load_pressure_mpa`, `gap_um`, ...; see
 //! [`crate::params::PARAM_SPECS`]). Besides those, a preset may hold `extends = "other.toml"`
 //! (relative to the preset's folder), `name`, `description`, `circuit = "soft-switch" | "locked" |
-//! "none"`, `locked_displacement_mm`, and a `[sweep]` table (read by the CLI, not inherited).
+//! "none"`, `locked_displacement_mm`, `solver = "euler" | "adaptive"`, and a `[sweep]` table (read by the CLI, not inherited).
 //! Keys a preset does not state keep the value of the preset it extends, or the design model's.
 //! Unknown keys are errors.
 
@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::string::{String, ToString};
 use std::vec::Vec;
 
-use crate::params::{Case, Circuit, Kind, PARAM_SPECS, ParamSpec, spec};
+use crate::params::{Case, Circuit, Kind, PARAM_SPECS, ParamSpec, Solver, spec};
 
 /// A loaded preset.
 #[derive(Clone, Debug)]
@@ -58,7 +58,7 @@ impl fmt::Display for PresetError {
 
 impl std::error::Error for PresetError {}
 
-const META_KEYS: &[&str] = &["extends", "name", "description", "circuit", "locked_displacement_mm", "sweep"];
+const META_KEYS: &[&str] = &["extends", "name", "description", "circuit", "locked_displacement_mm", "solver", "sweep"];
 
 fn line_of(text: &str, key: &str) -> Option<usize> {
     text.lines()
@@ -102,7 +102,8 @@ pub fn value_to_si(spec: &ParamSpec, v: &toml::Value) -> Result<f64, String> {
     Ok(si)
 }
 
-/// Set one key of a case from a TOML value (numeric keys, `circuit`, `locked_displacement_mm`).
+/// Set one key of a case from a TOML value (numeric keys, `circuit`, `locked_displacement_mm`,
+/// `solver = "euler" | "adaptive"`).
 pub fn set_key(case: &mut Case, key: &str, v: &toml::Value) -> Result<(), String> {
     match key {
         "circuit" => {
@@ -117,6 +118,12 @@ pub fn set_key(case: &mut Case, key: &str, v: &toml::Value) -> Result<(), String
                 "none" => Circuit::NoSoftSwitch,
                 _ => return Err(format!("unknown circuit \"{s}\": allowed \"soft-switch\", \"locked\", \"none\"")),
             };
+            Ok(())
+        }
+        "solver" => {
+            let s = v.as_str().ok_or_else(|| format!("expected a string, found {}", describe(v)))?;
+            case.settings.solver = Solver::from_name(s)
+                .ok_or_else(|| format!("unknown solver \"{s}\": allowed \"euler\", \"adaptive\""))?;
             Ok(())
         }
         "locked_displacement_mm" => {
@@ -292,6 +299,7 @@ pub fn to_toml(case: &Case, header: &str) -> String {
         out.push('\n');
     }
     out.push_str(&format!("circuit = \"{}\"\n", case.circuit.name()));
+    out.push_str(&format!("solver = \"{}\"\n", case.settings.solver.name()));
     if let Circuit::Locked { displacement } = case.circuit {
         out.push_str(&format!("locked_displacement_mm = {}\n", fmt_num(displacement * 1e3)));
     }

@@ -1,10 +1,11 @@
-//! Runs a case period after period to cyclic steady state with the thesis Euler solver.
+//! Runs a case period after period to cyclic steady state with the solver its settings choose:
+//! the thesis Euler solver (default) or the adaptive solver ([`crate::solver::adaptive`]).
 
 use crate::error::Error;
 use crate::metrics::{CycleReport, PeriodAccumulator, StepRecord};
 use crate::model::{Eval, Model};
-use crate::params::Case;
-use crate::solver::{SolveStats, euler};
+use crate::params::{Case, Solver};
+use crate::solver::{SolveStats, adaptive, euler};
 use crate::state::State;
 
 /// One step as seen by an [`Observer`].
@@ -54,13 +55,22 @@ pub struct Outcome {
     pub final_state: State,
 }
 
-/// Simulate a case to cyclic steady state with the thesis solver.
+/// Simulate a case to cyclic steady state with the solver of `case.settings.solver`.
 pub fn simulate(case: &Case) -> Result<Outcome, Error> {
     simulate_with(case, &mut NoObserver)
 }
 
-/// Simulate a case to cyclic steady state with the thesis solver, showing every step to `obs`.
+/// Simulate a case to cyclic steady state with the solver of `case.settings.solver`, showing
+/// every step to `obs` (the adaptive solver shows its variable steps).
 pub fn simulate_with<O: Observer>(case: &Case, obs: &mut O) -> Result<Outcome, Error> {
+    match case.settings.solver {
+        Solver::Euler => simulate_euler(case, obs),
+        Solver::Adaptive => adaptive::simulate_with(case, &adaptive::Options::from_case(case), obs),
+    }
+}
+
+/// Simulate a case to cyclic steady state with the thesis solver (whatever the settings say).
+pub fn simulate_euler<O: Observer>(case: &Case, obs: &mut O) -> Result<Outcome, Error> {
     let model = Model::new(case)?;
     let dt = case.settings.time_step;
     let tol = case.settings.steady_tolerance;

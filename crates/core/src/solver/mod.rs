@@ -1,6 +1,8 @@
 //! Solvers that step a [`crate::model::Model`] and count their work.
 
+pub mod adaptive;
 pub mod euler;
+pub mod reference;
 
 /// Work counters of a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -8,7 +10,7 @@ pub mod euler;
 pub struct SolveStats {
     /// Accepted steps.
     pub steps: u64,
-    /// Rejected steps (adaptive solvers).
+    /// Rejected steps (adaptive solvers; includes trial steps shortened to reach an event).
     pub rejected: u64,
     /// Right-hand-side evaluations (areas + flows + rates).
     pub rhs_evals: u64,
@@ -16,6 +18,6 @@ pub struct SolveStats {
     pub jacobians: u64,
     /// LU factorisations.
     pub lu_factorizations: u64,
-    /// Located state or time events.
+    /// Located state events and time boundaries reached (adaptive solvers).
     pub events: u64,
 }

@@ -1,0 +1,90 @@
+//! Checks the adaptive solver against the converged reference (Richardson extrapolation of Euler
+//! at 1e-6 and 5e-7 s) on presets, in the units of the accuracy bar (docs/solver.md).
+//!
+//! `cargo run --release -p softswitch-core --features preset --example accuracy -- --all`
+//! (or name presets: `-- baseline control`; `--rtol X --atol Y` to try other tolerances).
+use softswitch_core::preset::load;
+use softswitch_core::simulate::simulate;
+use softswitch_core::solver::reference::{Deviation, Figures, richardson};
+use softswitch_core::{Settings, Solver};
+use std::path::PathBuf;
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets");
+    let mut names: Vec<String> = Vec::new();
+    let mut settings = Settings::fast();
+    let mut i = 0;
+    while i < args.len() {
+        match args[i].as_str() {
+            "--all" => {
+                let mut all: Vec<String> = std::fs::read_dir(&dir)
+                    .unwrap()
+                    .filter_map(|e| {
+                        let p = e.unwrap().path();
+                        (p.extension()? == "toml").then(|| p.file_stem().unwrap().to_string_lossy().to_string())
+                    })
+                    .collect();
+                all.sort();
+                names.extend(all);
+            }
+            "--rtol" => {
+                i += 1;
+                settings.rtol = args[i].parse().unwrap();
+            }
+            "--atol" => {
+                i += 1;
+                settings.atol = args[i].parse().unwrap();
+            }
+            n => names.push(n.to_string()),
+        }
+        i += 1;
+    }
+    if names.is_empty() {
+        names = ["design", "baseline", "control", "pressure-high", "unlock-low"].map(String::from).to_vec();
+    }
+    println!(
+        "{:<14} {:>9} {:>9} {:>7} {:>7} {:>7} {:>7} {:>8} {:>7} {:>8} {:>8}  verdict",
+        "preset", "eta_ref", "eta_ad", "d_eta", "d_duty", "d_cvd", "d_pk%", "d_t_ms", "rhs/per", "ms/per", "closure"
+    );
+    let mut failed = 0;
+    for n in &names {
+        let mut case = load(&dir.join(format!("{n}.toml"))).unwrap_or_else(|e| panic!("{e}")).case;
+        let reference = richardson(&case, 1e-6).unwrap();
+        case.settings.solver = Solver::Adaptive;
+        case.settings.rtol = settings.rtol;
+        case.settings.atol = settings.atol;
+        let t0 = Instant::now();
+        let out = simulate(&case).unwrap();
+        let wall = t0.elapsed().as_secs_f64();
+        let f = Figures::of(&out.report);
+        let d = Deviation::of(&f, &reference);
+        let periods = out.report.periods_simulated as f64;
+        let ok = d.within_bar();
+        if !ok {
+            failed += 1;
+        }
+        println!(
+            "{:<14} {:>9.5} {:>9.5} {:>7.4} {:>7.4} {:>7.4} {:>7.3} {:>8.4} {:>7.0} {:>8.3} {:>8.1e}  {} / {} {}",
+            n,
+            reference.efficiency,
+            f.efficiency,
+            d.efficiency_pp,
+            d.flow_duty_pp,
+            d.control_valve_duty_pp,
+            d.peak_pct,
+            d.times_ms,
+            out.stats.rhs_evals as f64 / periods,
+            1e3 * wall / periods,
+            f.closure,
+            f.verdict.name(),
+            reference.verdict.name(),
+            if ok { "ok" } else { "OUTSIDE BAR" }
+        );
+    }
+    println!("{} of {} presets inside the accuracy bar", names.len() - failed, names.len());
+    if failed > 0 {
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,735 @@
+//! Adaptive solver: an embedded explicit Runge-Kutta pair with error control, the valve schedule
+//! of Eq 4.3 as hard step boundaries and the hard stops as located state events.
+//!
+//! The continuous system is [`Model::rhs`] (Eqs 2.1-2.35, 4.2-4.3 without stops) made hybrid:
+//!
+//! - **Time boundaries** (never stepped over): the breakpoints of Eq 4.3 ([`Schedule::breakpoints`]:
+//!   load delay end, t_off, t_off + t_d, the period boundary) and the instants the spool reaches
+//!   a port edge or a travel limit (0, x_l, x_l + x_tt, x_max). The spool moves at constant
+//!   speed between them, so these instants are computed, not searched for; the spool is snapped
+//!   onto the edge there. Port areas are therefore smooth inside every step, and the control
+//!   valve duty and the valve events t1-t4 are exact.
+//! - **State events** located on the step's cubic Hermite interpolant to [`EVENT_TIME_TOL`] and
+//!   then stepped to exactly: the piston reaching 0 or x_p,max and leaving a stop (Eq 2.28), the
+//!   two check-valve discs reaching their seat or their maximum lift and leaving them (Eq 2.35:
+//!   check-valve opening and closing), the lock port opening and closing (x_p = x_unlock, where
+//!   Eq 2.24's leakage changes branch and Eq 2.8's area starts), and a pressure reaching the
+//!   cavitation floor or leaving it.
+//! - **Modes**: a body at a stop is held there (x and v frozen) while its acceleration pushes
+//!   into the stop, exactly what the thesis' clamp does step after step; a clamped pressure is
+//!   held at the floor while its net inflow is negative. The kinetic energy a piston stop
+//!   removes, 0.5 m v^2 at impact, goes to the ledger.
+//!
+//! The report's integrals (energies, volumes) are integrated as extra quadrature components with
+//! the same Runge-Kutta weights (they do not feed back), see [`Integrals::rates`].
+
+use crate::error::Error;
+use crate::metrics::{CycleReport, Integrals, PeriodAccumulator, SpanRecord};
+use crate::model::{Eval, Model};
+use crate::params::Case;
+use crate::simulate::{Observer, Outcome, Sample};
+use crate::solver::SolveStats;
+use crate::state::State;
+use crate::valve::{self, Schedule, SpoolMotion};
+
+const N: usize = State::LEN;
+type Vec9 = [f64; N];
+
+/// Event times are located to this, s.
+pub const EVENT_TIME_TOL: f64 = 1e-10;
+/// Smallest step taken to reach an event, s.
+const MIN_EVENT_STEP: f64 = 1e-13;
+/// Below this step length a rejected step is an error, s.
+const MIN_STEP: f64 = 1e-14;
+
+/// An embedded explicit Runge-Kutta pair with the first-same-as-last property.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Bogacki-Shampine 3(2): 4 stages, 3 new right-hand sides per step.
+    BogackiShampine32,
+    /// Dormand-Prince 5(4): 7 stages, 6 new right-hand sides per step.
+    DormandPrince54,
+}
+
+/// Butcher tableau with at most 7 stages; `e` = b - b_hat gives the error estimate.
+struct Tableau {
+    stages: usize,
+    a: [[f64; 7]; 7],
+    b: [f64; 7],
+    e: [f64; 7],
+    /// Order of the embedded (lower-order) solution.
+    low_order: f64,
+}
+
+const BS32: Tableau = Tableau {
+    stages: 4,
+    a: [
+        [0.0; 7],
+        [0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.75, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0; 7],
+        [0.0; 7],
+        [0.0; 7],
+    ],
+    b: [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0, 0.0, 0.0, 0.0, 0.0],
+    e: [-5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0, 0.0, 0.0, 0.0],
+    low_order: 2.0,
+};
+
+const DP54: Tableau = Tableau {
+    stages: 7,
+    a: [
+        [0.0; 7],
+        [0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0, 0.0],
+        [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0, 0.0],
+        [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0, 0.0],
+        [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0],
+    ],
+    b: [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0],
+    e: [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0],
+    low_order: 4.0,
+};
+
+impl Method {
+    fn tableau(&self) -> &'static Tableau {
+        match self {
+            Method::BogackiShampine32 => &BS32,
+            Method::DormandPrince54 => &DP54,
+        }
+    }
+
+    /// Short name for tables.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::BogackiShampine32 => "bs32",
+            Method::DormandPrince54 => "dp54",
+        }
+    }
+}
+
+/// Options of the adaptive solver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// The Runge-Kutta pair.
+    pub method: Method,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance as a fraction of each component's nominal scale.
+    pub atol: f64,
+    /// Largest step, s.
+    pub h_max: f64,
+    /// Evaluate the step's interpolant at its interior quarter points for the pressure peaks.
+    pub dense_peaks: bool,
+}
+
+/// The pair used by [`crate::Solver::Adaptive`] (chosen by measurement, docs/solver.md).
+pub const DEFAULT_METHOD: Method = Method::BogackiShampine32;
+
+impl Options {
+    /// Options from a case's settings.
+    pub fn from_case(case: &Case) -> Self {
+        Options {
+            method: DEFAULT_METHOD,
+            rtol: case.settings.rtol,
+            atol: case.settings.atol,
+            h_max: case.params.period / 100.0,
+            dense_peaks: true,
+        }
+    }
+}
+
+/// Where a body (piston or disc) is with respect to its two stops.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Contact {
+    Free,
+    AtLow,
+    AtHigh,
+}
+
+/// The discrete part of the hybrid state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Modes {
+    piston: Contact,
+    load_disc: Contact,
+    tank_disc: Contact,
+    clamp_switch: bool,
+    clamp_back: bool,
+}
+
+/// A right-hand-side evaluation with what the report needs at that point.
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    d: Vec9,
+    eval: Eval,
+    q: (f64, f64),
+    rates: Integrals,
+}
+
+/// An attempted step.
+struct Attempt {
+    y1: Vec9,
+    end: Point,
+    err: f64,
+    integrals: Integrals,
+}
+
+const N_EVENTS: usize = 9;
+const EV_UNLOCK: usize = 6;
+const EV_SWITCH: usize = 7;
+const EV_BACK: usize = 8;
+const INACTIVE: f64 = f64::MAX;
+
+/// Which time boundary ends the current segment.
+#[derive(Clone, Copy, Debug)]
+struct Bound {
+    /// Time to the boundary from the segment's start point, s.
+    h: f64,
+    /// The phase to snap to when the boundary is a schedule breakpoint (T at period end).
+    phase: Option<f64>,
+    /// The spool position to snap to when the boundary is a port edge or travel limit.
+    spool: Option<f64>,
+}
+
+/// The adaptive integrator of one model.
+struct Integrator<'m> {
+    model: &'m Model,
+    tab: &'static Tableau,
+    opts: Options,
+    nominal: Vec9,
+    stats: SolveStats,
+}
+
+#[inline]
+fn hermite(y0: &Vec9, f0: &Vec9, y1: &Vec9, f1: &Vec9, h: f64, th: f64) -> Vec9 {
+    let t2 = th * th;
+    let t3 = t2 * th;
+    let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+    let h10 = t3 - 2.0 * t2 + th;
+    let h01 = -2.0 * t3 + 3.0 * t2;
+    let h11 = t3 - t2;
+    let mut out = [0.0; N];
+    for i in 0..N {
+        out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
+    }
+    out
+}
+
+impl<'m> Integrator<'m> {
+    fn new(model: &'m Model, opts: Options) -> Self {
+        let c = &model.c;
+        const MS: f64 = 1e-3;
+        let p = c.load_pressure;
+        let xp = c.max_displacement;
+        let xl = c.load_disc.max_lift;
+        let xt = c.tank_disc.max_lift;
+        Integrator {
+            model,
+            tab: opts.method.tableau(),
+            opts,
+            nominal: [c.spool_stroke, p, p, xp, xp / MS, xl, xl / MS, xt, xt / MS],
+            stats: SolveStats::default(),
+        }
+    }
+
+    /// The hybrid right-hand side: [`Model::rhs`] with held components frozen.
+    #[inline]
+    fn point(&mut self, phase: f64, y: &Vec9, m: &Modes) -> Point {
+        self.stats.rhs_evals += 1;
+        let model = self.model;
+        let s = State::from_array(*y);
+        let (ds, eval) = model.rhs(phase, &s);
+        let q = model.net_inflows(&eval.flows, s.v_piston);
+        let mut d = ds.to_array();
+        match m.piston {
+            Contact::Free => {}
+            _ => {
+                d[3] = 0.0;
+                d[4] = 0.0;
+            }
+        }
+        if m.load_disc != Contact::Free {
+            d[5] = 0.0;
+            d[6] = 0.0;
+        }
+        if m.tank_disc != Contact::Free {
+            d[7] = 0.0;
+            d[8] = 0.0;
+        }
+        if m.clamp_switch {
+            d[1] = 0.0;
+        }
+        if m.clamp_back {
+            d[2] = 0.0;
+        }
+        let rates = Integrals::rates(model, &s, &eval.flows, q, (m.clamp_switch, m.clamp_back));
+        Point { d, eval, q, rates }
+    }
+
+    /// One embedded Runge-Kutta step of length `h` from `y0` with derivative `p0`.
+    fn attempt(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+        let tab = self.tab;
+        let s = tab.stages;
+        let mut k = [[0.0; N]; 7];
+        k[0] = p0.d;
+        let mut integrals = Integrals::default();
+        integrals.add_scaled(h * tab.b[0], &p0.rates);
+        let mut end = *p0;
+        let mut y1 = *y0;
+        for i in 1..s {
+            let mut yi = *y0;
+            for (j, kj) in k.iter().enumerate().take(i) {
+                let a = tab.a[i][j];
+                if a != 0.0 {
+                    for n in 0..N {
+                        yi[n] += h * a * kj[n];
+                    }
+                }
+            }
+            let pi = self.point(phase, &yi, m);
+            k[i] = pi.d;
+            if tab.b[i] != 0.0 {
+                integrals.add_scaled(h * tab.b[i], &pi.rates);
+            }
+            if i == s - 1 {
+                // first same as last: the last stage is the solution
+                y1 = yi;
+                end = pi;
+            }
+        }
+        let mut sum = 0.0;
+        for n in 0..N {
+            let mut e = 0.0;
+            for (i, ki) in k.iter().enumerate().take(s) {
+                e += tab.e[i] * ki[n];
+            }
+            let e = h * e;
+            let mag = if libm::fabs(y0[n]) > libm::fabs(y1[n]) { libm::fabs(y0[n]) } else { libm::fabs(y1[n]) };
+            let sc = self.opts.atol * self.nominal[n] + self.opts.rtol * mag;
+            let r = e / sc;
+            sum += r * r;
+        }
+        Attempt { y1, end, err: crate::math::sqrt(sum / N as f64), integrals }
+    }
+
+    /// The event functions at state `y` (net inflows `q`) in modes `m`; an event fires where
+    /// its function becomes negative. Functions are >= 0 in the modes they are built for.
+    fn events(&self, y: &Vec9, q: (f64, f64), m: &Modes, unlock_right: bool) -> [f64; N_EVENTS] {
+        let model = self.model;
+        let c = &model.c;
+        let s = State::from_array(*y);
+        let mut g = [INACTIVE; N_EVENTS];
+        let body = |contact: Contact, x: f64, max: f64, acc: &dyn Fn() -> f64| -> (f64, f64) {
+            match contact {
+                Contact::Free => (x, max - x),
+                Contact::AtLow => (-acc(), INACTIVE),
+                Contact::AtHigh => (INACTIVE, acc()),
+            }
+        };
+        if c.piston_hold.is_none() {
+            (g[0], g[1]) = body(m.piston, s.x_piston, c.max_displacement, &|| model.piston_acceleration(&s));
+            let u = s.x_piston - c.unlock_distance;
+            g[EV_UNLOCK] = if unlock_right { u } else { -u };
+        }
+        (g[2], g[3]) = body(m.load_disc, s.x_load_cv, c.load_disc.max_lift, &|| model.load_disc_acceleration(&s));
+        (g[4], g[5]) = body(m.tank_disc, s.x_tank_cv, c.tank_disc.max_lift, &|| model.tank_disc_acceleration(&s));
+        let floor = c.pressure_floor;
+        g[EV_SWITCH] = if m.clamp_switch { q.0 } else { s.p_switch - floor };
+        g[EV_BACK] = if m.clamp_back { q.1 } else { s.p_back - floor };
+        g
+    }
+
+    /// The spool's next time boundary from `phase` and spool position `spool` in `motion`.
+    fn bound(&self, phase: f64, spool: f64, motion: SpoolMotion, sched_next: f64) -> Bound {
+        let c = &self.model.c;
+        let mut b = Bound { h: sched_next - phase, phase: Some(sched_next), spool: None };
+        let v = valve::spool_velocity(spool, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
+        let edges = [0.0, c.load_port_height, c.tank_start, c.spool_stroke];
+        let mut best: Option<(f64, f64)> = None;
+        for &e in edges.iter() {
+            let ahead = if v > 0.0 {
+                e > spool
+            } else if v < 0.0 {
+                e < spool
+            } else {
+                false
+            };
+            if ahead {
+                let t = (e - spool) / v;
+                if best.is_none_or(|(bt, _)| t < bt) {
+                    best = Some((t, e));
+                }
+            }
+        }
+        if let Some((t, e)) = best {
+            if t < b.h * (1.0 - 1e-12) {
+                b = Bound { h: t, phase: None, spool: Some(e) };
+            } else if t <= b.h * (1.0 + 1e-12) {
+                b.spool = Some(e);
+            }
+        }
+        b
+    }
+}
+
+/// The next schedule breakpoint (or the period end T) strictly after `phase`.
+fn next_breakpoint(s: &Schedule, phase: f64) -> f64 {
+    let mut next = s.period;
+    for b in s.breakpoints() {
+        if b > phase && b < next {
+            next = b;
+        }
+    }
+    next
+}
+
+/// Modes implied by a state: bodies on a stop and pressing into it are held there.
+fn settle(model: &Model, y: &mut Vec9, m: &mut Modes) {
+    for which in 0..3 {
+        settle_body(model, y, m, which);
+    }
+}
+
+/// Snap one body that has reached a stop onto it and choose its contact mode.
+/// `which`: 0 piston, 1 load disc, 2 tank disc.
+fn settle_body(model: &Model, y: &mut Vec9, m: &mut Modes, which: usize) {
+    let c = &model.c;
+    if which == 0 && c.piston_hold.is_some() {
+        return;
+    }
+    let (ix, max) = match which {
+        0 => (3, c.max_displacement),
+        1 => (5, c.load_disc.max_lift),
+        _ => (7, c.tank_disc.max_lift),
+    };
+    let s = State::from_array(*y);
+    let a = match which {
+        0 => model.piston_acceleration(&State { v_piston: 0.0, ..s }),
+        1 => model.load_disc_acceleration(&State { v_load_cv: 0.0, ..s }),
+        _ => model.tank_disc_acceleration(&State { v_tank_cv: 0.0, ..s }),
+    };
+    let contact = match which {
+        0 => &mut m.piston,
+        1 => &mut m.load_disc,
+        _ => &mut m.tank_disc,
+    };
+    if y[ix] <= 0.0 && y[ix + 1] <= 0.0 {
+        y[ix] = 0.0;
+        y[ix + 1] = 0.0;
+        *contact = if a > 0.0 { Contact::Free } else { Contact::AtLow };
+    } else if y[ix] >= max && y[ix + 1] >= 0.0 {
+        y[ix] = max;
+        y[ix + 1] = 0.0;
+        *contact = if a < 0.0 { Contact::Free } else { Contact::AtHigh };
+    } else {
+        *contact = Contact::Free;
+    }
+}
+
+/// Simulate a case to cyclic steady state with the adaptive solver, showing each accepted step
+/// to `obs`. Same report as the thesis solver's [`crate::simulate::simulate_with`].
+pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> Result<Outcome, Error> {
+    let model = Model::new(case)?;
+    let c = &model.c;
+    let sched = c.schedule;
+    let period_len = sched.period;
+    let tol = case.settings.steady_tolerance;
+    let max_periods = case.settings.max_periods;
+    let mut it = Integrator::new(&model, *opts);
+    let mut y = model.initial_state().to_array();
+    let mut modes = Modes {
+        piston: Contact::Free,
+        load_disc: Contact::Free,
+        tank_disc: Contact::Free,
+        clamp_switch: false,
+        clamp_back: false,
+    };
+    settle(&model, &mut y, &mut modes);
+    let mut acc = PeriodAccumulator::new(&model, &State::from_array(y));
+    let first = model.eval(&State::from_array(y)).areas;
+    let mut prev_open = (first.load_port > 0.0, first.tank_port > 0.0);
+    let mut previous: Option<CycleReport> = None;
+    let mut period: u32 = 0;
+    let mut phase = 0.0;
+    let mut h = 1e-6_f64.min(opts.h_max);
+    let mut fsal: Option<Point> = None;
+    let mut total_steps: u64 = 0;
+    let xu = c.unlock_distance;
+    loop {
+        // --- the segment: constant spool motion up to the next time boundary
+        let sched_next = next_breakpoint(&sched, phase);
+        let seg_phase = 0.5 * (phase + sched_next);
+        let motion = sched.motion(seg_phase);
+        let bound = it.bound(phase, y[0], motion, sched_next);
+        let s_mid = {
+            let v = valve::spool_velocity(y[0], motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
+            y[0] + 0.5 * bound.h * v
+        };
+        let load_open = valve::load_port_area(s_mid, c.load_port_height, c.load_port_base) > 0.0;
+        let tank_open = s_mid > c.tank_start;
+        let p0 = match fsal.take() {
+            Some(p) => p,
+            None => it.point(seg_phase, &y, &modes),
+        };
+        // --- one accepted step (possibly shortened to an event)
+        let unlock_right = y[3] >= xu;
+        let g0 = it.events(&y, p0.q, &modes, unlock_right);
+        let mut aim: Option<usize> = None;
+        let mut forced_h: Option<f64> = None;
+        let (att, h_used, reached_bound) = loop {
+            let mut hs = forced_h.unwrap_or(h);
+            if hs > opts.h_max {
+                hs = opts.h_max;
+            }
+            let mut reached = false;
+            if hs >= bound.h * (1.0 - 1e-9) {
+                hs = bound.h;
+                reached = true;
+            } else if forced_h.is_none() && hs > 0.5 * bound.h {
+                hs = 0.5 * bound.h;
+            }
+            let att = it.attempt(seg_phase, hs, &y, &p0, &modes);
+            if att.err.is_nan() || att.err > 1.0 {
+                it.stats.rejected += 1;
+                let fac = if att.err.is_finite() {
+                    let f = 0.9 * libm::pow(att.err, -1.0 / (it.tab.low_order + 1.0));
+                    if f < 0.2 { 0.2 } else { f }
+                } else {
+                    0.2
+                };
+                h = hs * fac;
+                forced_h = None;
+                aim = None;
+                if h < MIN_STEP {
+                    return Err(Error::StepTooSmall {
+                        t: period as f64 * period_len + phase,
+                        state: State::from_array(y),
+                    });
+                }
+                continue;
+            }
+            // events on [0, hs]
+            let g1 = it.events(&att.y1, att.end.q, &modes, unlock_right);
+            let mut first: Option<(usize, f64)> = None;
+            for k in 0..N_EVENTS {
+                if g1[k] < 0.0 && g0[k] != INACTIVE {
+                    // bisection on the interpolant for the far side of the crossing
+                    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+                    if g0[k] >= 0.0 {
+                        while (hi - lo) * hs > EVENT_TIME_TOL {
+                            let mid = 0.5 * (lo + hi);
+                            let ym = hermite(&y, &p0.d, &att.y1, &att.end.d, hs, mid);
+                            let qm = (p0.q.0 + mid * (att.end.q.0 - p0.q.0), p0.q.1 + mid * (att.end.q.1 - p0.q.1));
+                            let gm = it.events(&ym, qm, &modes, unlock_right)[k];
+                            if gm < 0.0 {
+                                hi = mid;
+                            } else {
+                                lo = mid;
+                            }
+                        }
+                    } else {
+                        hi = 0.0;
+                    }
+                    if first.is_none_or(|(_, t)| hi < t) {
+                        first = Some((k, hi));
+                    }
+                }
+            }
+            match first {
+                Some((k, th)) if (1.0 - th) * hs > EVENT_TIME_TOL && aim.is_none() => {
+                    // shorten the step to just past the event and take it again
+                    let mut hn = th * hs;
+                    if hn < MIN_EVENT_STEP {
+                        hn = MIN_EVENT_STEP;
+                    }
+                    aim = Some(k);
+                    forced_h = Some(hn);
+                    it.stats.rejected += 1;
+                    continue;
+                }
+                Some((k, _)) => {
+                    aim = Some(k);
+                    break (att, hs, reached);
+                }
+                None => break (att, hs, reached),
+            }
+        };
+        // --- step-size proposal for the next step
+        if forced_h.is_none() || h_used >= h {
+            let err = if att.err > 1e-10 { att.err } else { 1e-10 };
+            let mut fac = 0.9 * libm::pow(err, -1.0 / (it.tab.low_order + 1.0));
+            if fac > 5.0 {
+                fac = 5.0;
+            }
+            h = h_used * fac;
+        }
+        let y0 = y;
+        let mut y1 = att.y1;
+        let phase0 = phase;
+        phase = match (reached_bound, bound.phase) {
+            (true, Some(p)) => p,
+            _ => phase + h_used,
+        };
+        if let (true, Some(sp)) = (reached_bound, bound.spool) {
+            y1[0] = sp;
+        }
+        model.check(period as f64 * period_len + phase, &State::from_array(y1))?;
+        // --- apply the event at the step's end
+        let mut stop_energy = 0.0;
+        let mut changed = reached_bound;
+        if let Some(k) = aim {
+            it.stats.events += 1;
+            changed = true;
+            apply_event(&model, k, &mut y1, &mut modes, &att.end, &mut stop_energy, unlock_right);
+        }
+        if reached_bound {
+            it.stats.events += 1;
+        }
+        it.stats.steps += 1;
+        total_steps += 1;
+        let before = State::from_array(y0);
+        let after = State::from_array(y1);
+        if opts.dense_peaks {
+            for th in [0.25, 0.5, 0.75] {
+                let ym = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th);
+                acc.note_pressures(ym[1], ym[2]);
+            }
+        }
+        acc.add_span(
+            &model,
+            &SpanRecord {
+                phase_start: phase0,
+                phase_end: phase,
+                dt: h_used,
+                before: &before,
+                after: &after,
+                integrals: &att.integrals,
+                motion,
+                load_open,
+                tank_open,
+                prev_open,
+                stop_energy,
+                clamped: modes.clamp_switch || modes.clamp_back,
+            },
+        );
+        prev_open = (load_open, tank_open);
+        y = y1;
+        obs.observe(&Sample {
+            period,
+            t: period as f64 * period_len + phase,
+            phase,
+            load_command: sched.load_command(phase0),
+            state: &after,
+            eval: &att.end.eval,
+        });
+        if !changed {
+            fsal = Some(att.end);
+        }
+        if !(reached_bound && bound.phase == Some(period_len)) {
+            continue;
+        }
+        // --- period boundary
+        phase = 0.0;
+        let mut rep = acc.finish(&model, &after);
+        rep.periods_simulated = period + 1;
+        rep.steps = total_steps;
+        obs.period_done(period, &rep);
+        let steady = previous.is_some_and(|p| {
+            libm::fabs(rep.efficiency - p.efficiency) < tol && libm::fabs(rep.flow_duty - p.flow_duty) < tol
+        });
+        period += 1;
+        if steady || period >= max_periods {
+            rep.steady_state_reached = steady;
+            return Ok(Outcome { report: rep, previous, stats: it.stats, final_state: after });
+        }
+        previous = Some(rep);
+        acc = PeriodAccumulator::new(&model, &after);
+    }
+}
+
+/// Apply state event `k` at the end state `y` of the step that reached it.
+fn apply_event(
+    model: &Model,
+    k: usize,
+    y: &mut Vec9,
+    m: &mut Modes,
+    end: &Point,
+    stop_energy: &mut f64,
+    unlock_right: bool,
+) {
+    let c = &model.c;
+    match k {
+        0 | 1 => {
+            if m.piston == Contact::Free {
+                // impact: snap onto the stop, the kinetic energy goes to the ledger
+                *stop_energy += 0.5 * c.piston_mass * y[4] * y[4];
+                y[3] = if k == 0 { 0.0 } else { c.max_displacement };
+                y[4] = 0.0;
+                let a = model.piston_acceleration(&State::from_array(*y));
+                m.piston = match (k, a) {
+                    (0, a) if a > 0.0 => Contact::Free,
+                    (0, _) => Contact::AtLow,
+                    (_, a) if a < 0.0 => Contact::Free,
+                    _ => Contact::AtHigh,
+                };
+            } else {
+                let a = model.piston_acceleration(&State::from_array(*y));
+                let leaves = if m.piston == Contact::AtLow { a > 0.0 } else { a < 0.0 };
+                if leaves {
+                    m.piston = Contact::Free;
+                }
+            }
+        }
+        2..=5 => {
+            let (contact, ix, max, which) = if k < 4 {
+                (&mut m.load_disc, 5, c.load_disc.max_lift, 1)
+            } else {
+                (&mut m.tank_disc, 7, c.tank_disc.max_lift, 2)
+            };
+            let s = State::from_array(*y);
+            if *contact == Contact::Free {
+                y[ix] = if k % 2 == 0 { 0.0 } else { max };
+                y[ix + 1] = 0.0;
+                let s = State::from_array(*y);
+                let a = if which == 1 { model.load_disc_acceleration(&s) } else { model.tank_disc_acceleration(&s) };
+                *contact = match (k % 2, a) {
+                    (0, a) if a > 0.0 => Contact::Free,
+                    (0, _) => Contact::AtLow,
+                    (_, a) if a < 0.0 => Contact::Free,
+                    _ => Contact::AtHigh,
+                };
+            } else {
+                let a = if which == 1 { model.load_disc_acceleration(&s) } else { model.tank_disc_acceleration(&s) };
+                let leaves = if *contact == Contact::AtLow { a > 0.0 } else { a < 0.0 };
+                if leaves {
+                    *contact = Contact::Free;
+                }
+            }
+        }
+        EV_UNLOCK => {
+            // the lock port edge: land on the far side of it
+            let xu = c.unlock_distance;
+            if unlock_right {
+                if y[3] >= xu {
+                    y[3] = xu - 4.0 * f64::EPSILON * xu;
+                }
+            } else if y[3] < xu {
+                y[3] = xu;
+            }
+        }
+        _ => {
+            let (ip, clamp, q) =
+                if k == EV_SWITCH { (1, &mut m.clamp_switch, end.q.0) } else { (2, &mut m.clamp_back, end.q.1) };
+            if *clamp {
+                if q > 0.0 {
+                    *clamp = false;
+                }
+            } else {
+                y[ip] = c.pressure_floor;
+                *clamp = q < 0.0;
+            }
+        }
+    }
+}
