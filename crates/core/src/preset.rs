@@ -170,13 +170,17 @@ fn read_table(path: &Path) -> Result<(toml::Table, String), PresetError> {
         key: None,
         message: format!("cannot read preset: {e}"),
     })?;
-    let table = text.parse::<toml::Table>().map_err(|e| PresetError {
-        file: file.clone(),
+    let table = parse_table(&file, &text)?;
+    Ok((table, text))
+}
+
+fn parse_table(file: &str, text: &str) -> Result<toml::Table, PresetError> {
+    text.parse::<toml::Table>().map_err(|e| PresetError {
+        file: file.to_string(),
         line: e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
         key: None,
         message: format!("malformed TOML: {}", e.message()),
-    })?;
-    Ok((table, text))
+    })
 }
 
 /// Load a preset file (following `extends`), validate it and convert it to SI.
@@ -205,6 +209,48 @@ pub fn load(path: &Path) -> Result<Preset, PresetError> {
         }
         chain.push((p, table, text));
     }
+    finish(chain)
+}
+
+/// Load a preset by name through `read` (name to file text), following `extends` by name.
+///
+/// Same keys, order of application and validation as [`load`]; for presets that do not live in
+/// files (e.g. embedded in a WebAssembly build). `read` returns the text of a preset, or why
+/// it cannot.
+pub fn load_with(name: &str, read: &mut dyn FnMut(&str) -> Result<String, String>) -> Result<Preset, PresetError> {
+    let mut chain: Vec<(PathBuf, toml::Table, String)> = Vec::new();
+    let mut next = Some(name.to_string());
+    while let Some(n) = next.take() {
+        if chain.iter().any(|(q, _, _)| q.as_os_str() == n.as_str()) {
+            return Err(PresetError {
+                file: n,
+                line: None,
+                key: Some("extends".into()),
+                message: "presets extend each other in a cycle".into(),
+            });
+        }
+        let text = read(&n).map_err(|message| PresetError { file: n.clone(), line: None, key: None, message })?;
+        let table = parse_table(&n, &text)?;
+        next = extends_of(&n, &table, &text)?;
+        chain.push((PathBuf::from(n), table, text));
+    }
+    finish(chain)
+}
+
+fn extends_of(file: &str, table: &toml::Table, text: &str) -> Result<Option<String>, PresetError> {
+    match table.get("extends") {
+        None => Ok(None),
+        Some(v) => v.as_str().map(|s| Some(s.to_string())).ok_or_else(|| PresetError {
+            file: file.to_string(),
+            line: line_of(text, "extends"),
+            key: Some("extends".into()),
+            message: format!("expected a file name (string), found {}", describe(v)),
+        }),
+    }
+}
+
+/// Apply a loaded chain (this file first, the one it extends next, ...) and validate it.
+fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetError> {
     let mut case = Case::default();
     // Apply the most basic file first, `circuit` before `locked_displacement_mm` in each.
     for (p, table, text) in chain.iter().rev() {
