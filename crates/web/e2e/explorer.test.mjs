@@ -1,0 +1,236 @@
+// End-to-end test of the explorer in headless Chromium (Debian's /usr/bin/chromium driven by
+// playwright-core). Serves crates/web/dist on 127.0.0.1, then checks: baseline efficiency equals
+// the native one to the last digit, the duty slider redraws plots and changes readouts, a stale
+// run is cancelled, invalid values show the core's message next to the control, the Fig 4.13
+// panel fills in, the TOML download reloads natively to the same efficiency, the CSV download
+// has the trace columns. Prints the slider-to-redraw medians and the WASM/native time ratio.
+import { chromium } from 'playwright-core';
+import { spawn, spawnSync } from 'node:child_process';
+import { createHash } from 'node:crypto';
+import { mkdirSync, readFileSync, writeFileSync, existsSync } from 'node:fs';
+import { createServer } from 'node:net';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const webDir = resolve(here, '..');
+const root = resolve(webDir, '../..');
+const dist = join(webDir, 'dist');
+const out = join(here, 'out');
+mkdirSync(out, { recursive: true });
+const TRACE_INTERVAL_S = 1e-4; // must match www/app.js
+const CHANGES = 6;
+const T = 300_000; // generous per-wait timeout: the machine is shared
+
+let failures = 0;
+function check(ok, what) {
+  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
+  if (!ok) failures++;
+}
+const median = (a) => { const s = a.slice().sort((x, y) => x - y); const n = s.length; return n ? (n % 2 ? s[(n - 1) / 2] : (s[n / 2 - 1] + s[n / 2]) / 2) : NaN; };
+const log = (...a) => console.log('e2e:', ...a);
+
+function cargo(args) {
+  const r = spawnSync('cargo', args, { cwd: root, encoding: 'utf8', timeout: 1_800_000, maxBuffer: 1 << 28 });
+  return { ok: r.status === 0, stdout: r.stdout || '', stderr: (r.stderr || '') + (r.error ? String(r.error) : '') };
+}
+function efficiencyLiteral(text) {
+  const m = /"efficiency"\s*:\s*(-?[0-9][0-9.eE+-]*)/.exec(text);
+  return m ? m[1] : null;
+}
+function nativeExample(presetOrPath) {
+  const r = cargo(['run', '-q', '--release', '-p', 'softswitch-web', '--example', 'native_baseline', '--', presetOrPath, String(TRACE_INTERVAL_S)]);
+  if (!r.ok) throw new Error('native example failed: ' + r.stderr);
+  const line = r.stdout.trim().split('\n').pop();
+  return { json: JSON.parse(line), literal: efficiencyLiteral(line) };
+}
+
+// ---------- native references ----------
+log('native reference: building and running (release)…');
+const example = nativeExample('baseline');
+let native;
+const cli = cargo(['run', '-q', '--release', '-p', 'softswitch-cli', '--', 'simulate', 'presets/baseline.toml', '--json']);
+const cliLit = cli.ok ? efficiencyLiteral(cli.stdout) : null;
+if (cliLit) {
+  native = { source: 'softswitch simulate presets/baseline.toml --json (CLI)', literal: cliLit };
+} else {
+  const why = cli.ok ? 'no "efficiency" in its output' : (cli.stderr.trim().split('\n').pop() || 'failed');
+  log(`CLI simulate unavailable (${why}); falling back to the native example`);
+  native = { source: 'cargo run --release -p softswitch-web --example native_baseline', literal: example.literal };
+}
+log(`native efficiency source: ${native.source}: ${native.literal}`);
+log(`native run time: ${example.json.ms_per_period.toFixed(2)} ms per period (${example.json.periods} periods, trace every ${TRACE_INTERVAL_S} s)`);
+
+// ---------- server ----------
+const port = await new Promise((res) => { const s = createServer(); s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => res(p)); }); });
+if (!existsSync(join(dist, 'index.html'))) throw new Error('dist/ not built: run crates/web/build.sh');
+const server = spawn('/usr/bin/python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '-d', dist], { stdio: 'ignore' });
+const base = `http://127.0.0.1:${port}/`;
+for (let i = 0; ; i++) {
+  try { const r = await fetch(base); if (r.ok) break; } catch { /* not up yet */ }
+  if (i > 100) throw new Error('static server did not start');
+  await new Promise((r) => setTimeout(r, 100));
+}
+
+const browser = await chromium.launch({
+  executablePath: '/usr/bin/chromium',
+  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+    '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+});
+const results = {};
+try {
+  const context = await browser.newContext({ viewport: { width: 1280, height: 1000 }, acceptDownloads: true });
+  const page = await context.newPage();
+  const pageErrors = [];
+  page.on('pageerror', (e) => pageErrors.push(String(e)));
+  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(m.text()); });
+
+  const settled = (n) => page.waitForFunction((n) => window.explorer && window.explorer.steady && window.explorer.timings.length >= n, n, { timeout: T });
+  const timings = () => page.evaluate(() => window.explorer.timings.slice());
+  const canvases = () => page.evaluate(() => ['plot-piston', 'plot-pressure', 'plot-spool', 'plot-areas'].map((id) => document.getElementById(id).toDataURL()))
+    .then((urls) => urls.map((u) => createHash('sha256').update(u).digest('hex')));
+  const text = (sel) => page.locator(sel).textContent();
+
+  // Load on another preset, then pick the baseline with the preset picker.
+  await page.goto(base + '#preset=design');
+  await settled(1);
+  await page.selectOption('#preset', 'baseline');
+  await settled(2);
+  check((await page.evaluate(() => location.hash)).includes('preset=baseline'), 'preset picker writes the URL hash');
+  const effBase = (await text('#ro-eff-precise')).replace(/^η = /, '');
+  results.baseline_efficiency_page = effBase;
+  results.baseline_efficiency_native = native.literal;
+  check(effBase === String(Number(native.literal)) && Number(effBase) === Number(native.literal),
+    `baseline efficiency in the page ${effBase} equals the native ${native.literal} (${native.source})`);
+  check(example.literal === null || Number(example.literal) === Number(effBase), `native example agrees (${example.literal})`);
+  const verdictBase = await text('#ro-verdict');
+  log(`baseline verdict: ${verdictBase}; readout ${await text('#ro-eff')}`);
+  const hashesBase = await canvases();
+  const drawsBase = await page.evaluate(() => window.explorer.draws);
+
+  // Move the duty slider with the keyboard, one step at a time, waiting for each steady redraw.
+  const slider = page.locator('#rng-duty');
+  for (let i = 0; i < CHANGES; i++) {
+    const n = (await timings()).length;
+    await slider.focus();
+    await page.keyboard.press('ArrowRight');
+    await settled(n + 1);
+  }
+  const all = await timings();
+  const moved = all.slice(-CHANGES);
+  const effMoved = (await text('#ro-eff-precise')).replace(/^η = /, '');
+  const dutyNow = await page.inputValue('#num-duty');
+  check(Math.abs(Number(dutyNow) - 0.66) < 1e-9, `duty slider moved to ${dutyNow} (0.60 + ${CHANGES} steps)`);
+  check((await page.evaluate(() => location.hash)).includes('duty=0.66'), 'duty is in the URL hash');
+  check(effMoved !== effBase, `efficiency readout changed: ${effBase} -> ${effMoved}`);
+  const hashesMoved = await canvases();
+  check(hashesMoved.every((h, i) => h !== hashesBase[i]), 'all four plots redrew with different pixels');
+  check((await page.evaluate(() => window.explorer.draws)) > drawsBase + CHANGES, 'plots redrawn for each change');
+
+  results.slider_to_first_redraw_ms = moved.map((t) => t.first_ms);
+  results.slider_to_steady_redraw_ms = moved.map((t) => t.steady_ms);
+  results.wasm_ms_per_period = moved.map((t) => t.wasm_ms_per_period);
+  results.periods = moved.map((t) => t.periods);
+  const firstMed = median(results.slider_to_first_redraw_ms), steadyMed = median(results.slider_to_steady_redraw_ms);
+  const wasmPer = median(results.wasm_ms_per_period);
+  log(`slider -> first redraw (one period, preview): median ${firstMed.toFixed(1)} ms over ${CHANGES} changes [${results.slider_to_first_redraw_ms.map((v) => v.toFixed(0)).join(', ')}]`);
+  log(`slider -> steady-state redraw (${median(results.periods)} periods): median ${steadyMed.toFixed(1)} ms [${results.slider_to_steady_redraw_ms.map((v) => v.toFixed(0)).join(', ')}]`);
+  log(`WASM ${wasmPer.toFixed(2)} ms per period vs native ${example.json.ms_per_period.toFixed(2)} ms: ratio ${(wasmPer / example.json.ms_per_period).toFixed(2)}`);
+  results.wasm_over_native = wasmPer / example.json.ms_per_period;
+  results.native_ms_per_period = example.json.ms_per_period;
+
+  // A change during a run cancels it: two quick presses give one finished run, at the last value.
+  {
+    const n = (await timings()).length;
+    await slider.focus();
+    await page.keyboard.press('ArrowLeft');
+    await page.keyboard.press('ArrowLeft');
+    await settled(n + 1);
+    await page.waitForTimeout(300);
+    const t = await timings();
+    check(t.length === n + 1, `a stale run is cancelled (${t.length - n} run finished for 2 quick changes)`);
+    check((await page.inputValue('#num-duty')) === '0.64', 'the last value wins');
+  }
+
+  // The TOML download reloads natively to the efficiency the page shows.
+  {
+    const effPage = (await text('#ro-eff-precise')).replace(/^η = /, '');
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#dl-toml')]);
+    const path = join(out, 'explorer-params.toml');
+    await dl.saveAs(path);
+    const back = nativeExample(path);
+    check(Number(back.literal) === Number(effPage), `downloaded TOML reloads natively: ${back.literal} == page ${effPage}`);
+    const [dc] = await Promise.all([page.waitForEvent('download'), page.click('#dl-csv')]);
+    const csvPath = join(out, 'explorer-trace.csv');
+    await dc.saveAs(csvPath);
+    const lines = readFileSync(csvPath, 'utf8').trim().split('\n');
+    const cols = await page.evaluate(() => window.explorer.columns.join(','));
+    check(lines[0] === cols && lines.length > 1000, `trace CSV: ${lines.length - 1} rows, columns ${lines[0].split(',').length}`);
+  }
+
+  // Invalid values: the core's message next to the control, plots kept.
+  {
+    const drawsBefore = await page.evaluate(() => window.explorer.draws);
+    await page.fill('#num-duty', '1.5');
+    await page.press('#num-duty', 'Tab');
+    await page.waitForFunction(() => document.getElementById('err-duty').textContent.length > 0, null, { timeout: T });
+    const msg = await text('#err-duty');
+    check(/out of range/.test(msg) && /duty/.test(msg), `invalid duty shows the core's message: "${msg}"`);
+    check((await page.getAttribute('#status', 'data-state')) === 'invalid', 'status says invalid');
+    check((await page.evaluate(() => window.explorer.draws)) > drawsBefore, 'plots redrawn with a notice, not blanked');
+    await page.screenshot({ path: join(out, 'explorer-invalid.png'), fullPage: false });
+    await page.fill('#num-duty', '0.6');
+    await page.press('#num-duty', 'Tab');
+    // An invalid combination: each value in range, together inconsistent (time step vs period).
+    await page.fill('#num-period_s', '0.00005');
+    await page.press('#num-period_s', 'Tab');
+    await page.waitForFunction(() => document.getElementById('err-period_s').textContent.length > 0, null, { timeout: T });
+    check(/inconsistent|out of range/.test(await text('#err-period_s')), `invalid combination shows next to the period: "${await text('#err-period_s')}"`);
+    const n = (await timings()).length;
+    await page.fill('#num-period_s', '0.15');
+    await page.press('#num-period_s', 'Tab');
+    await settled(n + 1);
+    check((await text('#err-period_s')) === '' && (await text('#err-duty')) === '', 'errors clear once the values are valid');
+    const effAgain = (await text('#ro-eff-precise')).replace(/^η = /, '');
+    check(effAgain === effBase, `back at the baseline values the efficiency is the baseline's again (${effAgain})`);
+  }
+
+  // A link reproduces the view.
+  {
+    const hash = await page.evaluate(() => location.hash);
+    const p2 = await context.newPage();
+    await p2.goto(base + hash);
+    await p2.waitForFunction(() => window.explorer && window.explorer.steady && window.explorer.timings.length >= 1, null, { timeout: T });
+    const e2 = (await p2.locator('#ro-eff-precise').textContent()).replace(/^η = /, '');
+    check(e2 === (await text('#ro-eff-precise')).replace(/^η = /, ''), `opening the URL ${hash} reproduces the efficiency`);
+    await p2.close();
+  }
+
+  // Fig 4.13 fills in progressively.
+  {
+    const t0 = Date.now();
+    await page.click('#fig-run');
+    await page.waitForFunction(() => Number(document.getElementById('fig-status').dataset.points) >= 2, null, { timeout: T });
+    const early = Number(await page.getAttribute('#fig-status', 'data-points'));
+    await page.waitForFunction(() => document.getElementById('fig-status').dataset.done === '1', null, { timeout: 1_200_000 });
+    const total = Number(await page.getAttribute('#fig-status', 'data-points'));
+    const failed = await page.evaluate(() => window.explorer.fig.points.filter((p) => p.error).length);
+    check(early < total, `Fig 4.13 filled in progressively (${early} points seen before all ${total})`);
+    check(total === 38 && failed === 0, `Fig 4.13: ${total} points, ${failed} failed, in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+    results.fig413_s = (Date.now() - t0) / 1000;
+  }
+  await page.screenshot({ path: join(out, 'explorer.png'), fullPage: true });
+  const phone = await browser.newContext({ viewport: { width: 390, height: 844 }, deviceScaleFactor: 2 });
+  const pp = await phone.newPage();
+  await pp.goto(base + '#preset=baseline');
+  await pp.waitForFunction(() => window.explorer && window.explorer.steady && window.explorer.timings.length >= 1, null, { timeout: T });
+  await pp.screenshot({ path: join(out, 'explorer-phone.png'), fullPage: true });
+  log(`screenshots: ${join(out, 'explorer.png')}, explorer-phone.png, explorer-invalid.png`);
+  check(pageErrors.length === 0, `no page errors${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
+} finally {
+  await browser.close();
+  server.kill();
+}
+writeFileSync(join(out, 'e2e-results.json'), JSON.stringify(results, null, 2) + '\n');
+if (failures) { console.error(`e2e: ${failures} check(s) failed`); process.exit(1); }
+log('all checks passed');

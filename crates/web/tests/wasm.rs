@@ -1,0 +1,76 @@
+//! wasm-bindgen-test tests of the JS bindings (run under Node):
+//! `CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner cargo test -p softswitch-web --target wasm32-unknown-unknown`
+//! Natively this file compiles to no tests.
+#![cfg(target_arch = "wasm32")]
+
+use serde_json::Value;
+use softswitch_web::{TRACE_WIDTH, case_toml, inspect, param_specs, presets, run, summary, trace_columns};
+use wasm_bindgen::{JsCast, JsValue};
+use wasm_bindgen_test::wasm_bindgen_test;
+
+fn parse(s: &str) -> Value {
+    serde_json::from_str(s).expect("bindings return JSON")
+}
+
+fn message(e: wasm_bindgen::JsError) -> String {
+    let v: JsValue = e.into();
+    v.dyn_into::<js_sys::Error>().map(|e| String::from(e.message())).unwrap_or_default()
+}
+
+#[wasm_bindgen_test]
+fn presets_and_specs_are_listed() {
+    let list = parse(&presets());
+    let stems: Vec<&str> = list.as_array().unwrap().iter().map(|p| p["stem"].as_str().unwrap()).collect();
+    assert!(stems.contains(&"baseline") && stems.contains(&"design") && stems.contains(&"control"), "{stems:?}");
+    let specs = parse(&param_specs());
+    assert!(specs.as_array().unwrap().iter().any(|s| s["key"] == "duty"));
+    assert_eq!(trace_columns().len(), TRACE_WIDTH);
+}
+
+#[wasm_bindgen_test]
+fn inspect_reports_values_and_errors() {
+    let ok = parse(&inspect("baseline", r#"{"duty": 0.55, "circuit": "none"}"#));
+    assert_eq!(ok["ok"], true);
+    assert_eq!(ok["values"]["duty"], 0.55);
+    assert_eq!(ok["circuit"], "none");
+    let bad = parse(&inspect("baseline", r#"{"duty": 1.5}"#));
+    assert_eq!(bad["ok"], false);
+    assert_eq!(bad["error"]["key"], "duty");
+    assert!(bad["error"]["message"].as_str().unwrap().contains("out of range"));
+    let bad = parse(&inspect("no-such-preset", "{}"));
+    assert_eq!(bad["ok"], false);
+}
+
+#[wasm_bindgen_test]
+fn run_streams_periods_and_matches_summary() {
+    let counter = js_sys::Function::new_with_args(
+        "p, r, t",
+        "globalThis.__periods = (globalThis.__periods || 0) + 1; \
+         if (!(t instanceof Float64Array) || typeof JSON.parse(r).report.efficiency !== 'number') throw new Error('bad');",
+    );
+    let res = run("baseline", "{}", 1e-3, &counter).unwrap_or_else(|e| panic!("{}", message(e)));
+    let report = parse(&res.report());
+    let periods = report["report"]["periods_simulated"].as_u64().unwrap();
+    let seen = js_sys::Reflect::get(&js_sys::global(), &"__periods".into()).unwrap().as_f64().unwrap();
+    assert_eq!(seen as u64, periods);
+    let trace = res.trace();
+    assert_eq!(trace.len() % TRACE_WIDTH, 0);
+    assert!(trace.len() / TRACE_WIDTH >= 100);
+    let again = parse(&summary("baseline", "{}").unwrap_or_else(|e| panic!("{}", message(e))));
+    assert_eq!(again["report"]["efficiency"].as_f64(), report["report"]["efficiency"].as_f64());
+}
+
+#[wasm_bindgen_test]
+fn bad_input_throws_the_core_message() {
+    let e = run("baseline", r#"{"gap_um": -3}"#, 1e-3, &JsValue::NULL).err().expect("invalid gap must throw");
+    let m = message(e);
+    assert!(m.contains("gap_um") && m.contains("out of range"), "{m}");
+    assert!(summary("baseline", "not json").is_err());
+}
+
+#[wasm_bindgen_test]
+fn toml_download_holds_the_overrides() {
+    let text = case_toml("baseline", r#"{"duty": 0.55}"#).unwrap_or_else(|e| panic!("{}", message(e)));
+    assert!(text.lines().any(|l| l == "duty = 0.55"), "{text}");
+    assert!(text.lines().any(|l| l == "circuit = \"soft-switch\""));
+}
