@@ -4,7 +4,6 @@
 # the wasm-bindgen crate in Cargo.lock, and playwright-core (npm ci, from package-lock.json).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
-root="$(cd "$here/../.." && pwd)"
 
 if ! [ -x /usr/bin/chromium ] || ! [ -x /usr/bin/chromedriver ]; then
   echo "ci-setup: installing chromium and chromium-driver (apt)"
@@ -14,10 +13,11 @@ fi
 
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
 
-"$here/wasm-bindgen-version.sh" --install
+echo "ci-setup: wasm-bindgen-cli $("$here/wasm-bindgen-version.sh" --install)"
 
-if ! [ -d "$here/node_modules/playwright-core" ] \
-  || ! cmp -s "$here/package-lock.json" "$here/node_modules/.package-lock.json" 2>/dev/null; then
+want=$(node -e 'console.log(require(process.argv[1]).packages["node_modules/playwright-core"].version)' "$here/package-lock.json")
+have=$(node -e 'try { console.log(require(process.argv[1]).version) } catch { console.log("none") }' "$here/node_modules/playwright-core/package.json")
+if [ "$want" != "$have" ]; then
   echo "ci-setup: npm ci (playwright-core)"
   (cd "$here" && npm ci --no-audit --no-fund)
 fi

@@ -54,7 +54,7 @@ const cliLit = cli.ok ? efficiencyLiteral(cli.stdout) : null;
 if (cliLit) {
   native = { source: 'softswitch simulate presets/baseline.toml --json (CLI)', literal: cliLit };
 } else {
-  const why = cli.ok ? 'no "efficiency" in its output' : (cli.stderr.trim().split('\n').pop() || 'failed');
+  const why = cli.ok ? 'no "efficiency" in its output' : (cli.stderr.split('\n').find((l) => l.trim()) || 'failed').trim();
   log(`CLI simulate unavailable (${why}); falling back to the native example`);
   native = { source: 'cargo run --release -p softswitch-web --example native_baseline', literal: example.literal };
 }

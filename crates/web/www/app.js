@@ -148,6 +148,7 @@ function syncControls(info) {
 // A change from the user (or the URL): validate with the core, then start a run.
 function changed(ev, presetChanged = false) {
   const t0 = ev && Number.isFinite(ev.timeStamp) ? ev.timeStamp : performance.now();
+  pruneOverrides();
   writeHash();
   const info = JSON.parse(inspect(app.state.preset, JSON.stringify(app.state.overrides)));
   if (!info.ok) {
@@ -166,6 +167,18 @@ function changed(ev, presetChanged = false) {
   app.values = info;
   syncControls(info);
   startRun(t0);
+}
+
+// Drop overrides equal to the preset's own value, so the URL names only real changes.
+const presetInfo = {};
+function pruneOverrides() {
+  const name = app.state.preset;
+  if (!(name in presetInfo)) presetInfo[name] = JSON.parse(inspect(name, '{}'));
+  const base = presetInfo[name];
+  if (!base.ok) return;
+  for (const [k, v] of Object.entries(app.state.overrides)) {
+    if ((k === 'circuit' && v === base.circuit) || (k in base.values && Number(fmtNum(base.values[k])) === v)) delete app.state.overrides[k];
+  }
 }
 
 function setStatus(state, text) { const s = $('status'); s.dataset.state = state; s.textContent = text; }
@@ -198,6 +211,7 @@ function onWorkerMessage(ev) {
     const r = report.report;
     app.timings.push({ gen: m.gen, first_ms: app.live.first ?? steadyMs, steady_ms: steadyMs, wasm_ms: m.ms, periods: r.periods_simulated, wasm_ms_per_period: m.ms / r.periods_simulated });
     app.steady = true;
+    drawFig(); figStatus();
     setStatus('done', `${r.steady_state_reached ? 'Cyclic steady state' : 'Period cap reached (not steady)'} after ${r.periods_simulated} periods: ${m.ms.toFixed(0)} ms in WASM (${(m.ms / r.periods_simulated).toFixed(1)} ms per period of ${report.stats.steps / r.periods_simulated} steps); redrawn ${steadyMs.toFixed(0)} ms after the change, first period shown after ${(app.live.first ?? steadyMs).toFixed(0)} ms.`);
   } else if (m.type === 'error') {
     busy = false;
@@ -281,11 +295,10 @@ function redraw(message) {
     markers,
   });
   drawPlot($('plot-areas'), {
-    title: 'Port areas', xlabel, ylabel: 'area (mm²)', xrange, message: msg,
+    title: 'Valve port areas', xlabel, ylabel: 'open area (mm²)', xrange, message: msg,
     series: [
       { x: t, y: column(trace, 'area_load_m2', 1e6), color: '#c0392b', label: 'load port' },
       { x: t, y: column(trace, 'area_tank_m2', 1e6), color: '#2980b9', label: 'tank port' },
-      { x: t, y: column(trace, 'area_lock_m2', 1e6), color: '#7a3db8', label: 'lock port' },
     ],
     markers,
   });
@@ -300,6 +313,7 @@ function startFig() {
   delete overrides.duty; delete overrides.circuit;
   const f = app.fig;
   f.gen++; f.points = []; f.done = false; f.t0 = performance.now();
+  f.key = figKey();
   f.worker = spawn();
   f.worker.onmessage = (ev) => {
     const m = ev.data;
@@ -314,12 +328,19 @@ function startFig() {
   f.worker.postMessage({ type: 'fig', gen: f.gen, preset: app.state.preset, overrides, duties: FIG_DUTIES, circuits: ['soft-switch', 'none'] });
   figStatus(); drawFig();
 }
+function figKey() {
+  const o = Object.assign({}, app.state.overrides); delete o.duty; delete o.circuit;
+  return app.state.preset + JSON.stringify(o);
+}
 function stopFig() { const f = app.fig; if (f.worker) { f.worker.terminate(); f.worker = null; f.gen++; figStatus(); } }
 function figStatus() {
   const f = app.fig, total = FIG_DUTIES.length * 2, s = $('fig-status');
   const failed = f.points.filter((p) => p.error).length;
   s.dataset.points = String(f.points.length); s.dataset.done = f.done ? '1' : '0';
-  s.textContent = `${f.points.length} / ${total} points${failed ? `, ${failed} failed` : ''}${f.done ? ` in ${((performance.now() - f.t0) / 1000).toFixed(1)} s` : f.worker ? ' …' : ''}`;
+  if (f.done && f.t1 === undefined) f.t1 = performance.now();
+  if (!f.done) f.t1 = undefined;
+  const stale = f.points.length && f.key !== figKey() ? ' (for earlier parameters: press Compute to update)' : '';
+  s.textContent = `${f.points.length} / ${total} points${failed ? `, ${failed} failed` : ''}${f.done ? ` in ${((f.t1 - f.t0) / 1000).toFixed(1)} s` : f.worker ? ' …' : ''}${stale}`;
 }
 function drawFig() {
   const pts = (c) => app.fig.points.filter((p) => p.circuit === c && !p.error).sort((a, b) => a.cvd - b.cvd);
@@ -327,14 +348,14 @@ function drawFig() {
   const series = [
     { x: [0, 100], y: [0, 100], color: '#888', label: 'throttling (η = x)', dash: [6, 4] },
     { x: ns.map((p) => 100 * p.cvd), y: ns.map((p) => 100 * p.eff), color: '#c0392b', label: 'no soft switch', points: true },
-    { x: ss.map((p) => 100 * p.cvd), y: ss.map((p) => 100 * p.eff), color: '#1f5fbf', label: 'soft switch', points: true },
+    { x: ss.map((p) => 100 * p.cvd), y: ss.map((p) => 100 * p.eff), hollow: ss.map((p) => p.verdict !== 'proper'), color: '#1f5fbf', label: 'soft switch (hollow: not proper)', points: true },
   ];
   if (app.last && app.last.final) {
     const r = app.last.report.report;
     series.push({ x: [100 * r.control_valve_duty], y: [100 * r.efficiency], color: '#f39c12', label: 'current run', points: true, line: false, radius: 5 });
   }
   drawPlot($('plot-fig413'), {
-    title: 'Efficiency vs control valve duty (Fig 4.13)', xlabel: 'control valve duty (%)', ylabel: 'efficiency (%)',
+    title: 'Efficiency vs control valve duty', xlabel: 'control valve duty (%)', ylabel: 'efficiency (%)',
     xrange: [0, 100], yrange: [0, 100], series,
     message: app.fig.points.length === 0 && !app.fig.worker ? 'press "Compute" to run the duty sweep' : undefined,
   });

@@ -48,8 +48,26 @@ export function drawPlot(canvas, spec) {
   g.clearRect(0, 0, w, h);
   g.font = '12px system-ui, sans-serif';
   const m = { l: 58, r: 12, t: 22, b: 38 };
-  const pw = w - m.l - m.r, ph = h - m.t - m.b;
   const series = spec.series || [];
+  // Legend beside the title when it fits, else wrapped on rows under it.
+  g.font = '12px system-ui, sans-serif';
+  const items = series.filter((s) => s.label).map((s) => ({ s, w: g.measureText(s.label).width + 24 }));
+  g.font = '600 13px system-ui, sans-serif';
+  const titleW = g.measureText(spec.title || '').width;
+  const avail = w - m.l - m.r;
+  const beside = titleW + items.reduce((a, it) => a + it.w, 0) + 16 <= avail;
+  const rows = [];
+  if (!beside) {
+    let row = [], used = 0;
+    for (const it of items) {
+      if (row.length && used + it.w > avail) { rows.push(row); row = []; used = 0; }
+      row.push(it); used += it.w;
+    }
+    if (row.length) rows.push(row);
+  }
+  m.t += 16 * rows.length;
+  g.font = '12px system-ui, sans-serif';
+  const pw = w - m.l - m.r, ph = h - m.t - m.b;
   const [x0, x1] = extent(series, 'x', spec.xrange);
   let [y0, y1] = extent(series.concat((spec.hlines || []).map((l) => ({ y: [l.y] }))), 'y', spec.yrange);
   if (!spec.yrange) { const pad = (y1 - y0) * 0.06; y0 -= pad; y1 += pad; }
@@ -76,11 +94,14 @@ export function drawPlot(canvas, spec) {
     g.strokeStyle = l.color || '#999'; g.setLineDash([5, 4]); g.beginPath(); g.moveTo(m.l, Y(l.y)); g.lineTo(m.l + pw, Y(l.y)); g.stroke();
     g.setLineDash([]); g.fillStyle = l.color || '#999'; g.textAlign = 'right'; g.textBaseline = 'bottom'; g.fillText(l.label || '', m.l + pw - 3, Y(l.y) - 1);
   }
-  for (const mk of spec.markers || []) {
-    if (!Number.isFinite(mk.x)) continue;
+  let lastPx = -Infinity, level = 0;
+  const markers = (spec.markers || []).filter((mk) => Number.isFinite(mk.x)).sort((a, b) => a.x - b.x);
+  for (const mk of markers) {
     const px = X(mk.x);
+    level = px - lastPx < 34 ? level + 1 : 0; // stagger labels of close markers
+    lastPx = px;
     g.strokeStyle = mk.color || '#b5651d'; g.setLineDash([2, 3]); g.beginPath(); g.moveTo(px, m.t); g.lineTo(px, m.t + ph); g.stroke(); g.setLineDash([]);
-    g.fillStyle = mk.color || '#b5651d'; g.textAlign = 'left'; g.textBaseline = 'top'; g.fillText(mk.label, px + 2, m.t + 2);
+    g.fillStyle = mk.color || '#b5651d'; g.textAlign = 'left'; g.textBaseline = 'top'; g.fillText(mk.label, px + 2, m.t + 2 + 12 * (level % 4));
   }
   for (const s of series) {
     g.strokeStyle = s.color; g.fillStyle = s.color; g.lineWidth = s.width || 1.6; g.setLineDash(s.dash || []);
@@ -96,16 +117,23 @@ export function drawPlot(canvas, spec) {
       g.stroke();
     }
     g.setLineDash([]);
-    if (s.points) for (let i = 0; i < s.x.length; i++) { if (Number.isFinite(s.y[i])) { g.beginPath(); g.arc(X(s.x[i]), Y(s.y[i]), s.radius || 3, 0, 2 * Math.PI); g.fill(); } }
+    if (s.points) {
+      for (let i = 0; i < s.x.length; i++) {
+        if (!Number.isFinite(s.y[i])) continue;
+        g.beginPath(); g.arc(X(s.x[i]), Y(s.y[i]), s.radius || 3, 0, 2 * Math.PI);
+        if (s.hollow && s.hollow[i]) { g.fillStyle = '#fff'; g.fill(); g.lineWidth = 1.5; g.stroke(); g.fillStyle = s.color; } else g.fill();
+      }
+    }
   }
   g.restore();
   // legend
-  let lx = m.l + pw - 4; g.textAlign = 'right'; g.textBaseline = 'top'; g.font = '12px system-ui, sans-serif';
-  for (const s of series.slice().reverse()) {
-    if (!s.label) continue;
-    const tw = g.measureText(s.label).width;
-    g.fillStyle = s.color; g.fillText(s.label, lx, 4); g.fillRect(lx - tw - 16, 10, 12, 3);
-    lx -= tw + 24;
+  g.font = '12px system-ui, sans-serif'; g.textBaseline = 'top';
+  const swatch = (it, x, y) => { g.fillStyle = it.s.color; g.fillRect(x, y + 6, 12, 3); g.textAlign = 'left'; g.fillText(it.s.label, x + 16, y); };
+  if (beside) {
+    let x = m.l + pw - items.reduce((a, it) => a + it.w, 0) + 8;
+    for (const it of items) { swatch(it, x, 4); x += it.w; }
+  } else {
+    rows.forEach((row, i) => { let x = m.l; for (const it of row) { swatch(it, x, 21 + 16 * i); x += it.w; } });
   }
   if (spec.message) {
     g.fillStyle = 'rgba(255,255,255,0.75)'; g.fillRect(m.l + 1, m.t + ph / 2 - 14, pw - 2, 28);
