@@ -1,17 +1,206 @@
-//! `softswitch reproduce`: the thesis' model figures and tables.
+//! `softswitch reproduce`: the model versions of the thesis' figures and tables.
+//!
+//! Each item (see [`ITEMS`]) simulates its presets, writes PNG + SVG plots and the CSV files of
+//! the numbers behind them into `<out>/<id>/`, and describes itself in an [`ItemDoc`]. The report
+//! (`report.md`, `report.html`) is then assembled from those descriptions, with every table read
+//! back from the CSV files the items wrote. Measured numbers of the thesis come from
+//! `data/thesis-measured.toml`, never from code.
 
-use std::path::PathBuf;
+mod bars;
+mod items;
+pub mod measured;
+mod provenance;
+mod report;
+pub mod table;
+
+use anyhow::{Context, Result};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::UsageError;
+use measured::Measured;
+use softswitch_core::preset::Preset;
 
 /// Arguments of `softswitch reproduce`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Output folder.
-    #[arg(long, default_value = "out/reproduce")]
+    #[arg(long, default_value = DEFAULT_OUT)]
     pub out: PathBuf,
+    /// Make only this item (repeatable); default: every item.
+    #[arg(long, value_name = "ID")]
+    pub only: Vec<String>,
+    /// Worker threads for the simulations (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Folder of the preset files (default: `presets` in the current folder, else the
+    /// repository's `presets` folder this binary was built from).
+    #[arg(long, value_name = "DIR")]
+    pub presets: Option<PathBuf>,
+    /// The thesis' measured numbers (default: `data/thesis-measured.toml`, found like `--presets`).
+    #[arg(long, value_name = "FILE")]
+    pub measured: Option<PathBuf>,
+}
+
+/// Default output folder.
+pub const DEFAULT_OUT: &str = "out/reproduce";
+
+/// One reproducible item: id, what it reproduces, and the function that makes it.
+pub struct Item {
+    /// The id given to `--only`.
+    pub id: &'static str,
+    /// The thesis figure or table, in words.
+    pub title: &'static str,
+    make: fn(&Ctx, &str) -> Result<ItemDoc>,
+}
+
+/// Every item, in report order.
+pub const ITEMS: &[Item] = &[
+    Item { id: "fig-2.6", title: "Fig 2.6: valve command, spool displacement and port areas", make: items::fig_2_6 },
+    Item { id: "fig-2.9", title: "Fig 2.9: piston displacement over one cycle, design model", make: items::fig_2_9 },
+    Item {
+        id: "fig-3.7",
+        title: "Fig 3.7: energy lost in the internal piston ports vs port area",
+        make: items::fig_3_7,
+    },
+    Item { id: "fig-4.1", title: "Fig 4.1: control case profiles", make: items::fig_4_1 },
+    Item { id: "fig-4.2", title: "Fig 4.2: baseline case profiles", make: items::fig_4_2 },
+    Item {
+        id: "figs-4.3-4.7",
+        title: "Figs 4.3-4.7: the ten Table 4.2 cases beside the baseline",
+        make: items::figs_4_3_4_7,
+    },
+    Item {
+        id: "fig-4.10",
+        title: "Fig 4.10: design model and Updated Models 1-3 on the baseline",
+        make: items::fig_4_10,
+    },
+    Item { id: "table-4.3", title: "Table 4.3: switched-volume pressure spike per case", make: items::table_4_3 },
+    Item { id: "table-4.5", title: "Table 4.5: efficiency per case", make: items::table_4_5 },
+    Item { id: "fig-4.13", title: "Fig 4.13: efficiency vs control valve duty", make: items::fig_4_13 },
+];
+
+/// The valid item ids, in report order.
+pub fn ids() -> Vec<&'static str> {
+    ITEMS.iter().map(|i| i.id).collect()
+}
+
+/// A table of the report: a caption and the CSV file (relative to the output folder) it shows.
+#[derive(Clone, Debug)]
+pub struct TableRef {
+    /// Caption shown above the table.
+    pub caption: String,
+    /// CSV path relative to the output folder.
+    pub csv: String,
+}
+
+/// What an item made, for the report.
+#[derive(Clone, Debug, Default)]
+pub struct ItemDoc {
+    /// Item id.
+    pub id: String,
+    /// Title.
+    pub title: String,
+    /// Preset names used.
+    pub presets: Vec<String>,
+    /// Every preset file read (with the files they extend).
+    pub preset_files: Vec<PathBuf>,
+    /// What the item shows and the choices made, one paragraph per entry.
+    pub text: Vec<String>,
+    /// PNG images relative to the output folder (an SVG with the same stem sits beside each).
+    pub images: Vec<String>,
+    /// Tables shown in the report.
+    pub tables: Vec<TableRef>,
+    /// Other CSV files written (traces), relative to the output folder.
+    pub data: Vec<String>,
+    /// Wall time of the item, s.
+    pub wall_s: f64,
+}
+
+/// Shared inputs of the items.
+pub struct Ctx {
+    /// Preset folder.
+    pub presets: PathBuf,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Measured numbers.
+    pub measured: Measured,
+    /// Path of the measured-numbers file.
+    pub measured_path: PathBuf,
+}
+
+impl Ctx {
+    /// Load `presets/<name>.toml`.
+    pub fn preset(&self, name: &str) -> Result<Preset> {
+        let p = self.presets.join(format!("{name}.toml"));
+        Ok(softswitch_core::preset::load(&p)?)
+    }
+
+    /// Create and return `<out>/<id>`.
+    pub fn item_dir(&self, id: &str) -> Result<PathBuf> {
+        let d = self.out.join(id);
+        std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
+        Ok(d)
+    }
+}
+
+/// Find a repository file: the given path, else `rel` in the current folder, else `rel` in the
+/// repository this binary was built from.
+fn locate(given: Option<&Path>, rel: &str, flag: &str) -> Result<PathBuf> {
+    if let Some(p) = given {
+        if p.exists() {
+            return Ok(p.to_path_buf());
+        }
+        return Err(UsageError(format!("{flag} {}: no such file or folder", p.display())).into());
+    }
+    let here = PathBuf::from(rel);
+    if here.exists() {
+        return Ok(here);
+    }
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel);
+    if repo.exists() {
+        return Ok(repo);
+    }
+    Err(UsageError(format!("cannot find {rel} (run from the repository root or pass {flag})")).into())
 }
 
 /// Run the command.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    let _ = args;
-    anyhow::bail!("reproduce: not implemented yet")
+pub fn run(args: &Args) -> Result<()> {
+    let valid = ids();
+    let mut selected: Vec<&Item> = Vec::new();
+    for id in &args.only {
+        match ITEMS.iter().find(|i| i.id == id.as_str()) {
+            Some(item) if !selected.iter().any(|s| s.id == item.id) => selected.push(item),
+            Some(_) => {}
+            None => {
+                return Err(UsageError(format!("unknown item \"{id}\": valid ids are {}", valid.join(", "))).into());
+            }
+        }
+    }
+    if selected.is_empty() {
+        selected = ITEMS.iter().collect();
+    } else {
+        // Report order, whatever the order of --only.
+        selected.sort_by_key(|s| ITEMS.iter().position(|i| i.id == s.id));
+    }
+    let presets = locate(args.presets.as_deref(), "presets", "--presets")?;
+    let measured_path = locate(args.measured.as_deref(), "data/thesis-measured.toml", "--measured")?;
+    let measured = Measured::load(&measured_path).map_err(|e| UsageError(format!("{e:#}")))?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let ctx = Ctx { presets, out: args.out.clone(), measured, measured_path };
+    let pool = crate::runner::pool(args.threads)?;
+    let total = Instant::now();
+    let mut docs = Vec::new();
+    for item in selected {
+        eprintln!("reproduce: {} ...", item.id);
+        let t0 = Instant::now();
+        let mut doc = pool.install(|| (item.make)(&ctx, item.id)).with_context(|| format!("item {}", item.id))?;
+        doc.wall_s = t0.elapsed().as_secs_f64();
+        eprintln!("reproduce: {} done in {:.1} s", item.id, doc.wall_s);
+        docs.push(doc);
+    }
+    let prov = provenance::write(&ctx, &docs, pool.current_num_threads(), total.elapsed().as_secs_f64())?;
+    report::write(&ctx, args, &docs, &prov)?;
+    eprintln!("reproduce: wrote {}", ctx.out.join("report.md").display());
+    Ok(())
 }
