@@ -223,3 +223,23 @@ fn unknown_item_is_a_usage_error_listing_the_valid_ids() {
     assert!(!out.join("report.md").exists(), "a failed run wrote a report");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn a_failing_item_is_reported_and_fails_the_command() {
+    let out = tmp("failing");
+    let empty = out.join("no-presets");
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = Command::new(BIN)
+        .args(["reproduce", "--only", "fig-2.9", "--out"])
+        .arg(out.join("run"))
+        .arg("--presets")
+        .arg(&empty)
+        .output()
+        .expect("run softswitch");
+    assert_eq!(o.status.code(), Some(1), "expected exit code 1, got {}", o.status);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("fig-2.9"), "error does not name the item: {err}");
+    let md = std::fs::read_to_string(out.join("run/report.md")).expect("report written despite the failure");
+    assert!(md.contains("This item FAILED"), "report does not say the item failed");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -191,10 +191,24 @@ pub fn run(args: &Args) -> Result<()> {
     let pool = crate::runner::pool(args.threads)?;
     let total = Instant::now();
     let mut docs = Vec::new();
+    let mut failed = Vec::new();
     for item in selected {
         eprintln!("reproduce: {} ...", item.id);
         let t0 = Instant::now();
-        let mut doc = pool.install(|| (item.make)(&ctx, item.id)).with_context(|| format!("item {}", item.id))?;
+        // A failing item is reported and the others still run; the command fails at the end.
+        let mut doc = match pool.install(|| (item.make)(&ctx, item.id)) {
+            Ok(doc) => doc,
+            Err(e) => {
+                eprintln!("reproduce: {} FAILED: {e:#}", item.id);
+                failed.push(item.id);
+                ItemDoc {
+                    id: item.id.into(),
+                    title: item.title.into(),
+                    text: vec![format!("This item FAILED: {e:#}")],
+                    ..ItemDoc::default()
+                }
+            }
+        };
         doc.wall_s = t0.elapsed().as_secs_f64();
         eprintln!("reproduce: {} done in {:.1} s", item.id, doc.wall_s);
         docs.push(doc);
@@ -202,5 +216,8 @@ pub fn run(args: &Args) -> Result<()> {
     let prov = provenance::write(&ctx, &docs, pool.current_num_threads(), total.elapsed().as_secs_f64())?;
     report::write(&ctx, args, &docs, &prov)?;
     eprintln!("reproduce: wrote {}", ctx.out.join("report.md").display());
+    if !failed.is_empty() {
+        anyhow::bail!("{} item(s) failed: {} (see the report)", failed.len(), failed.join(", "));
+    }
     Ok(())
 }
