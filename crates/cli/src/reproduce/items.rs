@@ -673,6 +673,15 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
             c
         })
         .collect();
+    for (n, c) in names.iter().zip(&cases) {
+        let header = format!(
+            "{n}.toml with the baseline's period_s, duty and pump_flow_lpm (softswitch reproduce, {id}).\n\
+             Every key is stated; run it with `softswitch simulate` to get this curve again."
+        );
+        let file = format!("case-{n}.toml");
+        std::fs::write(dir.join(&file), softswitch_core::preset::to_toml(c, &header))?;
+        doc.data.push(rel(id, &file));
+    }
     let runs = traced(&cases, 1)?;
     for (n, run) in names.iter().zip(&runs) {
         write_profile_csv(&dir.join(format!("trace-{n}.csv")), run)?;
