@@ -906,6 +906,13 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
          it to the measured flow duty."
             .into(),
     );
+    let sources: Vec<String> = m
+        .efficiency
+        .iter()
+        .map(|e| format!("{}: {}", e.case, e.source))
+        .chain(m.flow_duty.iter().map(|f| format!("{} flow duty: {}", f.case, f.source)))
+        .collect();
+    doc.text.push(format!("Sources of the measured values: {}.", sources.join("; ")));
     Ok(doc)
 }
 
