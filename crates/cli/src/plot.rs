@@ -85,6 +85,66 @@ fn bounds(p: &Panel) -> (f64, f64, f64, f64) {
     (x0, x1, y0 - pad, y1 + pad)
 }
 
+/// Axis tick text: no trailing zeros (`50`, `0.25`), scientific for tiny or huge values.
+pub fn tick_label(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() {
+        return if v.is_finite() { "0".into() } else { format!("{v}") };
+    }
+    if !(1e-3..1e7).contains(&a) {
+        return format!("{v:.2e}");
+    }
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
+/// Markers sorted by x with a label row each: a marker closer than 4 % of the x range to the
+/// previous one goes one row lower (up to four rows), so close labels do not overlap.
+fn marker_rows(markers: &[(f64, String)], x0: f64, x1: f64) -> Vec<(f64, String, usize)> {
+    let mut m: Vec<(f64, String)> = markers.iter().filter(|(x, _)| x.is_finite()).cloned().collect();
+    m.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let gap = 0.04 * (x1 - x0);
+    let mut out: Vec<(f64, String, usize)> = Vec::with_capacity(m.len());
+    for (x, label) in m {
+        let row = match out.last() {
+            Some((px, _, prow)) if x - px < gap => (prow + 1) % 4,
+            _ => 0,
+        };
+        out.push((x, label, row));
+    }
+    out
+}
+
+/// The corner of the chart whose quarter-width, third-height box holds the fewest points (ties
+/// prefer upper right), so the legend hides as little of the data as possible.
+fn legend_corner(p: &Panel, (x0, x1, y0, y1): (f64, f64, f64, f64)) -> SeriesLabelPosition {
+    let (wx, wy) = (0.25 * (x1 - x0), 0.34 * (y1 - y0));
+    let corners = [
+        (SeriesLabelPosition::UpperRight, x1 - wx, x1, y1 - wy, y1),
+        (SeriesLabelPosition::UpperLeft, x0, x0 + wx, y1 - wy, y1),
+        (SeriesLabelPosition::LowerRight, x1 - wx, x1, y0, y0 + wy),
+        (SeriesLabelPosition::LowerLeft, x0, x0 + wx, y0, y0 + wy),
+    ];
+    let count = |&(_, ax, bx, ay, by): &(SeriesLabelPosition, f64, f64, f64, f64)| {
+        p.series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|(x, y)| *x >= ax && *x <= bx && *y >= ay && *y <= by)
+            .count()
+    };
+    let mut best = 0;
+    let mut best_n = usize::MAX;
+    for (i, c) in corners.iter().enumerate() {
+        let n = count(c);
+        if n < best_n {
+            best = i;
+            best_n = n;
+        }
+    }
+    corners[best].0.clone()
+}
+
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, panels: &[Panel]) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -109,12 +169,21 @@ where
             .label_style(("sans-serif", 13))
             .axis_desc_style(("sans-serif", 14))
             .light_line_style(WHITE.mix(0.0))
+            .bold_line_style(BLACK.mix(0.12))
+            .x_label_formatter(&|v| tick_label(*v))
+            .y_label_formatter(&|v| tick_label(*v))
             .draw()
             .map_err(e)?;
-        for (x, label) in &p.markers {
-            chart.draw_series(LineSeries::new(vec![(*x, y0), (*x, y1)], BLACK.mix(0.35).stroke_width(1))).map_err(e)?;
+        for (x, label, row) in marker_rows(&p.markers, x0, x1) {
+            chart.draw_series(LineSeries::new(vec![(x, y0), (x, y1)], BLACK.mix(0.35).stroke_width(1))).map_err(e)?;
+            // Labels just right of their line, staggered downward when lines are close together.
+            let at = (x + 0.004 * (x1 - x0), y1 - (0.02 + 0.075 * row as f64) * (y1 - y0));
             chart
-                .draw_series(std::iter::once(Text::new(label.clone(), (*x, y1), ("sans-serif", 13).into_font())))
+                .draw_series(std::iter::once(Text::new(
+                    label,
+                    at,
+                    ("sans-serif", 13).into_font().color(&BLACK.mix(0.8)),
+                )))
                 .map_err(e)?;
         }
         let mut any_label = false;
@@ -133,7 +202,7 @@ where
         if any_label {
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(legend_corner(p, (x0, x1, y0, y1)))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK.mix(0.4))
                 .label_font(("sans-serif", 13))
@@ -154,4 +223,26 @@ pub fn save_panels(stem: &Path, title: &str, panels: &[Panel], width: u32, panel
     draw(&BitMapBackend::new(&png, size).into_drawing_area(), title, panels)?;
     draw(&SVGBackend::new(&svg, size).into_drawing_area(), title, panels)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels_drop_trailing_zeros() {
+        assert_eq!(tick_label(50.0), "50");
+        assert_eq!(tick_label(0.25), "0.25");
+        assert_eq!(tick_label(0.1 + 0.2), "0.3");
+        assert_eq!(tick_label(-1.5), "-1.5");
+        assert_eq!(tick_label(0.0), "0");
+        assert_eq!(tick_label(2.5e-5), "2.50e-5");
+    }
+
+    #[test]
+    fn close_markers_are_staggered() {
+        let m = vec![(50.9, "t2".to_string()), (50.0, "t1".to_string()), (106.0, "t3".to_string())];
+        let rows: Vec<(String, usize)> = marker_rows(&m, 0.0, 150.0).into_iter().map(|(_, l, r)| (l, r)).collect();
+        assert_eq!(rows, vec![("t1".into(), 0), ("t2".into(), 1), ("t3".into(), 0)]);
+    }
 }

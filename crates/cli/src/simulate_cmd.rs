@@ -336,14 +336,21 @@ pub fn valve_panels(rows: &[TraceRow], period_s: f64) -> Vec<Panel> {
             y_range: None,
         },
         Panel {
-            title: "Open areas".into(),
-            x_label,
+            title: "Valve port areas".into(),
+            x_label: x_label.clone(),
             y_label: "area (mm^2)".into(),
             series: vec![
                 series("load port", 0, &|r| r.area_load * 1e6),
                 series("tank port", 1, &|r| r.area_tank * 1e6),
-                series("lock port", 2, &|r| r.area_lock * 1e6),
             ],
+            markers: vec![],
+            y_range: None,
+        },
+        Panel {
+            title: "Soft switch lock port area".into(),
+            x_label,
+            y_label: "area (mm^2)".into(),
+            series: vec![series("lock port", 2, &|r| r.area_lock * 1e6)],
             markers: vec![],
             y_range: None,
         },
@@ -355,12 +362,17 @@ pub fn valve_panels(rows: &[TraceRow], period_s: f64) -> Vec<Panel> {
 pub fn piston_panels(rows: &[TraceRow], report: &CycleReport, unlock_distance_m: f64) -> Vec<Panel> {
     let x = |r: &TraceRow| r.phase * 1e3;
     let ev = &report.valve_events;
-    let mut markers: Vec<(f64, String)> =
+    let markers: Vec<(f64, String)> =
         [(ev.tank_close_s, "t1"), (ev.load_open_s, "t2"), (ev.load_close_s, "t3"), (ev.tank_open_s, "t4")]
             .iter()
             .filter_map(|(t, l)| t.map(|t| (t * 1e3, l.to_string())))
             .collect();
-    markers.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let piston_markers: Vec<(f64, String)> = markers
+        .iter()
+        .cloned()
+        .chain(report.unlock_time_s.map(|t| (t * 1e3, "unlock".to_string())))
+        .chain(report.reseat_time_s.map(|t| (t * 1e3, "reseat".to_string())))
+        .collect();
     let x_label = "time in period (ms)".to_string();
     let mut disp = vec![Series {
         label: "piston displacement".into(),
@@ -371,7 +383,7 @@ pub fn piston_panels(rows: &[TraceRow], report: &CycleReport, unlock_distance_m:
         disp.push(Series {
             label: "unlock distance".into(),
             points: vec![(x(a), unlock_distance_m * 1e3), (x(b), unlock_distance_m * 1e3)],
-            color: 6,
+            color: 4,
         });
     }
     vec![
@@ -380,7 +392,7 @@ pub fn piston_panels(rows: &[TraceRow], report: &CycleReport, unlock_distance_m:
             x_label: x_label.clone(),
             y_label: "displacement (mm)".into(),
             series: disp,
-            markers: markers.clone(),
+            markers: piston_markers,
             y_range: None,
         },
         Panel {
@@ -477,7 +489,7 @@ pub fn write_outputs(dir: &Path, doc: &JsonReport, case: &Case, rows: &[TraceRow
     let two = last_periods(rows, last, 2);
     write_trace_csv(&dir.join("trace.csv"), &two)?;
     let title = format!("{}: valve over two periods", doc.preset);
-    save_panels(&dir.join("valve"), &title, &valve_panels(&two, case.params.period), 1000, 260)?;
+    save_panels(&dir.join("valve"), &title, &valve_panels(&two, case.params.period), 1000, 220)?;
     let one = last_periods(rows, last, 1);
     let title = format!(
         "{}: soft switch over the last period (efficiency {:.1} %, {})",
