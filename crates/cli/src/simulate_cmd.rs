@@ -506,3 +506,160 @@ pub fn write_outputs(dir: &Path, doc: &JsonReport, case: &Case, rows: &[TraceRow
     )?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use softswitch_core::Verdict;
+    use std::sync::OnceLock;
+
+    /// One short real run (design model, two periods), shared by the tests.
+    fn run() -> &'static (Case, Outcome) {
+        static RUN: OnceLock<(Case, Outcome)> = OnceLock::new();
+        RUN.get_or_init(|| {
+            let mut case = Case::default();
+            case.settings.max_periods = 2;
+            let o = simulate_with(&case, &mut NoObserver).expect("design simulates");
+            (case, o)
+        })
+    }
+
+    fn doc() -> JsonReport {
+        let (case, o) = run();
+        JsonReport::new("design", Path::new("presets/design.toml"), &["duty=0.6".into()], case, o, 0.125)
+    }
+
+    /// The raw JSON token of a top-level field.
+    fn token<'a>(json: &'a str, key: &str) -> &'a str {
+        let start = json.find(&format!("\"{key}\": ")).map(|i| i + key.len() + 4).expect("field present");
+        let rest = &json[start..];
+        &rest[..rest.find([',', '\n', '}']).unwrap_or(rest.len())]
+    }
+
+    #[test]
+    fn json_is_flat_si_and_round_trips_floats() {
+        let d = doc();
+        let text = d.to_json().unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        for k in [
+            "efficiency",
+            "efficiency_absolute",
+            "flow_duty",
+            "control_valve_duty",
+            "energy_load_j",
+            "energy_pump_j",
+            "peak_switch_pressure_pa",
+            "peak_back_pressure_pa",
+            "max_piston_displacement_m",
+            "unlock_time_s",
+            "reseat_time_s",
+            "hits_stop",
+            "verdict",
+            "periods_simulated",
+            "steps",
+            "wall_time_s",
+            "preset",
+            "circuit",
+            "stats",
+            "ledger",
+        ] {
+            assert!(v.get(k).is_some(), "missing {k}");
+        }
+        let r = &run().1.report;
+        // Full precision: the printed token parses (correctly rounded) back to the same bits.
+        for (k, x) in [
+            ("efficiency", r.efficiency),
+            ("energy_pump_j", r.energy_pump_j),
+            ("peak_switch_pressure_pa", r.peak_switch_pressure_pa),
+        ] {
+            let back: f64 = token(&text, k).parse().unwrap();
+            assert_eq!(back.to_bits(), x.to_bits(), "{k}: {} vs {x:?}", token(&text, k));
+        }
+        assert_eq!(v["verdict"], r.verdict.name());
+        assert_eq!(v["wall_time_s"].as_f64(), Some(0.125));
+        assert_eq!(v["steps"].as_u64(), Some(r.steps));
+        assert_eq!(v["overrides"][0], "duty=0.6");
+    }
+
+    #[test]
+    fn no_unlock_is_null() {
+        let mut d = doc();
+        d.report.unlock_time_s = None;
+        d.report.unlock_relative_s = None;
+        let v: serde_json::Value = serde_json::from_str(&d.to_json().unwrap()).unwrap();
+        assert!(v["unlock_time_s"].is_null());
+        assert!(format_table(&d, false).contains("unlock time (phase)                    none"));
+    }
+
+    #[test]
+    fn table_shows_thesis_units_from_the_report() {
+        let d = doc();
+        let r = &d.report;
+        let t = format_table(&d, false);
+        for want in [
+            format!("{:.2} %", r.efficiency * 100.0),
+            format!("{:.2} %", r.efficiency_absolute * 100.0),
+            format!("{:.3} MPa", r.peak_switch_pressure_pa * 1e-6),
+            format!("{:.3} MPa", r.peak_back_pressure_pa * 1e-6),
+            format!("{:.3} mm", r.max_piston_displacement_m * 1e3),
+            format!("{:.6} J", r.ledger.closure_error_j),
+            format!("{} / {}", r.steps, r.period_steps),
+            r.verdict.describe().to_string(),
+            "overrides: duty=0.6".to_string(),
+        ] {
+            assert!(t.contains(&want), "table lacks {want:?}:\n{t}");
+        }
+        if let Some(u) = r.unlock_time_s {
+            assert!(t.contains(&format!("{:.3} ms", u * 1e3)));
+        }
+        assert!(!t.contains("rhs evaluations"), "stats only with --stats");
+        assert!(format_table(&d, true).contains(&format!("rhs evaluations{}", " ".repeat(23))));
+    }
+
+    #[test]
+    fn table_names_failing_criteria() {
+        let mut d = doc();
+        d.report.verdict = Verdict::EarlyUnlock;
+        d.report.failures.early_unlock = true;
+        d.report.failures.no_reseat = true;
+        let t = format_table(&d, false);
+        assert!(
+            t.contains("early unlock (before the spool starts moving toward tank) [failing: early unlock, no reseat]"),
+            "{t}"
+        );
+        assert_eq!(failing_criteria(&d.report), vec!["early unlock", "no reseat"]);
+    }
+
+    #[test]
+    fn solver_flags_follow_the_sets() {
+        let a = Args {
+            preset: "p.toml".into(),
+            set: vec!["duty=0.5".into(), "time_step_s=1e-6".into()],
+            out: None,
+            json: false,
+            sample_interval_us: 10.0,
+            stats: false,
+            solver: Some("adaptive".into()),
+            dt: Some("2e-6".into()),
+            rtol: Some("1e-8".into()),
+            atol: None,
+        };
+        assert_eq!(a.overrides(), ["duty=0.5", "time_step_s=1e-6", "solver=adaptive", "time_step_s=2e-6", "rtol=1e-8"]);
+    }
+
+    #[test]
+    fn trace_csv_has_header_and_exact_values() {
+        let rows = [TraceRow { t: 0.1, p_switch: 5.62e6 + 1.0 / 3.0, period: 4, command: 1.0, ..Default::default() }];
+        let p = std::env::temp_dir().join(format!("softswitch-trace-test-{}.csv", std::process::id()));
+        write_trace_csv(&p, &rows).unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        let _ = std::fs::remove_file(&p);
+        let mut lines = text.lines();
+        assert_eq!(lines.next().unwrap(), TraceRow::COLUMNS.join(","));
+        let vals: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(vals.len(), TraceRow::COLUMNS.len());
+        assert_eq!((vals[0], vals[2], vals[3]), ("0.1", "4", "1"));
+        assert_eq!(vals[8].parse::<f64>().unwrap().to_bits(), rows[0].p_switch.to_bits());
+        assert!(lines.next().is_none());
+    }
+}
