@@ -145,6 +145,43 @@ fn legend_corner(p: &Panel, (x0, x1, y0, y1): (f64, f64, f64, f64)) -> SeriesLab
     corners[best].0.clone()
 }
 
+/// Reduce a long line to at most about `max_points` points keeping each chunk's minimum and
+/// maximum in their order, so spikes survive (the drawing is the same at screen resolution, the
+/// SVG far smaller).
+pub fn thin(points: Vec<(f64, f64)>, max_points: usize) -> Vec<(f64, f64)> {
+    let max_points = max_points.max(4);
+    if points.len() <= max_points {
+        return points;
+    }
+    let chunk = points.len().div_ceil(max_points / 2);
+    let mut out = Vec::with_capacity(max_points + 2);
+    for c in points.chunks(chunk) {
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in c.iter().enumerate() {
+            if p.1 < c[lo].1 {
+                lo = i;
+            }
+            if p.1 > c[hi].1 {
+                hi = i;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push(c[a]);
+        if b != a {
+            out.push(c[b]);
+        }
+    }
+    if let (Some(first), Some(last)) = (points.first(), points.last()) {
+        if out.first() != Some(first) {
+            out.insert(0, *first);
+        }
+        if out.last() != Some(last) {
+            out.push(*last);
+        }
+    }
+    out
+}
+
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, panels: &[Panel]) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -191,6 +228,7 @@ where
             let c = palette(s.color);
             let pts: Vec<(f64, f64)> =
                 s.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+            let pts = thin(pts, 4 * area.dim_in_pixel().0 as usize);
             let drawn = chart.draw_series(LineSeries::new(pts, c.stroke_width(2))).map_err(e)?;
             if !s.label.is_empty() {
                 any_label = true;
@@ -237,6 +275,18 @@ mod tests {
         assert_eq!(tick_label(-1.5), "-1.5");
         assert_eq!(tick_label(0.0), "0");
         assert_eq!(tick_label(2.5e-5), "2.50e-5");
+    }
+
+    #[test]
+    fn thinning_keeps_spikes_and_ends() {
+        let pts: Vec<(f64, f64)> =
+            (0..10_000).map(|i| (i as f64, if i == 4321 { 9.0 } else { (i % 7) as f64 })).collect();
+        let t = thin(pts.clone(), 1000);
+        assert!(t.len() <= 1002, "{}", t.len());
+        assert!(t.contains(&(4321.0, 9.0)), "spike kept");
+        assert_eq!((t[0], t[t.len() - 1]), (pts[0], pts[9999]));
+        assert!(t.windows(2).all(|w| w[1].0 > w[0].0), "order kept");
+        assert_eq!(thin(pts[..10].to_vec(), 1000), pts[..10].to_vec());
     }
 
     #[test]

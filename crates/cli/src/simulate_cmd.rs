@@ -199,6 +199,8 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     let pump = l.pump_j;
     let share = |x: f64| if pump != 0.0 { format!("{:>8.3} %", 100.0 * x / pump) } else { String::new() };
     let mut lrow = |k: &str, v: f64| {
+        // Rounding residues (e.g. -7e-15 J) print as 0, not -0.000000.
+        let v = if v.abs() < 5e-7 { 0.0 } else { v };
         let _ = writeln!(s, "  {k:<38} {v:>12.6} J {}", share(v));
     };
     lrow("from pump", l.pump_j);
