@@ -123,7 +123,7 @@ fn bad_set_wrong_type() {
 #[test]
 fn bad_dt_flag_is_a_usage_error() {
     let o = softswitch(&["simulate", "presets/baseline.toml", "--dt", "0.5"]);
-    assert_usage_error(&o, &["time_step_s", "allowed"]);
+    assert_usage_error(&o, &["--dt", "time_step_s", "allowed"]);
 }
 
 #[test]

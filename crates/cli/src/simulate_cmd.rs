@@ -58,22 +58,40 @@ pub struct Args {
 }
 
 impl Args {
+    /// The assignments the solver flags stand for, with the flag each came from.
+    pub fn flag_overrides(&self) -> Vec<(&'static str, String)> {
+        let mut v = Vec::new();
+        let flags = [
+            ("--solver", "solver", &self.solver),
+            ("--dt", "time_step_s", &self.dt),
+            ("--rtol", "rtol", &self.rtol),
+            ("--atol", "atol", &self.atol),
+        ];
+        for (flag, key, value) in flags {
+            if let Some(x) = value {
+                v.push((flag, format!("{key}={x}")));
+            }
+        }
+        v
+    }
+
     /// The `--set` overrides followed by those the solver flags stand for (so the flags win).
     pub fn overrides(&self) -> Vec<String> {
-        let mut sets = self.set.clone();
-        if let Some(s) = &self.solver {
-            sets.push(format!("solver={s}"));
+        self.set.iter().cloned().chain(self.flag_overrides().into_iter().map(|(_, s)| s)).collect()
+    }
+
+    /// Load the preset, apply `--set`, then the solver flags; an error names the flag it came from.
+    pub fn load(&self) -> Result<(softswitch_core::preset::Preset, Case)> {
+        let (preset, mut case) = crate::load_case(&self.preset, &self.set)?;
+        for (flag, assignment) in self.flag_overrides() {
+            softswitch_core::preset::apply_overrides(&mut case, std::slice::from_ref(&assignment)).map_err(
+                |mut e| {
+                    e.file = format!("{flag} (--set {assignment})");
+                    e
+                },
+            )?;
         }
-        if let Some(s) = &self.dt {
-            sets.push(format!("time_step_s={s}"));
-        }
-        if let Some(s) = &self.rtol {
-            sets.push(format!("rtol={s}"));
-        }
-        if let Some(s) = &self.atol {
-            sets.push(format!("atol={s}"));
-        }
-        sets
+        Ok((preset, case))
     }
 }
 
@@ -428,7 +446,7 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     let overrides = args.overrides();
-    let (preset, case) = crate::load_case(&args.preset, &overrides)?;
+    let (preset, case) = args.load()?;
 
     let mut interval = interval_us * 1e-6;
     let keep = 2u32;
