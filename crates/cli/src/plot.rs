@@ -116,33 +116,32 @@ fn marker_rows(markers: &[(f64, String)], x0: f64, x1: f64) -> Vec<(f64, String,
     out
 }
 
-/// The corner of the chart whose quarter-width, third-height box holds the fewest points (ties
-/// prefer upper right), so the legend hides as little of the data as possible.
-fn legend_corner(p: &Panel, (x0, x1, y0, y1): (f64, f64, f64, f64)) -> SeriesLabelPosition {
-    let (wx, wy) = (0.25 * (x1 - x0), 0.34 * (y1 - y0));
+/// Where the legend goes: the first corner (upper right, upper left, lower right, lower left)
+/// whose legend-sized box holds no data, else upper right with the y range raised so the data
+/// stays below the legend. `frac` is the legend's (width, height) as fractions of the plot.
+fn legend_place(p: &Panel, (x0, x1, y0, y1): (f64, f64, f64, f64), frac: (f64, f64)) -> (SeriesLabelPosition, f64) {
+    let (wx, wy) = (frac.0.min(0.9) * (x1 - x0), frac.1.min(0.9) * (y1 - y0));
     let corners = [
         (SeriesLabelPosition::UpperRight, x1 - wx, x1, y1 - wy, y1),
         (SeriesLabelPosition::UpperLeft, x0, x0 + wx, y1 - wy, y1),
         (SeriesLabelPosition::LowerRight, x1 - wx, x1, y0, y0 + wy),
         (SeriesLabelPosition::LowerLeft, x0, x0 + wx, y0, y0 + wy),
     ];
-    let count = |&(_, ax, bx, ay, by): &(SeriesLabelPosition, f64, f64, f64, f64)| {
-        p.series
-            .iter()
-            .flat_map(|s| s.points.iter())
-            .filter(|(x, y)| *x >= ax && *x <= bx && *y >= ay && *y <= by)
-            .count()
+    let empty = |&(_, ax, bx, ay, by): &(SeriesLabelPosition, f64, f64, f64, f64)| {
+        let data =
+            p.series.iter().flat_map(|s| s.points.iter()).any(|(x, y)| *x >= ax && *x <= bx && *y >= ay && *y <= by);
+        // Marker labels sit along the top edge.
+        let label = by >= y1 && p.markers.iter().any(|(x, _)| *x >= ax - 0.03 * (x1 - x0) && *x <= bx);
+        !data && !label
     };
-    let mut best = 0;
-    let mut best_n = usize::MAX;
-    for (i, c) in corners.iter().enumerate() {
-        let n = count(c);
-        if n < best_n {
-            best = i;
-            best_n = n;
-        }
+    if let Some(c) = corners.iter().find(|c| empty(c)) {
+        return (c.0.clone(), y1);
     }
-    corners[best].0.clone()
+    if p.y_range.is_some() {
+        return (SeriesLabelPosition::UpperRight, y1);
+    }
+    let h = frac.1.min(0.6);
+    (SeriesLabelPosition::UpperRight, y1 + (y1 - y0) * h / (1.0 - h))
 }
 
 /// Reduce a long line to at most about `max_points` points keeping each chunk's minimum and
@@ -191,7 +190,17 @@ where
     let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
     let areas = root.split_evenly((panels.len().max(1), 1));
     for (area, p) in areas.iter().zip(panels) {
-        let (x0, x1, y0, y1) = bounds(p);
+        let (x0, x1, y0, mut y1) = bounds(p);
+        // Legend size estimated from the bundled font at 13 px, over the plotting area's size.
+        let labels: Vec<&str> = p.series.iter().map(|s| s.label.as_str()).filter(|l| !l.is_empty()).collect();
+        let (aw, ah) = area.dim_in_pixel();
+        let (pw, ph) = ((aw as f64 - 90.0).max(50.0), (ah as f64 - 85.0).max(50.0));
+        let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
+        let frac = ((longest * 7.5 + 55.0) / pw, (labels.len() as f64 * 17.0 + 18.0) / ph);
+        let (legend_pos, raised) = legend_place(p, (x0, x1, y0, y1), frac);
+        if !labels.is_empty() {
+            y1 = raised;
+        }
         let mut chart = ChartBuilder::on(area)
             .caption(&p.title, ("sans-serif", 16))
             .margin(10)
@@ -240,7 +249,7 @@ where
         if any_label {
             chart
                 .configure_series_labels()
-                .position(legend_corner(p, (x0, x1, y0, y1)))
+                .position(legend_pos)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK.mix(0.4))
                 .label_font(("sans-serif", 13))

@@ -408,7 +408,11 @@ pub fn piston_panels(rows: &[TraceRow], report: &CycleReport, unlock_distance_m:
     }
     vec![
         Panel {
-            title: "Soft switch piston".into(),
+            title: if report.verdict == softswitch_core::Verdict::NotApplicable {
+                "Soft switch piston (held by the circuit variant)".into()
+            } else {
+                "Soft switch piston".into()
+            },
             x_label: x_label.clone(),
             y_label: "displacement (mm)".into(),
             series: disp,
