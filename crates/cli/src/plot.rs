@@ -299,6 +299,27 @@ mod tests {
     }
 
     #[test]
+    fn legend_avoids_data_or_raises_the_range() {
+        let line = |pts: Vec<(f64, f64)>| Series { label: "a".into(), points: pts, color: 0 };
+        let b = (0.0, 10.0, 0.0, 10.0);
+        // Data high on the right: the upper left is free.
+        let p = Panel { series: vec![line(vec![(0.0, 0.0), (9.5, 9.5), (10.0, 9.8)])], ..Default::default() };
+        let (pos, y1) = legend_place(&p, b, (0.2, 0.2));
+        assert!(matches!(pos, SeriesLabelPosition::UpperLeft) && y1 == 10.0);
+        // A marker label at the upper left pushes the legend on.
+        let p = Panel { markers: vec![(1.0, "t1".into())], ..p };
+        assert!(matches!(legend_place(&p, b, (0.2, 0.2)).0, SeriesLabelPosition::LowerRight));
+        // Every corner busy: the range is raised by the legend's height.
+        let p = Panel {
+            series: vec![line(vec![(0.0, 0.0), (0.0, 10.0), (10.0, 10.0), (10.0, 0.0)])],
+            ..Default::default()
+        };
+        let (pos, y1) = legend_place(&p, b, (0.2, 0.2));
+        assert!(matches!(pos, SeriesLabelPosition::UpperRight));
+        assert!((y1 - 12.5).abs() < 1e-12, "{y1}");
+    }
+
+    #[test]
     fn close_markers_are_staggered() {
         let m = vec![(50.9, "t2".to_string()), (50.0, "t1".to_string()), (106.0, "t3".to_string())];
         let rows: Vec<(String, usize)> = marker_rows(&m, 0.0, 150.0).into_iter().map(|(_, l, r)| (l, r)).collect();
