@@ -58,22 +58,40 @@ pub struct Args {
 }
 
 impl Args {
+    /// The assignments the solver flags stand for, with the flag each came from.
+    pub fn flag_overrides(&self) -> Vec<(&'static str, String)> {
+        let mut v = Vec::new();
+        let flags = [
+            ("--solver", "solver", &self.solver),
+            ("--dt", "time_step_s", &self.dt),
+            ("--rtol", "rtol", &self.rtol),
+            ("--atol", "atol", &self.atol),
+        ];
+        for (flag, key, value) in flags {
+            if let Some(x) = value {
+                v.push((flag, format!("{key}={x}")));
+            }
+        }
+        v
+    }
+
     /// The `--set` overrides followed by those the solver flags stand for (so the flags win).
     pub fn overrides(&self) -> Vec<String> {
-        let mut sets = self.set.clone();
-        if let Some(s) = &self.solver {
-            sets.push(format!("solver={s}"));
+        self.set.iter().cloned().chain(self.flag_overrides().into_iter().map(|(_, s)| s)).collect()
+    }
+
+    /// Load the preset, apply `--set`, then the solver flags; an error names the flag it came from.
+    pub fn load(&self) -> Result<(softswitch_core::preset::Preset, Case)> {
+        let (preset, mut case) = crate::load_case(&self.preset, &self.set)?;
+        for (flag, assignment) in self.flag_overrides() {
+            softswitch_core::preset::apply_overrides(&mut case, std::slice::from_ref(&assignment)).map_err(
+                |mut e| {
+                    e.file = format!("{flag} (--set {assignment})");
+                    e
+                },
+            )?;
         }
-        if let Some(s) = &self.dt {
-            sets.push(format!("time_step_s={s}"));
-        }
-        if let Some(s) = &self.rtol {
-            sets.push(format!("rtol={s}"));
-        }
-        if let Some(s) = &self.atol {
-            sets.push(format!("atol={s}"));
-        }
-        sets
+        Ok((preset, case))
     }
 }
 
@@ -199,6 +217,8 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     let pump = l.pump_j;
     let share = |x: f64| if pump != 0.0 { format!("{:>8.3} %", 100.0 * x / pump) } else { String::new() };
     let mut lrow = |k: &str, v: f64| {
+        // Rounding residues (e.g. -7e-15 J) print as 0, not -0.000000.
+        let v = if v.abs() < 5e-7 { 0.0 } else { v };
         let _ = writeln!(s, "  {k:<38} {v:>12.6} J {}", share(v));
     };
     lrow("from pump", l.pump_j);
@@ -336,14 +356,21 @@ pub fn valve_panels(rows: &[TraceRow], period_s: f64) -> Vec<Panel> {
             y_range: None,
         },
         Panel {
-            title: "Open areas".into(),
-            x_label,
+            title: "Valve port areas".into(),
+            x_label: x_label.clone(),
             y_label: "area (mm^2)".into(),
             series: vec![
                 series("load port", 0, &|r| r.area_load * 1e6),
                 series("tank port", 1, &|r| r.area_tank * 1e6),
-                series("lock port", 2, &|r| r.area_lock * 1e6),
             ],
+            markers: vec![],
+            y_range: None,
+        },
+        Panel {
+            title: "Soft switch lock port area".into(),
+            x_label,
+            y_label: "area (mm^2)".into(),
+            series: vec![series("lock port", 2, &|r| r.area_lock * 1e6)],
             markers: vec![],
             y_range: None,
         },
@@ -355,12 +382,17 @@ pub fn valve_panels(rows: &[TraceRow], period_s: f64) -> Vec<Panel> {
 pub fn piston_panels(rows: &[TraceRow], report: &CycleReport, unlock_distance_m: f64) -> Vec<Panel> {
     let x = |r: &TraceRow| r.phase * 1e3;
     let ev = &report.valve_events;
-    let mut markers: Vec<(f64, String)> =
+    let markers: Vec<(f64, String)> =
         [(ev.tank_close_s, "t1"), (ev.load_open_s, "t2"), (ev.load_close_s, "t3"), (ev.tank_open_s, "t4")]
             .iter()
             .filter_map(|(t, l)| t.map(|t| (t * 1e3, l.to_string())))
             .collect();
-    markers.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let piston_markers: Vec<(f64, String)> = markers
+        .iter()
+        .cloned()
+        .chain(report.unlock_time_s.map(|t| (t * 1e3, "unlock".to_string())))
+        .chain(report.reseat_time_s.map(|t| (t * 1e3, "reseat".to_string())))
+        .collect();
     let x_label = "time in period (ms)".to_string();
     let mut disp = vec![Series {
         label: "piston displacement".into(),
@@ -371,16 +403,20 @@ pub fn piston_panels(rows: &[TraceRow], report: &CycleReport, unlock_distance_m:
         disp.push(Series {
             label: "unlock distance".into(),
             points: vec![(x(a), unlock_distance_m * 1e3), (x(b), unlock_distance_m * 1e3)],
-            color: 6,
+            color: 4,
         });
     }
     vec![
         Panel {
-            title: "Soft switch piston".into(),
+            title: if report.verdict == softswitch_core::Verdict::NotApplicable {
+                "Soft switch piston (held by the circuit variant)".into()
+            } else {
+                "Soft switch piston".into()
+            },
             x_label: x_label.clone(),
             y_label: "displacement (mm)".into(),
             series: disp,
-            markers: markers.clone(),
+            markers: piston_markers,
             y_range: None,
         },
         Panel {
@@ -414,7 +450,7 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     let overrides = args.overrides();
-    let (preset, case) = crate::load_case(&args.preset, &overrides)?;
+    let (preset, case) = args.load()?;
 
     let mut interval = interval_us * 1e-6;
     let keep = 2u32;
@@ -477,7 +513,7 @@ pub fn write_outputs(dir: &Path, doc: &JsonReport, case: &Case, rows: &[TraceRow
     let two = last_periods(rows, last, 2);
     write_trace_csv(&dir.join("trace.csv"), &two)?;
     let title = format!("{}: valve over two periods", doc.preset);
-    save_panels(&dir.join("valve"), &title, &valve_panels(&two, case.params.period), 1000, 260)?;
+    save_panels(&dir.join("valve"), &title, &valve_panels(&two, case.params.period), 1000, 220)?;
     let one = last_periods(rows, last, 1);
     let title = format!(
         "{}: soft switch over the last period (efficiency {:.1} %, {})",
@@ -493,4 +529,161 @@ pub fn write_outputs(dir: &Path, doc: &JsonReport, case: &Case, rows: &[TraceRow
         340,
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use softswitch_core::Verdict;
+    use std::sync::OnceLock;
+
+    /// One short real run (design model, two periods), shared by the tests.
+    fn run() -> &'static (Case, Outcome) {
+        static RUN: OnceLock<(Case, Outcome)> = OnceLock::new();
+        RUN.get_or_init(|| {
+            let mut case = Case::default();
+            case.settings.max_periods = 2;
+            let o = simulate_with(&case, &mut NoObserver).expect("design simulates");
+            (case, o)
+        })
+    }
+
+    fn doc() -> JsonReport {
+        let (case, o) = run();
+        JsonReport::new("design", Path::new("presets/design.toml"), &["duty=0.6".into()], case, o, 0.125)
+    }
+
+    /// The raw JSON token of a top-level field.
+    fn token<'a>(json: &'a str, key: &str) -> &'a str {
+        let start = json.find(&format!("\"{key}\": ")).map(|i| i + key.len() + 4).expect("field present");
+        let rest = &json[start..];
+        &rest[..rest.find([',', '\n', '}']).unwrap_or(rest.len())]
+    }
+
+    #[test]
+    fn json_is_flat_si_and_round_trips_floats() {
+        let d = doc();
+        let text = d.to_json().unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        for k in [
+            "efficiency",
+            "efficiency_absolute",
+            "flow_duty",
+            "control_valve_duty",
+            "energy_load_j",
+            "energy_pump_j",
+            "peak_switch_pressure_pa",
+            "peak_back_pressure_pa",
+            "max_piston_displacement_m",
+            "unlock_time_s",
+            "reseat_time_s",
+            "hits_stop",
+            "verdict",
+            "periods_simulated",
+            "steps",
+            "wall_time_s",
+            "preset",
+            "circuit",
+            "stats",
+            "ledger",
+        ] {
+            assert!(v.get(k).is_some(), "missing {k}");
+        }
+        let r = &run().1.report;
+        // Full precision: the printed token parses (correctly rounded) back to the same bits.
+        for (k, x) in [
+            ("efficiency", r.efficiency),
+            ("energy_pump_j", r.energy_pump_j),
+            ("peak_switch_pressure_pa", r.peak_switch_pressure_pa),
+        ] {
+            let back: f64 = token(&text, k).parse().unwrap();
+            assert_eq!(back.to_bits(), x.to_bits(), "{k}: {} vs {x:?}", token(&text, k));
+        }
+        assert_eq!(v["verdict"], r.verdict.name());
+        assert_eq!(v["wall_time_s"].as_f64(), Some(0.125));
+        assert_eq!(v["steps"].as_u64(), Some(r.steps));
+        assert_eq!(v["overrides"][0], "duty=0.6");
+    }
+
+    #[test]
+    fn no_unlock_is_null() {
+        let mut d = doc();
+        d.report.unlock_time_s = None;
+        d.report.unlock_relative_s = None;
+        let v: serde_json::Value = serde_json::from_str(&d.to_json().unwrap()).unwrap();
+        assert!(v["unlock_time_s"].is_null());
+        assert!(format_table(&d, false).contains("unlock time (phase)                    none"));
+    }
+
+    #[test]
+    fn table_shows_thesis_units_from_the_report() {
+        let d = doc();
+        let r = &d.report;
+        let t = format_table(&d, false);
+        for want in [
+            format!("{:.2} %", r.efficiency * 100.0),
+            format!("{:.2} %", r.efficiency_absolute * 100.0),
+            format!("{:.3} MPa", r.peak_switch_pressure_pa * 1e-6),
+            format!("{:.3} MPa", r.peak_back_pressure_pa * 1e-6),
+            format!("{:.3} mm", r.max_piston_displacement_m * 1e3),
+            format!("{:.6} J", r.ledger.closure_error_j),
+            format!("{} / {}", r.steps, r.period_steps),
+            r.verdict.describe().to_string(),
+            "overrides: duty=0.6".to_string(),
+        ] {
+            assert!(t.contains(&want), "table lacks {want:?}:\n{t}");
+        }
+        if let Some(u) = r.unlock_time_s {
+            assert!(t.contains(&format!("{:.3} ms", u * 1e3)));
+        }
+        assert!(!t.contains("rhs evaluations"), "stats only with --stats");
+        assert!(format_table(&d, true).contains(&format!("rhs evaluations{}", " ".repeat(23))));
+    }
+
+    #[test]
+    fn table_names_failing_criteria() {
+        let mut d = doc();
+        d.report.verdict = Verdict::EarlyUnlock;
+        d.report.failures.early_unlock = true;
+        d.report.failures.no_reseat = true;
+        let t = format_table(&d, false);
+        assert!(
+            t.contains("early unlock (before the spool starts moving toward tank) [failing: early unlock, no reseat]"),
+            "{t}"
+        );
+        assert_eq!(failing_criteria(&d.report), vec!["early unlock", "no reseat"]);
+    }
+
+    #[test]
+    fn solver_flags_follow_the_sets() {
+        let a = Args {
+            preset: "p.toml".into(),
+            set: vec!["duty=0.5".into(), "time_step_s=1e-6".into()],
+            out: None,
+            json: false,
+            sample_interval_us: 10.0,
+            stats: false,
+            solver: Some("adaptive".into()),
+            dt: Some("2e-6".into()),
+            rtol: Some("1e-8".into()),
+            atol: None,
+        };
+        assert_eq!(a.overrides(), ["duty=0.5", "time_step_s=1e-6", "solver=adaptive", "time_step_s=2e-6", "rtol=1e-8"]);
+    }
+
+    #[test]
+    fn trace_csv_has_header_and_exact_values() {
+        let rows = [TraceRow { t: 0.1, p_switch: 5.62e6 + 1.0 / 3.0, period: 4, command: 1.0, ..Default::default() }];
+        let p = std::env::temp_dir().join(format!("softswitch-trace-test-{}.csv", std::process::id()));
+        write_trace_csv(&p, &rows).unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        let _ = std::fs::remove_file(&p);
+        let mut lines = text.lines();
+        assert_eq!(lines.next().unwrap(), TraceRow::COLUMNS.join(","));
+        let vals: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(vals.len(), TraceRow::COLUMNS.len());
+        assert_eq!((vals[0], vals[2], vals[3]), ("0.1", "4", "1"));
+        assert_eq!(vals[8].parse::<f64>().unwrap().to_bits(), rows[0].p_switch.to_bits());
+        assert!(lines.next().is_none());
+    }
 }
