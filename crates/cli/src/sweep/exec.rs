@@ -1,0 +1,333 @@
+//! Running one point: build its case, simulate each circuit (or root-find the duty for a target
+//! flow duty), and turn the results into output cells.
+
+use super::flat::{flatten, fmt_f64};
+use super::spec::{CircuitKind, Plan, SweepDef, Target, set_value, tidy};
+use softswitch_core::metrics::PeriodAccumulator;
+use softswitch_core::params::spec;
+use softswitch_core::simulate::{Clock, simulate};
+use softswitch_core::valve::{load_port_area, spool_step};
+use softswitch_core::{Case, Circuit, CycleReport, Model};
+
+/// Columns that come before the report's own: identity, axis values, status.
+pub const STATUS_COLUMN: &str = "status";
+/// Column holding the error message of a failed row.
+pub const ERROR_COLUMN: &str = "error";
+/// The derived unlock-distance column (sleeve shim + lock-open travel), mm.
+pub const UNLOCK_COLUMN: &str = "unlock_distance_mm";
+
+/// Names of the flattened `CycleReport` fields, in declaration order.
+pub fn report_columns() -> Vec<String> {
+    let case = Case::default();
+    match Model::new(&case) {
+        Ok(model) => {
+            let y = model.initial_state();
+            let rep = PeriodAccumulator::new(&model, &y).finish(&model, &y);
+            flatten(&rep).map(|f| f.into_iter().map(|(k, _)| k).collect()).unwrap_or_default()
+        }
+        Err(_) => Vec::new(),
+    }
+}
+
+/// Every output column of a plan with these axis keys.
+pub fn columns(axis_keys: &[String], target: bool) -> Vec<String> {
+    let mut c: Vec<String> = ["sweep", "point", "circuit"].iter().map(|s| s.to_string()).collect();
+    c.extend(axis_keys.iter().cloned());
+    if axis_keys.iter().any(|k| k == "sleeve_shim_mm" || k == "lock_open_travel_mm") {
+        c.push(UNLOCK_COLUMN.into());
+    }
+    c.push(STATUS_COLUMN.into());
+    c.push(ERROR_COLUMN.into());
+    if target {
+        c.extend(["target_flow_duty", "target_evaluations", "target_residual"].iter().map(|s| s.to_string()));
+    }
+    c.extend(report_columns());
+    c
+}
+
+/// The case of a point (circuit not yet chosen), or why it cannot be built.
+pub fn point_case(base: &Case, sweep: &SweepDef, local: usize) -> Result<Case, String> {
+    let mut case = *base;
+    for (k, text) in &sweep.set {
+        let v = set_value(text).ok_or_else(|| format!("cannot read `set` value {k} = {text}"))?;
+        softswitch_core::preset::set_key(&mut case, k, &v)?;
+    }
+    for (axis, &i) in sweep.axes.iter().zip(&sweep.indices(local)) {
+        let s = spec(&axis.key).ok_or_else(|| format!("unknown key `{}`", axis.key))?;
+        (s.set)(&mut case, axis.values[i] * s.scale);
+    }
+    Ok(case)
+}
+
+fn with_circuit(case: &Case, base: &Case, kind: CircuitKind) -> Case {
+    let mut c = *case;
+    c.circuit = match kind {
+        CircuitKind::SoftSwitch | CircuitKind::Throttling => Circuit::SoftSwitch,
+        CircuitKind::None => Circuit::NoSoftSwitch,
+        CircuitKind::Locked => match base.circuit {
+            Circuit::Locked { displacement } => Circuit::Locked { displacement },
+            _ => Circuit::Locked { displacement: 0.0 },
+        },
+    };
+    c
+}
+
+/// Control valve duty (fraction of the period with the load port open) from the valve kinematics
+/// alone, over the second period from the initial spool position: what a throttling reference
+/// opened for the same time would deliver.
+pub fn kinematic_control_valve_duty(case: &Case) -> Result<f64, String> {
+    let mut c = *case;
+    c.circuit = Circuit::NoSoftSwitch;
+    let model = Model::new(&c).map_err(|e| e.to_string())?;
+    let k = &model.c;
+    let dt = c.settings.time_step;
+    let clock = Clock::new(c.params.period, dt);
+    let mut s = model.initial_state().spool;
+    let (mut n, mut period, mut open, mut total) = (0u64, 0u32, 0u64, 0u64);
+    loop {
+        let motion = k.schedule.motion(clock.phase(n));
+        s = spool_step(s, motion, k.spool_stroke, k.spool_speed_load, k.spool_speed_tank, dt);
+        n += 1;
+        if period == 1 {
+            total += 1;
+            if load_port_area(s, k.load_port_height, k.load_port_base) > 0.0 {
+                open += 1;
+            }
+        }
+        if clock.period_ends(n) {
+            period += 1;
+            if period == 2 {
+                return Ok(if total > 0 { open as f64 / total as f64 } else { 0.0 });
+            }
+        }
+        if n > 100_000_000 {
+            return Err("period too long for the kinematic valve duty".into());
+        }
+    }
+}
+
+/// Result of a target-flow-duty search for one circuit.
+struct Found {
+    report: CycleReport,
+    duty: f64,
+    evaluations: u32,
+}
+
+/// Brent's method on duty -> flow duty - target, bracketed by `target.duty_range`.
+fn find_duty(case: &Case, target: &Target) -> Result<Found, String> {
+    let count = std::cell::Cell::new(0u32);
+    let eval = |d: f64| -> Result<(f64, CycleReport), String> {
+        count.set(count.get() + 1);
+        let mut c = *case;
+        c.params.duty = d;
+        let o = simulate(&c).map_err(|e| format!("at duty {}: {e}", fmt_f64(d)))?;
+        Ok((o.report.flow_duty - target.flow_duty, o.report))
+    };
+    let (mut a, mut b) = target.duty_range;
+    let (mut fa, ra) = eval(a)?;
+    let (mut fb, rb) = eval(b)?;
+    let tol = target.tolerance;
+    if fa.abs() <= tol {
+        return Ok(Found { report: ra, duty: a, evaluations: count.get() });
+    }
+    if fb.abs() <= tol {
+        return Ok(Found { report: rb, duty: b, evaluations: count.get() });
+    }
+    if fa.signum() == fb.signum() {
+        return Err(format!(
+            "flow duty {} is not bracketed: flow duty {} at duty {}, {} at duty {}",
+            fmt_f64(target.flow_duty),
+            fmt_f64(fa + target.flow_duty),
+            fmt_f64(a),
+            fmt_f64(fb + target.flow_duty),
+            fmt_f64(b)
+        ));
+    }
+    let mut best = if fa.abs() < fb.abs() { (a, ra) } else { (b, rb) };
+    let (mut c, mut fc) = (a, fa);
+    let mut d = b - a;
+    let mut e = d;
+    while count.get() < target.max_evaluations {
+        if fb.signum() == fc.signum() {
+            c = a;
+            fc = fa;
+            d = b - a;
+            e = d;
+        }
+        if fc.abs() < fb.abs() {
+            a = b;
+            b = c;
+            c = a;
+            fa = fb;
+            fb = fc;
+            fc = fa;
+        }
+        let xtol = 1e-9;
+        let m = 0.5 * (c - b);
+        if m.abs() <= xtol {
+            break;
+        }
+        if e.abs() >= xtol && fa.abs() > fb.abs() {
+            let s = fb / fa;
+            let (mut p, mut q);
+            if a == c {
+                p = 2.0 * m * s;
+                q = 1.0 - s;
+            } else {
+                let qq = fa / fc;
+                let r = fb / fc;
+                p = s * (2.0 * m * qq * (qq - r) - (b - a) * (r - 1.0));
+                q = (qq - 1.0) * (r - 1.0) * (s - 1.0);
+            }
+            if p > 0.0 {
+                q = -q;
+            } else {
+                p = -p;
+            }
+            if 2.0 * p < (3.0 * m * q - (xtol * q).abs()).min((e * q).abs()) {
+                e = d;
+                d = p / q;
+            } else {
+                d = m;
+                e = m;
+            }
+        } else {
+            d = m;
+            e = m;
+        }
+        a = b;
+        fa = fb;
+        b += if d.abs() > xtol { d } else { xtol.copysign(m) };
+        let (f, r) = eval(b)?;
+        fb = f;
+        if fb.abs() < (best.1.flow_duty - target.flow_duty).abs() {
+            best = (b, r);
+        }
+        if fb.abs() <= tol {
+            return Ok(Found { report: r, duty: b, evaluations: count.get() });
+        }
+    }
+    let resid = best.1.flow_duty - target.flow_duty;
+    Err(format!(
+        "no duty within tolerance {} after {} evaluations (best: duty {}, flow duty off by {})",
+        fmt_f64(tol),
+        count.get(),
+        fmt_f64(best.0),
+        fmt_f64(resid)
+    ))
+}
+
+/// The reference row of a throttling circuit delivering flow fraction `f`.
+fn throttling_cells(case: &Case, f: f64) -> Vec<(String, String)> {
+    let p = &case.params;
+    let v_pump = p.pump_flow * p.period;
+    let e_pump = (p.load_pressure - p.tank_pressure) * v_pump;
+    let n = |k: &str, v: f64| (k.to_string(), fmt_f64(v));
+    vec![
+        n("efficiency", f),
+        n("efficiency_absolute", f),
+        n("efficiency_with_back_flow", f),
+        n("flow_duty", f),
+        n("flow_duty_with_back_flow", f),
+        n("control_valve_duty", f),
+        n("energy_load_j", f * e_pump),
+        n("energy_pump_j", e_pump),
+        n("volume_pump_m3", v_pump),
+        n("volume_load_m3", f * v_pump),
+        n("volume_back_to_load_m3", 0.0),
+    ]
+}
+
+/// Compute every row of one point: one per circuit, cells in `plan.columns` order.
+pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>> {
+    let Some((sweep, local)) = plan.locate(point) else {
+        return Vec::new();
+    };
+    let case = point_case(base, sweep, local);
+    let mut rows = Vec::new();
+    for &kind in &sweep.circuits {
+        let mut cells: Vec<(String, String)> = vec![
+            ("sweep".into(), sweep.name.clone()),
+            ("point".into(), point.to_string()),
+            ("circuit".into(), kind.name().into()),
+        ];
+        let mut result: Result<Vec<(String, String)>, String> = Err(String::new());
+        let mut duty_found = None;
+        if let Ok(case) = &case {
+            let c = with_circuit(case, base, kind);
+            result = match (kind.simulated(), &plan.target) {
+                (false, None) => c.validate().map_err(|e| e.to_string()).and_then(|_| {
+                    let f = kinematic_control_valve_duty(&c)?;
+                    Ok(throttling_cells(&c, f))
+                }),
+                (false, Some(t)) => c.validate().map_err(|e| e.to_string()).map(|_| {
+                    let mut v = throttling_cells(&c, t.flow_duty);
+                    v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
+                    v.push(("target_residual".into(), fmt_f64(0.0)));
+                    v
+                }),
+                (true, None) => {
+                    simulate(&c).map_err(|e| e.to_string()).and_then(|o| flatten(&o.report).map_err(|e| e.to_string()))
+                }
+                (true, Some(t)) => find_duty(&c, t).and_then(|f| {
+                    duty_found = Some(f.duty);
+                    let mut v = flatten(&f.report).map_err(|e| e.to_string())?;
+                    v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
+                    v.push(("target_evaluations".into(), f.evaluations.to_string()));
+                    v.push(("target_residual".into(), fmt_f64(f.report.flow_duty - t.flow_duty)));
+                    Ok(v)
+                }),
+            };
+        }
+        let err = match (&case, &result) {
+            (Err(e), _) | (Ok(_), Err(e)) => Some(e.clone()),
+            _ => None,
+        };
+        // parameter columns: the case's value in key units
+        let value_case = match &case {
+            Ok(c) => {
+                let mut c = *c;
+                if let Some(d) = duty_found {
+                    c.params.duty = d;
+                }
+                Some(c)
+            }
+            Err(_) => None,
+        };
+        for col in &plan.columns {
+            if let Some(s) = spec(col) {
+                let text = match &value_case {
+                    Some(c) if Some(col.as_str()) == Some("duty") && duty_found.is_some() => {
+                        fmt_f64((s.get)(c) / s.scale)
+                    }
+                    Some(c) => fmt_f64(tidy((s.get)(c) / s.scale)),
+                    None => String::new(),
+                };
+                cells.push((col.clone(), text));
+            }
+        }
+        if let Some(c) = &value_case {
+            cells.push((UNLOCK_COLUMN.into(), fmt_f64(tidy(c.params.unlock_distance() * 1e3))));
+        }
+        match err {
+            Some(e) => {
+                cells.push((STATUS_COLUMN.into(), "failed".into()));
+                cells.push((ERROR_COLUMN.into(), e.replace(['\n', '\r'], " ")));
+            }
+            None => {
+                cells.push((STATUS_COLUMN.into(), "ok".into()));
+                cells.push((ERROR_COLUMN.into(), String::new()));
+            }
+        }
+        if let Ok(v) = result {
+            cells.extend(v);
+        }
+        let row = plan
+            .columns
+            .iter()
+            .map(|col| cells.iter().find(|(k, _)| k == col).map(|(_, v)| v.clone()).unwrap_or_default())
+            .collect();
+        rows.push(row);
+    }
+    rows
+}

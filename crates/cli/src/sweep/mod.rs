@@ -1,0 +1,356 @@
+//! `softswitch sweep` and `softswitch merge`: parameter sweeps into efficiency maps.
+//!
+//! A sweep is read from the `[sweep]` table of a preset ([`spec`]), expanded into numbered
+//! points (the cartesian product of each named sweep's axes), run in parallel ([`exec`]) with
+//! every finished point appended to a journal ([`journal`]), and written out as CSV, JSON, a
+//! summary and plots ([`output`], [`plots`]). The outputs depend only on the journal's content,
+//! so they are byte-identical whatever the thread count, after `--resume`, and after `merge`.
+//! See `docs/sweep.md`.
+
+pub mod exec;
+pub mod flat;
+pub mod journal;
+pub mod output;
+pub mod plots;
+pub mod progress;
+pub mod spec;
+
+use crate::UsageError;
+use journal::{Header, Records};
+use rayon::prelude::*;
+use softswitch_core::Case;
+use spec::{BaseValue, Plan, Source, Target};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Version of the journal format.
+pub const JOURNAL_VERSION: u32 = 1;
+
+/// Which quantity the x axis of a one-axis duty sweep (Fig 4.13) shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum XAxis {
+    /// Fraction of the period the load port is open (Fig 4.13's axis).
+    ControlValveDuty,
+    /// Volume delivered to load over pump volume.
+    FlowDuty,
+    /// The command duty itself.
+    CommandDuty,
+}
+
+/// Arguments of `softswitch sweep`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Preset file with a `[sweep]` table (or a sweep file that `extends` a preset).
+    pub preset: PathBuf,
+    /// Output folder [default: out/sweep-<preset name>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Run only the named sweep(s) of the file (repeatable).
+    #[arg(long = "only", value_name = "NAME")]
+    pub only: Vec<String>,
+    /// Override a preset key for every point, in the key's units (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// X axis of the one-axis duty charts (Fig 4.13).
+    #[arg(long, value_enum, default_value_t = XAxis::ControlValveDuty)]
+    pub x_axis: XAxis,
+    /// At each point, find the command duty that gives this flow duty (0..1) and report it.
+    #[arg(long, value_name = "X")]
+    pub target_flow_duty: Option<f64>,
+    /// Tolerance on the flow duty for `--target-flow-duty` (absolute).
+    #[arg(long, default_value_t = 1e-3, value_name = "TOL")]
+    pub target_tol: f64,
+    /// Skip points already in the output folder's journal.
+    #[arg(long)]
+    pub resume: bool,
+    /// Run the K-th of N deterministic shards (K = 0..N-1), e.g. `--shard 0/4`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Arguments of `softswitch merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// Shard output folders to combine.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// X axis of the one-axis duty charts (Fig 4.13).
+    #[arg(long, value_enum, default_value_t = XAxis::ControlValveDuty)]
+    pub x_axis: XAxis,
+    /// No messages.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Some points failed; their errors are in the outputs. Exit code 3.
+#[derive(Debug)]
+pub struct PointsFailed {
+    /// Failed rows.
+    pub failed: usize,
+    /// All rows.
+    pub rows: usize,
+    /// Output folder.
+    pub out: PathBuf,
+}
+
+impl fmt::Display for PointsFailed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} of {} rows failed; see the `status` and `error` columns of {}",
+            self.failed,
+            self.rows,
+            self.out.join("points.csv").display()
+        )
+    }
+}
+
+impl std::error::Error for PointsFailed {}
+
+/// Exit code when some points failed.
+pub const EXIT_POINTS_FAILED: i32 = 3;
+
+fn usage(msg: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(UsageError(msg.into()))
+}
+
+/// Parse `K/N`.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (k, n) = s.split_once('/').ok_or(format!("--shard expects K/N (e.g. 0/4), got \"{s}\""))?;
+    let k: usize = k.trim().parse().map_err(|_| format!("--shard: K must be a whole number, got \"{k}\""))?;
+    let n: usize = n.trim().parse().map_err(|_| format!("--shard: N must be a whole number, got \"{n}\""))?;
+    if n == 0 || k >= n {
+        return Err(format!("--shard {k}/{n}: need 0 <= K < N"));
+    }
+    Ok((k, n))
+}
+
+/// Build the plan of a sweep from the command line: load the preset, read its `[sweep]` table,
+/// check every axis. Errors are usage errors (exit code 2) naming file, line, key and range.
+pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
+    let (preset, base) = crate::load_case(&args.preset, &args.set)?;
+    let file = preset.chain.first().cloned().unwrap_or_else(|| args.preset.clone());
+    let table = preset
+        .sweep
+        .clone()
+        .ok_or_else(|| usage(format!("{}: no [sweep] table (see docs/sweep.md for the format)", file.display())))?;
+    let text = std::fs::read_to_string(&file).unwrap_or_default();
+    let file_name = file.display().to_string();
+    let src = Source { file: &file_name, text: &text };
+    let mut sweeps = spec::parse(&table, &src, &base, &args.only)?;
+    let mut first = 0usize;
+    for s in &mut sweeps {
+        s.first_point = first;
+        first += s.points;
+    }
+    let target = match args.target_flow_duty {
+        Some(x) => {
+            if !(x > 0.0 && x < 1.0) {
+                return Err(usage(format!("--target-flow-duty {x}: allowed 0 < X < 1")));
+            }
+            if !(args.target_tol > 0.0 && args.target_tol < 0.1) {
+                return Err(usage(format!("--target-tol {}: allowed 0 < TOL < 0.1", args.target_tol)));
+            }
+            if let Some(s) = sweeps.iter().find(|s| s.axes.iter().any(|a| a.key == "duty")) {
+                return Err(usage(format!(
+                    "--target-flow-duty sets the command duty at each point, but sweep `{}` has `duty` as an axis",
+                    s.name
+                )));
+            }
+            Some(Target { flow_duty: x, tolerance: args.target_tol, duty_range: (0.05, 0.95), max_evaluations: 40 })
+        }
+        None => None,
+    };
+    let mut plan = Plan {
+        version: JOURNAL_VERSION,
+        preset: preset.name.clone(),
+        source: args.preset.display().to_string(),
+        sweeps,
+        base: Vec::new(),
+        time_step_s: base.settings.time_step,
+        max_periods: base.settings.max_periods,
+        steady_tolerance: base.settings.steady_tolerance,
+        target,
+        overrides: args.set.clone(),
+        columns: Vec::new(),
+        total_points: first,
+    };
+    let keys = plan.axis_keys();
+    for k in keys.iter().map(String::as_str).chain(["lock_open_travel_mm", "duty", "period_s"]) {
+        if plan.base.iter().any(|b| b.key == k) {
+            continue;
+        }
+        if let Some(s) = softswitch_core::params::spec(k) {
+            plan.base.push(BaseValue { key: k.to_string(), value: spec::tidy((s.get)(&base) / s.scale) });
+        }
+    }
+    plan.columns = exec::columns(&keys, plan.target.is_some());
+    Ok((plan, base))
+}
+
+/// Serialise the plan into the journal header and read it back: every output is then written
+/// from the same parsed values, whether the points were just run, resumed or merged.
+fn canonical(header: &Header) -> anyhow::Result<(Header, String)> {
+    let line = serde_json::to_string(header)?;
+    let back: Header = serde_json::from_str(&line)?;
+    Ok((back, line))
+}
+
+/// Run `sweep`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let shard = args.shard.as_deref().map(parse_shard).transpose().map_err(usage)?;
+    let (plan, base) = build_plan(args)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/sweep-{}", plan.preset)));
+    std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    let (header, header_line) = canonical(&Header { plan, shard })?;
+    let plan = &header.plan;
+    let mine: Vec<usize> = (0..plan.total_points).filter(|p| shard.is_none_or(|(k, n)| p % n == k)).collect();
+
+    let mut done = Records::new();
+    if args.resume && journal::path(&out).exists() {
+        let loaded = journal::read(&out)?;
+        if loaded.header_line != header_line {
+            return Err(usage(format!(
+                "--resume: {} was written for a different sweep (preset, axes, flags or shard differ); \
+                 remove it or choose another --out",
+                journal::path(&out).display()
+            )));
+        }
+        if loaded.skipped > 0 && !args.quiet {
+            eprintln!("resume: ignored {} unreadable journal line(s) (cut by an interruption)", loaded.skipped);
+        }
+        done = loaded.records;
+    }
+    let todo: Vec<usize> = mine.iter().copied().filter(|p| !done.contains_key(p)).collect();
+    if !args.quiet {
+        let what = match shard {
+            Some((k, n)) => format!(" (shard {k}/{n})"),
+            None => String::new(),
+        };
+        eprintln!(
+            "sweep {}{what}: {} points, {} to run ({} already done), {} thread(s){}",
+            plan.preset,
+            mine.len(),
+            todo.len(),
+            mine.len() - todo.len(),
+            if args.threads == 0 { rayon::current_num_threads() } else { args.threads },
+            match &plan.target {
+                Some(t) => format!(
+                    "; finding the duty for flow duty {} to within {}",
+                    flat::fmt_f64(t.flow_duty),
+                    flat::fmt_f64(t.tolerance)
+                ),
+                None => String::new(),
+            }
+        );
+    }
+    let writer = Mutex::new(journal::Writer::create(&out, &header_line, &done)?);
+    let progress = progress::Progress::new(todo.len() as u64, args.quiet);
+    let results = Mutex::new(done);
+    let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
+    let pool = crate::runner::pool(args.threads)?;
+    pool.install(|| {
+        todo.par_iter().for_each(|&p| {
+            let rows = exec::compute_point(plan, &base, p);
+            if let Ok(mut w) = writer.lock() {
+                if let Err(e) = w.append(p, &rows) {
+                    if let Ok(mut slot) = io_error.lock() {
+                        slot.get_or_insert(e);
+                    }
+                }
+            }
+            if let Ok(mut r) = results.lock() {
+                r.insert(p, rows);
+            }
+            progress.inc();
+        })
+    });
+    progress.finish();
+    if let Some(e) = io_error.into_inner().ok().flatten() {
+        anyhow::bail!("cannot write the journal in {}: {e}", out.display());
+    }
+    let records = results.into_inner().map_err(|_| anyhow::anyhow!("a worker panicked"))?;
+    journal::write_sorted(&out, &header_line, &records)?;
+    finish(plan, &records, &out, args.x_axis, shard.is_none(), args.quiet)
+}
+
+/// Write the outputs of finished points and report failures (exit code 3).
+fn finish(plan: &Plan, records: &Records, out: &Path, x_axis: XAxis, full: bool, quiet: bool) -> anyhow::Result<()> {
+    let table = output::Table::new(plan, records);
+    output::write_csv(&table, &out.join("points.csv"))?;
+    output::write_json(&table, &out.join("points.json"))?;
+    if full {
+        output::write_summary(&table, x_axis, &out.join("summary.md"))?;
+        plots::write_all(&table, x_axis, out)?;
+    }
+    if !quiet {
+        eprintln!("wrote {} rows to {}", table.rows.len(), out.display());
+    }
+    let failed = table.rows.iter().filter(|r| !r.ok).count();
+    if failed > 0 {
+        return Err(anyhow::Error::new(PointsFailed { failed, rows: table.rows.len(), out: out.to_path_buf() }));
+    }
+    Ok(())
+}
+
+/// Run `merge`.
+pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
+    let mut header_line: Option<String> = None;
+    let mut plan: Option<Plan> = None;
+    let mut records = Records::new();
+    for d in &args.dirs {
+        let loaded = journal::read(d).map_err(|e| usage(format!("merge: {e}")))?;
+        if loaded.skipped > 0 {
+            return Err(usage(format!(
+                "merge: {} has {} unreadable line(s); finish that shard with --resume first",
+                journal::path(d).display(),
+                loaded.skipped
+            )));
+        }
+        let whole = Header { plan: loaded.header.plan.clone(), shard: None };
+        let (whole, line) = canonical(&whole)?;
+        match &header_line {
+            Some(h) if h != &line => {
+                return Err(usage(format!(
+                    "merge: {} belongs to a different sweep than {}",
+                    d.display(),
+                    args.dirs[0].display()
+                )));
+            }
+            Some(_) => {}
+            None => {
+                header_line = Some(line);
+                plan = Some(whole.plan);
+            }
+        }
+        for (p, rows) in loaded.records {
+            records.insert(p, rows);
+        }
+    }
+    let (Some(plan), Some(header_line)) = (plan, header_line) else {
+        return Err(usage("merge: no folders given"));
+    };
+    let missing: Vec<usize> = (0..plan.total_points).filter(|p| !records.contains_key(p)).collect();
+    if !missing.is_empty() {
+        let first: Vec<String> = missing.iter().take(10).map(|p| p.to_string()).collect();
+        return Err(usage(format!(
+            "merge: {} of {} points missing (first: {}); run the missing shards (or --resume them) first",
+            missing.len(),
+            plan.total_points,
+            first.join(", ")
+        )));
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.out.display()))?;
+    journal::write_sorted(&args.out, &header_line, &records)?;
+    finish(&plan, &records, &args.out, args.x_axis, true, args.quiet)
+}

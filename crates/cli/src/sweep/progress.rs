@@ -1,0 +1,84 @@
+//! Progress on stderr: an indicatif bar with rate and ETA on a terminal, a plain line every few
+//! seconds otherwise (logs, Slurm), nothing with `--quiet`.
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// Seconds between plain progress lines.
+const LINE_EVERY: Duration = Duration::from_secs(5);
+
+enum Mode {
+    Quiet,
+    Bar(ProgressBar),
+    Lines(Mutex<Lines>),
+}
+
+struct Lines {
+    done: u64,
+    last: Instant,
+}
+
+/// Counts finished points.
+pub struct Progress {
+    total: u64,
+    start: Instant,
+    mode: Mode,
+}
+
+impl Progress {
+    /// Progress over `total` points.
+    pub fn new(total: u64, quiet: bool) -> Self {
+        let start = Instant::now();
+        let mode = if quiet || total == 0 {
+            Mode::Quiet
+        } else if std::io::stderr().is_terminal() {
+            let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+            let style = ProgressStyle::with_template(
+                "{bar:40.cyan/blue} {pos}/{len} points  {per_sec}  elapsed {elapsed}  ETA {eta}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar());
+            bar.set_style(style);
+            Mode::Bar(bar)
+        } else {
+            Mode::Lines(Mutex::new(Lines { done: 0, last: start }))
+        };
+        Progress { total, start, mode }
+    }
+
+    /// One more point finished.
+    pub fn inc(&self) {
+        match &self.mode {
+            Mode::Quiet => {}
+            Mode::Bar(b) => b.inc(1),
+            Mode::Lines(m) => {
+                if let Ok(mut l) = m.lock() {
+                    l.done += 1;
+                    if l.last.elapsed() >= LINE_EVERY || l.done == self.total {
+                        l.last = Instant::now();
+                        eprintln!("{}", self.line(l.done));
+                    }
+                }
+            }
+        }
+    }
+
+    fn line(&self, done: u64) -> String {
+        let el = self.start.elapsed().as_secs_f64();
+        let rate = if el > 0.0 { done as f64 / el } else { 0.0 };
+        let eta = if rate > 0.0 { (self.total - done) as f64 / rate } else { f64::INFINITY };
+        format!(
+            "sweep: {done}/{} points ({:.0} %), {rate:.2} points/s, elapsed {el:.0} s, ETA {eta:.0} s",
+            self.total,
+            100.0 * done as f64 / self.total.max(1) as f64
+        )
+    }
+
+    /// All points finished.
+    pub fn finish(&self) {
+        if let Mode::Bar(b) = &self.mode {
+            b.finish();
+        }
+    }
+}

@@ -1,0 +1,502 @@
+//! The `[sweep]` table: named sweeps, their axes and circuits, expanded into a [`Plan`].
+//!
+//! ```toml
+//! [sweep.fig413]                      # one named sweep (several may follow)
+//! title = "Fig 4.13"                  # optional
+//! circuits = ["soft-switch", "none", "throttling"]
+//! set = { max_periods = 8 }           # optional fixed overrides for this sweep
+//! axes = [
+//!   { key = "duty", linspace = [0.05, 0.95, 91] },   # or logspace = [a, b, n], or values = [...]
+//! ]
+//! ```
+//!
+//! A `[sweep]` table with `axes` directly in it is one sweep named `sweep`. Keys `circuits` and
+//! `set` directly under `[sweep]` are defaults for every named sweep.
+
+use serde::{Deserialize, Serialize};
+use softswitch_core::Case;
+use softswitch_core::params::{Kind, spec};
+use softswitch_core::preset::{PresetError, set_key, value_to_si};
+
+/// The circuits a sweep can compare at each point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CircuitKind {
+    /// Soft switch piston free (`Circuit::SoftSwitch`).
+    SoftSwitch,
+    /// Piston locked at the preset's locked displacement (0 unless the preset says otherwise).
+    Locked,
+    /// PWM without a soft switch: piston held at 0 (`Circuit::NoSoftSwitch`).
+    None,
+    /// Throttling reference: efficiency equals the flow fraction delivered; not simulated.
+    Throttling,
+}
+
+impl CircuitKind {
+    /// Name as written in sweep files and outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            CircuitKind::SoftSwitch => "soft-switch",
+            CircuitKind::Locked => "locked",
+            CircuitKind::None => "none",
+            CircuitKind::Throttling => "throttling",
+        }
+    }
+
+    /// Legend label in plots.
+    pub fn label(self) -> &'static str {
+        match self {
+            CircuitKind::SoftSwitch => "PWM with soft switch",
+            CircuitKind::Locked => "PWM, soft switch locked",
+            CircuitKind::None => "PWM without soft switch",
+            CircuitKind::Throttling => "throttling control",
+        }
+    }
+
+    fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "soft-switch" => CircuitKind::SoftSwitch,
+            "locked" => CircuitKind::Locked,
+            "none" => CircuitKind::None,
+            "throttling" => CircuitKind::Throttling,
+            _ => return None,
+        })
+    }
+
+    /// Whether the circuit is simulated (everything but the throttling reference).
+    pub fn simulated(self) -> bool {
+        self != CircuitKind::Throttling
+    }
+}
+
+/// One axis: a preset key and its values, in the key's units.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    /// Preset key (a numeric key of `PARAM_SPECS`).
+    pub key: String,
+    /// Values in the key's unit.
+    pub values: Vec<f64>,
+}
+
+/// One named sweep, expanded.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepDef {
+    /// Name (the table name under `[sweep]`).
+    pub name: String,
+    /// Title for plots and the summary.
+    pub title: String,
+    /// Circuits compared at each point, in the order given.
+    pub circuits: Vec<CircuitKind>,
+    /// Axes; the first varies slowest in the point order.
+    pub axes: Vec<Axis>,
+    /// Fixed overrides applied before the axes, as (key, TOML value text).
+    pub set: Vec<(String, String)>,
+    /// Global index of the sweep's first point.
+    pub first_point: usize,
+    /// Number of points (product of the axis lengths).
+    pub points: usize,
+}
+
+impl SweepDef {
+    /// Axis value indices of the sweep's `local`-th point (first axis slowest).
+    pub fn indices(&self, local: usize) -> Vec<usize> {
+        let mut rest = local;
+        let mut idx = vec![0; self.axes.len()];
+        for (i, a) in self.axes.iter().enumerate().rev() {
+            idx[i] = rest % a.values.len();
+            rest /= a.values.len();
+        }
+        idx
+    }
+}
+
+/// Value of a base-case parameter, in key units, for plots (baseline marker) and columns.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BaseValue {
+    /// Preset key.
+    pub key: String,
+    /// Value of the base case, key units.
+    pub value: f64,
+}
+
+/// Root finding for `--target-flow-duty`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Target {
+    /// Flow duty to reach.
+    pub flow_duty: f64,
+    /// Stop when |flow duty - target| <= this.
+    pub tolerance: f64,
+    /// Bracket on the command duty.
+    pub duty_range: (f64, f64),
+    /// Most model evaluations per circuit and point.
+    pub max_evaluations: u32,
+}
+
+/// Everything needed to run a sweep and to write its outputs: stored in the journal's first line,
+/// so `merge` needs nothing but the shard folders.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Format version of the journal.
+    pub version: u32,
+    /// Preset name.
+    pub preset: String,
+    /// Preset file as given on the command line.
+    pub source: String,
+    /// The named sweeps, in file order.
+    pub sweeps: Vec<SweepDef>,
+    /// Base-case values of every axis key and of `lock_open_travel_mm` (the unlock-distance offset).
+    pub base: Vec<BaseValue>,
+    /// Settings of the base case: time step, s.
+    pub time_step_s: f64,
+    /// Settings of the base case: period cap.
+    pub max_periods: u32,
+    /// Settings of the base case: steady-state tolerance.
+    pub steady_tolerance: f64,
+    /// `--target-flow-duty`, if given.
+    pub target: Option<Target>,
+    /// `--set` overrides given on the command line.
+    pub overrides: Vec<String>,
+    /// Output columns.
+    pub columns: Vec<String>,
+    /// Total number of points over every sweep.
+    pub total_points: usize,
+}
+
+impl Plan {
+    /// The sweep a global point index belongs to, and the local index within it.
+    pub fn locate(&self, point: usize) -> Option<(&SweepDef, usize)> {
+        self.sweeps
+            .iter()
+            .find(|s| point >= s.first_point && point < s.first_point + s.points)
+            .map(|s| (s, point - s.first_point))
+    }
+
+    /// Base-case value of a key, in key units.
+    pub fn base_value(&self, key: &str) -> Option<f64> {
+        self.base.iter().find(|b| b.key == key).map(|b| b.value)
+    }
+
+    /// Keys that get a column (every axis key of every sweep, first appearance order).
+    pub fn axis_keys(&self) -> Vec<String> {
+        let mut keys: Vec<String> = Vec::new();
+        for s in &self.sweeps {
+            for a in &s.axes {
+                if !keys.contains(&a.key) {
+                    keys.push(a.key.clone());
+                }
+            }
+        }
+        keys
+    }
+}
+
+/// Where a sweep definition lives, for error messages.
+pub struct Source<'a> {
+    /// File name as shown to the user.
+    pub file: &'a str,
+    /// Its text (to find line numbers).
+    pub text: &'a str,
+}
+
+impl Source<'_> {
+    fn err(&self, section: &str, needle: &str, key: String, message: String) -> PresetError {
+        PresetError { file: self.file.to_string(), line: self.line(section, needle), key: Some(key), message }
+    }
+
+    /// Line of the first occurrence of `needle` after the `[section]` header (or of the header).
+    fn line(&self, section: &str, needle: &str) -> Option<usize> {
+        let lines: Vec<&str> = self.text.lines().collect();
+        let header = format!("[{section}]");
+        let start = lines.iter().position(|l| l.trim_start().starts_with(&header));
+        let from = start.unwrap_or(0);
+        let end = lines
+            .iter()
+            .enumerate()
+            .skip(from + 1)
+            .find(|(_, l)| l.trim_start().starts_with('['))
+            .map(|(i, _)| i)
+            .unwrap_or(lines.len());
+        if !needle.is_empty() {
+            if let Some(i) = (from..end).find(|&i| lines[i].contains(needle)) {
+                return Some(i + 1);
+            }
+        }
+        start.map(|i| i + 1)
+    }
+
+    fn header_line(&self, section: &str) -> usize {
+        self.line(section, "").unwrap_or(usize::MAX)
+    }
+}
+
+/// Round to 12 significant digits so that linspace values read back cleanly (0.06, not
+/// 0.060000000000000005).
+pub fn tidy(v: f64) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+fn range_args(v: &toml::Value) -> Option<(f64, f64, i64)> {
+    let a = v.as_array()?;
+    if a.len() != 3 {
+        return None;
+    }
+    Some((number(&a[0])?, number(&a[1])?, a[2].as_integer()?))
+}
+
+/// Values of one axis table; the message says what is wrong.
+fn axis_values(t: &toml::Table) -> Result<Vec<f64>, String> {
+    let forms: Vec<&str> = ["values", "linspace", "logspace"].into_iter().filter(|k| t.contains_key(*k)).collect();
+    if forms.len() != 1 {
+        return Err("an axis needs exactly one of `values = [..]`, `linspace = [start, stop, n]`, \
+                    `logspace = [start, stop, n]`"
+            .into());
+    }
+    for k in t.keys() {
+        if !matches!(k.as_str(), "key" | "values" | "linspace" | "logspace") {
+            return Err(format!("unknown axis field `{k}`: allowed key, values, linspace, logspace"));
+        }
+    }
+    let form = forms[0];
+    let v = &t[form];
+    if form == "values" {
+        let a = v.as_array().ok_or("`values` must be an array of numbers")?;
+        if a.is_empty() {
+            return Err("empty range: `values` has no values".into());
+        }
+        return a
+            .iter()
+            .map(|x| match (x, number(x)) {
+                (toml::Value::Boolean(b), _) => Ok(if *b { 1.0 } else { 0.0 }),
+                (_, Some(n)) => Ok(n),
+                _ => Err(format!("`values` must hold numbers, found {x}")),
+            })
+            .collect();
+    }
+    let (a, b, n) = range_args(v).ok_or(format!("`{form}` must be [start, stop, n] with n a whole number"))?;
+    if n < 1 {
+        return Err(format!("empty range: `{form}` has n = {n}; n must be at least 1"));
+    }
+    if !(a.is_finite() && b.is_finite()) {
+        return Err(format!("`{form}` bounds must be finite"));
+    }
+    if n > 1_000_000 {
+        return Err(format!("`{form}` has n = {n}; at most 1000000 values per axis"));
+    }
+    let n = n as usize;
+    let frac = |i: usize| if n == 1 { 0.0 } else { i as f64 / (n - 1) as f64 };
+    if form == "linspace" {
+        Ok((0..n).map(|i| tidy(a + (b - a) * frac(i))).collect())
+    } else {
+        if !(a > 0.0 && b > 0.0) {
+            return Err(format!("`logspace` bounds must be positive, found [{a}, {b}]"));
+        }
+        let (la, lb) = (a.ln(), b.ln());
+        Ok((0..n).map(|i| tidy((la + (lb - la) * frac(i)).exp())).collect())
+    }
+}
+
+fn circuits(v: &toml::Value) -> Result<Vec<CircuitKind>, String> {
+    let a = v.as_array().ok_or("`circuits` must be an array of names")?;
+    if a.is_empty() {
+        return Err("`circuits` is empty".into());
+    }
+    let mut out = Vec::new();
+    for c in a {
+        let k = c
+            .as_str()
+            .and_then(CircuitKind::parse)
+            .ok_or(format!("unknown circuit {c}: allowed \"soft-switch\", \"locked\", \"none\", \"throttling\""))?;
+        if out.contains(&k) {
+            return Err(format!("circuit \"{}\" listed twice", k.name()));
+        }
+        out.push(k);
+    }
+    Ok(out)
+}
+
+fn set_table(v: &toml::Value) -> Result<Vec<(String, toml::Value)>, String> {
+    let t = v.as_table().ok_or("`set` must be a table of preset keys")?;
+    Ok(t.iter().map(|(k, v)| (k.clone(), v.clone())).collect())
+}
+
+/// A sweep before expansion into points.
+struct Raw<'a> {
+    name: String,
+    section: String,
+    table: &'a toml::Table,
+}
+
+/// Read the `[sweep]` table of a preset into sweep definitions (without point numbering).
+///
+/// Every axis value is checked against its key's range and applied to a copy of `base`, so a
+/// bad definition fails here, before any simulation, with the file, line, key and allowed range.
+pub fn parse(sweep: &toml::Table, src: &Source, base: &Case, only: &[String]) -> Result<Vec<SweepDef>, PresetError> {
+    let mut raws: Vec<Raw> = Vec::new();
+    let mut default_circuits: Option<Vec<CircuitKind>> = None;
+    let mut default_set: Vec<(String, toml::Value)> = Vec::new();
+    if sweep.contains_key("axes") {
+        raws.push(Raw { name: "sweep".into(), section: "sweep".into(), table: sweep });
+    } else {
+        for (k, v) in sweep {
+            match (k.as_str(), v) {
+                ("circuits", v) => {
+                    default_circuits =
+                        Some(circuits(v).map_err(|m| src.err("sweep", "circuits", "sweep.circuits".into(), m))?)
+                }
+                ("set", v) => default_set = set_table(v).map_err(|m| src.err("sweep", "set", "sweep.set".into(), m))?,
+                (name, toml::Value::Table(t)) => {
+                    raws.push(Raw { name: name.to_string(), section: format!("sweep.{name}"), table: t })
+                }
+                (name, _) => {
+                    return Err(src.err(
+                        "sweep",
+                        name,
+                        format!("sweep.{name}"),
+                        "expected a named sweep table `[sweep.NAME]` (or `circuits`, `set` defaults)".into(),
+                    ));
+                }
+            }
+        }
+    }
+    if raws.is_empty() {
+        return Err(src.err("sweep", "", "sweep".into(), "no sweep defined: add `[sweep.NAME]` with `axes`".into()));
+    }
+    raws.sort_by_key(|r| (src.header_line(&r.section), r.name.clone()));
+    for o in only {
+        if !raws.iter().any(|r| &r.name == o) {
+            let names: Vec<&str> = raws.iter().map(|r| r.name.as_str()).collect();
+            return Err(PresetError {
+                file: "--only".into(),
+                line: None,
+                key: Some(o.clone()),
+                message: format!("no sweep named `{o}`: the file defines {}", names.join(", ")),
+            });
+        }
+    }
+    let mut out = Vec::new();
+    for r in raws.iter().filter(|r| only.is_empty() || only.contains(&r.name)) {
+        out.push(parse_one(r, src, base, default_circuits.as_deref(), &default_set)?);
+    }
+    Ok(out)
+}
+
+fn parse_one(
+    r: &Raw,
+    src: &Source,
+    base: &Case,
+    default_circuits: Option<&[CircuitKind]>,
+    default_set: &[(String, toml::Value)],
+) -> Result<SweepDef, PresetError> {
+    let sec = r.section.as_str();
+    let e = |needle: &str, key: String, m: String| src.err(sec, needle, key, m);
+    for k in r.table.keys() {
+        if !matches!(k.as_str(), "title" | "circuits" | "set" | "axes") {
+            return Err(e(k, format!("{sec}.{k}"), "unknown sweep field: allowed title, circuits, set, axes".into()));
+        }
+    }
+    let title = match r.table.get("title") {
+        Some(v) => {
+            v.as_str().ok_or_else(|| e("title", format!("{sec}.title"), "expected a string".into()))?.to_string()
+        }
+        None => r.name.clone(),
+    };
+    let circuits = match r.table.get("circuits") {
+        Some(v) => circuits(v).map_err(|m| e("circuits", format!("{sec}.circuits"), m))?,
+        None => default_circuits.map(|c| c.to_vec()).unwrap_or_else(|| vec![CircuitKind::SoftSwitch]),
+    };
+    let mut set: Vec<(String, toml::Value)> = default_set.to_vec();
+    if let Some(v) = r.table.get("set") {
+        for (k, v) in set_table(v).map_err(|m| e("set", format!("{sec}.set"), m))? {
+            set.retain(|(q, _)| q != &k);
+            set.push((k, v));
+        }
+    }
+    let mut case = *base;
+    for (k, v) in &set {
+        if k == "circuit" {
+            return Err(e(k, format!("{sec}.set.{k}"), "set the circuits with `circuits = [..]`".into()));
+        }
+        set_key(&mut case, k, v).map_err(|m| e(k, format!("{sec}.set.{k}"), m))?;
+    }
+    let axes_v = r
+        .table
+        .get("axes")
+        .ok_or_else(|| e("", sec.to_string(), "a sweep needs `axes = [{ key = .., .. }]`".into()))?;
+    let arr = axes_v
+        .as_array()
+        .ok_or_else(|| e("axes", format!("{sec}.axes"), "`axes` must be an array of axis tables".into()))?;
+    if arr.is_empty() {
+        return Err(e("axes", format!("{sec}.axes"), "`axes` is empty".into()));
+    }
+    let mut axes: Vec<Axis> = Vec::new();
+    let mut points: usize = 1;
+    for (i, a) in arr.iter().enumerate() {
+        let at = format!("{sec}.axes[{i}]");
+        let t = a.as_table().ok_or_else(|| {
+            e("axes", at.clone(), "expected an axis table `{ key = \"duty\", linspace = [..] }`".into())
+        })?;
+        let key = t
+            .get("key")
+            .and_then(|k| k.as_str())
+            .ok_or_else(|| e("axes", at.clone(), "an axis needs `key = \"<preset key>\"`".into()))?;
+        let needle = format!("\"{key}\"");
+        let named = format!("{at} ({key})");
+        let Some(ps) = spec(key) else {
+            let hint = softswitch_core::params::PARAM_SPECS
+                .iter()
+                .map(|s| s.key)
+                .filter(|k| k.split('_').next() == key.split('_').next())
+                .take(6)
+                .collect::<Vec<_>>();
+            let msg = if hint.is_empty() {
+                format!("unknown key `{key}`: an axis must be a numeric preset key (see `softswitch keys`)")
+            } else {
+                format!("unknown key `{key}`: did you mean one of {}?", hint.join(", "))
+            };
+            return Err(e(&needle, named, msg));
+        };
+        if axes.iter().any(|x| x.key == key) {
+            return Err(e(&needle, named, format!("key `{key}` is swept twice")));
+        }
+        let values = axis_values(t).map_err(|m| e(&needle, named.clone(), m))?;
+        for &v in &values {
+            let tv = match ps.kind {
+                Kind::Bool => toml::Value::Boolean(v != 0.0),
+                Kind::Integer if v == v.round() && v.abs() < 1e15 => toml::Value::Integer(v as i64),
+                _ => toml::Value::Float(v),
+            };
+            let si = value_to_si(ps, &tv).map_err(|m| e(&needle, named.clone(), m))?;
+            (ps.set)(&mut case, si);
+        }
+        points = points
+            .checked_mul(values.len())
+            .filter(|&p| p <= 10_000_000)
+            .ok_or_else(|| e(&needle, named.clone(), "too many points (more than 10 million)".into()))?;
+        axes.push(Axis { key: key.to_string(), values });
+    }
+    Ok(SweepDef {
+        name: r.name.clone(),
+        title,
+        circuits,
+        axes,
+        set: set.into_iter().map(|(k, v)| (k, v.to_string())).collect(),
+        first_point: 0,
+        points,
+    })
+}
+
+/// Parse a `set` entry's value text back into a TOML value.
+pub fn set_value(text: &str) -> Option<toml::Value> {
+    format!("v = {text}").parse::<toml::Table>().ok().and_then(|mut t| t.remove("v"))
+}
