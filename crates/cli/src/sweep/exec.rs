@@ -33,6 +33,9 @@ pub fn report_columns() -> Vec<String> {
 pub fn columns(axis_keys: &[String], target: bool) -> Vec<String> {
     let mut c: Vec<String> = ["sweep", "point", "circuit"].iter().map(|s| s.to_string()).collect();
     c.extend(axis_keys.iter().cloned());
+    if target && !axis_keys.iter().any(|k| k == "duty") {
+        c.push("duty".into()); // the duty found
+    }
     if axis_keys.iter().any(|k| k == "sleeve_shim_mm" || k == "lock_open_travel_mm") {
         c.push(UNLOCK_COLUMN.into());
     }
@@ -297,9 +300,7 @@ pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>>
         for col in &plan.columns {
             if let Some(s) = spec(col) {
                 let text = match &value_case {
-                    Some(c) if Some(col.as_str()) == Some("duty") && duty_found.is_some() => {
-                        fmt_f64((s.get)(c) / s.scale)
-                    }
+                    Some(c) if col == "duty" && duty_found.is_some() => fmt_f64((s.get)(c) / s.scale),
                     Some(c) => fmt_f64(tidy((s.get)(c) / s.scale)),
                     None => String::new(),
                 };

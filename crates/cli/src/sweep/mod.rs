@@ -284,6 +284,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     finish(plan, &records, &out, args.x_axis, shard.is_none(), args.quiet)
 }
 
+/// Compute `points` on `pool` without a journal (benchmarks, library use).
+pub fn compute_all(plan: &Plan, base: &Case, points: &[usize], pool: &rayon::ThreadPool) -> Records {
+    pool.install(|| points.par_iter().map(|&p| (p, exec::compute_point(plan, base, p))).collect::<Vec<_>>())
+        .into_iter()
+        .collect()
+}
+
 /// Write the outputs of finished points and report failures (exit code 3).
 fn finish(plan: &Plan, records: &Records, out: &Path, x_axis: XAxis, full: bool, quiet: bool) -> anyhow::Result<()> {
     let table = output::Table::new(plan, records);

@@ -456,7 +456,7 @@ fn parse_one(
             let hint = softswitch_core::params::PARAM_SPECS
                 .iter()
                 .map(|s| s.key)
-                .filter(|k| k.split('_').next() == key.split('_').next())
+                .filter(|k| key.get(..3).is_some_and(|p| k.starts_with(p)))
                 .take(6)
                 .collect::<Vec<_>>();
             let msg = if hint.is_empty() {

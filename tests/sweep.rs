@@ -1,0 +1,280 @@
+//! End-to-end tests of `softswitch sweep` and `softswitch merge` on `tests/sweep-small.toml`:
+//! row count and columns, byte-identical outputs across thread counts, resume, shard + merge,
+//! a failing point, bad axis definitions, the target flow duty search.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+const BIN: &str = env!("CARGO_BIN_EXE_softswitch");
+
+fn small() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/sweep-small.toml")
+}
+
+fn presets() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets")
+}
+
+/// A fresh, empty temporary folder for one test.
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("softswitch-sweep-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn sweep(preset: &Path, out: &Path, extra: &[&str]) -> Output {
+    Command::new(BIN)
+        .arg("sweep")
+        .arg(preset)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra)
+        .output()
+        .expect("run softswitch")
+}
+
+fn ok(o: &Output) {
+    assert!(o.status.success(), "exit {:?}\nstderr:\n{}", o.status.code(), String::from_utf8_lossy(&o.stderr));
+}
+
+/// Every file of a folder, by name.
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| (p.file_name().unwrap().to_string_lossy().to_string(), std::fs::read(&p).unwrap()))
+        .collect()
+}
+
+fn assert_same_files(a: &Path, b: &Path) {
+    let (fa, fb) = (files(a), files(b));
+    assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>(), "{} vs {}", a.display(), b.display());
+    for (name, bytes) in &fa {
+        assert!(bytes == &fb[name], "{name} differs between {} and {}", a.display(), b.display());
+    }
+}
+
+/// The reference run (2 threads), shared by the tests that compare against it.
+fn reference() -> &'static PathBuf {
+    static REF: OnceLock<PathBuf> = OnceLock::new();
+    REF.get_or_init(|| {
+        let d = tmp("reference");
+        ok(&sweep(&small(), &d, &["--threads", "2"]));
+        d
+    })
+}
+
+fn csv_rows(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(dir.join("points.csv")).unwrap();
+    let header = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r.records().map(|x| x.unwrap().iter().map(String::from).collect()).collect();
+    (header, rows)
+}
+
+fn flat_keys(v: &serde_json::Value, prefix: &str, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                flat_keys(x, &p, out);
+            }
+        }
+        _ => out.push(prefix.to_string()),
+    }
+}
+
+#[test]
+fn rows_columns_and_plots() {
+    let d = reference();
+    let (header, rows) = csv_rows(d);
+    // 3 duty points x 3 circuits + 2 x 2 map points x 1 circuit
+    assert_eq!(rows.len(), 3 * 3 + 2 * 2);
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("points.json")).unwrap()).unwrap();
+    assert_eq!(json.as_array().unwrap().len(), rows.len());
+    // every CycleReport field is a column
+    let mut case = softswitch_core::Case::default();
+    case.settings.max_periods = 2;
+    let rep = softswitch_core::simulate::simulate(&case).unwrap().report;
+    let mut keys = Vec::new();
+    flat_keys(&serde_json::to_value(rep).unwrap(), "", &mut keys);
+    assert!(keys.len() > 40);
+    for k in keys {
+        assert!(header.contains(&k), "column {k} missing");
+    }
+    for k in ["sweep", "point", "circuit", "duty", "preload_n", "sleeve_shim_mm", "unlock_distance_mm", "status"] {
+        assert!(header.contains(&k.to_string()), "column {k} missing");
+    }
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    assert!(rows.iter().all(|r| r[col("status")] == "ok"));
+    // the axis values are in the rows, the unlock distance derived from the shim
+    let shims: Vec<&str> = rows.iter().filter(|r| r[0] == "map").map(|r| r[col("sleeve_shim_mm")].as_str()).collect();
+    assert_eq!(shims, ["2", "2.54", "2", "2.54"]);
+    let ud: f64 = rows.iter().find(|r| r[0] == "map").unwrap()[col("unlock_distance_mm")].parse().unwrap();
+    assert!((ud - 4.29).abs() < 1e-9, "{ud}");
+    // throttling: efficiency equals the flow fraction, no simulation
+    for r in rows.iter().filter(|r| r[col("circuit")] == "throttling") {
+        assert_eq!(r[col("efficiency")], r[col("flow_duty")]);
+        assert_eq!(r[col("periods_simulated")], "");
+        let f: f64 = r[col("efficiency")].parse().unwrap();
+        assert!(f > 0.0 && f < 1.0);
+    }
+    for f in ["summary.md", "line.png", "line.svg", "map-soft-switch.png", "map-soft-switch.svg", "journal.jsonl"] {
+        assert!(d.join(f).is_file(), "{f} missing");
+    }
+    let summary = std::fs::read_to_string(d.join("summary.md")).unwrap();
+    assert!(summary.contains("Crossovers"), "{summary}");
+}
+
+#[test]
+fn same_bytes_with_1_2_and_7_threads() {
+    let r = reference();
+    for n in ["1", "7"] {
+        let d = tmp(&format!("threads-{n}"));
+        ok(&sweep(&small(), &d, &["--threads", n]));
+        assert_same_files(r, &d);
+    }
+}
+
+#[test]
+fn resume_after_interruption_gives_the_same_files() {
+    let r = reference();
+    let d = tmp("resume");
+    ok(&sweep(&small(), &d, &["--threads", "2"]));
+    // simulate a kill: keep the header and two finished points, cut the third line in half
+    let j = std::fs::read_to_string(d.join("journal.jsonl")).unwrap();
+    let lines: Vec<&str> = j.lines().collect();
+    assert_eq!(lines.len(), 1 + 7);
+    let cut = format!("{}\n{}\n{}\n{}", lines[0], lines[1], lines[2], &lines[3][..lines[3].len() / 2]);
+    std::fs::write(d.join("journal.jsonl"), cut).unwrap();
+    for f in ["points.csv", "points.json", "summary.md"] {
+        std::fs::remove_file(d.join(f)).unwrap();
+    }
+    let o = sweep(&small(), &d, &["--threads", "2", "--resume"]);
+    ok(&o);
+    assert_same_files(r, &d);
+
+    // resume really skips finished points: a marked cell in a kept point survives
+    let j = std::fs::read_to_string(d.join("journal.jsonl")).unwrap();
+    let lines: Vec<&str> = j.lines().collect();
+    let marked = lines[1].replacen("\"ok\"", "\"ok-kept\"", 1);
+    assert_ne!(marked, lines[1]);
+    std::fs::write(d.join("journal.jsonl"), format!("{}\n{}\n", lines[0], marked)).unwrap();
+    let o = sweep(&small(), &d, &["--resume"]);
+    // the marked row no longer counts as ok: exit 3, and the mark is in the CSV
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read_to_string(d.join("points.csv")).unwrap().contains("ok-kept"));
+}
+
+#[test]
+fn resume_refuses_a_journal_of_another_sweep() {
+    let d = tmp("resume-other");
+    ok(&sweep(&small(), &d, &["--only", "map"]));
+    let o = sweep(&small(), &d, &["--resume"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different sweep"));
+}
+
+#[test]
+fn shards_merge_to_the_unsharded_files() {
+    let r = reference();
+    let base = tmp("shards");
+    let mut dirs = Vec::new();
+    for k in 0..3 {
+        let d = base.join(format!("shard-{k}"));
+        ok(&sweep(&small(), &d, &["--shard", &format!("{k}/3"), "--threads", "1"]));
+        let (_, rows) = csv_rows(&d);
+        assert!(!rows.is_empty() && rows.len() < 13, "shard {k} has {} rows", rows.len());
+        dirs.push(d);
+    }
+    let merged = base.join("merged");
+    let o = Command::new(BIN).arg("merge").args(&dirs).arg("--out").arg(&merged).arg("--quiet").output().unwrap();
+    ok(&o);
+    assert_same_files(r, &merged);
+    // a missing shard is an error naming the missing points
+    let o = Command::new(BIN).arg("merge").args(&dirs[..2]).arg("--out").arg(base.join("partial")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
+}
+
+/// Write a sweep file next to the presets' folder level (so `extends` can be absolute).
+fn sweep_file(dir: &Path, body: &str) -> PathBuf {
+    let p = dir.join("sweep.toml");
+    let text =
+        format!("extends = {:?}\nmax_periods = 2\n{body}", presets().join("baseline.toml").display().to_string());
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn failing_point_is_recorded_and_the_sweep_goes_on() {
+    let d = tmp("failing");
+    // 0.5 MPa load is below the 827 kPa tank pressure: that point cannot be simulated
+    let f = sweep_file(&d, "[sweep.p]\naxes = [{ key = \"load_pressure_mpa\", values = [0.5, 5.62] }]\n");
+    let out = d.join("out");
+    let o = sweep(&f, &out, &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("1 of 2 rows failed"));
+    let (h, rows) = csv_rows(&out);
+    let col = |name: &str| h.iter().position(|x| x == name).unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0][col("status")], "failed");
+    assert!(rows[0][col("error")].contains("tank_pressure"), "{}", rows[0][col("error")]);
+    assert_eq!(rows[1][col("status")], "ok");
+    assert!(!rows[1][col("efficiency")].is_empty());
+    assert!(std::fs::read_to_string(out.join("summary.md")).unwrap().contains("Failed rows"));
+}
+
+#[test]
+fn bad_axis_definitions_exit_2_with_clear_messages() {
+    let d = tmp("bad");
+    let cases: [(&str, &[&str]); 7] = [
+        ("{ key = \"dutyy\", values = [0.5] }", &["sweep.toml", "dutyy", "unknown key", "duty"]),
+        ("{ key = \"duty\", linspace = [0.1, 0.9, 0] }", &["sweep.toml", "duty", "empty range"]),
+        ("{ key = \"duty\", values = [] }", &["sweep.toml", "duty", "empty range"]),
+        ("{ key = \"duty\", values = [0.5, 1.5] }", &["sweep.toml", "duty", "1.5", "0 <= duty <= 1"]),
+        ("{ key = \"preload_n\", linspace = [-5.0, 20.0, 3] }", &["preload_n", "out of range", "<= preload_n <="]),
+        ("{ key = \"duty\", values = [\"half\"] }", &["duty", "numbers"]),
+        ("{ key = \"sleeve_hole_count\", values = [2.5] }", &["sleeve_hole_count", "whole number"]),
+    ];
+    for (axis, needles) in cases {
+        let f = sweep_file(&d, &format!("[sweep.bad]\naxes = [{axis}]\n"));
+        let o = sweep(&f, &d.join("out"), &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{axis}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{axis}: message lacks `{n}`: {err}");
+        }
+        assert!(err.contains("sweep.toml:4"), "{axis}: message lacks the line number: {err}");
+        assert_eq!(err.lines().count(), 1, "{axis}: one clear line expected: {err}");
+    }
+    // and nothing was simulated
+    assert!(!d.join("out").join("points.csv").exists());
+}
+
+#[test]
+fn target_flow_duty_finds_the_duty() {
+    let d = tmp("target");
+    let f = sweep_file(
+        &d,
+        "[sweep.t]\ncircuits = [\"none\", \"throttling\"]\naxes = [{ key = \"preload_n\", values = [27.3] }]\n",
+    );
+    let out = d.join("out");
+    ok(&sweep(&f, &out, &["--target-flow-duty", "0.3", "--target-tol", "0.002"]));
+    let (h, rows) = csv_rows(&out);
+    let col = |name: &str| h.iter().position(|x| x == name).unwrap();
+    let none = &rows[0];
+    let fd: f64 = none[col("flow_duty")].parse().unwrap();
+    assert!((fd - 0.3).abs() <= 0.002, "flow duty {fd}");
+    let duty: f64 = none[col("duty")].parse().unwrap();
+    assert!(duty > 0.3 && duty < 0.9, "duty {duty}");
+    assert!(none[col("target_evaluations")].parse::<u32>().unwrap() >= 3);
+    assert_eq!(rows[1][col("efficiency")], "0.3");
+    // duty as an axis conflicts with the search
+    let o = sweep(&small(), &d.join("out2"), &["--target-flow-duty", "0.3"]);
+    assert_eq!(o.status.code(), Some(2));
+}
