@@ -278,3 +278,34 @@ fn target_flow_duty_finds_the_duty() {
     let o = sweep(&small(), &d.join("out2"), &["--target-flow-duty", "0.3"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn resume_after_a_real_kill_gives_the_same_files() {
+    let r = reference();
+    let d = tmp("kill");
+    let mut child = Command::new(BIN)
+        .arg("sweep")
+        .arg(small())
+        .arg("--out")
+        .arg(&d)
+        .args(["--quiet", "--threads", "1"])
+        .spawn()
+        .expect("spawn softswitch");
+    // wait for the first finished point in the journal (no timing assumption: poll until it is
+    // there or the run has ended), then kill the process
+    let journal = d.join("journal.jsonl");
+    let lines = || std::fs::read_to_string(&journal).map(|s| s.lines().count()).unwrap_or(0);
+    loop {
+        if lines() >= 2 || child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let kept = lines();
+    assert!(kept >= 2, "the journal keeps the finished points");
+    let o = sweep(&small(), &d, &["--threads", "2", "--resume"]);
+    ok(&o);
+    assert_same_files(r, &d);
+}

@@ -300,6 +300,8 @@ pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>>
         for col in &plan.columns {
             if let Some(s) = spec(col) {
                 let text = match &value_case {
+                    // a throttle at the target flow duty has no command duty
+                    Some(_) if col == "duty" && plan.target.is_some() && !kind.simulated() => String::new(),
                     Some(c) if col == "duty" && duty_found.is_some() => fmt_f64((s.get)(c) / s.scale),
                     Some(c) => fmt_f64(tidy((s.get)(c) / s.scale)),
                     None => String::new(),

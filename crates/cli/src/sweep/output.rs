@@ -176,7 +176,11 @@ fn pct(v: Option<f64>) -> String {
 }
 
 fn axis_text(t: &Table, s: &SweepDef, r: &Row) -> String {
-    s.axes.iter().map(|a| format!("{} = {}", a.key, t.text(r, &a.key))).collect::<Vec<_>>().join(", ")
+    let mut parts: Vec<String> = s.axes.iter().map(|a| format!("{} = {}", a.key, t.text(r, &a.key))).collect();
+    if s.axes.iter().any(|a| a.key == "sleeve_shim_mm") {
+        parts.push(format!("unlock distance {} mm", t.text(r, super::exec::UNLOCK_COLUMN)));
+    }
+    parts.join(", ")
 }
 
 /// Crossings of two efficiency curves over a one-axis sweep: (x before, x after, x interpolated,
