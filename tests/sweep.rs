@@ -123,6 +123,17 @@ fn rows_columns_and_plots() {
         let f: f64 = r[col("efficiency")].parse().unwrap();
         assert!(f > 0.0 && f < 1.0);
     }
+    // the throttle is open as long as the valve's load port: its duty from the valve kinematics
+    // equals the control valve duty the simulation measured
+    for (p, q) in rows
+        .iter()
+        .filter(|r| r[col("circuit")] == "throttling")
+        .zip(rows.iter().filter(|r| r[col("circuit")] == "none"))
+    {
+        let a: f64 = p[col("control_valve_duty")].parse().unwrap();
+        let b: f64 = q[col("control_valve_duty")].parse().unwrap();
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
     for f in ["summary.md", "line.png", "line.svg", "map-soft-switch.png", "map-soft-switch.svg", "journal.jsonl"] {
         assert!(d.join(f).is_file(), "{f} missing");
     }
@@ -177,6 +188,18 @@ fn resume_refuses_a_journal_of_another_sweep() {
     let o = sweep(&small(), &d, &["--resume"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("different sweep"));
+    // same sweep table, but a base parameter changed in the file
+    let body = "[sweep.p]\naxes = [{ key = \"duty\", values = [0.6] }]\n";
+    let f = sweep_file(&d, body);
+    let out = d.join("edited");
+    ok(&sweep(&f, &out, &[]));
+    std::fs::write(
+        &f,
+        std::fs::read_to_string(&f).unwrap().replace("max_periods = 2", "max_periods = 2\npreload_n = 25"),
+    )
+    .unwrap();
+    let o = sweep(&f, &out, &["--resume"]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]
@@ -305,6 +328,8 @@ fn resume_after_a_real_kill_gives_the_same_files() {
     let _ = child.wait();
     let kept = lines();
     assert!(kept >= 2, "the journal keeps the finished points");
+    // the kill came within ~20 ms of the first point; the six others take far longer
+    assert!(kept < 1 + 7, "the run was not interrupted ({kept} journal lines)");
     let o = sweep(&small(), &d, &["--threads", "2", "--resume"]);
     ok(&o);
     assert_same_files(r, &d);

@@ -52,5 +52,10 @@ fn bench(c: &mut Criterion) {
     let _ = std::fs::remove_file(file);
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    // criterion's HTML plots need system fonts this workspace's plotters build does not load
+    config = Criterion::default().without_plots();
+    targets = bench
+}
 criterion_main!(benches);

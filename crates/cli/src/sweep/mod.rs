@@ -180,6 +180,7 @@ pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
         time_step_s: base.settings.time_step,
         max_periods: base.settings.max_periods,
         steady_tolerance: base.settings.steady_tolerance,
+        base_case: softswitch_core::preset::to_toml(&base, ""),
         target,
         overrides: args.set.clone(),
         columns: Vec::new(),

@@ -152,6 +152,9 @@ pub struct Plan {
     pub max_periods: u32,
     /// Settings of the base case: steady-state tolerance.
     pub steady_tolerance: f64,
+    /// The base case (preset and `--set`) as a self-contained preset: `--resume` and `merge`
+    /// refuse journals of a different base case.
+    pub base_case: String,
     /// `--target-flow-duty`, if given.
     pub target: Option<Target>,
     /// `--set` overrides given on the command line.
