@@ -43,7 +43,7 @@ pub enum XAxis {
 pub struct Args {
     /// Preset file with a `[sweep]` table (or a sweep file that `extends` a preset).
     pub preset: PathBuf,
-    /// Output folder [default: out/sweep-<preset name>].
+    /// Output folder (default: `out/sweep-<preset name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads (0 = all cores).
