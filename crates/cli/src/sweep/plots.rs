@@ -161,9 +161,9 @@ where
             let style = BLACK.mix(0.55).stroke_width(1);
             chart.draw_series(DashedLineSeries::new(vec![(x, 0.0), (x, y1)], 6, 4, style)).map_err(e)?;
             let label = if key == "duty" {
-                format!("thesis baseline (command duty {:.0} %)", 100.0 * bv)
+                format!("preset {} (command duty {:.0} %)", t.plan.preset, 100.0 * bv)
             } else {
-                format!("thesis baseline ({key} = {bv})")
+                format!("preset {} ({key} = {bv})", t.plan.preset)
             };
             chart
                 .draw_series(std::iter::once(Text::new(
@@ -459,17 +459,18 @@ where
     }))
     .map_err(e)?;
     // key to the marks
-    let key = match circuit {
-        CircuitKind::SoftSwitch => "cell letters: E early unlock, L late or no unlock, S hits the stop, R no reseat, \
-                                    \u{d7} run failed (grey); thick outline: proper operation (section 4.1); \
-                                    red ring: thesis baseline"
-            .to_string(),
-        _ => {
-            "\u{d7} run failed (grey); red ring: thesis baseline; piston held, so the section 4.1 criteria do not apply"
-                .to_string()
-        }
+    let ring = format!("red ring: base point of preset {}", t.plan.preset);
+    let lines = match circuit {
+        CircuitKind::SoftSwitch => [
+            "cell letters: E early unlock, L late or no unlock, S hits the stop, R no reseat, \u{d7} run failed (grey)"
+                .to_string(),
+            format!("thick outline: proper operation (thesis section 4.1); {ring}"),
+        ],
+        _ => ["\u{d7} run failed (grey); piston held, so the section 4.1 criteria do not apply".to_string(), ring],
     };
-    rest.draw(&Text::new(key, (20, 18), (FONT, 15).into_font())).map_err(e)?;
+    for (i, line) in lines.into_iter().enumerate() {
+        rest.draw(&Text::new(line, (20, 6 + 24 * i as i32), (FONT, 15).into_font())).map_err(e)?;
+    }
     root.present().map_err(e)?;
     Ok(())
 }

@@ -503,3 +503,53 @@ fn parse_one(
 pub fn set_value(text: &str) -> Option<toml::Value> {
     format!("v = {text}").parse::<toml::Table>().ok().and_then(|mut t| t.remove("v"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn axis(text: &str) -> Result<Vec<f64>, String> {
+        let t: toml::Table = format!("a = {text}").parse().map_err(|e| format!("{e}"))?;
+        axis_values(t["a"].as_table().ok_or("not a table")?)
+    }
+
+    #[test]
+    fn linspace_values_are_tidy_and_include_both_ends() {
+        let v = axis("{ key = \"duty\", linspace = [0.05, 0.95, 91] }").unwrap();
+        assert_eq!(v.len(), 91);
+        assert_eq!((v[0], v[1], v[90]), (0.05, 0.06, 0.95));
+        assert!(v.windows(2).all(|w| ((w[1] - w[0]) - 0.01).abs() < 1e-12));
+    }
+
+    #[test]
+    fn logspace_is_geometric_between_the_bounds() {
+        assert_eq!(axis("{ key = \"gap_um\", logspace = [10.0, 40.0, 3] }").unwrap(), [10.0, 20.0, 40.0]);
+        assert!(axis("{ key = \"gap_um\", logspace = [0.0, 40.0, 3] }").unwrap_err().contains("positive"));
+    }
+
+    #[test]
+    fn malformed_axes_are_rejected() {
+        assert!(axis("{ key = \"duty\" }").unwrap_err().contains("exactly one of"));
+        assert!(axis("{ key = \"duty\", values = [0.5], linspace = [0.1, 0.2, 2] }").is_err());
+        assert!(axis("{ key = \"duty\", linspace = [0.1, 0.2] }").unwrap_err().contains("[start, stop, n]"));
+        assert!(axis("{ key = \"duty\", step = 0.1, values = [0.5] }").unwrap_err().contains("unknown axis field"));
+    }
+
+    #[test]
+    fn point_indices_put_the_first_axis_slowest() {
+        let s = SweepDef {
+            name: "s".into(),
+            title: "s".into(),
+            circuits: vec![CircuitKind::SoftSwitch],
+            axes: vec![
+                Axis { key: "duty".into(), values: vec![0.1, 0.2] },
+                Axis { key: "period_s".into(), values: vec![0.1, 0.2, 0.3] },
+            ],
+            set: Vec::new(),
+            first_point: 0,
+            points: 6,
+        };
+        let all: Vec<Vec<usize>> = (0..6).map(|i| s.indices(i)).collect();
+        assert_eq!(all, [[0, 0], [0, 1], [0, 2], [1, 0], [1, 1], [1, 2]]);
+    }
+}
