@@ -465,7 +465,7 @@ fn parse_one(
             let msg = if hint.is_empty() {
                 format!("unknown key `{key}`: an axis must be a numeric preset key (see `softswitch keys`)")
             } else {
-                format!("unknown key `{key}`: did you mean one of {}?", hint.join(", "))
+                format!("unknown key `{key}`: did you mean {}?", hint.join(" or "))
             };
             return Err(e(&needle, named, msg));
         };
