@@ -113,6 +113,7 @@ function buildControls() {
   $('dl-toml').addEventListener('click', downloadToml);
   $('fig-run').addEventListener('click', startFig);
   $('fig-stop').addEventListener('click', stopFig);
+  $('fig-x').addEventListener('change', drawFig);
   window.addEventListener('hashchange', () => {
     if (location.hash !== hashOf(app.state)) { app.state = readHash(); changed({ timeStamp: performance.now() }, true); }
   });
@@ -320,7 +321,7 @@ function startFig() {
     if (m.gen !== f.gen) return;
     if (m.type === 'point') {
       const p = { circuit: m.circuit, duty: m.duty, ms: m.ms };
-      if (m.error) p.error = m.error; else { const r = JSON.parse(m.report).report; p.cvd = r.control_valve_duty; p.eff = r.efficiency; p.verdict = r.verdict; }
+      if (m.error) p.error = m.error; else { const r = JSON.parse(m.report).report; p.cvd = r.control_valve_duty; p.flow = r.flow_duty; p.eff = r.efficiency; p.verdict = r.verdict; }
       f.points.push(p);
     } else if (m.type === 'figdone') { f.done = true; f.worker.terminate(); f.worker = null; }
     figStatus(); drawFig();
@@ -343,19 +344,21 @@ function figStatus() {
   s.textContent = `${f.points.length} / ${total} points${failed ? `, ${failed} failed` : ''}${f.done ? ` in ${((f.t1 - f.t0) / 1000).toFixed(1)} s` : f.worker ? ' …' : ''}${stale}`;
 }
 function drawFig() {
-  const pts = (c) => app.fig.points.filter((p) => p.circuit === c && !p.error).sort((a, b) => a.cvd - b.cvd);
+  const ax = $('fig-x').value; // 'cvd' (the thesis' axis) or 'flow'
+  const pts = (c) => app.fig.points.filter((p) => p.circuit === c && !p.error).sort((a, b) => a[ax] - b[ax]);
   const ss = pts('soft-switch'), ns = pts('none');
   const series = [
     { x: [0, 100], y: [0, 100], color: '#888', label: 'throttling (η = x)', dash: [6, 4] },
-    { x: ns.map((p) => 100 * p.cvd), y: ns.map((p) => 100 * p.eff), color: '#c0392b', label: 'no soft switch', points: true },
-    { x: ss.map((p) => 100 * p.cvd), y: ss.map((p) => 100 * p.eff), hollow: ss.map((p) => p.verdict !== 'proper'), color: '#1f5fbf', label: 'soft switch (hollow: not proper)', points: true },
+    { x: ns.map((p) => 100 * p[ax]), y: ns.map((p) => 100 * p.eff), color: '#c0392b', label: 'no soft switch', points: true },
+    { x: ss.map((p) => 100 * p[ax]), y: ss.map((p) => 100 * p.eff), hollow: ss.map((p) => p.verdict !== 'proper'), color: '#1f5fbf', label: 'soft switch (hollow: not proper)', points: true },
   ];
   if (app.last && app.last.final) {
     const r = app.last.report.report;
-    series.push({ x: [100 * r.control_valve_duty], y: [100 * r.efficiency], color: '#f39c12', label: 'current run', points: true, line: false, radius: 5 });
+    series.push({ x: [100 * (ax === 'cvd' ? r.control_valve_duty : r.flow_duty)], y: [100 * r.efficiency], color: '#f39c12', label: 'current run', points: true, line: false, radius: 5 });
   }
+  const xname = ax === 'cvd' ? 'control valve duty' : 'flow duty';
   drawPlot($('plot-fig413'), {
-    title: 'Efficiency vs control valve duty', xlabel: 'control valve duty (%)', ylabel: 'efficiency (%)',
+    title: 'Efficiency vs ' + xname, xlabel: xname + ' (%)', ylabel: 'efficiency (%)',
     xrange: [0, 100], yrange: [0, 100], series,
     message: app.fig.points.length === 0 && !app.fig.worker ? 'press "Compute" to run the duty sweep' : undefined,
   });
