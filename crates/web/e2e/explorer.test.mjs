@@ -210,6 +210,32 @@ try {
     await p2.close();
   }
 
+  // The adaptive solver (when the core has it): close to Euler, and its slider-to-redraw times.
+  if (await page.locator('#solver').isVisible()) {
+    const effEuler = Number((await text('#ro-eff-precise')).replace(/^η = /, ''));
+    let n = (await timings()).length;
+    await page.check('input[name=solver][value=adaptive]');
+    await settled(n + 1);
+    check((await page.evaluate(() => location.hash)).includes('solver=adaptive'), 'solver choice is in the URL hash');
+    const effAd = Number((await text('#ro-eff-precise')).replace(/^η = /, ''));
+    check(effAd !== effEuler && Math.abs(effAd - effEuler) < 0.01, `adaptive solver efficiency ${effAd} is within 1 point of Euler's ${effEuler}`);
+    for (let i = 0; i < 4; i++) {
+      n = (await timings()).length;
+      await slider.focus();
+      await page.keyboard.press('ArrowRight');
+      await settled(n + 1);
+    }
+    const ad = (await timings()).slice(-4);
+    results.adaptive_slider_to_steady_redraw_ms = ad.map((t) => t.steady_ms);
+    results.adaptive_slider_to_first_redraw_ms = ad.map((t) => t.first_ms);
+    log(`adaptive solver: slider -> first redraw median ${median(ad.map((t) => t.first_ms)).toFixed(1)} ms, -> steady-state redraw median ${median(ad.map((t) => t.steady_ms)).toFixed(1)} ms (${ad.length} changes)`);
+    n = (await timings()).length;
+    await page.check('input[name=solver][value=euler]');
+    await settled(n + 1);
+  } else {
+    log('core has no solver choice: adaptive solver not tested');
+  }
+
   // Fig 4.13 fills in progressively.
   {
     const t0 = Date.now();

@@ -137,6 +137,7 @@ pub fn case_values(case: &Case) -> Value {
     json!({
         "values": values,
         "circuit": case.circuit.name(),
+        "solver": case.settings.solver.name(),
         "locked_displacement_mm": locked,
         "unlock_distance_mm": case.params.unlock_distance() * 1e3,
     })
@@ -168,6 +169,7 @@ pub fn report_json(case: &Case, report: &CycleReport) -> Value {
         "load_pressure_pa": p.load_pressure,
         "tank_pressure_pa": p.tank_pressure,
         "circuit": case.circuit.name(),
+        "solver": case.settings.solver.name(),
     })
 }
 

@@ -86,8 +86,10 @@ function buildControls() {
     sel.appendChild(o);
   }
   sel.addEventListener('change', (ev) => { app.state = { preset: sel.value, overrides: {} }; changed(ev, true); });
-  for (const r of document.querySelectorAll('input[name=circuit]')) {
-    r.addEventListener('change', (ev) => { app.state.overrides.circuit = r.value; changed(ev); });
+  for (const name of ['circuit', 'solver']) {
+    for (const r of document.querySelectorAll(`input[name=${name}]`)) {
+      r.addEventListener('change', (ev) => { app.state.overrides[name] = r.value; changed(ev); });
+    }
   }
   const box = $('sliders');
   for (const s of SLIDERS) {
@@ -134,6 +136,8 @@ function syncControls(info) {
   const pd = app.presets.find((p) => p.stem === app.state.preset);
   $('preset-desc').textContent = pd && pd.description ? pd.description : '';
   for (const r of document.querySelectorAll('input[name=circuit]')) r.checked = r.value === info.circuit;
+  for (const r of document.querySelectorAll('input[name=solver]')) r.checked = r.value === info.solver;
+  $('solver').hidden = !info.solver; // a core without the solver key
   for (const s of SLIDERS) {
     const v = info.values[s.key];
     const rng = $('rng-' + s.key), num = $('num-' + s.key);
@@ -178,7 +182,7 @@ function pruneOverrides() {
   const base = presetInfo[name];
   if (!base.ok) return;
   for (const [k, v] of Object.entries(app.state.overrides)) {
-    if ((k === 'circuit' && v === base.circuit) || (k in base.values && Number(fmtNum(base.values[k])) === v)) delete app.state.overrides[k];
+    if ((k === 'circuit' && v === base.circuit) || (k === 'solver' && v === base.solver) || (k in base.values && Number(fmtNum(base.values[k])) === v)) delete app.state.overrides[k];
   }
 }
 
@@ -213,7 +217,7 @@ function onWorkerMessage(ev) {
     app.timings.push({ gen: m.gen, first_ms: app.live.first ?? steadyMs, steady_ms: steadyMs, wasm_ms: m.ms, periods: r.periods_simulated, wasm_ms_per_period: m.ms / r.periods_simulated });
     app.steady = true;
     drawFig(); figStatus();
-    setStatus('done', `${r.steady_state_reached ? 'Cyclic steady state' : 'Period cap reached (not steady)'} after ${r.periods_simulated} periods: ${m.ms.toFixed(0)} ms in WASM (${(m.ms / r.periods_simulated).toFixed(1)} ms per period of ${report.stats.steps / r.periods_simulated} steps); redrawn ${steadyMs.toFixed(0)} ms after the change, first period shown after ${(app.live.first ?? steadyMs).toFixed(0)} ms.`);
+    setStatus('done', `${r.steady_state_reached ? 'Cyclic steady state' : 'Period cap reached (not steady)'} after ${r.periods_simulated} periods: ${m.ms.toFixed(0)} ms in WASM (${(m.ms / r.periods_simulated).toFixed(1)} ms per period, ${report.solver || 'euler'} solver, ${Math.round(report.stats.steps / r.periods_simulated)} steps per period); redrawn ${steadyMs.toFixed(0)} ms after the change, first period shown after ${(app.live.first ?? steadyMs).toFixed(0)} ms.`);
   } else if (m.type === 'error') {
     busy = false;
     app.steady = true;
