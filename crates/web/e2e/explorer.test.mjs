@@ -7,7 +7,7 @@
 import { chromium } from 'playwright-core';
 import { spawn, spawnSync } from 'node:child_process';
 import { createHash } from 'node:crypto';
-import { mkdirSync, readFileSync, writeFileSync, existsSync } from 'node:fs';
+import { mkdirSync, readFileSync, readdirSync, writeFileSync, existsSync } from 'node:fs';
 import { createServer } from 'node:net';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -94,6 +94,9 @@ try {
   // Load on another preset, then pick the baseline with the preset picker.
   await page.goto(base + '#preset=design');
   await settled(1);
+  const files = readdirSync(join(root, 'presets')).filter((f) => f.endsWith('.toml')).map((f) => f.replace(/\.toml$/, '')).sort();
+  const options = await page.$$eval('#preset option', (os) => os.map((o) => o.value));
+  check(JSON.stringify(options) === JSON.stringify(files), `the preset picker offers every presets/*.toml (${options.length})`);
   await page.selectOption('#preset', 'baseline');
   await settled(2);
   check((await page.evaluate(() => location.hash)).includes('preset=baseline'), 'preset picker writes the URL hash');
