@@ -146,16 +146,18 @@ try {
   results.wasm_over_native = wasmPer / nativePer;
   results.native_ms_per_period = [example.json.ms_per_period, nativeAfter];
 
-  // A change during a run cancels it: two quick presses give one finished run, at the last value.
+  // A change during a run cancels it: two changes in one task (so the first run cannot finish in
+  // between, however loaded the machine) give one finished run, at the last value.
   {
     const n = (await timings()).length;
-    await slider.focus();
-    await page.keyboard.press('ArrowLeft');
-    await page.keyboard.press('ArrowLeft');
+    await page.evaluate(() => {
+      const r = document.getElementById('rng-duty');
+      for (const v of ['0.65', '0.64']) { r.value = v; r.dispatchEvent(new Event('input', { bubbles: true })); }
+    });
     await settled(n + 1);
     await page.waitForTimeout(300);
     const t = await timings();
-    check(t.length === n + 1, `a stale run is cancelled (${t.length - n} run finished for 2 quick changes)`);
+    check(t.length === n + 1, `a stale run is cancelled (${t.length - n} run finished for 2 changes)`);
     check((await page.inputValue('#num-duty')) === '0.64', 'the last value wins');
   }
 

@@ -33,6 +33,11 @@ fn inspect_reports_values_and_errors() {
     assert_eq!(ok["ok"], true);
     assert_eq!(ok["values"]["duty"], 0.55);
     assert_eq!(ok["circuit"], "none");
+    assert_eq!(ok["solver"], "euler");
+    let ad = parse(&inspect("baseline", r#"{"solver": "adaptive"}"#));
+    assert_eq!(ad["solver"], "adaptive");
+    let bad = parse(&inspect("baseline", r#"{"solver": "rk99"}"#));
+    assert_eq!(bad["error"]["key"], "solver");
     let bad = parse(&inspect("baseline", r#"{"duty": 1.5}"#));
     assert_eq!(bad["ok"], false);
     assert_eq!(bad["error"]["key"], "duty");
