@@ -139,11 +139,17 @@ try {
   log(`slider -> first redraw (one period, preview): median ${firstMed.toFixed(1)} ms over ${CHANGES} changes [${results.slider_to_first_redraw_ms.map((v) => v.toFixed(0)).join(', ')}]`);
   log(`slider -> steady-state redraw (${median(results.periods)} periods): median ${steadyMed.toFixed(1)} ms [${results.slider_to_steady_redraw_ms.map((v) => v.toFixed(0)).join(', ')}]`);
   // The machine is shared: time native again right after the browser runs and use both.
-  const nativeAfter = nativeExample('baseline').json.ms_per_period;
+  const after = nativeExample('baseline').json;
+  const nativeAfter = after.ms_per_period;
   const nativePer = (example.json.ms_per_period + nativeAfter) / 2;
   log(`WASM ${wasmPer.toFixed(2)} ms per period (median of ${CHANGES} runs in Chromium) vs native ${nativePer.toFixed(2)} ms `
     + `(mean of ${example.json.ms_per_period.toFixed(2)} before and ${nativeAfter.toFixed(2)} after): ratio ${(wasmPer / nativePer).toFixed(2)}`);
+  // Fastest against fastest: the least disturbed by other processes.
+  const wasmMin = Math.min(...results.wasm_ms_per_period);
+  const nativeMin = Math.min(example.json.ms_per_period_min ?? Infinity, after.ms_per_period_min ?? Infinity);
+  log(`fastest WASM period ${wasmMin.toFixed(2)} ms vs fastest native ${nativeMin.toFixed(2)} ms: ratio ${(wasmMin / nativeMin).toFixed(2)}`);
   results.wasm_over_native = wasmPer / nativePer;
+  results.wasm_over_native_fastest = wasmMin / nativeMin;
   results.native_ms_per_period = [example.json.ms_per_period, nativeAfter];
 
   // A change during a run cancels it: two changes in one task (so the first run cannot finish in

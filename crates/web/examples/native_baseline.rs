@@ -4,7 +4,7 @@
 //! `cargo run -q --release -p softswitch-web --example native_baseline [PRESET|FILE.toml] [TRACE_INTERVAL_S]`
 //! prints one JSON line: `efficiency` (the core's report, read from `presets/PRESET.toml` or FILE with
 //! the core's file loader), `periods`, and `ms_per_period` of the median of 3 runs through
-//! [`softswitch_web::run_case`] with the page's trace interval.
+//! [`softswitch_web::run_case`] with the page's trace interval (and `ms_per_period_min`, the fastest).
 
 use std::path::Path;
 use std::time::Instant;
@@ -50,6 +50,7 @@ fn main() {
         "periods": r.periods_simulated,
         "trace_interval_s": interval,
         "ms_per_period": times[1],
+        "ms_per_period_min": times[0],
     });
     println!("{line}");
 }
