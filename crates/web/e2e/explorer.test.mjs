@@ -7,7 +7,7 @@
 import { chromium } from 'playwright-core';
 import { spawn, spawnSync } from 'node:child_process';
 import { createHash } from 'node:crypto';
-import { mkdirSync, readFileSync, writeFileSync, existsSync } from 'node:fs';
+import { mkdirSync, readFileSync, readdirSync, writeFileSync, existsSync } from 'node:fs';
 import { createServer } from 'node:net';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -94,6 +94,9 @@ try {
   // Load on another preset, then pick the baseline with the preset picker.
   await page.goto(base + '#preset=design');
   await settled(1);
+  const files = readdirSync(join(root, 'presets')).filter((f) => f.endsWith('.toml')).map((f) => f.replace(/\.toml$/, '')).sort();
+  const options = await page.$$eval('#preset option', (os) => os.map((o) => o.value));
+  check(JSON.stringify(options) === JSON.stringify(files), `the preset picker offers every presets/*.toml (${options.length})`);
   await page.selectOption('#preset', 'baseline');
   await settled(2);
   check((await page.evaluate(() => location.hash)).includes('preset=baseline'), 'preset picker writes the URL hash');
@@ -135,20 +138,32 @@ try {
   const wasmPer = median(results.wasm_ms_per_period);
   log(`slider -> first redraw (one period, preview): median ${firstMed.toFixed(1)} ms over ${CHANGES} changes [${results.slider_to_first_redraw_ms.map((v) => v.toFixed(0)).join(', ')}]`);
   log(`slider -> steady-state redraw (${median(results.periods)} periods): median ${steadyMed.toFixed(1)} ms [${results.slider_to_steady_redraw_ms.map((v) => v.toFixed(0)).join(', ')}]`);
-  log(`WASM ${wasmPer.toFixed(2)} ms per period vs native ${example.json.ms_per_period.toFixed(2)} ms: ratio ${(wasmPer / example.json.ms_per_period).toFixed(2)}`);
-  results.wasm_over_native = wasmPer / example.json.ms_per_period;
-  results.native_ms_per_period = example.json.ms_per_period;
+  // The machine is shared: time native again right after the browser runs and use both.
+  const after = nativeExample('baseline').json;
+  const nativeAfter = after.ms_per_period;
+  const nativePer = (example.json.ms_per_period + nativeAfter) / 2;
+  log(`WASM ${wasmPer.toFixed(2)} ms per period (median of ${CHANGES} runs in Chromium) vs native ${nativePer.toFixed(2)} ms `
+    + `(mean of ${example.json.ms_per_period.toFixed(2)} before and ${nativeAfter.toFixed(2)} after): ratio ${(wasmPer / nativePer).toFixed(2)}`);
+  // Fastest against fastest: the least disturbed by other processes.
+  const wasmMin = Math.min(...results.wasm_ms_per_period);
+  const nativeMin = Math.min(example.json.ms_per_period_min ?? Infinity, after.ms_per_period_min ?? Infinity);
+  log(`fastest WASM period ${wasmMin.toFixed(2)} ms vs fastest native ${nativeMin.toFixed(2)} ms: ratio ${(wasmMin / nativeMin).toFixed(2)}`);
+  results.wasm_over_native = wasmPer / nativePer;
+  results.wasm_over_native_fastest = wasmMin / nativeMin;
+  results.native_ms_per_period = [example.json.ms_per_period, nativeAfter];
 
-  // A change during a run cancels it: two quick presses give one finished run, at the last value.
+  // A change during a run cancels it: two changes in one task (so the first run cannot finish in
+  // between, however loaded the machine) give one finished run, at the last value.
   {
     const n = (await timings()).length;
-    await slider.focus();
-    await page.keyboard.press('ArrowLeft');
-    await page.keyboard.press('ArrowLeft');
+    await page.evaluate(() => {
+      const r = document.getElementById('rng-duty');
+      for (const v of ['0.65', '0.64']) { r.value = v; r.dispatchEvent(new Event('input', { bubbles: true })); }
+    });
     await settled(n + 1);
     await page.waitForTimeout(300);
     const t = await timings();
-    check(t.length === n + 1, `a stale run is cancelled (${t.length - n} run finished for 2 quick changes)`);
+    check(t.length === n + 1, `a stale run is cancelled (${t.length - n} run finished for 2 changes)`);
     check((await page.inputValue('#num-duty')) === '0.64', 'the last value wins');
   }
 
@@ -204,6 +219,32 @@ try {
     const e2 = (await p2.locator('#ro-eff-precise').textContent()).replace(/^η = /, '');
     check(e2 === (await text('#ro-eff-precise')).replace(/^η = /, ''), `opening the URL ${hash} reproduces the efficiency`);
     await p2.close();
+  }
+
+  // The adaptive solver (when the core has it): close to Euler, and its slider-to-redraw times.
+  if (await page.locator('#solver').isVisible()) {
+    const effEuler = Number((await text('#ro-eff-precise')).replace(/^η = /, ''));
+    let n = (await timings()).length;
+    await page.check('input[name=solver][value=adaptive]');
+    await settled(n + 1);
+    check((await page.evaluate(() => location.hash)).includes('solver=adaptive'), 'solver choice is in the URL hash');
+    const effAd = Number((await text('#ro-eff-precise')).replace(/^η = /, ''));
+    check(effAd !== effEuler && Math.abs(effAd - effEuler) < 0.01, `adaptive solver efficiency ${effAd} is within 1 point of Euler's ${effEuler}`);
+    for (let i = 0; i < 4; i++) {
+      n = (await timings()).length;
+      await slider.focus();
+      await page.keyboard.press('ArrowRight');
+      await settled(n + 1);
+    }
+    const ad = (await timings()).slice(-4);
+    results.adaptive_slider_to_steady_redraw_ms = ad.map((t) => t.steady_ms);
+    results.adaptive_slider_to_first_redraw_ms = ad.map((t) => t.first_ms);
+    log(`adaptive solver: slider -> first redraw median ${median(ad.map((t) => t.first_ms)).toFixed(1)} ms, -> steady-state redraw median ${median(ad.map((t) => t.steady_ms)).toFixed(1)} ms (${ad.length} changes)`);
+    n = (await timings()).length;
+    await page.check('input[name=solver][value=euler]');
+    await settled(n + 1);
+  } else {
+    log('core has no solver choice: adaptive solver not tested');
   }
 
   // Fig 4.13 fills in progressively.

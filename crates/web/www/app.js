@@ -86,8 +86,10 @@ function buildControls() {
     sel.appendChild(o);
   }
   sel.addEventListener('change', (ev) => { app.state = { preset: sel.value, overrides: {} }; changed(ev, true); });
-  for (const r of document.querySelectorAll('input[name=circuit]')) {
-    r.addEventListener('change', (ev) => { app.state.overrides.circuit = r.value; changed(ev); });
+  for (const name of ['circuit', 'solver']) {
+    for (const r of document.querySelectorAll(`input[name=${name}]`)) {
+      r.addEventListener('change', (ev) => { app.state.overrides[name] = r.value; changed(ev); });
+    }
   }
   const box = $('sliders');
   for (const s of SLIDERS) {
@@ -113,6 +115,7 @@ function buildControls() {
   $('dl-toml').addEventListener('click', downloadToml);
   $('fig-run').addEventListener('click', startFig);
   $('fig-stop').addEventListener('click', stopFig);
+  $('fig-x').addEventListener('change', drawFig);
   window.addEventListener('hashchange', () => {
     if (location.hash !== hashOf(app.state)) { app.state = readHash(); changed({ timeStamp: performance.now() }, true); }
   });
@@ -133,6 +136,8 @@ function syncControls(info) {
   const pd = app.presets.find((p) => p.stem === app.state.preset);
   $('preset-desc').textContent = pd && pd.description ? pd.description : '';
   for (const r of document.querySelectorAll('input[name=circuit]')) r.checked = r.value === info.circuit;
+  for (const r of document.querySelectorAll('input[name=solver]')) r.checked = r.value === info.solver;
+  $('solver').hidden = !info.solver; // a core without the solver key
   for (const s of SLIDERS) {
     const v = info.values[s.key];
     const rng = $('rng-' + s.key), num = $('num-' + s.key);
@@ -177,7 +182,7 @@ function pruneOverrides() {
   const base = presetInfo[name];
   if (!base.ok) return;
   for (const [k, v] of Object.entries(app.state.overrides)) {
-    if ((k === 'circuit' && v === base.circuit) || (k in base.values && Number(fmtNum(base.values[k])) === v)) delete app.state.overrides[k];
+    if ((k === 'circuit' && v === base.circuit) || (k === 'solver' && v === base.solver) || (k in base.values && Number(fmtNum(base.values[k])) === v)) delete app.state.overrides[k];
   }
 }
 
@@ -212,7 +217,7 @@ function onWorkerMessage(ev) {
     app.timings.push({ gen: m.gen, first_ms: app.live.first ?? steadyMs, steady_ms: steadyMs, wasm_ms: m.ms, periods: r.periods_simulated, wasm_ms_per_period: m.ms / r.periods_simulated });
     app.steady = true;
     drawFig(); figStatus();
-    setStatus('done', `${r.steady_state_reached ? 'Cyclic steady state' : 'Period cap reached (not steady)'} after ${r.periods_simulated} periods: ${m.ms.toFixed(0)} ms in WASM (${(m.ms / r.periods_simulated).toFixed(1)} ms per period of ${report.stats.steps / r.periods_simulated} steps); redrawn ${steadyMs.toFixed(0)} ms after the change, first period shown after ${(app.live.first ?? steadyMs).toFixed(0)} ms.`);
+    setStatus('done', `${r.steady_state_reached ? 'Cyclic steady state' : 'Period cap reached (not steady)'} after ${r.periods_simulated} periods: ${m.ms.toFixed(0)} ms in WASM (${(m.ms / r.periods_simulated).toFixed(1)} ms per period, ${report.solver || 'euler'} solver, ${Math.round(report.stats.steps / r.periods_simulated)} steps per period); redrawn ${steadyMs.toFixed(0)} ms after the change, first period shown after ${(app.live.first ?? steadyMs).toFixed(0)} ms.`);
   } else if (m.type === 'error') {
     busy = false;
     app.steady = true;
@@ -320,7 +325,7 @@ function startFig() {
     if (m.gen !== f.gen) return;
     if (m.type === 'point') {
       const p = { circuit: m.circuit, duty: m.duty, ms: m.ms };
-      if (m.error) p.error = m.error; else { const r = JSON.parse(m.report).report; p.cvd = r.control_valve_duty; p.eff = r.efficiency; p.verdict = r.verdict; }
+      if (m.error) p.error = m.error; else { const r = JSON.parse(m.report).report; p.cvd = r.control_valve_duty; p.flow = r.flow_duty; p.eff = r.efficiency; p.verdict = r.verdict; }
       f.points.push(p);
     } else if (m.type === 'figdone') { f.done = true; f.worker.terminate(); f.worker = null; }
     figStatus(); drawFig();
@@ -343,19 +348,21 @@ function figStatus() {
   s.textContent = `${f.points.length} / ${total} points${failed ? `, ${failed} failed` : ''}${f.done ? ` in ${((f.t1 - f.t0) / 1000).toFixed(1)} s` : f.worker ? ' …' : ''}${stale}`;
 }
 function drawFig() {
-  const pts = (c) => app.fig.points.filter((p) => p.circuit === c && !p.error).sort((a, b) => a.cvd - b.cvd);
+  const ax = $('fig-x').value; // 'cvd' (the thesis' axis) or 'flow'
+  const pts = (c) => app.fig.points.filter((p) => p.circuit === c && !p.error).sort((a, b) => a[ax] - b[ax]);
   const ss = pts('soft-switch'), ns = pts('none');
   const series = [
     { x: [0, 100], y: [0, 100], color: '#888', label: 'throttling (η = x)', dash: [6, 4] },
-    { x: ns.map((p) => 100 * p.cvd), y: ns.map((p) => 100 * p.eff), color: '#c0392b', label: 'no soft switch', points: true },
-    { x: ss.map((p) => 100 * p.cvd), y: ss.map((p) => 100 * p.eff), hollow: ss.map((p) => p.verdict !== 'proper'), color: '#1f5fbf', label: 'soft switch (hollow: not proper)', points: true },
+    { x: ns.map((p) => 100 * p[ax]), y: ns.map((p) => 100 * p.eff), color: '#c0392b', label: 'no soft switch', points: true },
+    { x: ss.map((p) => 100 * p[ax]), y: ss.map((p) => 100 * p.eff), hollow: ss.map((p) => p.verdict !== 'proper'), color: '#1f5fbf', label: 'soft switch (hollow: not proper)', points: true },
   ];
   if (app.last && app.last.final) {
     const r = app.last.report.report;
-    series.push({ x: [100 * r.control_valve_duty], y: [100 * r.efficiency], color: '#f39c12', label: 'current run', points: true, line: false, radius: 5 });
+    series.push({ x: [100 * (ax === 'cvd' ? r.control_valve_duty : r.flow_duty)], y: [100 * r.efficiency], color: '#f39c12', label: 'current run', points: true, line: false, radius: 5 });
   }
+  const xname = ax === 'cvd' ? 'control valve duty' : 'flow duty';
   drawPlot($('plot-fig413'), {
-    title: 'Efficiency vs control valve duty', xlabel: 'control valve duty (%)', ylabel: 'efficiency (%)',
+    title: 'Efficiency vs ' + xname, xlabel: xname + ' (%)', ylabel: 'efficiency (%)',
     xrange: [0, 100], yrange: [0, 100], series,
     message: app.fig.points.length === 0 && !app.fig.worker ? 'press "Compute" to run the duty sweep' : undefined,
   });
