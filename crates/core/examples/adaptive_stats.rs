@@ -60,8 +60,14 @@ fn main() {
     if let Some(a) = args.get(2) {
         o.atol = a.parse().unwrap();
     }
-    if args.get(3).map(String::as_str) == Some("dp54") {
-        o.method = Method::DormandPrince54;
+    if let Some(p) = args.get(4) {
+        o.laminar_pressure = p.parse().unwrap();
+    }
+    match args.get(3).map(String::as_str) {
+        Some("dp54") => o.method = Method::DormandPrince54,
+        Some("bs32") => o.method = Method::BogackiShampine32,
+        Some("ros23") => o.method = Method::Rosenbrock23,
+        _ => {}
     }
     let window = std::env::var("WINDOW").ok().map(|w| {
         let (a, b) = w.split_once(',').unwrap();

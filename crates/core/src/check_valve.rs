@@ -21,6 +21,13 @@ pub fn flow(cd_area: f64, sqrt_2_rho: f64, dp_minus_crack: f64) -> f64 {
     cd_area * sqrt_2_rho * math::signed_sqrt(dp_minus_crack)
 }
 
+/// Eqs 2.17-2.18 with the laminar core of [`crate::orifice::flow_laminar`] below `p_tr`
+/// (adaptive solver only; p_tr = 0 gives exactly [`flow`]).
+#[inline]
+pub fn flow_laminar(cd_area: f64, sqrt_2_rho: f64, dp_minus_crack: f64, p_tr: f64, sqrt_p_tr: f64) -> f64 {
+    cd_area * sqrt_2_rho * math::signed_sqrt_laminar(dp_minus_crack, p_tr, sqrt_p_tr)
+}
+
 /// Eqs 2.29 / 2.32 coefficients divided by the disc mass.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DiscDynamics {

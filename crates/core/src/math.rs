@@ -57,3 +57,17 @@ pub fn fmod(x: f64, y: f64) -> f64 {
 pub fn signed_sqrt(x: f64) -> f64 {
     if x >= 0.0 { sqrt(x) } else { -sqrt(-x) }
 }
+
+/// sqrt(|x|) * sgn(x) with a laminar core: for |x| < p (p > 0) the odd cubic
+/// sqrt(p) * (5u - u^3) / 4, u = x / p, which matches the root's value and slope at |x| = p and
+/// has the finite slope 5 / (4 sqrt(p)) at zero. `sqrt_p` is sqrt(p), precomputed. With p = 0
+/// this is exactly [`signed_sqrt`].
+#[inline(always)]
+pub fn signed_sqrt_laminar(x: f64, p: f64, sqrt_p: f64) -> f64 {
+    if x < p && x > -p {
+        let u = x / p;
+        sqrt_p * (5.0 * u - u * u * u) * 0.25
+    } else {
+        signed_sqrt(x)
+    }
+}

@@ -138,6 +138,11 @@ pub struct Coeffs {
     pub pressure_floor: f64,
     /// Blow-up bound, Pa.
     pub pressure_limit: f64,
+    /// Laminar transition pressure of the orifice laws, Pa: 0 (the thesis' square-root law, and
+    /// always for the Euler solver); the adaptive solver sets its regularisation here.
+    pub laminar_pressure: f64,
+    /// sqrt(laminar_pressure).
+    pub sqrt_laminar_pressure: f64,
 }
 
 impl Coeffs {
@@ -226,6 +231,8 @@ impl Coeffs {
             dead_volume: p.dead_volume,
             pressure_floor: p.pressure_floor,
             pressure_limit: p.pressure_limit,
+            laminar_pressure: 0.0,
+            sqrt_laminar_pressure: 0.0,
         })
     }
 }
@@ -301,6 +308,9 @@ impl Model {
     #[inline]
     pub fn flows(&self, y: &State, a: &Areas) -> Flows {
         let c = &self.c;
+        if c.laminar_pressure > 0.0 {
+            return self.flows_laminar(y, a);
+        }
         let k = c.sqrt_2_rho;
         let lock_cda = match c.internal_port_cda {
             Some(cda_in) => orifice::series(cda_in, c.cd * a.lock_port),
@@ -318,6 +328,47 @@ impl Model {
             load_cv: check_valve::flow(c.cd * a.load_cv, k, y.p_back - c.load_pressure - c.load_cv_crack),
             tank_cv: check_valve::flow(c.cd * a.tank_cv, k, c.tank_pressure - y.p_back - c.tank_cv_crack),
             lock: orifice::flow(lock_cda, k, y.p_back - c.tank_pressure),
+            leak_front: c.leak.front_flow(y.x_piston, y.p_switch, y.p_back),
+            leak_back: c.leak.back_flow(y.x_piston, y.p_back, c.tank_pressure),
+        }
+    }
+
+    /// Eqs 2.14-2.24 and 4.2 with the laminar core below `laminar_pressure` in every orifice law
+    /// (the adaptive solver's regularisation, docs/solver.md).
+    fn flows_laminar(&self, y: &State, a: &Areas) -> Flows {
+        let c = &self.c;
+        let k = c.sqrt_2_rho;
+        let (pl, sp) = (c.laminar_pressure, c.sqrt_laminar_pressure);
+        let lock_cda = match c.internal_port_cda {
+            Some(cda_in) => orifice::series(cda_in, c.cd * a.lock_port),
+            None => c.cd * a.lock_port,
+        };
+        Flows {
+            pump: c.pump_flow,
+            valve_load: orifice::load_path_flow_laminar(
+                c.cd * a.load_port,
+                c.load_line_cda,
+                k,
+                y.p_switch - c.load_path_threshold,
+                pl,
+                sp,
+            ),
+            valve_tank: orifice::flow_laminar(c.cd * a.tank_port, k, y.p_switch - c.tank_pressure, pl, sp),
+            load_cv: check_valve::flow_laminar(
+                c.cd * a.load_cv,
+                k,
+                y.p_back - c.load_pressure - c.load_cv_crack,
+                pl,
+                sp,
+            ),
+            tank_cv: check_valve::flow_laminar(
+                c.cd * a.tank_cv,
+                k,
+                c.tank_pressure - y.p_back - c.tank_cv_crack,
+                pl,
+                sp,
+            ),
+            lock: orifice::flow_laminar(lock_cda, k, y.p_back - c.tank_pressure, pl, sp),
             leak_front: c.leak.front_flow(y.x_piston, y.p_switch, y.p_back),
             leak_back: c.leak.back_flow(y.x_piston, y.p_back, c.tank_pressure),
         }

@@ -27,3 +27,27 @@ pub fn load_path_flow(cda_port: f64, cda_check: f64, sqrt_2_rho: f64, dp_over_cr
         0.0
     }
 }
+
+/// Eq 2.3 with a laminar core below the transition pressure `p_tr` (the adaptive solver's
+/// regularisation, docs/solver.md): [`flow`] for |dp| >= p_tr, and for p_tr = 0 exactly [`flow`].
+#[inline]
+pub fn flow_laminar(cda: f64, sqrt_2_rho: f64, dp: f64, p_tr: f64, sqrt_p_tr: f64) -> f64 {
+    cda * sqrt_2_rho * math::signed_sqrt_laminar(dp, p_tr, sqrt_p_tr)
+}
+
+/// Eq 2.16 with the laminar core of [`flow_laminar`] above the cracking pressure.
+#[inline]
+pub fn load_path_flow_laminar(
+    cda_port: f64,
+    cda_check: f64,
+    sqrt_2_rho: f64,
+    dp_over_crack: f64,
+    p_tr: f64,
+    sqrt_p_tr: f64,
+) -> f64 {
+    if dp_over_crack > 0.0 && cda_port > 0.0 {
+        series(cda_port, cda_check) * sqrt_2_rho * math::signed_sqrt_laminar(dp_over_crack, p_tr, sqrt_p_tr)
+    } else {
+        0.0
+    }
+}

@@ -226,9 +226,9 @@ pub struct Settings {
 }
 
 /// Default relative tolerance of the adaptive solver (meets the accuracy bar, docs/solver.md).
-pub const DEFAULT_RTOL: f64 = 1e-5;
+pub const DEFAULT_RTOL: f64 = 3e-6;
 /// Default absolute tolerance of the adaptive solver (fraction of nominal scales).
-pub const DEFAULT_ATOL: f64 = 1e-6;
+pub const DEFAULT_ATOL: f64 = 3e-7;
 
 #[cfg(feature = "serde")]
 fn default_rtol() -> f64 {

@@ -38,13 +38,21 @@ type Vec9 = [f64; N];
 /// Event times are located to this, s.
 pub const EVENT_TIME_TOL: f64 = 1e-10;
 /// Smallest step taken to reach an event, s.
-const MIN_EVENT_STEP: f64 = 1e-13;
+const MIN_EVENT_STEP: f64 = 1e-8;
+/// Step attempts in one period beyond which the run stops with [`Error::StepTooSmall`]
+/// (a guard against chattering between modes; Euler needs 150,000 steps per baseline period).
+const MAX_ATTEMPTS_PER_PERIOD: u64 = 2_000_000;
 /// Below this step length a rejected step is an error, s.
 const MIN_STEP: f64 = 1e-14;
 
-/// An embedded explicit Runge-Kutta pair with the first-same-as-last property.
+/// The integration formula: an embedded explicit Runge-Kutta pair with the first-same-as-last
+/// property, or a linearly implicit Rosenbrock (W-) method for the stiff phases.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
+    /// Rosenbrock 2(3) of Shampine and Reichelt (MATLAB's ode23s; the Steihaug-Wolfbrandt
+    /// W-formula, second order with any Jacobian approximation, L-stable): 2 new right-hand
+    /// sides per step plus a finite-difference Jacobian that is reused over steps.
+    Rosenbrock23,
     /// Bogacki-Shampine 3(2): 4 stages, 3 new right-hand sides per step.
     BogackiShampine32,
     /// Dormand-Prince 5(4): 7 stages, 6 new right-hand sides per step.
@@ -93,11 +101,15 @@ const DP54: Tableau = Tableau {
     low_order: 4.0,
 };
 
+/// Stands in for the Rosenbrock formula's order information.
+const ROS23: Tableau = Tableau { stages: 3, a: [[0.0; 7]; 7], b: [0.0; 7], e: [0.0; 7], low_order: 2.0 };
+
 impl Method {
     fn tableau(&self) -> &'static Tableau {
         match self {
             Method::BogackiShampine32 => &BS32,
             Method::DormandPrince54 => &DP54,
+            Method::Rosenbrock23 => &ROS23,
         }
     }
 
@@ -106,6 +118,7 @@ impl Method {
         match self {
             Method::BogackiShampine32 => "bs32",
             Method::DormandPrince54 => "dp54",
+            Method::Rosenbrock23 => "ros23",
         }
     }
 }
@@ -123,10 +136,15 @@ pub struct Options {
     pub h_max: f64,
     /// Evaluate the step's interpolant at its interior quarter points for the pressure peaks.
     pub dense_peaks: bool,
+    /// Laminar transition pressure of the orifice laws, Pa (0: the thesis' square root).
+    pub laminar_pressure: f64,
 }
 
+/// Default laminar transition pressure of the adaptive solver's orifice laws, Pa.
+pub const DEFAULT_LAMINAR_PRESSURE: f64 = 1e3;
+
 /// The pair used by [`crate::Solver::Adaptive`] (chosen by measurement, docs/solver.md).
-pub const DEFAULT_METHOD: Method = Method::BogackiShampine32;
+pub const DEFAULT_METHOD: Method = Method::Rosenbrock23;
 
 impl Options {
     /// Options from a case's settings.
@@ -137,6 +155,7 @@ impl Options {
             atol: case.settings.atol,
             h_max: case.params.period / 100.0,
             dense_peaks: true,
+            laminar_pressure: DEFAULT_LAMINAR_PRESSURE,
         }
     }
 }
@@ -200,6 +219,83 @@ struct Integrator<'m> {
     opts: Options,
     nominal: Vec9,
     stats: SolveStats,
+    /// Finite-difference Jacobian of the hybrid right-hand side (Rosenbrock only), row-major.
+    jac: Option<Mat9>,
+    /// Accepted steps since the Jacobian was evaluated.
+    jac_age: u32,
+}
+
+type Mat9 = [[f64; N]; N];
+
+/// Accepted steps after which the Rosenbrock solver re-evaluates its Jacobian.
+const JAC_MAX_AGE: u32 = 20;
+
+/// LU factors of a 9x9 matrix with partial pivoting (in place, row permutation `perm`).
+#[derive(Clone, Copy, Debug)]
+struct Lu {
+    m: Mat9,
+    perm: [usize; N],
+}
+
+impl Lu {
+    /// Factor `a` (Gaussian elimination with partial pivoting). A zero pivot leaves a zero
+    /// there; [`Lu::solve`] then produces non-finite values and the step is rejected.
+    fn new(mut m: Mat9) -> Self {
+        let mut perm = [0usize; N];
+        for (i, p) in perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        for k in 0..N {
+            let mut piv = k;
+            let mut best = libm::fabs(m[k][k]);
+            for (i, row) in m.iter().enumerate().skip(k + 1) {
+                let v = libm::fabs(row[k]);
+                if v > best {
+                    best = v;
+                    piv = i;
+                }
+            }
+            if piv != k {
+                m.swap(piv, k);
+                perm.swap(piv, k);
+            }
+            let d = m[k][k];
+            if d == 0.0 {
+                continue;
+            }
+            let pivot_row = m[k];
+            for row in m.iter_mut().skip(k + 1) {
+                let f = row[k] / d;
+                row[k] = f;
+                if f != 0.0 {
+                    for (rj, pj) in row.iter_mut().zip(pivot_row.iter()).skip(k + 1) {
+                        *rj -= f * pj;
+                    }
+                }
+            }
+        }
+        Lu { m, perm }
+    }
+
+    /// Solve A x = b.
+    fn solve(&self, b: &Vec9) -> Vec9 {
+        let mut x = [0.0; N];
+        for i in 0..N {
+            let mut s = b[self.perm[i]];
+            for (mij, xj) in self.m[i].iter().zip(x.iter()).take(i) {
+                s -= mij * xj;
+            }
+            x[i] = s;
+        }
+        for i in (0..N).rev() {
+            let mut s = x[i];
+            for (mij, xj) in self.m[i].iter().zip(x.iter()).skip(i + 1) {
+                s -= mij * xj;
+            }
+            x[i] = s / self.m[i][i];
+        }
+        x
+    }
 }
 
 #[inline]
@@ -231,6 +327,8 @@ impl<'m> Integrator<'m> {
             opts,
             nominal: [c.spool_stroke, p, p, xp, xp / MS, xl, xl / MS, xt, xt / MS],
             stats: SolveStats::default(),
+            jac: None,
+            jac_age: 0,
         }
     }
 
@@ -268,8 +366,111 @@ impl<'m> Integrator<'m> {
         Point { d, eval, q, rates }
     }
 
-    /// One embedded Runge-Kutta step of length `h` from `y0` with derivative `p0`.
+    /// One step of length `h` from `y0` with derivative `p0`, with its error estimate.
     fn attempt(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+        match self.opts.method {
+            Method::Rosenbrock23 => self.attempt_rosenbrock(phase, h, y0, p0, m),
+            _ => self.attempt_explicit(phase, h, y0, p0, m),
+        }
+    }
+
+    /// Weighted RMS norm of an error vector between states `y0` and `y1`.
+    #[inline]
+    fn norm(&self, e: &Vec9, y0: &Vec9, y1: &Vec9) -> f64 {
+        let mut sum = 0.0;
+        for n in 0..N {
+            let mag = if libm::fabs(y0[n]) > libm::fabs(y1[n]) { libm::fabs(y0[n]) } else { libm::fabs(y1[n]) };
+            let sc = self.opts.atol * self.nominal[n] + self.opts.rtol * mag;
+            let r = e[n] / sc;
+            sum += r * r;
+        }
+        crate::math::sqrt(sum / N as f64)
+    }
+
+    /// Forward-difference Jacobian of the hybrid right-hand side at `y0` (whose derivative is
+    /// `p0`). The spool column is left out (its motion is prescribed; a W-method allows it).
+    fn jacobian(&mut self, phase: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Mat9 {
+        self.stats.jacobians += 1;
+        let mut j = [[0.0; N]; N];
+        for col in 1..N {
+            let mut y = *y0;
+            let mut d = 1e-7 * self.nominal[col];
+            let rel = 1e-7 * libm::fabs(y0[col]);
+            if rel > d {
+                d = rel;
+            }
+            // perturb away from the stops so the difference stays on one side of them
+            if (col == 3 || col == 5 || col == 7) && y0[col] > 0.5 * self.nominal[col] {
+                d = -d;
+            }
+            y[col] += d;
+            let d = y[col] - y0[col];
+            let f = self.point(phase, &y, m).d;
+            for (row, jr) in j.iter_mut().enumerate() {
+                jr[col] = (f[row] - p0.d[row]) / d;
+            }
+        }
+        j
+    }
+
+    /// One Rosenbrock 2(3) step (ode23s, autonomous within a segment so the time-derivative term
+    /// vanishes); the report's integrals by the trapezoidal rule on the step's end points.
+    fn attempt_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+        const D: f64 = 1.0 / (2.0 + core::f64::consts::SQRT_2);
+        const E32: f64 = 6.0 + core::f64::consts::SQRT_2;
+        let jac = match self.jac {
+            Some(j) => j,
+            None => {
+                let j = self.jacobian(phase, y0, p0, m);
+                self.jac = Some(j);
+                self.jac_age = 0;
+                j
+            }
+        };
+        let mut w = [[0.0; N]; N];
+        for (i, wr) in w.iter_mut().enumerate() {
+            for (k, wk) in wr.iter_mut().enumerate() {
+                *wk = -h * D * jac[i][k];
+            }
+            wr[i] += 1.0;
+        }
+        self.stats.lu_factorizations += 1;
+        let lu = Lu::new(w);
+        let f0 = &p0.d;
+        let k1 = lu.solve(f0);
+        let mut y_mid = *y0;
+        for n in 0..N {
+            y_mid[n] += 0.5 * h * k1[n];
+        }
+        let f1 = self.point(phase, &y_mid, m).d;
+        let mut r = [0.0; N];
+        for n in 0..N {
+            r[n] = f1[n] - k1[n];
+        }
+        let mut k2 = lu.solve(&r);
+        let mut y1 = *y0;
+        for n in 0..N {
+            k2[n] += k1[n];
+            y1[n] += h * k2[n];
+        }
+        let end = self.point(phase, &y1, m);
+        for n in 0..N {
+            r[n] = end.d[n] - E32 * (k2[n] - f1[n]) - 2.0 * (k1[n] - f0[n]);
+        }
+        let k3 = lu.solve(&r);
+        let mut e = [0.0; N];
+        for n in 0..N {
+            e[n] = h / 6.0 * (k1[n] - 2.0 * k2[n] + k3[n]);
+        }
+        let mut integrals = Integrals::default();
+        integrals.add_scaled(0.5 * h, &p0.rates);
+        integrals.add_scaled(0.5 * h, &end.rates);
+        let err = self.norm(&e, y0, &y1);
+        Attempt { y1, end, err, integrals }
+    }
+
+    /// One embedded explicit Runge-Kutta step; the integrals with the same weights.
+    fn attempt_explicit(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
         let tab = self.tab;
         let s = tab.stages;
         let mut k = [[0.0; N]; 7];
@@ -299,19 +500,16 @@ impl<'m> Integrator<'m> {
                 end = pi;
             }
         }
-        let mut sum = 0.0;
-        for n in 0..N {
-            let mut e = 0.0;
+        let mut e = [0.0; N];
+        for (n, en) in e.iter_mut().enumerate() {
+            let mut acc = 0.0;
             for (i, ki) in k.iter().enumerate().take(s) {
-                e += tab.e[i] * ki[n];
+                acc += tab.e[i] * ki[n];
             }
-            let e = h * e;
-            let mag = if libm::fabs(y0[n]) > libm::fabs(y1[n]) { libm::fabs(y0[n]) } else { libm::fabs(y1[n]) };
-            let sc = self.opts.atol * self.nominal[n] + self.opts.rtol * mag;
-            let r = e / sc;
-            sum += r * r;
+            *en = h * acc;
         }
-        Attempt { y1, end, err: crate::math::sqrt(sum / N as f64), integrals }
+        let err = self.norm(&e, y0, &y1);
+        Attempt { y1, end, err, integrals }
     }
 
     /// The event functions at state `y` (net inflows `q`) in modes `m`; an event fires where
@@ -374,6 +572,18 @@ impl<'m> Integrator<'m> {
     }
 }
 
+/// Whether event `k` in modes `m` is a body leaving its stop or a pressure leaving the floor.
+fn is_release(k: usize, m: &Modes) -> bool {
+    match k {
+        0 | 1 => m.piston != Contact::Free,
+        2 | 3 => m.load_disc != Contact::Free,
+        4 | 5 => m.tank_disc != Contact::Free,
+        EV_SWITCH => m.clamp_switch,
+        EV_BACK => m.clamp_back,
+        _ => false,
+    }
+}
+
 /// The next schedule breakpoint (or the period end T) strictly after `phase`.
 fn next_breakpoint(s: &Schedule, phase: f64) -> f64 {
     let mut next = s.period;
@@ -431,7 +641,10 @@ fn settle_body(model: &Model, y: &mut Vec9, m: &mut Modes, which: usize) {
 /// Simulate a case to cyclic steady state with the adaptive solver, showing each accepted step
 /// to `obs`. Same report as the thesis solver's [`crate::simulate::simulate_with`].
 pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> Result<Outcome, Error> {
-    let model = Model::new(case)?;
+    let mut model = Model::new(case)?;
+    model.c.laminar_pressure = opts.laminar_pressure;
+    model.c.sqrt_laminar_pressure = crate::math::sqrt(opts.laminar_pressure);
+    let model = model;
     let c = &model.c;
     let sched = c.schedule;
     let period_len = sched.period;
@@ -456,6 +669,7 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
     let mut h = 1e-6_f64.min(opts.h_max);
     let mut fsal: Option<Point> = None;
     let mut total_steps: u64 = 0;
+    let mut it_count: u64 = 0;
     let xu = c.unlock_distance;
     loop {
         // --- the segment: constant spool motion up to the next time boundary
@@ -490,6 +704,10 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
             } else if forced_h.is_none() && hs > 0.5 * bound.h {
                 hs = 0.5 * bound.h;
             }
+            it_count += 1;
+            if it_count > MAX_ATTEMPTS_PER_PERIOD {
+                return Err(Error::StepTooSmall { t: period as f64 * period_len + phase, state: State::from_array(y) });
+            }
             let att = it.attempt(seg_phase, hs, &y, &p0, &modes);
             if att.err.is_nan() || att.err > 1.0 {
                 it.stats.rejected += 1;
@@ -517,7 +735,12 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
                 if g1[k] < 0.0 && g0[k] != INACTIVE {
                     // bisection on the interpolant for the far side of the crossing
                     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-                    if g0[k] >= 0.0 {
+                    if g0[k] >= 0.0 && is_release(k, &modes) {
+                        // leaving a stop or the floor: the event function is a smooth function
+                        // of the pressures; the secant on the step's own end values is robust
+                        // where the cubic interpolant of stiff pressures is not
+                        hi = g0[k] / (g0[k] - g1[k]);
+                    } else if g0[k] >= 0.0 {
                         while (hi - lo) * hs > EVENT_TIME_TOL {
                             let mid = 0.5 * (lo + hi);
                             let ym = hermite(&y, &p0.d, &att.y1, &att.end.d, hs, mid);
@@ -541,8 +764,9 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
                 Some((k, th)) if (1.0 - th) * hs > EVENT_TIME_TOL && aim.is_none() => {
                     // shorten the step to just past the event and take it again
                     let mut hn = th * hs;
-                    if hn < MIN_EVENT_STEP {
-                        hn = MIN_EVENT_STEP;
+                    let floor = if MIN_EVENT_STEP < 0.5 * hs { MIN_EVENT_STEP } else { 0.5 * hs };
+                    if hn < floor {
+                        hn = floor;
                     }
                     aim = Some(k);
                     forced_h = Some(hn);
@@ -627,11 +851,16 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
         if !changed {
             fsal = Some(att.end);
         }
+        it.jac_age += 1;
+        if changed || it.jac_age >= JAC_MAX_AGE {
+            it.jac = None;
+        }
         if !(reached_bound && bound.phase == Some(period_len)) {
             continue;
         }
         // --- period boundary
         phase = 0.0;
+        it_count = 0;
         let mut rep = acc.finish(&model, &after);
         rep.periods_simulated = period + 1;
         rep.steps = total_steps;

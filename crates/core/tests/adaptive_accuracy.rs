@@ -1,0 +1,102 @@
+//! The adaptive solver against a converged reference on a representative subset of presets
+//! (issue 6's accuracy bar). The reference is Richardson extrapolation of the thesis Euler solver
+//! at 1e-6 s and 5e-7 s ([`richardson`]). `cargo run --release -p softswitch-core --features
+//! preset --example accuracy -- --all` checks every preset.
+#![cfg(feature = "preset")]
+
+use softswitch_core::preset::{apply_overrides, load, to_toml};
+use softswitch_core::simulate::simulate;
+use softswitch_core::solver::reference::{Deviation, Figures, richardson};
+use softswitch_core::{Case, Settings, Solver, Verdict};
+use std::path::PathBuf;
+
+fn preset(name: &str) -> Case {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets").join(format!("{name}.toml"));
+    load(&p).unwrap_or_else(|e| panic!("{e}")).case
+}
+
+fn check(name: &str) {
+    let case = preset(name);
+    let reference = richardson(&case, 1e-6).unwrap();
+    let fast = Case { settings: Settings::fast(), ..case };
+    let out = simulate(&fast).unwrap();
+    assert!(out.report.steady_state_reached, "{name}: no cyclic steady state");
+    let f = Figures::of(&out.report);
+    let d = Deviation::of(&f, &reference);
+    assert!(d.within_bar(), "{name}: outside the accuracy bar: {d:?}\nadaptive {f:?}\nreference {reference:?}");
+    // the ledger closes to the integration error
+    assert!(f.closure.abs() < 1e-4, "{name}: ledger closure {}", f.closure);
+    // and it did far less work than Euler at 1e-6 s (150,000 right-hand sides per period)
+    let per_period = out.stats.rhs_evals as f64 / out.report.periods_simulated as f64;
+    let euler_per_period = case.params.period / 1e-6;
+    assert!(per_period * 5.0 < euler_per_period, "{name}: {per_period} right-hand sides per period");
+}
+
+#[test]
+fn design_within_bar() {
+    check("design");
+}
+
+#[test]
+fn baseline_within_bar() {
+    check("baseline");
+}
+
+#[test]
+fn control_within_bar() {
+    check("control");
+}
+
+#[test]
+fn early_unlock_cases_within_bar() {
+    check("pressure-high");
+    check("unlock-low");
+}
+
+#[test]
+fn the_reference_is_converged() {
+    // Richardson from (1e-6, 5e-7) and from (5e-7, 2.5e-7) agree to well inside the bar
+    let case = preset("baseline");
+    let a = richardson(&case, 1e-6).unwrap();
+    let b = richardson(&case, 5e-7).unwrap();
+    let d = Deviation::of(&a, &b);
+    assert!(d.efficiency_pp < 0.3 * 0.1 && d.flow_duty_pp < 0.3 * 0.1, "{d:?}");
+    assert!(d.times_ms < 0.3 * 0.1 && d.peak_pct < 0.3 && d.same_verdict, "{d:?}");
+}
+
+#[test]
+fn solver_keys_select_the_solver() {
+    let mut case = preset("baseline");
+    assert_eq!(case.settings.solver, Solver::Euler, "Euler stays the default");
+    let sets: Vec<String> = ["solver=adaptive", "rtol=1e-4", "atol=2e-5"].map(String::from).to_vec();
+    apply_overrides(&mut case, &sets).unwrap();
+    assert_eq!(case.settings.solver, Solver::Adaptive);
+    assert_eq!((case.settings.rtol, case.settings.atol), (1e-4, 2e-5));
+    assert!(apply_overrides(&mut case, &["solver=rk4".to_string()]).is_err());
+    assert!(apply_overrides(&mut case, &["rtol=0".to_string()]).is_err());
+    // the key survives a round trip through a written preset
+    let dir = std::env::temp_dir().join(format!("softswitch-adaptive-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("p.toml");
+    std::fs::write(&file, to_toml(&case, "test")).unwrap();
+    let back = load(&file).unwrap().case;
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(back.settings, case.settings);
+}
+
+#[test]
+fn adaptive_reports_events_and_counts_work() {
+    let mut case = preset("baseline");
+    case.settings = Settings::fast();
+    let out = simulate(&case).unwrap();
+    let r = &out.report;
+    assert_eq!(r.verdict, Verdict::Proper);
+    assert!(r.unlock_time_s.is_some() && r.reseat_time_s.is_some());
+    let ev = r.valve_events;
+    assert!(ev.tank_close_s.is_some() && ev.load_open_s.is_some() && ev.load_close_s.is_some());
+    assert!(ev.tank_open_s.is_some());
+    let s = out.stats;
+    assert!(s.steps > 0 && s.rhs_evals > 2 * s.steps && s.jacobians > 0 && s.lu_factorizations >= s.steps);
+    assert!(s.events > 0);
+    assert_eq!(r.steps, s.steps);
+}
