@@ -223,6 +223,10 @@ struct Integrator<'m> {
     jac: Option<Mat9>,
     /// Accepted steps since the Jacobian was evaluated.
     jac_age: u32,
+    /// LU factors of W = I - h d J for the step length they were built for.
+    lu: Option<(f64, Lu)>,
+    /// A new Jacobian was evaluated since `lu` was built.
+    jac_fresh_since_lu: bool,
 }
 
 type Mat9 = [[f64; N]; N];
@@ -235,6 +239,7 @@ const JAC_MAX_AGE: u32 = 20;
 struct Lu {
     m: Mat9,
     perm: [usize; N],
+    inv_diag: Vec9,
 }
 
 impl Lu {
@@ -274,7 +279,11 @@ impl Lu {
                 }
             }
         }
-        Lu { m, perm }
+        let mut inv_diag = [0.0; N];
+        for (i, v) in inv_diag.iter_mut().enumerate() {
+            *v = 1.0 / m[i][i];
+        }
+        Lu { m, perm, inv_diag }
     }
 
     /// Solve A x = b.
@@ -292,7 +301,7 @@ impl Lu {
             for (mij, xj) in self.m[i].iter().zip(x.iter()).skip(i + 1) {
                 s -= mij * xj;
             }
-            x[i] = s / self.m[i][i];
+            x[i] = s * self.inv_diag[i];
         }
         x
     }
@@ -329,6 +338,8 @@ impl<'m> Integrator<'m> {
             stats: SolveStats::default(),
             jac: None,
             jac_age: 0,
+            lu: None,
+            jac_fresh_since_lu: true,
         }
     }
 
@@ -424,18 +435,27 @@ impl<'m> Integrator<'m> {
                 let j = self.jacobian(phase, y0, p0, m);
                 self.jac = Some(j);
                 self.jac_age = 0;
+                self.jac_fresh_since_lu = true;
                 j
             }
         };
-        let mut w = [[0.0; N]; N];
-        for (i, wr) in w.iter_mut().enumerate() {
-            for (k, wk) in wr.iter_mut().enumerate() {
-                *wk = -h * D * jac[i][k];
+        let lu = match self.lu {
+            Some((hl, lu)) if hl == h && !self.jac_fresh_since_lu => lu,
+            _ => {
+                let mut w = [[0.0; N]; N];
+                for (i, wr) in w.iter_mut().enumerate() {
+                    for (k, wk) in wr.iter_mut().enumerate() {
+                        *wk = -h * D * jac[i][k];
+                    }
+                    wr[i] += 1.0;
+                }
+                self.stats.lu_factorizations += 1;
+                let lu = Lu::new(w);
+                self.lu = Some((h, lu));
+                self.jac_fresh_since_lu = false;
+                lu
             }
-            wr[i] += 1.0;
-        }
-        self.stats.lu_factorizations += 1;
-        let lu = Lu::new(w);
+        };
         let f0 = &p0.d;
         let k1 = lu.solve(f0);
         let mut y_mid = *y0;
@@ -570,6 +590,12 @@ impl<'m> Integrator<'m> {
         }
         b
     }
+}
+
+/// err^(-1/(q+1)) for an embedded solution of order q (cube root for the order-2 formulas).
+#[inline]
+fn step_factor(err: f64, low_order: f64) -> f64 {
+    if low_order == 2.0 { 1.0 / libm::cbrt(err) } else { libm::pow(err, -1.0 / (low_order + 1.0)) }
 }
 
 /// Whether event `k` in modes `m` is a body leaving its stop or a pressure leaving the floor.
@@ -712,7 +738,7 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
             if att.err.is_nan() || att.err > 1.0 {
                 it.stats.rejected += 1;
                 let fac = if att.err.is_finite() {
-                    let f = 0.9 * libm::pow(att.err, -1.0 / (it.tab.low_order + 1.0));
+                    let f = 0.9 * step_factor(att.err, it.tab.low_order);
                     if f < 0.2 { 0.2 } else { f }
                 } else {
                     0.2
@@ -783,11 +809,12 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
         // --- step-size proposal for the next step
         if forced_h.is_none() || h_used >= h {
             let err = if att.err > 1e-10 { att.err } else { 1e-10 };
-            let mut fac = 0.9 * libm::pow(err, -1.0 / (it.tab.low_order + 1.0));
+            let mut fac = 0.9 * step_factor(err, it.tab.low_order);
             if fac > 5.0 {
                 fac = 5.0;
             }
-            h = h_used * fac;
+            // keep the step (and the factored W) unless it would grow by more than a quarter
+            h = if (1.0..1.25).contains(&fac) { h_used } else { h_used * fac };
         }
         let y0 = y;
         let mut y1 = att.y1;
