@@ -2,7 +2,7 @@
 //!
 //! Transcendental functions go through the `libm` crate everywhere (platform math libraries
 //! differ in the last bit). `sqrt` is correctly rounded by IEEE 754, so the hardware instruction
-//! is used: `f64::sqrt` with `std`, the wasm32 instruction or `libm` (SSE2 on x86-64) without.
+//! is used: `f64::sqrt` with `std`, `libm` without.
 //! The model never calls float methods for these directly.
 
 /// Square root (correctly rounded, hardware instruction).
@@ -12,11 +12,9 @@ pub fn sqrt(x: f64) -> f64 {
     {
         x.sqrt()
     }
-    #[cfg(all(not(feature = "std"), target_arch = "wasm32"))]
-    {
-        core::arch::wasm32::f64_sqrt(x)
-    }
-    #[cfg(all(not(feature = "std"), not(target_arch = "wasm32")))]
+    // Without std: `libm::sqrt` (correctly rounded, so the same bits). The wasm32 instruction
+    // `core::arch::wasm32::f64_sqrt` is still an unstable library feature on stable Rust.
+    #[cfg(not(feature = "std"))]
     {
         libm::sqrt(x)
     }

@@ -59,7 +59,7 @@ impl Schedule {
         let wrap = |x: f64| if x >= self.period { x - self.period } else { x };
         let mut b =
             [self.load_delay.min(self.period), self.t_off.min(self.period), wrap(self.t_off + self.tank_delay), 0.0];
-        b.sort_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+        b.sort_unstable_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
         b
     }
 }

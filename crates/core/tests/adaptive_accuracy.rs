@@ -96,7 +96,7 @@ fn adaptive_reports_events_and_counts_work() {
     assert!(ev.tank_close_s.is_some() && ev.load_open_s.is_some() && ev.load_close_s.is_some());
     assert!(ev.tank_open_s.is_some());
     let s = out.stats;
-    assert!(s.steps > 0 && s.rhs_evals > 2 * s.steps && s.jacobians > 0 && s.lu_factorizations >= s.steps);
+    assert!(s.steps > 0 && s.rhs_evals > 2 * s.steps && s.jacobians > 0 && s.lu_factorizations > s.jacobians);
     assert!(s.events > 0);
     assert_eq!(r.steps, s.steps);
 }
