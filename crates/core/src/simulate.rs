@@ -31,6 +31,12 @@ pub trait Observer {
     fn observe(&mut self, sample: &Sample);
     /// Called when a period ends, with its report (run-level fields not yet filled in).
     fn period_done(&mut self, _period: u32, _report: &CycleReport) {}
+    /// For variable-step solvers: the interval, s, at which this observer wants samples. With
+    /// `Some(dt)` the adaptive solver calls [`Observer::observe`] at every multiple of `dt`
+    /// (interpolating its steps) instead of at its own steps; the thesis solver ignores it.
+    fn sample_interval(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// An observer that ignores everything.

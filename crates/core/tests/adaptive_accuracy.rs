@@ -100,3 +100,34 @@ fn adaptive_reports_events_and_counts_work() {
     assert!(s.events > 0);
     assert_eq!(r.steps, s.steps);
 }
+
+struct Every {
+    dt: f64,
+    samples: Vec<(f64, f64)>,
+}
+
+impl softswitch_core::simulate::Observer for Every {
+    fn observe(&mut self, s: &softswitch_core::simulate::Sample) {
+        self.samples.push((s.t, s.state.x_piston));
+    }
+    fn sample_interval(&self) -> Option<f64> {
+        Some(self.dt)
+    }
+}
+
+#[test]
+fn dense_output_samples_at_the_requested_interval() {
+    let mut case = preset("baseline");
+    case.settings = Settings { max_periods: 2, ..Settings::fast() };
+    let mut obs = Every { dt: 1e-4, samples: Vec::new() };
+    let out = softswitch_core::simulate::simulate_with(&case, &mut obs).unwrap();
+    let n = obs.samples.len();
+    let expected = (out.report.periods_simulated as f64 * case.params.period / 1e-4).round() as usize;
+    assert!(n.abs_diff(expected) <= 1, "{n} samples, expected {expected}");
+    for (i, (t, x)) in obs.samples.iter().enumerate() {
+        assert!((t - (i + 1) as f64 * 1e-4).abs() < 1e-12, "sample {i} at {t}");
+        assert!(*x >= -1e-9 && *x <= case.params.max_displacement + 1e-9, "x_p {x} at {t}");
+    }
+    // the piston moved and came back in the trace
+    assert!(obs.samples.iter().any(|s| s.1 > case.params.unlock_distance()));
+}

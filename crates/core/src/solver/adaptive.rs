@@ -696,6 +696,8 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
     let mut fsal: Option<Point> = None;
     let mut total_steps: u64 = 0;
     let mut it_count: u64 = 0;
+    let sample_dt = obs.sample_interval().filter(|d| *d > 0.0);
+    let mut next_sample: u64 = 1;
     let xu = c.unlock_distance;
     loop {
         // --- the segment: constant spool motion up to the next time boundary
@@ -867,14 +869,45 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
         );
         prev_open = (load_open, tank_open);
         y = y1;
-        obs.observe(&Sample {
-            period,
-            t: period as f64 * period_len + phase,
-            phase,
-            load_command: sched.load_command(phase0),
-            state: &after,
-            eval: &att.end.eval,
-        });
+        match sample_dt {
+            None => obs.observe(&Sample {
+                period,
+                t: period as f64 * period_len + phase,
+                phase,
+                load_command: sched.load_command(phase0),
+                state: &after,
+                eval: &att.end.eval,
+            }),
+            Some(dt_s) => {
+                // dense output: the step's cubic Hermite interpolant at each sample time in it
+                let t0 = period as f64 * period_len + phase0;
+                loop {
+                    let ts = next_sample as f64 * dt_s;
+                    let th = (ts - t0) / h_used;
+                    if th > 1.0 + 1e-9 {
+                        break;
+                    }
+                    let ys = if th >= 1.0 {
+                        after
+                    } else {
+                        let mut v = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, if th > 0.0 { th } else { 0.0 });
+                        v[0] = y0[0] + (y1[0] - y0[0]) * th;
+                        State::from_array(v)
+                    };
+                    let ph = phase0 + th * h_used;
+                    let eval = model.eval(&ys);
+                    obs.observe(&Sample {
+                        period,
+                        t: ts,
+                        phase: ph,
+                        load_command: sched.load_command(ph),
+                        state: &ys,
+                        eval: &eval,
+                    });
+                    next_sample += 1;
+                }
+            }
+        }
         if !changed {
             fsal = Some(att.end);
         }
