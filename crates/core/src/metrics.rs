@@ -593,7 +593,14 @@ impl PeriodAccumulator {
                 + l.cavitation_j);
         let ratio = |a: f64, b: f64| if b != 0.0 { a / b } else { 0.0 };
         let held = c.piston_hold.is_some();
-        let reseat = if self.unlock.is_some() { self.reseat_after_unlock } else { self.last_seat };
+        // A held piston never leaves or regains its seat: no reseat time to report.
+        let reseat = if held {
+            None
+        } else if self.unlock.is_some() {
+            self.reseat_after_unlock
+        } else {
+            self.last_seat
+        };
         let mut failures = Failures::default();
         match self.unlock {
             Some(u) => {

@@ -133,6 +133,19 @@ fn locked_and_none_hold_the_piston() {
     assert_eq!(none, locked, "no soft switch is the piston locked at 0");
     assert_eq!(none.max_piston_displacement_m, 0.0);
     assert_eq!(none.verdict, softswitch_core::Verdict::NotApplicable);
+    assert_eq!(none.reseat_time_s, None, "a held piston has no reseat time");
+    for duty in [0.34, 0.6] {
+        let mut fast = c;
+        fast.circuit = softswitch_core::Circuit::NoSoftSwitch;
+        fast.params.duty = duty;
+        fast.settings = softswitch_core::Settings::fast();
+        let r = simulate(&fast).unwrap().report;
+        assert_eq!(
+            (r.max_piston_displacement_m, r.reseat_time_s, r.unlock_time_s),
+            (0.0, None, None),
+            "adaptive, duty {duty}"
+        );
+    }
     c.circuit = softswitch_core::Circuit::Locked { displacement: 2e-3 };
     let at2 = simulate(&c).unwrap().report;
     assert_eq!(at2.max_piston_displacement_m, 2e-3);

@@ -828,6 +828,11 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
         if let (true, Some(sp)) = (reached_bound, bound.spool) {
             y1[0] = sp;
         }
+        // A held piston stays exactly where it is held (the linear solve may leave rounding).
+        if let Some(x) = model.c.piston_hold {
+            y1[3] = x;
+            y1[4] = 0.0;
+        }
         model.check(period as f64 * period_len + phase, &State::from_array(y1))?;
         // --- apply the event at the step's end
         let mut stop_energy = 0.0;
