@@ -134,9 +134,7 @@ pub fn simulate_euler<O: Observer>(case: &Case, obs: &mut O) -> Result<Outcome, 
         rep.periods_simulated = period + 1;
         rep.steps = n;
         obs.period_done(period, &rep);
-        let steady = previous.is_some_and(|p| {
-            libm::fabs(rep.efficiency - p.efficiency) < tol && libm::fabs(rep.flow_duty - p.flow_duty) < tol
-        });
+        let steady = is_steady(&rep, previous.as_ref(), tol);
         period += 1;
         if steady || period >= max_periods {
             rep.steady_state_reached = steady;
@@ -145,6 +143,14 @@ pub fn simulate_euler<O: Observer>(case: &Case, obs: &mut O) -> Result<Outcome, 
         previous = Some(rep);
         acc = PeriodAccumulator::new(&model, &y);
     }
+}
+
+/// The cyclic-steady-state criterion (model-notes): efficiency and flow duty changed by less than
+/// `tol` since the previous period.
+pub fn is_steady(report: &CycleReport, previous: Option<&CycleReport>, tol: f64) -> bool {
+    previous.is_some_and(|p| {
+        libm::fabs(report.efficiency - p.efficiency) < tol && libm::fabs(report.flow_duty - p.flow_duty) < tol
+    })
 }
 
 /// Maps step numbers to phases within the period. When T/dt is a whole number N (to 1e-9), each

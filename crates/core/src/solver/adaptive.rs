@@ -930,9 +930,7 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
         rep.periods_simulated = period + 1;
         rep.steps = total_steps;
         obs.period_done(period, &rep);
-        let steady = previous.is_some_and(|p| {
-            libm::fabs(rep.efficiency - p.efficiency) < tol && libm::fabs(rep.flow_duty - p.flow_duty) < tol
-        });
+        let steady = crate::simulate::is_steady(&rep, previous.as_ref(), tol);
         period += 1;
         if steady || period >= max_periods {
             rep.steady_state_reached = steady;
