@@ -134,6 +134,17 @@ fn add_preset(doc: &mut ItemDoc, p: &Preset) {
     }
 }
 
+/// Load the named presets, list them (and the files they extend) in the item's document, and
+/// return them with their cases.
+fn load_presets<S: AsRef<str>>(ctx: &Ctx, doc: &mut ItemDoc, names: &[S]) -> Result<(Vec<Preset>, Vec<Case>)> {
+    let presets: Vec<Preset> = names.iter().map(|n| ctx.preset(n.as_ref())).collect::<Result<_>>()?;
+    for p in &presets {
+        add_preset(doc, p);
+    }
+    let cases = presets.iter().map(|p| p.case).collect();
+    Ok((presets, cases))
+}
+
 fn line(label: &str, color: usize, points: Vec<(f64, f64)>) -> Series {
     Series { label: label.into(), points, color }
 }
@@ -553,11 +564,7 @@ pub fn figs_4_3_4_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         names.push(h);
         names.push(l);
     }
-    let presets: Vec<Preset> = names.iter().map(|n| ctx.preset(n)).collect::<Result<_>>()?;
-    for p in &presets {
-        add_preset(&mut doc, p);
-    }
-    let cases: Vec<Case> = presets.iter().map(|p| p.case).collect();
+    let (presets, cases) = load_presets(ctx, &mut doc, &names)?;
     let runs = traced(&cases, 1)?;
     for (n, run) in names.iter().zip(&runs) {
         write_profile_csv(&dir.join(format!("trace-{n}.csv")), run)?;
@@ -771,11 +778,7 @@ pub fn table_4_3(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
     let names = all_cases();
-    let presets: Vec<Preset> = names.iter().map(|n| ctx.preset(n)).collect::<Result<_>>()?;
-    for p in &presets {
-        add_preset(&mut doc, p);
-    }
-    let cases: Vec<Case> = presets.iter().map(|p| p.case).collect();
+    let (_, cases) = load_presets(ctx, &mut doc, &names)?;
     let runs = traced(&cases, 1)?;
     let m = &ctx.measured;
     let mut t = Table::new(&[
@@ -846,11 +849,7 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
     let names = all_cases();
-    let presets: Vec<Preset> = names.iter().map(|n| ctx.preset(n)).collect::<Result<_>>()?;
-    for p in &presets {
-        add_preset(&mut doc, p);
-    }
-    let cases: Vec<Case> = presets.iter().map(|p| p.case).collect();
+    let (_, cases) = load_presets(ctx, &mut doc, &names)?;
     let outs = plain(&cases)?;
     let m = &ctx.measured;
     let mut t = Table::new(&[
