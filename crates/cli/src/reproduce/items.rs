@@ -134,13 +134,17 @@ fn add_preset(doc: &mut ItemDoc, p: &Preset) {
     }
 }
 
+/// Load one preset and list it (and the files it extends) in the item's document.
+fn load_preset(ctx: &Ctx, doc: &mut ItemDoc, name: &str) -> Result<Preset> {
+    let p = ctx.preset(name)?;
+    add_preset(doc, &p);
+    Ok(p)
+}
+
 /// Load the named presets, list them (and the files they extend) in the item's document, and
 /// return them with their cases.
 fn load_presets<S: AsRef<str>>(ctx: &Ctx, doc: &mut ItemDoc, names: &[S]) -> Result<(Vec<Preset>, Vec<Case>)> {
-    let presets: Vec<Preset> = names.iter().map(|n| ctx.preset(n.as_ref())).collect::<Result<_>>()?;
-    for p in &presets {
-        add_preset(doc, p);
-    }
+    let presets: Vec<Preset> = names.iter().map(|n| load_preset(ctx, doc, n.as_ref())).collect::<Result<_>>()?;
     let cases = presets.iter().map(|p| p.case).collect();
     Ok((presets, cases))
 }
@@ -234,8 +238,7 @@ fn event_rows(t: &mut Table, ev: &ValveEvents) {
 pub fn fig_2_6(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = ctx.preset("design")?;
-    add_preset(&mut doc, &p);
+    let p = load_preset(ctx, &mut doc, "design")?;
     let mut case = p.case;
     case.params.duty = 0.6;
     let run = traced(&[case], 2)?.pop().ok_or_else(|| anyhow!("no run"))?;
@@ -314,8 +317,7 @@ pub fn fig_2_6(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn fig_2_9(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = ctx.preset("design")?;
-    add_preset(&mut doc, &p);
+    let p = load_preset(ctx, &mut doc, "design")?;
     let case = p.case;
     let run = traced(&[case], 1)?.pop().ok_or_else(|| anyhow!("no run"))?;
     write_profile_csv(&dir.join("trace.csv"), &run)?;
@@ -387,8 +389,7 @@ pub fn fig_2_9(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = ctx.preset("design")?;
-    add_preset(&mut doc, &p);
+    let p = load_preset(ctx, &mut doc, "design")?;
     let mut case = p.case;
     case.params.duty = 0.6;
     let out = plain(&[case])?.pop().ok_or_else(|| anyhow!("no run"))?;
@@ -461,8 +462,7 @@ pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = ctx.preset(name)?;
-    add_preset(&mut doc, &p);
+    let p = load_preset(ctx, &mut doc, name)?;
     let case = p.case;
     let run = traced(&[case], 1)?.pop().ok_or_else(|| anyhow!("no run"))?;
     write_profile_csv(&dir.join("trace.csv"), &run)?;
@@ -919,8 +919,7 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = ctx.preset("baseline")?;
-    add_preset(&mut doc, &p);
+    let p = load_preset(ctx, &mut doc, "baseline")?;
     let duties: Vec<f64> = (0..=36).map(|k| 0.05 + 0.025 * k as f64).collect();
     let mut cases = Vec::new();
     for &d in &duties {
