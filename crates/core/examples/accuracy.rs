@@ -2,9 +2,11 @@
 //! at 1e-6 and 5e-7 s) on presets, in the units of the accuracy bar (docs/solver.md).
 //!
 //! `cargo run --release -p softswitch-core --features preset --example accuracy -- --all`
-//! (or name presets: `-- baseline control`; `--rtol X --atol Y` to try other tolerances).
+//! (or name presets: `-- baseline control`; `--rtol X --atol Y` to try other tolerances,
+//! `--method NAME` another formula of `solver::adaptive::Method`).
 use softswitch_core::preset::load;
-use softswitch_core::simulate::simulate;
+use softswitch_core::simulate::NoObserver;
+use softswitch_core::solver::adaptive::{self, Method, Options};
 use softswitch_core::solver::reference::{Deviation, Figures, richardson};
 use softswitch_core::{Settings, Solver};
 use std::path::PathBuf;
@@ -15,6 +17,7 @@ fn main() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets");
     let mut names: Vec<String> = Vec::new();
     let mut settings = Settings::fast();
+    let mut method: Option<Method> = None;
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
@@ -32,6 +35,10 @@ fn main() {
             "--rtol" => {
                 i += 1;
                 settings.rtol = args[i].parse().unwrap();
+            }
+            "--method" => {
+                i += 1;
+                method = Some(Method::from_name(&args[i]).unwrap_or_else(|| panic!("unknown method {}", args[i])));
             }
             "--atol" => {
                 i += 1;
@@ -56,7 +63,11 @@ fn main() {
         case.settings.rtol = settings.rtol;
         case.settings.atol = settings.atol;
         let t0 = Instant::now();
-        let out = simulate(&case).unwrap();
+        let mut opts = Options::from_case(&case);
+        if let Some(m) = method {
+            opts.method = m;
+        }
+        let out = adaptive::simulate_with(&case, &opts, &mut NoObserver).unwrap();
         let wall = t0.elapsed().as_secs_f64();
         let f = Figures::of(&out.report);
         let d = Deviation::of(&f, &reference);

@@ -63,11 +63,8 @@ fn main() {
     if let Some(p) = args.get(4) {
         o.laminar_pressure = p.parse().unwrap();
     }
-    match args.get(3).map(String::as_str) {
-        Some("dp54") => o.method = Method::DormandPrince54,
-        Some("bs32") => o.method = Method::BogackiShampine32,
-        Some("ros23") => o.method = Method::Rosenbrock23,
-        _ => {}
+    if let Some(m) = args.get(3) {
+        o.method = Method::from_name(m).expect("method: ros23, ros34pw2, ros34pw3, ros4, rodas4, bs32 or dp54");
     }
     let window = std::env::var("WINDOW").ok().map(|w| {
         let (a, b) = w.split_once(',').unwrap();

@@ -48,4 +48,17 @@ impl BulkModulus {
         let x = math::exp(math::ln(p * self.inv_p0) * self.inv_gamma + (self.p0 - p) * self.inv_beta);
         self.beta * (x + self.air) / (self.air_beta_over_gamma / p + x)
     }
+
+    /// d(beta_e)/dP of Eq 2.10 (zero below the floor, where [`BulkModulus::at`] is constant).
+    #[inline]
+    pub fn slope(&self, p: f64) -> f64 {
+        if p <= self.p_floor {
+            return 0.0;
+        }
+        let x = math::exp(math::ln(p * self.inv_p0) * self.inv_gamma + (self.p0 - p) * self.inv_beta);
+        let dx = x * (self.inv_gamma / p - self.inv_beta);
+        let den = self.air_beta_over_gamma / p + x;
+        let dden = -self.air_beta_over_gamma / (p * p) + dx;
+        self.beta * (dx * den - (x + self.air) * dden) / (den * den)
+    }
 }

@@ -59,6 +59,42 @@ impl LeakGeometry {
         floor_len(self.open_travel + self.shim - x, self.min_len)
     }
 
+    /// d/dx of [`LeakGeometry::front_length`] (0 where the floor holds).
+    fn front_length_slope(&self, x: f64) -> f64 {
+        let (l, s) = if x < self.shim {
+            (self.front_land - self.shim + x, 1.0)
+        } else if x < self.close_travel + self.shim {
+            (self.front_land, 0.0)
+        } else {
+            (self.front_land + self.close_travel + self.shim - x, -1.0)
+        };
+        if l > self.min_len { s } else { 0.0 }
+    }
+
+    /// Partial derivatives of Eq 2.23's front leakage: (d/dP_switch, d/dP_back, d/dx).
+    pub fn front_flow_partials(&self, x: f64, p_switch: f64, p_back: f64) -> (f64, f64, f64) {
+        let l = self.front_length(x);
+        let g = self.conductance / l;
+        (g, -g, -g * (p_switch - p_back) / l * self.front_length_slope(x))
+    }
+
+    /// Partial derivatives of Eq 2.24's back leakage: (d/dP_back, d/dx).
+    pub fn back_flow_partials(&self, x: f64, p_back: f64, p_tank: f64) -> (f64, f64) {
+        let dp = p_back - p_tank;
+        let half = 0.5 * self.rear_land;
+        let right = self.back_right_length(x);
+        let right_slope = if x < half + self.shim && half - self.shim + x > self.min_len { 1.0 } else { 0.0 };
+        if x < self.open_travel + self.shim {
+            let left = self.back_left_length(x);
+            let left_slope = if self.open_travel + self.shim - x > self.min_len { -1.0 } else { 0.0 };
+            let k = self.conductance * (1.0 / right + 1.0 / left);
+            let dk = -self.conductance * (right_slope / (right * right) + left_slope / (left * left));
+            (k, dk * dp)
+        } else {
+            (self.conductance / right, -self.conductance * dp * right_slope / (right * right))
+        }
+    }
+
     /// Eq 2.23: leakage from the switched volume to the back volume, m^3/s.
     pub fn front_flow(&self, x: f64, p_switch: f64, p_back: f64) -> f64 {
         self.conductance * (p_switch - p_back) / self.front_length(x)

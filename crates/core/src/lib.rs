@@ -30,6 +30,7 @@
 pub mod check_valve;
 pub mod error;
 pub mod fluid;
+pub mod jacobian;
 pub mod leakage;
 mod math;
 pub mod metrics;

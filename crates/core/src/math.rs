@@ -69,3 +69,16 @@ pub fn signed_sqrt_laminar(x: f64, p: f64, sqrt_p: f64) -> f64 {
         signed_sqrt(x)
     }
 }
+
+/// The slope of [`signed_sqrt_laminar`]: 1 / (2 sqrt|x|) outside the core, sqrt(p) (5 - 3u^2) /
+/// (4p) inside it. With p = 0 the slope at |x| < 1 Pa is taken at 1 Pa (it is infinite at 0).
+#[inline(always)]
+pub fn signed_sqrt_laminar_slope(x: f64, p: f64, sqrt_p: f64) -> f64 {
+    if x < p && x > -p {
+        let u = x / p;
+        sqrt_p * (5.0 - 3.0 * u * u) * 0.25 / p
+    } else {
+        let a = if x >= 0.0 { x } else { -x };
+        0.5 / sqrt(if a > 1.0 { a } else { 1.0 })
+    }
+}

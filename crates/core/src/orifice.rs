@@ -17,6 +17,13 @@ pub fn series(a: f64, b: f64) -> f64 {
     if den > 0.0 { a * b / den } else { 0.0 }
 }
 
+/// d/db of [`series`]: a^3 / (a^2 + b^2)^(3/2).
+#[inline]
+pub fn series_slope(a: f64, b: f64) -> f64 {
+    let s = a * a + b * b;
+    if s > 0.0 { a * a * a / (s * math::sqrt(s)) } else { 0.0 }
+}
+
 /// Eq 2.16: flow through the valve load port and the load-line check valve in series.
 /// No flow (the check valve is shut) unless P_switch > P_load + P_ll.
 #[inline]

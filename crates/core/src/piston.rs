@@ -1,6 +1,6 @@
 //! The soft switch piston: lock port area (Eq 2.8), force balance (Eq 2.25) and stops (Eq 2.28).
 
-use crate::valve::circular_segment;
+use crate::valve::{circular_segment, circular_segment_slope};
 
 /// Eq 2.8 in general form (model-notes): open area of `n` sleeve holes of diameter `d` swept by a
 /// groove of width `w`, at travel `u` past the unlock point:
@@ -14,6 +14,21 @@ pub fn lock_port_area(u: f64, d: f64, w: f64, n: f64) -> f64 {
     let trail = u - w;
     let open = circular_segment(r, lead) - circular_segment(r, trail);
     if open > 0.0 { n * open } else { 0.0 }
+}
+
+/// d/du of Eq 2.8's [`lock_port_area`] (for the adaptive solver's Jacobian).
+pub fn lock_port_area_slope(u: f64, d: f64, w: f64, n: f64) -> f64 {
+    if u <= 0.0 {
+        return 0.0;
+    }
+    let r = 0.5 * d;
+    let lead = if u < d { u } else { d };
+    let trail = u - w;
+    if circular_segment(r, lead) - circular_segment(r, trail) <= 0.0 {
+        return 0.0;
+    }
+    let lead_slope = if u < d { circular_segment_slope(r, u) } else { 0.0 };
+    n * (lead_slope - circular_segment_slope(r, trail))
 }
 
 /// Eq 2.25 coefficients divided by the piston mass.

@@ -119,6 +119,11 @@ pub fn circular_segment(r: f64, h: f64) -> f64 {
     }
 }
 
+/// d/dh of [`circular_segment`]: the chord 2 sqrt(h (2r - h)) inside the circle, else 0.
+pub fn circular_segment_slope(r: f64, h: f64) -> f64 {
+    if h <= 0.0 || h >= 2.0 * r { 0.0 } else { 2.0 * math::sqrt((2.0 * r - h) * h) }
+}
+
 /// The spool position at which the tank port starts to open: x_l + x_tt.
 pub fn tank_port_start(load_port_height: f64, port_overlap: f64) -> f64 {
     load_port_height + port_overlap

@@ -29,6 +29,7 @@ use crate::model::{Eval, Model};
 use crate::params::Case;
 use crate::simulate::{Observer, Outcome, Sample};
 use crate::solver::SolveStats;
+use crate::solver::rosenbrock;
 use crate::state::State;
 use crate::valve::{self, Schedule, SpoolMotion};
 
@@ -57,6 +58,16 @@ pub enum Method {
     BogackiShampine32,
     /// Dormand-Prince 5(4): 7 stages, 6 new right-hand sides per step.
     DormandPrince54,
+    /// ROS34PW2 (Rang and Angermann): Rosenbrock-W 3(2), 4 stages, L-stable; 4 new right-hand
+    /// sides per step, the Jacobian reused over steps.
+    Ros34Pw2,
+    /// ROS34PW3 (Rang and Angermann): Rosenbrock-W of order 4 (3 as a W-method), A-stable.
+    Ros34Pw3,
+    /// Hairer and Wanner's L-stable Rosenbrock 4(3), 3 new right-hand sides per step; exact
+    /// (fresh) Jacobian every step.
+    Ros4,
+    /// RODAS4 (Hairer and Wanner): 6 stages, 4(3), stiffly accurate; fresh Jacobian every step.
+    Rodas4,
 }
 
 /// Butcher tableau with at most 7 stages; `e` = b - b_hat gives the error estimate.
@@ -109,7 +120,18 @@ impl Method {
         match self {
             Method::BogackiShampine32 => &BS32,
             Method::DormandPrince54 => &DP54,
-            Method::Rosenbrock23 => &ROS23,
+            _ => &ROS23,
+        }
+    }
+
+    /// The transformed Rosenbrock tableau of the general Rosenbrock methods.
+    fn rosenbrock(&self) -> Option<rosenbrock::Tableau> {
+        match self {
+            Method::Ros34Pw2 => Some(rosenbrock::ros34pw2()),
+            Method::Ros34Pw3 => Some(rosenbrock::ros34pw3()),
+            Method::Ros4 => Some(rosenbrock::ros4()),
+            Method::Rodas4 => Some(rosenbrock::rodas4()),
+            _ => None,
         }
     }
 
@@ -119,7 +141,26 @@ impl Method {
             Method::BogackiShampine32 => "bs32",
             Method::DormandPrince54 => "dp54",
             Method::Rosenbrock23 => "ros23",
+            Method::Ros34Pw2 => "ros34pw2",
+            Method::Ros34Pw3 => "ros34pw3",
+            Method::Ros4 => "ros4",
+            Method::Rodas4 => "rodas4",
         }
+    }
+
+    /// The method of a short name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [
+            Method::Rosenbrock23,
+            Method::Ros34Pw2,
+            Method::Ros34Pw3,
+            Method::Ros4,
+            Method::Rodas4,
+            Method::BogackiShampine32,
+            Method::DormandPrince54,
+        ]
+        .into_iter()
+        .find(|m| m.name() == name)
     }
 }
 
@@ -138,6 +179,8 @@ pub struct Options {
     pub dense_peaks: bool,
     /// Laminar transition pressure of the orifice laws, Pa (0: the thesis' square root).
     pub laminar_pressure: f64,
+    /// Use the analytic Jacobian ([`Model::jacobian`]); false: forward differences.
+    pub analytic_jacobian: bool,
 }
 
 /// Default laminar transition pressure of the adaptive solver's orifice laws, Pa.
@@ -156,6 +199,7 @@ impl Options {
             h_max: case.params.period / 100.0,
             dense_peaks: true,
             laminar_pressure: DEFAULT_LAMINAR_PRESSURE,
+            analytic_jacobian: true,
         }
     }
 }
@@ -216,6 +260,10 @@ struct Bound {
 struct Integrator<'m> {
     model: &'m Model,
     tab: &'static Tableau,
+    /// The general Rosenbrock tableau, if the method is one.
+    ros: Option<rosenbrock::Tableau>,
+    /// Accepted steps after which the Jacobian is re-evaluated.
+    jac_max_age: u32,
     opts: Options,
     nominal: Vec9,
     stats: SolveStats,
@@ -333,6 +381,11 @@ impl<'m> Integrator<'m> {
         Integrator {
             model,
             tab: opts.method.tableau(),
+            ros: opts.method.rosenbrock(),
+            jac_max_age: match opts.method.rosenbrock() {
+                Some(t) if !t.w_method => 1,
+                _ => JAC_MAX_AGE,
+            },
             opts,
             nominal: [c.spool_stroke, p, p, xp, xp / MS, xl, xl / MS, xt, xt / MS],
             stats: SolveStats::default(),
@@ -340,6 +393,14 @@ impl<'m> Integrator<'m> {
             jac_age: 0,
             lu: None,
             jac_fresh_since_lu: true,
+        }
+    }
+
+    /// Order of the embedded solution, for the step-size controller.
+    fn low_order(&self) -> f64 {
+        match self.ros {
+            Some(t) => t.order_low as f64,
+            None => self.tab.low_order,
         }
     }
 
@@ -381,7 +442,8 @@ impl<'m> Integrator<'m> {
     fn attempt(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
         match self.opts.method {
             Method::Rosenbrock23 => self.attempt_rosenbrock(phase, h, y0, p0, m),
-            _ => self.attempt_explicit(phase, h, y0, p0, m),
+            Method::BogackiShampine32 | Method::DormandPrince54 => self.attempt_explicit(phase, h, y0, p0, m),
+            _ => self.attempt_general_rosenbrock(phase, h, y0, p0, m),
         }
     }
 
@@ -398,9 +460,41 @@ impl<'m> Integrator<'m> {
         crate::math::sqrt(sum / N as f64)
     }
 
-    /// Forward-difference Jacobian of the hybrid right-hand side at `y0` (whose derivative is
-    /// `p0`). The spool column is left out (its motion is prescribed; a W-method allows it).
+    /// Jacobian of the hybrid right-hand side at `y0` (whose derivative is `p0`): the analytic
+    /// [`Model::jacobian`] with the rows of held components zeroed, or forward differences.
     fn jacobian(&mut self, phase: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Mat9 {
+        if !self.opts.analytic_jacobian {
+            return self.jacobian_fd(phase, y0, p0, m);
+        }
+        self.stats.jacobians += 1;
+        let mut j = self.model.jacobian(&State::from_array(*y0));
+        let mut zero = |rows: &[usize]| {
+            for &r in rows {
+                j[r] = [0.0; N];
+            }
+        };
+        if m.piston != Contact::Free {
+            zero(&[3, 4]);
+        }
+        if m.load_disc != Contact::Free {
+            zero(&[5, 6]);
+        }
+        if m.tank_disc != Contact::Free {
+            zero(&[7, 8]);
+        }
+        if m.clamp_switch {
+            zero(&[1]);
+        }
+        if m.clamp_back {
+            zero(&[2]);
+        }
+        j
+    }
+
+    /// Forward-difference Jacobian of the hybrid right-hand side at `y0` (whose derivative is
+    /// `p0`); every column costs a right-hand side. The spool column is left out (its motion is
+    /// prescribed).
+    fn jacobian_fd(&mut self, phase: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Mat9 {
         self.stats.jacobians += 1;
         let mut j = [[0.0; N]; N];
         for col in 1..N {
@@ -424,11 +518,9 @@ impl<'m> Integrator<'m> {
         j
     }
 
-    /// One Rosenbrock 2(3) step (ode23s, autonomous within a segment so the time-derivative term
-    /// vanishes); the report's integrals by the trapezoidal rule on the step's end points.
-    fn attempt_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
-        const D: f64 = 1.0 / (2.0 + core::f64::consts::SQRT_2);
-        const E32: f64 = 6.0 + core::f64::consts::SQRT_2;
+    /// LU factors of W = I - hg J, with J the (possibly reused) Jacobian at or before `y0`; the
+    /// factors are kept while hg and the Jacobian are unchanged.
+    fn factor(&mut self, phase: f64, hg: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Lu {
         let jac = match self.jac {
             Some(j) => j,
             None => {
@@ -439,23 +531,83 @@ impl<'m> Integrator<'m> {
                 j
             }
         };
-        let lu = match self.lu {
-            Some((hl, lu)) if hl == h && !self.jac_fresh_since_lu => lu,
+        match self.lu {
+            Some((hl, lu)) if hl == hg && !self.jac_fresh_since_lu => lu,
             _ => {
                 let mut w = [[0.0; N]; N];
                 for (i, wr) in w.iter_mut().enumerate() {
                     for (k, wk) in wr.iter_mut().enumerate() {
-                        *wk = -h * D * jac[i][k];
+                        *wk = -hg * jac[i][k];
                     }
                     wr[i] += 1.0;
                 }
                 self.stats.lu_factorizations += 1;
                 let lu = Lu::new(w);
-                self.lu = Some((h, lu));
+                self.lu = Some((hg, lu));
                 self.jac_fresh_since_lu = false;
                 lu
             }
-        };
+        }
+    }
+
+    /// One step of a general Rosenbrock method in transformed form ([`rosenbrock::Tableau`]);
+    /// the report's integrals by the trapezoidal rule on the step's end points.
+    fn attempt_general_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+        let Some(t) = self.ros else { unreachable!("a general Rosenbrock method has a tableau") };
+        let hg = h * t.gamma;
+        let lu = self.factor(phase, hg, y0, p0, m);
+        let mut u = [[0.0; N]; rosenbrock::MAX_STAGES];
+        let mut f = p0.d;
+        for i in 0..t.stages {
+            if i > 0 && t.new_f[i] {
+                let mut yi = *y0;
+                for (j, uj) in u.iter().enumerate().take(i) {
+                    let a = t.a[i][j];
+                    if a != 0.0 {
+                        for n in 0..N {
+                            yi[n] += a * uj[n];
+                        }
+                    }
+                }
+                f = self.point(phase, &yi, m).d;
+            }
+            let mut r = f;
+            for (j, uj) in u.iter().enumerate().take(i) {
+                let c = t.c[i][j] / h;
+                if c != 0.0 {
+                    for n in 0..N {
+                        r[n] += c * uj[n];
+                    }
+                }
+            }
+            let mut v = lu.solve(&r);
+            for vn in v.iter_mut() {
+                *vn *= hg;
+            }
+            u[i] = v;
+        }
+        let mut y1 = *y0;
+        let mut e = [0.0; N];
+        for (i, ui) in u.iter().enumerate().take(t.stages) {
+            for n in 0..N {
+                y1[n] += t.m[i] * ui[n];
+                e[n] += t.e[i] * ui[n];
+            }
+        }
+        let end = self.point(phase, &y1, m);
+        let mut integrals = Integrals::default();
+        integrals.add_scaled(0.5 * h, &p0.rates);
+        integrals.add_scaled(0.5 * h, &end.rates);
+        let err = self.norm(&e, y0, &y1);
+        Attempt { y1, end, err, integrals }
+    }
+
+    /// One Rosenbrock 2(3) step (ode23s, autonomous within a segment so the time-derivative term
+    /// vanishes); the report's integrals by the trapezoidal rule on the step's end points.
+    fn attempt_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+        const D: f64 = 1.0 / (2.0 + core::f64::consts::SQRT_2);
+        const E32: f64 = 6.0 + core::f64::consts::SQRT_2;
+        let lu = self.factor(phase, h * D, y0, p0, m);
         let f0 = &p0.d;
         let k1 = lu.solve(f0);
         let mut y_mid = *y0;
@@ -740,7 +892,7 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
             if att.err.is_nan() || att.err > 1.0 {
                 it.stats.rejected += 1;
                 let fac = if att.err.is_finite() {
-                    let f = 0.9 * step_factor(att.err, it.tab.low_order);
+                    let f = 0.9 * step_factor(att.err, it.low_order());
                     if f < 0.2 { 0.2 } else { f }
                 } else {
                     0.2
@@ -811,7 +963,7 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
         // --- step-size proposal for the next step
         if forced_h.is_none() || h_used >= h {
             let err = if att.err > 1e-10 { att.err } else { 1e-10 };
-            let mut fac = 0.9 * step_factor(err, it.tab.low_order);
+            let mut fac = 0.9 * step_factor(err, it.low_order());
             if fac > 5.0 {
                 fac = 5.0;
             }
@@ -917,7 +1069,7 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
             fsal = Some(att.end);
         }
         it.jac_age += 1;
-        if changed || it.jac_age >= JAC_MAX_AGE {
+        if changed || it.jac_age >= it.jac_max_age {
             it.jac = None;
         }
         if !(reached_bound && bound.phase == Some(period_len)) {

@@ -3,6 +3,7 @@
 pub mod adaptive;
 pub mod euler;
 pub mod reference;
+pub mod rosenbrock;
 
 /// Work counters of a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
