@@ -49,16 +49,20 @@ impl BulkModulus {
         self.beta * (x + self.air) / (self.air_beta_over_gamma / p + x)
     }
 
-    /// d(beta_e)/dP of Eq 2.10 (zero below the floor, where [`BulkModulus::at`] is constant).
+    /// Eq 2.10 and its slope: (beta_e, d(beta_e)/dP) at `p`; the slope is zero below the floor,
+    /// where [`BulkModulus::at`] is constant. beta_e is bit-identical to [`BulkModulus::at`].
     #[inline]
-    pub fn slope(&self, p: f64) -> f64 {
-        if p <= self.p_floor {
-            return 0.0;
-        }
+    pub fn at_and_slope(&self, p: f64) -> (f64, f64) {
+        let floored = p <= self.p_floor;
+        let p = if p > self.p_floor { p } else { self.p_floor };
         let x = math::exp(math::ln(p * self.inv_p0) * self.inv_gamma + (self.p0 - p) * self.inv_beta);
-        let dx = x * (self.inv_gamma / p - self.inv_beta);
         let den = self.air_beta_over_gamma / p + x;
+        let beta_e = self.beta * (x + self.air) / den;
+        if floored {
+            return (beta_e, 0.0);
+        }
+        let dx = x * (self.inv_gamma / p - self.inv_beta);
         let dden = -self.air_beta_over_gamma / (p * p) + dx;
-        self.beta * (dx * den - (x + self.air) * dden) / (den * den)
+        (beta_e, self.beta * (dx * den - (x + self.air) * dden) / (den * den))
     }
 }

@@ -7,7 +7,7 @@
 //! the state is on is used; stops and clamps are applied by the solver.
 
 use crate::math;
-use crate::model::Model;
+use crate::model::{Eval, Model};
 use crate::orifice;
 use crate::piston;
 use crate::state::State;
@@ -27,9 +27,13 @@ const VT: usize = 8;
 impl Model {
     /// d f / d y of Eqs 2.9-2.35 (the right-hand side [`Model::rhs`]) at state `y`.
     pub fn jacobian(&self, y: &State) -> Matrix {
+        self.jacobian_with(y, &self.eval(y))
+    }
+
+    /// [`Model::jacobian`] given the areas and flows `e` at `y` (from [`Model::eval`]).
+    pub fn jacobian_with(&self, y: &State, e: &Eval) -> Matrix {
         let c = &self.c;
         let mut j = [[0.0; State::LEN]; State::LEN];
-        let e = self.eval(y);
         let a = &e.areas;
         let f = &e.flows;
         let k = c.sqrt_2_rho;
@@ -89,14 +93,15 @@ impl Model {
 
         // Eqs 2.9-2.13: dP/dt = beta_e(P) / V(x) q
         let (q_s, q_b) = self.net_inflows(f, y.v_piston);
-        let (b_s, b_b) = self.bulk_moduli(y);
+        let (b_s, db_s) = c.bulk_switch.at_and_slope(y.p_switch);
+        let (b_b, db_b) = c.bulk_back.at_and_slope(y.p_back);
         let (v_s, v_b) = self.volumes(y.x_piston);
         for col in 0..State::LEN {
             j[PS][col] = b_s / v_s * dqs[col];
             j[PB][col] = b_b / v_b * dqb[col];
         }
-        j[PS][PS] += c.bulk_switch.slope(y.p_switch) / v_s * q_s;
-        j[PB][PB] += c.bulk_back.slope(y.p_back) / v_b * q_b;
+        j[PS][PS] += db_s / v_s * q_s;
+        j[PB][PB] += db_b / v_b * q_b;
         j[PS][XP] -= b_s * c.piston_area / (v_s * v_s) * q_s;
         j[PB][XP] += b_b * c.piston_area / (v_b * v_b) * q_b;
 

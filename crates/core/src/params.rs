@@ -178,8 +178,8 @@ pub enum Solver {
     /// The thesis' explicit Euler at the fixed step `time_step` (section 2.3): exact thesis mode.
     #[default]
     Euler,
-    /// The adaptive embedded Runge-Kutta solver with events ([`crate::solver::adaptive`]),
-    /// controlled by `rtol` and `atol`.
+    /// The adaptive Rosenbrock solver with events ([`crate::solver::adaptive`]), controlled by
+    /// `rtol` and `atol`.
     Adaptive,
 }
 
@@ -225,10 +225,11 @@ pub struct Settings {
     pub atol: f64,
 }
 
-/// Default relative tolerance of the adaptive solver (meets the accuracy bar, docs/solver.md).
-pub const DEFAULT_RTOL: f64 = 3e-6;
+/// Default relative tolerance of the adaptive solver (meets the accuracy bar on every preset and
+/// Fig 4.13 point, docs/solver.md).
+pub const DEFAULT_RTOL: f64 = 3e-5;
 /// Default absolute tolerance of the adaptive solver (fraction of nominal scales).
-pub const DEFAULT_ATOL: f64 = 3e-7;
+pub const DEFAULT_ATOL: f64 = 3e-6;
 
 #[cfg(feature = "serde")]
 fn default_rtol() -> f64 {

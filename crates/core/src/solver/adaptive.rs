@@ -186,8 +186,9 @@ pub struct Options {
 /// Default laminar transition pressure of the adaptive solver's orifice laws, Pa.
 pub const DEFAULT_LAMINAR_PRESSURE: f64 = 1e3;
 
-/// The pair used by [`crate::Solver::Adaptive`] (chosen by measurement, docs/solver.md).
-pub const DEFAULT_METHOD: Method = Method::Rosenbrock23;
+/// The formula used by [`crate::Solver::Adaptive`] (chosen by measurement, docs/solver.md):
+/// the L-stable Rosenbrock 4(3) with the analytic Jacobian.
+pub const DEFAULT_METHOD: Method = Method::Ros4;
 
 impl Options {
     /// Options from a case's settings.
@@ -282,7 +283,10 @@ type Mat9 = [[f64; N]; N];
 /// Accepted steps after which the Rosenbrock solver re-evaluates its Jacobian.
 const JAC_MAX_AGE: u32 = 20;
 
-/// LU factors of a 9x9 matrix with partial pivoting (in place, row permutation `perm`).
+/// LU factors of W = I - hg J with partial pivoting (in place, row permutation `perm`).
+///
+/// The spool's row and column of J are zero (its motion is prescribed), so W is block diagonal
+/// with a 1 for the spool: only the 8x8 block of the other components is factored.
 #[derive(Clone, Copy, Debug)]
 struct Lu {
     m: Mat9,
@@ -290,15 +294,19 @@ struct Lu {
     inv_diag: Vec9,
 }
 
+/// First index of the factored block (index 0, the spool, is the identity).
+const LU_START: usize = 1;
+
 impl Lu {
-    /// Factor `a` (Gaussian elimination with partial pivoting). A zero pivot leaves a zero
-    /// there; [`Lu::solve`] then produces non-finite values and the step is rejected.
+    /// Factor `a` (Gaussian elimination with partial pivoting) on the block past the spool. A
+    /// zero pivot leaves a zero there; [`Lu::solve`] then produces non-finite values and the
+    /// step is rejected.
     fn new(mut m: Mat9) -> Self {
         let mut perm = [0usize; N];
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
-        for k in 0..N {
+        for k in LU_START..N {
             let mut piv = k;
             let mut best = libm::fabs(m[k][k]);
             for (i, row) in m.iter().enumerate().skip(k + 1) {
@@ -328,25 +336,26 @@ impl Lu {
             }
         }
         let mut inv_diag = [0.0; N];
-        for (i, v) in inv_diag.iter_mut().enumerate() {
+        for (i, v) in inv_diag.iter_mut().enumerate().skip(LU_START) {
             *v = 1.0 / m[i][i];
         }
         Lu { m, perm, inv_diag }
     }
 
-    /// Solve A x = b.
+    /// Solve W x = b.
     fn solve(&self, b: &Vec9) -> Vec9 {
         let mut x = [0.0; N];
-        for i in 0..N {
+        x[..LU_START].copy_from_slice(&b[..LU_START]);
+        for i in LU_START..N {
             let mut s = b[self.perm[i]];
-            for (mij, xj) in self.m[i].iter().zip(x.iter()).take(i) {
+            for (mij, xj) in self.m[i][LU_START..i].iter().zip(&x[LU_START..i]) {
                 s -= mij * xj;
             }
             x[i] = s;
         }
-        for i in (0..N).rev() {
+        for i in (LU_START..N).rev() {
             let mut s = x[i];
-            for (mij, xj) in self.m[i].iter().zip(x.iter()).skip(i + 1) {
+            for (mij, xj) in self.m[i][i + 1..].iter().zip(&x[i + 1..]) {
                 s -= mij * xj;
             }
             x[i] = s * self.inv_diag[i];
@@ -404,14 +413,23 @@ impl<'m> Integrator<'m> {
         }
     }
 
-    /// The hybrid right-hand side: [`Model::rhs`] with held components frozen.
+    /// The hybrid right-hand side: [`Model::rhs`] with held components frozen, and the report's
+    /// integrands at that point.
     #[inline]
     fn point(&mut self, phase: f64, y: &Vec9, m: &Modes) -> Point {
-        self.stats.rhs_evals += 1;
         let model = self.model;
         let s = State::from_array(*y);
-        let (ds, eval) = model.rhs(phase, &s);
+        let (d, eval) = self.derivative(phase, y, m);
         let q = model.net_inflows(&eval.flows, s.v_piston);
+        let rates = Integrals::rates(model, &s, &eval.flows, q, (m.clamp_switch, m.clamp_back));
+        Point { d, eval, q, rates }
+    }
+
+    /// The hybrid right-hand side alone (interior stages, which the report does not sample).
+    #[inline]
+    fn derivative(&mut self, phase: f64, y: &Vec9, m: &Modes) -> (Vec9, Eval) {
+        self.stats.rhs_evals += 1;
+        let (ds, eval) = self.model.rhs(phase, &State::from_array(*y));
         let mut d = ds.to_array();
         match m.piston {
             Contact::Free => {}
@@ -434,8 +452,7 @@ impl<'m> Integrator<'m> {
         if m.clamp_back {
             d[2] = 0.0;
         }
-        let rates = Integrals::rates(model, &s, &eval.flows, q, (m.clamp_switch, m.clamp_back));
-        Point { d, eval, q, rates }
+        (d, eval)
     }
 
     /// One step of length `h` from `y0` with derivative `p0`, with its error estimate.
@@ -467,7 +484,7 @@ impl<'m> Integrator<'m> {
             return self.jacobian_fd(phase, y0, p0, m);
         }
         self.stats.jacobians += 1;
-        let mut j = self.model.jacobian(&State::from_array(*y0));
+        let mut j = self.model.jacobian_with(&State::from_array(*y0), &p0.eval);
         let mut zero = |rows: &[usize]| {
             for &r in rows {
                 j[r] = [0.0; N];
@@ -510,7 +527,7 @@ impl<'m> Integrator<'m> {
             }
             y[col] += d;
             let d = y[col] - y0[col];
-            let f = self.point(phase, &y, m).d;
+            let f = self.derivative(phase, &y, m).0;
             for (row, jr) in j.iter_mut().enumerate() {
                 jr[col] = (f[row] - p0.d[row]) / d;
             }
@@ -569,7 +586,7 @@ impl<'m> Integrator<'m> {
                         }
                     }
                 }
-                f = self.point(phase, &yi, m).d;
+                f = self.derivative(phase, &yi, m).0;
             }
             let mut r = f;
             for (j, uj) in u.iter().enumerate().take(i) {
@@ -614,7 +631,7 @@ impl<'m> Integrator<'m> {
         for n in 0..N {
             y_mid[n] += 0.5 * h * k1[n];
         }
-        let f1 = self.point(phase, &y_mid, m).d;
+        let f1 = self.derivative(phase, &y_mid, m).0;
         let mut r = [0.0; N];
         for n in 0..N {
             r[n] = f1[n] - k1[n];
@@ -747,7 +764,13 @@ impl<'m> Integrator<'m> {
 /// err^(-1/(q+1)) for an embedded solution of order q (cube root for the order-2 formulas).
 #[inline]
 fn step_factor(err: f64, low_order: f64) -> f64 {
-    if low_order == 2.0 { 1.0 / libm::cbrt(err) } else { libm::pow(err, -1.0 / (low_order + 1.0)) }
+    if low_order == 2.0 {
+        1.0 / libm::cbrt(err)
+    } else if low_order == 3.0 {
+        1.0 / crate::math::sqrt(crate::math::sqrt(err))
+    } else {
+        libm::pow(err, -1.0 / (low_order + 1.0))
+    }
 }
 
 /// Whether event `k` in modes `m` is a body leaving its stop or a pressure leaving the floor.
