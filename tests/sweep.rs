@@ -334,3 +334,75 @@ fn resume_after_a_real_kill_gives_the_same_files() {
     ok(&o);
     assert_same_files(r, &d);
 }
+
+#[test]
+fn sweeps_default_to_the_adaptive_solver_and_euler_is_selectable() {
+    let (a, e) = (tmp("solver-adaptive"), tmp("solver-euler"));
+    ok(&sweep(&small(), &a, &["--only", "line"]));
+    ok(&sweep(&small(), &e, &["--only", "line", "--solver", "euler"]));
+    let summary = |d: &Path| std::fs::read_to_string(d.join("summary.md")).unwrap();
+    assert!(summary(&a).contains("Solver: adaptive Rosenbrock"), "{}", summary(&a));
+    assert!(summary(&e).contains("Solver: thesis explicit Euler, time step 1e-6 s"), "{}", summary(&e));
+    // the Euler rows are the thesis solver's: the same efficiency as `simulate` prints
+    let out = Command::new(BIN)
+        .args(["simulate", "--json", "--set", "duty=0.6"])
+        .arg(small())
+        .output()
+        .expect("run softswitch");
+    ok(&out);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let eta = json["efficiency"].as_f64().unwrap();
+    let csv = std::fs::read_to_string(e.join("points.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let row = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .find(|r| r[col("circuit")] == "soft-switch" && r[col("duty")] == "0.6")
+        .unwrap();
+    assert_eq!(row[col("efficiency")].parse::<f64>().unwrap(), eta);
+    // and the adaptive rows differ from them, but by little
+    let csv_a = std::fs::read_to_string(a.join("points.csv")).unwrap();
+    let row_a = csv_a
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .find(|r| r[col("circuit")] == "soft-switch" && r[col("duty")] == "0.6")
+        .unwrap();
+    let eta_a: f64 = row_a[col("efficiency")].parse().unwrap();
+    assert!(eta_a != eta && (eta_a - eta).abs() < 2e-3, "{eta_a} vs {eta}");
+}
+
+#[test]
+fn fig413_subset_is_inside_the_accuracy_bar() {
+    let d = tmp("check");
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fig413-subset.toml");
+    ok(&sweep(&file, &d, &["--check-reference"]));
+    let csv = std::fs::read_to_string(d.join("reference-check.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // three duties, two simulated circuits (throttling is not simulated)
+    assert_eq!(rows.len(), 6);
+    for r in &rows {
+        assert_eq!(r[col("within_bar")], "true", "{r:?}");
+        let d_eta: f64 = r[col("d_efficiency_pp")].parse().unwrap();
+        assert!(d_eta <= 0.1, "{r:?}");
+        let work: f64 = r[col("rhs_evals_per_period")].parse().unwrap();
+        assert!(work > 0.0 && work * 20.0 < 150_000.0, "{r:?}");
+    }
+    assert!(std::fs::read_to_string(d.join("reference-check.md")).unwrap().contains("0 outside the bar"));
+}
+
+#[test]
+fn a_reference_check_outside_the_bar_exits_3() {
+    // a far too loose tolerance cannot meet the bar at the bouncing duty
+    let d = tmp("check-loose");
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fig413-subset.toml");
+    let o = sweep(&file, &d, &["--check-reference", "--rtol", "0.05", "--atol", "0.05"]);
+    assert_eq!(o.status.code(), Some(3), "stderr:\n{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(d.join("reference-check.csv")).unwrap();
+    assert!(csv.contains(",false,"), "{csv}");
+}

@@ -35,6 +35,11 @@ fn bench(c: &mut Criterion) {
         resume: false,
         shard: None,
         quiet: true,
+        check_reference: false,
+        solver: None,
+        dt: None,
+        rtol: None,
+        atol: None,
     };
     let (plan, base) = build_plan(&args).expect("bench plan");
     let points: Vec<usize> = (0..plan.total_points).collect();

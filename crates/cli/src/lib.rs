@@ -23,9 +23,10 @@ impl fmt::Display for UsageError {
 impl std::error::Error for UsageError {}
 
 /// Exit code for an error: 2 for bad input, 3 when a sweep finished but some points failed
-/// ([`sweep::PointsFailed`]), 1 otherwise.
+/// ([`sweep::PointsFailed`]) or a reference check found rows outside the accuracy bar
+/// ([`sweep::check::OutsideBar`]), 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> i32 {
-    if e.downcast_ref::<sweep::PointsFailed>().is_some() {
+    if e.downcast_ref::<sweep::PointsFailed>().is_some() || e.downcast_ref::<sweep::check::OutsideBar>().is_some() {
         return sweep::EXIT_POINTS_FAILED;
     }
     if e.downcast_ref::<UsageError>().is_some() || e.downcast_ref::<softswitch_core::preset::PresetError>().is_some() {

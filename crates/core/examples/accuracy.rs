@@ -1,5 +1,6 @@
-//! Checks the adaptive solver against the converged reference (Richardson extrapolation of Euler
-//! at 1e-6 and 5e-7 s) on presets, in the units of the accuracy bar (docs/solver.md).
+//! Checks the adaptive solver against the converged reference (the thesis Euler solver at
+//! 1e-7 s; `--reference richardson` for Richardson extrapolation of Euler at 1e-6 and 5e-7 s)
+//! on presets, in the units of the accuracy bar (docs/solver.md).
 //!
 //! `cargo run --release -p softswitch-core --features preset --example accuracy -- --all`
 //! (or name presets: `-- baseline control`; `--rtol X --atol Y` to try other tolerances,
@@ -7,7 +8,7 @@
 use softswitch_core::preset::load;
 use softswitch_core::simulate::NoObserver;
 use softswitch_core::solver::adaptive::{self, Method, Options};
-use softswitch_core::solver::reference::{Deviation, Figures, richardson};
+use softswitch_core::solver::reference::{Deviation, Figures, REFERENCE_TIME_STEP, euler_fine, richardson};
 use softswitch_core::{Settings, Solver};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -18,6 +19,7 @@ fn main() {
     let mut names: Vec<String> = Vec::new();
     let mut settings = Settings::fast();
     let mut method: Option<Method> = None;
+    let mut extrapolate = false;
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
@@ -35,6 +37,14 @@ fn main() {
             "--rtol" => {
                 i += 1;
                 settings.rtol = args[i].parse().unwrap();
+            }
+            "--reference" => {
+                i += 1;
+                extrapolate = match args[i].as_str() {
+                    "fine" => false,
+                    "richardson" => true,
+                    r => panic!("--reference fine|richardson, not {r}"),
+                };
             }
             "--method" => {
                 i += 1;
@@ -58,7 +68,8 @@ fn main() {
     let mut failed = 0;
     for n in &names {
         let mut case = load(&dir.join(format!("{n}.toml"))).unwrap_or_else(|e| panic!("{e}")).case;
-        let reference = richardson(&case, 1e-6).unwrap();
+        let reference =
+            if extrapolate { richardson(&case, 1e-6) } else { euler_fine(&case, REFERENCE_TIME_STEP) }.unwrap();
         case.settings.solver = Solver::Adaptive;
         case.settings.rtol = settings.rtol;
         case.settings.atol = settings.atol;

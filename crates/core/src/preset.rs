@@ -28,6 +28,9 @@ pub struct Preset {
     pub description: Option<String>,
     /// The file and the files it extends, this one first.
     pub chain: Vec<PathBuf>,
+    /// Every parameter or settings key set somewhere in the chain (so a command can tell a
+    /// key's default from a choice written in the file, e.g. `solver`).
+    pub keys: Vec<String>,
 }
 
 /// A problem with a preset file or an override, naming the file, key and line where known.
@@ -302,6 +305,16 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
         sweep: first_table.get("sweep").and_then(|v| v.as_table()).cloned(),
         name: first_table.get("name").and_then(|v| v.as_str()).map(String::from).unwrap_or(stem),
         description: first_table.get("description").and_then(|v| v.as_str()).map(String::from),
+        keys: {
+            let mut k: Vec<String> = chain
+                .iter()
+                .flat_map(|(_, t, _)| t.keys().cloned())
+                .filter(|k| !matches!(k.as_str(), "extends" | "name" | "description" | "sweep"))
+                .collect();
+            k.sort();
+            k.dedup();
+            k
+        },
         chain: chain.into_iter().map(|(p, _, _)| p).collect(),
     })
 }

@@ -1,12 +1,11 @@
 //! The adaptive solver against a converged reference on a representative subset of presets
-//! (issue 6's accuracy bar). The reference is Richardson extrapolation of the thesis Euler solver
-//! at 1e-6 s and 5e-7 s ([`richardson`]). `cargo run --release -p softswitch-core --features
+//! (issue 6's accuracy bar). The reference is the thesis Euler solver at 1e-7 s ([`euler_fine`]). `cargo run --release -p softswitch-core --features
 //! preset --example accuracy -- --all` checks every preset.
 #![cfg(feature = "preset")]
 
 use softswitch_core::preset::{apply_overrides, load, to_toml};
 use softswitch_core::simulate::simulate;
-use softswitch_core::solver::reference::{Deviation, Figures, richardson};
+use softswitch_core::solver::reference::{Deviation, Figures, REFERENCE_TIME_STEP, euler_fine, richardson};
 use softswitch_core::{Case, Settings, Solver, Verdict};
 use std::path::PathBuf;
 
@@ -17,7 +16,7 @@ fn preset(name: &str) -> Case {
 
 fn check(name: &str) {
     let case = preset(name);
-    let reference = richardson(&case, 1e-6).unwrap();
+    let reference = euler_fine(&case, REFERENCE_TIME_STEP).unwrap();
     let fast = Case { settings: Settings::fast(), ..case };
     let out = simulate(&fast).unwrap();
     assert!(out.report.steady_state_reached, "{name}: no cyclic steady state");
@@ -26,10 +25,11 @@ fn check(name: &str) {
     assert!(d.within_bar(), "{name}: outside the accuracy bar: {d:?}\nadaptive {f:?}\nreference {reference:?}");
     // the ledger closes to the integration error
     assert!(f.closure.abs() < 1e-4, "{name}: ledger closure {}", f.closure);
-    // and it did far less work than Euler at 1e-6 s (150,000 right-hand sides per period)
+    // and it did far less work than Euler at 1e-6 s (150,000 right-hand sides per period): at
+    // least 20 times fewer right-hand sides (issue 6's target; a count, not a timing)
     let per_period = out.stats.rhs_evals as f64 / out.report.periods_simulated as f64;
     let euler_per_period = case.params.period / 1e-6;
-    assert!(per_period * 5.0 < euler_per_period, "{name}: {per_period} right-hand sides per period");
+    assert!(per_period * 20.0 < euler_per_period, "{name}: {per_period} right-hand sides per period");
 }
 
 #[test]
@@ -55,13 +55,22 @@ fn early_unlock_cases_within_bar() {
 
 #[test]
 fn the_reference_is_converged() {
-    // Richardson from (1e-6, 5e-7) and from (5e-7, 2.5e-7) agree to well inside the bar
+    // Euler at 1e-7 s and at 5e-8 s agree to well inside the bar
     let case = preset("baseline");
-    let a = richardson(&case, 1e-6).unwrap();
-    let b = richardson(&case, 5e-7).unwrap();
+    let a = euler_fine(&case, REFERENCE_TIME_STEP).unwrap();
+    let b = euler_fine(&case, 0.5 * REFERENCE_TIME_STEP).unwrap();
     let d = Deviation::of(&a, &b);
     assert!(d.efficiency_pp < 0.3 * 0.1 && d.flow_duty_pp < 0.3 * 0.1, "{d:?}");
     assert!(d.times_ms < 0.3 * 0.1 && d.peak_pct < 0.3 && d.same_verdict, "{d:?}");
+}
+
+#[test]
+fn richardson_extrapolation_agrees_with_the_fine_reference_on_the_baseline() {
+    let case = preset("baseline");
+    let r = richardson(&case, 1e-6).unwrap();
+    let f = euler_fine(&case, REFERENCE_TIME_STEP).unwrap();
+    let d = Deviation::of(&r, &f);
+    assert!(d.within_bar(), "{d:?}");
 }
 
 #[test]

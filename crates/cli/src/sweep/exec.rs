@@ -62,7 +62,8 @@ pub fn point_case(base: &Case, sweep: &SweepDef, local: usize) -> Result<Case, S
     Ok(case)
 }
 
-fn with_circuit(case: &Case, base: &Case, kind: CircuitKind) -> Case {
+/// A point's case with the circuit of `kind` (throttling rows keep the soft switch case).
+pub fn with_circuit(case: &Case, base: &Case, kind: CircuitKind) -> Case {
     let mut c = *case;
     c.circuit = match kind {
         CircuitKind::SoftSwitch | CircuitKind::Throttling => Circuit::SoftSwitch,
@@ -77,8 +78,13 @@ fn with_circuit(case: &Case, base: &Case, kind: CircuitKind) -> Case {
 
 /// Control valve duty (fraction of the period with the load port open) from the valve kinematics
 /// alone, over the second period from the initial spool position: what a throttling reference
-/// opened for the same time would deliver.
+/// opened for the same time would deliver. Stepped like the thesis Euler solver (so it equals
+/// that solver's measured duty), or exact for the adaptive solver, which dates port edges
+/// exactly.
 pub fn kinematic_control_valve_duty(case: &Case) -> Result<f64, String> {
+    if case.settings.solver == softswitch_core::Solver::Adaptive {
+        return exact_control_valve_duty(case);
+    }
     let mut c = *case;
     c.circuit = Circuit::NoSoftSwitch;
     let model = Model::new(&c).map_err(|e| e.to_string())?;
@@ -107,6 +113,49 @@ pub fn kinematic_control_valve_duty(case: &Case) -> Result<f64, String> {
             return Err("period too long for the kinematic valve duty".into());
         }
     }
+}
+
+/// [`kinematic_control_valve_duty`] in continuous time: the spool moves at constant speed
+/// between the Eq 4.3 breakpoints, so the open time of each segment is found in closed form.
+fn exact_control_valve_duty(case: &Case) -> Result<f64, String> {
+    let mut c = *case;
+    c.circuit = Circuit::NoSoftSwitch;
+    let model = Model::new(&c).map_err(|e| e.to_string())?;
+    let k = &model.c;
+    let sched = k.schedule;
+    let x_l = k.load_port_height;
+    let mut s = model.initial_state().spool;
+    let mut open = 0.0;
+    for period in 0..2 {
+        let mut edges: Vec<f64> = sched.breakpoints().to_vec();
+        edges.push(sched.period);
+        edges.sort_by(f64::total_cmp);
+        edges.dedup();
+        for w in edges.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if b <= a {
+                continue;
+            }
+            let v = match sched.motion(0.5 * (a + b)) {
+                softswitch_core::valve::SpoolMotion::TowardLoad => -k.spool_speed_load,
+                softswitch_core::valve::SpoolMotion::Hold => 0.0,
+                softswitch_core::valve::SpoolMotion::TowardTank => k.spool_speed_tank,
+            };
+            // the travel limits (0 and x_max) lie on either side of the port edge x_l, so
+            // clamping at them does not change whether the port is open
+            let open_here = if v == 0.0 {
+                if s < x_l { b - a } else { 0.0 }
+            } else {
+                let t_edge = a + (x_l - s) / v;
+                if v < 0.0 { (b - t_edge.max(a)).max(0.0) } else { (t_edge.min(b) - a).max(0.0) }
+            };
+            if period == 1 {
+                open += open_here;
+            }
+            s = (s + v * (b - a)).clamp(0.0, k.spool_stroke);
+        }
+    }
+    Ok(open / sched.period)
 }
 
 /// Result of a target-flow-duty search for one circuit.

@@ -7,6 +7,7 @@
 //! so they are byte-identical whatever the thread count, after `--resume`, and after `merge`.
 //! See `docs/sweep.md`.
 
+pub mod check;
 pub mod exec;
 pub mod flat;
 pub mod journal;
@@ -25,7 +26,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// Version of the journal format.
-pub const JOURNAL_VERSION: u32 = 1;
+pub const JOURNAL_VERSION: u32 = 2;
 
 /// Which quantity the x axis of a one-axis duty sweep (Fig 4.13) shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -73,6 +74,52 @@ pub struct Args {
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Instead of the sweep's outputs, check every simulated row against the converged reference
+    /// (the thesis Euler solver at 1e-7 s) and write reference-check.csv/.md; exit code 3 if a row
+    /// is outside the accuracy bar (docs/solver.md).
+    #[arg(long)]
+    pub check_reference: bool,
+    /// Solver (same as --set solver=NAME). Sweeps run the adaptive solver unless this, `--set
+    /// solver=...` or the preset's own `solver` key says otherwise; `euler` is exact thesis mode.
+    #[arg(long, value_parser = ["euler", "adaptive"])]
+    pub solver: Option<String>,
+    /// Euler time step in seconds (same as --set time_step_s=S).
+    #[arg(long, value_name = "S")]
+    pub dt: Option<String>,
+    /// Relative tolerance of the adaptive solver (same as --set rtol=X).
+    #[arg(long, value_name = "X")]
+    pub rtol: Option<String>,
+    /// Absolute tolerance of the adaptive solver (same as --set atol=X).
+    #[arg(long, value_name = "X")]
+    pub atol: Option<String>,
+}
+
+impl Args {
+    /// The `--set` overrides followed by the solver flags' assignments (so the flags win).
+    pub fn overrides(&self) -> Vec<String> {
+        let flags = [("solver", &self.solver), ("time_step_s", &self.dt), ("rtol", &self.rtol), ("atol", &self.atol)];
+        self.set
+            .iter()
+            .cloned()
+            .chain(flags.into_iter().filter_map(|(k, v)| v.as_ref().map(|v| format!("{k}={v}"))))
+            .collect()
+    }
+}
+
+/// The solver of a sweep's base case in words.
+pub fn solver_label(case: &Case) -> String {
+    let s = &case.settings;
+    match s.solver {
+        softswitch_core::Solver::Euler => {
+            format!("thesis explicit Euler, time step {} s", flat::fmt_f64(s.time_step))
+        }
+        softswitch_core::Solver::Adaptive => format!(
+            "adaptive Rosenbrock ({}), rtol {}, atol {}",
+            softswitch_core::solver::adaptive::DEFAULT_METHOD.name(),
+            flat::fmt_f64(s.rtol),
+            flat::fmt_f64(s.atol)
+        ),
+    }
 }
 
 /// Arguments of `softswitch merge`.
@@ -138,7 +185,16 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 /// Build the plan of a sweep from the command line: load the preset, read its `[sweep]` table,
 /// check every axis. Errors are usage errors (exit code 2) naming file, line, key and range.
 pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
-    let (preset, base) = crate::load_case(&args.preset, &args.set)?;
+    // the adaptive solver unless the command line or the preset chooses
+    let chosen =
+        args.solver.is_some() || args.set.iter().any(|s| s.split_once('=').is_some_and(|(k, _)| k.trim() == "solver"));
+    let (preset, mut base) = crate::load_case(&args.preset, &args.set)?;
+    if !chosen && !preset.keys.iter().any(|k| k == "solver") {
+        base.settings.solver = softswitch_core::Solver::Adaptive;
+    }
+    let flags = &args.overrides()[args.set.len()..];
+    softswitch_core::preset::apply_overrides(&mut base, flags)?;
+    let base = base;
     let file = preset.chain.first().cloned().unwrap_or_else(|| args.preset.clone());
     let table = preset
         .sweep
@@ -177,12 +233,13 @@ pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
         source: args.preset.display().to_string(),
         sweeps,
         base: Vec::new(),
+        solver: solver_label(&base),
         time_step_s: base.settings.time_step,
         max_periods: base.settings.max_periods,
         steady_tolerance: base.settings.steady_tolerance,
         base_case: softswitch_core::preset::to_toml(&base, ""),
         target,
-        overrides: args.set.clone(),
+        overrides: args.overrides(),
         columns: Vec::new(),
         total_points: first,
     };
@@ -209,6 +266,9 @@ fn canonical(header: &Header) -> anyhow::Result<(Header, String)> {
 
 /// Run `sweep`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if args.check_reference {
+        return check::run(args);
+    }
     let shard = args.shard.as_deref().map(parse_shard).transpose().map_err(usage)?;
     let (plan, base) = build_plan(args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/sweep-{}", plan.preset)));

@@ -253,9 +253,9 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
     );
     let _ = writeln!(
         s,
-        "Solver: thesis explicit Euler, time step {} s; cyclic steady state when efficiency and flow duty change \
+        "Solver: {}; cyclic steady state when efficiency and flow duty change \
          by less than {} between periods, at most {} periods (base case; a sweep's `set` may change these).",
-        fmt_f64(plan.time_step_s),
+        plan.solver,
         fmt_f64(plan.steady_tolerance),
         plan.max_periods
     );

@@ -126,8 +126,9 @@ where
     let y1 = ((y1 + 5.0) / 10.0).ceil() * 10.0;
     let y1 = y1.clamp(10.0, 100.0);
     let subtitle = format!(
-        "preset {}; efficiency Eq 4.1 (tank-referenced), thesis Euler solver, cyclic steady state",
-        t.plan.preset
+        "preset {}; efficiency Eq 4.1 (tank-referenced), {}, cyclic steady state",
+        t.plan.preset,
+        solver_caption(&t.plan.solver)
     );
     let root = root.titled(&s.title, (FONT, 24)).map_err(e)?;
     let mut chart = ChartBuilder::on(&root)
@@ -345,7 +346,10 @@ where
     let (main, rest) = root.split_vertically(h - 60);
     let (plot_area, bar_area) = main.split_horizontally(w - 150);
     let mut chart = ChartBuilder::on(&plot_area)
-        .caption(format!("preset {}; thesis Euler solver, cyclic steady state", t.plan.preset), (FONT, 15))
+        .caption(
+            format!("preset {}; {}, cyclic steady state", t.plan.preset, solver_caption(&t.plan.solver)),
+            (FONT, 15),
+        )
         .margin(12)
         .x_label_area_size(55)
         .y_label_area_size(80)
@@ -473,4 +477,9 @@ where
     }
     root.present().map_err(e)?;
     Ok(())
+}
+
+/// The solver part of a plot caption: the plan's solver label up to its first comma.
+fn solver_caption(label: &str) -> &str {
+    label.split(',').next().unwrap_or(label)
 }

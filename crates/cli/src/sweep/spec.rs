@@ -146,6 +146,8 @@ pub struct Plan {
     pub sweeps: Vec<SweepDef>,
     /// Base-case values of every axis key and of `lock_open_travel_mm` (the unlock-distance offset).
     pub base: Vec<BaseValue>,
+    /// The solver every point runs with, in words (summary and plot captions).
+    pub solver: String,
     /// Settings of the base case: time step, s.
     pub time_step_s: f64,
     /// Settings of the base case: period cap.

@@ -1,8 +1,14 @@
-//! A converged reference for accuracy checks: Richardson extrapolation of the thesis Euler
-//! solver, and the accuracy bar of issue 6 that the adaptive solver is held to.
+//! A converged reference for accuracy checks, and the accuracy bar of issue 6 that the adaptive
+//! solver is held to.
 //!
-//! Euler is first order, so R = 2 F(dt/2) - F(dt) removes the leading error term of each
-//! reported figure F. The verdict is taken from the finer Euler run.
+//! The reference is the thesis Euler solver at a fine step, [`REFERENCE_TIME_STEP`] = 1e-7 s
+//! ([`euler_fine`]). Richardson extrapolation of Euler at 1e-6 and 5e-7 s ([`richardson`]:
+//! Euler is first order, so R = 2 F(dt/2) - F(dt) removes the leading error term) is cheaper
+//! and agrees on most cases, but not where a figure is not yet in Euler's asymptotic range at
+//! those steps: at the Fig 4.13 duty 0.47 the piston bounces at the lock port edge and Euler's
+//! efficiency goes 62.64 / 62.67 / 62.56 / 62.52 / 62.51 % at 1e-6 / 5e-7 / 2.5e-7 / 1e-7 /
+//! 5e-8 s, so the extrapolation (62.70 %) is off by 0.2 point while Euler at 1e-7 s is within
+//! 0.01 point of 5e-8 s.
 
 use crate::error::Error;
 use crate::metrics::{CycleReport, Verdict};
@@ -47,6 +53,18 @@ impl Figures {
             closure: r.closure_error_fraction,
         }
     }
+}
+
+/// Euler time step of the converged reference, s.
+pub const REFERENCE_TIME_STEP: f64 = 1e-7;
+
+/// The figures of the thesis Euler solver at step `dt` (the reference: `dt` =
+/// [`REFERENCE_TIME_STEP`]).
+pub fn euler_fine(case: &Case, dt: f64) -> Result<Figures, Error> {
+    let mut c = *case;
+    c.settings.solver = Solver::Euler;
+    c.settings.time_step = dt;
+    simulate(&c).map(|o| Figures::of(&o.report))
 }
 
 /// Richardson extrapolation 2 F(dt/2) - F(dt) of the Euler figures (verdict of the finer run).

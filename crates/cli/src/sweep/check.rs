@@ -1,0 +1,229 @@
+//! `softswitch sweep --check-reference`: every simulated row of a sweep, run with the sweep's
+//! solver, against the converged reference of issue 6's accuracy bar: the thesis Euler solver
+//! at 1e-7 s ([`softswitch_core::solver::reference::euler_fine`]). Writes `reference-check.csv` (a row
+//! per point and simulated circuit, appended as each finishes and sorted at the end) and
+//! `reference-check.md`; exit code 3 when a row is outside the bar or failed.
+
+use super::exec::{point_case, with_circuit};
+use super::flat::fmt_f64;
+use super::spec::Plan;
+use super::{Args, build_plan, progress, usage};
+use rayon::prelude::*;
+use softswitch_core::Case;
+use softswitch_core::simulate::simulate;
+use softswitch_core::solver::reference::{
+    BAR_PEAK_PCT, BAR_PP, BAR_TIMES_MS, Deviation, Figures, REFERENCE_TIME_STEP, euler_fine,
+};
+use std::fmt;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Columns of `reference-check.csv` after the identity and axis columns.
+const FIGURE_COLUMNS: [&str; 12] = [
+    "efficiency",
+    "efficiency_reference",
+    "d_efficiency_pp",
+    "d_flow_duty_pp",
+    "d_control_valve_duty_pp",
+    "d_peak_pct",
+    "d_times_ms",
+    "verdict",
+    "verdict_reference",
+    "within_bar",
+    "rhs_evals_per_period",
+    "error",
+];
+
+/// Some rows were outside the accuracy bar (or failed). Exit code 3.
+#[derive(Debug)]
+pub struct OutsideBar {
+    /// Rows outside the bar or failed.
+    pub outside: usize,
+    /// All rows checked.
+    pub rows: usize,
+    /// The CSV with the details.
+    pub csv: PathBuf,
+}
+
+impl fmt::Display for OutsideBar {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} of {} rows outside the accuracy bar or failed; see the `within_bar` and `error` columns of {}",
+            self.outside,
+            self.rows,
+            self.csv.display()
+        )
+    }
+}
+
+impl std::error::Error for OutsideBar {}
+
+/// One checked row: its sort key and its cells.
+struct Row {
+    key: (usize, usize),
+    cells: Vec<String>,
+    within: bool,
+    deviation: Option<Deviation>,
+}
+
+fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Row {
+    let mut cells = Vec::new();
+    let mut within = false;
+    let mut deviation = None;
+    let Some((sweep, local)) = plan.locate(point) else {
+        return Row { key: (point, circuit_index), cells, within, deviation };
+    };
+    let kind = sweep.circuits[circuit_index];
+    cells.extend([sweep.name.clone(), point.to_string(), kind.name().to_string()]);
+    let case = point_case(base, sweep, local).map(|c| with_circuit(&c, base, kind));
+    for key in plan.axis_keys() {
+        let v = match (&case, softswitch_core::params::spec(&key)) {
+            (Ok(c), Some(s)) => fmt_f64(super::spec::tidy((s.get)(c) / s.scale)),
+            _ => String::new(),
+        };
+        cells.push(v);
+    }
+    let result = case.and_then(|c| {
+        let out = simulate(&c).map_err(|e| e.to_string())?;
+        let reference = euler_fine(&c, REFERENCE_TIME_STEP).map_err(|e| format!("reference: {e}"))?;
+        Ok((out, reference))
+    });
+    match result {
+        Ok((out, reference)) => {
+            let f = Figures::of(&out.report);
+            let d = Deviation::of(&f, &reference);
+            within = d.within_bar();
+            cells.extend([
+                fmt_f64(f.efficiency),
+                fmt_f64(reference.efficiency),
+                fmt_f64(d.efficiency_pp),
+                fmt_f64(d.flow_duty_pp),
+                fmt_f64(d.control_valve_duty_pp),
+                fmt_f64(d.peak_pct),
+                fmt_f64(d.times_ms),
+                f.verdict.name().to_string(),
+                reference.verdict.name().to_string(),
+                within.to_string(),
+                fmt_f64((out.stats.rhs_evals as f64 / out.report.periods_simulated as f64).round()),
+                String::new(),
+            ]);
+            deviation = Some(d);
+        }
+        Err(e) => {
+            cells.extend(std::iter::repeat_n(String::new(), FIGURE_COLUMNS.len() - 1));
+            if let Some(last) = cells.last_mut() {
+                *last = e.replace(['\n', '\r', ','], " ");
+            }
+        }
+    }
+    Row { key: (point, circuit_index), cells, within, deviation }
+}
+
+fn header(plan: &Plan) -> String {
+    let mut h: Vec<String> = ["sweep", "point", "circuit"].iter().map(|s| s.to_string()).collect();
+    h.extend(plan.axis_keys());
+    h.extend(FIGURE_COLUMNS.iter().map(|s| s.to_string()));
+    h.join(",")
+}
+
+/// Four significant digits for the summary table.
+fn short(v: f64) -> String {
+    format!("{v:.4}")
+}
+
+fn summary(plan: &Plan, rows: &[Row], path: &Path) -> anyhow::Result<String> {
+    let outside = rows.iter().filter(|r| !r.within).count();
+    let max = |f: fn(&Deviation) -> f64| rows.iter().filter_map(|r| r.deviation.as_ref()).map(f).fold(0.0, f64::max);
+    let mut s = String::new();
+    s.push_str(&format!("# Reference check of sweep `{}` ({})\n\n", plan.preset, plan.source));
+    s.push_str(&format!(
+        "Solver under test: {}. Reference: the thesis Euler solver at {} s.\n\n",
+        plan.solver,
+        fmt_f64(REFERENCE_TIME_STEP)
+    ));
+    s.push_str(&format!(
+        "Bar: efficiency, flow duty and control valve duty within {BAR_PP} percentage point, peak pressures \
+         within {BAR_PEAK_PCT} %, unlock and reseat within {BAR_TIMES_MS} ms, the same verdict.\n\n"
+    ));
+    s.push_str(&format!("{} rows checked, {} outside the bar or failed.\n\n", rows.len(), outside));
+    s.push_str("| largest deviation | value | bar |\n|---|---|---|\n");
+    s.push_str(&format!("| efficiency | {} pp | {BAR_PP} pp |\n", short(max(|d| d.efficiency_pp))));
+    s.push_str(&format!("| flow duty | {} pp | {BAR_PP} pp |\n", short(max(|d| d.flow_duty_pp))));
+    s.push_str(&format!("| control valve duty | {} pp | {BAR_PP} pp |\n", short(max(|d| d.control_valve_duty_pp))));
+    s.push_str(&format!("| peak pressures | {} % | {BAR_PEAK_PCT} % |\n", short(max(|d| d.peak_pct))));
+    s.push_str(&format!("| unlock and reseat | {} ms | {BAR_TIMES_MS} ms |\n", short(max(|d| d.times_ms))));
+    let verdicts = rows.iter().filter(|r| r.deviation.as_ref().is_some_and(|d| !d.same_verdict)).count();
+    s.push_str(&format!("| verdicts that differ | {verdicts} | 0 |\n"));
+    std::fs::write(path, &s).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+    Ok(s)
+}
+
+/// Run `sweep --check-reference`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    if args.target_flow_duty.is_some() || args.shard.is_some() || args.resume {
+        return Err(usage("--check-reference runs alone: without --target-flow-duty, --shard or --resume"));
+    }
+    let (plan, base) = build_plan(args)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/check-{}", plan.preset)));
+    std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    let mut work: Vec<(usize, usize)> = Vec::new();
+    for s in &plan.sweeps {
+        for p in s.first_point..s.first_point + s.points {
+            for (i, k) in s.circuits.iter().enumerate() {
+                if k.simulated() {
+                    work.push((p, i));
+                }
+            }
+        }
+    }
+    if !args.quiet {
+        eprintln!(
+            "reference check of {}: {} rows ({}) against Euler at {} s",
+            plan.preset,
+            work.len(),
+            plan.solver,
+            fmt_f64(REFERENCE_TIME_STEP)
+        );
+    }
+    let csv = out.join("reference-check.csv");
+    let mut file = std::fs::File::create(&csv).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", csv.display()))?;
+    writeln!(file, "{}", header(&plan))?;
+    let file = Mutex::new(file);
+    let progress = progress::Progress::new(work.len() as u64, args.quiet);
+    let pool = crate::runner::pool(args.threads)?;
+    let mut rows: Vec<Row> = pool.install(|| {
+        work.par_iter()
+            .map(|&(p, i)| {
+                let row = check_row(&plan, &base, p, i);
+                // finished rows reach the disk at once: an interrupted check keeps them
+                if let Ok(mut f) = file.lock() {
+                    let _ = writeln!(f, "{}", row.cells.join(","));
+                    let _ = f.flush();
+                }
+                progress.inc();
+                row
+            })
+            .collect()
+    });
+    progress.finish();
+    rows.sort_by_key(|r| r.key);
+    let mut text = header(&plan);
+    text.push('\n');
+    for r in &rows {
+        text.push_str(&r.cells.join(","));
+        text.push('\n');
+    }
+    std::fs::write(&csv, text).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", csv.display()))?;
+    let md = summary(&plan, &rows, &out.join("reference-check.md"))?;
+    if !args.quiet {
+        eprint!("{md}");
+        eprintln!("wrote {} and reference-check.md", csv.display());
+    }
+    let outside = rows.iter().filter(|r| !r.within).count();
+    if outside > 0 {
+        return Err(anyhow::Error::new(OutsideBar { outside, rows: rows.len(), csv }));
+    }
+    Ok(())
+}
