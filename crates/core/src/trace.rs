@@ -171,6 +171,12 @@ impl Observer for TraceRecorder {
         }
     }
 
+    /// The adaptive solver samples its dense output at the recorder's interval (the thesis
+    /// solver's steps are decimated to it).
+    fn sample_interval(&self) -> Option<f64> {
+        Some(self.interval)
+    }
+
     fn period_done(&mut self, _period: u32, _report: &crate::metrics::CycleReport) {
         self.periods.push_back(core::mem::take(&mut self.current));
         while self.periods.len() > self.keep {

@@ -49,10 +49,11 @@ function nativeExample(presetOrPath) {
 log('native reference: building and running (release)…');
 const example = nativeExample('baseline');
 let native;
-const cli = cargo(['run', '-q', '--release', '-p', 'softswitch-cli', '--', 'simulate', 'presets/baseline.toml', '--json']);
+// the page runs the adaptive solver by default, as the CLI's sweeps do
+const cli = cargo(['run', '-q', '--release', '-p', 'softswitch-cli', '--', 'simulate', 'presets/baseline.toml', '--json', '--solver', 'adaptive']);
 const cliLit = cli.ok ? efficiencyLiteral(cli.stdout) : null;
 if (cliLit) {
-  native = { source: 'softswitch simulate presets/baseline.toml --json (CLI)', literal: cliLit };
+  native = { source: 'softswitch simulate presets/baseline.toml --json --solver adaptive (CLI)', literal: cliLit };
 } else {
   const why = cli.ok ? 'no "efficiency" in its output' : (cli.stderr.split('\n').find((l) => l.trim()) || 'failed').trim();
   log(`CLI simulate unavailable (${why}); falling back to the native example`);
@@ -221,27 +222,30 @@ try {
     await p2.close();
   }
 
-  // The adaptive solver (when the core has it): close to Euler, and its slider-to-redraw times.
+  // The thesis Euler solver (exact thesis mode): close to the adaptive default, and its
+  // slider-to-redraw times.
   if (await page.locator('#solver').isVisible()) {
-    const effEuler = Number((await text('#ro-eff-precise')).replace(/^η = /, ''));
-    let n = (await timings()).length;
-    await page.check('input[name=solver][value=adaptive]');
-    await settled(n + 1);
-    check((await page.evaluate(() => location.hash)).includes('solver=adaptive'), 'solver choice is in the URL hash');
+    check(await page.isChecked('input[name=solver][value=adaptive]'), 'the adaptive solver is the default');
     const effAd = Number((await text('#ro-eff-precise')).replace(/^η = /, ''));
-    check(effAd !== effEuler && Math.abs(effAd - effEuler) < 0.01, `adaptive solver efficiency ${effAd} is within 1 point of Euler's ${effEuler}`);
+    let n = (await timings()).length;
+    await page.check('input[name=solver][value=euler]');
+    await settled(n + 1);
+    check((await page.evaluate(() => location.hash)).includes('solver=euler'), 'solver choice is in the URL hash');
+    const effEuler = Number((await text('#ro-eff-precise')).replace(/^η = /, ''));
+    check(effAd !== effEuler && Math.abs(effAd - effEuler) < 0.01, `Euler efficiency ${effEuler} is within 1 point of the adaptive solver's ${effAd}`);
     for (let i = 0; i < 4; i++) {
       n = (await timings()).length;
       await slider.focus();
       await page.keyboard.press('ArrowRight');
       await settled(n + 1);
     }
-    const ad = (await timings()).slice(-4);
-    results.adaptive_slider_to_steady_redraw_ms = ad.map((t) => t.steady_ms);
-    results.adaptive_slider_to_first_redraw_ms = ad.map((t) => t.first_ms);
-    log(`adaptive solver: slider -> first redraw median ${median(ad.map((t) => t.first_ms)).toFixed(1)} ms, -> steady-state redraw median ${median(ad.map((t) => t.steady_ms)).toFixed(1)} ms (${ad.length} changes)`);
+    const eu = (await timings()).slice(-4);
+    results.euler_slider_to_steady_redraw_ms = eu.map((t) => t.steady_ms);
+    results.euler_slider_to_first_redraw_ms = eu.map((t) => t.first_ms);
+    results.euler_wasm_ms_per_period = eu.map((t) => t.wasm_ms_per_period);
+    log(`thesis Euler solver: slider -> first redraw median ${median(eu.map((t) => t.first_ms)).toFixed(1)} ms, -> steady-state redraw median ${median(eu.map((t) => t.steady_ms)).toFixed(1)} ms, WASM ${median(eu.map((t) => t.wasm_ms_per_period)).toFixed(2)} ms per period (${eu.length} changes)`);
     n = (await timings()).length;
-    await page.check('input[name=solver][value=euler]');
+    await page.check('input[name=solver][value=adaptive]');
     await settled(n + 1);
   } else {
     log('core has no solver choice: adaptive solver not tested');

@@ -5,6 +5,8 @@
 //! prints one JSON line: `efficiency` (the core's report, read from `presets/PRESET.toml` or FILE with
 //! the core's file loader), `periods`, and `ms_per_period` of the median of 3 runs through
 //! [`softswitch_web::run_case`] with the page's trace interval (and `ms_per_period_min`, the fastest).
+//! The solver is the page's default ([`softswitch_web::explorer_case`]: adaptive unless the preset
+//! sets `solver`); a third argument `euler` or `adaptive` chooses it.
 
 use std::path::Path;
 use std::time::Instant;
@@ -19,13 +21,22 @@ fn main() {
     } else {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../presets").join(format!("{name}.toml"))
     };
-    let case = match softswitch_core::preset::load(&path) {
-        Ok(p) => p.case,
+    let mut case = match softswitch_core::preset::load(&path) {
+        Ok(p) => softswitch_web::explorer_case(&p),
         Err(e) => {
             eprintln!("{e}");
             std::process::exit(2);
         }
     };
+    if let Some(s) = args.get(3) {
+        match softswitch_core::Solver::from_name(s) {
+            Some(s) => case.settings.solver = s,
+            None => {
+                eprintln!("solver: euler or adaptive, not {s}");
+                std::process::exit(2);
+            }
+        }
+    }
     let mut times = Vec::new();
     let mut report = None;
     for _ in 0..3 {
@@ -48,6 +59,7 @@ fn main() {
         "efficiency": r.efficiency,
         "flow_duty": r.flow_duty,
         "periods": r.periods_simulated,
+        "solver": case.settings.solver.name(),
         "trace_interval_s": interval,
         "ms_per_period": times[1],
         "ms_per_period_min": times[0],

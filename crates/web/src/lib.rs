@@ -109,11 +109,22 @@ pub fn parse_overrides(json: &str) -> Result<Map<String, Value>, Problem> {
     }
 }
 
-/// Build and validate a case: an embedded preset, then overrides in key units (like `--set`).
+/// A preset's case with the explorer's solver: the adaptive solver unless the preset file
+/// chooses one with its `solver` key (`solver = "euler"` in the overrides is exact thesis mode).
+pub fn explorer_case(preset: &preset::Preset) -> Case {
+    let mut case = preset.case;
+    if !preset.keys.iter().any(|k| k == "solver") {
+        case.settings.solver = softswitch_core::Solver::Adaptive;
+    }
+    case
+}
+
+/// Build and validate a case: an embedded preset with the explorer's solver
+/// ([`explorer_case`]), then overrides in key units (like `--set`).
 ///
 /// `circuit` is applied before `locked_displacement_mm`, as in a preset file.
 pub fn case_from(preset_name: &str, overrides: &Map<String, Value>) -> Result<Case, Problem> {
-    let mut case = load_preset(preset_name)?.case;
+    let mut case = explorer_case(&load_preset(preset_name)?);
     let mut keys: Vec<&String> = overrides.keys().collect();
     keys.sort_by_key(|k| (k.as_str() != "circuit", k.as_str() != "locked_displacement_mm"));
     for key in keys {
@@ -188,6 +199,10 @@ impl Observer for PeriodTrace<'_> {
     #[inline]
     fn observe(&mut self, sample: &Sample) {
         self.rec.observe(sample);
+    }
+
+    fn sample_interval(&self) -> Option<f64> {
+        self.rec.sample_interval()
     }
 
     fn period_done(&mut self, period: u32, report: &CycleReport) {
@@ -334,7 +349,7 @@ impl RunResult {
     }
 }
 
-/// Run a preset plus overrides to cyclic steady state with the thesis solver.
+/// Run a preset plus overrides to cyclic steady state with the case's solver ([`case_from`]).
 ///
 /// `interval_s` is the trace sampling interval; `on_period`, if a function, is called after each
 /// period with (index, report JSON, that period's trace). Throws with the core's message on

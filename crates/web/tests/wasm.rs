@@ -33,9 +33,10 @@ fn inspect_reports_values_and_errors() {
     assert_eq!(ok["ok"], true);
     assert_eq!(ok["values"]["duty"], 0.55);
     assert_eq!(ok["circuit"], "none");
-    assert_eq!(ok["solver"], "euler");
-    let ad = parse(&inspect("baseline", r#"{"solver": "adaptive"}"#));
-    assert_eq!(ad["solver"], "adaptive");
+    // the explorer runs the adaptive solver unless told otherwise
+    assert_eq!(ok["solver"], "adaptive");
+    let eu = parse(&inspect("baseline", r#"{"solver": "euler"}"#));
+    assert_eq!(eu["solver"], "euler");
     let bad = parse(&inspect("baseline", r#"{"solver": "rk99"}"#));
     assert_eq!(bad["error"]["key"], "solver");
     let bad = parse(&inspect("baseline", r#"{"duty": 1.5}"#));
