@@ -75,19 +75,19 @@ fn measure(case: &Case, name: &str, repeat: usize, reference: &Figures) -> Resul
         push("euler", format!("dt={dt:e}"), &o, wall, false);
     }
     for method in [Method::Ros4, Method::Ros34Pw2, Method::Rosenbrock23] {
-        for rtol in [1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7] {
+        for (rtol, atol) in [(1e-4, 1e-5), (3e-5, 3e-6), (1e-5, 1e-6), (3e-6, 3e-7), (1e-6, 1e-7), (3e-7, 3e-8)] {
             let mut c = *case;
             c.settings.solver = Solver::Adaptive;
             c.settings.rtol = rtol;
-            c.settings.atol = 0.1 * rtol;
+            c.settings.atol = atol;
             let mut opts = Options::from_case(&c);
             opts.method = method;
             let run = || Ok(adaptive::simulate_with(&c, &opts, &mut NoObserver)?);
             match run() {
                 Ok(_) => {
                     let (o, wall) = timed(repeat, run)?;
-                    let default = method == DEFAULT_METHOD && rtol == DEFAULT_RTOL && 0.1 * rtol == DEFAULT_ATOL;
-                    push(method.name(), format!("rtol={rtol:e};atol={:e}", 0.1 * rtol), &o, wall, default);
+                    let default = method == DEFAULT_METHOD && rtol == DEFAULT_RTOL && atol == DEFAULT_ATOL;
+                    push(method.name(), format!("rtol={rtol:e};atol={atol:e}"), &o, wall, default);
                 }
                 Err(e) => eprintln!("{name} {} rtol {rtol:e}: {e}", method.name()),
             }
@@ -161,6 +161,8 @@ where
                 .configure_mesh()
                 .x_desc(if k == 0 { "right-hand sides per period" } else { "wall time per period, ms" })
                 .y_desc("efficiency error, pp")
+                .x_label_formatter(&|v| softswitch_cli::plot::tick_label(*v))
+                .y_label_formatter(&|v| softswitch_cli::plot::tick_label(*v))
                 .label_style(("sans-serif", 12))
                 .draw()
                 .map_err(e)?;
