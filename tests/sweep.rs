@@ -352,25 +352,22 @@ fn sweeps_default_to_the_adaptive_solver_and_euler_is_selectable() {
     ok(&out);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let eta = json["efficiency"].as_f64().unwrap();
-    let csv = std::fs::read_to_string(e.join("points.csv")).unwrap();
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let row = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .find(|r| r[col("circuit")] == "soft-switch" && r[col("duty")] == "0.6")
-        .unwrap();
-    assert_eq!(row[col("efficiency")].parse::<f64>().unwrap(), eta);
+    // the efficiency of the soft-switch row at duty 0.6 in a sweep folder
+    let efficiency_at = |d: &Path| -> f64 {
+        let csv = std::fs::read_to_string(d.join("points.csv")).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+        let row: Vec<&str> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .find(|r| r[col("circuit")] == "soft-switch" && r[col("duty")] == "0.6")
+            .unwrap();
+        row[col("efficiency")].parse().unwrap()
+    };
+    assert_eq!(efficiency_at(&e), eta);
     // and the adaptive rows differ from them, but by little
-    let csv_a = std::fs::read_to_string(a.join("points.csv")).unwrap();
-    let row_a = csv_a
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .find(|r| r[col("circuit")] == "soft-switch" && r[col("duty")] == "0.6")
-        .unwrap();
-    let eta_a: f64 = row_a[col("efficiency")].parse().unwrap();
+    let eta_a = efficiency_at(&a);
     assert!(eta_a != eta && (eta_a - eta).abs() < 2e-3, "{eta_a} vs {eta}");
 }
 

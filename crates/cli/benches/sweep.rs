@@ -36,10 +36,7 @@ fn bench(c: &mut Criterion) {
         shard: None,
         quiet: true,
         check_reference: false,
-        solver: None,
-        dt: None,
-        rtol: None,
-        atol: None,
+        solver: Default::default(),
     };
     let (plan, base) = build_plan(&args).expect("bench plan");
     let points: Vec<usize> = (0..plan.total_points).collect();

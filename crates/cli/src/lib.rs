@@ -36,6 +36,47 @@ pub fn exit_code(e: &anyhow::Error) -> i32 {
     }
 }
 
+/// The solver flags of `simulate` and `sweep`: shorthands for `--set` assignments.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct SolverArgs {
+    /// Solver (same as --set solver=NAME).
+    #[arg(long, value_parser = ["euler", "adaptive"])]
+    pub solver: Option<String>,
+    /// Euler time step in seconds (same as --set time_step_s=S).
+    #[arg(long, value_name = "S")]
+    pub dt: Option<String>,
+    /// Relative tolerance of the adaptive solver (same as --set rtol=X).
+    #[arg(long, value_name = "X")]
+    pub rtol: Option<String>,
+    /// Absolute tolerance of the adaptive solver (same as --set atol=X).
+    #[arg(long, value_name = "X")]
+    pub atol: Option<String>,
+}
+
+impl SolverArgs {
+    /// The assignments the given flags stand for, with the flag each came from.
+    pub fn assignments(&self) -> Vec<(&'static str, String)> {
+        let flags = [
+            ("--solver", "solver", &self.solver),
+            ("--dt", "time_step_s", &self.dt),
+            ("--rtol", "rtol", &self.rtol),
+            ("--atol", "atol", &self.atol),
+        ];
+        flags.into_iter().filter_map(|(flag, key, v)| v.as_ref().map(|v| (flag, format!("{key}={v}")))).collect()
+    }
+
+    /// Apply the flags' assignments to `case`; an error names the flag it came from.
+    pub fn apply(&self, case: &mut softswitch_core::Case) -> Result<(), softswitch_core::preset::PresetError> {
+        for (flag, assignment) in self.assignments() {
+            softswitch_core::preset::apply_overrides(case, std::slice::from_ref(&assignment)).map_err(|mut e| {
+                e.file = format!("{flag} (--set {assignment})");
+                e
+            })?;
+        }
+        Ok(())
+    }
+}
+
 /// Load a preset and apply `--set` overrides; errors are usage errors (exit code 2).
 pub fn load_case(
     path: &std::path::Path,

@@ -43,54 +43,21 @@ pub struct Args {
     /// Also print the solver's work counters in the table.
     #[arg(long)]
     pub stats: bool,
-    /// Solver (same as --set solver=NAME).
-    #[arg(long, value_parser = ["euler", "adaptive"])]
-    pub solver: Option<String>,
-    /// Time step in seconds (same as --set time_step_s=S).
-    #[arg(long, value_name = "S")]
-    pub dt: Option<String>,
-    /// Relative tolerance of the adaptive solver (same as --set rtol=X).
-    #[arg(long, value_name = "X")]
-    pub rtol: Option<String>,
-    /// Absolute tolerance of the adaptive solver (same as --set atol=X).
-    #[arg(long, value_name = "X")]
-    pub atol: Option<String>,
+    /// Solver choice (`--solver`, `--dt`, `--rtol`, `--atol`).
+    #[command(flatten)]
+    pub solver: crate::SolverArgs,
 }
 
 impl Args {
-    /// The assignments the solver flags stand for, with the flag each came from.
-    pub fn flag_overrides(&self) -> Vec<(&'static str, String)> {
-        let mut v = Vec::new();
-        let flags = [
-            ("--solver", "solver", &self.solver),
-            ("--dt", "time_step_s", &self.dt),
-            ("--rtol", "rtol", &self.rtol),
-            ("--atol", "atol", &self.atol),
-        ];
-        for (flag, key, value) in flags {
-            if let Some(x) = value {
-                v.push((flag, format!("{key}={x}")));
-            }
-        }
-        v
-    }
-
     /// The `--set` overrides followed by those the solver flags stand for (so the flags win).
     pub fn overrides(&self) -> Vec<String> {
-        self.set.iter().cloned().chain(self.flag_overrides().into_iter().map(|(_, s)| s)).collect()
+        self.set.iter().cloned().chain(self.solver.assignments().into_iter().map(|(_, s)| s)).collect()
     }
 
     /// Load the preset, apply `--set`, then the solver flags; an error names the flag it came from.
     pub fn load(&self) -> Result<(softswitch_core::preset::Preset, Case)> {
         let (preset, mut case) = crate::load_case(&self.preset, &self.set)?;
-        for (flag, assignment) in self.flag_overrides() {
-            softswitch_core::preset::apply_overrides(&mut case, std::slice::from_ref(&assignment)).map_err(
-                |mut e| {
-                    e.file = format!("{flag} (--set {assignment})");
-                    e
-                },
-            )?;
-        }
+        self.solver.apply(&mut case)?;
         Ok((preset, case))
     }
 }
@@ -663,10 +630,12 @@ mod tests {
             json: false,
             sample_interval_us: 10.0,
             stats: false,
-            solver: Some("adaptive".into()),
-            dt: Some("2e-6".into()),
-            rtol: Some("1e-8".into()),
-            atol: None,
+            solver: crate::SolverArgs {
+                solver: Some("adaptive".into()),
+                dt: Some("2e-6".into()),
+                rtol: Some("1e-8".into()),
+                atol: None,
+            },
         };
         assert_eq!(a.overrides(), ["duty=0.5", "time_step_s=1e-6", "solver=adaptive", "time_step_s=2e-6", "rtol=1e-8"]);
     }

@@ -79,30 +79,17 @@ pub struct Args {
     /// is outside the accuracy bar (docs/solver.md).
     #[arg(long)]
     pub check_reference: bool,
-    /// Solver (same as --set solver=NAME). Sweeps run the adaptive solver unless this, `--set
-    /// solver=...` or the preset's own `solver` key says otherwise; `euler` is exact thesis mode.
-    #[arg(long, value_parser = ["euler", "adaptive"])]
-    pub solver: Option<String>,
-    /// Euler time step in seconds (same as --set time_step_s=S).
-    #[arg(long, value_name = "S")]
-    pub dt: Option<String>,
-    /// Relative tolerance of the adaptive solver (same as --set rtol=X).
-    #[arg(long, value_name = "X")]
-    pub rtol: Option<String>,
-    /// Absolute tolerance of the adaptive solver (same as --set atol=X).
-    #[arg(long, value_name = "X")]
-    pub atol: Option<String>,
+    /// Solver choice (`--solver`, `--dt`, `--rtol`, `--atol`). Sweeps run the adaptive solver
+    /// unless `--solver`, `--set solver=...` or the preset's own `solver` key says otherwise;
+    /// `euler` is exact thesis mode.
+    #[command(flatten)]
+    pub solver: crate::SolverArgs,
 }
 
 impl Args {
     /// The `--set` overrides followed by the solver flags' assignments (so the flags win).
     pub fn overrides(&self) -> Vec<String> {
-        let flags = [("solver", &self.solver), ("time_step_s", &self.dt), ("rtol", &self.rtol), ("atol", &self.atol)];
-        self.set
-            .iter()
-            .cloned()
-            .chain(flags.into_iter().filter_map(|(k, v)| v.as_ref().map(|v| format!("{k}={v}"))))
-            .collect()
+        self.set.iter().cloned().chain(self.solver.assignments().into_iter().map(|(_, s)| s)).collect()
     }
 }
 
@@ -186,14 +173,13 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 /// check every axis. Errors are usage errors (exit code 2) naming file, line, key and range.
 pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
     // the adaptive solver unless the command line or the preset chooses
-    let chosen =
-        args.solver.is_some() || args.set.iter().any(|s| s.split_once('=').is_some_and(|(k, _)| k.trim() == "solver"));
+    let chosen = args.solver.solver.is_some()
+        || args.set.iter().any(|s| s.split_once('=').is_some_and(|(k, _)| k.trim() == "solver"));
     let (preset, mut base) = crate::load_case(&args.preset, &args.set)?;
     if !chosen && !preset.keys.iter().any(|k| k == "solver") {
         base.settings.solver = softswitch_core::Solver::Adaptive;
     }
-    let flags = &args.overrides()[args.set.len()..];
-    softswitch_core::preset::apply_overrides(&mut base, flags)?;
+    args.solver.apply(&mut base)?;
     let base = base;
     let file = preset.chain.first().cloned().unwrap_or_else(|| args.preset.clone());
     let table = preset
