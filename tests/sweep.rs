@@ -375,7 +375,11 @@ fn sweeps_default_to_the_adaptive_solver_and_euler_is_selectable() {
 fn fig413_subset_is_inside_the_accuracy_bar() {
     let d = tmp("check");
     let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fig413-subset.toml");
-    ok(&sweep(&file, &d, &["--check-reference"]));
+    ok(&sweep(&file, &d, &["--check-reference", "--threads", "2"]));
+    // the same bytes with one thread
+    let d1 = tmp("check-1");
+    ok(&sweep(&file, &d1, &["--check-reference", "--threads", "1"]));
+    assert_same_files(&d, &d1);
     let csv = std::fs::read_to_string(d.join("reference-check.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

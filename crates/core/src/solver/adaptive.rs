@@ -1,5 +1,8 @@
-//! Adaptive solver: an embedded explicit Runge-Kutta pair with error control, the valve schedule
-//! of Eq 4.3 as hard step boundaries and the hard stops as located state events.
+//! Adaptive solver: a linearly implicit Rosenbrock method with error control (by default the
+//! L-stable Rosenbrock 4(3) of Hairer and Wanner with the analytic Jacobian, [`DEFAULT_METHOD`];
+//! the formulas are in [`crate::solver::rosenbrock`]; explicit Runge-Kutta pairs are kept for
+//! comparison), the valve schedule of Eq 4.3 as hard step boundaries and the hard stops as
+//! located state events. See docs/solver.md for the measurements behind the choice.
 //!
 //! The continuous system is [`Model::rhs`] (Eqs 2.1-2.35, 4.2-4.3 without stops) made hybrid:
 //!
@@ -20,8 +23,9 @@
 //!   held at the floor while its net inflow is negative. The kinetic energy a piston stop
 //!   removes, 0.5 m v^2 at impact, goes to the ledger.
 //!
-//! The report's integrals (energies, volumes) are integrated as extra quadrature components with
-//! the same Runge-Kutta weights (they do not feed back), see [`Integrals::rates`].
+//! The report's integrals (energies, volumes) are integrated over each step by the trapezoidal
+//! rule on its end points for the Rosenbrock formulas, and with the pair's own weights for the
+//! explicit pairs (they do not feed back), see [`Integrals::rates`].
 
 use crate::error::Error;
 use crate::metrics::{CycleReport, Integrals, PeriodAccumulator, SpanRecord};

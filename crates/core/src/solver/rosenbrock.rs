@@ -25,9 +25,9 @@ pub struct Tableau {
     pub stages: usize,
     /// The diagonal coefficient gamma (the same in every stage).
     pub gamma: f64,
-    /// Stage points: Y_i = y0 + sum_{j<i} a[i][j] u_j.
+    /// Stage points: `Y_i = y0 + sum_{j<i} a[i][j] u_j`.
     pub a: Square,
-    /// Stage couplings c[i][j] (divided by h in the stage equation).
+    /// Stage couplings `c[i][j]` (divided by h in the stage equation).
     pub c: Square,
     /// Weights of the solution.
     pub m: Row,
