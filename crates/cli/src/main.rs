@@ -15,9 +15,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Simulate one preset to cyclic steady state and report the last period.
+    /// Simulate one preset to cyclic steady state and report the last period (the preset's
+    /// solver: thesis Euler unless it or --solver says adaptive).
     Simulate(softswitch_cli::simulate_cmd::Args),
-    /// Sweep parameters of a preset into efficiency maps.
+    /// Sweep parameters of a preset into efficiency maps (adaptive solver unless --solver euler).
     Sweep(softswitch_cli::sweep::Args),
     /// Merge the outputs of sweep shards into the files an unsharded run writes.
     Merge(softswitch_cli::sweep::MergeArgs),
