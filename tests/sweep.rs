@@ -389,12 +389,14 @@ fn fig413_subset_is_inside_the_accuracy_bar() {
     assert_eq!(rows.len(), 6);
     for r in &rows {
         assert_eq!(r[col("within_bar")], "true", "{r:?}");
+        assert_eq!(r[col("check")], "inside", "{r:?}");
         let d_eta: f64 = r[col("d_efficiency_pp")].parse().unwrap();
         assert!(d_eta <= 0.1, "{r:?}");
         let work: f64 = r[col("rhs_evals_per_period")].parse().unwrap();
         assert!(work > 0.0 && work * 20.0 < 150_000.0, "{r:?}");
     }
-    assert!(std::fs::read_to_string(d.join("reference-check.md")).unwrap().contains("0 outside the bar"));
+    let md = std::fs::read_to_string(d.join("reference-check.md")).unwrap();
+    assert!(md.contains("6 inside the bar, 0 outside it"), "{md}");
 }
 
 #[test]
@@ -405,5 +407,6 @@ fn a_reference_check_outside_the_bar_exits_3() {
     let o = sweep(&file, &d, &["--check-reference", "--rtol", "0.05", "--atol", "0.05"]);
     assert_eq!(o.status.code(), Some(3), "stderr:\n{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(d.join("reference-check.csv")).unwrap();
-    assert!(csv.contains(",false,"), "{csv}");
+    // outside the bar, confirmed against the reference at half its step
+    assert!(csv.contains(",false,outside,true,"), "{csv}");
 }

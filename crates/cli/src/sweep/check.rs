@@ -1,8 +1,14 @@
 //! `softswitch sweep --check-reference`: every simulated row of a sweep, run with the sweep's
 //! solver, against the converged reference of issue 6's accuracy bar: the thesis Euler solver
-//! at 1e-7 s ([`softswitch_core::solver::reference::euler_fine`]). Writes `reference-check.csv` (a row
-//! per point and simulated circuit, appended as each finishes and sorted at the end) and
-//! `reference-check.md`; exit code 3 when a row is outside the bar or failed.
+//! at 1e-7 s ([`softswitch_core::solver::reference::euler_fine`]).
+//!
+//! A row outside the bar gets a second reference run at half that step: if the two references
+//! differ by more than a third of the bar, Euler at 1e-7 s is not converged there (Euler's error
+//! is erratic where events such as stop impacts and check-valve closings come and go with the
+//! step) and the row is `unresolved`, not a failure of the solver under test. Writes
+//! `reference-check.csv` (a row per point and simulated circuit, appended as each finishes and
+//! sorted at the end) and `reference-check.md`; exit code 3 when a row is `outside` (the bar
+//! missed against a converged reference) or failed.
 
 use super::exec::{point_case, with_circuit};
 use super::flat::fmt_f64;
@@ -20,7 +26,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// Columns of `reference-check.csv` after the identity and axis columns.
-const FIGURE_COLUMNS: [&str; 12] = [
+const FIGURE_COLUMNS: [&str; 15] = [
     "efficiency",
     "efficiency_reference",
     "d_efficiency_pp",
@@ -31,11 +37,15 @@ const FIGURE_COLUMNS: [&str; 12] = [
     "verdict",
     "verdict_reference",
     "within_bar",
+    "check",
+    "reference_converged",
+    "d_efficiency_pp_half_step",
     "rhs_evals_per_period",
     "error",
 ];
 
-/// Some rows were outside the accuracy bar (or failed). Exit code 3.
+/// Some rows were outside the accuracy bar against a converged reference (or failed). Exit
+/// code 3.
 #[derive(Debug)]
 pub struct OutsideBar {
     /// Rows outside the bar or failed.
@@ -50,7 +60,7 @@ impl fmt::Display for OutsideBar {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} of {} rows outside the accuracy bar or failed; see the `within_bar` and `error` columns of {}",
+            "{} of {} rows outside the accuracy bar or failed; see the `check` and `error` columns of {}",
             self.outside,
             self.rows,
             self.csv.display()
@@ -60,20 +70,44 @@ impl fmt::Display for OutsideBar {
 
 impl std::error::Error for OutsideBar {}
 
+/// The outcome of one row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Outcome {
+    /// Inside the bar against Euler at 1e-7 s.
+    Inside,
+    /// Outside the bar, and the reference is converged (a solver failure).
+    Outside,
+    /// Outside the bar against Euler at 1e-7 s, but that reference is itself not converged.
+    Unresolved,
+    /// A run failed.
+    Failed,
+}
+
+impl Outcome {
+    fn name(self) -> &'static str {
+        match self {
+            Outcome::Inside => "inside",
+            Outcome::Outside => "outside",
+            Outcome::Unresolved => "unresolved",
+            Outcome::Failed => "failed",
+        }
+    }
+}
+
 /// One checked row: its sort key and its cells.
 struct Row {
     key: (usize, usize),
     cells: Vec<String>,
-    within: bool,
+    outcome: Outcome,
     deviation: Option<Deviation>,
 }
 
 fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Row {
     let mut cells = Vec::new();
-    let mut within = false;
+    let mut outcome = Outcome::Failed;
     let mut deviation = None;
     let Some((sweep, local)) = plan.locate(point) else {
-        return Row { key: (point, circuit_index), cells, within, deviation };
+        return Row { key: (point, circuit_index), cells, outcome, deviation };
     };
     let kind = sweep.circuits[circuit_index];
     cells.extend([sweep.name.clone(), point.to_string(), kind.name().to_string()]);
@@ -88,13 +122,25 @@ fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Ro
     let result = case.and_then(|c| {
         let out = simulate(&c).map_err(|e| e.to_string())?;
         let reference = euler_fine(&c, REFERENCE_TIME_STEP).map_err(|e| format!("reference: {e}"))?;
-        Ok((out, reference))
+        let f = Figures::of(&out.report);
+        // outside the bar: is the reference itself converged?
+        let second = if Deviation::of(&f, &reference).within_bar() {
+            None
+        } else {
+            Some(euler_fine(&c, 0.5 * REFERENCE_TIME_STEP).map_err(|e| format!("reference at half step: {e}"))?)
+        };
+        Ok((out, reference, second))
     });
     match result {
-        Ok((out, reference)) => {
+        Ok((out, reference, second)) => {
             let f = Figures::of(&out.report);
             let d = Deviation::of(&f, &reference);
-            within = d.within_bar();
+            let converged = second.map(|s| Deviation::of(&reference, &s).within(1.0 / 3.0));
+            outcome = match (d.within_bar(), converged) {
+                (true, _) => Outcome::Inside,
+                (false, Some(false)) => Outcome::Unresolved,
+                _ => Outcome::Outside,
+            };
             cells.extend([
                 fmt_f64(f.efficiency),
                 fmt_f64(reference.efficiency),
@@ -105,7 +151,10 @@ fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Ro
                 fmt_f64(d.times_ms),
                 f.verdict.name().to_string(),
                 reference.verdict.name().to_string(),
-                within.to_string(),
+                d.within_bar().to_string(),
+                outcome.name().to_string(),
+                converged.map(|c| c.to_string()).unwrap_or_default(),
+                second.map(|s| fmt_f64(Deviation::of(&f, &s).efficiency_pp)).unwrap_or_default(),
                 fmt_f64((out.stats.rhs_evals as f64 / out.report.periods_simulated as f64).round()),
                 String::new(),
             ]);
@@ -118,7 +167,7 @@ fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Ro
             }
         }
     }
-    Row { key: (point, circuit_index), cells, within, deviation }
+    Row { key: (point, circuit_index), cells, outcome, deviation }
 }
 
 fn header(plan: &Plan) -> String {
@@ -134,7 +183,7 @@ fn short(v: f64) -> String {
 }
 
 fn summary(plan: &Plan, rows: &[Row], path: &Path) -> anyhow::Result<String> {
-    let outside = rows.iter().filter(|r| !r.within).count();
+    let count = |o: Outcome| rows.iter().filter(|r| r.outcome == o).count();
     let max = |f: fn(&Deviation) -> f64| rows.iter().filter_map(|r| r.deviation.as_ref()).map(f).fold(0.0, f64::max);
     let mut s = String::new();
     s.push_str(&format!("# Reference check of sweep `{}` ({})\n\n", plan.preset, plan.source));
@@ -147,7 +196,16 @@ fn summary(plan: &Plan, rows: &[Row], path: &Path) -> anyhow::Result<String> {
         "Bar: efficiency, flow duty and control valve duty within {BAR_PP} percentage point, peak pressures \
          within {BAR_PEAK_PCT} %, unlock and reseat within {BAR_TIMES_MS} ms, the same verdict.\n\n"
     ));
-    s.push_str(&format!("{} rows checked, {} outside the bar or failed.\n\n", rows.len(), outside));
+    s.push_str(&format!(
+        "{} rows checked: {} inside the bar, {} outside it against a converged reference, {} failed; {} \
+         unresolved (outside the bar against Euler at 1e-7 s, which differs from Euler at 5e-8 s by more \
+         than a third of the bar there).\n\n",
+        rows.len(),
+        count(Outcome::Inside),
+        count(Outcome::Outside),
+        count(Outcome::Failed),
+        count(Outcome::Unresolved)
+    ));
     s.push_str("| largest deviation | value | bar |\n|---|---|---|\n");
     s.push_str(&format!("| efficiency | {} pp | {BAR_PP} pp |\n", short(max(|d| d.efficiency_pp))));
     s.push_str(&format!("| flow duty | {} pp | {BAR_PP} pp |\n", short(max(|d| d.flow_duty_pp))));
@@ -221,7 +279,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         eprint!("{md}");
         eprintln!("wrote {} and reference-check.md", csv.display());
     }
-    let outside = rows.iter().filter(|r| !r.within).count();
+    let outside = rows.iter().filter(|r| matches!(r.outcome, Outcome::Outside | Outcome::Failed)).count();
     if outside > 0 {
         return Err(anyhow::Error::new(OutsideBar { outside, rows: rows.len(), csv }));
     }

@@ -143,11 +143,17 @@ impl Deviation {
 
     /// Whether the deviation is inside the accuracy bar.
     pub fn within_bar(&self) -> bool {
-        self.efficiency_pp <= BAR_PP
-            && self.flow_duty_pp <= BAR_PP
-            && self.control_valve_duty_pp <= BAR_PP
-            && self.peak_pct <= BAR_PEAK_PCT
-            && self.times_ms <= BAR_TIMES_MS
+        self.within(1.0)
+    }
+
+    /// Whether the deviation is inside `fraction` of the accuracy bar (and the verdicts agree);
+    /// e.g. a third of it for a reference's own convergence.
+    pub fn within(&self, fraction: f64) -> bool {
+        self.efficiency_pp <= fraction * BAR_PP
+            && self.flow_duty_pp <= fraction * BAR_PP
+            && self.control_valve_duty_pp <= fraction * BAR_PP
+            && self.peak_pct <= fraction * BAR_PEAK_PCT
+            && self.times_ms <= fraction * BAR_TIMES_MS
             && self.same_verdict
     }
 }
