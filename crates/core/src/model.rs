@@ -304,38 +304,11 @@ impl Model {
         }
     }
 
-    /// Eqs 2.14-2.24 and 4.2: every flow at a state, given its open areas.
+    /// Eqs 2.14-2.24 and 4.2: every flow at a state, given its open areas. Every orifice law has
+    /// the laminar core below `Coeffs::laminar_pressure` (the adaptive solver's regularisation,
+    /// docs/solver.md); with 0, the thesis' square-root laws exactly, bit for bit.
     #[inline]
     pub fn flows(&self, y: &State, a: &Areas) -> Flows {
-        let c = &self.c;
-        if c.laminar_pressure > 0.0 {
-            return self.flows_laminar(y, a);
-        }
-        let k = c.sqrt_2_rho;
-        let lock_cda = match c.internal_port_cda {
-            Some(cda_in) => orifice::series(cda_in, c.cd * a.lock_port),
-            None => c.cd * a.lock_port,
-        };
-        Flows {
-            pump: c.pump_flow,
-            valve_load: orifice::load_path_flow(
-                c.cd * a.load_port,
-                c.load_line_cda,
-                k,
-                y.p_switch - c.load_path_threshold,
-            ),
-            valve_tank: orifice::flow(c.cd * a.tank_port, k, y.p_switch - c.tank_pressure),
-            load_cv: check_valve::flow(c.cd * a.load_cv, k, y.p_back - c.load_pressure - c.load_cv_crack),
-            tank_cv: check_valve::flow(c.cd * a.tank_cv, k, c.tank_pressure - y.p_back - c.tank_cv_crack),
-            lock: orifice::flow(lock_cda, k, y.p_back - c.tank_pressure),
-            leak_front: c.leak.front_flow(y.x_piston, y.p_switch, y.p_back),
-            leak_back: c.leak.back_flow(y.x_piston, y.p_back, c.tank_pressure),
-        }
-    }
-
-    /// Eqs 2.14-2.24 and 4.2 with the laminar core below `laminar_pressure` in every orifice law
-    /// (the adaptive solver's regularisation, docs/solver.md).
-    fn flows_laminar(&self, y: &State, a: &Areas) -> Flows {
         let c = &self.c;
         let k = c.sqrt_2_rho;
         let (pl, sp) = (c.laminar_pressure, c.sqrt_laminar_pressure);

@@ -227,6 +227,16 @@ struct Modes {
     clamp_back: bool,
 }
 
+impl Modes {
+    /// The state components these modes hold fixed (a body on its stop: position and velocity;
+    /// a clamped pressure): their derivatives and Jacobian rows are zero.
+    fn frozen(&self) -> [bool; N] {
+        let (p, l, t) =
+            (self.piston != Contact::Free, self.load_disc != Contact::Free, self.tank_disc != Contact::Free);
+        [false, self.clamp_switch, self.clamp_back, p, p, l, l, t, t]
+    }
+}
+
 /// A right-hand-side evaluation with what the report needs at that point.
 #[derive(Clone, Copy, Debug)]
 struct Point {
@@ -389,13 +399,14 @@ impl<'m> Integrator<'m> {
         const MS: f64 = 1e-3;
         let p = c.load_pressure;
         let xp = c.max_displacement;
+        let ros = opts.method.rosenbrock();
         let xl = c.load_disc.max_lift;
         let xt = c.tank_disc.max_lift;
         Integrator {
             model,
             tab: opts.method.tableau(),
-            ros: opts.method.rosenbrock(),
-            jac_max_age: match opts.method.rosenbrock() {
+            ros,
+            jac_max_age: match ros {
                 Some(t) if !t.w_method => 1,
                 _ => JAC_MAX_AGE,
             },
@@ -435,26 +446,10 @@ impl<'m> Integrator<'m> {
         self.stats.rhs_evals += 1;
         let (ds, eval) = self.model.rhs(phase, &State::from_array(*y));
         let mut d = ds.to_array();
-        match m.piston {
-            Contact::Free => {}
-            _ => {
-                d[3] = 0.0;
-                d[4] = 0.0;
+        for (dn, held) in d.iter_mut().zip(m.frozen()) {
+            if held {
+                *dn = 0.0;
             }
-        }
-        if m.load_disc != Contact::Free {
-            d[5] = 0.0;
-            d[6] = 0.0;
-        }
-        if m.tank_disc != Contact::Free {
-            d[7] = 0.0;
-            d[8] = 0.0;
-        }
-        if m.clamp_switch {
-            d[1] = 0.0;
-        }
-        if m.clamp_back {
-            d[2] = 0.0;
         }
         (d, eval)
     }
@@ -489,25 +484,10 @@ impl<'m> Integrator<'m> {
         }
         self.stats.jacobians += 1;
         let mut j = self.model.jacobian_with(&State::from_array(*y0), &p0.eval);
-        let mut zero = |rows: &[usize]| {
-            for &r in rows {
-                j[r] = [0.0; N];
+        for (row, held) in j.iter_mut().zip(m.frozen()) {
+            if held {
+                *row = [0.0; N];
             }
-        };
-        if m.piston != Contact::Free {
-            zero(&[3, 4]);
-        }
-        if m.load_disc != Contact::Free {
-            zero(&[5, 6]);
-        }
-        if m.tank_disc != Contact::Free {
-            zero(&[7, 8]);
-        }
-        if m.clamp_switch {
-            zero(&[1]);
-        }
-        if m.clamp_back {
-            zero(&[2]);
         }
         j
     }
