@@ -24,7 +24,9 @@ pub fn lock_port_area_slope(u: f64, d: f64, w: f64, n: f64) -> f64 {
     let r = 0.5 * d;
     let lead = if u < d { u } else { d };
     let trail = u - w;
-    if circular_segment(r, lead) - circular_segment(r, trail) <= 0.0 {
+    // the open area (segment at `lead` minus segment at `trail`) is zero once the groove's
+    // trailing edge has caught up with the leading one
+    if trail >= lead {
         return 0.0;
     }
     let lead_slope = if u < d { circular_segment_slope(r, u) } else { 0.0 };
