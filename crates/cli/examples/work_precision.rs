@@ -195,14 +195,7 @@ where
                         .map(|p| Circle::new((x(p), p.d.efficiency_pp.max(ERROR_FLOOR)), 7, BLACK.stroke_width(2))),
                 )
                 .map_err(e)?;
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.3))
-                .label_font(("sans-serif", 12))
-                .draw()
-                .map_err(e)?;
+            softswitch_cli::plot::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
     }
     root.present().map_err(e)?;

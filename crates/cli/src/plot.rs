@@ -247,18 +247,27 @@ where
             }
         }
         if any_label {
-            chart
-                .configure_series_labels()
-                .position(legend_pos)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.4))
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(e)?;
+            draw_legend(&mut chart, legend_pos)?;
         }
     }
     root.present().map_err(e)?;
     Ok(())
+}
+
+/// Draw a chart's legend in the style of every line chart: at `position`, on a light box.
+pub fn draw_legend<'a, DB, CT>(chart: &mut ChartContext<'a, DB, CT>, position: SeriesLabelPosition) -> Result<()>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(|err| anyhow!("plot: {err:?}"))
 }
 
 /// Write stacked panels as `<stem>.png` and `<stem>.svg`, `panel_height` pixels per panel.

@@ -67,6 +67,17 @@ fn read(ctx: &Ctx, t: &TableRef) -> Result<Table> {
     Table::read_csv(&ctx.out.join(&t.csv)).with_context(|| format!("report: reading back {}", t.csv))
 }
 
+/// Read a table back from its CSV and append it, captioned, to both reports.
+fn push_table(ctx: &Ctx, md: &mut String, html: &mut String, t: &TableRef) -> Result<()> {
+    let table = read(ctx, t)?;
+    let _ = writeln!(md, "**{}** (from `{}`)\n", t.caption, t.csv);
+    md.push_str(&md_table(&table));
+    md.push('\n');
+    let _ = writeln!(html, "<p><b>{}</b> (from <code>{}</code>)</p>", esc(&t.caption), esc(&t.csv));
+    html.push_str(&html_table(&table));
+    Ok(())
+}
+
 const CSS: &str = "body{font-family:sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;line-height:1.4}\
 table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.9em}\
 td,th{border:1px solid #bbb;padding:0.2em 0.5em;text-align:right}\
@@ -147,24 +158,14 @@ pub fn write(ctx: &Ctx, args: &Args, docs: &[ItemDoc], provenance: &[TableRef]) 
             );
         }
         for t in &d.tables {
-            let table = read(ctx, t)?;
-            let _ = writeln!(md, "**{}** (from `{}`)\n", t.caption, t.csv);
-            md.push_str(&md_table(&table));
-            md.push('\n');
-            let _ = writeln!(html, "<p><b>{}</b> (from <code>{}</code>)</p>", esc(&t.caption), esc(&t.csv));
-            html.push_str(&html_table(&table));
+            push_table(ctx, &mut md, &mut html, t)?;
         }
     }
 
     let _ = writeln!(md, "## Provenance\n");
     let _ = writeln!(html, "<h2 id=\"provenance\">Provenance</h2>");
     for t in provenance {
-        let table = read(ctx, t)?;
-        let _ = writeln!(md, "**{}** (from `{}`)\n", t.caption, t.csv);
-        md.push_str(&md_table(&table));
-        md.push('\n');
-        let _ = writeln!(html, "<p><b>{}</b> (from <code>{}</code>)</p>", esc(&t.caption), esc(&t.csv));
-        html.push_str(&html_table(&table));
+        push_table(ctx, &mut md, &mut html, t)?;
     }
     html.push_str("</body>\n</html>\n");
     std::fs::write(ctx.out.join("report.md"), md)?;
