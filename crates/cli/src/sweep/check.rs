@@ -21,7 +21,6 @@ use softswitch_core::solver::reference::{
     BAR_PEAK_PCT, BAR_PP, BAR_TIMES_MS, Deviation, Figures, REFERENCE_TIME_STEP, euler_fine,
 };
 use std::fmt;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -123,18 +122,17 @@ fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Ro
         let out = simulate(&c).map_err(|e| e.to_string())?;
         let reference = euler_fine(&c, REFERENCE_TIME_STEP).map_err(|e| format!("reference: {e}"))?;
         let f = Figures::of(&out.report);
+        let d = Deviation::of(&f, &reference);
         // outside the bar: is the reference itself converged?
-        let second = if Deviation::of(&f, &reference).within_bar() {
+        let second = if d.within_bar() {
             None
         } else {
             Some(euler_fine(&c, 0.5 * REFERENCE_TIME_STEP).map_err(|e| format!("reference at half step: {e}"))?)
         };
-        Ok((out, reference, second))
+        Ok((out, f, d, reference, second))
     });
     match result {
-        Ok((out, reference, second)) => {
-            let f = Figures::of(&out.report);
-            let d = Deviation::of(&f, &reference);
+        Ok((out, f, d, reference, second)) => {
             let converged = second.map(|s| Deviation::of(&reference, &s).within(1.0 / 3.0));
             outcome = match (d.within_bar(), converged) {
                 (true, _) => Outcome::Inside,
@@ -163,18 +161,26 @@ fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Ro
         Err(e) => {
             cells.extend(std::iter::repeat_n(String::new(), FIGURE_COLUMNS.len() - 1));
             if let Some(last) = cells.last_mut() {
-                *last = e.replace(['\n', '\r', ','], " ");
+                *last = e.replace(['\n', '\r'], " ");
             }
         }
     }
     Row { key: (point, circuit_index), cells, outcome, deviation }
 }
 
-fn header(plan: &Plan) -> String {
+fn header(plan: &Plan) -> Vec<String> {
     let mut h: Vec<String> = ["sweep", "point", "circuit"].iter().map(|s| s.to_string()).collect();
     h.extend(plan.axis_keys());
     h.extend(FIGURE_COLUMNS.iter().map(|s| s.to_string()));
-    h.join(",")
+    h
+}
+
+/// A CSV writer with the sweep outputs' dialect (`\n` line ends, fields quoted where needed).
+fn csv_writer(path: &Path) -> anyhow::Result<csv::Writer<std::fs::File>> {
+    csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_path(path)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", path.display()))
 }
 
 /// Four significant digits for the summary table.
@@ -246,8 +252,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     let csv = out.join("reference-check.csv");
-    let mut file = std::fs::File::create(&csv).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", csv.display()))?;
-    writeln!(file, "{}", header(&plan))?;
+    let mut file = csv_writer(&csv)?;
+    file.write_record(header(&plan))?;
+    file.flush()?;
     let file = Mutex::new(file);
     let progress = progress::Progress::new(work.len() as u64, args.quiet);
     let pool = crate::runner::pool(args.threads)?;
@@ -257,7 +264,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 let row = check_row(&plan, &base, p, i);
                 // finished rows reach the disk at once: an interrupted check keeps them
                 if let Ok(mut f) = file.lock() {
-                    let _ = writeln!(f, "{}", row.cells.join(","));
+                    let _ = f.write_record(&row.cells);
                     let _ = f.flush();
                 }
                 progress.inc();
@@ -267,13 +274,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     });
     progress.finish();
     rows.sort_by_key(|r| r.key);
-    let mut text = header(&plan);
-    text.push('\n');
+    drop(file);
+    let mut sorted = csv_writer(&csv)?;
+    sorted.write_record(header(&plan))?;
     for r in &rows {
-        text.push_str(&r.cells.join(","));
-        text.push('\n');
+        sorted.write_record(&r.cells)?;
     }
-    std::fs::write(&csv, text).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", csv.display()))?;
+    sorted.flush()?;
     let md = summary(&plan, &rows, &out.join("reference-check.md"))?;
     if !args.quiet {
         eprint!("{md}");
