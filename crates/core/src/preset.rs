@@ -33,6 +33,19 @@ pub struct Preset {
     pub keys: Vec<String>,
 }
 
+impl Preset {
+    /// The preset's case run with `solver` unless the file chain chooses one with its `solver`
+    /// key: sweeps and the browser explorer prefer the adaptive solver, while a preset on its own
+    /// (and `simulate`) stays on the thesis Euler solver.
+    pub fn case_preferring(&self, solver: Solver) -> Case {
+        let mut case = self.case;
+        if !self.keys.iter().any(|k| k == "solver") {
+            case.settings.solver = solver;
+        }
+        case
+    }
+}
+
 /// A problem with a preset file or an override, naming the file, key and line where known.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PresetError {

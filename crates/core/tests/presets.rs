@@ -53,3 +53,19 @@ fn updated_model_3_and_cases() {
     assert_eq!(fh.tank_pressure, 1.03e6);
     assert_eq!(fh.duty, 0.58);
 }
+
+#[test]
+fn a_preferred_solver_yields_to_the_preset_s_own_choice() {
+    use softswitch_core::Solver;
+    let base = load(&preset("baseline.toml")).unwrap();
+    assert_eq!(base.case.settings.solver, Solver::Euler, "a preset alone runs the thesis solver");
+    assert_eq!(base.case_preferring(Solver::Adaptive).settings.solver, Solver::Adaptive);
+    let dir = std::env::temp_dir().join(format!("softswitch-prefer-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("euler.toml");
+    let text = format!("extends = {:?}\nsolver = \"euler\"\n", preset("baseline.toml").display().to_string());
+    std::fs::write(&file, text).unwrap();
+    let chosen = load(&file).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(chosen.case_preferring(Solver::Adaptive).settings.solver, Solver::Euler);
+}

@@ -5,7 +5,7 @@
 //! prints one JSON line: `efficiency` (the core's report, read from `presets/PRESET.toml` or FILE with
 //! the core's file loader), `periods`, and `ms_per_period` of the median of 3 runs through
 //! [`softswitch_web::run_case`] with the page's trace interval (and `ms_per_period_min`, the fastest).
-//! The solver is the page's default ([`softswitch_web::explorer_case`]: adaptive unless the preset
+//! The solver is the page's default (`Preset::case_preferring(Adaptive)`: adaptive unless the preset
 //! sets `solver`); a third argument `euler` or `adaptive` chooses it.
 
 use std::path::Path;
@@ -22,7 +22,7 @@ fn main() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../presets").join(format!("{name}.toml"))
     };
     let mut case = match softswitch_core::preset::load(&path) {
-        Ok(p) => softswitch_web::explorer_case(&p),
+        Ok(p) => p.case_preferring(softswitch_core::Solver::Adaptive),
         Err(e) => {
             eprintln!("{e}");
             std::process::exit(2);

@@ -109,22 +109,13 @@ pub fn parse_overrides(json: &str) -> Result<Map<String, Value>, Problem> {
     }
 }
 
-/// A preset's case with the explorer's solver: the adaptive solver unless the preset file
-/// chooses one with its `solver` key (`solver = "euler"` in the overrides is exact thesis mode).
-pub fn explorer_case(preset: &preset::Preset) -> Case {
-    let mut case = preset.case;
-    if !preset.keys.iter().any(|k| k == "solver") {
-        case.settings.solver = softswitch_core::Solver::Adaptive;
-    }
-    case
-}
-
-/// Build and validate a case: an embedded preset with the explorer's solver
-/// ([`explorer_case`]), then overrides in key units (like `--set`).
+/// Build and validate a case: an embedded preset with the explorer's solver (adaptive unless the
+/// preset chooses, [`preset::Preset::case_preferring`]; `solver = "euler"` in the overrides is
+/// exact thesis mode), then overrides in key units (like `--set`).
 ///
 /// `circuit` is applied before `locked_displacement_mm`, as in a preset file.
 pub fn case_from(preset_name: &str, overrides: &Map<String, Value>) -> Result<Case, Problem> {
-    let mut case = explorer_case(&load_preset(preset_name)?);
+    let mut case = load_preset(preset_name)?.case_preferring(softswitch_core::Solver::Adaptive);
     let mut keys: Vec<&String> = overrides.keys().collect();
     keys.sort_by_key(|k| (k.as_str() != "circuit", k.as_str() != "locked_displacement_mm"));
     for key in keys {

@@ -172,13 +172,10 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 /// Build the plan of a sweep from the command line: load the preset, read its `[sweep]` table,
 /// check every axis. Errors are usage errors (exit code 2) naming file, line, key and range.
 pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
-    // the adaptive solver unless the command line or the preset chooses
-    let chosen = args.solver.solver.is_some()
-        || args.set.iter().any(|s| s.split_once('=').is_some_and(|(k, _)| k.trim() == "solver"));
-    let (preset, mut base) = crate::load_case(&args.preset, &args.set)?;
-    if !chosen && !preset.keys.iter().any(|k| k == "solver") {
-        base.settings.solver = softswitch_core::Solver::Adaptive;
-    }
+    // the adaptive solver unless the preset chooses; `--set` and the solver flags come after
+    let preset = softswitch_core::preset::load(&args.preset)?;
+    let mut base = preset.case_preferring(softswitch_core::Solver::Adaptive);
+    softswitch_core::preset::apply_overrides(&mut base, &args.set)?;
     args.solver.apply(&mut base)?;
     let base = base;
     let file = preset.chain.first().cloned().unwrap_or_else(|| args.preset.clone());
