@@ -38,14 +38,19 @@ impl BulkModulus {
         }
     }
 
-    /// Eq 2.10: effective bulk modulus at absolute pressure `p`, evaluated at max(p, p_floor).
-    ///
-    /// beta_e = beta * (X + R) / (R/gamma * beta/P + X), X = (P/P0)^(1/gamma) e^((P0-P)/beta),
-    /// with X computed as one `exp` of (ln(P/P0)/gamma + (P0-P)/beta).
+    /// Eq 2.10's gas term at absolute pressure `p` (floored): (P, X) with
+    /// X = (P/P0)^(1/gamma) e^((P0-P)/beta), computed as one `exp` of (ln(P/P0)/gamma + (P0-P)/beta).
+    #[inline]
+    fn gas_term(&self, p: f64) -> (f64, f64) {
+        let p = if p > self.p_floor { p } else { self.p_floor };
+        (p, math::exp(math::ln(p * self.inv_p0) * self.inv_gamma + (self.p0 - p) * self.inv_beta))
+    }
+
+    /// Eq 2.10: effective bulk modulus at absolute pressure `p`, evaluated at max(p, p_floor):
+    /// beta_e = beta * (X + R) / (R/gamma * beta/P + X).
     #[inline]
     pub fn at(&self, p: f64) -> f64 {
-        let p = if p > self.p_floor { p } else { self.p_floor };
-        let x = math::exp(math::ln(p * self.inv_p0) * self.inv_gamma + (self.p0 - p) * self.inv_beta);
+        let (p, x) = self.gas_term(p);
         self.beta * (x + self.air) / (self.air_beta_over_gamma / p + x)
     }
 
@@ -54,8 +59,7 @@ impl BulkModulus {
     #[inline]
     pub fn at_and_slope(&self, p: f64) -> (f64, f64) {
         let floored = p <= self.p_floor;
-        let p = if p > self.p_floor { p } else { self.p_floor };
-        let x = math::exp(math::ln(p * self.inv_p0) * self.inv_gamma + (self.p0 - p) * self.inv_beta);
+        let (p, x) = self.gas_term(p);
         let den = self.air_beta_over_gamma / p + x;
         let beta_e = self.beta * (x + self.air) / den;
         if floored {
