@@ -23,11 +23,6 @@ pub struct LeakGeometry {
     pub conductance: f64,
 }
 
-#[inline]
-fn floor_len(l: f64, min_len: f64) -> f64 {
-    if l > min_len { l } else { min_len }
-}
-
 /// Eq 2.20 coefficient for an annulus of diameter `d`, radial clearance `c` (h = c/2), viscosity `mu`.
 pub fn annulus_conductance(d: f64, c: f64, mu: f64) -> f64 {
     let h = 0.5 * c;
@@ -35,58 +30,61 @@ pub fn annulus_conductance(d: f64, c: f64, mu: f64) -> f64 {
 }
 
 impl LeakGeometry {
-    /// Eq 2.21: length of the front path (switched volume to the groove), floored.
-    pub fn front_length(&self, x: f64) -> f64 {
-        let l = if x < self.shim {
-            self.front_land - self.shim + x
-        } else if x < self.close_travel + self.shim {
-            self.front_land
-        } else {
-            self.front_land + self.close_travel + self.shim - x
-        };
-        floor_len(l, self.min_len)
-    }
-
-    /// Eq 2.22a: length of the right-hand back path, floored.
-    pub fn back_right_length(&self, x: f64) -> f64 {
-        let half = 0.5 * self.rear_land;
-        let l = if x < half + self.shim { half - self.shim + x } else { self.rear_land };
-        floor_len(l, self.min_len)
-    }
-
-    /// Eq 2.22b: length of the left-hand back path (to the sleeve holes), floored.
-    pub fn back_left_length(&self, x: f64) -> f64 {
-        floor_len(self.open_travel + self.shim - x, self.min_len)
-    }
-
-    /// d/dx of [`LeakGeometry::front_length`] (0 where the floor holds).
-    fn front_length_slope(&self, x: f64) -> f64 {
-        let (l, s) = if x < self.shim {
+    /// Eq 2.21's front path (switched volume to the groove) before the floor: (length, d/dx).
+    fn front_path(&self, x: f64) -> (f64, f64) {
+        if x < self.shim {
             (self.front_land - self.shim + x, 1.0)
         } else if x < self.close_travel + self.shim {
             (self.front_land, 0.0)
         } else {
             (self.front_land + self.close_travel + self.shim - x, -1.0)
-        };
-        if l > self.min_len { s } else { 0.0 }
+        }
+    }
+
+    /// Eq 2.22a's right-hand back path before the floor: (length, d/dx).
+    fn back_right_path(&self, x: f64) -> (f64, f64) {
+        let half = 0.5 * self.rear_land;
+        if x < half + self.shim { (half - self.shim + x, 1.0) } else { (self.rear_land, 0.0) }
+    }
+
+    /// Eq 2.22b's left-hand back path (to the sleeve holes) before the floor: (length, d/dx).
+    fn back_left_path(&self, x: f64) -> (f64, f64) {
+        (self.open_travel + self.shim - x, -1.0)
+    }
+
+    /// A path's floored length and its slope (0 where the floor holds).
+    fn floored(&self, (l, slope): (f64, f64)) -> (f64, f64) {
+        if l > self.min_len { (l, slope) } else { (self.min_len, 0.0) }
+    }
+
+    /// Eq 2.21: length of the front path (switched volume to the groove), floored.
+    pub fn front_length(&self, x: f64) -> f64 {
+        self.floored(self.front_path(x)).0
+    }
+
+    /// Eq 2.22a: length of the right-hand back path, floored.
+    pub fn back_right_length(&self, x: f64) -> f64 {
+        self.floored(self.back_right_path(x)).0
+    }
+
+    /// Eq 2.22b: length of the left-hand back path (to the sleeve holes), floored.
+    pub fn back_left_length(&self, x: f64) -> f64 {
+        self.floored(self.back_left_path(x)).0
     }
 
     /// Partial derivatives of Eq 2.23's front leakage: (d/dP_switch, d/dP_back, d/dx).
     pub fn front_flow_partials(&self, x: f64, p_switch: f64, p_back: f64) -> (f64, f64, f64) {
-        let l = self.front_length(x);
+        let (l, slope) = self.floored(self.front_path(x));
         let g = self.conductance / l;
-        (g, -g, -g * (p_switch - p_back) / l * self.front_length_slope(x))
+        (g, -g, -g * (p_switch - p_back) / l * slope)
     }
 
     /// Partial derivatives of Eq 2.24's back leakage: (d/dP_back, d/dx).
     pub fn back_flow_partials(&self, x: f64, p_back: f64, p_tank: f64) -> (f64, f64) {
         let dp = p_back - p_tank;
-        let half = 0.5 * self.rear_land;
-        let right = self.back_right_length(x);
-        let right_slope = if x < half + self.shim && half - self.shim + x > self.min_len { 1.0 } else { 0.0 };
+        let (right, right_slope) = self.floored(self.back_right_path(x));
         if x < self.open_travel + self.shim {
-            let left = self.back_left_length(x);
-            let left_slope = if self.open_travel + self.shim - x > self.min_len { -1.0 } else { 0.0 };
+            let (left, left_slope) = self.floored(self.back_left_path(x));
             let k = self.conductance * (1.0 / right + 1.0 / left);
             let dk = -self.conductance * (right_slope / (right * right) + left_slope / (left * left));
             (k, dk * dp)
