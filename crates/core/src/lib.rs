@@ -44,8 +44,10 @@ pub mod pressure;
 pub mod simulate;
 pub mod solver;
 pub mod state;
+pub mod steady;
 #[cfg(feature = "std")]
 pub mod trace;
+pub mod validity;
 pub mod valve;
 
 pub use error::Error;

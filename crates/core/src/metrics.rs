@@ -3,7 +3,9 @@
 
 use crate::model::{Eval, Flows, Model};
 use crate::state::State;
-use crate::valve::SpoolMotion;
+use crate::steady::SteadyState;
+use crate::validity::Warnings;
+use crate::valve::{Schedule, SpoolMotion};
 
 /// Energy per period by mechanism, J. Pressures are measured from the tank line (model-notes),
 /// so fluid returned to tank carries no energy. `pump` equals the sum of the others.
@@ -113,7 +115,7 @@ pub struct ValveEvents {
 
 /// Everything reported for one period (the last one of a run).
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct CycleReport {
     /// Eq 4.1 with tank-referenced pressures: load-path energy over pump energy.
     pub efficiency: f64,
@@ -149,7 +151,8 @@ pub struct CycleReport {
     pub max_piston_displacement_m: f64,
     /// Phase within the period of the first unlock (x_p reaching x_unlock), s.
     pub unlock_time_s: Option<f64>,
-    /// Unlock phase minus the start of the spool's move to tank (t_off + t_d), wrapped to +-T/2, s.
+    /// Unlock time minus the start of the spool's move to tank (t_off + t_d) of the same
+    /// command cycle ([`unlock_relative`]), s: negative is early.
     pub unlock_relative_s: Option<f64>,
     /// Phase at which the piston is seated again after unlocking (or after its last excursion), s.
     pub reseat_time_s: Option<f64>,
@@ -168,8 +171,19 @@ pub struct CycleReport {
     pub lock_flow_cubed_integral: f64,
     /// Periods simulated in the run.
     pub periods_simulated: u32,
-    /// Whether the period-to-period change fell below the tolerance before the cap.
+    /// Whether the run reached cyclic steady state before the period cap (every criterion of
+    /// [`Self::steady_state`] held).
     pub steady_state_reached: bool,
+    /// The steady-state test of this period: each criterion's change, tolerance and verdict.
+    pub steady_state: SteadyState,
+    /// Whether every validity check passed ([`crate::validity`]): a report that is not valid
+    /// must not be used as a result.
+    pub valid: bool,
+    /// The validity checks that failed.
+    pub warnings: Warnings,
+    /// The thesis solver's estimated error of efficiency and flow duty (the larger), from its
+    /// step-halving check (None for the adaptive solver).
+    pub euler_step_error: Option<f64>,
     /// Steps in the reported period.
     pub period_steps: u64,
     /// Steps in the whole run.
@@ -625,18 +639,7 @@ impl PeriodAccumulator {
         } else {
             Verdict::Proper
         };
-        let sched = &c.schedule;
-        let unlock_relative_s = self.unlock.map(|u| {
-            let mut d = u.phase - (sched.t_off + sched.tank_delay);
-            let half = 0.5 * sched.period;
-            while d >= half {
-                d -= sched.period;
-            }
-            while d < -half {
-                d += sched.period;
-            }
-            d
-        });
+        let unlock_relative_s = self.unlock.map(|u| unlock_relative(&c.schedule, u.phase));
         CycleReport {
             efficiency: ratio(l.load_j, l.pump_j),
             efficiency_absolute: ratio(self.load_abs, self.pump_abs),
@@ -665,10 +668,25 @@ impl PeriodAccumulator {
             lock_flow_cubed_integral: self.lock_cubed,
             periods_simulated: 0,
             steady_state_reached: false,
+            steady_state: SteadyState::default(),
+            valid: false,
+            warnings: Warnings::default(),
+            euler_step_error: None,
             period_steps: self.steps,
             steps: 0,
         }
     }
+}
+
+/// Time of an unlock at `phase` relative to the start of the spool's move to tank, t_off + t_d,
+/// of the command cycle the unlock belongs to, s (negative: early). Phases before the current
+/// cycle's load command acts (the load delay, or a hold carried over from the previous period)
+/// belong to the previous cycle; every other phase to the current one.
+pub fn unlock_relative(s: &Schedule, phase: f64) -> f64 {
+    let release = s.t_off + s.tank_delay;
+    let carry = release - s.period;
+    let cycle_start = if carry > s.load_delay { carry } else { s.load_delay };
+    if phase < cycle_start { phase + s.period - release } else { phase - release }
 }
 
 /// Energy lost in an internal piston port of area `area` (Fig 3.7): rho/2 * int |Q|^3 / (Cd A)^2.

@@ -273,6 +273,18 @@ impl Model {
         }
     }
 
+    /// Nominal scale of each state component, in [`State::to_array`] order: the spool's stroke,
+    /// the load pressure for both pressures, each body's travel for its position and travel per
+    /// millisecond for its velocity (a millisecond: the order of the valve's transition times,
+    /// Table 2.1). The adaptive solver's absolute tolerance and the steady-state test use them.
+    pub fn nominal_scales(&self) -> [f64; State::LEN] {
+        const MS: f64 = 1e-3;
+        let c = &self.c;
+        let p = c.load_pressure;
+        let (xp, xl, xt) = (c.max_displacement, c.load_disc.max_lift, c.tank_disc.max_lift);
+        [c.spool_stroke, p, p, xp, xp / MS, xl, xl / MS, xt, xt / MS]
+    }
+
     /// Phase of time `t` within the period, t mod T.
     #[inline]
     pub fn phase(&self, t: f64) -> f64 {

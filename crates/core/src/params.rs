@@ -131,6 +131,18 @@ pub struct Params {
     pub pressure_floor: f64,
     /// Pressure above which a run is stopped as a numerical blow-up, Pa.
     pub pressure_limit: f64,
+    /// Pressure rating of the switched and back volumes' components, Pa gauge: a peak above it
+    /// flags the report (Table 3.2: the 3-way valve and the pressure transducers, 20.7 MPa).
+    #[cfg_attr(feature = "serde", serde(default = "default_pressure_rating"))]
+    pub pressure_rating: f64,
+}
+
+/// Default pressure rating, Pa gauge (Table 3.2: 3-way valve SV08-30 and transducers, 20.7 MPa).
+pub const DEFAULT_PRESSURE_RATING: f64 = 20.7e6;
+
+#[cfg(feature = "serde")]
+fn default_pressure_rating() -> f64 {
+    DEFAULT_PRESSURE_RATING
 }
 
 /// Which variant of the circuit is simulated.
@@ -212,6 +224,14 @@ pub struct Settings {
     pub max_periods: u32,
     /// Change in efficiency and flow duty between consecutive periods that counts as steady.
     pub steady_tolerance: f64,
+    /// Largest change of any state component over one period, as a fraction of its nominal
+    /// scale, that counts as steady ([`crate::steady`]).
+    #[cfg_attr(feature = "serde", serde(default = "default_steady_state_tolerance"))]
+    pub steady_state_tolerance: f64,
+    /// Largest change of stored energy over one period, as a fraction of the pump energy, that
+    /// counts as steady ([`crate::steady`]).
+    #[cfg_attr(feature = "serde", serde(default = "default_steady_energy_tolerance"))]
+    pub steady_energy_tolerance: f64,
     /// Which solver runs the case.
     #[cfg_attr(feature = "serde", serde(default))]
     pub solver: Solver,
@@ -223,6 +243,21 @@ pub struct Settings {
     /// millisecond), so one dimensionless number serves every component.
     #[cfg_attr(feature = "serde", serde(default = "default_atol"))]
     pub atol: f64,
+}
+
+/// Default state tolerance of the steady-state test (docs/simulate.md: what it costs in periods).
+pub const DEFAULT_STEADY_STATE_TOLERANCE: f64 = 1e-4;
+/// Default stored-energy tolerance of the steady-state test (docs/simulate.md).
+pub const DEFAULT_STEADY_ENERGY_TOLERANCE: f64 = 1e-3;
+
+#[cfg(feature = "serde")]
+fn default_steady_state_tolerance() -> f64 {
+    DEFAULT_STEADY_STATE_TOLERANCE
+}
+
+#[cfg(feature = "serde")]
+fn default_steady_energy_tolerance() -> f64 {
+    DEFAULT_STEADY_ENERGY_TOLERANCE
 }
 
 /// Default relative tolerance of the adaptive solver (meets the accuracy bar on every preset and
@@ -268,6 +303,8 @@ impl Default for Settings {
             time_step: 1e-6,
             max_periods: 60,
             steady_tolerance: 1e-4,
+            steady_state_tolerance: DEFAULT_STEADY_STATE_TOLERANCE,
+            steady_energy_tolerance: DEFAULT_STEADY_ENERGY_TOLERANCE,
             solver: Solver::Euler,
             rtol: DEFAULT_RTOL,
             atol: DEFAULT_ATOL,
@@ -355,6 +392,7 @@ impl Params {
             min_leak_length: 10.0 * UM,
             pressure_floor: 1e3,
             pressure_limit: 1e9,
+            pressure_rating: DEFAULT_PRESSURE_RATING,
         }
     }
 
@@ -599,9 +637,12 @@ specs! {
     "min_leak_length_um", "um", 1e-6, 0.0, 10000.0, true, Real, Numerics, |c| c.params.min_leak_length, "Floor on leakage lengths (our regularisation, model-notes)";
     "pressure_floor_kpa", "kPa", 1e3, 0.0, 100.0, true, Real, Numerics, |c| c.params.pressure_floor, "Cavitation clamp and bulk-modulus guard, absolute (model-notes)";
     "pressure_limit_mpa", "MPa", 1e6, 1.0, 10000.0, false, Real, Numerics, |c| c.params.pressure_limit, "Pressure that stops a run as a blow-up";
-    "time_step_s", "s", 1.0, 1e-9, 1e-4, false, Real, Run, |c| c.settings.time_step, "Euler time step (Table 2.1)";
+    "pressure_rating_mpa", "MPa", 1e6, 0.0, 1000.0, true, Real, Numerics, |c| c.params.pressure_rating, "Rating of the switched and back volumes' components, gauge; a higher peak flags the report (Table 3.2: 20.7 MPa)";
+    "time_step_s", "s", 1.0, 1e-8, 1e-4, false, Real, Run, |c| c.settings.time_step, "Euler time step (Table 2.1)";
     "max_periods", "(count)", 1.0, 2.0, 1000.0, false, Integer, Run, |c| c.settings.max_periods, "Cap on periods run toward cyclic steady state";
     "steady_tolerance", "(fraction)", 1.0, 1e-9, 0.1, false, Real, Run, |c| c.settings.steady_tolerance, "Period-to-period change in efficiency and flow duty that counts as steady";
-    "rtol", "(fraction)", 1.0, 1e-12, 0.1, false, Real, Run, |c| c.settings.rtol, "Relative tolerance of the adaptive solver (solver = \"adaptive\")";
-    "atol", "(fraction of scale)", 1.0, 1e-15, 0.1, false, Real, Run, |c| c.settings.atol, "Absolute tolerance of the adaptive solver, fraction of each component's nominal scale";
+    "steady_state_tolerance", "(fraction of scale)", 1.0, 1e-9, 0.1, false, Real, Run, |c| c.settings.steady_state_tolerance, "Change of any state component over one period, fraction of its nominal scale, that counts as steady (our choice, docs/simulate.md)";
+    "steady_energy_tolerance", "(fraction)", 1.0, 1e-9, 0.1, false, Real, Run, |c| c.settings.steady_energy_tolerance, "Change of stored energy over one period, fraction of the pump energy, that counts as steady (our choice, docs/simulate.md)";
+    "rtol", "(fraction)", 1.0, 1e-8, 1e-3, false, Real, Run, |c| c.settings.rtol, "Relative tolerance of the adaptive solver (solver = \"adaptive\")";
+    "atol", "(fraction of scale)", 1.0, 1e-9, 1e-4, false, Real, Run, |c| c.settings.atol, "Absolute tolerance of the adaptive solver, fraction of each component's nominal scale";
 }

@@ -64,6 +64,39 @@ impl State {
     }
 }
 
+/// A component of [`State`], named as in [`State::to_array`]'s order and the trace columns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+#[allow(missing_docs)]
+pub enum StateComponent {
+    #[default]
+    Spool,
+    PSwitch,
+    PBack,
+    XPiston,
+    VPiston,
+    XLoadCv,
+    VLoadCv,
+    XTankCv,
+    VTankCv,
+}
+
+impl StateComponent {
+    /// Every component in [`State::to_array`] order.
+    pub const ALL: [StateComponent; State::LEN] = [
+        StateComponent::Spool,
+        StateComponent::PSwitch,
+        StateComponent::PBack,
+        StateComponent::XPiston,
+        StateComponent::VPiston,
+        StateComponent::XLoadCv,
+        StateComponent::VLoadCv,
+        StateComponent::XTankCv,
+        StateComponent::VTankCv,
+    ];
+}
+
 impl core::fmt::Display for State {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(

@@ -28,13 +28,14 @@
 //! explicit pairs (they do not feed back), see [`Integrals::rates`].
 
 use crate::error::Error;
-use crate::metrics::{CycleReport, Integrals, PeriodAccumulator, SpanRecord};
+use crate::metrics::{Integrals, PeriodAccumulator, SpanRecord};
 use crate::model::{Eval, Model};
 use crate::params::Case;
-use crate::simulate::{Observer, Outcome, Sample};
+use crate::simulate::{Observer, Outcome, Periods, Sample};
 use crate::solver::SolveStats;
 use crate::solver::rosenbrock;
 use crate::state::State;
+use crate::validity::SolverEvidence;
 use crate::valve::{self, Schedule, SpoolMotion};
 
 const N: usize = State::LEN;
@@ -395,13 +396,7 @@ fn hermite(y0: &Vec9, f0: &Vec9, y1: &Vec9, f1: &Vec9, h: f64, th: f64) -> Vec9 
 
 impl<'m> Integrator<'m> {
     fn new(model: &'m Model, opts: Options) -> Self {
-        let c = &model.c;
-        const MS: f64 = 1e-3;
-        let p = c.load_pressure;
-        let xp = c.max_displacement;
         let ros = opts.method.rosenbrock();
-        let xl = c.load_disc.max_lift;
-        let xt = c.tank_disc.max_lift;
         Integrator {
             model,
             tab: opts.method.tableau(),
@@ -411,7 +406,7 @@ impl<'m> Integrator<'m> {
                 _ => JAC_MAX_AGE,
             },
             opts,
-            nominal: [c.spool_stroke, p, p, xp, xp / MS, xl, xl / MS, xt, xt / MS],
+            nominal: model.nominal_scales(),
             stats: SolveStats::default(),
             jac: None,
             jac_age: 0,
@@ -833,8 +828,6 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
     let c = &model.c;
     let sched = c.schedule;
     let period_len = sched.period;
-    let tol = case.settings.steady_tolerance;
-    let max_periods = case.settings.max_periods;
     let mut it = Integrator::new(&model, *opts);
     let mut y = model.initial_state().to_array();
     let mut modes = Modes {
@@ -848,7 +841,7 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
     let mut acc = PeriodAccumulator::new(&model, &State::from_array(y));
     let first = model.eval(&State::from_array(y)).areas;
     let mut prev_open = (first.load_port > 0.0, first.tank_port > 0.0);
-    let mut previous: Option<CycleReport> = None;
+    let mut periods = Periods::new(&model, &State::from_array(y));
     let mut period: u32 = 0;
     let mut phase = 0.0;
     let mut h = 1e-6_f64.min(opts.h_max);
@@ -1085,17 +1078,13 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
         // --- period boundary
         phase = 0.0;
         it_count = 0;
-        let mut rep = acc.finish(&model, &after);
-        rep.periods_simulated = period + 1;
-        rep.steps = total_steps;
-        obs.period_done(period, &rep);
-        let steady = crate::simulate::is_steady(&rep, previous.as_ref(), tol);
-        period += 1;
-        if steady || period >= max_periods {
-            rep.steady_state_reached = steady;
-            return Ok(Outcome { report: rep, previous, stats: it.stats, final_state: after });
+        let rep = acc.finish(&model, &after);
+        if let Some(done) = periods.close(rep, &after, total_steps, obs) {
+            let evidence =
+                SolverEvidence { adaptive_tolerances: Some((opts.rtol, opts.atol)), ..SolverEvidence::default() };
+            return Ok(done.into_outcome(&model, &evidence, it.stats, after));
         }
-        previous = Some(rep);
+        period = periods.period();
         acc = PeriodAccumulator::new(&model, &after);
     }
 }

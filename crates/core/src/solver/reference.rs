@@ -13,7 +13,7 @@
 use crate::error::Error;
 use crate::metrics::{CycleReport, Verdict};
 use crate::params::{Case, Solver};
-use crate::simulate::simulate;
+use crate::simulate::{NoObserver, simulate, simulate_euler_checked};
 
 /// The figures the accuracy bar is about.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,7 +64,7 @@ pub fn euler_fine(case: &Case, dt: f64) -> Result<Figures, Error> {
     let mut c = *case;
     c.settings.solver = Solver::Euler;
     c.settings.time_step = dt;
-    simulate(&c).map(|o| Figures::of(&o.report))
+    simulate_euler_checked(&c, &mut NoObserver, false).map(|o| Figures::of(&o.report))
 }
 
 /// Richardson extrapolation 2 F(dt/2) - F(dt) of the Euler figures (verdict of the finer run).
