@@ -154,9 +154,24 @@ fn blow_up_names_time_and_state_exit_1() {
 }
 
 fn json_of(args: &[&str]) -> Value {
+    json_with_code(args, 0)
+}
+
+/// The JSON report of a run expected to exit with `code` (4: written but not valid).
+fn json_with_code(args: &[&str], code: i32) -> Value {
     let o = softswitch(args);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(code), "{}", stderr(&o));
     serde_json::from_str(&stdout(&o)).unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", stdout(&o)))
+}
+
+/// The report of a run cut at the period cap before steady state: written, flagged, exit 4.
+fn json_capped(args: &[&str]) -> Value {
+    let j = json_with_code(args, 4);
+    assert_eq!(j["valid"], false);
+    assert_eq!(j["steady_state_reached"], false);
+    let checks: Vec<&str> = j["warnings"].as_array().unwrap().iter().map(|w| w["check"].as_str().unwrap()).collect();
+    assert!(checks.contains(&"not-steady"), "{checks:?}");
+    j
 }
 
 const REQUIRED: [&str; 16] = [
@@ -201,7 +216,8 @@ fn json_has_the_fields_and_set_changes_the_result() {
 
 #[test]
 fn dt_flag_maps_to_time_step() {
-    let j = json_of(&["simulate", "presets/design.toml", "--json", "--dt", "2e-6", "--set", "max_periods=2"]);
+    // two periods are not enough for steady state on the design model: the report says so
+    let j = json_capped(&["simulate", "presets/design.toml", "--json", "--dt", "2e-6", "--set", "max_periods=2"]);
     assert_eq!(j["overrides"][1], "time_step_s=2e-6");
     let period = 0.15;
     assert_eq!(j["period_steps"].as_u64().unwrap(), (period / 2e-6_f64).round() as u64);
@@ -278,8 +294,10 @@ fn sample_interval_controls_the_trace_rows() {
         "--out",
         d.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // capped at two periods before steady state: flagged (exit 4), files still written
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     let _: Value = serde_json::from_str(&stdout(&o)).expect("--json with --out prints only JSON");
+    assert!(d.join("report.json").exists());
     let rows = std::fs::read_to_string(d.join("trace.csv")).unwrap().lines().count() - 1;
     // Two periods of 150 ms every 1 ms; the run's very first step (t = 1 us) is also sampled
     // because only two periods were run.

@@ -349,8 +349,10 @@ fn sweeps_default_to_the_adaptive_solver_and_euler_is_selectable() {
         .arg(small())
         .output()
         .expect("run softswitch");
-    ok(&out);
+    // two periods (the small sweep's cap) are not steady: the report is written and flagged
+    assert_eq!(out.status.code(), Some(4), "{}", String::from_utf8_lossy(&out.stderr));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["valid"], false);
     let eta = json["efficiency"].as_f64().unwrap();
     // the efficiency of the soft-switch row at duty 0.6 in a sweep folder
     let efficiency_at = |d: &Path| -> f64 {
@@ -401,10 +403,10 @@ fn fig413_subset_is_inside_the_accuracy_bar() {
 
 #[test]
 fn a_reference_check_outside_the_bar_exits_3() {
-    // a far too loose tolerance cannot meet the bar at the bouncing duty
+    // the loosest tolerance allowed cannot meet the bar at the bouncing duty
     let d = tmp("check-loose");
     let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fig413-subset.toml");
-    let o = sweep(&file, &d, &["--check-reference", "--rtol", "0.05", "--atol", "0.05"]);
+    let o = sweep(&file, &d, &["--check-reference", "--rtol", "1e-3", "--atol", "1e-4"]);
     assert_eq!(o.status.code(), Some(3), "stderr:\n{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(d.join("reference-check.csv")).unwrap();
     // outside the bar, confirmed against the reference at half its step

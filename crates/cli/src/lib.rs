@@ -22,12 +22,32 @@ impl fmt::Display for UsageError {
 
 impl std::error::Error for UsageError {}
 
-/// Exit code for an error: 2 for bad input, 3 when a sweep finished but some points failed
+/// A run finished but its report failed a validity check (the report and files were still
+/// written): exit code 4.
+#[derive(Debug)]
+pub struct InvalidResult(pub String);
+
+impl fmt::Display for InvalidResult {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "the result is not valid (failed checks: {}); the report says why, docs/simulate.md explains", self.0)
+    }
+}
+
+impl std::error::Error for InvalidResult {}
+
+/// Exit code when a result is not valid.
+pub const EXIT_INVALID: i32 = 4;
+
+/// Exit code for an error: 2 for bad input, 4 for a result that is not valid ([`InvalidResult`]),
+/// 3 when a sweep finished but some points failed
 /// ([`sweep::PointsFailed`]) or a reference check found rows outside the accuracy bar
 /// ([`sweep::check::OutsideBar`]), 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> i32 {
     if e.downcast_ref::<sweep::PointsFailed>().is_some() || e.downcast_ref::<sweep::check::OutsideBar>().is_some() {
         return sweep::EXIT_POINTS_FAILED;
+    }
+    if e.downcast_ref::<InvalidResult>().is_some() {
+        return EXIT_INVALID;
     }
     if e.downcast_ref::<UsageError>().is_some() || e.downcast_ref::<softswitch_core::preset::PresetError>().is_some() {
         2

@@ -17,8 +17,8 @@ use softswitch_core::solver::SolveStats;
 use softswitch_core::trace::{TraceRecorder, TraceRow};
 use softswitch_core::{Case, Circuit};
 
-use crate::UsageError;
 use crate::plot::{Panel, Series, save_panels};
+use crate::{InvalidResult, UsageError};
 
 /// Most rows written to `trace.csv`; a finer sample interval is widened to fit (with a note).
 pub const MAX_TRACE_ROWS: f64 = 1_000_000.0;
@@ -165,6 +165,7 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     if !j.overrides.is_empty() {
         let _ = writeln!(out, "overrides: {}", j.overrides.join(" "));
     }
+    out.push_str(&validity_block(r));
     out.push_str("\nPerformance (last period)\n");
     row("efficiency (tank-referenced, Eq 4.1)", pct(r.efficiency));
     row("efficiency (absolute pressures)", pct(r.efficiency_absolute));
@@ -242,7 +243,18 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
         let _ = writeln!(s, "  {k:<38} {v}");
     };
     row("periods simulated", r.periods_simulated.to_string());
-    row("steady state reached", if r.steady_state_reached { "yes".into() } else { "no (period cap reached)".into() });
+    row("steady state reached", if r.steady_state_reached { "yes".into() } else { "NO (period cap reached)".into() });
+    let ss = &r.steady_state;
+    let crit = |c: &softswitch_core::steady::Criterion| {
+        format!("{:.3e} (tolerance {:.1e}, {})", c.value, c.limit, if c.held { "held" } else { "NOT held" })
+    };
+    row(&format!("  state change ({})", state_component_name(ss.state_component)), crit(&ss.state));
+    row("  stored energy change / pump", crit(&ss.stored_energy));
+    row("  efficiency change", crit(&ss.efficiency));
+    row("  flow duty change", crit(&ss.flow_duty));
+    if let Some(e) = r.euler_step_error {
+        row("Euler step-halving error estimate", format!("{:.3} pp", e * 100.0));
+    }
     row("steps (run / last period)", format!("{} / {}", r.steps, r.period_steps));
     row("wall time", format!("{:.3} s", j.wall_time_s));
     if show_stats {
@@ -253,9 +265,31 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
         row("jacobians", st.jacobians.to_string());
         row("LU factorisations", st.lu_factorizations.to_string());
         row("events located", st.events.to_string());
+        row("check steps (step-halving rerun)", st.check_steps.to_string());
     }
     out.push_str(&s);
     out
+}
+
+/// The state component's name as in JSON (`p_switch`).
+fn state_component_name(c: softswitch_core::state::StateComponent) -> String {
+    serde_json::to_value(c).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
+}
+
+/// The validity verdict as printed at the top of the table: nothing for a valid report, else a
+/// block that says the figures must not be used, with each failed check.
+pub fn validity_block(r: &CycleReport) -> String {
+    if r.valid {
+        return "\nValidity: all checks passed (docs/simulate.md)\n".to_string();
+    }
+    let mut s = format!(
+        "\n*** NOT VALID: {} check(s) failed; the figures below must not be used as results ***\n",
+        r.warnings.len()
+    );
+    for w in r.warnings.iter() {
+        let _ = writeln!(s, "  - {}: {:.4e} (limit {:.4e}): {}", w.check.name(), w.value, w.limit, w.check.describe());
+    }
+    s
 }
 
 /// Shortest text that reads back as the same f64 (e.g. `0.5`, `1.25e-7`).
@@ -458,6 +492,10 @@ pub fn run(args: &Args) -> Result<()> {
         if !args.json {
             println!("\nwrote {}: report.json, case.toml, trace.csv, valve.png/.svg, piston.png/.svg", dir.display());
         }
+    }
+    if !doc.report.valid {
+        let checks: Vec<&str> = doc.report.warnings.iter().map(|w| w.check.name()).collect();
+        return Err(InvalidResult(checks.join(", ")).into());
     }
     Ok(())
 }

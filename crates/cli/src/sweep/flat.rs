@@ -2,7 +2,9 @@
 //! written deterministically (shortest text that reads back as the same f64).
 //!
 //! Nested structs become dotted names (`ledger.pump_j`), `None` an empty cell, unit enum variants
-//! their serde name (`early-unlock`).
+//! their serde name (`early-unlock`). A sequence (the report's `warnings`) becomes one cell: its
+//! elements joined by `; `, each element's fields as `name=value` separated by spaces, leaving
+//! out fields named `text` (prose that the element's `check` name already identifies).
 
 use serde::ser::{self, Impossible, Serialize};
 use std::fmt;
@@ -21,7 +23,7 @@ pub fn fmt_f64(v: f64) -> String {
 }
 
 /// Flatten `value` into `(name, text)` pairs in field order.
-pub fn flatten<T: Serialize>(value: &T) -> Result<Vec<(String, String)>, FlatError> {
+pub fn flatten<T: ?Sized + Serialize>(value: &T) -> Result<Vec<(String, String)>, FlatError> {
     let mut out = Vec::new();
     value.serialize(Flat { prefix: String::new(), out: &mut out })?;
     Ok(out)
@@ -76,6 +78,30 @@ impl ser::SerializeStruct for Fields<'_> {
     }
 }
 
+/// The elements of a sequence, gathered into one cell.
+struct Elements<'a> {
+    cell: Flat<'a>,
+    items: Vec<String>,
+}
+
+impl ser::SerializeSeq for Elements<'_> {
+    type Ok = ();
+    type Error = FlatError;
+    fn serialize_element<T: ?Sized + Serialize>(&mut self, value: &T) -> Result<(), FlatError> {
+        let pairs = flatten(value)?;
+        let text: Vec<String> = pairs
+            .into_iter()
+            .filter(|(k, _)| k != "text")
+            .map(|(k, v)| if k.is_empty() { v } else { format!("{k}={v}") })
+            .collect();
+        self.items.push(text.join(" "));
+        Ok(())
+    }
+    fn end(self) -> Result<(), FlatError> {
+        self.cell.push(self.items.join("; "))
+    }
+}
+
 macro_rules! via_display {
     ($($m:ident: $t:ty),*) => { $( fn $m(self, v: $t) -> Result<(), FlatError> { self.push(v.to_string()) } )* };
 }
@@ -83,7 +109,7 @@ macro_rules! via_display {
 impl<'a> ser::Serializer for Flat<'a> {
     type Ok = ();
     type Error = FlatError;
-    type SerializeSeq = Impossible<(), FlatError>;
+    type SerializeSeq = Elements<'a>;
     type SerializeTuple = Impossible<(), FlatError>;
     type SerializeTupleStruct = Impossible<(), FlatError>;
     type SerializeTupleVariant = Impossible<(), FlatError>;
@@ -132,7 +158,7 @@ impl<'a> ser::Serializer for Flat<'a> {
         Err(self.unsupported("a newtype variant"))
     }
     fn serialize_seq(self, _len: Option<usize>) -> Result<Self::SerializeSeq, FlatError> {
-        Err(self.unsupported("a sequence"))
+        Ok(Elements { cell: Flat { prefix: self.prefix, out: self.out }, items: Vec::new() })
     }
     fn serialize_tuple(self, _len: usize) -> Result<Self::SerializeTuple, FlatError> {
         Err(self.unsupported("a tuple"))
@@ -190,6 +216,31 @@ mod tests {
         assert_eq!(names, ["x", "inner.a", "inner.b", "flag"]);
         assert_eq!(f[1].1, "0.1");
         assert_eq!(f[2].1, "");
+    }
+
+    #[derive(serde::Serialize)]
+    struct Note {
+        check: &'static str,
+        value: f64,
+        text: &'static str,
+    }
+    #[derive(serde::Serialize)]
+    struct WithList {
+        notes: Vec<Note>,
+        after: u8,
+    }
+
+    #[test]
+    fn a_sequence_is_one_cell_of_name_value_elements() {
+        let v = WithList {
+            notes: vec![Note { check: "a-b", value: 0.5, text: "prose" }, Note { check: "c", value: 2.0, text: "x" }],
+            after: 1,
+        };
+        let f = flatten(&v).unwrap();
+        assert_eq!(f[0], ("notes".to_string(), "check=a-b value=0.5; check=c value=2".to_string()));
+        assert_eq!(f[1].0, "after");
+        let empty = flatten(&WithList { notes: vec![], after: 0 }).unwrap();
+        assert_eq!(empty[0].1, "");
     }
 
     #[test]
