@@ -5,10 +5,11 @@
 //! journal (`--resume`, `merge`) give the same bytes as results just computed.
 
 use super::spec::Plan;
+use crate::UsageError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// File name of the journal inside an output folder.
@@ -46,47 +47,112 @@ pub struct Loaded {
     pub header: Header,
     /// The exact text of the header line.
     pub header_line: String,
-    /// Points it holds (valid lines only).
+    /// Points it holds.
     pub records: Records,
-    /// Lines that could not be read (e.g. cut by a kill).
-    pub skipped: usize,
+    /// Line number (1-based) of a last line that was cut by an interruption and dropped.
+    pub cut: Option<usize>,
 }
 
-/// Read a journal; lines that do not parse or do not fit the plan are skipped and counted.
+/// Read a journal and check every line against its plan.
+///
+/// Only the last line may be incomplete: a kill while a point is appended leaves a line without
+/// its newline, which is dropped (`cut`; that point runs again). Any other line that does not
+/// parse, or that is not one point of this plan (and shard) whose rows are that point's, one per
+/// circuit, or that repeats a point, makes the journal corrupt: a usage error (exit code 2)
+/// naming the file and the line.
 pub fn read(dir: &Path) -> anyhow::Result<Loaded> {
     let p = path(dir);
-    let f = File::open(&p).map_err(|e| anyhow::anyhow!("cannot open {}: {e}", p.display()))?;
-    let mut lines = BufReader::new(f).lines();
-    let header_line = match lines.next() {
-        Some(l) => l?,
-        None => anyhow::bail!("{} is empty", p.display()),
-    };
-    let header: Header = serde_json::from_str(&header_line)
-        .map_err(|e| anyhow::anyhow!("{}: first line is not a sweep journal header: {e}", p.display()))?;
-    let width = header.plan.columns.len();
-    let mut records = Records::new();
-    let mut skipped = 0;
-    for line in lines {
-        let Ok(line) = line else {
-            skipped += 1;
-            continue;
-        };
-        if line.trim().is_empty() {
-            continue;
-        }
-        match serde_json::from_str::<Record>(&line) {
-            Ok(r) if fits(&header.plan, &r, width) => {
-                records.insert(r.point, r.rows);
-            }
-            _ => skipped += 1,
-        }
+    let bytes = std::fs::read(&p).map_err(|e| anyhow::anyhow!("cannot open {}: {e}", p.display()))?;
+    let mut lines: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
+    // text that ends with a newline splits into an empty last piece; anything else there is a
+    // line the writer did not finish
+    let unterminated = lines.last().is_some_and(|l| !l.is_empty());
+    if !unterminated {
+        lines.pop();
     }
-    Ok(Loaded { header, header_line, records, skipped })
+    let corrupt = |line: usize, reason: String| {
+        anyhow::Error::new(UsageError(format!(
+            "{}:{line}: corrupt sweep journal: {reason}. Only an incomplete last line is taken for an \
+             interruption; delete that line to run its point again, or the journal to run everything again",
+            p.display()
+        )))
+    };
+    let Some(first) = lines.first() else {
+        return Err(corrupt(1, "the file is empty".into()));
+    };
+    let header_line = String::from_utf8_lossy(first).into_owned();
+    let header: Header = serde_json::from_str(&header_line)
+        .map_err(|e| corrupt(1, format!("the first line is not a sweep journal header ({e})")))?;
+    let mut records = Records::new();
+    let mut line_of: BTreeMap<usize, usize> = BTreeMap::new();
+    let mut cut = None;
+    let last = lines.len() - 1;
+    for (i, raw) in lines.iter().enumerate().skip(1) {
+        let n = i + 1;
+        if raw.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        let parsed = std::str::from_utf8(raw)
+            .map_err(|e| e.to_string())
+            .and_then(|t| serde_json::from_str::<Record>(t).map_err(|e| e.to_string()));
+        let r = match parsed {
+            Ok(r) => r,
+            Err(_) if i == last && unterminated => {
+                cut = Some(n);
+                continue;
+            }
+            Err(e) => return Err(corrupt(n, format!("not a point record ({e})"))),
+        };
+        check(&header, &r).map_err(|reason| corrupt(n, reason))?;
+        if let Some(m) = line_of.insert(r.point, n) {
+            return Err(corrupt(n, format!("point {} is already on line {m}", r.point)));
+        }
+        records.insert(r.point, r.rows);
+    }
+    Ok(Loaded { header, header_line, records, cut })
 }
 
-fn fits(plan: &Plan, r: &Record, width: usize) -> bool {
-    plan.locate(r.point).is_some_and(|(s, _)| r.rows.len() == s.circuits.len())
-        && r.rows.iter().all(|row| row.len() == width)
+/// Why a record is not one point of the plan: its number, shard, row count, row widths, and the
+/// sweep, point and circuit written in each row.
+fn check(header: &Header, r: &Record) -> Result<(), String> {
+    let plan = &header.plan;
+    let p = r.point;
+    let Some((sweep, _)) = plan.locate(p) else {
+        return Err(format!("point {p} is not in this sweep (it has {} points, from 0)", plan.total_points));
+    };
+    if let Some((k, n)) = header.shard {
+        if p % n != k {
+            return Err(format!("point {p} does not belong to shard {k}/{n}"));
+        }
+    }
+    if r.rows.len() != sweep.circuits.len() {
+        return Err(format!(
+            "point {p} has {} row(s), but sweep `{}` compares {} circuit(s)",
+            r.rows.len(),
+            sweep.name,
+            sweep.circuits.len()
+        ));
+    }
+    let width = plan.columns.len();
+    let col = |name: &str| plan.columns.iter().position(|c| c == name);
+    let point_text = p.to_string();
+    for (row, kind) in r.rows.iter().zip(&sweep.circuits) {
+        if row.len() != width {
+            return Err(format!("a row of point {p} has {} cells, the sweep has {width} columns", row.len()));
+        }
+        let cell = |name: &str| col(name).map_or("", |i| row[i].as_str());
+        if cell("sweep") != sweep.name || cell("point") != point_text || cell("circuit") != kind.name() {
+            return Err(format!(
+                "the line is point {p} (sweep `{}`, circuit `{}`), but its row is point {} of sweep `{}`, circuit `{}`",
+                sweep.name,
+                kind.name(),
+                cell("point"),
+                cell("sweep"),
+                cell("circuit")
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A journal open for appending.

@@ -270,8 +270,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 journal::path(&out).display()
             )));
         }
-        if loaded.skipped > 0 && !args.quiet {
-            eprintln!("resume: ignored {} unreadable journal line(s) (cut by an interruption)", loaded.skipped);
+        if let Some(n) = loaded.cut {
+            eprintln!(
+                "resume: dropped line {n} of {}, cut by an interruption; its point runs again",
+                journal::path(&out).display()
+            );
         }
         done = loaded.records;
     }
@@ -359,13 +362,14 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
     let mut header_line: Option<String> = None;
     let mut plan: Option<Plan> = None;
     let mut records = Records::new();
-    for d in &args.dirs {
+    // the folder (index in args.dirs) each point came from
+    let mut from: std::collections::BTreeMap<usize, usize> = Default::default();
+    for (i, d) in args.dirs.iter().enumerate() {
         let loaded = journal::read(d).map_err(|e| usage(format!("merge: {e}")))?;
-        if loaded.skipped > 0 {
+        if let Some(n) = loaded.cut {
             return Err(usage(format!(
-                "merge: {} has {} unreadable line(s); finish that shard with --resume first",
-                journal::path(d).display(),
-                loaded.skipped
+                "merge: line {n} of {} was cut by an interruption; finish that shard with --resume first",
+                journal::path(d).display()
             )));
         }
         let whole = Header { plan: loaded.header.plan.clone(), shard: None };
@@ -385,6 +389,16 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
             }
         }
         for (p, rows) in loaded.records {
+            if let Some(first) = records.get(&p) {
+                if *first != rows {
+                    return Err(usage(format!(
+                        "merge: point {p} is in {} and in {} with different results",
+                        args.dirs[from[&p]].display(),
+                        d.display()
+                    )));
+                }
+            }
+            from.insert(p, i);
             records.insert(p, rows);
         }
     }
