@@ -1,6 +1,7 @@
 //! What a sweep folder can be trusted with: the journal checks of `--resume` and `merge` (only an
 //! incomplete last line counts as an interruption; any other bad line, a line whose rows are
-//! another point's, a repeated point or a point of another shard make the journal corrupt). On
+//! another point's, a repeated point or a point of another shard make the journal corrupt) and
+//! the lock file that keeps a second `sweep` or `merge` out of a folder in use. On
 //! `tests/sweep-small.toml` (7 points: line = points 0-2 with 3 circuits, map = points 3-6 with 1).
 
 use std::collections::BTreeMap;
@@ -200,4 +201,105 @@ fn merge_refuses_corrupt_interrupted_and_conflicting_shards() {
     // the same folder twice is harmless
     ok(&merge(&[shards[0].clone(), shards[1].clone(), shards[1].clone()], &base.join("m4")));
     assert_same_outputs(&base.join("m4"));
+}
+
+// --- the lock file ---
+
+#[cfg(target_os = "linux")]
+mod lock {
+    use super::*;
+
+    fn host() -> String {
+        std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap().trim().to_string()
+    }
+
+    /// Write the lock a running `softswitch sweep` with this pid on this host would hold.
+    fn hold(dir: &Path, pid: u32, host: &str) {
+        let owner = serde_json::json!({ "pid": pid, "host": host, "command": "sweep" });
+        std::fs::write(dir.join("sweep.lock"), format!("{owner}\n")).unwrap();
+    }
+
+    #[test]
+    fn a_second_sweep_or_merge_refuses_a_folder_in_use() {
+        // the folder of a finished sweep, locked by a live process (this test)
+        let d = tmp("locked");
+        for (name, bytes) in files(reference()) {
+            std::fs::write(d.join(name), bytes).unwrap();
+        }
+        let me = std::process::id();
+        hold(&d, me, &host());
+        let before = files(&d);
+        for extra in [&[][..], &["--resume"], &["--shard", "1/2"], &["--check-reference", "--only", "map"]] {
+            let o = sweep(&d, extra);
+            refused(&o, &["is in use by `softswitch sweep`", &format!("pid {me} on {}", host()), "sweep.lock"]);
+            assert_eq!(files(&d), before, "{extra:?}: the folder was touched");
+        }
+        let o = merge(&[reference().clone()], &d);
+        refused(&o, &["is in use by `softswitch sweep`", "sweep.lock"]);
+        assert_eq!(files(&d), before, "merge: the folder was touched");
+        // a lock of another host cannot be checked: refused, with the file to delete
+        hold(&d, 1, "elsewhere.invalid");
+        let o = sweep(&d, &["--resume"]);
+        refused(&o, &["locked by `softswitch sweep` (pid 1 on elsewhere.invalid)", "delete", "sweep.lock"]);
+    }
+
+    #[test]
+    fn a_stale_lock_is_taken_over_and_every_run_removes_its_lock() {
+        // a pid that has ended: a child that ran and was waited for
+        let mut child = Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let d = tmp("stale");
+        hold(&d, dead, &host());
+        let o = sweep(&d, &[]);
+        ok(&o);
+        assert!(
+            stderr(&o).contains(&format!("taking over the lock of `softswitch sweep` (pid {dead} on")),
+            "{}",
+            stderr(&o)
+        );
+        assert_same_outputs(&d); // the lock is gone
+        // an error (a journal of another sweep) removes the lock too
+        let o = sweep(&d, &["--resume", "--only", "map"]);
+        refused(&o, &["different sweep"]);
+        assert!(!d.join("sweep.lock").exists());
+        // and a merge
+        ok(&merge(std::slice::from_ref(&d), &d.join("merged")));
+        assert!(!d.join("merged").join("sweep.lock").exists());
+    }
+
+    #[test]
+    fn ctrl_c_removes_the_lock() {
+        use std::os::unix::process::ExitStatusExt;
+        let d = tmp("sigint");
+        // Euler with one thread: a few seconds, long enough to be interrupted
+        let mut child = Command::new(BIN)
+            .arg("sweep")
+            .arg(small())
+            .arg("--out")
+            .arg(&d)
+            .args(["--quiet", "--threads", "1", "--solver", "euler"])
+            .spawn()
+            .unwrap();
+        let lock = d.join("sweep.lock");
+        let owner = loop {
+            if let Ok(t) = std::fs::read_to_string(&lock) {
+                if t.ends_with('\n') {
+                    break t;
+                }
+            }
+            assert!(child.try_wait().unwrap().is_none(), "the sweep ended before it could be interrupted");
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        };
+        let owner: serde_json::Value = serde_json::from_str(&owner).unwrap();
+        assert_eq!(owner["pid"], child.id());
+        assert_eq!(owner["host"], host());
+        let k = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+        assert!(k.success());
+        let status = child.wait().unwrap();
+        assert_eq!(status.signal(), Some(2), "ended by SIGINT as without the handler: {status:?}");
+        assert!(!lock.exists(), "the lock survived Ctrl-C");
+        // and the interrupted sweep resumes
+        ok(&sweep(&d, &["--resume", "--solver", "euler"]));
+    }
 }

@@ -232,6 +232,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let (plan, base) = build_plan(args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/check-{}", plan.preset)));
     std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    let _lock = super::lock::Lock::acquire(&out, "sweep")?;
     let mut work: Vec<(usize, usize)> = Vec::new();
     for s in &plan.sweeps {
         for p in s.first_point..s.first_point + s.points {

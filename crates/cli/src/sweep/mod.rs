@@ -11,6 +11,7 @@ pub mod check;
 pub mod exec;
 pub mod flat;
 pub mod journal;
+pub mod lock;
 pub mod output;
 pub mod plots;
 pub mod progress;
@@ -256,6 +257,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let (plan, base) = build_plan(args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/sweep-{}", plan.preset)));
     std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    // held until this function returns, whatever the outcome (removed on Ctrl-C too)
+    let _lock = lock::Lock::acquire(&out, "sweep")?;
     let (header, header_line) = canonical(&Header { plan, shard })?;
     let plan = &header.plan;
     let mine: Vec<usize> = (0..plan.total_points).filter(|p| shard.is_none_or(|(k, n)| p % n == k)).collect();
@@ -416,6 +419,7 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         )));
     }
     std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.out.display()))?;
+    let _lock = lock::Lock::acquire(&args.out, "merge")?;
     journal::write_sorted(&args.out, &header_line, &records)?;
     finish(&plan, &records, &args.out, args.x_axis, true, args.quiet)
 }
