@@ -28,6 +28,17 @@ done
 step "tests"
 cargo test --workspace
 
+step "Slurm: the documented shard array and merge on a single-node cluster"
+# the binary the tests just built (test profile, optimised) stands in for the release build
+if [ "$(id -u)" = 0 ] && [ -x /usr/sbin/slurmctld ] && [ -x /usr/sbin/munged ]; then
+  SOFTSWITCH="${CARGO_TARGET_DIR:-target}/debug/softswitch" bash scripts/slurm-test.sh
+elif [ -n "${CI:-}" ]; then
+  echo "scripts/slurm-test.sh needs root and Debian's slurm-wlm and munge (.ci/run installs them)" >&2
+  exit 1
+else
+  echo "skipped: scripts/slurm-test.sh needs root and Debian's slurm-wlm and munge (.ci/run installs them)"
+fi
+
 if [ -x crates/web/test.sh ]; then
   step "web (wasm build, wasm-bindgen tests, browser end-to-end)"
   crates/web/test.sh
