@@ -11,6 +11,7 @@ pub mod check;
 pub mod exec;
 pub mod flat;
 pub mod journal;
+pub mod lock;
 pub mod output;
 pub mod plots;
 pub mod progress;
@@ -256,6 +257,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let (plan, base) = build_plan(args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/sweep-{}", plan.preset)));
     std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    // held until this function returns, whatever the outcome (removed on Ctrl-C too)
+    let _lock = lock::Lock::acquire(&out, "sweep")?;
     let (header, header_line) = canonical(&Header { plan, shard })?;
     let plan = &header.plan;
     let mine: Vec<usize> = (0..plan.total_points).filter(|p| shard.is_none_or(|(k, n)| p % n == k)).collect();
@@ -270,8 +273,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 journal::path(&out).display()
             )));
         }
-        if loaded.skipped > 0 && !args.quiet {
-            eprintln!("resume: ignored {} unreadable journal line(s) (cut by an interruption)", loaded.skipped);
+        if let Some(n) = loaded.cut {
+            eprintln!(
+                "resume: dropped line {n} of {}, cut by an interruption; its point runs again",
+                journal::path(&out).display()
+            );
         }
         done = loaded.records;
     }
@@ -359,13 +365,14 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
     let mut header_line: Option<String> = None;
     let mut plan: Option<Plan> = None;
     let mut records = Records::new();
-    for d in &args.dirs {
+    // the folder (index in args.dirs) each point came from
+    let mut from: std::collections::BTreeMap<usize, usize> = Default::default();
+    for (i, d) in args.dirs.iter().enumerate() {
         let loaded = journal::read(d).map_err(|e| usage(format!("merge: {e}")))?;
-        if loaded.skipped > 0 {
+        if let Some(n) = loaded.cut {
             return Err(usage(format!(
-                "merge: {} has {} unreadable line(s); finish that shard with --resume first",
-                journal::path(d).display(),
-                loaded.skipped
+                "merge: line {n} of {} was cut by an interruption; finish that shard with --resume first",
+                journal::path(d).display()
             )));
         }
         let whole = Header { plan: loaded.header.plan.clone(), shard: None };
@@ -385,6 +392,16 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
             }
         }
         for (p, rows) in loaded.records {
+            if let Some(first) = records.get(&p) {
+                if *first != rows {
+                    return Err(usage(format!(
+                        "merge: point {p} is in {} and in {} with different results",
+                        args.dirs[from[&p]].display(),
+                        d.display()
+                    )));
+                }
+            }
+            from.insert(p, i);
             records.insert(p, rows);
         }
     }
@@ -402,6 +419,7 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         )));
     }
     std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.out.display()))?;
+    let _lock = lock::Lock::acquire(&args.out, "merge")?;
     journal::write_sorted(&args.out, &header_line, &records)?;
     finish(&plan, &records, &args.out, args.x_axis, true, args.quiet)
 }
