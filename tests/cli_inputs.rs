@@ -75,3 +75,16 @@ fn committed_files_name_no_machine_paths() {
     }
     assert!(found.is_empty(), "machine paths in committed files:\n{}", found.join("\n"));
 }
+
+#[test]
+fn set_accepts_an_inclusive_maximum_and_refuses_just_above() {
+    // 1000 um is 1e-3 m only up to rounding: the range check is exact in the key's units.
+    for key in ["gap_um", "load_line_cv_cda_mm2"] {
+        let at = format!("{key}=1000");
+        let o = softswitch(&["simulate", "presets/design.toml", "--json", "--set", "max_periods=2", "--set", &at]);
+        assert!(o.status.success(), "--set {at}: {}", stderr(&o));
+        let above = format!("{key}=1000.0000000000001");
+        let o = softswitch(&["simulate", "presets/design.toml", "--set", &above]);
+        assert_usage_error(&o, &["--set", key, "1000.0000000000001", &format!("{key} <= 1000")]);
+    }
+}

@@ -481,21 +481,41 @@ impl core::fmt::Debug for ParamSpec {
 }
 
 impl ParamSpec {
-    /// Check an SI value against the range; the error names the key and range in key units.
-    pub fn check(&self, si_value: f64) -> Result<(), Error> {
-        let v = si_value / self.scale;
+    /// Check a value in the key's units (as a preset, `--set` or a sweep axis gives it) against
+    /// the range. Exact at both ends: `gap_um = 1000` passes `gap_um <= 1000` whatever 1000 um
+    /// is in SI.
+    pub fn check_value(&self, v: f64) -> Result<(), Error> {
         let above_min = if self.min_exclusive { v > self.min } else { v >= self.min };
-        let integral = self.kind != Kind::Integer || v == libm::round(v);
-        if v.is_finite() && above_min && v <= self.max && integral {
-            Ok(())
-        } else {
-            Err(Error::InvalidParam {
-                key: self.key,
-                value: v,
-                min: self.min,
-                max: self.max,
-                unit: if self.kind == Kind::Integer { "(whole number)" } else { self.unit },
-            })
+        let of_kind = match self.kind {
+            Kind::Real => true,
+            Kind::Integer => v == libm::round(v),
+            Kind::Bool => v == 0.0 || v == 1.0,
+        };
+        if v.is_finite() && above_min && v <= self.max && of_kind { Ok(()) } else { Err(self.invalid(v)) }
+    }
+
+    /// Check an SI value against the range. The bounds are converted to SI by the same product
+    /// (`bound * scale`) that converts a preset value, so a value that passed [`Self::check_value`]
+    /// at a bound passes here too (rounding is monotone), and a bound is never refused.
+    pub fn check(&self, si_value: f64) -> Result<(), Error> {
+        let (lo, hi) = (self.min * self.scale, self.max * self.scale);
+        let above_min = if self.min_exclusive { si_value > lo } else { si_value >= lo };
+        let v = si_value / self.scale;
+        let of_kind = match self.kind {
+            Kind::Real => true,
+            Kind::Integer => v == libm::round(v),
+            Kind::Bool => v == 0.0 || v == 1.0,
+        };
+        if si_value.is_finite() && above_min && si_value <= hi && of_kind { Ok(()) } else { Err(self.invalid(v)) }
+    }
+
+    fn invalid(&self, v: f64) -> Error {
+        Error::InvalidParam {
+            key: self.key,
+            value: v,
+            min: self.min,
+            max: self.max,
+            unit: if self.kind == Kind::Integer { "(whole number)" } else { self.unit },
         }
     }
 

@@ -113,8 +113,12 @@ pub fn value_to_si(spec: &ParamSpec, v: &toml::Value) -> Result<f64, String> {
         (Kind::Integer, other) => return Err(format!("expected a whole number, found {}", describe(other))),
         (Kind::Bool, other) => return Err(format!("expected true or false, found {}", describe(other))),
     };
+    // In the key's units first (exact at both bounds), then in SI (a value so small that it
+    // rounds to 0 in SI is refused by an exclusive minimum of 0).
     let si = raw * spec.scale;
-    spec.check(si).map_err(|_| format!("{raw} is out of range: allowed {}", spec.allowed()))?;
+    spec.check_value(raw)
+        .and_then(|()| spec.check(si))
+        .map_err(|_| format!("{raw} is out of range: allowed {}", spec.allowed()))?;
     Ok(si)
 }
 
@@ -380,10 +384,27 @@ pub fn to_toml(case: &Case, header: &str) -> String {
         match s.kind {
             Kind::Bool => out.push_str(&format!("{} = {}\n", s.key, v != 0.0)),
             Kind::Integer => out.push_str(&format!("{} = {}\n", s.key, v as i64)),
-            Kind::Real => out.push_str(&format!("{} = {}\n", s.key, fmt_num(v / s.scale))),
+            Kind::Real => out.push_str(&format!("{} = {}\n", s.key, fmt_in_units(v, s.scale))),
         }
     }
     out
+}
+
+/// An SI value in a key's units: the shortest decimal that converts back (times `scale`) to
+/// exactly `si`, so a written case loads to the same bits and a value at a bound is written as
+/// the bound (1000, not 1000.0000000000001); the plain quotient when no decimal does.
+fn fmt_in_units(si: f64, scale: f64) -> String {
+    let v = si / scale;
+    if scale != 1.0 && v.is_finite() {
+        for digits in 1..=17 {
+            if let Ok(x) = format!("{v:.*e}", digits - 1).parse::<f64>() {
+                if x * scale == si {
+                    return fmt_num(x);
+                }
+            }
+        }
+    }
+    fmt_num(v)
 }
 
 /// Shortest text that reads back as the same f64, always with a decimal point or exponent.
