@@ -88,3 +88,71 @@ fn set_accepts_an_inclusive_maximum_and_refuses_just_above() {
         assert_usage_error(&o, &["--set", key, "1000.0000000000001", &format!("{key} <= 1000")]);
     }
 }
+
+/// A preset file in a scratch folder extending the baseline with `lines` (line 1 is `extends`).
+fn preset_with(name: &str, lines: &str) -> PathBuf {
+    let d = scratch(name);
+    let p = d.join(format!("{name}.toml"));
+    let base = root().join("presets/baseline.toml");
+    std::fs::write(&p, format!("extends = {:?}\n{lines}", base.display().to_string())).expect("preset written");
+    p
+}
+
+/// The `softswitch keys` line of `key`.
+fn keys_line(key: &str) -> String {
+    let o = softswitch(&["keys"]);
+    assert!(o.status.success(), "keys: {}", stderr(&o));
+    let out = stdout(&o);
+    let line = out.lines().find(|l| l.split_whitespace().next() == Some(key));
+    line.unwrap_or_else(|| panic!("`keys` does not list {key}:\n{out}")).to_string()
+}
+
+#[test]
+fn bool_keys_take_true_or_false_everywhere() {
+    // `keys` shows the key as a bool, not as a 0..1 range.
+    let line = keys_line("lock_port_series");
+    assert!(line.contains("true or false") && !line.contains("<="), "{line}");
+    // --set takes true/false and refuses numbers, 0 and 1 included (one rule everywhere).
+    for v in ["true", "false"] {
+        let o = softswitch(&["simulate", "presets/design.toml", "--set", "max_periods=2", "--set", &format!("lock_port_series={v}")]);
+        assert!(o.status.success(), "--set lock_port_series={v}: {}", stderr(&o));
+    }
+    for v in ["1", "0", "0.5"] {
+        let o = softswitch(&["simulate", "presets/design.toml", "--set", &format!("lock_port_series={v}")]);
+        assert_usage_error(&o, &["--set", "lock_port_series", "expected true or false"]);
+    }
+    // So does a preset file.
+    let p = preset_with("bool-file", "lock_port_series = 1\n");
+    let o = softswitch(&["simulate", p.to_str().unwrap()]);
+    assert_usage_error(&o, &[&format!("{}:2", p.display()), "lock_port_series", "expected true or false"]);
+}
+
+#[test]
+fn a_sweep_axis_over_a_bool_key_refuses_numbers_and_runs_booleans() {
+    let axis = |values: &str| {
+        format!(
+            "max_periods = 2\n\n[sweep.series]\ncircuits = [\"soft-switch\"]\naxes = [\n  \
+             {{ key = \"lock_port_series\", values = {values} }},\n]\n"
+        )
+    };
+    // Numbers (which used to run both points as `true`) are refused at the axis' line.
+    let p = preset_with("bool-axis-numbers", &axis("[0.5, 2.0]"));
+    let out = p.parent().unwrap().join("out");
+    let o = softswitch(&["sweep", p.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]);
+    assert_usage_error(&o, &[&format!("{}:7", p.display()), "lock_port_series", "true or false"]);
+    assert!(!out.join("points.csv").exists(), "nothing is run");
+    // Booleans run one point each, false then true, with different results.
+    let p = preset_with("bool-axis", &axis("[false, true]"));
+    let out = p.parent().unwrap().join("out");
+    let o = softswitch(&["sweep", p.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "sweep: {}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("points.csv")).expect("points.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let (series, eff) = (col("lock_port_series"), col("efficiency"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    assert_eq!((rows[0][series], rows[1][series]), ("0", "1"), "{csv}");
+    assert_ne!(rows[0][eff], rows[1][eff], "false and true must be different cases: {csv}");
+}

@@ -443,7 +443,8 @@ pub enum Kind {
     Real,
     /// A whole number.
     Integer,
-    /// `true` or `false` (stored as 1.0 / 0.0 through `get`/`set`).
+    /// `true` or `false`, and nothing else: a number (0 and 1 included) is refused in a preset,
+    /// `--set`, a sweep's `set` and a sweep axis. Stored as 1.0 / 0.0 through `get`/`set`.
     Bool,
 }
 
@@ -522,6 +523,9 @@ impl ParamSpec {
     /// The allowed range as text, e.g. `0 < load_pressure_mpa <= 100 MPa`.
     #[cfg(feature = "std")]
     pub fn allowed(&self) -> std::string::String {
+        if self.kind == Kind::Bool {
+            return std::format!("{} = true or false", self.key);
+        }
         let op = if self.min_exclusive { "<" } else { "<=" };
         std::format!("{} {op} {} <= {} {}", self.min, self.key, self.max, self.unit)
     }

@@ -74,7 +74,7 @@ impl CircuitKind {
 pub struct Axis {
     /// Preset key (a numeric key of `PARAM_SPECS`).
     pub key: String,
-    /// Values in the key's unit.
+    /// Values in the key's unit (a bool key: 0 for false, 1 for true).
     pub values: Vec<f64>,
 }
 
@@ -259,8 +259,11 @@ fn range_args(v: &toml::Value) -> Option<(f64, f64, i64)> {
     Some((number(&a[0])?, number(&a[1])?, a[2].as_integer()?))
 }
 
-/// Values of one axis table; the message says what is wrong.
-fn axis_values(t: &toml::Table) -> Result<Vec<f64>, String> {
+/// Values of one axis table over a key of `kind`; the message says what is wrong.
+///
+/// A bool key takes `values = [false, true]` only (booleans, as everywhere else: a number such
+/// as 0, 1 or 0.5 is refused); its values are kept as 0 (false) and 1 (true).
+fn axis_values(t: &toml::Table, kind: Kind) -> Result<Vec<f64>, String> {
     let forms: Vec<&str> = ["values", "linspace", "logspace"].into_iter().filter(|k| t.contains_key(*k)).collect();
     if forms.len() != 1 {
         return Err("an axis needs exactly one of `values = [..]`, `linspace = [start, stop, n]`, \
@@ -274,17 +277,21 @@ fn axis_values(t: &toml::Table) -> Result<Vec<f64>, String> {
     }
     let form = forms[0];
     let v = &t[form];
+    if kind == Kind::Bool && form != "values" {
+        return Err(format!("a bool key takes `values = [false, true]`, not `{form}`"));
+    }
     if form == "values" {
-        let a = v.as_array().ok_or("`values` must be an array of numbers")?;
+        let what = if kind == Kind::Bool { "booleans (true or false)" } else { "numbers" };
+        let a = v.as_array().ok_or(format!("`values` must be an array of {what}"))?;
         if a.is_empty() {
             return Err("empty range: `values` has no values".into());
         }
         return a
             .iter()
-            .map(|x| match (x, number(x)) {
-                (toml::Value::Boolean(b), _) => Ok(if *b { 1.0 } else { 0.0 }),
-                (_, Some(n)) => Ok(n),
-                _ => Err(format!("`values` must hold numbers, found {x}")),
+            .map(|x| match (kind, x, number(x)) {
+                (Kind::Bool, toml::Value::Boolean(b), _) => Ok(if *b { 1.0 } else { 0.0 }),
+                (Kind::Real | Kind::Integer, toml::Value::Float(_) | toml::Value::Integer(_), Some(n)) => Ok(n),
+                _ => Err(format!("`values` must hold {what}, found {x}")),
             })
             .collect();
     }
@@ -474,10 +481,10 @@ fn parse_one(
         if axes.iter().any(|x| x.key == key) {
             return Err(e(&needle, named, format!("key `{key}` is swept twice")));
         }
-        let values = axis_values(t).map_err(|m| e(&needle, named.clone(), m))?;
+        let values = axis_values(t, ps.kind).map_err(|m| e(&needle, named.clone(), m))?;
         for &v in &values {
             let tv = match ps.kind {
-                Kind::Bool => toml::Value::Boolean(v != 0.0),
+                Kind::Bool => toml::Value::Boolean(v == 1.0),
                 Kind::Integer if v == v.round() && v.abs() < 1e15 => toml::Value::Integer(v as i64),
                 _ => toml::Value::Float(v),
             };
@@ -512,7 +519,8 @@ mod tests {
 
     fn axis(text: &str) -> Result<Vec<f64>, String> {
         let t: toml::Table = format!("a = {text}").parse().map_err(|e| format!("{e}"))?;
-        axis_values(t["a"].as_table().ok_or("not a table")?)
+        let key = t["a"].get("key").and_then(|k| k.as_str()).ok_or("no key")?;
+        axis_values(t["a"].as_table().ok_or("not a table")?, spec(key).ok_or("unknown key")?.kind)
     }
 
     #[test]
@@ -535,6 +543,19 @@ mod tests {
         assert!(axis("{ key = \"duty\", values = [0.5], linspace = [0.1, 0.2, 2] }").is_err());
         assert!(axis("{ key = \"duty\", linspace = [0.1, 0.2] }").unwrap_err().contains("[start, stop, n]"));
         assert!(axis("{ key = \"duty\", step = 0.1, values = [0.5] }").unwrap_err().contains("unknown axis field"));
+    }
+
+    #[test]
+    fn a_bool_axis_takes_booleans_only() {
+        assert_eq!(axis("{ key = \"lock_port_series\", values = [false, true] }").unwrap(), [0.0, 1.0]);
+        for numbers in ["[0.5, 2.0]", "[0, 1]", "[true, 1]"] {
+            let e = axis(&format!("{{ key = \"lock_port_series\", values = {numbers} }}")).unwrap_err();
+            assert!(e.contains("booleans (true or false)"), "{numbers}: {e}");
+        }
+        let e = axis("{ key = \"lock_port_series\", linspace = [0.0, 1.0, 2] }").unwrap_err();
+        assert!(e.contains("bool key takes `values = [false, true]`"), "{e}");
+        // And a numeric key takes no booleans.
+        assert!(axis("{ key = \"duty\", values = [true] }").unwrap_err().contains("must hold numbers"));
     }
 
     #[test]
