@@ -156,3 +156,47 @@ fn a_sweep_axis_over_a_bool_key_refuses_numbers_and_runs_booleans() {
     assert_eq!((rows[0][series], rows[1][series]), ("0", "1"), "{csv}");
     assert_ne!(rows[0][eff], rows[1][eff], "false and true must be different cases: {csv}");
 }
+
+#[test]
+fn set_name_says_it_is_the_preset_files_own_name() {
+    // `name` is a key of the file, not a parameter: --set refuses it with the reason, never by
+    // suggesting the key itself.
+    let o = softswitch(&["simulate", "presets/design.toml", "--set", "name=foo"]);
+    assert_usage_error(&o, &["--set", "`name`", "not a parameter", "write it in the file", "--out"]);
+    assert!(!stderr(&o).contains("did you mean"), "{}", stderr(&o));
+    // A near miss still gets suggestions, which never include the key as typed.
+    let o = softswitch(&["simulate", "presets/design.toml", "--set", "gap=1"]);
+    assert_usage_error(&o, &["--set", "gap", "did you mean one of: gap_um"]);
+}
+
+#[test]
+fn metadata_of_the_wrong_type_says_what_was_expected() {
+    for (line, expected) in [
+        ("name = 5", "expected a string, found an integer"),
+        ("description = true", "expected a string, found a boolean"),
+        ("sweep = [1]", "expected a table (`[sweep]` or `[sweep.NAME]`), found an array"),
+    ] {
+        let key = line.split(' ').next().unwrap();
+        let p = preset_with("meta-type", &format!("duty = 0.5\n{line}\n"));
+        let o = softswitch(&["simulate", p.to_str().unwrap()]);
+        assert_usage_error(&o, &[&format!("{}:3: key `{key}`", p.display()), expected]);
+    }
+}
+
+#[test]
+fn a_missing_extends_target_names_the_file_and_line_that_referenced_it() {
+    let d = scratch("extends-missing");
+    let p = d.join("child.toml");
+    std::fs::write(&p, "# a preset\nduty = 0.5\nextends = \"nowhere.toml\"\n").unwrap();
+    let o = softswitch(&["simulate", p.to_str().unwrap()]);
+    let target = d.join("nowhere.toml");
+    assert_usage_error(
+        &o,
+        &[&format!("{}:3: key `extends`", p.display()), &format!("cannot read {}", target.display())],
+    );
+    // One step further down the chain, the file that names the missing one is reported.
+    let top = d.join("top.toml");
+    std::fs::write(&top, "extends = \"child.toml\"\n").unwrap();
+    let o = softswitch(&["simulate", top.to_str().unwrap()]);
+    assert_usage_error(&o, &[&format!("{}:3: key `extends`", p.display()), "nowhere.toml"]);
+}

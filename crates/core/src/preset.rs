@@ -162,6 +162,16 @@ pub fn set_key(case: &mut Case, key: &str, v: &toml::Value) -> Result<(), String
             }
             Ok(())
         }
+        "name" | "description" | "extends" | "sweep" => Err(format!(
+            "`{key}` is not a parameter but the preset file's own {}: write it in the file (`--set` and a \
+             sweep's `set` change parameters; `--out` chooses the output folder)",
+            match key {
+                "name" => "name",
+                "description" => "description",
+                "extends" => "link to the preset it builds on",
+                _ => "sweep table",
+            }
+        )),
         _ => {
             let s = spec(key).ok_or_else(|| unknown_key_message(key))?;
             let si = value_to_si(s, v)?;
@@ -178,7 +188,7 @@ fn unknown_key_message(key: &str) -> String {
         .chain(META_KEYS.iter().copied())
         .filter(|k| {
             let stem = key.split('_').next().unwrap_or(key);
-            k.starts_with(stem)
+            *k != key && k.starts_with(stem)
         })
         .take(6)
         .collect();
@@ -187,18 +197,6 @@ fn unknown_key_message(key: &str) -> String {
     } else {
         format!("unknown key; did you mean one of: {}?", close.join(", "))
     }
-}
-
-fn read_table(path: &Path) -> Result<(toml::Table, String), PresetError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| PresetError {
-        file: file.clone(),
-        line: None,
-        key: None,
-        message: format!("cannot read preset: {e}"),
-    })?;
-    let table = parse_table(&file, &text)?;
-    Ok((table, text))
 }
 
 fn parse_table(file: &str, text: &str) -> Result<toml::Table, PresetError> {
@@ -224,16 +222,10 @@ pub fn load(path: &Path) -> Result<Preset, PresetError> {
                 message: "presets extend each other in a cycle".into(),
             });
         }
-        let (table, text) = read_table(&p)?;
-        if let Some(v) = table.get("extends") {
-            let rel = v.as_str().ok_or_else(|| PresetError {
-                file: p.display().to_string(),
-                line: line_of(&text, "extends"),
-                key: Some("extends".into()),
-                message: format!("expected a file name (string), found {}", describe(v)),
-            })?;
-            next = Some(p.parent().unwrap_or_else(|| Path::new(".")).join(rel));
-        }
+        let file = p.display().to_string();
+        let text = std::fs::read_to_string(&p).map_err(|e| unreadable(chain.last(), file.clone(), e.to_string()))?;
+        let table = parse_table(&file, &text)?;
+        next = extends_of(&file, &table, &text)?.map(|rel| p.parent().unwrap_or_else(|| Path::new(".")).join(rel));
         chain.push((p, table, text));
     }
     finish(chain)
@@ -256,12 +248,26 @@ pub fn load_with(name: &str, read: &mut dyn FnMut(&str) -> Result<String, String
                 message: "presets extend each other in a cycle".into(),
             });
         }
-        let text = read(&n).map_err(|message| PresetError { file: n.clone(), line: None, key: None, message })?;
+        let text = read(&n).map_err(|why| unreadable(chain.last(), n.clone(), why))?;
         let table = parse_table(&n, &text)?;
         next = extends_of(&n, &table, &text)?;
         chain.push((PathBuf::from(n), table, text));
     }
     finish(chain)
+}
+
+/// A preset that cannot be read: the first file is reported as itself; a file it extends at the
+/// `extends` line that names it.
+fn unreadable(by: Option<&(PathBuf, toml::Table, String)>, file: String, why: String) -> PresetError {
+    match by {
+        None => PresetError { file, line: None, key: None, message: format!("cannot read preset: {why}") },
+        Some((p, _, text)) => PresetError {
+            file: p.display().to_string(),
+            line: line_of(text, "extends"),
+            key: Some("extends".into()),
+            message: format!("cannot read {file}, the preset it extends: {why}"),
+        },
+    }
 }
 
 fn extends_of(file: &str, table: &toml::Table, text: &str) -> Result<Option<String>, PresetError> {
@@ -287,16 +293,17 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
         for key in keys {
             let v = &table[key.as_str()];
             if matches!(key.as_str(), "extends" | "name" | "description" | "sweep") {
-                let ok = match key.as_str() {
-                    "sweep" => v.is_table(),
-                    _ => v.is_str(),
+                let expected = match key.as_str() {
+                    "sweep" if !v.is_table() => Some("a table (`[sweep]` or `[sweep.NAME]`)"),
+                    "extends" | "name" | "description" if !v.is_str() => Some("a string"),
+                    _ => None,
                 };
-                if !ok {
+                if let Some(expected) = expected {
                     return Err(PresetError {
                         file,
                         line: line_of(text, key),
                         key: Some(key.clone()),
-                        message: format!("unexpected {}", describe(v)),
+                        message: format!("expected {expected}, found {}", describe(v)),
                     });
                 }
                 continue;
