@@ -200,3 +200,60 @@ fn a_missing_extends_target_names_the_file_and_line_that_referenced_it() {
     let o = softswitch(&["simulate", top.to_str().unwrap()]);
     assert_usage_error(&o, &[&format!("{}:3: key `extends`", p.display()), "nowhere.toml"]);
 }
+
+#[test]
+fn keys_lists_circuit_solver_and_locked_displacement() {
+    for (key, needles) in [
+        ("circuit", &["\"soft-switch\" | \"locked\" | \"none\"", "Fig 4.13"][..]),
+        ("solver", &["\"euler\" | \"adaptive\"", "section 2.3"][..]),
+        ("locked_displacement_mm", &["0 <= locked_displacement_mm <", "unlock distance", "circuit = \"locked\""][..]),
+    ] {
+        let line = keys_line(key);
+        for n in needles {
+            assert!(line.contains(n), "`keys` line of {key} lacks {n:?}: {line}");
+        }
+    }
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let o = softswitch(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    serde_json::from_slice(&o.stdout).expect("JSON report")
+}
+
+#[test]
+fn locked_displacement_never_changes_the_circuit() {
+    // On a circuit other than "locked" it is an error naming both keys (it used to turn
+    // `circuit = "none"` into "locked" silently).
+    let none = preset_with("circuit-none", "circuit = \"none\"\n");
+    let o = softswitch(&["simulate", none.to_str().unwrap(), "--set", "locked_displacement_mm=1"]);
+    assert_usage_error(&o, &["--set", "key `locked_displacement_mm`", "circuit = \"locked\"", "\"none\""]);
+    let o = softswitch(&["simulate", "presets/design.toml", "--set", "locked_displacement_mm=1"]);
+    assert_usage_error(&o, &["--set", "locked_displacement_mm", "circuit = \"locked\"", "\"soft-switch\""]);
+    let p = preset_with("locked-on-free", "circuit = \"soft-switch\"\nlocked_displacement_mm = 1.0\n");
+    let o = softswitch(&["simulate", p.to_str().unwrap()]);
+    assert_usage_error(&o, &[&format!("{}:3", p.display()), "locked_displacement_mm", "circuit = \"locked\""]);
+    // With the locked circuit it sets the hold displacement, whatever the order of the --set's.
+    let j = json(&[
+        "simulate",
+        "presets/design.toml",
+        "--json",
+        "--set",
+        "max_periods=2",
+        "--set",
+        "locked_displacement_mm=1",
+        "--set",
+        "circuit=locked",
+    ]);
+    assert_eq!((j["circuit"].as_str(), j["locked_displacement_m"].as_f64()), (Some("locked"), Some(1e-3)), "{j}");
+    let j = json(&["simulate", "presets/control.toml", "--json", "--set", "max_periods=2", "--set", "locked_displacement_mm=1"]);
+    assert_eq!((j["circuit"].as_str(), j["locked_displacement_m"].as_f64()), (Some("locked"), Some(1e-3)), "{j}");
+    // Past the unlock distance (4.83 mm on the baseline, Updated Model 3): the key, --set and the
+    // allowed range are named.
+    let o = softswitch(&["simulate", "presets/control.toml", "--set", "locked_displacement_mm=6"]);
+    assert_usage_error(&o, &["--set: key `locked_displacement_mm`", "allowed 0 to 4.83 mm (below the unlock distance)"]);
+    // And in a file, at the line that sets it.
+    let p = preset_with("locked-far", "circuit = \"locked\"\nlocked_displacement_mm = 6.0\n");
+    let o = softswitch(&["simulate", p.to_str().unwrap()]);
+    assert_usage_error(&o, &[&format!("{}:3: key `locked_displacement_mm`", p.display()), "4.83"]);
+}

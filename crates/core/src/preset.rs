@@ -155,12 +155,19 @@ pub fn set_key(case: &mut Case, key: &str, v: &toml::Value) -> Result<(), String
             if !(x.is_finite() && x >= 0.0) {
                 return Err(format!("{x} is out of range: allowed 0 <= locked_displacement_mm < unlock distance (mm)"));
             }
-            if let Circuit::Locked { displacement } = &mut case.circuit {
-                *displacement = x * 1e-3;
-            } else {
-                case.circuit = Circuit::Locked { displacement: x * 1e-3 };
+            // The hold displacement of the locked circuit, and nothing else: it never changes the
+            // circuit (it used to turn "none" or "soft-switch" into "locked" silently).
+            match &mut case.circuit {
+                Circuit::Locked { displacement } => {
+                    *displacement = x * 1e-3;
+                    Ok(())
+                }
+                other => Err(format!(
+                    "locked_displacement_mm applies only with circuit = \"locked\", and the circuit is \"{}\": \
+                     set circuit = \"locked\" too, or leave locked_displacement_mm out",
+                    other.name()
+                )),
             }
-            Ok(())
         }
         "name" | "description" | "extends" | "sweep" => Err(format!(
             "`{key}` is not a parameter but the preset file's own {}: write it in the file (`--set` and a \
@@ -282,6 +289,16 @@ fn extends_of(file: &str, table: &toml::Table, text: &str) -> Result<Option<Stri
     }
 }
 
+/// The preset keys a validation error is about: the key of an out-of-range value, or every key
+/// a broken relation names.
+fn keys_named(e: &crate::Error) -> Vec<&'static str> {
+    match e {
+        crate::Error::InvalidParam { key, .. } => std::vec![*key],
+        crate::Error::Inconsistent { what } => PARAM_SPECS.iter().map(|s| s.key).filter(|k| what.contains(k)).collect(),
+        _ => Vec::new(),
+    }
+}
+
 /// Apply a loaded chain (this file first, the one it extends next, ...) and validate it.
 fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetError> {
     let mut case = Case::default();
@@ -317,11 +334,17 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
         }
     }
     let (first_path, first_table, _) = &chain[0];
-    case.validate().map_err(|e| PresetError {
-        file: first_path.display().to_string(),
-        line: None,
-        key: None,
-        message: e.to_string(),
+    case.validate().map_err(|e| {
+        // Report the file and line that set the key the check names (the last file of the chain
+        // to set it wins), else the file given.
+        let keys = keys_named(&e);
+        let at = chain.iter().find_map(|(p, t, text)| {
+            keys.iter().find(|k| t.contains_key(**k)).map(|k| (p.display().to_string(), line_of(text, k), *k))
+        });
+        match at {
+            Some((file, line, key)) => PresetError { file, line, key: Some(key.into()), message: e.to_string() },
+            None => PresetError { file: first_path.display().to_string(), line: None, key: None, message: e.to_string() },
+        }
     })?;
     let stem = first_path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     Ok(Preset {
@@ -360,17 +383,24 @@ pub fn parse_assignment(s: &str) -> Result<(String, toml::Value), PresetError> {
 }
 
 /// Apply `KEY=VALUE` overrides to a case, with the same units and validation as preset keys.
+///
+/// As in a preset file, `circuit` is applied before the other keys (whatever the order given),
+/// so `--set locked_displacement_mm=1 --set circuit=locked` holds the piston at 1 mm.
 pub fn apply_overrides(case: &mut Case, sets: &[String]) -> Result<(), PresetError> {
-    for s in sets {
-        let (key, value) = parse_assignment(s)?;
-        set_key(case, &key, &value).map_err(|message| PresetError {
+    let mut parsed = sets.iter().map(|s| parse_assignment(s)).collect::<Result<Vec<_>, _>>()?;
+    parsed.sort_by_key(|(k, _)| k != "circuit");
+    for (key, value) in &parsed {
+        set_key(case, key, value).map_err(|message| PresetError {
             file: "--set".into(),
             line: None,
             key: Some(key.clone()),
             message,
         })?;
     }
-    case.validate().map_err(|e| PresetError { file: "--set".into(), line: None, key: None, message: e.to_string() })
+    case.validate().map_err(|e| {
+        let key = keys_named(&e).into_iter().find(|k| parsed.iter().any(|(q, _)| q == k)).map(String::from);
+        PresetError { file: "--set".into(), line: None, key, message: e.to_string() }
+    })
 }
 
 /// Write a case as a self-contained preset (every key, thesis units), loadable by [`load`].
@@ -420,11 +450,48 @@ fn fmt_num(v: f64) -> String {
     if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") { s } else { format!("{s}.0") }
 }
 
-/// Every key a preset may hold, with its unit, range and description (for `softswitch keys`).
+/// Every key a preset may hold, with its description and source, allowed values or range, and
+/// unit (for `softswitch keys`): the numeric keys of [`PARAM_SPECS`] and the keys of
+/// [`META_KEYS`].
 pub fn key_table() -> BTreeMap<&'static str, String> {
     let mut m = BTreeMap::new();
     for s in PARAM_SPECS {
         m.insert(s.key, format!("{} [{}]: {}", s.doc, s.allowed(), s.unit));
+    }
+    for (key, doc, allowed, unit) in [
+        (
+            "circuit",
+            "Circuit variant: piston free (Figs 2.9, 4.2), locked (the control case of section 4.1, \
+             Fig 4.1), or PWM without soft switch (Fig 4.13)",
+            "circuit = \"soft-switch\" | \"locked\" | \"none\"; default \"soft-switch\"",
+            "(name)",
+        ),
+        (
+            "locked_displacement_mm",
+            "Displacement the piston is held at by circuit = \"locked\" (the control case holds it at 0, \
+             section 4.1); an error with any other circuit",
+            "0 <= locked_displacement_mm < sleeve_shim_mm + lock_open_travel_mm (the unlock distance, \
+             2.54 mm in the design model) mm; default 0",
+            "mm",
+        ),
+        (
+            "solver",
+            "Solver: the thesis' explicit Euler at time_step_s (section 2.3) or the adaptive Rosenbrock \
+             4(3) at rtol and atol",
+            "solver = \"euler\" | \"adaptive\"; default \"euler\" (sweeps and the explorer: \"adaptive\" \
+             unless the preset says)",
+            "(name)",
+        ),
+        (
+            "extends",
+            "Preset this one builds on; its keys apply first (not inherited: name, description, sweep)",
+            "a file name, relative to this preset's folder",
+            "(file)",
+        ),
+        ("description", "One-line description of the preset", "any string", "(text)"),
+        ("sweep", "The sweeps of `softswitch sweep` (docs/sweep.md)", "[sweep] or [sweep.NAME] tables", "(table)"),
+    ] {
+        m.insert(key, format!("{doc} [{allowed}]: {unit}"));
     }
     m
 }
