@@ -257,3 +257,21 @@ fn locked_displacement_never_changes_the_circuit() {
     let o = softswitch(&["simulate", p.to_str().unwrap()]);
     assert_usage_error(&o, &[&format!("{}:3: key `locked_displacement_mm`", p.display()), "4.83"]);
 }
+
+#[test]
+fn a_preset_name_cannot_lead_outside_the_output_folder() {
+    let p = preset_with("escape", "duty = 0.5\nname = \"a/../../esc\"\n");
+    let o = softswitch(&["simulate", p.to_str().unwrap()]);
+    assert_usage_error(&o, &[&format!("{}:3: key `name`", p.display()), "\"a/../../esc\"", "allowed", "A-Z a-z 0-9 . _ -"]);
+    // The default output folder of a sweep is never made: the preset is refused at load.
+    let d = p.parent().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_softswitch"))
+        .args(["sweep", "--quiet"])
+        .arg(&p)
+        .current_dir(d)
+        .output()
+        .expect("binary runs");
+    assert_usage_error(&o, &["key `name`", "allowed"]);
+    assert_eq!(std::fs::read_dir(d).unwrap().count(), 1, "only the preset in {}", d.display());
+    assert!(!d.join("../esc").exists() && !d.join("out").exists());
+}

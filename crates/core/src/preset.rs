@@ -315,13 +315,13 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
                     "extends" | "name" | "description" if !v.is_str() => Some("a string"),
                     _ => None,
                 };
-                if let Some(expected) = expected {
-                    return Err(PresetError {
-                        file,
-                        line: line_of(text, key),
-                        key: Some(key.clone()),
-                        message: format!("expected {expected}, found {}", describe(v)),
-                    });
+                let problem = match (expected, v.as_str()) {
+                    (Some(expected), _) => Some(format!("expected {expected}, found {}", describe(v))),
+                    (None, Some(name)) if key == "name" => check_name(name).err(),
+                    _ => None,
+                };
+                if let Some(message) = problem {
+                    return Err(PresetError { file, line: line_of(text, key), key: Some(key.clone()), message });
                 }
                 continue;
             }
@@ -364,6 +364,28 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
         },
         chain: chain.into_iter().map(|(p, _, _)| p).collect(),
     })
+}
+
+/// Longest preset `name`, in characters.
+pub const NAME_MAX_LEN: usize = 64;
+
+/// Check a preset `name`: 1 to [`NAME_MAX_LEN`] characters of `A-Z a-z 0-9 . _ -`, the first a
+/// letter or digit. The name becomes part of file and folder names (`out/sweep-NAME`), so it
+/// must not hold a path separator, `..` as a whole component, or start like a hidden file or a
+/// flag. The message says what is allowed.
+pub fn check_name(name: &str) -> Result<(), String> {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-');
+    let ok = name.chars().next().is_some_and(|c| c.is_ascii_alphanumeric())
+        && name.len() <= NAME_MAX_LEN
+        && name.chars().all(allowed);
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "name {name:?} is not allowed: allowed 1 to {NAME_MAX_LEN} characters of A-Z a-z 0-9 . _ -, \
+             the first a letter or digit (the name becomes part of output folder names)"
+        ))
+    }
 }
 
 /// Parse `KEY=VALUE` (VALUE in TOML syntax; bare words are taken as strings) into a key and value.
@@ -487,6 +509,12 @@ pub fn key_table() -> BTreeMap<&'static str, String> {
             "Preset this one builds on; its keys apply first (not inherited: name, description, sweep)",
             "a file name, relative to this preset's folder",
             "(file)",
+        ),
+        (
+            "name",
+            "Name of the preset in reports and output folders (out/sweep-NAME); not inherited",
+            "1 to 64 characters of A-Z a-z 0-9 . _ -, the first a letter or digit; default: the file stem",
+            "(name)",
         ),
         ("description", "One-line description of the preset", "any string", "(text)"),
         ("sweep", "The sweeps of `softswitch sweep` (docs/sweep.md)", "[sweep] or [sweep.NAME] tables", "(table)"),

@@ -95,3 +95,15 @@ fn a_case_at_a_bound_is_written_as_the_bound() {
         }
     }
 }
+
+#[test]
+fn preset_names_are_safe_file_name_parts() {
+    use softswitch_core::preset::{NAME_MAX_LEN, check_name};
+    for ok in ["baseline", "sweep-small", "Updated_3.v2", "9", &"a".repeat(NAME_MAX_LEN)] {
+        assert_eq!(check_name(ok), Ok(()), "{ok}");
+    }
+    for bad in ["", ".hidden", "..", "-flag", "_x", "a/../../esc", "a\\b", "a b", "é", &"a".repeat(NAME_MAX_LEN + 1)] {
+        let e = check_name(bad).expect_err(bad);
+        assert!(e.contains("allowed 1 to 64 characters of A-Z a-z 0-9 . _ -"), "{bad}: {e}");
+    }
+}
