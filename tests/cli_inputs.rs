@@ -275,3 +275,49 @@ fn a_preset_name_cannot_lead_outside_the_output_folder() {
     assert_eq!(std::fs::read_dir(d).unwrap().count(), 1, "only the preset in {}", d.display());
     assert!(!d.join("../esc").exists() && !d.join("out").exists());
 }
+
+/// SHA-256 of a file, lower-case hex.
+fn sha256(p: &Path) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(std::fs::read(p).expect("file")).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Rows of a small CSV file without quoted commas.
+fn csv_rows(p: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    text.lines().map(|l| l.split(',').map(String::from).collect()).collect()
+}
+
+#[test]
+fn reproduce_records_the_preset_and_data_files_it_used() {
+    // Outside the repository (files of the repository are named by their path in it).
+    let d = std::env::temp_dir().join(format!("softswitch-cli_inputs-reproduce-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    let presets = d.join("my-presets");
+    std::fs::create_dir_all(&presets).unwrap();
+    let design = std::fs::read_to_string(root().join("presets/design.toml")).unwrap();
+    let changed = design.replacen("duty = 0.6", "duty = 0.55", 1);
+    assert_ne!(changed, design, "the copy differs from the repository's design.toml");
+    std::fs::write(presets.join("design.toml"), changed).unwrap();
+    let measured = d.join("measured.toml");
+    std::fs::copy(root().join("data/thesis-measured.toml"), &measured).unwrap();
+    let out = d.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_softswitch"))
+        .args(["reproduce", "--only", "fig-2.9", "--presets", "my-presets", "--measured", "measured.toml", "--out", "out"])
+        .current_dir(&d)
+        .output()
+        .expect("binary runs");
+    assert!(o.status.success(), "reproduce: {}", stderr(&o));
+    // inputs.csv names the files read, as given, with their own hashes.
+    let rows = csv_rows(&out.join("inputs.csv"));
+    let row = |name: &str| rows.iter().find(|r| r[0] == name).unwrap_or_else(|| panic!("no row {name}: {rows:?}"));
+    assert_eq!(row("my-presets/design.toml")[2], sha256(&presets.join("design.toml")));
+    assert_eq!(row("measured.toml")[2], sha256(&measured));
+    assert!(!rows.iter().any(|r| r[0].starts_with("presets/") || r[0].starts_with("data/")), "{rows:?}");
+    // So do the report and the command it gives to make the item again.
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("files: my-presets/design.toml"), "{md}");
+    assert!(md.contains("--presets my-presets") && md.contains("--measured measured.toml"), "{md}");
+    assert!(md.contains("presets in `my-presets/`") && md.contains("read from `measured.toml`"), "{md}");
+    let _ = std::fs::remove_dir_all(&d);
+}

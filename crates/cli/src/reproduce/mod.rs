@@ -130,7 +130,7 @@ pub struct Ctx {
 }
 
 impl Ctx {
-    /// Load `presets/<name>.toml`.
+    /// Load `<name>.toml` from the preset folder (`presets`, or `--presets DIR`).
     pub fn preset(&self, name: &str) -> Result<Preset> {
         let p = self.presets.join(format!("{name}.toml"));
         Ok(softswitch_core::preset::load(&p)?)

@@ -32,11 +32,18 @@ pub fn git_commit(dir: &Path) -> String {
     }
 }
 
-/// Shown as `presets/<file>` (or the path as given when outside the preset folder).
-pub fn display_path(ctx: &Ctx, p: &Path) -> String {
-    let canon = |q: &Path| q.canonicalize().unwrap_or_else(|_| q.to_path_buf());
-    match (p.file_name(), canon(p).parent() == Some(canon(&ctx.presets).as_path())) {
-        (Some(f), true) => format!("presets/{}", f.to_string_lossy()),
+/// How an input file is named in the report: by its path in this repository when it is one of
+/// the repository's files (`presets/design.toml`, `data/thesis-measured.toml`), else by the path
+/// it was read from (`--presets DIR`, `--measured FILE`, an `extends` target), so the name and
+/// the hash beside it are always those of the file used.
+pub fn display_path(p: &Path) -> String {
+    let canon = |q: &Path| q.canonicalize().ok();
+    let repo = canon(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."));
+    match (canon(p), repo) {
+        (Some(file), Some(repo)) if file.starts_with(&repo) => match file.strip_prefix(&repo) {
+            Ok(rel) => rel.components().map(|c| c.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/"),
+            Err(_) => p.display().to_string(),
+        },
         _ => p.display().to_string(),
     }
 }
@@ -47,7 +54,7 @@ pub fn write(ctx: &Ctx, docs: &[ItemDoc], threads: usize, total_s: f64) -> Resul
     let mut steps: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for d in docs {
         for f in &d.preset_files {
-            files.insert(display_path(ctx, f), f.clone());
+            files.insert(display_path(f), f.clone());
         }
         for name in &d.presets {
             let s = ctx.preset(name)?.case.settings;
@@ -83,7 +90,7 @@ pub fn write(ctx: &Ctx, docs: &[ItemDoc], threads: usize, total_s: f64) -> Resul
         h.push(vec![shown.clone(), n.to_string(), hash]);
     }
     let (hash, n) = sha256_file(&ctx.measured_path)?;
-    h.push(vec!["data/thesis-measured.toml".into(), n.to_string(), hash]);
+    h.push(vec![display_path(&ctx.measured_path), n.to_string(), hash]);
     h.write_csv(&ctx.out.join("inputs.csv"))?;
 
     let mut w = Table::new(&["item", "wall_time_s"]);

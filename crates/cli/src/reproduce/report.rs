@@ -12,6 +12,12 @@ pub fn item_command(args: &Args, id: &str) -> String {
     if args.out != std::path::Path::new(DEFAULT_OUT) {
         let _ = write!(c, " --out {}", args.out.display());
     }
+    if let Some(p) = &args.presets {
+        let _ = write!(c, " --presets {}", p.display());
+    }
+    if let Some(p) = &args.measured {
+        let _ = write!(c, " --measured {}", p.display());
+    }
     c
 }
 
@@ -87,12 +93,15 @@ th{background:#eee}img{max-width:100%;border:1px solid #ddd}code{background:#f4f
 pub fn write(ctx: &Ctx, args: &Args, docs: &[ItemDoc], provenance: &[TableRef]) -> Result<()> {
     let title = "Thesis figures and tables from the softswitch model";
     let intro = [
-        "Every item below is the model's version of a figure or table of the thesis, computed from the \
-         presets in `presets/`. The thesis' measured (experiment) numbers shown beside ours are read \
-         from `data/thesis-measured.toml`, which names the table, row and column of each. The thesis' \
-         own model results that are withheld are not reproduced or guessed: the numbers here are what \
-         this model gives, with no parameter fitted to the measurements."
-            .to_string(),
+        format!(
+            "Every item below is the model's version of a figure or table of the thesis, computed from the \
+             presets in `{}/`. The thesis' measured (experiment) numbers shown beside ours are read \
+             from `{}`, which names the table, row and column of each. The thesis' \
+             own model results that are withheld are not reproduced or guessed: the numbers here are what \
+             this model gives, with no parameter fitted to the measurements.",
+            super::provenance::display_path(&ctx.presets).trim_end_matches('/'),
+            super::provenance::display_path(&ctx.measured_path)
+        ),
         "Pressures are absolute unless a column says otherwise; efficiencies are Eq 4.1 with pressures \
          measured from the tank line (model-notes). Every table is read back from the CSV file named \
          above it."
@@ -125,7 +134,7 @@ pub fn write(ctx: &Ctx, args: &Args, docs: &[ItemDoc], provenance: &[TableRef]) 
         let _ = writeln!(md, "## {}\n", d.id);
         let _ = writeln!(md, "{}\n", d.title);
         let _ = writeln!(html, "<h2 id=\"{}\">{}</h2>\n<p>{}</p>", esc(&d.id), esc(&d.id), esc(&d.title));
-        let files: Vec<String> = d.preset_files.iter().map(|f| super::provenance::display_path(ctx, f)).collect();
+        let files: Vec<String> = d.preset_files.iter().map(|f| super::provenance::display_path(f)).collect();
         let presets = format!("{} (files: {})", d.presets.join(", "), files.join(", "));
         let cmd = item_command(args, &d.id);
         let _ = writeln!(md, "- Presets: {presets}");
