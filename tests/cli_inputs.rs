@@ -114,7 +114,14 @@ fn bool_keys_take_true_or_false_everywhere() {
     assert!(line.contains("true or false") && !line.contains("<="), "{line}");
     // --set takes true/false and refuses numbers, 0 and 1 included (one rule everywhere).
     for v in ["true", "false"] {
-        let o = softswitch(&["simulate", "presets/design.toml", "--set", "max_periods=2", "--set", &format!("lock_port_series={v}")]);
+        let o = softswitch(&[
+            "simulate",
+            "presets/design.toml",
+            "--set",
+            "max_periods=2",
+            "--set",
+            &format!("lock_port_series={v}"),
+        ]);
         assert!(o.status.success(), "--set lock_port_series={v}: {}", stderr(&o));
     }
     for v in ["1", "0", "0.5"] {
@@ -246,12 +253,23 @@ fn locked_displacement_never_changes_the_circuit() {
         "circuit=locked",
     ]);
     assert_eq!((j["circuit"].as_str(), j["locked_displacement_m"].as_f64()), (Some("locked"), Some(1e-3)), "{j}");
-    let j = json(&["simulate", "presets/control.toml", "--json", "--set", "max_periods=2", "--set", "locked_displacement_mm=1"]);
+    let j = json(&[
+        "simulate",
+        "presets/control.toml",
+        "--json",
+        "--set",
+        "max_periods=2",
+        "--set",
+        "locked_displacement_mm=1",
+    ]);
     assert_eq!((j["circuit"].as_str(), j["locked_displacement_m"].as_f64()), (Some("locked"), Some(1e-3)), "{j}");
     // Past the unlock distance (4.83 mm on the baseline, Updated Model 3): the key, --set and the
     // allowed range are named.
     let o = softswitch(&["simulate", "presets/control.toml", "--set", "locked_displacement_mm=6"]);
-    assert_usage_error(&o, &["--set: key `locked_displacement_mm`", "allowed 0 to 4.83 mm (below the unlock distance)"]);
+    assert_usage_error(
+        &o,
+        &["--set: key `locked_displacement_mm`", "allowed 0 to 4.83 mm (below the unlock distance)"],
+    );
     // And in a file, at the line that sets it.
     let p = preset_with("locked-far", "circuit = \"locked\"\nlocked_displacement_mm = 6.0\n");
     let o = softswitch(&["simulate", p.to_str().unwrap()]);
@@ -262,7 +280,10 @@ fn locked_displacement_never_changes_the_circuit() {
 fn a_preset_name_cannot_lead_outside_the_output_folder() {
     let p = preset_with("escape", "duty = 0.5\nname = \"a/../../esc\"\n");
     let o = softswitch(&["simulate", p.to_str().unwrap()]);
-    assert_usage_error(&o, &[&format!("{}:3: key `name`", p.display()), "\"a/../../esc\"", "allowed", "A-Z a-z 0-9 . _ -"]);
+    assert_usage_error(
+        &o,
+        &[&format!("{}:3: key `name`", p.display()), "\"a/../../esc\"", "allowed", "A-Z a-z 0-9 . _ -"],
+    );
     // The default output folder of a sweep is never made: the preset is refused at load.
     let d = p.parent().unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_softswitch"))
@@ -303,7 +324,17 @@ fn reproduce_records_the_preset_and_data_files_it_used() {
     std::fs::copy(root().join("data/thesis-measured.toml"), &measured).unwrap();
     let out = d.join("out");
     let o = Command::new(env!("CARGO_BIN_EXE_softswitch"))
-        .args(["reproduce", "--only", "fig-2.9", "--presets", "my-presets", "--measured", "measured.toml", "--out", "out"])
+        .args([
+            "reproduce",
+            "--only",
+            "fig-2.9",
+            "--presets",
+            "my-presets",
+            "--measured",
+            "measured.toml",
+            "--out",
+            "out",
+        ])
         .current_dir(&d)
         .output()
         .expect("binary runs");

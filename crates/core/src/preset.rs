@@ -2,10 +2,11 @@
 //!
 //! Keys carry their unit in the name (`load_pressure_mpa`, `gap_um`, ...; see
 //! [`crate::params::PARAM_SPECS`]). Besides those, a preset may hold `extends = "other.toml"`
-//! (relative to the preset's folder), `name`, `description`, `circuit = "soft-switch" | "locked" |
-//! "none"`, `locked_displacement_mm`, `solver = "euler" | "adaptive"`, and a `[sweep]` table (read by the CLI, not inherited).
+//! (relative to the preset's folder), `name` (see [`check_name`]), `description`, `circuit =
+//! "soft-switch" | "locked" | "none"`, `locked_displacement_mm` (with `circuit = "locked"` only),
+//! `solver = "euler" | "adaptive"`, and a `[sweep]` table (read by the CLI, not inherited).
 //! Keys a preset does not state keep the value of the preset it extends, or the design model's.
-//! Unknown keys are errors.
+//! Unknown keys are errors; so are numbers for a bool key (only `true` and `false`).
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -343,7 +344,9 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
         });
         match at {
             Some((file, line, key)) => PresetError { file, line, key: Some(key.into()), message: e.to_string() },
-            None => PresetError { file: first_path.display().to_string(), line: None, key: None, message: e.to_string() },
+            None => {
+                PresetError { file: first_path.display().to_string(), line: None, key: None, message: e.to_string() }
+            }
         }
     })?;
     let stem = first_path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
