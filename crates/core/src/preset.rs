@@ -477,7 +477,7 @@ fn fmt_num(v: f64) -> String {
 
 /// Every key a preset may hold, with its description and source, allowed values or range, and
 /// unit (for `softswitch keys`): the numeric keys of [`PARAM_SPECS`] and the keys of
-/// [`META_KEYS`].
+/// `META_KEYS`.
 pub fn key_table() -> BTreeMap<&'static str, String> {
     let mut m = BTreeMap::new();
     for s in PARAM_SPECS {
