@@ -2,10 +2,11 @@
 //!
 //! Keys carry their unit in the name (`load_pressure_mpa`, `gap_um`, ...; see
 //! [`crate::params::PARAM_SPECS`]). Besides those, a preset may hold `extends = "other.toml"`
-//! (relative to the preset's folder), `name`, `description`, `circuit = "soft-switch" | "locked" |
-//! "none"`, `locked_displacement_mm`, `solver = "euler" | "adaptive"`, and a `[sweep]` table (read by the CLI, not inherited).
+//! (relative to the preset's folder), `name` (see [`check_name`]), `description`, `circuit =
+//! "soft-switch" | "locked" | "none"`, `locked_displacement_mm` (with `circuit = "locked"` only),
+//! `solver = "euler" | "adaptive"`, and a `[sweep]` table (read by the CLI, not inherited).
 //! Keys a preset does not state keep the value of the preset it extends, or the design model's.
-//! Unknown keys are errors.
+//! Unknown keys are errors; so are numbers for a bool key (only `true` and `false`).
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -113,8 +114,12 @@ pub fn value_to_si(spec: &ParamSpec, v: &toml::Value) -> Result<f64, String> {
         (Kind::Integer, other) => return Err(format!("expected a whole number, found {}", describe(other))),
         (Kind::Bool, other) => return Err(format!("expected true or false, found {}", describe(other))),
     };
+    // In the key's units first (exact at both bounds), then in SI (a value so small that it
+    // rounds to 0 in SI is refused by an exclusive minimum of 0).
     let si = raw * spec.scale;
-    spec.check(si).map_err(|_| format!("{raw} is out of range: allowed {}", spec.allowed()))?;
+    spec.check_value(raw)
+        .and_then(|()| spec.check(si))
+        .map_err(|_| format!("{raw} is out of range: allowed {}", spec.allowed()))?;
     Ok(si)
 }
 
@@ -151,13 +156,30 @@ pub fn set_key(case: &mut Case, key: &str, v: &toml::Value) -> Result<(), String
             if !(x.is_finite() && x >= 0.0) {
                 return Err(format!("{x} is out of range: allowed 0 <= locked_displacement_mm < unlock distance (mm)"));
             }
-            if let Circuit::Locked { displacement } = &mut case.circuit {
-                *displacement = x * 1e-3;
-            } else {
-                case.circuit = Circuit::Locked { displacement: x * 1e-3 };
+            // The hold displacement of the locked circuit, and nothing else: it never changes the
+            // circuit (it used to turn "none" or "soft-switch" into "locked" silently).
+            match &mut case.circuit {
+                Circuit::Locked { displacement } => {
+                    *displacement = x * 1e-3;
+                    Ok(())
+                }
+                other => Err(format!(
+                    "locked_displacement_mm applies only with circuit = \"locked\", and the circuit is \"{}\": \
+                     set circuit = \"locked\" too, or leave locked_displacement_mm out",
+                    other.name()
+                )),
             }
-            Ok(())
         }
+        "name" | "description" | "extends" | "sweep" => Err(format!(
+            "`{key}` is not a parameter but the preset file's own {}: write it in the file (`--set` and a \
+             sweep's `set` change parameters; `--out` chooses the output folder)",
+            match key {
+                "name" => "name",
+                "description" => "description",
+                "extends" => "link to the preset it builds on",
+                _ => "sweep table",
+            }
+        )),
         _ => {
             let s = spec(key).ok_or_else(|| unknown_key_message(key))?;
             let si = value_to_si(s, v)?;
@@ -174,7 +196,7 @@ fn unknown_key_message(key: &str) -> String {
         .chain(META_KEYS.iter().copied())
         .filter(|k| {
             let stem = key.split('_').next().unwrap_or(key);
-            k.starts_with(stem)
+            *k != key && k.starts_with(stem)
         })
         .take(6)
         .collect();
@@ -183,18 +205,6 @@ fn unknown_key_message(key: &str) -> String {
     } else {
         format!("unknown key; did you mean one of: {}?", close.join(", "))
     }
-}
-
-fn read_table(path: &Path) -> Result<(toml::Table, String), PresetError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| PresetError {
-        file: file.clone(),
-        line: None,
-        key: None,
-        message: format!("cannot read preset: {e}"),
-    })?;
-    let table = parse_table(&file, &text)?;
-    Ok((table, text))
 }
 
 fn parse_table(file: &str, text: &str) -> Result<toml::Table, PresetError> {
@@ -220,16 +230,10 @@ pub fn load(path: &Path) -> Result<Preset, PresetError> {
                 message: "presets extend each other in a cycle".into(),
             });
         }
-        let (table, text) = read_table(&p)?;
-        if let Some(v) = table.get("extends") {
-            let rel = v.as_str().ok_or_else(|| PresetError {
-                file: p.display().to_string(),
-                line: line_of(&text, "extends"),
-                key: Some("extends".into()),
-                message: format!("expected a file name (string), found {}", describe(v)),
-            })?;
-            next = Some(p.parent().unwrap_or_else(|| Path::new(".")).join(rel));
-        }
+        let file = p.display().to_string();
+        let text = std::fs::read_to_string(&p).map_err(|e| unreadable(chain.last(), file.clone(), e.to_string()))?;
+        let table = parse_table(&file, &text)?;
+        next = extends_of(&file, &table, &text)?.map(|rel| p.parent().unwrap_or_else(|| Path::new(".")).join(rel));
         chain.push((p, table, text));
     }
     finish(chain)
@@ -252,12 +256,26 @@ pub fn load_with(name: &str, read: &mut dyn FnMut(&str) -> Result<String, String
                 message: "presets extend each other in a cycle".into(),
             });
         }
-        let text = read(&n).map_err(|message| PresetError { file: n.clone(), line: None, key: None, message })?;
+        let text = read(&n).map_err(|why| unreadable(chain.last(), n.clone(), why))?;
         let table = parse_table(&n, &text)?;
         next = extends_of(&n, &table, &text)?;
         chain.push((PathBuf::from(n), table, text));
     }
     finish(chain)
+}
+
+/// A preset that cannot be read: the first file is reported as itself; a file it extends at the
+/// `extends` line that names it.
+fn unreadable(by: Option<&(PathBuf, toml::Table, String)>, file: String, why: String) -> PresetError {
+    match by {
+        None => PresetError { file, line: None, key: None, message: format!("cannot read preset: {why}") },
+        Some((p, _, text)) => PresetError {
+            file: p.display().to_string(),
+            line: line_of(text, "extends"),
+            key: Some("extends".into()),
+            message: format!("cannot read {file}, the preset it extends: {why}"),
+        },
+    }
 }
 
 fn extends_of(file: &str, table: &toml::Table, text: &str) -> Result<Option<String>, PresetError> {
@@ -272,6 +290,16 @@ fn extends_of(file: &str, table: &toml::Table, text: &str) -> Result<Option<Stri
     }
 }
 
+/// The preset keys a validation error is about: the key of an out-of-range value, or every key
+/// a broken relation names.
+fn keys_named(e: &crate::Error) -> Vec<&'static str> {
+    match e {
+        crate::Error::InvalidParam { key, .. } => std::vec![*key],
+        crate::Error::Inconsistent { what } => PARAM_SPECS.iter().map(|s| s.key).filter(|k| what.contains(k)).collect(),
+        _ => Vec::new(),
+    }
+}
+
 /// Apply a loaded chain (this file first, the one it extends next, ...) and validate it.
 fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetError> {
     let mut case = Case::default();
@@ -283,17 +311,18 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
         for key in keys {
             let v = &table[key.as_str()];
             if matches!(key.as_str(), "extends" | "name" | "description" | "sweep") {
-                let ok = match key.as_str() {
-                    "sweep" => v.is_table(),
-                    _ => v.is_str(),
+                let expected = match key.as_str() {
+                    "sweep" if !v.is_table() => Some("a table (`[sweep]` or `[sweep.NAME]`)"),
+                    "extends" | "name" | "description" if !v.is_str() => Some("a string"),
+                    _ => None,
                 };
-                if !ok {
-                    return Err(PresetError {
-                        file,
-                        line: line_of(text, key),
-                        key: Some(key.clone()),
-                        message: format!("unexpected {}", describe(v)),
-                    });
+                let problem = match (expected, v.as_str()) {
+                    (Some(expected), _) => Some(format!("expected {expected}, found {}", describe(v))),
+                    (None, Some(name)) if key == "name" => check_name(name).err(),
+                    _ => None,
+                };
+                if let Some(message) = problem {
+                    return Err(PresetError { file, line: line_of(text, key), key: Some(key.clone()), message });
                 }
                 continue;
             }
@@ -306,11 +335,19 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
         }
     }
     let (first_path, first_table, _) = &chain[0];
-    case.validate().map_err(|e| PresetError {
-        file: first_path.display().to_string(),
-        line: None,
-        key: None,
-        message: e.to_string(),
+    case.validate().map_err(|e| {
+        // Report the file and line that set the key the check names (the last file of the chain
+        // to set it wins), else the file given.
+        let keys = keys_named(&e);
+        let at = chain.iter().find_map(|(p, t, text)| {
+            keys.iter().find(|k| t.contains_key(**k)).map(|k| (p.display().to_string(), line_of(text, k), *k))
+        });
+        match at {
+            Some((file, line, key)) => PresetError { file, line, key: Some(key.into()), message: e.to_string() },
+            None => {
+                PresetError { file: first_path.display().to_string(), line: None, key: None, message: e.to_string() }
+            }
+        }
     })?;
     let stem = first_path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     Ok(Preset {
@@ -332,6 +369,28 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
     })
 }
 
+/// Longest preset `name`, in characters.
+pub const NAME_MAX_LEN: usize = 64;
+
+/// Check a preset `name`: 1 to [`NAME_MAX_LEN`] characters of `A-Z a-z 0-9 . _ -`, the first a
+/// letter or digit. The name becomes part of file and folder names (`out/sweep-NAME`), so it
+/// must not hold a path separator, `..` as a whole component, or start like a hidden file or a
+/// flag. The message says what is allowed.
+pub fn check_name(name: &str) -> Result<(), String> {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-');
+    let ok = name.chars().next().is_some_and(|c| c.is_ascii_alphanumeric())
+        && name.len() <= NAME_MAX_LEN
+        && name.chars().all(allowed);
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "name {name:?} is not allowed: allowed 1 to {NAME_MAX_LEN} characters of A-Z a-z 0-9 . _ -, \
+             the first a letter or digit (the name becomes part of output folder names)"
+        ))
+    }
+}
+
 /// Parse `KEY=VALUE` (VALUE in TOML syntax; bare words are taken as strings) into a key and value.
 pub fn parse_assignment(s: &str) -> Result<(String, toml::Value), PresetError> {
     let err = |m: String, k: Option<String>| PresetError { file: "--set".into(), line: None, key: k, message: m };
@@ -349,17 +408,24 @@ pub fn parse_assignment(s: &str) -> Result<(String, toml::Value), PresetError> {
 }
 
 /// Apply `KEY=VALUE` overrides to a case, with the same units and validation as preset keys.
+///
+/// As in a preset file, `circuit` is applied before the other keys (whatever the order given),
+/// so `--set locked_displacement_mm=1 --set circuit=locked` holds the piston at 1 mm.
 pub fn apply_overrides(case: &mut Case, sets: &[String]) -> Result<(), PresetError> {
-    for s in sets {
-        let (key, value) = parse_assignment(s)?;
-        set_key(case, &key, &value).map_err(|message| PresetError {
+    let mut parsed = sets.iter().map(|s| parse_assignment(s)).collect::<Result<Vec<_>, _>>()?;
+    parsed.sort_by_key(|(k, _)| k != "circuit");
+    for (key, value) in &parsed {
+        set_key(case, key, value).map_err(|message| PresetError {
             file: "--set".into(),
             line: None,
             key: Some(key.clone()),
             message,
         })?;
     }
-    case.validate().map_err(|e| PresetError { file: "--set".into(), line: None, key: None, message: e.to_string() })
+    case.validate().map_err(|e| {
+        let key = keys_named(&e).into_iter().find(|k| parsed.iter().any(|(q, _)| q == k)).map(String::from);
+        PresetError { file: "--set".into(), line: None, key, message: e.to_string() }
+    })
 }
 
 /// Write a case as a self-contained preset (every key, thesis units), loadable by [`load`].
@@ -380,10 +446,27 @@ pub fn to_toml(case: &Case, header: &str) -> String {
         match s.kind {
             Kind::Bool => out.push_str(&format!("{} = {}\n", s.key, v != 0.0)),
             Kind::Integer => out.push_str(&format!("{} = {}\n", s.key, v as i64)),
-            Kind::Real => out.push_str(&format!("{} = {}\n", s.key, fmt_num(v / s.scale))),
+            Kind::Real => out.push_str(&format!("{} = {}\n", s.key, fmt_in_units(v, s.scale))),
         }
     }
     out
+}
+
+/// An SI value in a key's units: the shortest decimal that converts back (times `scale`) to
+/// exactly `si`, so a written case loads to the same bits and a value at a bound is written as
+/// the bound (1000, not 1000.0000000000001); the plain quotient when no decimal does.
+fn fmt_in_units(si: f64, scale: f64) -> String {
+    let v = si / scale;
+    if scale != 1.0 && v.is_finite() {
+        for digits in 1..=17 {
+            if let Ok(x) = format!("{v:.*e}", digits - 1).parse::<f64>() {
+                if x * scale == si {
+                    return fmt_num(x);
+                }
+            }
+        }
+    }
+    fmt_num(v)
 }
 
 /// Shortest text that reads back as the same f64, always with a decimal point or exponent.
@@ -392,11 +475,54 @@ fn fmt_num(v: f64) -> String {
     if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") { s } else { format!("{s}.0") }
 }
 
-/// Every key a preset may hold, with its unit, range and description (for `softswitch keys`).
+/// Every key a preset may hold, with its description and source, allowed values or range, and
+/// unit (for `softswitch keys`): the numeric keys of [`PARAM_SPECS`] and the keys of
+/// `META_KEYS`.
 pub fn key_table() -> BTreeMap<&'static str, String> {
     let mut m = BTreeMap::new();
     for s in PARAM_SPECS {
         m.insert(s.key, format!("{} [{}]: {}", s.doc, s.allowed(), s.unit));
+    }
+    for (key, doc, allowed, unit) in [
+        (
+            "circuit",
+            "Circuit variant: piston free (Figs 2.9, 4.2), locked (the control case of section 4.1, \
+             Fig 4.1), or PWM without soft switch (Fig 4.13)",
+            "circuit = \"soft-switch\" | \"locked\" | \"none\"; default \"soft-switch\"",
+            "(name)",
+        ),
+        (
+            "locked_displacement_mm",
+            "Displacement the piston is held at by circuit = \"locked\" (the control case holds it at 0, \
+             section 4.1); an error with any other circuit",
+            "0 <= locked_displacement_mm < sleeve_shim_mm + lock_open_travel_mm (the unlock distance, \
+             2.54 mm in the design model) mm; default 0",
+            "mm",
+        ),
+        (
+            "solver",
+            "Solver: the thesis' explicit Euler at time_step_s (section 2.3) or the adaptive Rosenbrock \
+             4(3) at rtol and atol",
+            "solver = \"euler\" | \"adaptive\"; default \"euler\" (sweeps and the explorer: \"adaptive\" \
+             unless the preset says)",
+            "(name)",
+        ),
+        (
+            "extends",
+            "Preset this one builds on; its keys apply first (not inherited: name, description, sweep)",
+            "a file name, relative to this preset's folder",
+            "(file)",
+        ),
+        (
+            "name",
+            "Name of the preset in reports and output folders (out/sweep-NAME); not inherited",
+            "1 to 64 characters of A-Z a-z 0-9 . _ -, the first a letter or digit; default: the file stem",
+            "(name)",
+        ),
+        ("description", "One-line description of the preset", "any string", "(text)"),
+        ("sweep", "The sweeps of `softswitch sweep` (docs/sweep.md)", "[sweep] or [sweep.NAME] tables", "(table)"),
+    ] {
+        m.insert(key, format!("{doc} [{allowed}]: {unit}"));
     }
     m
 }
