@@ -1,0 +1,103 @@
+//! Random valid inputs: every run ends with a valid report, a clear error, or a report flagged
+//! not valid; never an unflagged efficiency outside [0, 1], an unflagged ledger that does not
+//! close, a panic or a hang (docs/simulate.md, "Validity checks").
+//!
+//! The suite runs 200 cases; `SOFTSWITCH_PROPTEST_CASES=5000 cargo test --release -p
+//! softswitch-core --test validity` runs thousands.
+
+use proptest::prelude::*;
+use softswitch_core::metrics::unlock_relative;
+use softswitch_core::params::{Group, Kind, PARAM_SPECS, ParamSpec};
+use softswitch_core::simulate::simulate;
+use softswitch_core::validity::{Check, LEDGER_CLOSURE_LIMIT};
+use softswitch_core::valve::Schedule;
+use softswitch_core::{Case, Circuit, Error, Solver};
+
+/// The keys a case draws from: every real-valued key inside its range, except the run settings
+/// that only buy accuracy with time (step, tolerances, period cap) and would make a case slow.
+fn drawable() -> Vec<&'static ParamSpec> {
+    PARAM_SPECS
+        .iter()
+        .filter(|s| s.kind == Kind::Real && !(s.group == Group::Run && s.key != "steady_tolerance"))
+        .collect()
+}
+
+/// A value of `spec` from `u` in [0, 1]: log-uniform over the range where it spans more than two
+/// decades above a positive floor (a millionth of the maximum when the minimum is 0), else uniform.
+fn value_of(spec: &ParamSpec, u: f64) -> f64 {
+    let lo = if spec.min > 0.0 { spec.min } else { spec.max * 1e-6 };
+    let v = if spec.max / lo > 100.0 { lo * (spec.max / lo).powf(u) } else { spec.min + u * (spec.max - spec.min) };
+    v.clamp(spec.min, spec.max)
+}
+
+fn cases() -> u32 {
+    std::env::var("SOFTSWITCH_PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(200)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(), timeout: 60_000, ..ProptestConfig::default() })]
+
+    /// One to three keys of the design model set anywhere in their ranges, either solver, any
+    /// circuit; a few periods (runs cut at the cap must be flagged not steady).
+    #[test]
+    fn random_valid_inputs_are_valid_flagged_or_refused(
+        picks in proptest::collection::vec((0usize..1000, 0.0f64..=1.0), 1..=3),
+        euler in proptest::bool::weighted(0.25),
+        circuit in 0u8..3,
+    ) {
+        let keys = drawable();
+        let mut c = Case::default();
+        let mut set = Vec::new();
+        for (k, u) in &picks {
+            let spec = keys[k % keys.len()];
+            let v = value_of(spec, *u);
+            (spec.set)(&mut c, v * spec.scale);
+            set.push(format!("{}={v}", spec.key));
+        }
+        c.circuit = match circuit { 0 => Circuit::SoftSwitch, 1 => Circuit::Locked { displacement: 0.0 }, _ => Circuit::NoSoftSwitch };
+        c.settings.max_periods = 6;
+        // the thesis solver's cost grows with the period (a step of 1 us): keep its cases short
+        c.settings.solver = if euler && c.params.period <= 0.3 { Solver::Euler } else { Solver::Adaptive };
+        match simulate(&c) {
+            Err(e) => {
+                let text = e.to_string();
+                prop_assert!(!text.is_empty());
+                if matches!(e, Error::NonFinite { .. } | Error::Runaway { .. } | Error::StepTooSmall { .. }) {
+                    prop_assert!(text.contains("t = ") && text.contains("P_switch"), "{text}");
+                }
+            }
+            Ok(o) => {
+                let r = o.report;
+                prop_assert_eq!(r.valid, r.warnings.is_empty());
+                if r.valid {
+                    // what a valid report promises, checked from the figures themselves
+                    for e in [r.efficiency, r.efficiency_absolute, r.efficiency_with_back_flow, r.flow_duty] {
+                        prop_assert!((0.0..=1.0).contains(&e), "{set:?}: {e}");
+                    }
+                    prop_assert!(r.closure_error_fraction.abs() <= LEDGER_CLOSURE_LIMIT, "{set:?}");
+                    prop_assert!(r.steady_state_reached && r.steady_state.holds(), "{set:?}");
+                    prop_assert!(r.ledger.load_j <= r.ledger.pump_j, "{set:?}");
+                    prop_assert!(r.volume_load_m3 <= r.volume_pump_m3 * (1.0 + 1e-9), "{set:?}");
+                    prop_assert!(o.final_state.is_finite());
+                } else if !r.steady_state_reached {
+                    prop_assert!(r.warnings.has(Check::NotSteady), "{set:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn unlock_time_is_relative_to_its_own_command_cycle() {
+    // Updated Model delays: l_d = 44 ms, t_d = 7 ms; T = 0.3 s, duty 0.9: release at 0.277 s
+    let s = Schedule { period: 0.3, t_off: 0.27, load_delay: 0.044, tank_delay: 0.007 };
+    // more than half a period early: negative, not shifted by a period
+    assert!((unlock_relative(&s, 0.104) - (0.104 - 0.277)).abs() < 1e-12);
+    // during the load delay the spool still moves toward tank from the previous cycle: late
+    assert!((unlock_relative(&s, 0.01) - (0.01 + 0.3 - 0.277)).abs() < 1e-12);
+    // command duty near 1: the hold carries over into the next period (release at 0.302 s)
+    let c = Schedule { period: 0.3, t_off: 0.295, load_delay: 0.0, tank_delay: 0.007 };
+    assert!(unlock_relative(&c, 0.001) < 0.0, "unlock during the carried-over hold is early");
+    assert!((unlock_relative(&c, 0.001) - (0.001 + 0.3 - 0.302)).abs() < 1e-12);
+    assert!(unlock_relative(&c, 0.2) < 0.0);
+}
