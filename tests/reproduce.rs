@@ -243,3 +243,16 @@ fn a_failing_item_is_reported_and_fails_the_command() {
     assert!(md.contains("This item FAILED"), "report does not say the item failed");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn a_flagged_model_figure_is_marked_not_valid_in_its_table() {
+    // flow-high's model peak (21.3 MPa gauge) is above the 20.7 MPa rating of Table 3.2
+    let out = tmp("table-4.5");
+    ok(&reproduce(&out, &["--only", "table-4.5"]));
+    let (header, rows) = read_csv(&out.join("table-4.5/table.csv"));
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let row = |case: &str| rows.iter().find(|r| r[col("case")] == case).unwrap().clone();
+    let verdict = col("model verdict");
+    assert!(row("flow-high")[verdict].contains("NOT VALID (pressure-rating)"), "{:?}", row("flow-high"));
+    assert!(!row("baseline")[verdict].contains("NOT VALID"), "{:?}", row("baseline"));
+}

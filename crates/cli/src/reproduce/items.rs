@@ -182,8 +182,20 @@ fn event_markers(ev: &ValveEvents) -> Vec<(f64, String)> {
     out
 }
 
+/// The verdict, with the failed validity checks when the report is not valid, so that no table
+/// shows a flagged figure as a plain result.
 fn verdict(r: &CycleReport) -> String {
-    r.verdict.name().to_string()
+    if r.valid { r.verdict.name().to_string() } else { format!("{} [{}]", r.verdict.name(), validity(r)) }
+}
+
+/// "valid", or the failed checks (docs/simulate.md, validity checks).
+fn validity(r: &CycleReport) -> String {
+    if r.valid {
+        "valid".into()
+    } else {
+        let checks: Vec<&str> = r.warnings.iter().map(|w| w.check.name()).collect();
+        format!("NOT VALID ({})", checks.join(", "))
+    }
 }
 
 fn steady(r: &CycleReport) -> String {
@@ -373,6 +385,7 @@ pub fn fig_2_9(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     q(&mut t, "flow duty", fixed(r.flow_duty * PCT, 2), None, "%");
     q(&mut t, "verdict (section 4.1)", verdict(r), None, "");
     q(&mut t, "steady state", steady(r), None, "");
+    q(&mut t, "validity", validity(r), None, "");
     t.write_csv(&dir.join("summary.csv"))?;
     doc.tables.push(TableRef { caption: "Piston events (last period)".into(), csv: rel(id, "summary.csv") });
     doc.text.push(
@@ -443,6 +456,7 @@ pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     q(&mut t, "integral of abs(Q_lock)^3 dt", format!("{:.4e}", r.lock_flow_cubed_integral), None, "m^9/s^2");
     q(&mut t, "verdict (section 4.1)", verdict(r), None, "");
     q(&mut t, "steady state", steady(r), None, "");
+    q(&mut t, "validity", validity(r), None, "");
     t.write_csv(&dir.join("summary.csv"))?;
     doc.tables
         .push(TableRef { caption: "Internal port loss at the designed area".into(), csv: rel(id, "summary.csv") });
@@ -528,6 +542,7 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
     q(&mut t, "control valve duty", fixed(r.control_valve_duty * PCT, 2), None, "%");
     q(&mut t, "verdict (section 4.1)", verdict(r), None, "");
     q(&mut t, "steady state", steady(r), None, "");
+    q(&mut t, "validity", validity(r), None, "");
     t.write_csv(&dir.join("summary.csv"))?;
     doc.tables.push(TableRef { caption: format!("{} case (last period)", p.name), csv: rel(id, "summary.csv") });
     let sources: Vec<String> =
