@@ -82,6 +82,32 @@ impl TraceRow {
         "x_tank_cv_m",
     ];
 
+    /// What each column of [`TraceRow::COLUMNS`] holds, with its unit (for tables and bindings).
+    pub const DOCS: [&'static str; 22] = [
+        "Time since the start of the run, s",
+        "Phase within the period, s",
+        "Zero-based period index",
+        "Load command on (1) or off (0)",
+        "Spool position (0 = load port fully open), m",
+        "Valve load port area, m^2",
+        "Valve tank port area, m^2",
+        "Lock port area, m^2",
+        "Switched-volume pressure (absolute), Pa",
+        "Back-volume pressure (absolute), Pa",
+        "Pump flow, m^3/s",
+        "Valve load-path flow (switched volume to load), m^3/s",
+        "Valve tank-port flow (switched volume to tank), m^3/s",
+        "Back-to-load check valve flow, m^3/s",
+        "Tank-to-back check valve flow, m^3/s",
+        "Lock port flow (back volume to tank), m^3/s",
+        "Front leakage (switched to back volume), m^3/s",
+        "Back leakage (back volume to tank), m^3/s",
+        "Piston displacement, m",
+        "Piston velocity, m/s",
+        "Load check valve disc lift, m",
+        "Tank check valve disc lift, m",
+    ];
+
     /// The values in the order of [`TraceRow::COLUMNS`].
     pub fn values(&self) -> [f64; 22] {
         [
