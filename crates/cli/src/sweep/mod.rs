@@ -172,33 +172,79 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 /// Build the plan of a sweep from the command line: load the preset, read its `[sweep]` table,
 /// check every axis. Errors are usage errors (exit code 2) naming file, line, key and range.
 pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
-    // the adaptive solver unless the preset chooses; `--set` and the solver flags come after
     let preset = softswitch_core::preset::load(&args.preset)?;
-    let mut base = preset.case_preferring(softswitch_core::Solver::Adaptive);
-    softswitch_core::preset::apply_overrides(&mut base, &args.set)?;
+    let mut base = base_case(&preset, &args.set)?;
     args.solver.apply(&mut base)?;
-    let base = base;
-    let file = preset.chain.first().cloned().unwrap_or_else(|| args.preset.clone());
-    let table = preset
-        .sweep
-        .clone()
-        .ok_or_else(|| usage(format!("{}: no [sweep] table (see docs/sweep.md for the format)", file.display())))?;
-    let text = std::fs::read_to_string(&file).unwrap_or_default();
-    let file_name = file.display().to_string();
+    let plan = prepare(&Request {
+        preset: &preset,
+        source: &args.preset.display().to_string(),
+        base: &base,
+        overrides: args.overrides(),
+        table: None,
+        only: &args.only,
+        target_flow_duty: args.target_flow_duty,
+        target_tol: args.target_tol,
+    })?;
+    Ok((plan, base))
+}
+
+/// The base case of a sweep: the preset's case with the adaptive solver unless the preset
+/// chooses, then the `--set` overrides (which may choose the solver too).
+pub fn base_case(preset: &softswitch_core::preset::Preset, sets: &[String]) -> anyhow::Result<Case> {
+    let mut base = preset.case_preferring(softswitch_core::Solver::Adaptive);
+    softswitch_core::preset::apply_overrides(&mut base, sets)?;
+    Ok(base)
+}
+
+/// What a sweep is asked to run, by the command line or a library caller.
+pub struct Request<'a> {
+    /// The loaded preset.
+    pub preset: &'a softswitch_core::preset::Preset,
+    /// The preset file as given (recorded in the plan).
+    pub source: &'a str,
+    /// The base case every point starts from ([`base_case`] and the solver flags).
+    pub base: &'a Case,
+    /// The overrides the base case was built with, in order (recorded in the plan).
+    pub overrides: Vec<String>,
+    /// A `[sweep]` table to run instead of the preset's own, with the name its errors cite.
+    pub table: Option<(toml::Table, String)>,
+    /// Run only these named sweeps (all when empty).
+    pub only: &'a [String],
+    /// Find the command duty giving this flow duty at every point.
+    pub target_flow_duty: Option<f64>,
+    /// Tolerance on the flow duty of `target_flow_duty`.
+    pub target_tol: f64,
+}
+
+/// Expand a request into the plan of its points: read the `[sweep]` table and check every axis.
+/// Errors are usage errors naming file, line, key and range.
+pub fn prepare(req: &Request) -> anyhow::Result<Plan> {
+    let preset = req.preset;
+    let base = req.base;
+    let (table, file_name, text) = match &req.table {
+        Some((t, name)) => (t.clone(), name.clone(), String::new()),
+        None => {
+            let file = preset.chain.first().cloned().unwrap_or_else(|| PathBuf::from(req.source));
+            let table = preset.sweep.clone().ok_or_else(|| {
+                usage(format!("{}: no [sweep] table (see docs/sweep.md for the format)", file.display()))
+            })?;
+            (table, file.display().to_string(), std::fs::read_to_string(&file).unwrap_or_default())
+        }
+    };
     let src = Source { file: &file_name, text: &text };
-    let mut sweeps = spec::parse(&table, &src, &base, &args.only)?;
+    let mut sweeps = spec::parse(&table, &src, base, req.only)?;
     let mut first = 0usize;
     for s in &mut sweeps {
         s.first_point = first;
         first += s.points;
     }
-    let target = match args.target_flow_duty {
+    let target = match req.target_flow_duty {
         Some(x) => {
             if !(x > 0.0 && x < 1.0) {
                 return Err(usage(format!("--target-flow-duty {x}: allowed 0 < X < 1")));
             }
-            if !(args.target_tol > 0.0 && args.target_tol < 0.1) {
-                return Err(usage(format!("--target-tol {}: allowed 0 < TOL < 0.1", args.target_tol)));
+            if !(req.target_tol > 0.0 && req.target_tol < 0.1) {
+                return Err(usage(format!("--target-tol {}: allowed 0 < TOL < 0.1", req.target_tol)));
             }
             if let Some(s) = sweeps.iter().find(|s| s.axes.iter().any(|a| a.key == "duty")) {
                 return Err(usage(format!(
@@ -206,23 +252,23 @@ pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
                     s.name
                 )));
             }
-            Some(Target { flow_duty: x, tolerance: args.target_tol, duty_range: (0.05, 0.95), max_evaluations: 40 })
+            Some(Target { flow_duty: x, tolerance: req.target_tol, duty_range: (0.05, 0.95), max_evaluations: 40 })
         }
         None => None,
     };
     let mut plan = Plan {
         version: JOURNAL_VERSION,
         preset: preset.name.clone(),
-        source: args.preset.display().to_string(),
+        source: req.source.to_string(),
         sweeps,
         base: Vec::new(),
-        solver: solver_label(&base),
+        solver: solver_label(base),
         time_step_s: base.settings.time_step,
         max_periods: base.settings.max_periods,
         steady_tolerance: base.settings.steady_tolerance,
-        base_case: softswitch_core::preset::to_toml(&base, ""),
+        base_case: softswitch_core::preset::to_toml(base, ""),
         target,
-        overrides: args.overrides(),
+        overrides: req.overrides.clone(),
         columns: Vec::new(),
         total_points: first,
     };
@@ -232,11 +278,11 @@ pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
             continue;
         }
         if let Some(s) = softswitch_core::params::spec(k) {
-            plan.base.push(BaseValue { key: k.to_string(), value: spec::tidy((s.get)(&base) / s.scale) });
+            plan.base.push(BaseValue { key: k.to_string(), value: spec::tidy((s.get)(base) / s.scale) });
         }
     }
     plan.columns = exec::columns(&keys, plan.target.is_some());
-    Ok((plan, base))
+    Ok(plan)
 }
 
 /// Serialise the plan into the journal header and read it back: every output is then written

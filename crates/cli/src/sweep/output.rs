@@ -81,7 +81,9 @@ pub fn write_csv(t: &Table, path: &Path) -> anyhow::Result<()> {
     std::fs::write(path, bytes).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
 }
 
-fn json_cell(col: &str, cell: &str) -> String {
+/// A cell of column `col` as a JSON value (text columns as strings, empty cells and non-finite
+/// numbers as null, `true`/`false` as booleans, numbers as written).
+pub fn json_cell(col: &str, cell: &str) -> String {
     let string = |s: &str| serde_json::to_string(s).unwrap_or_else(|_| "null".into());
     if matches!(col, "sweep" | "circuit" | "status" | "error" | "verdict") {
         return string(cell);
@@ -99,8 +101,8 @@ fn json_cell(col: &str, cell: &str) -> String {
     }
 }
 
-/// Write `points.json`: an array of flat objects, one per row, keys in column order.
-pub fn write_json(t: &Table, path: &Path) -> anyhow::Result<()> {
+/// The text of `points.json`: an array of flat objects, one per row, keys in column order.
+pub fn json_text(t: &Table) -> String {
     let mut s = String::with_capacity(t.rows.len() * 2048);
     s.push('[');
     let keys: Vec<String> =
@@ -118,7 +120,12 @@ pub fn write_json(t: &Table, path: &Path) -> anyhow::Result<()> {
         s.push('}');
     }
     s.push_str("\n]\n");
-    std::fs::write(path, s).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+    s
+}
+
+/// Write `points.json` ([`json_text`]).
+pub fn write_json(t: &Table, path: &Path) -> anyhow::Result<()> {
+    std::fs::write(path, json_text(t)).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
 }
 
 /// Display value and label of a sweep axis (duty in %, period in ms, shim as unlock distance).
