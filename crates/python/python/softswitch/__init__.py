@@ -1,0 +1,269 @@
+"""softswitch: the switch-mode hydraulic circuit simulator from Python.
+
+The same model, preset rules, reports and sweeps as the ``softswitch`` command line, computed
+in Rust::
+
+    import softswitch
+    case = softswitch.load("presets/baseline.toml", duty=0.55)
+    result = case.simulate(solver="adaptive", trace=True)
+    result.report["efficiency"]          # every field of `softswitch simulate --json`
+    result.trace["p_switch_pa"]          # numpy array, SI; result.trace.docs says what each is
+    rows = softswitch.sweep("presets/baseline.toml", axes={"duty": [0.4, 0.5, 0.6]},
+                            circuits=["soft-switch", "none", "throttling"])
+
+Bad input raises :class:`InputError` with the command line's message; a run that fails
+numerically raises :class:`SimulationError` with the time and state of the failure.
+"""
+
+from __future__ import annotations
+
+import json
+import numbers
+import os
+import warnings
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+
+from . import _softswitch as _native
+from ._softswitch import InputError, SimulationError, __version__
+
+__all__ = [
+    "Case",
+    "InputError",
+    "Result",
+    "SimulationError",
+    "Trace",
+    "keys",
+    "load",
+    "sweep",
+    "trace_columns",
+    "__version__",
+]
+
+#: Default trace sample interval, s (the command line's ``--sample-interval-us 10``).
+DEFAULT_SAMPLE_INTERVAL = 1e-5
+
+
+def _assignment(key: str, value: Any) -> str:
+    """One ``KEY=VALUE`` override as the command line's ``--set`` takes it."""
+    if isinstance(value, bool) or type(value).__name__ == "bool_":
+        text = "true" if value else "false"
+    elif isinstance(value, numbers.Integral):
+        text = str(int(value))
+    elif isinstance(value, numbers.Real):
+        text = float.__repr__(float(value))  # shortest text that reads back as the same float
+    elif isinstance(value, str):
+        text = value
+    else:
+        raise InputError(
+            f"--set: key `{key}`: cannot use a value of type {type(value).__name__}: "
+            "give a number, a boolean or a string"
+        )
+    return f"{key}={text}"
+
+
+def _assignments(overrides: Mapping[str, Any]) -> List[str]:
+    return [_assignment(k, v) for k, v in overrides.items()]
+
+
+class Trace(dict):
+    """The trace of a run: column name -> numpy array, SI units (``period`` as integers).
+
+    ``docs`` maps each column to what it holds, with its unit. Rows cover the last periods of
+    the run at the sample interval asked for.
+    """
+
+    docs: Dict[str, str]
+
+    def __init__(self, columns: Mapping[str, Any], docs: Mapping[str, str]):
+        super().__init__(columns)
+        self.docs = dict(docs)
+
+
+class Result:
+    """The outcome of :meth:`Case.simulate`.
+
+    ``report`` is a dict with every field of the JSON report of ``softswitch simulate --json``
+    for the same case and solver (SI units, the last period at cyclic steady state, solver work
+    counters in ``report["stats"]``). ``trace`` is a :class:`Trace`, or ``None`` unless asked for.
+    """
+
+    report: Dict[str, Any]
+    trace: Optional[Trace]
+
+    def __init__(self, report: Dict[str, Any], trace: Optional[Trace]):
+        self.report = report
+        self.trace = trace
+
+    def __repr__(self) -> str:
+        r = self.report
+        return (
+            f"<softswitch.Result {r.get('preset')!r} circuit={r.get('circuit')!r} "
+            f"efficiency={r.get('efficiency')!r} verdict={r.get('verdict')!r}>"
+        )
+
+
+class Case:
+    """A preset with its overrides applied; made by :func:`load`.
+
+    ``case["duty"]`` (or ``case.get("duty")``) reads a numeric key in its unit; :meth:`params`
+    gives all of them; :meth:`replace` applies more overrides; :meth:`simulate` runs it.
+    """
+
+    def __init__(self, native: Any):
+        self._native = native
+
+    @property
+    def name(self) -> str:
+        """Preset name (its ``name`` key or the file stem)."""
+        return self._native.name
+
+    @property
+    def file(self) -> str:
+        """The preset file as given to :func:`load`."""
+        return self._native.file
+
+    @property
+    def overrides(self) -> List[str]:
+        """Overrides applied so far, as the command line's ``KEY=VALUE`` texts."""
+        return self._native.overrides
+
+    @property
+    def circuit(self) -> str:
+        """Circuit variant: ``"soft-switch"``, ``"locked"`` or ``"none"``."""
+        return self._native.circuit
+
+    @property
+    def solver(self) -> str:
+        """Solver :meth:`simulate` runs by default: ``"euler"`` (thesis) or ``"adaptive"``."""
+        return self._native.solver
+
+    def get(self, key: str) -> float:
+        """Value of a numeric preset key in the key's unit (``KeyError`` if there is none)."""
+        return self._native.get(key)
+
+    __getitem__ = get
+
+    def params(self) -> Dict[str, float]:
+        """Every numeric preset key with its value, in the key's unit."""
+        return dict(self._native.params())
+
+    def to_toml(self, header: str = "") -> str:
+        """The case as a self-contained preset file (every key, thesis units)."""
+        return self._native.to_toml(header)
+
+    def replace(self, **overrides: Any) -> "Case":
+        """A copy with more overrides (preset keys in their units) applied after these."""
+        return Case(self._native.with_overrides(_assignments(overrides)))
+
+    def simulate(
+        self,
+        solver: Optional[str] = None,
+        trace: bool = False,
+        sample_interval: float = DEFAULT_SAMPLE_INTERVAL,
+        periods: int = 2,
+    ) -> Result:
+        """Simulate to cyclic steady state and report the last period.
+
+        ``solver`` is ``"euler"`` (the thesis' fixed step) or ``"adaptive"``; ``None`` keeps the
+        case's (like the command line without ``--solver``). With ``trace=True`` the result
+        carries the last ``periods`` periods sampled every ``sample_interval`` seconds (widened,
+        with a warning, to stay under a million rows). The GIL is released while it runs.
+
+        Raises :class:`InputError` for a bad solver name or interval, :class:`SimulationError`
+        when the run fails numerically.
+        """
+        extra = [] if solver is None else [_assignment("solver", solver)]
+        text, columns, widened = self._native.simulate(extra, bool(trace), float(sample_interval), int(periods))
+        if widened is not None:
+            warnings.warn(
+                f"sample interval widened to {widened * 1e6:.3f} us to keep the trace under a million rows",
+                stacklevel=2,
+            )
+        report = json.loads(text)
+        return Result(report, Trace(columns, trace_columns()) if columns is not None else None)
+
+    def __repr__(self) -> str:
+        extra = f" {' '.join(self.overrides)}" if self.overrides else ""
+        return f"<softswitch.Case {self.name!r} from {self.file!r}{extra}>"
+
+
+def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Case:
+    """Load a preset file (following ``extends``) and apply overrides.
+
+    Overrides are preset keys in their units, exactly as the command line's
+    ``--set KEY=VALUE`` (``load("presets/baseline.toml", duty=0.55, preload_n=25)``); strings
+    set ``circuit`` and ``solver``. Raises :class:`InputError` with the command line's message
+    for a missing or malformed file, an unknown key or a value out of range.
+    """
+    return Case(_native.load(os.fspath(path), _assignments(overrides)))
+
+
+def keys() -> List[Dict[str, Any]]:
+    """Every numeric preset key: ``key``, ``unit``, ``min``, ``max``, ``min_exclusive``,
+    ``kind``, ``group``, ``default`` (design model, in the key's unit), ``allowed`` (the range as
+    text) and ``doc`` (description with its thesis source) -- the table of ``softswitch keys``."""
+    return _native.keys()
+
+
+def trace_columns() -> Dict[str, str]:
+    """The trace columns and what each holds (with its SI unit), in order."""
+    return dict(_native.trace_columns())
+
+
+_Axes = Union[Mapping[str, Iterable[float]], Sequence[Tuple[str, Iterable[float]]], None]
+
+
+def sweep(
+    path_or_case: Union[str, "os.PathLike[str]", Case],
+    axes: _Axes = None,
+    circuits: Optional[Sequence[str]] = None,
+    target_flow_duty: Optional[float] = None,
+    threads: int = 0,
+    *,
+    only: Optional[Sequence[str]] = None,
+    target_tol: float = 1e-3,
+    frame: Optional[bool] = None,
+) -> Any:
+    """Run a parameter sweep in parallel (in Rust, GIL released) and return its rows.
+
+    ``path_or_case`` is a preset file or a :class:`Case` (its overrides apply to every point).
+    ``axes`` maps preset keys to values in the key's units, the first axis varying slowest
+    (``{"duty": numpy.linspace(0.05, 0.95, 91)}``); without ``axes`` the preset's own
+    ``[sweep]`` tables run (``only`` picks some by name). ``circuits`` lists the circuits
+    compared at each point: ``"soft-switch"``, ``"none"``, ``"locked"``, ``"throttling"``.
+    ``target_flow_duty`` finds at each point the command duty giving that flow duty (to within
+    ``target_tol``). ``threads=0`` uses every core. Like ``softswitch sweep``, points run the
+    adaptive solver unless the preset or an override chooses ``solver``.
+
+    Returns one row per point and circuit with the columns of ``points.json`` (axis values,
+    ``status``, ``error`` and every report field): a pandas DataFrame when pandas is installed
+    (``frame=None``) or asked for (``frame=True``), else a list of dicts. Failed points are rows
+    with ``status == "failed"`` and the message in ``error``; bad input raises
+    :class:`InputError`.
+    """
+    case = path_or_case if isinstance(path_or_case, Case) else load(path_or_case)
+    if axes is None:
+        axis_list: List[Tuple[str, List[float]]] = []
+    else:
+        items = axes.items() if isinstance(axes, Mapping) else axes
+        axis_list = [(str(k), [float(v) for v in values]) for k, values in items]
+        if not axis_list:
+            raise InputError("sweep: `axes` is empty; give at least one key and its values")
+    columns, text = case._native.sweep(
+        axis_list,
+        None if circuits is None else [str(c) for c in circuits],
+        [] if only is None else [str(o) for o in only],
+        None if target_flow_duty is None else float(target_flow_duty),
+        float(target_tol),
+        int(threads),
+    )
+    rows = json.loads(text)
+    if frame is False:
+        return rows
+    try:
+        import pandas
+    except ImportError:
+        if frame:
+            raise
+        return rows
+    return pandas.DataFrame(rows, columns=columns)

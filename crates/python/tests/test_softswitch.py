@@ -1,0 +1,294 @@
+"""The Python package against the command line it wraps.
+
+Run by crates/python/test.sh, which sets SOFTSWITCH_BIN to the `softswitch` binary built from
+the same sources. Every comparison with the command line is exact: floats bit for bit.
+"""
+
+import json
+import math
+import os
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import softswitch
+
+ROOT = Path(__file__).resolve().parents[3]
+BIN = os.environ.get("SOFTSWITCH_BIN", str(ROOT / "target" / "debug" / "softswitch"))
+
+
+@pytest.fixture(autouse=True)
+def _at_root(monkeypatch):
+    """Paths are given relative to the repository root, to Python and to the binary alike."""
+    monkeypatch.chdir(ROOT)
+
+
+def cli(*args):
+    return subprocess.run([BIN, *args], cwd=ROOT, capture_output=True, text=True)
+
+
+def cli_json(*args):
+    o = cli(*args)
+    assert o.returncode == 0, o.stderr
+    return json.loads(o.stdout)
+
+
+def cli_error_line(*args, code):
+    o = cli(*args)
+    assert o.returncode == code, o.stderr
+    line = o.stderr.strip()
+    assert line.startswith("error: "), line
+    return line[len("error: "):]
+
+
+def assert_identical(a, b, where="report"):
+    """Equal structure and key order, floats equal to the last bit (0.0 and -0.0 differ)."""
+    assert type(a) is type(b), f"{where}: {type(a).__name__} vs {type(b).__name__}"
+    if isinstance(a, dict):
+        assert list(a) == list(b), f"{where}: keys differ"
+        for k in a:
+            assert_identical(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), f"{where}: lengths differ"
+        for i, (x, y) in enumerate(zip(a, b)):
+            assert_identical(x, y, f"{where}[{i}]")
+    elif isinstance(a, float):
+        assert a.hex() == b.hex(), f"{where}: {a!r} vs {b!r}"
+    else:
+        assert a == b, f"{where}: {a!r} vs {b!r}"
+
+
+def without_wall_time(report):
+    r = dict(report)
+    assert isinstance(r.pop("wall_time_s"), float)
+    return r
+
+
+# (preset, overrides as keyword arguments, the same as --set texts, solver)
+REPORT_CASES = [
+    ("presets/baseline.toml", {}, [], None),
+    ("presets/baseline.toml", {"duty": 0.55, "preload_n": 25}, ["duty=0.55", "preload_n=25"], "adaptive"),
+    ("presets/control.toml", {"max_periods": 6}, ["max_periods=6"], "adaptive"),
+    ("presets/unlock-low.toml", {"circuit": "none", "gap_um": 25.5}, ["circuit=none", "gap_um=25.5"], "adaptive"),
+]
+
+
+@pytest.mark.parametrize("preset,kwargs,sets,solver", REPORT_CASES)
+def test_report_equals_the_cli_json_to_the_last_bit(preset, kwargs, sets, solver):
+    args = ["simulate", preset, "--json"]
+    for s in sets:
+        args += ["--set", s]
+    if solver:
+        args += ["--solver", solver]
+    expected = cli_json(*args)
+    result = softswitch.load(preset, **kwargs).simulate(solver=solver)
+    assert_identical(without_wall_time(result.report), without_wall_time(expected))
+    assert result.trace is None
+
+
+def test_trace_columns_are_si_arrays_with_docs():
+    case = softswitch.load("presets/baseline.toml", max_periods=3)
+    result = case.simulate(solver="adaptive", trace=True, sample_interval=1e-4)
+    trace = result.trace
+    docs = softswitch.trace_columns()
+    assert list(trace) == list(docs) and trace.docs == docs
+    n = len(trace["t_s"])
+    period = case["period_s"]
+    assert n == pytest.approx(2 * period / 1e-4, abs=2)  # the last two periods
+    assert all(isinstance(v, np.ndarray) and len(v) == n for v in trace.values())
+    last = result.report["periods_simulated"] - 1
+    assert last >= 1 and trace["period"].dtype.kind == "i" and set(trace["period"]) == {last - 1, last}
+    assert np.all(np.diff(trace["t_s"]) > 0)
+    # SI: pressures in Pa around the load pressure, displacement in m
+    load_pa = case["load_pressure_mpa"] * 1e6
+    assert 0.9 * load_pa < trace["p_switch_pa"].max() < 1.5 * load_pa
+    assert 0 <= trace["x_piston_m"].max() < 0.02
+    assert "Pa" in docs["p_switch_pa"] and "m^3/s" in docs["q_pump_m3s"]
+    # the trace's last sample is the state the report ends on
+    assert trace["t_s"][-1] == pytest.approx((last + 1) * period)
+
+
+def test_keys_are_the_cli_key_table():
+    keys = softswitch.keys()
+    listed = [line.split()[0] for line in cli("keys").stdout.splitlines()]
+    assert sorted(k["key"] for k in keys) == listed
+    duty = next(k for k in keys if k["key"] == "duty")
+    assert duty["unit"] and duty["min"] == 0 and duty["max"] <= 1 and duty["doc"]
+    assert "duty" in duty["allowed"]
+
+
+def test_case_reads_and_replaces_keys():
+    case = softswitch.load("presets/baseline.toml", duty=0.55, solver="adaptive")
+    assert (case["duty"], case.solver, case.circuit, case.name) == (0.55, "adaptive", "soft-switch", "baseline")
+    assert case.overrides == ["duty=0.55", "solver=adaptive"]
+    other = case.replace(duty=0.5, circuit="none")
+    assert (other["duty"], other.circuit, case["duty"]) == (0.5, "none", 0.55)
+    assert case.params()["preload_n"] == 27.3
+    assert "duty = 0.55" in case.to_toml()
+    with pytest.raises(KeyError):
+        case["no_such_key"]
+
+
+def test_sweep_rows_equal_the_cli_points_json(tmp_path):
+    o = cli("sweep", "tests/sweep-small.toml", "--out", str(tmp_path), "--quiet")
+    assert o.returncode == 0, o.stderr
+    expected = json.loads((tmp_path / "points.json").read_text())
+    rows = softswitch.sweep("tests/sweep-small.toml", threads=2, frame=False)
+    assert_identical(rows, expected, "rows")
+    assert len(rows) == 13 and {r["status"] for r in rows} == {"ok"}
+
+
+def test_sweep_axes_equal_a_sweep_table(tmp_path):
+    """Axes given in Python make the same rows as the same one-sweep `[sweep]` table."""
+    preset = tmp_path / "line.toml"
+    preset.write_text(
+        f'extends = "{ROOT / "presets" / "baseline.toml"}"\n'
+        "max_periods = 2\n"
+        "[sweep]\n"
+        'circuits = ["soft-switch", "none", "throttling"]\n'
+        'axes = [{ key = "duty", values = [0.45, 0.65] }, { key = "preload_n", values = [25.0, 29.0] }]\n'
+    )
+    out = tmp_path / "out"
+    o = cli("sweep", str(preset), "--out", str(out), "--quiet", "--threads", "1")
+    assert o.returncode == 0, o.stderr
+    expected = json.loads((out / "points.json").read_text())
+    case = softswitch.load("presets/baseline.toml", max_periods=2)
+    rows = softswitch.sweep(
+        case,
+        axes={"duty": np.array([0.45, 0.65]), "preload_n": [25, 29]},
+        circuits=["soft-switch", "none", "throttling"],
+        frame=False,
+    )
+    assert_identical(rows, expected, "rows")
+
+
+def test_sweep_target_flow_duty_matches_the_cli(tmp_path):
+    o = cli(
+        "sweep", "tests/sweep-small.toml", "--only", "map", "--target-flow-duty", "0.3",
+        "--out", str(tmp_path), "--quiet",
+    )
+    assert o.returncode == 0, o.stderr
+    expected = json.loads((tmp_path / "points.json").read_text())
+    rows = softswitch.sweep("tests/sweep-small.toml", only=["map"], target_flow_duty=0.3, frame=False)
+    assert_identical(rows, expected, "rows")
+    assert all(abs(r["flow_duty"] - 0.3) <= 1e-3 for r in rows)
+
+
+def test_sweep_returns_a_dataframe_when_pandas_is_there():
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        rows = softswitch.sweep("tests/sweep-small.toml", only=["line"], circuits=["throttling"])
+        assert isinstance(rows, list) and [r["circuit"] for r in rows] == ["throttling"] * 3
+        with pytest.raises(ImportError):
+            softswitch.sweep("tests/sweep-small.toml", only=["line"], circuits=["throttling"], frame=True)
+    else:
+        df = softswitch.sweep("tests/sweep-small.toml", only=["line"], circuits=["throttling"])
+        assert list(df["circuit"]) == ["throttling"] * 3 and "efficiency" in df.columns
+
+
+# --- errors: the right exception with the command line's message
+
+
+@pytest.mark.parametrize(
+    "preset,kwargs,sets",
+    [
+        ("presets/no-such-preset.toml", {}, []),
+        ("presets/baseline.toml", {"duty": 1.5}, ["duty=1.5"]),
+        ("presets/baseline.toml", {"no_such_key": 1}, ["no_such_key=1"]),
+        ("presets/baseline.toml", {"circuit": "bypass"}, ["circuit=bypass"]),
+        ("presets/baseline.toml", {"max_periods": 2.5}, ["max_periods=2.5"]),
+        ("presets/baseline.toml", {"lock_port_series": 3}, ["lock_port_series=3"]),
+    ],
+)
+def test_bad_input_raises_input_error_with_the_cli_message(preset, kwargs, sets):
+    args = ["simulate", preset]
+    for s in sets:
+        args += ["--set", s]
+    message = cli_error_line(*args, code=2)
+    with pytest.raises(softswitch.InputError) as e:
+        softswitch.load(preset, **kwargs)
+    assert str(e.value) == message
+    assert isinstance(e.value, ValueError)
+
+
+def test_bad_arguments_raise_input_error():
+    case = softswitch.load("presets/baseline.toml")
+    with pytest.raises(softswitch.InputError, match="solver"):
+        case.simulate(solver="rk4")
+    with pytest.raises(softswitch.InputError, match="sample_interval"):
+        case.simulate(trace=True, sample_interval=0)
+    with pytest.raises(softswitch.InputError, match="cannot use a value of type list"):
+        softswitch.load("presets/baseline.toml", duty=[0.5])
+    with pytest.raises(softswitch.InputError, match="no_such_key"):
+        softswitch.sweep(case, axes={"no_such_key": [1.0]})
+    with pytest.raises(softswitch.InputError, match="out of range"):
+        softswitch.sweep(case, axes={"duty": [0.5, 1.5]})
+    with pytest.raises(softswitch.InputError, match="unknown circuit"):
+        softswitch.sweep(case, axes={"duty": [0.5]}, circuits=["bypass"])
+    with pytest.raises(softswitch.InputError, match="no sweep named"):
+        softswitch.sweep("tests/sweep-small.toml", only=["nope"])
+    with pytest.raises(softswitch.InputError, match="target-flow-duty"):
+        softswitch.sweep("tests/sweep-small.toml", only=["map"], target_flow_duty=1.5)
+
+
+def test_failed_run_raises_simulation_error_with_time_and_state():
+    message = cli_error_line("simulate", "presets/baseline.toml", "--set", "pressure_limit_mpa=5.7", code=1)
+    case = softswitch.load("presets/baseline.toml", pressure_limit_mpa=5.7)
+    with pytest.raises(softswitch.SimulationError) as e:
+        case.simulate()
+    err = e.value
+    assert str(err) == message
+    assert 0 < err.t < case["period_s"]
+    assert set(err.state) >= {"p_switch", "p_back", "x_piston"} and err.state["p_switch"] > 5.7e6
+    assert isinstance(err, RuntimeError)
+
+
+def test_failed_sweep_points_are_rows_not_exceptions():
+    case = softswitch.load("presets/baseline.toml", max_periods=2, pressure_limit_mpa=5.7)
+    rows = softswitch.sweep(case, axes={"duty": [0.6]}, circuits=["soft-switch", "throttling"], frame=False)
+    assert [r["status"] for r in rows] == ["failed", "ok"]
+    assert "blow-up" in rows[0]["error"] and rows[0]["efficiency"] is None
+
+
+# --- the GIL is released while Rust works
+
+
+def test_another_thread_keeps_running_during_a_sweep():
+    count = 0
+    stop = threading.Event()
+
+    def counter():
+        nonlocal count
+        while not stop.is_set():
+            count += 1
+
+    case = softswitch.load("presets/baseline.toml", max_periods=3)
+    t = threading.Thread(target=counter)
+    t.start()
+    try:
+        time.sleep(0.05)
+        before = count
+        start = time.perf_counter()
+        rows = softswitch.sweep(case, axes={"duty": np.linspace(0.3, 0.8, 24)}, threads=1, frame=False)
+        elapsed = time.perf_counter() - start
+        during = count - before
+    finally:
+        stop.set()
+        t.join()
+    assert len(rows) == 24 and all(r["status"] == "ok" for r in rows)
+    assert elapsed > 0.05, "the sweep should take long enough to tell"
+    # Holding the GIL for the whole sweep would leave the counter at (almost) nothing; a
+    # released GIL lets it count at its usual pace, far beyond this bar.
+    assert during > 10_000, f"counter advanced {during} times in {elapsed:.3f} s"
+
+
+def test_version_and_exports():
+    assert softswitch.__version__ and isinstance(softswitch.__version__, str)
+    for name in softswitch.__all__:
+        assert hasattr(softswitch, name)
+    assert math.isfinite(softswitch.DEFAULT_SAMPLE_INTERVAL)
