@@ -28,6 +28,9 @@ done
 step "tests"
 cargo test --workspace
 
+step "Python package (maturin build, pytest against the CLI)"
+crates/python/test.sh
+
 if [ -x crates/web/test.sh ]; then
   step "web (wasm build, wasm-bindgen tests, browser end-to-end)"
   crates/web/test.sh
