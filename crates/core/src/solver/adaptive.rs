@@ -37,6 +37,8 @@ use crate::solver::rosenbrock;
 use crate::state::State;
 use crate::valve::{self, Schedule, SpoolMotion};
 
+pub mod advance;
+
 const N: usize = State::LEN;
 type Vec9 = [f64; N];
 

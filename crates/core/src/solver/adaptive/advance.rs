@@ -1,0 +1,382 @@
+//! The adaptive solver driven from outside, for co-simulation: advance the circuit from its
+//! current time to any later time with a spool motion the caller chooses, instead of running
+//! the Eq 4.3 schedule period after period ([`super::simulate_with`]).
+//!
+//! Inside [`Stepper::advance`] everything is as in a periodic run: the same Rosenbrock formula
+//! and error control, the spool's port edges and travel limits as step boundaries, the stops,
+//! seats, lock port and cavitation floor as located state events, and the report's integrands
+//! (energies, volumes) integrated over every step. The caller (an FMU, say) turns its valve
+//! command into spool motions (with the valve's delays) and splits its communication steps
+//! where the motion changes.
+
+use super::{
+    Contact, EVENT_TIME_TOL, INACTIVE, Integrator, MAX_ATTEMPTS_PER_PERIOD, MIN_EVENT_STEP, MIN_STEP, Modes, N_EVENTS,
+    Options, Point, Vec9, apply_event, hermite, is_release, settle, step_factor,
+};
+use crate::error::Error;
+use crate::metrics::Integrals;
+use crate::model::{Eval, Model};
+use crate::params::Case;
+use crate::solver::SolveStats;
+use crate::state::State;
+use crate::valve::{Schedule, SpoolMotion};
+
+/// The phase at which the right-hand side is evaluated: the middle of the one-second period of
+/// [`constant_schedule`].
+const PHASE: f64 = 0.5;
+
+/// A schedule whose commanded motion is `motion` at every phase near [`PHASE`] (period 1 s):
+/// the right-hand side then moves the spool as the caller says.
+fn constant_schedule(motion: SpoolMotion) -> Schedule {
+    let (t_off, tank_delay) = match motion {
+        SpoolMotion::TowardLoad => (1.0, 0.0),
+        SpoolMotion::Hold => (0.0, 1.0),
+        SpoolMotion::TowardTank => (0.0, 0.0),
+    };
+    Schedule { period: 1.0, t_off, load_delay: 0.0, tank_delay }
+}
+
+/// The model of `case` as the adaptive solver integrates it (its laminar orifice core).
+pub fn model(case: &Case, opts: &Options) -> Result<Model, Error> {
+    let mut m = Model::new(case)?;
+    m.c.laminar_pressure = opts.laminar_pressure;
+    m.c.sqrt_laminar_pressure = crate::math::sqrt(opts.laminar_pressure);
+    Ok(m)
+}
+
+/// The state of a run advanced on request: the continuous state, the solver's modes (bodies on
+/// their stops, clamped pressures), the step size it would try next, and the integrals since
+/// the start.
+#[derive(Clone, Copy, Debug)]
+pub struct Stepper {
+    y: Vec9,
+    modes: Modes,
+    t: f64,
+    h: f64,
+    opts: Options,
+    integrals: Integrals,
+    stats: SolveStats,
+    peaks: (f64, f64),
+}
+
+impl Stepper {
+    /// A run at time 0 from the model's initial state (spool at tank, pressures at tank
+    /// pressure, piston seated or held, discs closed), bodies settled on their stops.
+    pub fn new(model: &Model, opts: &Options) -> Self {
+        let mut y = model.initial_state().to_array();
+        let mut modes = Modes {
+            piston: Contact::Free,
+            load_disc: Contact::Free,
+            tank_disc: Contact::Free,
+            clamp_switch: false,
+            clamp_back: false,
+        };
+        settle(model, &mut y, &mut modes);
+        Stepper {
+            y,
+            modes,
+            t: 0.0,
+            h: 1e-6_f64.min(opts.h_max),
+            opts: *opts,
+            integrals: Integrals::default(),
+            stats: SolveStats::default(),
+            peaks: (y[1], y[2]),
+        }
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The state now.
+    pub fn state(&self) -> State {
+        State::from_array(self.y)
+    }
+
+    /// Areas and flows at the state now (with the inputs of `model`).
+    pub fn eval(&self, model: &Model) -> Eval {
+        model.eval(&self.state())
+    }
+
+    /// The report's integrals (energies in J, volumes in m^3) from time 0 to now.
+    pub fn integrals(&self) -> &Integrals {
+        &self.integrals
+    }
+
+    /// Solver work since time 0.
+    pub fn stats(&self) -> SolveStats {
+        self.stats
+    }
+
+    /// The highest switched- and back-volume pressures, Pa, since the last call (or the start),
+    /// from the step end points and each step's interpolant at its quarter points; restarts them
+    /// at the pressures now.
+    pub fn take_peaks(&mut self) -> (f64, f64) {
+        let p = self.peaks;
+        self.peaks = (self.y[1], self.y[2]);
+        p
+    }
+
+    /// Advance from [`Stepper::time`] to `t1` with the spool commanded to move as `motion` the
+    /// whole time (the caller splits at motion changes). `model` gives the parameters and the
+    /// inputs (pump flow, load pressure) for this stretch; build it with [`model`]. Nothing
+    /// happens when `t1` is not later than now. A numerical failure names the time and state.
+    pub fn advance(&mut self, model: &Model, motion: SpoolMotion, t1: f64) -> Result<(), Error> {
+        let mut m = *model;
+        m.c.schedule = constant_schedule(motion);
+        let m = m;
+        let c = &m.c;
+        let opts = self.opts;
+        let mut it = Integrator::new(&m, opts);
+        let xu = c.unlock_distance;
+        let mut fsal: Option<Point> = None;
+        let mut attempts: u64 = 0;
+        let mut y = self.y;
+        let mut modes = self.modes;
+        let mut h = self.h;
+        let result = loop {
+            if self.t >= t1 {
+                break Ok(());
+            }
+            let bound = it.bound(0.0, y[0], motion, t1 - self.t);
+            let p0 = match fsal.take() {
+                Some(p) => p,
+                None => it.point(PHASE, &y, &modes),
+            };
+            let unlock_right = y[3] >= xu;
+            let g0 = it.events(&y, p0.q, &modes, unlock_right);
+            let mut aim: Option<usize> = None;
+            let mut forced_h: Option<f64> = None;
+            let step = loop {
+                let mut hs = forced_h.unwrap_or(h);
+                if hs > opts.h_max {
+                    hs = opts.h_max;
+                }
+                let mut reached = false;
+                if hs >= bound.h * (1.0 - 1e-9) {
+                    hs = bound.h;
+                    reached = true;
+                } else if forced_h.is_none() && hs > 0.5 * bound.h {
+                    hs = 0.5 * bound.h;
+                }
+                attempts += 1;
+                if attempts > MAX_ATTEMPTS_PER_PERIOD {
+                    break Err(Error::StepTooSmall { t: self.t, state: State::from_array(y) });
+                }
+                let att = it.attempt(PHASE, hs, &y, &p0, &modes);
+                if att.err.is_nan() || att.err > 1.0 {
+                    it.stats.rejected += 1;
+                    let fac = if att.err.is_finite() {
+                        let f = 0.9 * step_factor(att.err, it.low_order());
+                        if f < 0.2 { 0.2 } else { f }
+                    } else {
+                        0.2
+                    };
+                    h = hs * fac;
+                    forced_h = None;
+                    aim = None;
+                    if h < MIN_STEP {
+                        break Err(Error::StepTooSmall { t: self.t, state: State::from_array(y) });
+                    }
+                    continue;
+                }
+                // the first state event on [0, hs], located as in a periodic run
+                let g1 = it.events(&att.y1, att.end.q, &modes, unlock_right);
+                let mut first: Option<(usize, f64)> = None;
+                for k in 0..N_EVENTS {
+                    if g1[k] < 0.0 && g0[k] != INACTIVE {
+                        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+                        if g0[k] >= 0.0 && is_release(k, &modes) {
+                            hi = g0[k] / (g0[k] - g1[k]);
+                        } else if g0[k] >= 0.0 {
+                            while (hi - lo) * hs > EVENT_TIME_TOL {
+                                let mid = 0.5 * (lo + hi);
+                                let ym = hermite(&y, &p0.d, &att.y1, &att.end.d, hs, mid);
+                                let qm = (p0.q.0 + mid * (att.end.q.0 - p0.q.0), p0.q.1 + mid * (att.end.q.1 - p0.q.1));
+                                if it.events(&ym, qm, &modes, unlock_right)[k] < 0.0 {
+                                    hi = mid;
+                                } else {
+                                    lo = mid;
+                                }
+                            }
+                        } else {
+                            hi = 0.0;
+                        }
+                        if first.is_none_or(|(_, t)| hi < t) {
+                            first = Some((k, hi));
+                        }
+                    }
+                }
+                match first {
+                    Some((k, th)) if (1.0 - th) * hs > EVENT_TIME_TOL && aim.is_none() => {
+                        let mut hn = th * hs;
+                        let floor = if MIN_EVENT_STEP < 0.5 * hs { MIN_EVENT_STEP } else { 0.5 * hs };
+                        if hn < floor {
+                            hn = floor;
+                        }
+                        aim = Some(k);
+                        forced_h = Some(hn);
+                        it.stats.rejected += 1;
+                        continue;
+                    }
+                    Some((k, _)) => {
+                        aim = Some(k);
+                        break Ok((att, hs, reached));
+                    }
+                    None => break Ok((att, hs, reached)),
+                }
+            };
+            let (att, h_used, reached) = match step {
+                Ok(s) => s,
+                Err(e) => break Err(e),
+            };
+            // next step size; a step cut short by the end of the stretch keeps the size it had
+            if forced_h.is_none() || h_used >= h {
+                let err = if att.err > 1e-10 { att.err } else { 1e-10 };
+                let mut fac = 0.9 * step_factor(err, it.low_order());
+                if fac > 5.0 {
+                    fac = 5.0;
+                }
+                let proposal = if (1.0..1.25).contains(&fac) { h_used } else { h_used * fac };
+                h = if reached && h_used < h && proposal < h { h } else { proposal };
+            }
+            let y0 = y;
+            let mut y1 = att.y1;
+            let t_new = match (reached, bound.phase) {
+                (true, Some(_)) => t1,
+                _ => self.t + h_used,
+            };
+            if let (true, Some(sp)) = (reached, bound.spool) {
+                y1[0] = sp;
+            }
+            if let Some(x) = c.piston_hold {
+                y1[3] = x;
+                y1[4] = 0.0;
+            }
+            if let Err(e) = m.check(t_new, &State::from_array(y1)) {
+                break Err(e);
+            }
+            let mut stop_energy = 0.0;
+            let mut changed = reached;
+            if let Some(k) = aim {
+                it.stats.events += 1;
+                changed = true;
+                apply_event(&m, k, &mut y1, &mut modes, &att.end, &mut stop_energy, unlock_right);
+            }
+            if reached {
+                it.stats.events += 1;
+            }
+            it.stats.steps += 1;
+            self.integrals.add_scaled(1.0, &att.integrals);
+            let mut note = |ps: f64, pb: f64| {
+                if ps > self.peaks.0 {
+                    self.peaks.0 = ps;
+                }
+                if pb > self.peaks.1 {
+                    self.peaks.1 = pb;
+                }
+            };
+            for th in [0.25, 0.5, 0.75] {
+                let ym = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th);
+                note(ym[1], ym[2]);
+            }
+            note(y1[1], y1[2]);
+            y = y1;
+            self.t = t_new;
+            if !changed {
+                fsal = Some(att.end);
+            }
+            it.jac_age += 1;
+            if changed || it.jac_age >= it.jac_max_age {
+                it.jac = None;
+            }
+        };
+        self.y = y;
+        self.modes = modes;
+        self.h = h;
+        let s = &it.stats;
+        self.stats.steps += s.steps;
+        self.stats.rejected += s.rejected;
+        self.stats.rhs_evals += s.rhs_evals;
+        self.stats.jacobians += s.jacobians;
+        self.stats.lu_factorizations += s.lu_factorizations;
+        self.stats.events += s.events;
+        result
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulate::NoObserver;
+
+    /// Eq 4.3's motion over [a, b) of the period (constant there: a and b are breakpoints).
+    fn schedule_motion(s: &Schedule, a: f64, b: f64) -> SpoolMotion {
+        s.motion(0.5 * (a + b))
+    }
+
+    /// Driving the stepper with the Eq 4.3 schedule, period after period, reproduces the
+    /// periodic run's energies and peaks to well within the solver's tolerance.
+    #[test]
+    fn schedule_driven_stepper_matches_the_periodic_run() {
+        let mut case = Case::default();
+        case.settings.max_periods = 3;
+        case.settings.solver = crate::Solver::Adaptive;
+        let opts = Options::from_case(&case);
+        let periodic = super::super::simulate_with(&case, &opts, &mut NoObserver).unwrap();
+        assert_eq!(periodic.report.periods_simulated, 3);
+        let m = model(&case, &opts).unwrap();
+        let sched = m.c.schedule;
+        let mut st = Stepper::new(&m, &opts);
+        let mut bps: Vec<f64> = sched.breakpoints().to_vec();
+        bps.push(sched.period);
+        bps.sort_by(f64::total_cmp);
+        bps.dedup();
+        let mut last = ((0.0, 0.0), (0.0, 0.0));
+        for p in 0..3 {
+            let t0 = p as f64 * sched.period;
+            let start = *st.integrals();
+            st.take_peaks();
+            for w in bps.windows(2) {
+                if w[1] > w[0] {
+                    st.advance(&m, schedule_motion(&sched, w[0], w[1]), t0 + w[1]).unwrap();
+                }
+            }
+            let i = st.integrals();
+            last = ((i.pump_j - start.pump_j, i.load_j - start.load_j), st.take_peaks());
+        }
+        let (last, peaks) = last;
+        let r = &periodic.report;
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        assert!(rel(last.0, r.energy_pump_j) < 1e-3, "pump {} vs {}", last.0, r.energy_pump_j);
+        assert!(rel(last.1, r.energy_load_j) < 1e-3, "load {} vs {}", last.1, r.energy_load_j);
+        assert!(rel(peaks.0, r.peak_switch_pressure_pa) < 1e-3, "peak {} vs {}", peaks.0, r.peak_switch_pressure_pa);
+        assert!(rel(peaks.1, r.peak_back_pressure_pa) < 1e-3, "peak {} vs {}", peaks.1, r.peak_back_pressure_pa);
+        assert!((st.time() - 3.0 * sched.period).abs() < 1e-12);
+        assert!(st.stats().steps > 0 && st.stats().rhs_evals > st.stats().steps);
+    }
+
+    /// Splitting a stretch into many short advances gives nearly the same state.
+    #[test]
+    fn short_advances_agree_with_long_ones() {
+        let mut case = Case::default();
+        case.settings.solver = crate::Solver::Adaptive;
+        let opts = Options::from_case(&case);
+        let m = model(&case, &opts).unwrap();
+        let mut long = Stepper::new(&m, &opts);
+        long.advance(&m, SpoolMotion::TowardTank, 0.02).unwrap();
+        long.advance(&m, SpoolMotion::TowardLoad, 0.05).unwrap();
+        let mut short = Stepper::new(&m, &opts);
+        for k in 1..=500 {
+            let t = k as f64 * 1e-4;
+            short.advance(&m, if t <= 0.02 { SpoolMotion::TowardTank } else { SpoolMotion::TowardLoad }, t).unwrap();
+        }
+        let (a, b) = (long.state(), short.state());
+        assert_eq!(short.time(), 0.05);
+        assert!(((a.p_switch - b.p_switch) / a.p_switch).abs() < 1e-3, "{a} vs {b}");
+        assert!(((a.p_back - b.p_back) / a.p_back).abs() < 1e-3, "{a} vs {b}");
+        let (ea, eb) = (long.integrals().pump_j, short.integrals().pump_j);
+        assert!(((ea - eb) / ea).abs() < 1e-3, "{ea} vs {eb}");
+    }
+}
