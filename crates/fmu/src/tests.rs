@@ -1,0 +1,139 @@
+//! The FMU's logic through its Rust API and its C ABI (the FMPy tests in `test.sh` check the
+//! packaged FMU).
+
+use super::*;
+use softswitch_core::simulate::NoObserver;
+use softswitch_core::solver::adaptive;
+
+fn baseline_like() -> Case {
+    let mut case = Case::default();
+    case.settings.solver = Solver::Adaptive;
+    case
+}
+
+/// Pump and load energies of the periodic run's last period with `max_periods` periods.
+fn periodic(case: &Case, periods: u32) -> (f64, f64, f64) {
+    let mut c = *case;
+    c.settings.max_periods = periods;
+    let o = adaptive::simulate_with(&c, &Options::from_case(&c), &mut NoObserver).unwrap();
+    assert_eq!(o.report.periods_simulated, periods);
+    (o.report.energy_pump_j, o.report.energy_load_j, o.report.peak_switch_pressure_pa)
+}
+
+/// Run `periods` periods in steps of `h`, the valve driven by `command(t)` (or the internal
+/// PWM); the energies and the switched-volume peak of the last period.
+fn fmu_run(case: &Case, periods: u32, h: f64, internal: bool) -> (f64, f64, f64) {
+    let mut inst = Instance::new("test", *case);
+    inst.internal_pwm = internal;
+    inst.start_run().unwrap();
+    let period = case.params.period;
+    let steps = (periods as f64 * period / h).round() as usize;
+    let per = (period / h).round() as usize;
+    let (mut e0, mut peak) = ((0.0, 0.0), 0.0_f64);
+    for n in 0..steps {
+        let t = n as f64 * h;
+        let phase = t - (t / period).floor() * period;
+        inst.valve_command = phase + 1e-12 < case.params.duty * period;
+        if n == steps - per {
+            e0 = (inst.get_real(18).unwrap(), inst.get_real(19).unwrap());
+            peak = 0.0;
+        }
+        inst.do_step(t, h).unwrap();
+        peak = peak.max(inst.get_real(20).unwrap());
+    }
+    (inst.get_real(18).unwrap() - e0.0, inst.get_real(19).unwrap() - e0.1, peak)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    ((a - b) / b).abs()
+}
+
+#[test]
+fn command_driven_periods_match_the_periodic_run() {
+    let case = baseline_like();
+    let want = periodic(&case, 2);
+    for internal in [false, true] {
+        let got = fmu_run(&case, 2, 1e-3, internal);
+        assert!(rel(got.0, want.0) < 2e-3, "internal {internal}: pump {} vs {}", got.0, want.0);
+        assert!(rel(got.1, want.1) < 2e-3, "internal {internal}: load {} vs {}", got.1, want.1);
+        assert!(rel(got.2, want.2) < 2e-3, "internal {internal}: peak {} vs {}", got.2, want.2);
+    }
+}
+
+#[test]
+fn parameters_are_fixed_after_initialization_and_inputs_are_not() {
+    let mut inst = Instance::new("test", baseline_like());
+    let duty = variables::PARAM_VR_BASE
+        + softswitch_core::params::PARAM_SPECS.iter().position(|s| s.key == "duty").unwrap() as u32;
+    let flow = variables::PARAM_VR_BASE
+        + softswitch_core::params::PARAM_SPECS.iter().position(|s| s.key == "pump_flow_lpm").unwrap() as u32;
+    inst.set_real(duty, 0.5).unwrap();
+    assert_eq!(inst.get_real(duty), Some(0.5));
+    assert!(inst.set_real(duty, 1.5).unwrap_err().contains("out of range"));
+    inst.phase = Phase::Stepping;
+    inst.start_run().unwrap();
+    assert!(inst.set_real(duty, 0.6).unwrap_err().contains("fixed parameter"));
+    inst.set_real(flow, 2.0).unwrap();
+    inst.valve_command = true;
+    inst.do_step(0.0, 0.01).unwrap();
+    assert_eq!(inst.run.as_ref().unwrap().inputs.0, 2.0);
+    assert!(inst.get_real(12345).is_none());
+    assert!(inst.do_step(0.5, 0.01).unwrap_err().contains("the FMU is at"));
+}
+
+#[test]
+fn circuit_and_locked_displacement_in_either_order() {
+    let mut inst = Instance::new("test", baseline_like());
+    inst.set_real(VR_LOCKED_DISPLACEMENT, 1.5).unwrap();
+    inst.set_integer(VR_CIRCUIT, 1).unwrap();
+    assert_eq!(inst.case.circuit, Circuit::Locked { displacement: 1.5e-3 });
+    inst.set_real(VR_LOCKED_DISPLACEMENT, 0.5).unwrap();
+    assert_eq!(inst.get_real(VR_LOCKED_DISPLACEMENT), Some(0.5));
+    assert!(inst.set_integer(VR_CIRCUIT, 7).is_err());
+    inst.set_integer(VR_CIRCUIT, 2).unwrap();
+    assert_eq!(inst.get_integer(VR_CIRCUIT), Some(2));
+}
+
+#[test]
+fn file_uris_become_paths() {
+    assert_eq!(uri_to_path("file:///tmp/a%20b/resources"), PathBuf::from("/tmp/a b/resources"));
+    assert_eq!(uri_to_path("file:/tmp/x"), PathBuf::from("/tmp/x"));
+    assert_eq!(uri_to_path("file://localhost/tmp/x"), PathBuf::from("/tmp/x"));
+    assert_eq!(uri_to_path("/plain/path"), PathBuf::from("/plain/path"));
+    assert_eq!(uri_to_path("file:///t/%zz%4"), PathBuf::from("/t/%zz%4"));
+}
+
+/// The C ABI end to end: instantiate from a resources folder, set, initialise, step, read.
+#[test]
+fn c_abi_runs_a_step() {
+    let dir = std::env::temp_dir().join(format!("softswitch-fmu-test-{}", std::process::id()));
+    let res = dir.join("resources");
+    std::fs::create_dir_all(&res).unwrap();
+    std::fs::write(res.join("case.toml"), softswitch_core::preset::to_toml(&baseline_like(), "test")).unwrap();
+    let uri = CString::new(format!("file://{}", res.display())).unwrap();
+    unsafe {
+        let c = fmi2Instantiate(c"t".as_ptr(), FMI2_COSIMULATION, c"".as_ptr(), uri.as_ptr(), std::ptr::null(), 0, 0);
+        assert!(!c.is_null());
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        let on = [1];
+        assert_eq!(fmi2SetBoolean(c, [VR_VALVE_COMMAND].as_ptr(), 1, on.as_ptr()), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.05, 1), FMI2_OK);
+        let vrs: Vec<u32> = OUTPUTS.iter().map(|o| o.vr).collect();
+        let mut out = vec![0.0; vrs.len()];
+        assert_eq!(fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()), FMI2_OK);
+        assert!(out[0] > 1e6, "P_switch {}", out[0]);
+        assert!(out[8] > 0.0, "pump energy {}", out[8]);
+        assert_eq!(fmi2GetReal(c, [999].as_ptr(), 1, out.as_mut_ptr()), FMI2_ERROR);
+        assert_eq!(fmi2GetFMUstate(c, std::ptr::null_mut()), FMI2_ERROR);
+        assert_eq!(fmi2Terminate(c), FMI2_OK);
+        assert_eq!(fmi2Reset(c), FMI2_OK);
+        fmi2FreeInstance(c);
+        let missing = CString::new(format!("file://{}", dir.join("nowhere").display())).unwrap();
+        let c =
+            fmi2Instantiate(c"t".as_ptr(), FMI2_COSIMULATION, c"".as_ptr(), missing.as_ptr(), std::ptr::null(), 0, 0);
+        assert!(c.is_null());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

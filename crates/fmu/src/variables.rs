@@ -1,0 +1,348 @@
+//! The FMU's variables and its `modelDescription.xml`, both from the core's key table
+//! ([`PARAM_SPECS`]): every preset key is a parameter with its unit, range and description,
+//! except the two that are inputs (pump flow and load pressure) and the run settings that only
+//! the periodic runs use.
+
+use std::fmt::Write as _;
+
+use sha2::{Digest, Sha256};
+use softswitch_core::Case;
+use softswitch_core::params::{Kind, PARAM_SPECS, ParamSpec};
+
+/// The FMU's model identifier: the name of its shared library in `binaries/<platform>/`.
+pub const MODEL_IDENTIFIER: &str = "softswitch";
+
+/// Value reference of the valve command input (Boolean: true = load).
+pub const VR_VALVE_COMMAND: u32 = 1;
+/// Value reference of the `circuit` parameter (Integer: 0 soft-switch, 1 locked, 2 none).
+pub const VR_CIRCUIT: u32 = 90;
+/// Value reference of the `locked_displacement_mm` parameter.
+pub const VR_LOCKED_DISPLACEMENT: u32 = 91;
+/// Value reference of the `internal_pwm` parameter (Boolean).
+pub const VR_INTERNAL_PWM: u32 = 92;
+/// Value references of the preset-key parameters and inputs start here: key `i` of
+/// [`PARAM_SPECS`] has `PARAM_VR_BASE + i`.
+pub const PARAM_VR_BASE: u32 = 1000;
+
+/// Preset keys that are inputs (Real, in the key's unit) instead of parameters.
+pub const INPUT_KEYS: [&str; 2] = ["pump_flow_lpm", "load_pressure_mpa"];
+/// Preset keys left out: settings of the periodic runs (Euler step, period cap, steady-state
+/// test) that a co-simulation step does not use.
+pub const UNUSED_KEYS: [&str; 3] = ["time_step_s", "max_periods", "steady_tolerance"];
+
+/// One output, SI units.
+#[derive(Clone, Copy, Debug)]
+pub struct Output {
+    /// Variable name.
+    pub name: &'static str,
+    /// Value reference.
+    pub vr: u32,
+    /// Unit.
+    pub unit: &'static str,
+    /// Description.
+    pub doc: &'static str,
+}
+
+/// What each output is (the values are computed in `lib.rs`).
+pub const OUTPUTS: [Output; 12] = [
+    Output { name: "p_switch_pa", vr: 10, unit: "Pa", doc: "Switched-volume pressure (absolute)" },
+    Output { name: "p_back_pa", vr: 11, unit: "Pa", doc: "Back-volume pressure (absolute)" },
+    Output {
+        name: "q_valve_load_m3s",
+        vr: 12,
+        unit: "m3/s",
+        doc: "Flow to load through the valve's load path (switched volume to load, Eq 2.16)",
+    },
+    Output {
+        name: "q_load_cv_m3s",
+        vr: 13,
+        unit: "m3/s",
+        doc: "Flow to load through the back-to-load check valve (Eq 2.17)",
+    },
+    Output {
+        name: "q_valve_tank_m3s",
+        vr: 14,
+        unit: "m3/s",
+        doc: "Flow to tank through the valve's tank port (switched volume to tank, Eq 2.14)",
+    },
+    Output {
+        name: "q_lock_m3s",
+        vr: 15,
+        unit: "m3/s",
+        doc: "Flow to tank through the soft switch's lock port (back volume to tank, Eqs 2.19, 4.2)",
+    },
+    Output { name: "x_piston_m", vr: 16, unit: "m", doc: "Soft switch piston displacement" },
+    Output { name: "spool_m", vr: 17, unit: "m", doc: "Valve spool position (0 = load port fully open)" },
+    Output {
+        name: "energy_pump_j",
+        vr: 18,
+        unit: "J",
+        doc: "Pump energy since the start, (P_switch - P_tank) Q_pump integrated (the report's energy_pump_j per period)",
+    },
+    Output {
+        name: "energy_load_j",
+        vr: 19,
+        unit: "J",
+        doc: "Energy to load since the start, (P_load - P_tank) Q_valve_load integrated (the report's energy_load_j per period)",
+    },
+    Output {
+        name: "p_switch_peak_pa",
+        vr: 20,
+        unit: "Pa",
+        doc: "Highest switched-volume pressure during the last communication step",
+    },
+    Output {
+        name: "p_back_peak_pa",
+        vr: 21,
+        unit: "Pa",
+        doc: "Highest back-volume pressure during the last communication step",
+    },
+];
+
+/// The role of a preset key in the FMU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// A parameter (fixed after initialisation).
+    Parameter,
+    /// A Real input.
+    Input,
+    /// Not exposed.
+    Unused,
+}
+
+/// The role of preset key `key`.
+pub fn role(key: &str) -> Role {
+    if INPUT_KEYS.contains(&key) {
+        Role::Input
+    } else if UNUSED_KEYS.contains(&key) {
+        Role::Unused
+    } else {
+        Role::Parameter
+    }
+}
+
+/// The preset key of a parameter or input value reference.
+pub fn param_spec(vr: u32) -> Option<&'static ParamSpec> {
+    let i = vr.checked_sub(PARAM_VR_BASE)? as usize;
+    PARAM_SPECS.get(i).filter(|s| role(s.key) != Role::Unused)
+}
+
+/// The unit of a key as an FMI unit name, or none for the table's pseudo-units ("(fraction)",
+/// "(count)", "(-)", ...).
+fn fmi_unit(unit: &str) -> Option<String> {
+    if unit.is_empty() || unit.starts_with('(') { None } else { Some(unit.replace('^', "")) }
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// Shortest text that reads back as the same f64.
+fn num(v: f64) -> String {
+    format!("{v:?}")
+}
+
+/// The `modelDescription.xml` of the FMU whose start values are those of `case`, and its GUID
+/// (derived from the rest of the text, so a changed description gets a new one).
+pub fn model_description(case: &Case) -> (String, String) {
+    let body = variables_xml(case);
+    let digest = Sha256::digest(body.as_bytes());
+    let h: String = digest.iter().take(16).map(|b| format!("{b:02x}")).collect();
+    let guid = format!("{{{}-{}-{}-{}-{}}}", &h[0..8], &h[8..12], &h[12..16], &h[16..20], &h[20..32]);
+    let mut x = String::new();
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = writeln!(
+        x,
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"softswitch\" guid=\"{guid}\" \
+         description=\"Switch-mode hydraulic circuit with a lock-release soft switch (thesis Chapter 2 model, \
+         adaptive Rosenbrock solver)\" generationTool=\"softswitch-fmu {}\" variableNamingConvention=\"flat\" \
+         numberOfEventIndicators=\"0\">",
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(
+        x,
+        "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" needsExecutionTool=\"false\" \
+         canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" \
+         maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
+         canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" \
+         canGetAndSetFMUstate=\"false\" canSerializeFMUstate=\"false\" providesDirectionalDerivative=\"false\"/>"
+    );
+    x.push_str(&body);
+    x.push_str("</fmiModelDescription>\n");
+    (x, guid)
+}
+
+/// Everything inside `<fmiModelDescription>` after `<CoSimulation>`.
+fn variables_xml(case: &Case) -> String {
+    let mut units: Vec<String> = OUTPUTS.iter().filter_map(|o| fmi_unit(o.unit)).collect();
+    units.extend(PARAM_SPECS.iter().filter(|s| role(s.key) != Role::Unused).filter_map(|s| fmi_unit(s.unit)));
+    units.push("mm".into());
+    units.sort();
+    units.dedup();
+    let mut x = String::new();
+    x.push_str("  <UnitDefinitions>\n");
+    for u in &units {
+        let _ = writeln!(x, "    <Unit name=\"{}\"/>", escape(u));
+    }
+    x.push_str("  </UnitDefinitions>\n");
+    let _ = writeln!(
+        x,
+        "  <DefaultExperiment startTime=\"0.0\" stopTime=\"{}\" stepSize=\"0.001\"/>",
+        num(4.0 * case.params.period)
+    );
+    x.push_str("  <ModelVariables>\n");
+    let mut index = 0usize;
+    let mut outputs = Vec::new();
+    let mut var = |x: &mut String, name: &str, vr: u32, attrs: &str, doc: &str, typ: &str| {
+        index += 1;
+        let _ = writeln!(x, "    <!-- {index} -->");
+        let _ = writeln!(
+            x,
+            "    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" {attrs} description=\"{}\">\n      {typ}\n    </ScalarVariable>",
+            escape(name),
+            escape(doc)
+        );
+        index
+    };
+    var(
+        &mut x,
+        "valve_command",
+        VR_VALVE_COMMAND,
+        "causality=\"input\" variability=\"discrete\"",
+        "Valve command: true = load, false = tank. The spool follows with the valve's delays and \
+         transition times (Eq 4.3: load_delay_ms after switching on, tank_delay_ms after switching off). \
+         Ignored when internal_pwm is true.",
+        "<Boolean start=\"false\"/>",
+    );
+    for (i, s) in PARAM_SPECS.iter().enumerate() {
+        if role(s.key) == Role::Input {
+            let typ = real_type(s, case);
+            var(
+                &mut x,
+                s.key,
+                PARAM_VR_BASE + i as u32,
+                "causality=\"input\" variability=\"continuous\"",
+                &format!("{} (input; held over each communication step)", doc_of(s)),
+                &typ,
+            );
+        }
+    }
+    for o in &OUTPUTS {
+        let unit = fmi_unit(o.unit).map(|u| format!(" unit=\"{}\"", escape(&u))).unwrap_or_default();
+        let i = var(
+            &mut x,
+            o.name,
+            o.vr,
+            "causality=\"output\" variability=\"continuous\" initial=\"calculated\"",
+            o.doc,
+            &format!("<Real{unit}/>"),
+        );
+        outputs.push(i);
+    }
+    let fixed = "causality=\"parameter\" variability=\"fixed\"";
+    let (circuit, locked) = match case.circuit {
+        softswitch_core::Circuit::SoftSwitch => (0, 0.0),
+        softswitch_core::Circuit::Locked { displacement } => (1, displacement * 1e3),
+        softswitch_core::Circuit::NoSoftSwitch => (2, 0.0),
+    };
+    var(
+        &mut x,
+        "circuit",
+        VR_CIRCUIT,
+        fixed,
+        "Circuit variant: 0 = soft switch piston free, 1 = piston locked at locked_displacement_mm, \
+         2 = no soft switch (piston held at 0)",
+        &format!("<Integer start=\"{circuit}\" min=\"0\" max=\"2\"/>"),
+    );
+    var(
+        &mut x,
+        "locked_displacement_mm",
+        VR_LOCKED_DISPLACEMENT,
+        fixed,
+        "Displacement the piston is locked at when circuit = 1, mm (below the unlock distance)",
+        &format!("<Real unit=\"mm\" start=\"{}\" min=\"0.0\"/>", num(locked)),
+    );
+    var(
+        &mut x,
+        "internal_pwm",
+        VR_INTERNAL_PWM,
+        fixed,
+        "Drive the valve with the preset's own PWM (period_s, duty; Eq 4.3) instead of valve_command",
+        "<Boolean start=\"false\"/>",
+    );
+    for (i, s) in PARAM_SPECS.iter().enumerate() {
+        if role(s.key) != Role::Parameter {
+            continue;
+        }
+        let v = (s.get)(case) / s.scale;
+        let typ = match s.kind {
+            Kind::Real => real_type(s, case),
+            Kind::Integer => {
+                format!("<Integer start=\"{}\" min=\"{}\" max=\"{}\"/>", v as i64, s.min as i64, s.max as i64)
+            }
+            Kind::Bool => format!("<Boolean start=\"{}\"/>", v != 0.0),
+        };
+        var(&mut x, s.key, PARAM_VR_BASE + i as u32, fixed, &doc_of(s), &typ);
+    }
+    x.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
+    for i in &outputs {
+        let _ = writeln!(x, "      <Unknown index=\"{i}\"/>");
+    }
+    x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
+    for i in &outputs {
+        let _ = writeln!(x, "      <Unknown index=\"{i}\"/>");
+    }
+    x.push_str("    </InitialUnknowns>\n  </ModelStructure>\n");
+    x
+}
+
+/// A Real key's type element: start value from `case`, range and unit from the key table.
+fn real_type(s: &ParamSpec, case: &Case) -> String {
+    let v = (s.get)(case) / s.scale;
+    let unit = fmi_unit(s.unit).map(|u| format!(" unit=\"{}\"", escape(&u))).unwrap_or_default();
+    let max = if s.max.is_finite() { format!(" max=\"{}\"", num(s.max)) } else { String::new() };
+    format!("<Real{unit} start=\"{}\" min=\"{}\"{max}/>", num(v), num(s.min))
+}
+
+/// A key's description: the table's line, its unit and range.
+fn doc_of(s: &ParamSpec) -> String {
+    format!("{} [{}]", s.doc, s.allowed())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_exposed_key_has_one_variable_with_its_range() {
+        let case = Case::default();
+        let (xml, guid) = model_description(&case);
+        assert!(xml.contains(&format!("guid=\"{guid}\"")));
+        for (i, s) in PARAM_SPECS.iter().enumerate() {
+            let tag = format!("name=\"{}\" valueReference=\"{}\"", s.key, PARAM_VR_BASE + i as u32);
+            assert_eq!(xml.matches(&tag).count(), usize::from(role(s.key) != Role::Unused), "{}", s.key);
+        }
+        assert!(xml.contains("name=\"duty\""));
+        let duty = PARAM_SPECS.iter().find(|s| s.key == "duty").unwrap();
+        assert!(xml.contains(&escape(&duty.allowed())), "the range is in the description");
+        assert!(!xml.contains("name=\"time_step_s\""));
+        assert_eq!(xml.matches("<ScalarVariable").count(), xml.matches("</ScalarVariable>").count());
+        // the same case gives the same GUID; another start value another GUID
+        assert_eq!(model_description(&case).1, guid);
+        let mut other = case;
+        other.params.duty = 0.5;
+        assert_ne!(model_description(&other).1, guid);
+    }
+
+    #[test]
+    fn value_references_are_unique() {
+        let mut vrs: Vec<u32> = vec![VR_VALVE_COMMAND, VR_CIRCUIT, VR_LOCKED_DISPLACEMENT, VR_INTERNAL_PWM];
+        vrs.extend(OUTPUTS.iter().map(|o| o.vr));
+        vrs.extend((0..PARAM_SPECS.len() as u32).map(|i| PARAM_VR_BASE + i));
+        let n = vrs.len();
+        vrs.sort();
+        vrs.dedup();
+        assert_eq!(vrs.len(), n);
+        assert!(OUTPUTS.iter().all(|o| o.vr < VR_CIRCUIT));
+    }
+}
