@@ -31,6 +31,9 @@ cargo test --workspace
 step "Python package (maturin build, pytest against the CLI)"
 crates/python/test.sh
 
+step "FMU (FMI 2.0 co-simulation, FMPy)"
+crates/fmu/test.sh
+
 if [ -x crates/web/test.sh ]; then
   step "web (wasm build, wasm-bindgen tests, browser end-to-end)"
   crates/web/test.sh
