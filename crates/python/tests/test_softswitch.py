@@ -18,7 +18,8 @@ import pytest
 import softswitch
 
 ROOT = Path(__file__).resolve().parents[3]
-BIN = os.environ.get("SOFTSWITCH_BIN", str(ROOT / "target" / "debug" / "softswitch"))
+TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+BIN = os.environ.get("SOFTSWITCH_BIN", str(TARGET / "debug" / "softswitch"))
 
 
 @pytest.fixture(autouse=True)
@@ -31,9 +32,14 @@ def cli(*args):
     return subprocess.run([BIN, *args], cwd=ROOT, capture_output=True, text=True)
 
 
+# Exit codes after which `simulate --json` has printed its report: 0, and 4 (a report that failed
+# a validity check, from the validity change running in parallel to this one).
+REPORT_PRINTED = (0, 4)
+
+
 def cli_json(*args):
     o = cli(*args)
-    assert o.returncode == 0, o.stderr
+    assert o.returncode in REPORT_PRINTED, o.stderr
     return json.loads(o.stdout)
 
 
