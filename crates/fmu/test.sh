@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Tests of the FMU with FMPy: make a venv (target/venv/fmu) with fmpy, numpy and pytest, build
+# Tests of the FMU with FMPy: make a venv ($CARGO_TARGET_DIR/venv/fmu, target/ by default) with
+# fmpy, numpy and pytest, build
 # the FMU (build.sh) and the `softswitch` binary, run crates/fmu/tests with pytest: the FMU
 # validates, 0.6 s of the baseline driven by a PWM input table gives the cyclic pressures and
 # per-period energies of `softswitch simulate` within 0.5 %, and 1 ms and 0.1 ms communication
@@ -9,7 +10,8 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 PY=${PYTHON:-$(command -v /usr/bin/python3 || command -v python3)}
-VENV=target/venv/fmu
+TARGET=$(realpath -m "${CARGO_TARGET_DIR:-target}")
+VENV=$TARGET/venv/fmu
 if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi
@@ -17,9 +19,10 @@ if ! "$VENV/bin/python" -c "import fmpy, numpy, pytest" 2>/dev/null; then
   "$VENV/bin/pip" install -q fmpy numpy pytest
 fi
 
-PYTHON="$VENV/bin/python" crates/fmu/build.sh
+# the test profile reuses what `cargo test --workspace` compiled (build.sh alone builds release)
+SOFTSWITCH_FMU_PROFILE=test PYTHON="$VENV/bin/python" crates/fmu/build.sh
 cargo build -q --profile test -p softswitch-cli --bin softswitch
-export SOFTSWITCH_BIN="$PWD/target/debug/softswitch"
+export SOFTSWITCH_BIN="$TARGET/debug/softswitch"
 export SOFTSWITCH_FMU="$PWD/crates/fmu/dist/softswitch.fmu"
 
 "$VENV/bin/python" -m pytest -q -p no:cacheprovider crates/fmu/tests "$@"

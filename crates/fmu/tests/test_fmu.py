@@ -21,7 +21,8 @@ import pytest
 from fmpy.validation import validate_fmu
 
 ROOT = Path(__file__).resolve().parents[3]
-BIN = os.environ.get("SOFTSWITCH_BIN", str(ROOT / "target" / "debug" / "softswitch"))
+TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+BIN = os.environ.get("SOFTSWITCH_BIN", str(TARGET / "debug" / "softswitch"))
 FMU = os.environ.get("SOFTSWITCH_FMU", str(ROOT / "crates" / "fmu" / "dist" / "softswitch.fmu"))
 PRESET = "presets/baseline.toml"
 PERIOD, DUTY, PERIODS = 0.15, 0.60, 4
@@ -33,8 +34,10 @@ OUTPUTS = ["p_switch_pa", "p_back_pa", "energy_pump_j", "energy_load_j", "p_swit
 
 
 def cli(*args):
+    """Run `softswitch`; exit code 4 (a report that failed a validity check, from the validity
+    change running in parallel to this one) still prints and writes the report."""
     o = subprocess.run([BIN, *args], cwd=ROOT, capture_output=True, text=True)
-    assert o.returncode == 0, o.stderr
+    assert o.returncode in (0, 4), o.stderr
     return o.stdout
 
 
