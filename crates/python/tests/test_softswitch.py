@@ -137,6 +137,10 @@ def test_case_reads_and_replaces_keys():
     assert "duty = 0.55" in case.to_toml()
     with pytest.raises(KeyError):
         case["no_such_key"]
+    # numpy scalars are numbers like any other (an np.float64's repr is not its value's text)
+    np_case = softswitch.load("presets/baseline.toml", duty=np.float64(0.55), max_periods=np.int64(3),
+                              lock_port_series=np.bool_(False))
+    assert np_case.overrides == ["duty=0.55", "max_periods=3", "lock_port_series=false"]
 
 
 def test_sweep_rows_equal_the_cli_points_json(tmp_path):

@@ -45,7 +45,7 @@ DEFAULT_SAMPLE_INTERVAL = 1e-5
 
 def _assignment(key: str, value: Any) -> str:
     """One ``KEY=VALUE`` override as the command line's ``--set`` takes it."""
-    if isinstance(value, bool) or type(value).__name__ == "bool_":
+    if isinstance(value, bool) or getattr(getattr(value, "dtype", None), "kind", None) == "b":
         text = "true" if value else "false"
     elif isinstance(value, numbers.Integral):
         text = str(int(value))
