@@ -300,7 +300,7 @@ impl Instance {
             return Ok(());
         }
         let s = param_spec(vr).filter(|s| s.kind == Kind::Real).ok_or(format!("no Real variable {vr}"))?;
-        if role(s.key) == Role::Parameter {
+        if role(s) == Role::Parameter {
             self.need_settable(s.key)?;
         }
         s.check(v * s.scale).map_err(|e| e.to_string())?;

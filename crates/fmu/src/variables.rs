@@ -1,13 +1,13 @@
 //! The FMU's variables and its `modelDescription.xml`, both from the core's key table
 //! ([`PARAM_SPECS`]): every preset key is a parameter with its unit, range and description,
 //! except the two that are inputs (pump flow and load pressure) and the run settings that only
-//! the periodic runs use.
+//! the periodic runs use (the key table's `Run` group but the solver tolerances).
 
 use std::fmt::Write as _;
 
 use sha2::{Digest, Sha256};
 use softswitch_core::Case;
-use softswitch_core::params::{Kind, PARAM_SPECS, ParamSpec};
+use softswitch_core::params::{Group, Kind, PARAM_SPECS, ParamSpec};
 
 /// The FMU's model identifier: the name of its shared library in `binaries/<platform>/`.
 pub const MODEL_IDENTIFIER: &str = "softswitch";
@@ -26,9 +26,9 @@ pub const PARAM_VR_BASE: u32 = 1000;
 
 /// Preset keys that are inputs (Real, in the key's unit) instead of parameters.
 pub const INPUT_KEYS: [&str; 2] = ["pump_flow_lpm", "load_pressure_mpa"];
-/// Preset keys left out: settings of the periodic runs (Euler step, period cap, steady-state
-/// test) that a co-simulation step does not use.
-pub const UNUSED_KEYS: [&str; 3] = ["time_step_s", "max_periods", "steady_tolerance"];
+/// The run settings ([`Group::Run`]) the FMU uses: the adaptive solver's tolerances. The group's
+/// other keys (Euler step, period cap, steady-state tests) only concern periodic runs.
+pub const SOLVER_KEYS: [&str; 2] = ["rtol", "atol"];
 
 /// One output, SI units.
 #[derive(Clone, Copy, Debug)]
@@ -110,11 +110,11 @@ pub enum Role {
     Unused,
 }
 
-/// The role of preset key `key`.
-pub fn role(key: &str) -> Role {
-    if INPUT_KEYS.contains(&key) {
+/// The role of a preset key.
+pub fn role(s: &ParamSpec) -> Role {
+    if INPUT_KEYS.contains(&s.key) {
         Role::Input
-    } else if UNUSED_KEYS.contains(&key) {
+    } else if s.group == Group::Run && !SOLVER_KEYS.contains(&s.key) {
         Role::Unused
     } else {
         Role::Parameter
@@ -124,7 +124,7 @@ pub fn role(key: &str) -> Role {
 /// The preset key of a parameter or input value reference.
 pub fn param_spec(vr: u32) -> Option<&'static ParamSpec> {
     let i = vr.checked_sub(PARAM_VR_BASE)? as usize;
-    PARAM_SPECS.get(i).filter(|s| role(s.key) != Role::Unused)
+    PARAM_SPECS.get(i).filter(|s| role(s) != Role::Unused)
 }
 
 /// The unit of a key as an FMI unit name, or none for the table's pseudo-units ("(fraction)",
@@ -175,7 +175,7 @@ pub fn model_description(case: &Case) -> (String, String) {
 /// Everything inside `<fmiModelDescription>` after `<CoSimulation>`.
 fn variables_xml(case: &Case) -> String {
     let mut units: Vec<String> = OUTPUTS.iter().filter_map(|o| fmi_unit(o.unit)).collect();
-    units.extend(PARAM_SPECS.iter().filter(|s| role(s.key) != Role::Unused).filter_map(|s| fmi_unit(s.unit)));
+    units.extend(PARAM_SPECS.iter().filter(|s| role(s) != Role::Unused).filter_map(|s| fmi_unit(s.unit)));
     units.push("mm".into());
     units.sort();
     units.dedup();
@@ -215,7 +215,7 @@ fn variables_xml(case: &Case) -> String {
         "<Boolean start=\"false\"/>",
     );
     for (i, s) in PARAM_SPECS.iter().enumerate() {
-        if role(s.key) == Role::Input {
+        if role(s) == Role::Input {
             let typ = real_type(s, case);
             var(
                 &mut x,
@@ -271,7 +271,7 @@ fn variables_xml(case: &Case) -> String {
         "<Boolean start=\"false\"/>",
     );
     for (i, s) in PARAM_SPECS.iter().enumerate() {
-        if role(s.key) != Role::Parameter {
+        if role(s) != Role::Parameter {
             continue;
         }
         let v = (s.get)(case) / s.scale;
@@ -320,12 +320,13 @@ mod tests {
         assert!(xml.contains(&format!("guid=\"{guid}\"")));
         for (i, s) in PARAM_SPECS.iter().enumerate() {
             let tag = format!("name=\"{}\" valueReference=\"{}\"", s.key, PARAM_VR_BASE + i as u32);
-            assert_eq!(xml.matches(&tag).count(), usize::from(role(s.key) != Role::Unused), "{}", s.key);
+            assert_eq!(xml.matches(&tag).count(), usize::from(role(s) != Role::Unused), "{}", s.key);
         }
         assert!(xml.contains("name=\"duty\""));
         let duty = PARAM_SPECS.iter().find(|s| s.key == "duty").unwrap();
         assert!(xml.contains(&escape(&duty.allowed())), "the range is in the description");
-        assert!(!xml.contains("name=\"time_step_s\""));
+        assert!(!xml.contains("name=\"time_step_s\"") && !xml.contains("name=\"max_periods\""));
+        assert!(xml.contains("name=\"rtol\"") && xml.contains("name=\"atol\""));
         assert_eq!(xml.matches("<ScalarVariable").count(), xml.matches("</ScalarVariable>").count());
         // the same case gives the same GUID; another start value another GUID
         assert_eq!(model_description(&case).1, guid);
