@@ -38,6 +38,8 @@ use crate::state::State;
 use crate::validity::SolverEvidence;
 use crate::valve::{self, Schedule, SpoolMotion};
 
+pub mod advance;
+
 const N: usize = State::LEN;
 type Vec9 = [f64; N];
 
