@@ -26,6 +26,11 @@ LABELS = {
 }
 
 
+def is_invalid(row):
+    """Whether a row's report failed a validity check (status `invalid`, or `valid` false)."""
+    return row["status"] == "invalid" or str(row.get("valid", "")).lower() == "false"
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default=str(ROOT / "presets" / "baseline.toml"))
@@ -42,12 +47,23 @@ def main():
         frame=False,
     )
     fig, ax = plt.subplots(figsize=(7, 4.5))
+    invalid = [r for r in rows if is_invalid(r)]
     for circuit, label in LABELS.items():
-        ok = [r for r in rows if r["circuit"] == circuit and r["status"] == "ok"]
+        ok = [r for r in rows if r["circuit"] == circuit and r["status"] == "ok" and not is_invalid(r)]
         x = [100 * r["control_valve_duty"] for r in ok]
         y = [100 * r["efficiency"] for r in ok]
         ax.plot(x, y, label=label, marker="." if circuit != "throttling" else None)
-    failed = sum(r["status"] != "ok" for r in rows)
+    if invalid:
+        # a report that failed a validity check is not a result: shown apart, never on a line
+        ax.scatter(
+            [100 * r["control_valve_duty"] for r in invalid],
+            [100 * r["efficiency"] for r in invalid],
+            marker="x",
+            color="red",
+            label="not valid (see the row's warnings)",
+            zorder=3,
+        )
+    failed = sum(r["status"] == "failed" for r in rows)
     ax.set_xlabel("control valve duty (%)")
     ax.set_ylabel("efficiency (%)")
     ax.set_title("Fig 4.13: efficiency against control valve duty (baseline)")
@@ -59,7 +75,7 @@ def main():
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
-    print(f"wrote {out} ({len(rows)} rows, {failed} failed)")
+    print(f"wrote {out} ({len(rows)} rows, {len(invalid)} not valid, {failed} failed)")
 
 
 if __name__ == "__main__":
