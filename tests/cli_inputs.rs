@@ -82,7 +82,7 @@ fn set_accepts_an_inclusive_maximum_and_refuses_just_above() {
     for key in ["gap_um", "load_line_cv_cda_mm2"] {
         let at = format!("{key}=1000");
         let o = softswitch(&["simulate", "presets/design.toml", "--json", "--set", "max_periods=2", "--set", &at]);
-        assert!(o.status.success(), "--set {at}: {}", stderr(&o));
+        assert!(ran(&o), "--set {at}: {}", stderr(&o));
         let above = format!("{key}=1000.0000000000001");
         let o = softswitch(&["simulate", "presets/design.toml", "--set", &above]);
         assert_usage_error(&o, &["--set", key, "1000.0000000000001", &format!("{key} <= 1000")]);
@@ -122,7 +122,7 @@ fn bool_keys_take_true_or_false_everywhere() {
             "--set",
             &format!("lock_port_series={v}"),
         ]);
-        assert!(o.status.success(), "--set lock_port_series={v}: {}", stderr(&o));
+        assert!(ran(&o), "--set lock_port_series={v}: {}", stderr(&o));
     }
     for v in ["1", "0", "0.5"] {
         let o = softswitch(&["simulate", "presets/design.toml", "--set", &format!("lock_port_series={v}")]);
@@ -222,9 +222,15 @@ fn keys_lists_circuit_solver_and_locked_displacement() {
     }
 }
 
+/// Whether the input was accepted and the run finished: exit 0, or 4 when the report is flagged
+/// (these tests cap runs at `max_periods = 2`, before steady state, to stay cheap).
+fn ran(o: &std::process::Output) -> bool {
+    matches!(o.status.code(), Some(0) | Some(4))
+}
+
 fn json(args: &[&str]) -> serde_json::Value {
     let o = softswitch(args);
-    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    assert!(ran(&o), "{args:?}: {}", stderr(&o));
     serde_json::from_slice(&o.stdout).expect("JSON report")
 }
 
