@@ -307,8 +307,8 @@ fn load(path: &str, overrides: Vec<String>) -> PyResult<NativeCase> {
     Ok(NativeCase { preset, file: path.to_string(), overrides, case })
 }
 
-/// Every numeric preset key with its unit, range, kind, group, design-model default and source
-/// (the table behind `softswitch keys`).
+/// Every preset key, as `softswitch keys` lists them: each numeric key with its unit, range, kind,
+/// group, design-model default and source; the others (kind `other`) with their description.
 #[pyfunction]
 fn keys(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     let design = Case::default();
@@ -332,6 +332,22 @@ fn keys(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
         d.set_item("default", (s.get)(&design) / s.scale)?;
         d.set_item("allowed", s.allowed())?;
         d.set_item("doc", s.doc)?;
+        out.append(d)?;
+    }
+    // the keys that are not numbers (circuit, solver, locked_displacement_mm, the file's own keys):
+    // their line of `softswitch keys`, with no numeric range
+    for (key, text) in softswitch_core::preset::key_table() {
+        if spec(key).is_some() {
+            continue;
+        }
+        let d = PyDict::new(py);
+        d.set_item("key", key)?;
+        d.set_item("kind", "other")?;
+        d.set_item("unit", py.None())?;
+        d.set_item("min", py.None())?;
+        d.set_item("max", py.None())?;
+        d.set_item("allowed", &text)?;
+        d.set_item("doc", &text)?;
         out.append(d)?;
     }
     Ok(out)

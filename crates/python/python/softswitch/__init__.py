@@ -199,9 +199,11 @@ def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Case:
 
 
 def keys() -> List[Dict[str, Any]]:
-    """Every numeric preset key: ``key``, ``unit``, ``min``, ``max``, ``min_exclusive``,
-    ``kind``, ``group``, ``default`` (design model, in the key's unit), ``allowed`` (the range as
-    text) and ``doc`` (description with its thesis source) -- the table of ``softswitch keys``."""
+    """Every preset key, as ``softswitch keys`` lists them. A numeric key has ``key``, ``unit``,
+    ``min``, ``max``, ``min_exclusive``, ``kind`` (real, integer, bool), ``group``, ``default``
+    (design model, in the key's unit), ``allowed`` (the range as text) and ``doc`` (description
+    with its thesis source); the others (``circuit``, ``solver``, ``locked_displacement_mm`` and
+    the file's own keys) have ``kind`` "other", no unit or range, and their description."""
     return _native.keys()
 
 
