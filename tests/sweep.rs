@@ -1,6 +1,7 @@
 //! End-to-end tests of `softswitch sweep` and `softswitch merge` on `tests/sweep-small.toml`:
 //! row count and columns, byte-identical outputs across thread counts, resume, shard + merge,
-//! a failing point, bad axis definitions, the target flow duty search.
+//! a failing point, bad axis definitions, the target flow duty search, the validity of the
+//! small sweep's rows (invalid rows in general: tests/sweep_validity.rs).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -110,7 +111,13 @@ fn rows_columns_and_plots() {
         assert!(header.contains(&k.to_string()), "column {k} missing");
     }
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    assert!(rows.iter().all(|r| r[col("status")] == "ok"));
+    // two periods suffice for the adaptive solver: every simulated row is steady and valid
+    for r in &rows {
+        assert_eq!(r[col("status")], "ok", "{r:?}");
+        let simulated = r[col("circuit")] != "throttling";
+        assert_eq!(r[col("valid")], if simulated { "true" } else { "" }, "{r:?}");
+        assert_eq!(r[col("warnings")], "", "{r:?}");
+    }
     // the axis values are in the rows, the unlock distance derived from the shim
     let shims: Vec<&str> = rows.iter().filter(|r| r[0] == "map").map(|r| r[col("sleeve_shim_mm")].as_str()).collect();
     assert_eq!(shims, ["2", "2.54", "2", "2.54"]);
@@ -139,6 +146,7 @@ fn rows_columns_and_plots() {
     }
     let summary = std::fs::read_to_string(d.join("summary.md")).unwrap();
     assert!(summary.contains("Crossovers"), "{summary}");
+    assert!(summary.contains("13 rows (one per point and circuit): 13 ok, 0 invalid"), "{summary}");
 }
 
 #[test]
@@ -338,8 +346,31 @@ fn resume_after_a_real_kill_gives_the_same_files() {
 #[test]
 fn sweeps_default_to_the_adaptive_solver_and_euler_is_selectable() {
     let (a, e) = (tmp("solver-adaptive"), tmp("solver-euler"));
-    ok(&sweep(&small(), &a, &["--only", "line"]));
-    ok(&sweep(&small(), &e, &["--only", "line", "--solver", "euler"]));
+    let o = sweep(&small(), &a, &["--only", "line"]);
+    ok(&o);
+    assert!(o.stderr.is_empty(), "{}", String::from_utf8_lossy(&o.stderr));
+    // two periods are not enough for Euler's soft-switch rows to reach cyclic steady state: they
+    // are `invalid` (not steady), keep their figures, and the sweep still exits 0
+    let o = sweep(&small(), &e, &["--only", "line", "--solver", "euler"]);
+    ok(&o);
+    let points = e.join("points.csv");
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr).trim(),
+        format!("3 rows invalid: see the status and warnings columns of {}", points.display())
+    );
+    let (h, rows) = csv_rows(&e);
+    let col = |name: &str| h.iter().position(|x| x == name).unwrap();
+    for r in &rows {
+        let soft = r[col("circuit")] == "soft-switch";
+        assert_eq!(r[col("status")], if soft { "invalid" } else { "ok" }, "{r:?}");
+        if soft {
+            assert!(r[col("warnings")].starts_with("check=not-steady "), "{r:?}");
+            assert_eq!(r[col("steady_state_reached")], "false", "{r:?}");
+        }
+    }
+    // so the soft switch has no ok point to be the best of
+    let summary_e = std::fs::read_to_string(e.join("summary.md")).unwrap();
+    assert!(summary_e.contains("| soft-switch | - | no ok point |"), "{summary_e}");
     let summary = |d: &Path| std::fs::read_to_string(d.join("summary.md")).unwrap();
     assert!(summary(&a).contains("Solver: adaptive Rosenbrock"), "{}", summary(&a));
     assert!(summary(&e).contains("Solver: thesis explicit Euler, time step 1e-6 s"), "{}", summary(&e));
@@ -392,6 +423,7 @@ fn fig413_subset_is_inside_the_accuracy_bar() {
     for r in &rows {
         assert_eq!(r[col("within_bar")], "true", "{r:?}");
         assert_eq!(r[col("check")], "inside", "{r:?}");
+        assert_eq!((r[col("valid")], r[col("warnings")]), ("true", ""), "{r:?}");
         let d_eta: f64 = r[col("d_efficiency_pp")].parse().unwrap();
         assert!(d_eta <= 0.1, "{r:?}");
         let work: f64 = r[col("rhs_evals_per_period")].parse().unwrap();
@@ -399,6 +431,7 @@ fn fig413_subset_is_inside_the_accuracy_bar() {
     }
     let md = std::fs::read_to_string(d.join("reference-check.md")).unwrap();
     assert!(md.contains("6 inside the bar, 0 outside it"), "{md}");
+    assert!(md.contains("6 valid, 0 not valid"), "{md}");
 }
 
 #[test]
@@ -411,4 +444,13 @@ fn a_reference_check_outside_the_bar_exits_3() {
     let csv = std::fs::read_to_string(d.join("reference-check.csv")).unwrap();
     // outside the bar, confirmed against the reference at half its step
     assert!(csv.contains(",false,outside,true,"), "{csv}");
+    // and every row says that its report is not valid at that tolerance (the exit code is the
+    // bar's, as before)
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    for line in csv.lines().skip(1) {
+        let r: Vec<&str> = line.split(',').collect();
+        assert_eq!(r[col("valid")], "false", "{line}");
+        assert!(r[col("warnings")].starts_with("check=loose-tolerance value=0.001 "), "{line}");
+    }
 }

@@ -8,10 +8,12 @@
 //! step) and the row is `unresolved`, not a failure of the solver under test. Writes
 //! `reference-check.csv` (a row per point and simulated circuit, appended as each finishes and
 //! sorted at the end) and `reference-check.md`; exit code 3 when a row is `outside` (the bar
-//! missed against a converged reference) or failed.
+//! missed against a converged reference) or failed. Each row also carries the validity of the
+//! solver under test's report (`valid`, `warnings`), for information: it does not change the
+//! row's `check` or the exit code.
 
 use super::exec::{point_case, with_circuit};
-use super::flat::fmt_f64;
+use super::flat::{flatten, fmt_f64};
 use super::spec::Plan;
 use super::{Args, build_plan, progress, usage};
 use rayon::prelude::*;
@@ -25,7 +27,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// Columns of `reference-check.csv` after the identity and axis columns.
-const FIGURE_COLUMNS: [&str; 15] = [
+const FIGURE_COLUMNS: [&str; 17] = [
     "efficiency",
     "efficiency_reference",
     "d_efficiency_pp",
@@ -40,6 +42,8 @@ const FIGURE_COLUMNS: [&str; 15] = [
     "reference_converged",
     "d_efficiency_pp_half_step",
     "rhs_evals_per_period",
+    "valid",
+    "warnings",
     "error",
 ];
 
@@ -99,14 +103,22 @@ struct Row {
     cells: Vec<String>,
     outcome: Outcome,
     deviation: Option<Deviation>,
+    /// Whether the solver under test's report passed the validity checks (None: the row failed).
+    valid: Option<bool>,
+}
+
+/// The `warnings` cell of a report, as in `points.csv`.
+fn warnings_cell(report: &softswitch_core::CycleReport) -> String {
+    flatten(&report.warnings).ok().and_then(|f| f.into_iter().next()).map(|(_, v)| v).unwrap_or_default()
 }
 
 fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Row {
     let mut cells = Vec::new();
     let mut outcome = Outcome::Failed;
     let mut deviation = None;
+    let mut valid = None;
     let Some((sweep, local)) = plan.locate(point) else {
-        return Row { key: (point, circuit_index), cells, outcome, deviation };
+        return Row { key: (point, circuit_index), cells, outcome, deviation, valid };
     };
     let kind = sweep.circuits[circuit_index];
     cells.extend([sweep.name.clone(), point.to_string(), kind.name().to_string()]);
@@ -154,9 +166,12 @@ fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Ro
                 converged.map(|c| c.to_string()).unwrap_or_default(),
                 second.map(|s| fmt_f64(Deviation::of(&f, &s).efficiency_pp)).unwrap_or_default(),
                 fmt_f64((out.stats.rhs_evals as f64 / out.report.periods_simulated as f64).round()),
+                out.report.valid.to_string(),
+                warnings_cell(&out.report),
                 String::new(),
             ]);
             deviation = Some(d);
+            valid = Some(out.report.valid);
         }
         Err(e) => {
             cells.extend(std::iter::repeat_n(String::new(), FIGURE_COLUMNS.len() - 1));
@@ -165,7 +180,7 @@ fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Ro
             }
         }
     }
-    Row { key: (point, circuit_index), cells, outcome, deviation }
+    Row { key: (point, circuit_index), cells, outcome, deviation, valid }
 }
 
 fn header(plan: &Plan) -> Vec<String> {
@@ -211,6 +226,12 @@ fn summary(plan: &Plan, rows: &[Row], path: &Path) -> anyhow::Result<String> {
         count(Outcome::Outside),
         count(Outcome::Failed),
         count(Outcome::Unresolved)
+    ));
+    let not_valid = rows.iter().filter(|r| r.valid == Some(false)).count();
+    s.push_str(&format!(
+        "Validity of the solver under test's reports: {} valid, {not_valid} not valid (a validity check failed: \
+         `valid` and `warnings` columns; the bar is checked on them all the same).\n\n",
+        rows.iter().filter(|r| r.valid == Some(true)).count()
     ));
     s.push_str("| largest deviation | value | bar |\n|---|---|---|\n");
     s.push_str(&format!("| efficiency | {} pp | {BAR_PP} pp |\n", short(max(|d| d.efficiency_pp))));

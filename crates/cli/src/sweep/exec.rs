@@ -15,6 +15,45 @@ pub const STATUS_COLUMN: &str = "status";
 pub const ERROR_COLUMN: &str = "error";
 /// The derived unlock-distance column (sleeve shim + lock-open travel), mm.
 pub const UNLOCK_COLUMN: &str = "unlock_distance_mm";
+/// Column holding the failed validity checks of a simulated row (the report's `warnings`).
+pub const WARNINGS_COLUMN: &str = "warnings";
+
+/// The `status` of a row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// Simulated with a valid report, or a throttling row (analytic, nothing to check).
+    Ok,
+    /// Simulated, but the report failed a validity check: its figures are kept, its
+    /// `warnings` cell says which checks failed, and it is never used as a trusted result.
+    Invalid,
+    /// The run errored (or the case could not be built): no figures, the `error` cell says why.
+    Failed,
+}
+
+impl Status {
+    /// The cell text.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Invalid => "invalid",
+            Status::Failed => "failed",
+        }
+    }
+
+    /// Read a `status` cell: anything but `ok` or `invalid` is a failure.
+    pub fn parse(cell: &str) -> Status {
+        match cell {
+            "ok" => Status::Ok,
+            "invalid" => Status::Invalid,
+            _ => Status::Failed,
+        }
+    }
+
+    /// The status of a simulated row whose report has this validity.
+    pub fn of_report(report: &CycleReport) -> Status {
+        if report.valid { Status::Ok } else { Status::Invalid }
+    }
+}
 
 /// Names of the flattened `CycleReport` fields, in declaration order.
 pub fn report_columns() -> Vec<String> {
@@ -303,37 +342,41 @@ pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>>
             ("point".into(), point.to_string()),
             ("circuit".into(), kind.name().into()),
         ];
-        let mut result: Result<Vec<(String, String)>, String> = Err(String::new());
+        // the report's cells and the row's status (ok or invalid), or why the row failed
+        let mut result: Result<(Vec<(String, String)>, Status), String> = Err(String::new());
         let mut duty_found = None;
         if let Ok(case) = &case {
             let c = with_circuit(case, base, kind);
             result = match (kind.simulated(), &plan.target) {
+                // throttling rows are analytic: nothing to check, always ok
                 (false, None) => c.validate().map_err(|e| e.to_string()).and_then(|_| {
                     let f = kinematic_control_valve_duty(&c)?;
-                    Ok(throttling_cells(&c, f))
+                    Ok((throttling_cells(&c, f), Status::Ok))
                 }),
                 (false, Some(t)) => c.validate().map_err(|e| e.to_string()).map(|_| {
                     let mut v = throttling_cells(&c, t.flow_duty);
                     v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
                     v.push(("target_residual".into(), fmt_f64(0.0)));
-                    v
+                    (v, Status::Ok)
                 }),
-                (true, None) => {
-                    simulate(&c).map_err(|e| e.to_string()).and_then(|o| flatten(&o.report).map_err(|e| e.to_string()))
-                }
+                (true, None) => simulate(&c).map_err(|e| e.to_string()).and_then(|o| {
+                    let v = flatten(&o.report).map_err(|e| e.to_string())?;
+                    Ok((v, Status::of_report(&o.report)))
+                }),
+                // the row is the report at the duty found, judged by that report's validity
                 (true, Some(t)) => find_duty(&c, t).and_then(|f| {
                     duty_found = Some(f.duty);
                     let mut v = flatten(&f.report).map_err(|e| e.to_string())?;
                     v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
                     v.push(("target_evaluations".into(), f.evaluations.to_string()));
                     v.push(("target_residual".into(), fmt_f64(f.report.flow_duty - t.flow_duty)));
-                    Ok(v)
+                    Ok((v, Status::of_report(&f.report)))
                 }),
             };
         }
-        let err = match (&case, &result) {
-            (Err(e), _) | (Ok(_), Err(e)) => Some(e.clone()),
-            _ => None,
+        let (status, error) = match (&case, &result) {
+            (Err(e), _) | (Ok(_), Err(e)) => (Status::Failed, e.replace(['\n', '\r'], " ")),
+            (Ok(_), Ok((_, status))) => (*status, String::new()),
         };
         // parameter columns: the case's value in key units
         let value_case = match &case {
@@ -361,17 +404,9 @@ pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>>
         if let Some(c) = &value_case {
             cells.push((UNLOCK_COLUMN.into(), fmt_f64(tidy(c.params.unlock_distance() * 1e3))));
         }
-        match err {
-            Some(e) => {
-                cells.push((STATUS_COLUMN.into(), "failed".into()));
-                cells.push((ERROR_COLUMN.into(), e.replace(['\n', '\r'], " ")));
-            }
-            None => {
-                cells.push((STATUS_COLUMN.into(), "ok".into()));
-                cells.push((ERROR_COLUMN.into(), String::new()));
-            }
-        }
-        if let Ok(v) = result {
+        cells.push((STATUS_COLUMN.into(), status.name().into()));
+        cells.push((ERROR_COLUMN.into(), error));
+        if let Ok((v, _)) = result {
             cells.extend(v);
         }
         let row = plan

@@ -26,8 +26,9 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// Version of the journal format.
-pub const JOURNAL_VERSION: u32 = 2;
+/// Version of the journal format (3: a simulated row whose report is not valid has status
+/// `invalid`, where version 2 wrote `ok`, so a version 2 journal is not resumed or merged).
+pub const JOURNAL_VERSION: u32 = 3;
 
 /// Which quantity the x axis of a one-axis duty sweep (Fig 4.13) shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -240,6 +241,20 @@ pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
     Ok((plan, base))
 }
 
+/// Refuse a journal of another format version (a version 2 journal wrote `ok` for rows that
+/// are `invalid` now): a usage error naming the folder.
+fn older_journal(header: &Header, dir: &Path, command: &str) -> anyhow::Result<()> {
+    let v = header.plan.version;
+    if v == JOURNAL_VERSION {
+        return Ok(());
+    }
+    Err(usage(format!(
+        "{command}: {} is a sweep journal of format version {v}, this softswitch reads version {JOURNAL_VERSION} \
+         (since version 3 a row whose report is not valid has status `invalid`); run that sweep again",
+        journal::path(dir).display()
+    )))
+}
+
 /// Serialise the plan into the journal header and read it back: every output is then written
 /// from the same parsed values, whether the points were just run, resumed or merged.
 fn canonical(header: &Header) -> anyhow::Result<(Header, String)> {
@@ -266,6 +281,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut done = Records::new();
     if args.resume && journal::path(&out).exists() {
         let loaded = journal::read(&out)?;
+        older_journal(&loaded.header, &out, "--resume")?;
         if loaded.header_line != header_line {
             return Err(usage(format!(
                 "--resume: {} was written for a different sweep (preset, axes, flags or shard differ); \
@@ -341,7 +357,8 @@ pub fn compute_all(plan: &Plan, base: &Case, points: &[usize], pool: &rayon::Thr
         .collect()
 }
 
-/// Write the outputs of finished points and report failures (exit code 3).
+/// Write the outputs of finished points, say how many rows are invalid (one line on stderr, also
+/// with `--quiet`; the exit code stays 0) and report failures (exit code 3).
 fn finish(plan: &Plan, records: &Records, out: &Path, x_axis: XAxis, full: bool, quiet: bool) -> anyhow::Result<()> {
     let table = output::Table::new(plan, records);
     output::write_csv(&table, &out.join("points.csv"))?;
@@ -353,7 +370,15 @@ fn finish(plan: &Plan, records: &Records, out: &Path, x_axis: XAxis, full: bool,
     if !quiet {
         eprintln!("wrote {} rows to {}", table.rows.len(), out.display());
     }
-    let failed = table.rows.iter().filter(|r| !r.ok).count();
+    let invalid = table.rows.iter().filter(|r| r.status == exec::Status::Invalid).count();
+    if invalid > 0 {
+        eprintln!(
+            "{invalid} {} invalid: see the status and warnings columns of {}",
+            if invalid == 1 { "row" } else { "rows" },
+            out.join("points.csv").display()
+        );
+    }
+    let failed = table.rows.iter().filter(|r| r.status == exec::Status::Failed).count();
     if failed > 0 {
         return Err(anyhow::Error::new(PointsFailed { failed, rows: table.rows.len(), out: out.to_path_buf() }));
     }
@@ -369,6 +394,7 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
     let mut from: std::collections::BTreeMap<usize, usize> = Default::default();
     for (i, d) in args.dirs.iter().enumerate() {
         let loaded = journal::read(d).map_err(|e| usage(format!("merge: {e}")))?;
+        older_journal(&loaded.header, d, "merge")?;
         if let Some(n) = loaded.cut {
             return Err(usage(format!(
                 "merge: line {n} of {} was cut by an interruption; finish that shard with --resume first",

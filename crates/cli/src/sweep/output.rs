@@ -1,7 +1,7 @@
 //! `points.csv`, `points.json` and `summary.md`, written from the journal's cells.
 
 use super::XAxis;
-use super::exec::{ERROR_COLUMN, STATUS_COLUMN};
+use super::exec::{ERROR_COLUMN, STATUS_COLUMN, Status, WARNINGS_COLUMN};
 use super::flat::fmt_f64;
 use super::journal::Records;
 use super::spec::{CircuitKind, Plan, SweepDef};
@@ -19,10 +19,23 @@ pub struct Row {
     pub local: usize,
     /// Circuit.
     pub circuit: CircuitKind,
-    /// Whether the row succeeded.
-    pub ok: bool,
+    /// Its `status` cell: ok, invalid (a validity check failed) or failed.
+    pub status: Status,
     /// Cells in `plan.columns` order.
     pub cells: Vec<String>,
+}
+
+impl Row {
+    /// Whether the row is a trusted result (status `ok`): the only rows best points,
+    /// crossovers and plot lines are made of.
+    pub fn trusted(&self) -> bool {
+        self.status == Status::Ok
+    }
+
+    /// Whether the row has figures (ok or invalid, not failed).
+    pub fn has_figures(&self) -> bool {
+        self.status != Status::Failed
+    }
 }
 
 /// Every row of a sweep with its plan, in point order then circuit order.
@@ -42,8 +55,8 @@ impl<'a> Table<'a> {
             let Some((s, local)) = plan.locate(point) else { continue };
             let si = plan.sweeps.iter().position(|x| x.name == s.name).unwrap_or(0);
             for (cells, &circuit) in prow.iter().zip(&s.circuits) {
-                let ok = status.is_some_and(|i| cells.get(i).is_some_and(|c| c == "ok"));
-                rows.push(Row { point, sweep: si, local, circuit, ok, cells: cells.clone() });
+                let status = Status::parse(status.and_then(|i| cells.get(i)).map(String::as_str).unwrap_or(""));
+                rows.push(Row { point, sweep: si, local, circuit, status, cells: cells.clone() });
             }
         }
         Table { plan, rows }
@@ -191,7 +204,8 @@ pub fn crossings(t: &Table, s: &SweepDef, si: usize, a: CircuitKind, b: CircuitK
     let mut out = Vec::new();
     let mut last: Option<(f64, f64, f64, usize)> = None; // x, diff, eff a, row index
     for (i, (p, q)) in ra.iter().zip(&rb).enumerate() {
-        if !(p.ok && q.ok) {
+        // only trusted rows: an invalid or failed row is a gap in either curve
+        if !(p.trusted() && q.trusted()) {
             continue;
         }
         let (Some(ea), Some(eb), Some(x)) = (t.num(p, "efficiency"), t.num(q, "efficiency"), x_of(t, s, p, x_axis))
@@ -234,27 +248,58 @@ pub struct Crossing {
     pub higher_after: CircuitKind,
 }
 
-/// Write `summary.md`: run settings, failures, and per sweep the best points and (one-axis
-/// sweeps) the crossovers of the curves.
+/// Most failed (and most invalid) rows `summary.md` lists by name.
+const LISTED_ROWS: usize = 50;
+
+/// A `warnings` cell (`check=not-steady value=27.8 limit=1; ...`) in words: each check with its
+/// value, limit and [`softswitch_core::validity::Check::describe`] text.
+pub fn warnings_text(cell: &str) -> String {
+    let items: Vec<String> = cell
+        .split("; ")
+        .filter(|w| !w.is_empty())
+        .map(|w| {
+            let field = |k: &str| w.split(' ').find_map(|kv| kv.strip_prefix(k)?.strip_prefix('=')).unwrap_or("?");
+            let name = field("check");
+            let check: Option<softswitch_core::validity::Check> =
+                serde_json::from_value(serde_json::Value::String(name.to_string())).ok();
+            let text = check.map(|c| format!(": {}", c.describe())).unwrap_or_default();
+            format!("`{name}` {} (limit {}){text}", field("value"), field("limit"))
+        })
+        .collect();
+    if items.is_empty() { "(no warnings recorded)".into() } else { items.join("; ") }
+}
+
+/// Write `summary.md`: run settings, the counts of ok, invalid and failed rows, per sweep the best
+/// points and (one-axis sweeps) the crossovers of the curves, both from `ok` rows only, then the
+/// failed and the invalid rows (at most [`LISTED_ROWS`] of each).
 pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()> {
     let plan = t.plan;
     let mut s = String::new();
-    let failed: Vec<&Row> = t.rows.iter().filter(|r| !r.ok).collect();
-    let unsteady = t.rows.iter().filter(|r| r.ok && t.text(r, "steady_state_reached") == "false").count();
+    let failed: Vec<&Row> = t.rows.iter().filter(|r| r.status == Status::Failed).collect();
+    let invalid: Vec<&Row> = t.rows.iter().filter(|r| r.status == Status::Invalid).collect();
+    let unsteady = t.rows.iter().filter(|r| r.has_figures() && t.text(r, "steady_state_reached") == "false").count();
     let _ = writeln!(s, "# Sweep of preset `{}` ({})\n", plan.preset, plan.source);
     let _ = writeln!(
         s,
-        "{} points, {} rows (one per point and circuit), {} failed rows, {} rows stopped at the period cap \
-         before cyclic steady state.\n",
+        "{} points, {} rows (one per point and circuit): {} ok, {} invalid (a validity check failed; \
+         figures kept, see `warnings`), {} failed; {} rows stopped at the period cap before cyclic steady state.\n",
         plan.total_points,
         t.rows.len(),
+        t.rows.len() - invalid.len() - failed.len(),
+        invalid.len(),
         failed.len(),
         unsteady
     );
     let _ = writeln!(
         s,
+        "Best points and crossovers below use the `ok` rows only: invalid and failed rows are left out \
+         (the verdict counts count them apart; they are listed at the end).\n"
+    );
+    let _ = writeln!(
+        s,
         "Solver: {}; cyclic steady state when efficiency and flow duty change \
-         by less than {} between periods, at most {} periods (base case; a sweep's `set` may change these).",
+         by less than {} between periods and the state and stored energy repeat (docs/simulate.md), \
+         at most {} periods (base case; a sweep's `set` may change these).",
         plan.solver,
         fmt_f64(plan.steady_tolerance),
         plan.max_periods
@@ -297,7 +342,7 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
             let rows = t.series(si, c);
             let best = |proper_only: bool| {
                 rows.iter()
-                    .filter(|r| r.ok && (!proper_only || t.text(r, "verdict") == "proper"))
+                    .filter(|r| r.trusted() && (!proper_only || t.text(r, "verdict") == "proper"))
                     .filter_map(|r| t.num(r, "efficiency").map(|e| (e, *r)))
                     .fold(None, |acc: Option<(f64, &Row)>, (e, r)| match acc {
                         Some((b, _)) if b >= e => acc,
@@ -325,7 +370,7 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
                         );
                     }
                     None => {
-                        let _ = writeln!(s, "| {label} | - | no successful point | - | - | - |");
+                        let _ = writeln!(s, "| {label} | - | no ok point | - | - | - |");
                     }
                 }
             }
@@ -334,7 +379,10 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
             let rows = t.series(si, CircuitKind::SoftSwitch);
             let mut counts: Vec<(String, usize)> = Vec::new();
             for r in &rows {
-                let v = if r.ok { t.text(r, "verdict").to_string() } else { "failed".into() };
+                let v = match r.status {
+                    Status::Ok => t.text(r, "verdict").to_string(),
+                    other => other.name().to_string(),
+                };
                 match counts.iter_mut().find(|(k, _)| *k == v) {
                     Some((_, n)) => *n += 1,
                     None => counts.push((v, 1)),
@@ -378,10 +426,17 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
             }
         }
     }
-    if !failed.is_empty() {
-        let _ = writeln!(s, "\n## Failed rows\n");
-        for r in failed.iter().take(50) {
+    for (title, rows, what) in [("Failed rows", &failed, ERROR_COLUMN), ("Invalid rows", &invalid, WARNINGS_COLUMN)] {
+        if rows.is_empty() {
+            continue;
+        }
+        let _ = writeln!(s, "\n## {title}\n");
+        for r in rows.iter().take(LISTED_ROWS) {
             let sw = &plan.sweeps[r.sweep];
+            let detail = match what {
+                WARNINGS_COLUMN => warnings_text(t.text(r, WARNINGS_COLUMN)),
+                _ => t.text(r, what).to_string(),
+            };
             let _ = writeln!(
                 s,
                 "- point {} (`{}`, {}), {}: {}",
@@ -389,11 +444,11 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
                 sw.name,
                 axis_text(t, sw, r),
                 r.circuit.name(),
-                t.text(r, ERROR_COLUMN)
+                detail
             );
         }
-        if failed.len() > 50 {
-            let _ = writeln!(s, "- ... and {} more (see points.csv)", failed.len() - 50);
+        if rows.len() > LISTED_ROWS {
+            let _ = writeln!(s, "- ... and {} more (see points.csv)", rows.len() - LISTED_ROWS);
         }
     }
     std::fs::write(path, s).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))

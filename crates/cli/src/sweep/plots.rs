@@ -1,8 +1,14 @@
 //! Plots of a sweep, PNG and SVG: a line chart per one-axis sweep (Fig 4.13 for the duty sweep)
 //! and an efficiency heatmap per two-axis sweep and simulated circuit, with the proper-operation
 //! region outlined, the failing criteria marked per cell and the baseline point marked.
+//!
+//! Rows whose report failed a validity check (status `invalid`) are never drawn as trusted
+//! results: in line charts they are red squares, not joined into their circuit's line; in
+//! heatmaps their cells carry a `!` and a red outline, and the colour scale is set by the `ok`
+//! cells. Legends and captions say so whenever such rows are present.
 
 use super::XAxis;
+use super::exec::Status;
 use super::output::{Row, Table, axis_display, x_label, x_of};
 use super::spec::{CircuitKind, SweepDef};
 use crate::plot::{init_fonts, palette};
@@ -57,11 +63,16 @@ const CRITERIA: [(&str, &str, &str); 4] = [
     ("failures.no_reseat", "R", "no reseat"),
 ];
 
+/// Colour of the marks of invalid rows.
+const INVALID_RED: RGBColor = RGBColor(220, 0, 0);
+
 fn letters(t: &Table, r: &Row) -> String {
-    if !r.ok {
-        return "\u{d7}".into();
+    let criteria = || CRITERIA.iter().filter(|(col, _, _)| t.text(r, col) == "true").map(|(_, l, _)| *l);
+    match r.status {
+        Status::Ok => criteria().collect(),
+        Status::Invalid => std::iter::once("!").chain(criteria()).collect(),
+        Status::Failed => "\u{d7}".into(),
     }
-    CRITERIA.iter().filter(|(col, _, _)| t.text(r, col) == "true").map(|(_, l, _)| *l).collect()
 }
 
 /// Tick label without a useless ".0".
@@ -87,28 +98,34 @@ where
     let e = |err: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {err:?}");
     let s: &SweepDef = &t.plan.sweeps[si];
     root.fill(&WHITE).map_err(e)?;
+    // per circuit: the trusted points (None, a gap in the line, for a failed or invalid row)
+    // and the invalid rows' points, drawn apart
     let mut series: Vec<(CircuitKind, Vec<Option<Point>>)> = Vec::new();
+    let mut invalid: Vec<(CircuitKind, Vec<Point>)> = Vec::new();
     for &c in &s.circuits {
-        let pts = t
-            .series(si, c)
-            .into_iter()
-            .map(|r| {
-                if !r.ok {
-                    return None;
-                }
-                let x = if c == CircuitKind::Throttling && s.axes[0].key == "duty" && x_axis != XAxis::CommandDuty {
-                    // the throttle is opened as long as the valve (or to the target flow duty):
-                    // on either duty axis it sits on the line efficiency = duty
-                    t.num(r, "flow_duty").map(|v| 100.0 * v)
-                } else {
-                    x_of(t, s, r, x_axis)
-                };
-                Some((x?, 100.0 * t.num(r, "efficiency")?, r))
-            })
+        let point = |r: &'_ Row| -> Option<(f64, f64)> {
+            let x = if c == CircuitKind::Throttling && s.axes[0].key == "duty" && x_axis != XAxis::CommandDuty {
+                // the throttle is opened as long as the valve (or to the target flow duty):
+                // on either duty axis it sits on the line efficiency = duty
+                t.num(r, "flow_duty").map(|v| 100.0 * v)
+            } else {
+                x_of(t, s, r, x_axis)
+            };
+            Some((x?, 100.0 * t.num(r, "efficiency")?)).filter(|(x, y)| x.is_finite() && y.is_finite())
+        };
+        let rows = t.series(si, c);
+        let pts = rows.iter().map(|r| if r.trusted() { point(r).map(|(x, y)| (x, y, *r)) } else { None }).collect();
+        let bad: Vec<Point> = rows
+            .iter()
+            .filter(|r| r.status == Status::Invalid)
+            .filter_map(|r| point(r).map(|(x, y)| (x, y, *r)))
             .collect();
         series.push((c, pts));
+        if !bad.is_empty() {
+            invalid.push((c, bad));
+        }
     }
-    let all = series.iter().flat_map(|(_, p)| p.iter().flatten());
+    let all = series.iter().flat_map(|(_, p)| p.iter().flatten()).chain(invalid.iter().flat_map(|(_, p)| p));
     let (mut x0, mut x1, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
     for &(x, y, _) in all {
         x0 = x0.min(x);
@@ -125,10 +142,16 @@ where
     let (x0, x1) = (x0 - pad, x1 + pad);
     let y1 = ((y1 + 5.0) / 10.0).ceil() * 10.0;
     let y1 = y1.clamp(10.0, 100.0);
+    let n_invalid: usize = invalid.iter().map(|(_, p)| p.len()).sum();
     let subtitle = format!(
-        "preset {}; efficiency Eq 4.1 (tank-referenced), {}, cyclic steady state",
+        "preset {}; efficiency Eq 4.1 (tank-referenced), {}, cyclic steady state{}",
         t.plan.preset,
-        solver_caption(&t.plan.solver)
+        solver_caption(&t.plan.solver),
+        match n_invalid {
+            0 => String::new(),
+            1 => "; red square: an invalid row (a validity check failed), not joined".to_string(),
+            n => format!("; red squares: {n} invalid rows (a validity check failed), not joined"),
+        }
     );
     let root = root.titled(&s.title, (FONT, 24)).map_err(e)?;
     let mut chart = ChartBuilder::on(&root)
@@ -153,10 +176,12 @@ where
     // baseline: the row at the base case's value of the axis
     let key = &s.axes[0].key;
     if let Some(bv) = t.plan.base_value(key) {
-        let at = series.iter().find(|(c, _)| c.simulated()).and_then(|(_, pts)| {
+        let is_base = |r: &Row| t.num(r, key).is_some_and(|v| (v - bv).abs() <= 1e-9 * bv.abs().max(1.0));
+        let at = series.iter().find(|(c, _)| c.simulated()).and_then(|(c, pts)| {
             pts.iter()
                 .flatten()
-                .find(|(_, _, r)| t.num(r, key).is_some_and(|v| (v - bv).abs() <= 1e-9 * bv.abs().max(1.0)))
+                .chain(invalid.iter().filter(|(k, _)| k == c).flat_map(|(_, p)| p))
+                .find(|p| is_base(p.2))
         });
         if let Some(&(x, _, _)) = at {
             let style = BLACK.mix(0.55).stroke_width(1);
@@ -248,6 +273,23 @@ where
             }
         }
     }
+    // invalid rows: hollow red squares with a dot of the circuit's colour, outside the lines
+    for (c, pts) in &invalid {
+        let dot = circuit_color(*c).filled();
+        let ring = INVALID_RED.stroke_width(2);
+        let mark = move |p: (f64, f64)| {
+            EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], ring) + Circle::new((0, 0), 3, dot)
+        };
+        let visible: Vec<(f64, f64)> =
+            pts.iter().map(|(x, y, _)| (*x, *y)).filter(|(_, y)| (0.0..=y1).contains(y)).collect();
+        chart
+            .draw_series(visible.into_iter().map(mark))
+            .map_err(e)?
+            .label(format!("{}: invalid row (see warnings), not joined", c.label()))
+            .legend(move |(x, y)| {
+                EmptyElement::at((x + 12, y)) + Rectangle::new([(-6, -6), (6, 6)], ring) + Circle::new((0, 0), 3, dot)
+            });
+    }
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::LowerRight)
@@ -280,6 +322,12 @@ fn viridis(f: f64) -> RGBColor {
     let w = x - i as f64;
     let lerp = |a: u8, b: u8| (a as f64 + w * (b as f64 - a as f64)).round() as u8;
     RGBColor(lerp(S[i].0, S[i + 1].0), lerp(S[i].1, S[i + 1].1), lerp(S[i].2, S[i + 1].2))
+}
+
+/// A colour halfway to white: the fill of an invalid cell.
+fn pale(c: RGBColor) -> RGBColor {
+    let h = |v: u8| ((v as u16 + 255) / 2) as u8;
+    RGBColor(h(c.0), h(c.1), h(c.2))
 }
 
 /// Cell edges of sorted distinct values: midpoints, ends extended by half a spacing.
@@ -326,8 +374,14 @@ where
         let idx = s.indices(r.local);
         grid[rank(&ox, idx[0]) * ny + rank(&oy, idx[1])] = Some(r);
     }
-    let effs: Vec<f64> =
-        grid.iter().flatten().filter(|r| r.ok).filter_map(|r| t.num(r, "efficiency")).map(|v| 100.0 * v).collect();
+    let effs: Vec<f64> = grid
+        .iter()
+        .flatten()
+        .filter(|r| r.trusted())
+        .filter_map(|r| t.num(r, "efficiency"))
+        .map(|v| 100.0 * v)
+        .collect();
+    let any_invalid = grid.iter().flatten().any(|r| r.status == Status::Invalid);
     let (mut vmin, mut vmax) = effs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     if !vmin.is_finite() {
         (vmin, vmax) = (0.0, 100.0);
@@ -343,7 +397,8 @@ where
     let title = format!("{}: efficiency, {}", s.title, circuit.label());
     let root = root.titled(&title, (FONT, 24)).map_err(e)?;
     let (w, h) = root.dim_in_pixel();
-    let (main, rest) = root.split_vertically(h - 60);
+    // one more line of key under the map when it has invalid cells
+    let (main, rest) = root.split_vertically(h - if any_invalid { 84 } else { 60 });
     let (plot_area, bar_area) = main.split_horizontally(w - 150);
     let mut chart = ChartBuilder::on(&plot_area)
         .caption(
@@ -375,15 +430,23 @@ where
     for gx in 0..nx {
         for gy in 0..ny {
             let rect = [(ex[gx], ey[gy]), (ex[gx + 1], ey[gy + 1])];
-            let (fill, mark) = match grid[gx * ny + gy] {
-                Some(r) if r.ok => match t.num(r, "efficiency") {
+            let cell = grid[gx * ny + gy];
+            let (fill, mark) = match cell {
+                Some(r) if r.has_figures() => match t.num(r, "efficiency").filter(|v| v.is_finite()) {
+                    // an invalid cell keeps its colour, paled, behind its `!` and red outline
+                    Some(v) if r.status == Status::Invalid => (pale(viridis(norm(100.0 * v))), letters(t, r)),
                     Some(v) => (viridis(norm(100.0 * v)), letters(t, r)),
-                    None => (RGBColor(200, 200, 200), "?".into()),
+                    None => (RGBColor(200, 200, 200), format!("{}?", letters(t, r))),
                 },
                 Some(r) => (RGBColor(200, 200, 200), letters(t, r)),
                 None => (RGBColor(255, 255, 255), String::new()),
             };
             chart.draw_series(std::iter::once(Rectangle::new(rect, fill.filled()))).map_err(e)?;
+            if cell.is_some_and(|r| r.status == Status::Invalid) {
+                let (ix, iy) = (0.08 * (ex[gx + 1] - ex[gx]), 0.08 * (ey[gy + 1] - ey[gy]));
+                let inset = [(ex[gx] + ix, ey[gy] + iy), (ex[gx + 1] - ix, ey[gy + 1] - iy)];
+                chart.draw_series(std::iter::once(Rectangle::new(inset, INVALID_RED.stroke_width(3)))).map_err(e)?;
+            }
             if !mark.is_empty() {
                 let lum = 0.299 * fill.0 as f64 + 0.587 * fill.1 as f64 + 0.114 * fill.2 as f64;
                 let tc = if lum > 140.0 { BLACK } else { WHITE };
@@ -401,7 +464,7 @@ where
     // proper-operation outline
     if circuit == CircuitKind::SoftSwitch {
         let proper =
-            |gx: usize, gy: usize| grid[gx * ny + gy].is_some_and(|r| r.ok && t.text(r, "verdict") == "proper");
+            |gx: usize, gy: usize| grid[gx * ny + gy].is_some_and(|r| r.trusted() && t.text(r, "verdict") == "proper");
         let style = WHITE.stroke_width(4);
         let inner = BLACK.stroke_width(2);
         let mut segs: Vec<[(f64, f64); 2]> = Vec::new();
@@ -464,14 +527,21 @@ where
     .map_err(e)?;
     // key to the marks
     let ring = format!("red ring: base point of preset {}", t.plan.preset);
-    let lines = match circuit {
-        CircuitKind::SoftSwitch => [
+    let mut lines = match circuit {
+        CircuitKind::SoftSwitch => vec![
             "cell letters: E early unlock, L late or no unlock, S hits the stop, R no reseat, \u{d7} run failed (grey)"
                 .to_string(),
             format!("thick outline: proper operation (thesis section 4.1); {ring}"),
         ],
-        _ => ["\u{d7} run failed (grey); piston held, so the section 4.1 criteria do not apply".to_string(), ring],
+        _ => vec!["\u{d7} run failed (grey); piston held, so the section 4.1 criteria do not apply".to_string(), ring],
     };
+    if any_invalid {
+        let left_out = if circuit == CircuitKind::SoftSwitch { "colour scale and outline" } else { "colour scale" };
+        lines.push(format!(
+            "! and red outline, paled: invalid row (a validity check failed, see warnings in points.csv); \
+             left out of the {left_out}"
+        ));
+    }
     for (i, line) in lines.into_iter().enumerate() {
         rest.draw(&Text::new(line, (20, 6 + 24 * i as i32), (FONT, 15).into_font())).map_err(e)?;
     }
