@@ -3,7 +3,9 @@
 // the native one to the last digit, the duty slider redraws plots and changes readouts, a stale
 // run is cancelled, invalid values show the core's message next to the control, the Fig 4.13
 // panel fills in, the TOML download reloads natively to the same efficiency, the CSV download
-// has the trace columns. Prints the slider-to-redraw medians and the WASM/native time ratio.
+// has the trace columns, the baseline shows "valid" and a result that fails a validity check
+// (a URL with a components' rating below its peak pressure) a "NOT VALID" badge with the CLI's
+// warnings and greyed readouts. Prints the slider-to-redraw medians and the WASM/native time ratio.
 import { chromium } from 'playwright-core';
 import { spawn, spawnSync } from 'node:child_process';
 import { createHash } from 'node:crypto';
@@ -107,6 +109,11 @@ try {
   check(effBase === String(Number(native.literal)) && Number(effBase) === Number(native.literal),
     `baseline efficiency in the page ${effBase} equals the native ${native.literal} (${native.source})`);
   check(example.literal === null || Number(example.literal) === Number(effBase), `native example agrees (${example.literal})`);
+  check((await text('#ro-valid')) === 'valid' && (await page.getAttribute('#ro-valid', 'data-valid')) === 'true',
+    `the baseline result shows the "valid" badge (${await text('#ro-valid')})`);
+  check((await page.locator('#ro-warnings li').count()) === 0
+    && !(await page.evaluate(() => document.getElementById('readouts').classList.contains('not-valid'))),
+  'the baseline has no warnings and its readouts are not greyed');
   const verdictBase = await text('#ro-verdict');
   log(`baseline verdict: ${verdictBase}; readout ${await text('#ro-eff')}`);
   const hashesBase = await canvases();
@@ -222,6 +229,49 @@ try {
     await p2.close();
   }
 
+  // A result that fails a validity check: the components' rating (a key without a slider, set
+  // in the URL) below the baseline's peak pressure. The run is the baseline's; the page shows it
+  // NOT VALID, with the same warnings as the CLI, and greys the readouts.
+  {
+    const cliBad = cargo(['run', '-q', '--release', '-p', 'softswitch-cli', '--', 'simulate', 'presets/baseline.toml', '--json',
+      '--solver', 'adaptive', '--set', 'pressure_rating_mpa=5']);
+    let cliWarnings = null;
+    try { cliWarnings = JSON.parse(cliBad.stdout).warnings; } catch { /* the CLI is unavailable: compare with the check name only */ }
+    const p3 = await context.newPage();
+    p3.on('pageerror', (e) => pageErrors.push(String(e)));
+    p3.on('console', (m) => { if (m.type() === 'error') pageErrors.push(m.text()); });
+    await p3.goto(base + '#preset=baseline&pressure_rating_mpa=5');
+    await p3.waitForFunction(() => window.explorer && window.explorer.steady && window.explorer.timings.length >= 1, null, { timeout: T });
+    const badge = await p3.locator('#ro-valid').textContent();
+    check(badge === 'NOT VALID' && (await p3.getAttribute('#ro-valid', 'data-valid')) === 'false', `a rating of 5 MPa shows the "NOT VALID" badge (${badge})`);
+    check(await p3.locator('#ro-valid').isVisible(), 'the badge is visible');
+    const items = await p3.$$eval('#ro-warnings li', (ls) => ls.map((l) => ({ check: l.dataset.check, text: l.textContent })));
+    check(items.length === 1 && items[0].check === 'pressure-rating' && items[0].text.includes('(limit 5000000)') && /rating/.test(items[0].text),
+      `the warning is listed with its check, value, limit and text: ${JSON.stringify(items)}`);
+    const shown = await p3.evaluate(() => window.explorer.last.report.validity.warnings);
+    if (cliWarnings) {
+      const same = (a, b) => a.length === b.length && a.every((w, i) => ['check', 'value', 'limit', 'text'].every((k) => w[k] === b[i][k]));
+      check(cliBad.ok === false && same(shown, cliWarnings), `the page's warnings ${JSON.stringify(shown)} equal the CLI's (simulate exits non-zero: ${!cliBad.ok}): ${JSON.stringify(cliWarnings)}`);
+    } else log('CLI simulate unavailable: warnings not compared with it');
+    const greyed = await p3.evaluate(() => ({
+      cls: document.getElementById('readouts').classList.contains('not-valid'),
+      opacity: Number(getComputedStyle(document.getElementById('ro-eff')).opacity),
+    }));
+    check(greyed.cls && greyed.opacity < 1, `the readouts are greyed (opacity ${greyed.opacity})`);
+    check((await p3.locator('#status').textContent()).startsWith('NOT VALID (failed checks: pressure-rating)'), 'the status line says NOT VALID');
+    const effBad = (await p3.locator('#ro-eff-precise').textContent()).replace(/^η = /, '');
+    check(effBad === effBase, `the figures are kept (efficiency ${effBad}, the baseline's: the rating does not change the run)`);
+    await p3.screenshot({ path: join(out, 'explorer-not-valid.png'), fullPage: false });
+    // with the same rating, the Fig 4.13 points that deliver flow are not valid either (the low
+    // duties, with no flow, peak below 5 MPa): counted, and drawn apart
+    await p3.click('#fig-run');
+    await p3.waitForFunction(() => document.getElementById('fig-status').dataset.done === '1', null, { timeout: 1_200_000 });
+    const figText = await p3.locator('#fig-status').textContent();
+    const nBad = await p3.evaluate(() => window.explorer.fig.points.filter((p) => !p.error && !p.valid).length);
+    check(nBad > 0 && nBad < 38 && figText.includes(`38 / 38 points, ${nBad} NOT VALID`), `Fig 4.13 counts its ${nBad} points that are not valid: "${figText}"`);
+    await p3.close();
+  }
+
   // The thesis Euler solver (exact thesis mode): close to the adaptive default, and its
   // slider-to-redraw times.
   if (await page.locator('#solver').isVisible()) {
@@ -270,7 +320,7 @@ try {
   await pp.goto(base + '#preset=baseline');
   await pp.waitForFunction(() => window.explorer && window.explorer.steady && window.explorer.timings.length >= 1, null, { timeout: T });
   await pp.screenshot({ path: join(out, 'explorer-phone.png'), fullPage: true });
-  log(`screenshots: ${join(out, 'explorer.png')}, explorer-phone.png, explorer-invalid.png`);
+  log(`screenshots: ${join(out, 'explorer.png')}, explorer-phone.png, explorer-invalid.png, explorer-not-valid.png`);
   check(pageErrors.length === 0, `no page errors${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
 } finally {
   await browser.close();

@@ -145,8 +145,17 @@ pub fn case_values(case: &Case) -> Value {
     })
 }
 
-/// The report as JSON, with the verdict and each failing criterion in words.
-pub fn report_json(case: &Case, report: &CycleReport) -> Value {
+/// The validity of a finished run's report as JSON: `{valid, warnings: [{check, value, limit,
+/// text}]}` (the core's checks, [`softswitch_core::validity`]).
+pub fn validity_json(report: &CycleReport) -> Value {
+    json!({"valid": report.valid, "warnings": report.warnings})
+}
+
+/// The report as JSON, with the verdict and each failing criterion in words, and `validity`:
+/// [`validity_json`] for the report of a finished run (`assessed`), `null` for a period reported
+/// while the run goes on (the core checks validity once the run ends; such a report's own
+/// `valid` is false and says nothing).
+pub fn report_json(case: &Case, report: &CycleReport, assessed: bool) -> Value {
     let f = &report.failures;
     let mut failing = Vec::new();
     for (failed, text) in [
@@ -172,6 +181,7 @@ pub fn report_json(case: &Case, report: &CycleReport) -> Value {
         "tank_pressure_pa": p.tank_pressure,
         "circuit": case.circuit.name(),
         "solver": case.settings.solver.name(),
+        "validity": if assessed { validity_json(report) } else { Value::Null },
     })
 }
 
@@ -358,7 +368,7 @@ pub fn run(
     let mut failed: Option<JsValue> = None;
     let mut each = |period: u32, rep: &CycleReport, rows: &[TraceRow]| {
         if let (Some(cb), None) = (cb, &failed) {
-            let text = report_json(&case, rep).to_string();
+            let text = report_json(&case, rep, false).to_string();
             if let Err(e) = cb.call3(&JsValue::NULL, period, text, flatten(rows)) {
                 failed = Some(e);
             }
@@ -368,7 +378,7 @@ pub fn run(
     if failed.is_some() {
         return Err(JsError::new("the period callback threw"));
     }
-    let mut report = report_json(&case, &outcome.report);
+    let mut report = report_json(&case, &outcome.report, true);
     report["stats"] = json!(outcome.stats);
     Ok(RunResult { report: report.to_string(), trace: flatten(&rows) })
 }
@@ -379,7 +389,7 @@ pub fn summary(preset_name: &str, overrides_json: &str) -> Result<String, JsErro
     let overrides = parse_overrides(overrides_json).map_err(js_err)?;
     let case = case_from(preset_name, &overrides).map_err(js_err)?;
     let outcome = softswitch_core::simulate::simulate(&case).map_err(js_err)?;
-    let mut report = report_json(&case, &outcome.report);
+    let mut report = report_json(&case, &outcome.report, true);
     report["stats"] = json!(outcome.stats);
     Ok(report.to_string())
 }
@@ -440,6 +450,25 @@ mod tests {
         let mut read = |_: &str| Ok(text.clone());
         let back = preset::load_with("x.toml", &mut read).unwrap();
         assert_eq!(back.case, case);
+    }
+
+    #[test]
+    fn a_finished_report_carries_its_validity_and_a_preview_none() {
+        let case = case_from("baseline", &Map::new()).unwrap();
+        let out = softswitch_core::simulate::simulate(&case).unwrap();
+        let v = report_json(&case, &out.report, true);
+        assert_eq!(v["validity"], json!({"valid": true, "warnings": []}));
+        assert_eq!(report_json(&case, &out.report, false)["validity"], Value::Null);
+        // a rating below the baseline's peak pressure: not valid, each warning in words
+        let case = case_from("baseline", &obj(r#"{"pressure_rating_mpa": 5}"#)).unwrap();
+        let out = softswitch_core::simulate::simulate(&case).unwrap();
+        let v = report_json(&case, &out.report, true)["validity"].clone();
+        assert_eq!(v["valid"], false);
+        let w = &v["warnings"][0];
+        assert_eq!(w["check"], "pressure-rating");
+        assert_eq!(w["limit"], 5e6);
+        assert!(w["value"].as_f64().unwrap() > 5e6);
+        assert!(w["text"].as_str().unwrap().contains("rating"), "{w}");
     }
 
     #[test]

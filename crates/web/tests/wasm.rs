@@ -52,7 +52,9 @@ fn run_streams_periods_and_matches_summary() {
     let counter = js_sys::Function::new_with_args(
         "p, r, t",
         "globalThis.__periods = (globalThis.__periods || 0) + 1; \
-         if (!(t instanceof Float64Array) || typeof JSON.parse(r).report.efficiency !== 'number') throw new Error('bad');",
+         const j = JSON.parse(r); \
+         if (!(t instanceof Float64Array) || typeof j.report.efficiency !== 'number') throw new Error('bad'); \
+         if (j.validity !== null) throw new Error('a period of a run going on is not checked yet');",
     );
     let res = run("baseline", "{}", 1e-3, &counter).unwrap_or_else(|e| panic!("{}", message(e)));
     let report = parse(&res.report());
@@ -64,6 +66,23 @@ fn run_streams_periods_and_matches_summary() {
     assert!(trace.len() / TRACE_WIDTH >= 100);
     let again = parse(&summary("baseline", "{}").unwrap_or_else(|e| panic!("{}", message(e))));
     assert_eq!(again["report"]["efficiency"].as_f64(), report["report"]["efficiency"].as_f64());
+    // the finished run is checked: the baseline is valid
+    assert_eq!(report["validity"]["valid"], true);
+    assert_eq!(report["validity"]["warnings"].as_array().map(Vec::len), Some(0));
+    assert_eq!(again["validity"], report["validity"]);
+}
+
+#[wasm_bindgen_test]
+fn a_result_that_fails_a_check_says_so() {
+    // a components' rating below the baseline's peak pressure
+    let r = parse(&summary("baseline", r#"{"pressure_rating_mpa": 5}"#).unwrap_or_else(|e| panic!("{}", message(e))));
+    assert_eq!(r["validity"]["valid"], false);
+    let w = &r["validity"]["warnings"][0];
+    assert_eq!(w["check"], "pressure-rating");
+    assert_eq!(w["limit"], 5e6);
+    assert!(w["text"].as_str().is_some_and(|t| !t.is_empty()), "{w}");
+    // the figures are still there
+    assert!(r["report"]["efficiency"].as_f64().is_some());
 }
 
 #[wasm_bindgen_test]

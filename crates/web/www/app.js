@@ -217,7 +217,8 @@ function onWorkerMessage(ev) {
     app.timings.push({ gen: m.gen, first_ms: app.live.first ?? steadyMs, steady_ms: steadyMs, wasm_ms: m.ms, periods: r.periods_simulated, wasm_ms_per_period: m.ms / r.periods_simulated });
     app.steady = true;
     drawFig(); figStatus();
-    setStatus('done', `${r.steady_state_reached ? 'Cyclic steady state' : 'Period cap reached (not steady)'} after ${r.periods_simulated} periods: ${m.ms.toFixed(0)} ms in WASM (${(m.ms / r.periods_simulated).toFixed(1)} ms per period, ${report.solver || 'euler'} solver, ${Math.round(report.stats.steps / r.periods_simulated)} steps per period); redrawn ${steadyMs.toFixed(0)} ms after the change, first period shown after ${(app.live.first ?? steadyMs).toFixed(0)} ms.`);
+    const invalid = report.validity && !report.validity.valid ? `NOT VALID (failed checks: ${report.validity.warnings.map((w) => w.check).join(', ')}). ` : '';
+    setStatus('done', `${invalid}${r.steady_state_reached ? 'Cyclic steady state' : 'Period cap reached (not steady)'} after ${r.periods_simulated} periods: ${m.ms.toFixed(0)} ms in WASM (${(m.ms / r.periods_simulated).toFixed(1)} ms per period, ${report.solver || 'euler'} solver, ${Math.round(report.stats.steps / r.periods_simulated)} steps per period); redrawn ${steadyMs.toFixed(0)} ms after the change, first period shown after ${(app.live.first ?? steadyMs).toFixed(0)} ms.`);
   } else if (m.type === 'error') {
     busy = false;
     app.steady = true;
@@ -248,10 +249,36 @@ function render() {
   const v = $('ro-verdict');
   v.textContent = report.verdict_text; v.dataset.verdict = r.verdict;
   $('ro-failing').textContent = report.failing.length > 1 ? 'also failing: ' + report.failing.slice(1).join('; ') : '';
+  renderValidity(report.validity);
+  const notValid = report.validity && !report.validity.valid ? ' NOT VALID: the figures above failed a validity check (greyed; see the warnings), do not use them as results.' : '';
   $('run-info').textContent = app.last.final
-    ? `Last period of ${r.periods_simulated} (${r.steady_state_reached ? 'cyclic steady state' : 'period cap, not steady'}). Back-flow to load via the back check valve: efficiency with it ${pct(r.efficiency_with_back_flow)}.`
+    ? `Last period of ${r.periods_simulated} (${r.steady_state_reached ? 'cyclic steady state' : 'period cap, not steady'}). Back-flow to load via the back check valve: efficiency with it ${pct(r.efficiency_with_back_flow)}.${notValid}`
     : `Preview: period ${app.last.period + 1} of a run still converging (readouts greyed).`;
   redraw();
+}
+
+// The core's validity checks of a finished run: a "valid" badge, or "NOT VALID" with each failed
+// check (name, value, limit, text) and every readout greyed. A preview period is not checked yet
+// (validity null).
+function renderValidity(validity) {
+  const badge = $('ro-valid'), list = $('ro-warnings');
+  list.textContent = '';
+  if (!validity) {
+    badge.textContent = 'checked when the run ends'; badge.dataset.valid = 'pending';
+  } else if (validity.valid) {
+    badge.textContent = 'valid'; badge.dataset.valid = 'true';
+  } else {
+    badge.textContent = 'NOT VALID'; badge.dataset.valid = 'false';
+    for (const w of validity.warnings) {
+      const li = document.createElement('li');
+      li.dataset.check = w.check;
+      const name = document.createElement('code');
+      name.textContent = w.check;
+      li.append(name, ` ${fmtNum(w.value)} (limit ${fmtNum(w.limit)}): ${w.text}`);
+      list.appendChild(li);
+    }
+  }
+  $('readouts').classList.toggle('not-valid', !!validity && !validity.valid);
 }
 
 function column(trace, name, scale) {
@@ -325,7 +352,7 @@ function startFig() {
     if (m.gen !== f.gen) return;
     if (m.type === 'point') {
       const p = { circuit: m.circuit, duty: m.duty, ms: m.ms };
-      if (m.error) p.error = m.error; else { const r = JSON.parse(m.report).report; p.cvd = r.control_valve_duty; p.flow = r.flow_duty; p.eff = r.efficiency; p.verdict = r.verdict; }
+      if (m.error) p.error = m.error; else { const j = JSON.parse(m.report), r = j.report; p.cvd = r.control_valve_duty; p.flow = r.flow_duty; p.eff = r.efficiency; p.verdict = r.verdict; p.valid = j.validity.valid; }
       f.points.push(p);
     } else if (m.type === 'figdone') { f.done = true; f.worker.terminate(); f.worker = null; }
     figStatus(); drawFig();
@@ -341,24 +368,29 @@ function stopFig() { const f = app.fig; if (f.worker) { f.worker.terminate(); f.
 function figStatus() {
   const f = app.fig, total = FIG_DUTIES.length * 2, s = $('fig-status');
   const failed = f.points.filter((p) => p.error).length;
+  const invalid = f.points.filter((p) => !p.error && !p.valid).length;
   s.dataset.points = String(f.points.length); s.dataset.done = f.done ? '1' : '0';
   if (f.done && f.t1 === undefined) f.t1 = performance.now();
   if (!f.done) f.t1 = undefined;
   const stale = f.points.length && f.key !== figKey() ? ' (for earlier parameters: press Compute to update)' : '';
-  s.textContent = `${f.points.length} / ${total} points${failed ? `, ${failed} failed` : ''}${f.done ? ` in ${((f.t1 - f.t0) / 1000).toFixed(1)} s` : f.worker ? ' …' : ''}${stale}`;
+  s.textContent = `${f.points.length} / ${total} points${failed ? `, ${failed} failed` : ''}${invalid ? `, ${invalid} NOT VALID` : ''}${f.done ? ` in ${((f.t1 - f.t0) / 1000).toFixed(1)} s` : f.worker ? ' …' : ''}${stale}`;
 }
 function drawFig() {
   const ax = $('fig-x').value; // 'cvd' (the thesis' axis) or 'flow'
-  const pts = (c) => app.fig.points.filter((p) => p.circuit === c && !p.error).sort((a, b) => a[ax] - b[ax]);
+  // lines join valid points only; points that failed a validity check are drawn apart
+  const pts = (c) => app.fig.points.filter((p) => p.circuit === c && !p.error && p.valid).sort((a, b) => a[ax] - b[ax]);
   const ss = pts('soft-switch'), ns = pts('none');
+  const bad = app.fig.points.filter((p) => !p.error && !p.valid);
   const series = [
     { x: [0, 100], y: [0, 100], color: '#888', label: 'throttling (η = x)', dash: [6, 4] },
     { x: ns.map((p) => 100 * p[ax]), y: ns.map((p) => 100 * p.eff), color: '#c0392b', label: 'no soft switch', points: true },
     { x: ss.map((p) => 100 * p[ax]), y: ss.map((p) => 100 * p.eff), hollow: ss.map((p) => p.verdict !== 'proper'), color: '#1f5fbf', label: 'soft switch (hollow: not proper)', points: true },
   ];
+  if (bad.length) series.push({ x: bad.map((p) => 100 * p[ax]), y: bad.map((p) => 100 * p.eff), hollow: bad.map(() => true), color: '#111', label: 'NOT VALID (not joined)', points: true, line: false, radius: 4 });
   if (app.last && app.last.final) {
     const r = app.last.report.report;
-    series.push({ x: [100 * (ax === 'cvd' ? r.control_valve_duty : r.flow_duty)], y: [100 * r.efficiency], color: '#f39c12', label: 'current run', points: true, line: false, radius: 5 });
+    const v = app.last.report.validity;
+    series.push({ x: [100 * (ax === 'cvd' ? r.control_valve_duty : r.flow_duty)], y: [100 * r.efficiency], color: '#f39c12', label: v && !v.valid ? 'current run (NOT VALID)' : 'current run', points: true, line: false, radius: 5 });
   }
   const xname = ax === 'cvd' ? 'control valve duty' : 'flow duty';
   drawPlot($('plot-fig413'), {
