@@ -278,7 +278,7 @@ pub fn warnings_text(cell: &str) -> String {
 
 /// Write `summary.md`: run settings, the counts of ok, invalid and failed rows, per sweep the best
 /// points and (one-axis sweeps) the crossovers of the curves, both from `ok` rows only, then the
-/// failed and the invalid rows (at most [`LISTED_ROWS`] of each).
+/// failed and the invalid rows (at most `LISTED_ROWS` of each).
 pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()> {
     let plan = t.plan;
     let mut s = String::new();
