@@ -290,7 +290,8 @@ def test_another_thread_keeps_running_during_a_sweep():
     finally:
         stop.set()
         t.join()
-    assert len(rows) == 24 and all(r["status"] == "ok" for r in rows)
+    # every row ran (three periods may leave a row flagged invalid: not steady), none failed
+    assert len(rows) == 24 and all(r["status"] in ("ok", "invalid") for r in rows)
     assert elapsed > 0.05, "the sweep should take long enough to tell"
     # Holding the GIL for the whole sweep would leave the counter at (almost) nothing; a
     # released GIL lets it count at its usual pace, far beyond this bar.
