@@ -2,6 +2,7 @@
 //!
 //! Parallelism, files and plots live here; the model is in `softswitch-core`.
 
+pub mod optimize;
 pub mod plot;
 pub mod reproduce;
 pub mod runner;

@@ -22,6 +22,9 @@ enum Command {
     Sweep(softswitch_cli::sweep::Args),
     /// Merge the outputs of sweep shards into the files an unsharded run writes.
     Merge(softswitch_cli::sweep::MergeArgs),
+    /// Search the soft switch's design variables for proper operation over an operating window
+    /// (the preset's [optimize] table; docs/optimize.md).
+    Optimize(softswitch_cli::optimize::Args),
     /// Reproduce the thesis' model figures and tables.
     Reproduce(softswitch_cli::reproduce::Args),
     /// List every preset key with its unit, range and source.
@@ -34,6 +37,7 @@ fn main() {
         Command::Simulate(a) => softswitch_cli::simulate_cmd::run(&a),
         Command::Sweep(a) => softswitch_cli::sweep::run(&a),
         Command::Merge(a) => softswitch_cli::sweep::merge(&a),
+        Command::Optimize(a) => softswitch_cli::optimize::run(&a),
         Command::Reproduce(a) => softswitch_cli::reproduce::run(&a),
         Command::Keys => {
             for (k, v) in softswitch_core::preset::key_table() {

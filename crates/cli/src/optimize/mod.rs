@@ -1,0 +1,502 @@
+//! `softswitch optimize FILE`: search the soft switch's design variables for the design that
+//! operates properly (thesis section 4.1) over the widest share of an operating window.
+//!
+//! The problem is read from the `[optimize]` table of a preset ([`spec`]); each design is run
+//! on every window point by the sweep's own point code ([`eval`]); the search is CMA-ES (the
+//! `cmaes` crate) or a deterministic compass search, both replayed from the journal on
+//! `--resume`; the outputs are written from the journal ([`report`]). See `docs/optimize.md`.
+
+pub mod eval;
+pub mod report;
+pub mod spec;
+
+use crate::UsageError;
+use eval::{Score, design_case, run_windows, score};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use softswitch_core::Case;
+use spec::Spec;
+use std::collections::HashMap;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Version of the journal format.
+pub const JOURNAL_VERSION: u32 = 1;
+
+/// Search method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// CMA-ES (the `cmaes` crate), in the unit box of the bounds.
+    Cmaes,
+    /// Deterministic compass (coordinate pattern) search, step halved when no move improves.
+    Compass,
+}
+
+/// Arguments of `softswitch optimize`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Preset file with an `[optimize]` table.
+    pub preset: PathBuf,
+    /// Output folder (default: `out/optimize-<preset name>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Evaluations (designs) to run, the start design included (default: the file's `budget`).
+    #[arg(long, value_name = "N")]
+    pub budget: Option<usize>,
+    /// Seed of the search (default: the file's `seed`, else 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Search method.
+    #[arg(long, value_enum, default_value_t = Method::Cmaes)]
+    pub method: Method,
+    /// Worker threads (0 = all cores); the outputs do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Keep the evaluations already in the output folder's journal, run the rest.
+    #[arg(long)]
+    pub resume: bool,
+    /// Skip the recheck of the best design against the converged reference (Euler at 1e-7 s).
+    #[arg(long)]
+    pub no_recheck: bool,
+    /// Override a preset key for every design and point, in the key's units (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Solver choice, as for `sweep` (adaptive unless said otherwise).
+    #[command(flatten)]
+    pub solver: crate::SolverArgs,
+}
+
+fn usage(msg: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(UsageError(msg.into()))
+}
+
+/// The journal's first line: everything the evaluations depend on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Journal format.
+    pub version: u32,
+    /// The preset file as given.
+    pub preset: String,
+    /// The `[optimize]` table.
+    pub spec: String,
+    /// The base case (with overrides and solver).
+    pub base_case: String,
+    /// Overrides.
+    pub overrides: Vec<String>,
+    /// Method.
+    pub method: Method,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// One finished evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Entry {
+    /// Evaluation number, from 0 (the start design).
+    pub eval: usize,
+    /// Variable values, key units.
+    pub x: Vec<f64>,
+    /// Its score.
+    pub score: Score,
+}
+
+/// Everything a run needs.
+pub struct Problem {
+    /// The `[optimize]` table.
+    pub spec: Spec,
+    /// Base case of every design (preset, overrides, solver; adaptive unless chosen).
+    pub base: Case,
+    /// The preset's own case with the overrides (thesis Euler unless chosen): what best.toml
+    /// is written from.
+    pub preset_case: Case,
+    /// Preset name.
+    pub name: String,
+}
+
+/// Load the preset and its `[optimize]` table. Errors are usage errors (exit code 2).
+pub fn load(args: &Args) -> anyhow::Result<Problem> {
+    let path = &args.preset;
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{file}: cannot read preset: {e}")))?;
+    let stripped = spec::strip_optimize(&text);
+    let mut dirs: Vec<PathBuf> = Vec::new();
+    let mut read = |name: &str| -> Result<String, String> {
+        if dirs.is_empty() {
+            dirs.push(path.parent().map(Path::to_path_buf).unwrap_or_default());
+            return Ok(stripped.clone());
+        }
+        let p = dirs.last().cloned().unwrap_or_default().join(name);
+        dirs.push(p.parent().map(Path::to_path_buf).unwrap_or_default());
+        std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
+    };
+    let preset = softswitch_core::preset::load_with(&file, &mut read)?;
+    let overrides: Vec<String> =
+        args.set.iter().cloned().chain(args.solver.assignments().into_iter().map(|(_, s)| s)).collect();
+    let mut base = crate::sweep::base_case(&preset, &args.set)?;
+    args.solver.apply(&mut base)?;
+    let mut preset_case = preset.case;
+    softswitch_core::preset::apply_overrides(&mut preset_case, &args.set)?;
+    args.solver.apply(&mut preset_case)?;
+    let spec = spec::parse(&file, &text, &preset, &base, &overrides)?;
+    Ok(Problem { spec, base, preset_case, name: preset.name.clone() })
+}
+
+/// The journal file of a folder.
+pub fn journal_path(out: &Path) -> PathBuf {
+    out.join("journal.jsonl")
+}
+
+/// Read a journal: its header line and entries. An incomplete last line is dropped (returned
+/// as its line number); any other bad line is an error naming it.
+pub fn read_journal(out: &Path) -> anyhow::Result<(String, Vec<Entry>, Option<usize>)> {
+    let path = journal_path(out);
+    let text = std::fs::read_to_string(&path).map_err(|e| usage(format!("{}: cannot read: {e}", path.display())))?;
+    let complete = text.ends_with('\n');
+    let lines: Vec<&str> = text.lines().collect();
+    let header = lines.first().map(|s| s.to_string()).unwrap_or_default();
+    let mut entries = Vec::new();
+    let mut cut = None;
+    for (i, l) in lines.iter().enumerate().skip(1) {
+        match serde_json::from_str::<Entry>(l) {
+            Ok(e) if e.eval == entries.len() => entries.push(e),
+            Ok(e) => {
+                return Err(usage(format!(
+                    "{}:{}: corrupt optimize journal: evaluation {} where {} was expected",
+                    path.display(),
+                    i + 1,
+                    e.eval,
+                    entries.len()
+                )));
+            }
+            Err(_) if i + 1 == lines.len() && !complete => cut = Some(i + 1),
+            Err(e) => {
+                return Err(usage(format!("{}:{}: corrupt optimize journal: {e}", path.display(), i + 1)));
+            }
+        }
+    }
+    Ok((header, entries, cut))
+}
+
+/// Progress on stderr: a bar with the best so far on a terminal, a line every few seconds
+/// otherwise, nothing with `--quiet`.
+struct Progress {
+    bar: Option<ProgressBar>,
+    lines: bool,
+    last: Instant,
+    start: Instant,
+    total: usize,
+}
+
+impl Progress {
+    fn new(total: usize, done: usize, quiet: bool) -> Self {
+        let start = Instant::now();
+        let term = std::io::stderr().is_terminal();
+        let bar = (!quiet && term).then(|| {
+            let b = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+            let style = ProgressStyle::with_template(
+                "{bar:30.cyan/blue} {pos}/{len} designs  elapsed {elapsed}  ETA {eta}  {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar());
+            b.set_style(style);
+            b.set_position(done as u64);
+            b
+        });
+        Progress { bar, lines: !quiet && !term, last: start, start, total }
+    }
+
+    fn update(&mut self, done: usize, best: &Score) {
+        let msg = format!("best: {}", eval::describe(best));
+        if let Some(b) = &self.bar {
+            b.set_position(done as u64);
+            b.set_message(msg);
+        } else if self.lines && (self.last.elapsed() >= Duration::from_secs(5) || done == self.total) {
+            self.last = Instant::now();
+            eprintln!(
+                "optimize: {done}/{} designs, elapsed {:.0} s, {msg}",
+                self.total,
+                self.start.elapsed().as_secs_f64()
+            );
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish();
+        }
+    }
+}
+
+/// The evaluations of a run: replayed from the journal, or run and journaled.
+struct Evaluator<'a> {
+    problem: &'a Problem,
+    budget: usize,
+    entries: Vec<Entry>,
+    next: usize,
+    journal: std::fs::File,
+    progress: Progress,
+    cache: HashMap<String, Score>,
+    best: Option<usize>,
+    error: Option<anyhow::Error>,
+}
+
+impl Evaluator<'_> {
+    fn exhausted(&self) -> bool {
+        self.next >= self.budget || self.error.is_some()
+    }
+
+    /// Variable values (key units) of a point of the unit box (clamped, 4 significant digits).
+    fn x_of(&self, z: &[f64]) -> Vec<f64> {
+        self.problem
+            .spec
+            .variables
+            .iter()
+            .zip(z)
+            .map(|(v, &zi)| {
+                let x = v.lo + zi.clamp(0.0, 1.0) * (v.hi - v.lo);
+                let q: f64 = format!("{x:.3e}").parse().unwrap_or(x);
+                q.clamp(v.lo, v.hi)
+            })
+            .collect()
+    }
+
+    /// Objective of a point of the unit box (plus a penalty for leaving the box); `f64::MAX`
+    /// once the budget is spent.
+    fn eval_z(&mut self, z: &[f64]) -> f64 {
+        let outside: f64 = z.iter().map(|&zi| (zi - zi.clamp(0.0, 1.0)).powi(2)).sum();
+        let x = self.x_of(z);
+        match self.eval_x(x) {
+            Some(o) => o + outside,
+            None => f64::MAX,
+        }
+    }
+
+    fn eval_x(&mut self, x: Vec<f64>) -> Option<f64> {
+        if self.exhausted() {
+            return None;
+        }
+        let i = self.next;
+        self.next += 1;
+        let key = serde_json::to_string(&x).unwrap_or_default();
+        if let Some(e) = self.entries.get(i) {
+            if serde_json::to_string(&e.x).unwrap_or_default() != key {
+                self.error = Some(usage(format!(
+                    "--resume: evaluation {i} of the journal is design {} but this run asks for {key}; \
+                     the journal belongs to another run (delete it to start again)",
+                    serde_json::to_string(&e.x).unwrap_or_default()
+                )));
+                return None;
+            }
+            self.cache.entry(key).or_insert_with(|| e.score.clone());
+        } else {
+            let score = match self.cache.get(&key) {
+                Some(s) => Score { simulations: 0, ..s.clone() },
+                None => {
+                    let p = self.problem;
+                    let d = match design_case(&p.base, &p.spec.variables, &x) {
+                        Ok(d) => d,
+                        Err(e) => {
+                            self.error = Some(anyhow::anyhow!(e));
+                            return None;
+                        }
+                    };
+                    score(&p.spec, &d, &run_windows(&p.spec, &d)).0
+                }
+            };
+            // canonical: the value fed to the search is the one read back from the journal
+            let line = serde_json::to_string(&Entry { eval: i, x, score }).unwrap_or_default();
+            let back: Entry = match serde_json::from_str(&line) {
+                Ok(b) => b,
+                Err(e) => {
+                    self.error = Some(anyhow::anyhow!("journal entry does not read back: {e}"));
+                    return None;
+                }
+            };
+            if let Err(e) = writeln!(self.journal, "{line}").and_then(|_| self.journal.flush()) {
+                self.error = Some(anyhow::anyhow!("cannot write the journal: {e}"));
+                return None;
+            }
+            self.cache.entry(key).or_insert_with(|| back.score.clone());
+            self.entries.push(back);
+        }
+        let o = self.entries[i].score.objective;
+        if self.best.is_none_or(|b| o < self.entries[b].score.objective) {
+            self.best = Some(i);
+        }
+        if let Some(b) = self.best {
+            let best = self.entries[b].score.clone();
+            self.progress.update(i + 1, &best);
+        }
+        Some(o)
+    }
+}
+
+/// Unit-box coordinates of the start design.
+fn start_z(spec: &Spec) -> Vec<f64> {
+    spec.variables.iter().map(|v| (v.start - v.lo) / (v.hi - v.lo)).collect()
+}
+
+/// CMA-ES in the unit box, from the start design with step `initial_step`.
+fn run_cmaes(ev: &mut Evaluator, seed: u64) -> String {
+    let z0 = start_z(&ev.problem.spec);
+    let step = ev.problem.spec.initial_step;
+    let n = z0.len();
+    let cell = std::cell::RefCell::new(ev);
+    let objective = |z: &cmaes::DVector<f64>| cell.borrow_mut().eval_z(z.as_slice());
+    let options = cmaes::CMAESOptions::new(z0, step).seed(seed).tol_x(1e-4).tol_fun(1e-6);
+    let mut es = match options.build(objective) {
+        Ok(es) => es,
+        Err(e) => return format!("CMA-ES refused its options: {e:?}"),
+    };
+    loop {
+        if let Some(t) = es.next() {
+            return format!("CMA-ES stopped: {:?} (dimension {n})", t.reasons);
+        }
+        if cell.borrow().exhausted() {
+            return "budget spent".into();
+        }
+    }
+}
+
+/// Compass search in the unit box: try +step and -step along each variable in turn, move on the
+/// first improvement, halve the step when a full round finds none.
+fn run_compass(ev: &mut Evaluator) -> String {
+    let mut z = start_z(&ev.problem.spec);
+    let Some(mut f) = ev.eval_x(ev.x_of(&z)) else { return "budget spent".into() };
+    let mut step = ev.problem.spec.initial_step;
+    while step > 1e-4 {
+        let mut moved = false;
+        for i in 0..z.len() {
+            for dir in [1.0, -1.0] {
+                let mut t = z.clone();
+                t[i] = (t[i] + dir * step).clamp(0.0, 1.0);
+                if t[i] == z[i] {
+                    continue;
+                }
+                let ft = ev.eval_z(&t);
+                if ev.exhausted() && ft == f64::MAX {
+                    return "budget spent".into();
+                }
+                if ft < f {
+                    (z, f, moved) = (t, ft, true);
+                    break;
+                }
+            }
+        }
+        if !moved {
+            step *= 0.5;
+        }
+        if ev.exhausted() {
+            return "budget spent".into();
+        }
+    }
+    "compass step below 1e-4".into()
+}
+
+/// Run `optimize`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let problem = load(args)?;
+    let spec = &problem.spec;
+    let budget = args.budget.unwrap_or(spec.budget);
+    if budget == 0 {
+        return Err(usage("--budget 0: need at least 1 evaluation"));
+    }
+    let seed = args.seed.unwrap_or(spec.seed);
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/optimize-{}", problem.name)));
+    std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    let _lock = crate::sweep::lock::Lock::acquire(&out, "optimize")?;
+    let header = Header {
+        version: JOURNAL_VERSION,
+        preset: args.preset.display().to_string(),
+        spec: spec.text.clone(),
+        base_case: softswitch_core::preset::to_toml(&problem.base, ""),
+        overrides: problem.spec.windows.first().map(|w| w.plan.overrides.clone()).unwrap_or_default(),
+        method: args.method,
+        seed,
+    };
+    let header_line = serde_json::to_string(&header)?;
+    let mut entries = Vec::new();
+    if args.resume && journal_path(&out).exists() {
+        let (h, e, cut) = read_journal(&out)?;
+        if h != header_line {
+            return Err(usage(format!(
+                "--resume: {} was written for a different run (preset, [optimize] table, overrides, method or seed \
+                 differ); remove it or choose another --out",
+                journal_path(&out).display()
+            )));
+        }
+        if let Some(n) = cut {
+            eprintln!(
+                "resume: dropped line {n} of {}, cut by an interruption; it runs again",
+                journal_path(&out).display()
+            );
+        }
+        entries = e;
+    }
+    // rewrite the journal with the entries kept (drops a cut line)
+    let mut text = format!("{header_line}\n");
+    for e in &entries {
+        text.push_str(&serde_json::to_string(e)?);
+        text.push('\n');
+    }
+    std::fs::write(journal_path(&out), text)?;
+    let journal = std::fs::OpenOptions::new().append(true).open(journal_path(&out))?;
+    let points: usize = spec.windows.iter().map(|w| w.plan.total_points).sum();
+    let threads = if args.threads == 0 { rayon::current_num_threads() } else { args.threads };
+    if !args.quiet {
+        eprintln!(
+            "optimize {}: {} variables, {} windows ({points} points), budget {budget} evaluations ({} in the journal), \
+             {:?} seed {seed}, {threads} thread(s)",
+            problem.name,
+            spec.variables.len(),
+            spec.windows.len(),
+            entries.len().min(budget),
+            args.method
+        );
+    }
+    let started = Instant::now();
+    let pool = crate::runner::pool(args.threads)?;
+    let done_before = entries.len().min(budget);
+    let mut ev = Evaluator {
+        problem: &problem,
+        budget,
+        entries,
+        next: 0,
+        journal,
+        progress: Progress::new(budget, done_before, args.quiet),
+        cache: HashMap::new(),
+        best: None,
+        error: None,
+    };
+    let stop = pool.install(|| {
+        let first = ev.eval_x(start_z(spec).iter().zip(&spec.variables).map(|(_, v)| v.start).collect());
+        if first.is_none() {
+            return "budget spent".to_string();
+        }
+        match args.method {
+            Method::Cmaes => run_cmaes(&mut ev, seed),
+            Method::Compass => run_compass(&mut ev),
+        }
+    });
+    ev.progress.finish();
+    if let Some(e) = ev.error.take() {
+        return Err(e);
+    }
+    let mut entries = std::mem::take(&mut ev.entries);
+    entries.truncate(budget);
+    drop(ev);
+    let search_s = started.elapsed().as_secs_f64();
+    if !args.quiet {
+        eprintln!("optimize: {} evaluations in {search_s:.1} s ({stop}); writing the outputs", entries.len());
+    }
+    let recheck = !args.no_recheck;
+    pool.install(|| report::write_all(&problem, &header, &entries, &stop, recheck, &out, args.quiet))?;
+    if !args.quiet {
+        eprintln!("wrote {} (total {:.1} s)", out.display(), started.elapsed().as_secs_f64());
+    }
+    Ok(())
+}

@@ -1,0 +1,543 @@
+//! The outputs of `optimize`, written from the journal's entries (so they are the same bytes
+//! whatever the thread count and after `--resume`): `history.csv`, `convergence.png/svg`,
+//! `best.toml`, `window-start-<window>.png/svg`, `window-best-<window>.png/svg`, `summary.md`.
+
+use super::eval::{PointScore, Score, WindowRows, cell, design_case, run_windows, score};
+use super::{Entry, Header, Problem};
+use crate::plot::{init_fonts, palette};
+use crate::sweep::exec::point_case;
+use crate::sweep::flat::fmt_f64;
+use anyhow::{Result, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use rayon::prelude::*;
+use softswitch_core::Case;
+use softswitch_core::solver::reference::{REFERENCE_TIME_STEP, euler_fine};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Index of the best entry: lowest objective, the earliest on ties.
+pub fn best_index(entries: &[Entry]) -> usize {
+    let mut b = 0;
+    for (i, e) in entries.iter().enumerate() {
+        if e.score.objective < entries[b].score.objective {
+            b = i;
+        }
+    }
+    b
+}
+
+fn pct(v: f64) -> String {
+    format!("{:.2}", 100.0 * v)
+}
+
+/// `history.csv`: one row per evaluation with its figures, the best so far and the variables.
+fn history(p: &Problem, entries: &[Entry]) -> Result<Vec<u8>> {
+    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+    let mut head: Vec<String> =
+        ["eval", "objective", "coverage", "covered", "points"].iter().map(|s| s.to_string()).collect();
+    head.extend(p.spec.windows.iter().map(|w| format!("covered_{}", w.name)));
+    head.extend(
+        [
+            "margin",
+            "efficiency_mean",
+            "efficiency_worst",
+            "efficiency_covered",
+            "failed",
+            "invalid",
+            "violations",
+            "simulations",
+            "best_eval",
+            "best_objective",
+            "best_coverage",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
+    head.extend(p.spec.variables.iter().map(|v| v.key.clone()));
+    w.write_record(&head)?;
+    let mut best = 0usize;
+    for (i, e) in entries.iter().enumerate() {
+        if e.score.objective < entries[best].score.objective {
+            best = i;
+        }
+        let s = &e.score;
+        let mut r = vec![
+            e.eval.to_string(),
+            fmt_f64(s.objective),
+            fmt_f64(s.coverage),
+            s.covered.to_string(),
+            s.points.to_string(),
+        ];
+        r.extend(s.covered_per_window.iter().map(|c| c.to_string()));
+        r.extend([
+            fmt_f64(s.margin),
+            fmt_f64(s.efficiency_mean),
+            fmt_f64(s.efficiency_worst),
+            fmt_f64(s.efficiency_covered),
+            s.failed.to_string(),
+            s.invalid.to_string(),
+            s.violations.to_string(),
+            s.simulations.to_string(),
+            best.to_string(),
+            fmt_f64(entries[best].score.objective),
+            fmt_f64(entries[best].score.coverage),
+        ]);
+        r.extend(e.x.iter().map(|&x| fmt_f64(x)));
+        w.write_record(&r)?;
+    }
+    w.into_inner().map_err(|e| anyhow!("csv: {e}"))
+}
+
+fn convergence<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, p: &Problem, entries: &[Entry]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {err:?}");
+    root.fill(&WHITE).map_err(e)?;
+    let n = entries.len().max(2) as f64;
+    let root = root.titled(&format!("{}: convergence", p.spec.title), ("sans-serif", 22)).map_err(e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "each evaluation's coverage (dots); coverage and mean efficiency of the best design so far (lines)",
+            ("sans-serif", 14),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..n, 0.0..100.0)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("evaluation")
+        .y_desc("%")
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .light_line_style(BLACK.mix(0.04))
+        .draw()
+        .map_err(e)?;
+    let grey = RGBColor(150, 150, 150);
+    chart
+        .draw_series(
+            entries.iter().map(|en| Circle::new((en.eval as f64, 100.0 * en.score.coverage), 3, grey.filled())),
+        )
+        .map_err(e)?
+        .label("coverage of the evaluation")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 3, grey.filled()));
+    let mut best = 0usize;
+    let mut cov = Vec::new();
+    let mut eff = Vec::new();
+    for (i, en) in entries.iter().enumerate() {
+        if en.score.objective < entries[best].score.objective {
+            best = i;
+        }
+        cov.push((i as f64, 100.0 * entries[best].score.coverage));
+        eff.push((i as f64, 100.0 * entries[best].score.efficiency_mean));
+    }
+    let (c0, c1) = (palette(0), palette(1));
+    chart
+        .draw_series(LineSeries::new(cov, c0.stroke_width(3)))
+        .map_err(e)?
+        .label("best so far: coverage")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c0.stroke_width(3)));
+    chart
+        .draw_series(LineSeries::new(eff, c1.stroke_width(2)))
+        .map_err(e)?
+        .label("best so far: mean efficiency")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c1.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK.mix(0.4))
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Window maps of one design through the sweep's heatmap: `<stem>-<window>.png/svg`.
+fn window_maps(p: &Problem, rows: &WindowRows, stem: &str, what: &str, out: &Path) -> Result<()> {
+    for (w, win) in p.spec.windows.iter().enumerate() {
+        let mut plan = win.plan.clone();
+        let name = format!("{stem}-{}", win.name);
+        if let Some(s) = plan.sweeps.first_mut() {
+            s.name = name.clone();
+            s.title = format!("{what}, window {}", s.title);
+        }
+        let records: crate::sweep::journal::Records =
+            rows[w].iter().enumerate().map(|(i, r)| (i, vec![r.clone()])).collect();
+        let table = crate::sweep::output::Table::new(&plan, &records);
+        crate::sweep::plots::write_all(&table, crate::sweep::XAxis::ControlValveDuty, out)?;
+        for ext in ["png", "svg"] {
+            let from = out.join(format!("{name}-soft-switch.{ext}"));
+            std::fs::rename(&from, out.join(format!("{name}.{ext}")))
+                .map_err(|e| anyhow!("cannot rename {}: {e}", from.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// One point of the reference recheck.
+struct Recheck {
+    window: usize,
+    point: usize,
+    efficiency_pp: f64,
+    flow_duty_pp: f64,
+    verdict: String,
+    verdict_reference: String,
+    error: Option<String>,
+}
+
+fn recheck(p: &Problem, design: &Case, rows: &WindowRows) -> Vec<Recheck> {
+    let jobs: Vec<(usize, usize)> =
+        rows.iter().enumerate().flat_map(|(w, r)| (0..r.len()).map(move |i| (w, i))).collect();
+    jobs.par_iter()
+        .map(|&(w, i)| {
+            let row = &rows[w][i];
+            let plan = &p.spec.windows[w].plan;
+            let verdict = cell(&p.spec, w, row, "verdict").to_string();
+            let mut r = Recheck {
+                window: w,
+                point: i,
+                efficiency_pp: f64::NAN,
+                flow_duty_pp: f64::NAN,
+                verdict,
+                verdict_reference: String::new(),
+                error: None,
+            };
+            if cell(&p.spec, w, row, "status") != "ok" {
+                r.error = Some("the point's run failed".into());
+                return r;
+            }
+            let Some(mut case) = plan.locate(i).and_then(|(s, local)| point_case(design, s, local).ok()) else {
+                r.error = Some("no case".into());
+                return r;
+            };
+            if let Ok(d) = cell(&p.spec, w, row, "duty").parse::<f64>() {
+                case.params.duty = d;
+            }
+            match euler_fine(&case, REFERENCE_TIME_STEP) {
+                Ok(f) => {
+                    let num = |c: &str| cell(&p.spec, w, row, c).parse::<f64>().unwrap_or(f64::NAN);
+                    r.efficiency_pp = 100.0 * (num("efficiency") - f.efficiency);
+                    r.flow_duty_pp = 100.0 * (num("flow_duty") - f.flow_duty);
+                    r.verdict_reference = f.verdict.name().to_string();
+                }
+                Err(e) => r.error = Some(e.to_string()),
+            }
+            r
+        })
+        .collect()
+}
+
+fn on_bound(v: &super::spec::Variable, x: f64) -> &'static str {
+    let tol = 1e-3 * (v.hi - v.lo);
+    if x <= v.lo + tol {
+        "lower"
+    } else if x >= v.hi - tol {
+        "upper"
+    } else {
+        "no"
+    }
+}
+
+fn point_label(p: &Problem, w: usize, i: usize) -> String {
+    let plan = &p.spec.windows[w].plan;
+    let Some((s, local)) = plan.locate(i) else { return i.to_string() };
+    let idx = s.indices(local);
+    let parts: Vec<String> =
+        s.axes.iter().zip(idx).map(|(a, j)| format!("{} = {}", a.key, fmt_f64(a.values[j]))).collect();
+    format!("{}: {}", p.spec.windows[w].name, parts.join(", "))
+}
+
+fn problems(p: &Problem, rows: &WindowRows, pts: &[Vec<PointScore>]) -> Vec<String> {
+    let mut v = Vec::new();
+    for (w, wp) in pts.iter().enumerate() {
+        for (i, ps) in wp.iter().enumerate() {
+            let what = if !ps.ok {
+                format!("failed: {}", cell(&p.spec, w, &rows[w][i], "error"))
+            } else if !ps.valid {
+                format!("not valid (verdict {})", cell(&p.spec, w, &rows[w][i], "verdict"))
+            } else if ps.violation > 0.0 {
+                "breaks a constraint".to_string()
+            } else {
+                continue;
+            };
+            v.push(format!("- {}: {what}", point_label(p, w, i)));
+        }
+    }
+    v
+}
+
+/// Write every output.
+pub fn write_all(
+    p: &Problem,
+    header: &Header,
+    entries: &[Entry],
+    stop: &str,
+    with_recheck: bool,
+    out: &Path,
+    quiet: bool,
+) -> Result<()> {
+    if entries.is_empty() {
+        return Err(anyhow!("no evaluation finished"));
+    }
+    let spec = &p.spec;
+    let bi = best_index(entries);
+    let best = &entries[bi];
+    std::fs::write(out.join("history.csv"), history(p, entries)?)?;
+    init_fonts();
+    let size = (1000, 620);
+    convergence(&BitMapBackend::new(&out.join("convergence.png"), size).into_drawing_area(), p, entries)?;
+    convergence(&SVGBackend::new(&out.join("convergence.svg"), size).into_drawing_area(), p, entries)?;
+
+    let start_design = design_case(&p.base, &spec.variables, &entries[0].x).map_err(|e| anyhow!(e))?;
+    let best_design = design_case(&p.base, &spec.variables, &best.x).map_err(|e| anyhow!(e))?;
+    if !quiet {
+        eprintln!("optimize: rerunning the start and best designs for the window maps");
+    }
+    let start_rows = run_windows(spec, &start_design);
+    let best_rows = if bi == 0 { start_rows.clone() } else { run_windows(spec, &best_design) };
+    let (start_score, start_pts) = score(spec, &start_design, &start_rows);
+    let (best_score, best_pts) = score(spec, &best_design, &best_rows);
+    if start_score != entries[0].score || best_score != best.score {
+        return Err(anyhow!("internal error: a rerun design does not give its journaled score"));
+    }
+    window_maps(p, &start_rows, "window-start", "start design", out)?;
+    window_maps(p, &best_rows, "window-best", "best design", out)?;
+
+    let command = format!(
+        "softswitch optimize {} --method {} --seed {} --budget {}",
+        header.preset,
+        match header.method {
+            super::Method::Cmaes => "cmaes",
+            super::Method::Compass => "compass",
+        },
+        header.seed,
+        entries.len()
+    );
+    let preset_best = design_case(&p.preset_case, &spec.variables, &best.x).map_err(|e| anyhow!(e))?;
+    let toml_header = format!(
+        "Best design of `{command}` (evaluation {} of {}): coverage {}/{} of the window.\n\
+         Written by softswitch optimize: every key, thesis units; the variables: {}",
+        bi,
+        entries.len(),
+        best.score.covered,
+        best.score.points,
+        spec.variables.iter().map(|v| v.key.as_str()).collect::<Vec<_>>().join(", ")
+    );
+    std::fs::write(out.join("best.toml"), softswitch_core::preset::to_toml(&preset_best, &toml_header))?;
+
+    let checks = if with_recheck {
+        if !quiet {
+            eprintln!("optimize: rechecking the best design on every window point against Euler at 1e-7 s");
+        }
+        Some(recheck(p, &best_design, &best_rows))
+    } else {
+        None
+    };
+    let s = summary(
+        p,
+        entries,
+        bi,
+        stop,
+        &command,
+        (&start_score, &start_rows, &start_pts),
+        (&best_score, &best_rows, &best_pts),
+        checks.as_deref(),
+    );
+    std::fs::write(out.join("summary.md"), s)?;
+    Ok(())
+}
+
+type Side<'a> = (&'a Score, &'a WindowRows, &'a [Vec<PointScore>]);
+
+#[allow(clippy::too_many_arguments)]
+fn summary(
+    p: &Problem,
+    entries: &[Entry],
+    bi: usize,
+    stop: &str,
+    command: &str,
+    start: Side,
+    best: Side,
+    checks: Option<&[Recheck]>,
+) -> String {
+    let spec = &p.spec;
+    let mut s = String::new();
+    let _ = writeln!(s, "# {}\n", spec.title);
+    let _ = writeln!(s, "Command: `{command}`\n");
+    let sims: u64 = entries.iter().map(|e| e.score.simulations).sum();
+    let _ = writeln!(
+        s,
+        "{} evaluations ({stop}); {sims} simulations (each a run to cyclic steady state; the target-flow-duty search \
+         runs several per point). Best: evaluation {bi}. Solver: {}.\n",
+        entries.len(),
+        spec.windows.first().map(|w| w.plan.solver.clone()).unwrap_or_default()
+    );
+    let _ = writeln!(s, "## Windows\n");
+    for w in &spec.windows {
+        let sw = &w.plan.sweeps[0];
+        let axes: Vec<String> = sw
+            .axes
+            .iter()
+            .map(|a| {
+                format!(
+                    "{} {}..{} ({} values)",
+                    a.key,
+                    fmt_f64(a.values.iter().copied().fold(f64::INFINITY, f64::min)),
+                    fmt_f64(a.values.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+                    a.values.len()
+                )
+            })
+            .collect();
+        let at = match &w.plan.target {
+            Some(t) => format!("target flow duty {} (tolerance {})", fmt_f64(t.flow_duty), fmt_f64(t.tolerance)),
+            None => "fixed command duty".into(),
+        };
+        let _ = writeln!(s, "- `{}`: {}; {at}; {} points", w.name, axes.join(" x "), w.plan.total_points);
+    }
+    let mut cons = Vec::new();
+    if let Some(l) = spec.max_peak_switch_pressure_mpa {
+        cons.push(format!("peak switched pressure <= {} MPa (gauge)", fmt_f64(l)));
+    }
+    if let Some(l) = spec.max_piston_travel_mm {
+        cons.push(format!("piston travel <= {} mm", fmt_f64(l)));
+    }
+    let _ = writeln!(
+        s,
+        "\nA point is covered when its run succeeded, its report is valid, its verdict is `proper` (thesis section 4.1){}.\n",
+        if cons.is_empty() { String::new() } else { format!(" and it meets the constraints: {}", cons.join(", ")) }
+    );
+    let _ = writeln!(s, "## Start against best\n");
+    let _ = writeln!(s, "| | start | best |\n|---|---|---|");
+    let (a, b) = (start.0, best.0);
+    let row = |s: &mut String, name: &str, x: String, y: String| {
+        let _ = writeln!(s, "| {name} | {x} | {y} |");
+    };
+    row(
+        &mut s,
+        "coverage",
+        format!("{}/{} ({} %)", a.covered, a.points, pct(a.coverage)),
+        format!("{}/{} ({} %)", b.covered, b.points, pct(b.coverage)),
+    );
+    for (w, win) in spec.windows.iter().enumerate() {
+        let n = win.plan.total_points;
+        row(
+            &mut s,
+            &format!("coverage, {}", win.name),
+            format!("{}/{n}", a.covered_per_window[w]),
+            format!("{}/{n}", b.covered_per_window[w]),
+        );
+    }
+    row(&mut s, "mean margin (capped at 0.5)", format!("{:.4}", a.margin), format!("{:.4}", b.margin));
+    row(&mut s, "mean efficiency, all points (%)", pct(a.efficiency_mean), pct(b.efficiency_mean));
+    row(&mut s, "worst efficiency (%)", pct(a.efficiency_worst), pct(b.efficiency_worst));
+    row(&mut s, "mean efficiency, covered points (%)", pct(a.efficiency_covered), pct(b.efficiency_covered));
+    row(
+        &mut s,
+        "failed / not valid / breaking a constraint",
+        format!("{} / {} / {}", a.failed, a.invalid, a.violations),
+        format!("{} / {} / {}", b.failed, b.invalid, b.violations),
+    );
+    row(&mut s, "objective", format!("{:.5}", a.objective), format!("{:.5}", b.objective));
+    let _ = writeln!(s, "\n## Variables\n");
+    let _ = writeln!(s, "| key | unit | bounds | start | best | on a bound |\n|---|---|---|---|---|---|");
+    for (i, v) in spec.variables.iter().enumerate() {
+        let x = entries[bi].x[i];
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} .. {} | {} | {} | {} |",
+            v.key,
+            v.unit,
+            fmt_f64(v.lo),
+            fmt_f64(v.hi),
+            fmt_f64(entries[0].x[i]),
+            fmt_f64(x),
+            on_bound(v, x)
+        );
+    }
+    // verdict counts
+    let _ = writeln!(s, "\n## Verdicts over the window\n");
+    let _ = writeln!(s, "| verdict | start | best |\n|---|---|---|");
+    let mut names: Vec<String> = Vec::new();
+    let count = |rows: &WindowRows, name: &str| -> usize {
+        rows.iter().enumerate().map(|(w, r)| r.iter().filter(|row| verdict_of(p, w, row) == name).count()).sum()
+    };
+    for rows in [start.1, best.1] {
+        for (w, r) in rows.iter().enumerate() {
+            for row in r {
+                let v = verdict_of(p, w, row);
+                if !names.contains(&v) {
+                    names.push(v);
+                }
+            }
+        }
+    }
+    names.sort();
+    for n in &names {
+        let _ = writeln!(s, "| {n} | {} | {} |", count(start.1, n), count(best.1, n));
+    }
+    for (label, side) in [("start", &start), ("best", &best)] {
+        let pr = problems(p, side.1, side.2);
+        if !pr.is_empty() {
+            let _ = writeln!(s, "\nPoints of the {label} design not counted for a reason other than the verdict:\n");
+            for l in pr {
+                let _ = writeln!(s, "{l}");
+            }
+        }
+    }
+    let _ = writeln!(s, "\n## Best design against the converged reference\n");
+    match checks {
+        None => {
+            let _ = writeln!(s, "Not run (`--no-recheck`).");
+        }
+        Some(c) => {
+            let ran: Vec<&Recheck> = c.iter().filter(|r| r.error.is_none()).collect();
+            let max = |f: &dyn Fn(&Recheck) -> f64| ran.iter().map(|r| f(r).abs()).fold(0.0, f64::max);
+            let differ: Vec<&&Recheck> = ran.iter().filter(|r| r.verdict != r.verdict_reference).collect();
+            let proper_ref = ran.iter().filter(|r| r.verdict_reference == "proper").count();
+            let _ = writeln!(
+                s,
+                "Every window point of the best design rerun with the thesis Euler solver at {} s (the converged \
+                 reference) at the duty found: {} points, {} could not be run. Largest deviations: efficiency {:.3} pp, \
+                 flow duty {:.3} pp; {} verdicts differ; `proper` by the reference: {}/{}.",
+                fmt_f64(REFERENCE_TIME_STEP),
+                c.len(),
+                c.len() - ran.len(),
+                max(&|r| r.efficiency_pp),
+                max(&|r| r.flow_duty_pp),
+                differ.len(),
+                proper_ref,
+                c.len()
+            );
+            for r in differ {
+                let _ = writeln!(
+                    s,
+                    "- {}: {} here, {} by the reference",
+                    point_label(p, r.window, r.point),
+                    r.verdict,
+                    r.verdict_reference
+                );
+            }
+            for r in c.iter().filter(|r| r.error.is_some()) {
+                let _ = writeln!(s, "- {}: {}", point_label(p, r.window, r.point), r.error.clone().unwrap_or_default());
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\nFiles: `best.toml` (the best design as a complete preset), `history.csv`, `convergence.png/svg`, \
+         `window-start-<window>.png/svg`, `window-best-<window>.png/svg`, `journal.jsonl`."
+    );
+    s
+}
+
+fn verdict_of(p: &Problem, w: usize, row: &[String]) -> String {
+    if cell(&p.spec, w, row, "status") != "ok" {
+        return "(run failed)".into();
+    }
+    cell(&p.spec, w, row, "verdict").to_string()
+}

@@ -1,0 +1,445 @@
+//! The `[optimize]` table: design variables with bounds, operating windows (sweep-style axes,
+//! each point at a target flow duty or a fixed command duty), weights and constraints.
+//!
+//! ```toml
+//! [optimize]
+//! budget = 100                      # evaluations (designs), default 100
+//! seed = 1
+//! variables = [
+//!   { key = "preload_n", bounds = [15.0, 60.0] },       # start: the preset's value (or `start = ..`)
+//! ]
+//!
+//! [optimize.window.load_flow]       # one window; a file may hold several
+//! target_flow_duty = 0.30           # or leave it out: the command duty of the preset (or `set`)
+//! axes = [
+//!   { key = "load_pressure_mpa", linspace = [4.5, 6.5, 9] },
+//!   { key = "pump_flow_lpm", linspace = [3.0, 5.4, 9] },
+//! ]
+//! ```
+//!
+//! The windows are read by the sweep's own parser ([`crate::sweep::spec::parse`]), so their
+//! axes, `set` and errors are those of `[sweep]` (docs/sweep.md); errors name the file, line and
+//! `optimize...` key.
+
+use crate::sweep::spec::{Plan, Source};
+use softswitch_core::Case;
+use softswitch_core::params::{Group, Kind, spec};
+use softswitch_core::preset::{Preset, PresetError, value_to_si};
+
+/// Default evaluation budget.
+pub const DEFAULT_BUDGET: usize = 100;
+
+/// One design variable, in its key's units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    /// Preset key.
+    pub key: String,
+    /// Unit of the key.
+    pub unit: &'static str,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+    /// Start value (the preset's, or `start`).
+    pub start: f64,
+}
+
+/// One operating window: a one-sweep plan of the soft-switch circuit.
+#[derive(Clone, Debug)]
+pub struct Window {
+    /// Name (`[optimize.window.NAME]`).
+    pub name: String,
+    /// The plan of its points (its target flow duty, if any, in `plan.target`).
+    pub plan: Plan,
+}
+
+/// The optimisation problem.
+#[derive(Clone, Debug)]
+pub struct Spec {
+    /// Title for plots and the summary.
+    pub title: String,
+    /// Design variables.
+    pub variables: Vec<Variable>,
+    /// Operating windows.
+    pub windows: Vec<Window>,
+    /// Default evaluation budget (`--budget` wins).
+    pub budget: usize,
+    /// Default seed (`--seed` wins).
+    pub seed: u64,
+    /// Weight of the mean efficiency in the objective.
+    pub efficiency_weight: f64,
+    /// Weight of the mean unlock-timing margin in the objective.
+    pub margin_weight: f64,
+    /// Constraint on the peak switched-volume pressure (gauge, MPa), if any.
+    pub max_peak_switch_pressure_mpa: Option<f64>,
+    /// Constraint on the piston travel (max displacement, mm), if any.
+    pub max_piston_travel_mm: Option<f64>,
+    /// Initial CMA-ES step, fraction of each variable's bounds.
+    pub initial_step: f64,
+    /// The `[optimize]` table as TOML text (recorded in the journal).
+    pub text: String,
+}
+
+/// Line of the first `needle` after the `[section]` header (or of the header), 1-based.
+fn line_of(text: &str, section: &str, needle: &str) -> Option<usize> {
+    let lines: Vec<&str> = text.lines().collect();
+    let header = format!("[{section}]");
+    let start = lines.iter().position(|l| l.trim_start().starts_with(&header));
+    let from = start.unwrap_or(0);
+    let end = lines
+        .iter()
+        .enumerate()
+        .skip(from + 1)
+        .find(|(_, l)| l.trim_start().starts_with('['))
+        .map(|(i, _)| i)
+        .unwrap_or(lines.len());
+    if !needle.is_empty() {
+        if let Some(i) = (from..end).find(|&i| lines[i].contains(needle)) {
+            return Some(i + 1);
+        }
+    }
+    start.map(|i| i + 1)
+}
+
+/// The preset text without its `[optimize...]` tables (commented out, so line numbers stay):
+/// the preset loader does not know them.
+pub fn strip_optimize(text: &str) -> String {
+    let mut inside = false;
+    let mut out = String::with_capacity(text.len());
+    for l in text.lines() {
+        let t = l.trim_start();
+        if t.starts_with('[') {
+            let name = t.trim_start_matches('[').trim_start();
+            inside = name.starts_with("optimize]") || name.starts_with("optimize.");
+        }
+        if inside {
+            out.push('#');
+        }
+        out.push_str(l);
+        out.push('\n');
+    }
+    out
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// Read the `[optimize]` table of the file `file` (text `text`) for the preset `preset`, whose
+/// base case (solver chosen, overrides applied) is `base`.
+pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[String]) -> anyhow::Result<Spec> {
+    let err = |section: &str, needle: &str, key: String, message: String| PresetError {
+        file: file.to_string(),
+        line: line_of(text, section, needle),
+        key: Some(key),
+        message,
+    };
+    let whole: toml::Table = text.parse().map_err(|e: toml::de::Error| PresetError {
+        file: file.to_string(),
+        line: None,
+        key: None,
+        message: format!("malformed TOML: {}", e.message()),
+    })?;
+    let Some(opt) = whole.get("optimize") else {
+        return Err(
+            err("", "", "optimize".into(), "no [optimize] table (see docs/optimize.md for the format)".into()).into()
+        );
+    };
+    let opt =
+        opt.as_table().ok_or_else(|| err("", "optimize", "optimize".into(), "expected a table `[optimize]`".into()))?;
+    let sec = "optimize";
+    for k in opt.keys() {
+        if !matches!(
+            k.as_str(),
+            "title"
+                | "budget"
+                | "seed"
+                | "variables"
+                | "window"
+                | "efficiency_weight"
+                | "margin_weight"
+                | "max_peak_switch_pressure_mpa"
+                | "max_piston_travel_mm"
+                | "initial_step"
+        ) {
+            return Err(err(
+                sec,
+                k,
+                format!("optimize.{k}"),
+                "unknown field: allowed title, budget, seed, variables, window, efficiency_weight, margin_weight, \
+                 max_peak_switch_pressure_mpa, max_piston_travel_mm, initial_step"
+                    .into(),
+            )
+            .into());
+        }
+    }
+    let real = |k: &str, default: f64, lo: f64, hi: f64| -> Result<f64, PresetError> {
+        match opt.get(k) {
+            None => Ok(default),
+            Some(v) => match number(v) {
+                Some(x) if x >= lo && x <= hi => Ok(x),
+                _ => Err(err(
+                    sec,
+                    k,
+                    format!("optimize.{k}"),
+                    format!("expected a number, allowed {lo} <= {k} <= {hi}; found {v}"),
+                )),
+            },
+        }
+    };
+    let opt_real = |k: &str| -> Result<Option<f64>, PresetError> {
+        match opt.get(k) {
+            None => Ok(None),
+            Some(v) => match number(v) {
+                Some(x) if x > 0.0 && x.is_finite() => Ok(Some(x)),
+                _ => Err(err(sec, k, format!("optimize.{k}"), format!("expected a positive number, found {v}"))),
+            },
+        }
+    };
+    let title = match opt.get("title") {
+        Some(v) => v
+            .as_str()
+            .ok_or_else(|| err(sec, "title", "optimize.title".into(), "expected a string".into()))?
+            .to_string(),
+        None => format!("operating window of {}", preset.name),
+    };
+    let budget = match opt.get("budget") {
+        None => DEFAULT_BUDGET,
+        Some(v) => match v.as_integer() {
+            Some(n) if (1..=1_000_000).contains(&n) => n as usize,
+            _ => {
+                return Err(err(
+                    sec,
+                    "budget",
+                    "optimize.budget".into(),
+                    format!("expected a whole number 1..1000000, found {v}"),
+                )
+                .into());
+            }
+        },
+    };
+    let seed = match opt.get("seed") {
+        None => 1,
+        Some(v) => match v.as_integer() {
+            Some(n) if n >= 0 => n as u64,
+            _ => {
+                return Err(err(
+                    sec,
+                    "seed",
+                    "optimize.seed".into(),
+                    format!("expected a whole number >= 0, found {v}"),
+                )
+                .into());
+            }
+        },
+    };
+    let efficiency_weight = real("efficiency_weight", 0.5, 0.0, 100.0)?;
+    let margin_weight = real("margin_weight", 0.5, 0.0, 100.0)?;
+    let initial_step = real("initial_step", 0.3, 1e-6, 1.0)?;
+    let max_peak_switch_pressure_mpa = opt_real("max_peak_switch_pressure_mpa")?;
+    let max_piston_travel_mm = opt_real("max_piston_travel_mm")?;
+
+    // windows first: the variables may not be their axes
+    let wt = opt.get("window").and_then(|w| w.as_table()).ok_or_else(|| {
+        err(sec, "", "optimize.window".into(), "no operating window: add `[optimize.window.NAME]` with `axes`".into())
+    })?;
+    // The sweep parser finds lines under `[sweep.NAME]`: show it the text with the window headers
+    // renamed (same lines), then name the keys as written.
+    let sweep_text = text.replace("[optimize.window.", "[sweep.");
+    let mut windows = Vec::new();
+    for (name, w) in wt {
+        let wsec = format!("optimize.window.{name}");
+        let w = w.as_table().ok_or_else(|| {
+            err(sec, name, wsec.clone(), "expected a window table `[optimize.window.NAME]` with `axes`".into())
+        })?;
+        let mut stripped = w.clone();
+        let target = stripped.remove("target_flow_duty");
+        let tol = stripped.remove("target_tol");
+        if stripped.contains_key("circuits") {
+            return Err(err(
+                &wsec,
+                "circuits",
+                format!("{wsec}.circuits"),
+                "a window runs the soft-switch circuit only".into(),
+            )
+            .into());
+        }
+        let target = match target {
+            None => None,
+            Some(v) => match number(&v) {
+                Some(x) if x > 0.0 && x < 1.0 => Some(x),
+                _ => {
+                    return Err(err(
+                        &wsec,
+                        "target_flow_duty",
+                        format!("{wsec}.target_flow_duty"),
+                        format!("allowed 0 < target_flow_duty < 1, found {v}"),
+                    )
+                    .into());
+                }
+            },
+        };
+        let tol = match tol {
+            None => 1e-3,
+            Some(v) => match number(&v) {
+                Some(x) if x > 0.0 && x < 0.1 => x,
+                _ => {
+                    return Err(err(
+                        &wsec,
+                        "target_tol",
+                        format!("{wsec}.target_tol"),
+                        format!("allowed 0 < target_tol < 0.1, found {v}"),
+                    )
+                    .into());
+                }
+            },
+        };
+        let mut one = toml::Table::new();
+        one.insert(name.clone(), toml::Value::Table(stripped));
+        let src = Source { file, text: &sweep_text };
+        crate::sweep::spec::parse(&one, &src, base, &[]).map_err(|mut e| {
+            e.key = e.key.map(|k| k.replacen("sweep.", "optimize.window.", 1));
+            e.message = e.message.replace("[sweep.NAME]", "[optimize.window.NAME]");
+            e
+        })?;
+        let plan = crate::sweep::prepare(&crate::sweep::Request {
+            preset,
+            source: file,
+            base,
+            overrides: overrides.to_vec(),
+            table: Some((one, file.to_string())),
+            only: &[],
+            target_flow_duty: target,
+            target_tol: tol,
+        })
+        .map_err(|e| err(&wsec, "", wsec.clone(), format!("{e:#}")))?;
+        windows.push(Window { name: name.clone(), plan });
+    }
+    windows.sort_by_key(|w| {
+        (line_of(text, &format!("optimize.window.{}", w.name), "").unwrap_or(usize::MAX), w.name.clone())
+    });
+
+    let vars = opt.get("variables").ok_or_else(|| {
+        err(
+            sec,
+            "",
+            "optimize.variables".into(),
+            "no design variables: add `variables = [{ key = .., bounds = [lo, hi] }]`".into(),
+        )
+    })?;
+    let arr = vars.as_array().filter(|a| !a.is_empty()).ok_or_else(|| {
+        err(
+            sec,
+            "variables",
+            "optimize.variables".into(),
+            "`variables` must be a non-empty array of { key, bounds } tables".into(),
+        )
+    })?;
+    let mut variables: Vec<Variable> = Vec::new();
+    for (i, v) in arr.iter().enumerate() {
+        let at = format!("optimize.variables[{i}]");
+        let t = v.as_table().ok_or_else(|| {
+            err(sec, "variables", at.clone(), "expected `{ key = \"preload_n\", bounds = [lo, hi] }`".into())
+        })?;
+        let key = t
+            .get("key")
+            .and_then(|k| k.as_str())
+            .ok_or_else(|| err(sec, "variables", at.clone(), "a variable needs `key = \"<preset key>\"`".into()))?;
+        let needle = format!("\"{key}\"");
+        let named = format!("{at} ({key})");
+        let e = |m: String| err(sec, &needle, named.clone(), m);
+        for k in t.keys() {
+            if !matches!(k.as_str(), "key" | "bounds" | "start") {
+                return Err(e(format!("unknown variable field `{k}`: allowed key, bounds, start")).into());
+            }
+        }
+        let Some(ps) = spec(key) else {
+            let hint: Vec<&str> = softswitch_core::params::PARAM_SPECS
+                .iter()
+                .map(|s| s.key)
+                .filter(|k| key.get(..3).is_some_and(|p| k.starts_with(p)))
+                .take(6)
+                .collect();
+            return Err(e(if hint.is_empty() {
+                format!("unknown key `{key}`: a variable must be a numeric preset key (see `softswitch keys`)")
+            } else {
+                format!("unknown key `{key}`: did you mean {}?", hint.join(" or "))
+            })
+            .into());
+        };
+        if ps.kind != Kind::Real || ps.group == Group::Run {
+            return Err(e(format!("`{key}` cannot be a design variable: only real-valued circuit keys can (not counts, switches or run settings)")).into());
+        }
+        if variables.iter().any(|x| x.key == key) {
+            return Err(e(format!("key `{key}` is a variable twice")).into());
+        }
+        if let Some(w) = windows.iter().find(|w| w.plan.axis_keys().iter().any(|k| k == key)) {
+            return Err(
+                e(format!("key `{key}` is an axis of window `{}`; it cannot also be a variable", w.name)).into()
+            );
+        }
+        if key == "duty" {
+            if let Some(w) = windows.iter().find(|w| w.plan.target.is_some()) {
+                return Err(e(format!(
+                    "window `{}` finds the command duty for its target flow duty; `duty` cannot be a variable",
+                    w.name
+                ))
+                .into());
+            }
+        }
+        let b = t
+            .get("bounds")
+            .and_then(|b| b.as_array())
+            .filter(|a| a.len() == 2)
+            .and_then(|a| Some((number(&a[0])?, number(&a[1])?)))
+            .ok_or_else(|| e("a variable needs `bounds = [lo, hi]` (two numbers)".into()))?;
+        if !(b.0 < b.1) {
+            return Err(e(format!("empty bounds [{}, {}]: need lo < hi", b.0, b.1)).into());
+        }
+        for x in [b.0, b.1] {
+            value_to_si(ps, &toml::Value::Float(x)).map_err(|m| e(format!("bound {x}: {m}")))?;
+        }
+        let start = match t.get("start") {
+            Some(s) => number(s).ok_or_else(|| e(format!("`start` must be a number, found {s}")))?,
+            None => crate::sweep::spec::tidy((ps.get)(base) / ps.scale),
+        };
+        if !(start >= b.0 && start <= b.1) {
+            return Err(e(format!(
+                "start value {start} (the preset's, unless `start` is given) is outside the bounds [{}, {}]",
+                b.0, b.1
+            ))
+            .into());
+        }
+        variables.push(Variable { key: key.to_string(), unit: ps.unit, lo: b.0, hi: b.1, start });
+    }
+    Ok(Spec {
+        title,
+        variables,
+        windows,
+        budget,
+        seed,
+        efficiency_weight,
+        margin_weight,
+        max_peak_switch_pressure_mpa,
+        max_piston_travel_mm,
+        initial_step,
+        text: toml::to_string(opt).unwrap_or_default(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stripping_keeps_lines_and_other_tables() {
+        let t = "a = 1\n[optimize]\nbudget = 3\n[optimize.window.w]\naxes = []\n[sweep.x]\nb = 2\n";
+        let s = strip_optimize(t);
+        assert_eq!(s.lines().count(), t.lines().count());
+        assert_eq!(s, "a = 1\n#[optimize]\n#budget = 3\n#[optimize.window.w]\n#axes = []\n[sweep.x]\nb = 2\n");
+    }
+}
