@@ -397,7 +397,7 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
             .filter(|a| a.len() == 2)
             .and_then(|a| Some((number(&a[0])?, number(&a[1])?)))
             .ok_or_else(|| e("a variable needs `bounds = [lo, hi]` (two numbers)".into()))?;
-        if !(b.0 < b.1) {
+        if b.0.is_nan() || b.1.is_nan() || b.0 >= b.1 {
             return Err(e(format!("empty bounds [{}, {}]: need lo < hi", b.0, b.1)).into());
         }
         for x in [b.0, b.1] {
@@ -407,7 +407,7 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
             Some(s) => number(s).ok_or_else(|| e(format!("`start` must be a number, found {s}")))?,
             None => crate::sweep::spec::tidy((ps.get)(base) / ps.scale),
         };
-        if !(start >= b.0 && start <= b.1) {
+        if start.is_nan() || start < b.0 || start > b.1 {
             return Err(e(format!(
                 "start value {start} (the preset's, unless `start` is given) is outside the bounds [{}, {}]",
                 b.0, b.1

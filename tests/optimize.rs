@@ -1,0 +1,169 @@
+//! End-to-end tests of `softswitch optimize` on `tests/optimize-tiny.toml` (2 variables, a 2 x 2
+//! window, at most 6 periods per run): bad `[optimize]` tables, the same bytes with 1 and 2
+//! threads, and `--resume` after a stop or a cut journal line giving the bytes of a straight run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_softswitch");
+
+fn tiny() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/optimize-tiny.toml")
+}
+
+fn baseline() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets/baseline.toml").canonicalize().unwrap()
+}
+
+/// A fresh, empty temporary folder for one test.
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("softswitch-optimize-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn optimize(preset: &Path, out: &Path, extra: &[&str]) -> Output {
+    Command::new(BIN)
+        .arg("optimize")
+        .arg(preset)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .arg("--no-recheck")
+        .args(extra)
+        .output()
+        .expect("run softswitch")
+}
+
+fn ok(o: &Output) {
+    assert!(o.status.success(), "exit {:?}\nstderr: {}", o.status.code(), String::from_utf8_lossy(&o.stderr));
+}
+
+const FILES: [&str; 3] = ["history.csv", "best.toml", "summary.md"];
+
+fn same_files(a: &Path, b: &Path) {
+    for f in FILES {
+        let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap());
+        assert!(x == y, "{f} differs between {} and {}", a.display(), b.display());
+    }
+}
+
+#[test]
+fn bad_optimize_tables_name_file_line_and_key() {
+    let d = tmp("bad");
+    let head = format!("extends = {:?}\n", baseline().display().to_string());
+    let window = "\n[optimize.window.w]\ntarget_flow_duty = 0.3\naxes = [\n  { key = \"load_pressure_mpa\", values = [5.0] },\n]\n";
+    let cases: Vec<(&str, String, &str, &str)> = vec![
+        (
+            "unknown-key",
+            format!(
+                "{head}\n[optimize]\nvariables = [\n  {{ key = \"preloadd_n\", bounds = [10.0, 40.0] }},\n]\n{window}"
+            ),
+            ":5: key `optimize.variables[0] (preloadd_n)`",
+            "unknown key `preloadd_n`: did you mean preload_n",
+        ),
+        (
+            "bound-out-of-range",
+            format!(
+                "{head}\n[optimize]\nvariables = [\n  {{ key = \"spring_rate_kn_m\", bounds = [-1.0, 8.0] }},\n]\n{window}"
+            ),
+            ":5: key `optimize.variables[0] (spring_rate_kn_m)`",
+            "bound -1",
+        ),
+        (
+            "empty-bounds",
+            format!(
+                "{head}\n[optimize]\nvariables = [\n  {{ key = \"preload_n\", bounds = [40.0, 10.0] }},\n]\n{window}"
+            ),
+            ":5: key `optimize.variables[0] (preload_n)`",
+            "empty bounds",
+        ),
+        (
+            "start-outside",
+            format!(
+                "{head}\n[optimize]\nvariables = [\n  {{ key = \"preload_n\", bounds = [30.0, 40.0] }},\n]\n{window}"
+            ),
+            ":5: key `optimize.variables[0] (preload_n)`",
+            "outside the bounds",
+        ),
+        (
+            "unknown-field",
+            format!(
+                "{head}\n[optimize]\nbudgett = 3\nvariables = [{{ key = \"preload_n\", bounds = [10.0, 40.0] }}]\n{window}"
+            ),
+            ":4: key `optimize.budgett`",
+            "unknown field",
+        ),
+        (
+            "bad-axis",
+            format!(
+                "{head}\n[optimize]\nvariables = [{{ key = \"preload_n\", bounds = [10.0, 40.0] }}]\n\n[optimize.window.w]\naxes = [\n  {{ key = \"load_pressure_mpa\", linspace = [4.5, 6.5, 0] }},\n]\n"
+            ),
+            ":8: key `optimize.window.w.axes[0] (load_pressure_mpa)`",
+            "empty range",
+        ),
+        (
+            "axis-as-variable",
+            format!(
+                "{head}\n[optimize]\nvariables = [{{ key = \"load_pressure_mpa\", bounds = [4.0, 7.0] }}]\n{window}"
+            ),
+            ":4: key `optimize.variables[0] (load_pressure_mpa)`",
+            "is an axis of window `w`",
+        ),
+        ("no-table", head.clone(), ": key `optimize`", "no [optimize] table"),
+    ];
+    for (name, text, at, what) in cases {
+        let f = d.join(format!("{name}.toml"));
+        std::fs::write(&f, text).unwrap();
+        let o = optimize(&f, &d.join(format!("out-{name}")), &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        let want = format!("{}{at}", f.display());
+        assert!(err.contains(&want), "{name}: expected `{want}` in: {err}");
+        assert!(err.contains(what), "{name}: expected `{what}` in: {err}");
+    }
+}
+
+#[test]
+fn same_bytes_with_one_and_two_threads() {
+    let d = tmp("threads");
+    let (a, b) = (d.join("t1"), d.join("t2"));
+    ok(&optimize(&tiny(), &a, &["--threads", "1"]));
+    ok(&optimize(&tiny(), &b, &["--threads", "2"]));
+    same_files(&a, &b);
+    let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
+    assert!(summary.contains("4 evaluations"), "{summary}");
+    let history = std::fs::read_to_string(a.join("history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 5, "{history}");
+    // best.toml is a preset that loads
+    let o = Command::new(BIN)
+        .args(["simulate", "--solver", "adaptive", "--set", "max_periods=3"])
+        .arg(a.join("best.toml"))
+        .output()
+        .unwrap();
+    assert!(matches!(o.status.code(), Some(0) | Some(4)), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn resume_gives_the_bytes_of_a_straight_run() {
+    let d = tmp("resume");
+    let straight = d.join("straight");
+    ok(&optimize(&tiny(), &straight, &["--budget", "5"]));
+    // stopped after 2 evaluations, resumed to 5
+    let r = d.join("resumed");
+    ok(&optimize(&tiny(), &r, &["--budget", "2"]));
+    ok(&optimize(&tiny(), &r, &["--budget", "5", "--resume"]));
+    same_files(&straight, &r);
+    // an interruption that cut the last journal line
+    let j = r.join("journal.jsonl");
+    let text = std::fs::read_to_string(&j).unwrap();
+    let keep = text.trim_end().rfind('\n').unwrap() + 40;
+    std::fs::write(&j, &text[..keep]).unwrap();
+    let o = optimize(&tiny(), &r, &["--budget", "5", "--resume"]);
+    ok(&o);
+    same_files(&straight, &r);
+    // a journal of another run is refused
+    let o = optimize(&tiny(), &r, &["--budget", "5", "--resume", "--seed", "9"]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+}
