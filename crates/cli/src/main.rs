@@ -23,7 +23,7 @@ enum Command {
     /// Merge the outputs of sweep shards into the files an unsharded run writes.
     Merge(softswitch_cli::sweep::MergeArgs),
     /// Search the soft switch's design variables for proper operation over an operating window
-    /// (the preset's [optimize] table; docs/optimize.md).
+    /// (the preset's `optimize` table; docs/optimize.md).
     Optimize(softswitch_cli::optimize::Args),
     /// Reproduce the thesis' model figures and tables.
     Reproduce(softswitch_cli::reproduce::Args),
