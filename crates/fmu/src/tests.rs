@@ -96,9 +96,9 @@ fn circuit_and_locked_displacement_in_either_order() {
 
 #[test]
 fn file_uris_become_paths() {
-    assert_eq!(uri_to_path("file:///tmp/a%20b/resources"), PathBuf::from("/tmp/a b/resources"));
-    assert_eq!(uri_to_path("file:/tmp/x"), PathBuf::from("/tmp/x"));
-    assert_eq!(uri_to_path("file://localhost/tmp/x"), PathBuf::from("/tmp/x"));
+    assert_eq!(uri_to_path("file:///srv/a%20b/resources"), PathBuf::from("/srv/a b/resources"));
+    assert_eq!(uri_to_path("file:/srv/x"), PathBuf::from("/srv/x"));
+    assert_eq!(uri_to_path("file://localhost/srv/x"), PathBuf::from("/srv/x"));
     assert_eq!(uri_to_path("/plain/path"), PathBuf::from("/plain/path"));
     assert_eq!(uri_to_path("file:///t/%zz%4"), PathBuf::from("/t/%zz%4"));
 }
