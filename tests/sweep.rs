@@ -3,7 +3,8 @@
 //! a failing point, bad axis definitions, the target flow duty search, the validity of the
 //! small sweep's rows (invalid rows in general: tests/sweep_validity.rs).
 
-use std::collections::BTreeMap;
+mod common;
+use common::{assert_same_files, csv_rows};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -42,24 +43,6 @@ fn ok(o: &Output) {
     assert!(o.status.success(), "exit {:?}\nstderr:\n{}", o.status.code(), String::from_utf8_lossy(&o.stderr));
 }
 
-/// Every file of a folder, by name.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.is_file())
-        .map(|p| (p.file_name().unwrap().to_string_lossy().to_string(), std::fs::read(&p).unwrap()))
-        .collect()
-}
-
-fn assert_same_files(a: &Path, b: &Path) {
-    let (fa, fb) = (files(a), files(b));
-    assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>(), "{} vs {}", a.display(), b.display());
-    for (name, bytes) in &fa {
-        assert!(bytes == &fb[name], "{name} differs between {} and {}", a.display(), b.display());
-    }
-}
-
 /// The reference run (2 threads), shared by the tests that compare against it.
 fn reference() -> &'static PathBuf {
     static REF: OnceLock<PathBuf> = OnceLock::new();
@@ -68,13 +51,6 @@ fn reference() -> &'static PathBuf {
         ok(&sweep(&small(), &d, &["--threads", "2"]));
         d
     })
-}
-
-fn csv_rows(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(dir.join("points.csv")).unwrap();
-    let header = r.headers().unwrap().iter().map(String::from).collect();
-    let rows = r.records().map(|x| x.unwrap().iter().map(String::from).collect()).collect();
-    (header, rows)
 }
 
 fn flat_keys(v: &serde_json::Value, prefix: &str, out: &mut Vec<String>) {

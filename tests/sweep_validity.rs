@@ -8,7 +8,8 @@
 //! pressures of 5, 6 and 7 MPa, so with `pressure_rating_mpa = 18` only its 7 MPa row is invalid,
 //! and that row has the highest efficiency of its curve.
 
-use std::collections::BTreeMap;
+mod common;
+use common::{assert_same_files, csv_rows};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -66,35 +67,10 @@ fn ok_with_invalid(o: &Output, n: usize, out: &Path) {
     assert_eq!(err.lines().collect::<Vec<_>>(), [line.as_str()], "stderr:\n{err}");
 }
 
-/// points.csv as (header, rows).
-fn csv_rows(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(dir.join("points.csv")).unwrap();
-    let header = r.headers().unwrap().iter().map(String::from).collect();
-    let rows = r.records().map(|x| x.unwrap().iter().map(String::from).collect()).collect();
-    (header, rows)
-}
-
 /// The row of `circuit` whose `key` column reads `value`.
 fn row<'a>(h: &[String], rows: &'a [Vec<String>], circuit: &str, key: &str, value: &str) -> &'a Vec<String> {
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     rows.iter().find(|r| r[col("circuit")] == circuit && r[col(key)] == value).unwrap()
-}
-
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.is_file())
-        .map(|p| (p.file_name().unwrap().to_string_lossy().to_string(), std::fs::read(&p).unwrap()))
-        .collect()
-}
-
-fn assert_same_files(a: &Path, b: &Path) {
-    let (fa, fb) = (files(a), files(b));
-    assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>(), "{} vs {}", a.display(), b.display());
-    for (name, bytes) in &fa {
-        assert!(bytes == &fb[name], "{name} differs between {} and {}", a.display(), b.display());
-    }
 }
 
 #[test]
