@@ -262,7 +262,8 @@ fn out_writes_every_file() {
     let csv = std::fs::read_to_string(d.join("trace.csv")).unwrap();
     let mut lines = csv.lines();
     let header = lines.next().unwrap();
-    assert_eq!(header, softswitch_core::trace::TraceRow::COLUMNS.join(","));
+    let circuit = softswitch_core::Circuit::SoftSwitch.components();
+    assert_eq!(header, softswitch_core::trace::TraceRow::column_names_for(&circuit).join(","));
     let rows: Vec<&str> = lines.collect();
     // Two periods of 0.15 s every 10 us: 30 000 rows, far fewer than a million.
     assert!(rows.len() > 1000 && rows.len() < 100_000, "{} rows", rows.len());

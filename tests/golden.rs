@@ -86,7 +86,7 @@ fn compute(name: &str) -> Fresh {
     });
 
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("golden-{name}-{}.csv", std::process::id()));
-    write_trace_csv(&tmp, &rows).expect("trace written");
+    write_trace_csv(&tmp, &rows, &case.circuit).expect("trace written");
     let trace_csv = std::fs::read_to_string(&tmp).expect("trace read");
     let _ = std::fs::remove_file(&tmp);
     Fresh { counters, report, trace_csv }

@@ -297,16 +297,21 @@ pub fn fmt_f64(v: f64) -> String {
     format!("{v:?}")
 }
 
-/// Write trace rows as CSV with the header [`TraceRow::COLUMNS`]; floats in full precision.
-pub fn write_trace_csv(path: &Path, rows: &[TraceRow]) -> Result<()> {
+/// Write trace rows as CSV with the columns of [`TraceRow::COLUMNS`] the circuit has
+/// ([`TraceRow::columns_for`]); floats in full precision.
+pub fn write_trace_csv(path: &Path, rows: &[TraceRow], circuit: &Circuit) -> Result<()> {
     let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
     let mut w = std::io::BufWriter::new(f);
-    writeln!(w, "{}", TraceRow::COLUMNS.join(","))?;
+    let cols = TraceRow::columns_for(&circuit.components());
+    let names: Vec<&str> = cols.iter().map(|&i| TraceRow::COLUMNS[i]).collect();
+    writeln!(w, "{}", names.join(","))?;
     let mut line = String::new();
     for r in rows {
         line.clear();
-        for (i, v) in r.values().iter().enumerate() {
-            if i > 0 {
+        let values = r.values();
+        for (n, &i) in cols.iter().enumerate() {
+            let v = &values[i];
+            if n > 0 {
                 line.push(',');
             }
             // period and command are whole numbers
@@ -516,7 +521,7 @@ pub fn write_outputs(dir: &Path, doc: &JsonReport, case: &Case, rows: &[TraceRow
     write("case.toml", &softswitch_core::preset::to_toml(case, &header))?;
     let last = doc.report.periods_simulated.saturating_sub(1);
     let two = last_periods(rows, last, 2);
-    write_trace_csv(&dir.join("trace.csv"), &two)?;
+    write_trace_csv(&dir.join("trace.csv"), &two, &case.circuit)?;
     let title = format!("{}: valve over two periods", doc.preset);
     save_panels(&dir.join("valve"), &title, &valve_panels(&two, case.params.period), 1000, 220)?;
     let one = last_periods(rows, last, 1);
@@ -682,13 +687,14 @@ mod tests {
     fn trace_csv_has_header_and_exact_values() {
         let rows = [TraceRow { t: 0.1, p_switch: 5.62e6 + 1.0 / 3.0, period: 4, command: 1.0, ..Default::default() }];
         let p = std::env::temp_dir().join(format!("softswitch-trace-test-{}.csv", std::process::id()));
-        write_trace_csv(&p, &rows).unwrap();
+        write_trace_csv(&p, &rows, &Circuit::SoftSwitch).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         let _ = std::fs::remove_file(&p);
         let mut lines = text.lines();
-        assert_eq!(lines.next().unwrap(), TraceRow::COLUMNS.join(","));
+        // the thesis circuit's 22 columns: no passive piston or relief valve columns
+        assert_eq!(lines.next().unwrap(), TraceRow::COLUMNS[..22].join(","));
         let vals: Vec<&str> = lines.next().unwrap().split(',').collect();
-        assert_eq!(vals.len(), TraceRow::COLUMNS.len());
+        assert_eq!(vals.len(), 22);
         assert_eq!((vals[0], vals[2], vals[3]), ("0.1", "4", "1"));
         assert_eq!(vals[8].parse::<f64>().unwrap().to_bits(), rows[0].p_switch.to_bits());
         assert!(lines.next().is_none());

@@ -6,13 +6,15 @@
 //! (a check valve's threshold, a leakage length's branch) the one-sided derivative of the branch
 //! the state is on is used; stops and clamps are applied by the solver.
 
+use crate::circuit::LoadPath;
 use crate::math;
 use crate::model::{Eval, Model};
 use crate::orifice;
 use crate::piston;
+use crate::relief;
 use crate::state::State;
 
-/// A 9x9 matrix, row-major: `m[row][column]`.
+/// A square matrix over [`State::to_array`]'s components, row-major: `m[row][column]`.
 pub type Matrix = [[f64; State::LEN]; State::LEN];
 
 const PS: usize = 1;
@@ -23,6 +25,8 @@ const XL: usize = 5;
 const VL: usize = 6;
 const XT: usize = 7;
 const VT: usize = 8;
+const XPP: usize = 9;
+const VPP: usize = 10;
 
 impl Model {
     /// d f / d y of Eqs 2.9-2.35 (the right-hand side [`Model::rhs`]) at state `y`.
@@ -45,10 +49,18 @@ impl Model {
         let mut dqs = [0.0; State::LEN];
         let mut dqb = [0.0; State::LEN];
 
-        // Eq 2.16: valve load port and load-line check valve in series
+        // Eq 2.16: valve load port and load-line check valve in series (or the check valve alone)
         let dp_load = y.p_switch - c.load_path_threshold;
-        if dp_load > 0.0 && a.load_port > 0.0 {
-            dqs[PS] -= orifice::series(c.cd * a.load_port, c.load_line_cda) * k * slope(dp_load);
+        match c.components.load_path {
+            LoadPath::Valve if dp_load > 0.0 && a.load_port > 0.0 => {
+                dqs[PS] -= orifice::series(c.cd * a.load_port, c.load_line_cda) * k * slope(dp_load);
+            }
+            LoadPath::CheckValve if dp_load > 0.0 => dqs[PS] -= c.load_line_cda * k * slope(dp_load),
+            _ => {}
+        }
+        // the relief valve
+        if c.components.relief_valve {
+            dqs[PS] -= relief::flow_slope(c.relief_gain, y.p_switch, c.tank_pressure, c.relief_crack);
         }
         // Eq 2.14: valve tank port
         dqs[PS] -= c.cd * a.tank_port * k * slope(y.p_switch - c.tank_pressure);
@@ -87,15 +99,19 @@ impl Model {
         let (lb_pb, lb_x) = c.leak.back_flow_partials(y.x_piston, y.p_back, c.tank_pressure);
         dqb[PB] -= lb_pb;
         dqb[XP] -= lb_x;
-        // piston displacement flow
+        // piston displacement flows
         dqs[VP] -= c.piston_area;
         dqb[VP] += c.piston_area;
+        let passive = c.components.passive_piston.is_free();
+        if passive {
+            dqs[VPP] -= c.passive_area;
+        }
 
         // Eqs 2.9-2.13: dP/dt = beta_e(P) / V(x) q
-        let (q_s, q_b) = self.net_inflows(f, y.v_piston);
+        let (q_s, q_b) = self.net_inflows(f, y.v_piston, y.v_passive);
         let (b_s, db_s) = c.bulk_switch.at_and_slope(y.p_switch);
         let (b_b, db_b) = c.bulk_back.at_and_slope(y.p_back);
-        let (v_s, v_b) = self.volumes(y.x_piston);
+        let (v_s, v_b) = self.volumes(y.x_piston, y.x_passive);
         for col in 0..State::LEN {
             j[PS][col] = b_s / v_s * dqs[col];
             j[PB][col] = b_b / v_b * dqb[col];
@@ -104,6 +120,15 @@ impl Model {
         j[PB][PB] += db_b / v_b * q_b;
         j[PS][XP] -= b_s * c.piston_area / (v_s * v_s) * q_s;
         j[PB][XP] += b_b * c.piston_area / (v_b * v_b) * q_b;
+        if passive {
+            j[PS][XPP] -= b_s * c.passive_area / (v_s * v_s) * q_s;
+            // the passive piston ([`crate::passive`]): Eq 2.25 with the back side at tank
+            let p = &c.passive;
+            j[XPP][VPP] = 1.0;
+            j[VPP][PS] = p.area_over_mass;
+            j[VPP][XPP] = -p.rate_over_mass;
+            j[VPP][VPP] = -p.friction_over_mass;
+        }
 
         // Eq 2.25: the piston (its rows stay zero when it is held)
         if c.piston_hold.is_none() {

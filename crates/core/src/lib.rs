@@ -28,19 +28,23 @@
 #![warn(missing_docs)]
 
 pub mod check_valve;
+pub mod circuit;
 pub mod error;
 pub mod fluid;
 pub mod jacobian;
+pub mod layout;
 pub mod leakage;
 mod math;
 pub mod metrics;
 pub mod model;
 pub mod orifice;
 pub mod params;
+pub mod passive;
 pub mod piston;
 #[cfg(feature = "preset")]
 pub mod preset;
 pub mod pressure;
+pub mod relief;
 pub mod simulate;
 pub mod solver;
 pub mod state;

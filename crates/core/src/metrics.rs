@@ -28,11 +28,14 @@ pub struct Ledger {
     pub lock_port_j: f64,
     /// Dissipated by laminar leakage past the piston.
     pub piston_leakage_j: f64,
-    /// Dissipated by viscous friction on the piston.
+    /// Dissipated by viscous friction on the pistons (locking and passive).
     pub viscous_friction_j: f64,
-    /// Kinetic energy removed by the piston stops.
+    /// Kinetic energy removed by the piston stops (locking and passive).
     pub piston_stops_j: f64,
-    /// Change over the period of the energy stored in fluid compression, piston motion and spring.
+    /// Throttled in the relief valve (circuit `relief`).
+    pub relief_valve_j: f64,
+    /// Change over the period of the energy stored in fluid compression, the pistons' motion and
+    /// springs.
     pub stored_change_j: f64,
     /// Energy lost where the cavitation clamp held a pressure at the floor.
     pub cavitation_j: f64,
@@ -149,6 +152,10 @@ pub struct CycleReport {
     pub peak_back_pressure_pa: f64,
     /// Maximum piston displacement, m.
     pub max_piston_displacement_m: f64,
+    /// Maximum passive soft switch piston displacement, m (0 without one).
+    pub max_passive_displacement_m: f64,
+    /// Whether the passive soft switch piston reached its stroke (it then stops absorbing flow).
+    pub passive_hits_stop: bool,
     /// Phase within the period of the first unlock (x_p reaching x_unlock), s.
     pub unlock_time_s: Option<f64>,
     /// Unlock time minus the start of the spool's move to tank (t_off + t_d) of the same
@@ -214,6 +221,8 @@ pub struct PeriodAccumulator {
     peak_pb: f64,
     max_x: f64,
     hit_stop: bool,
+    max_passive: f64,
+    passive_hit_stop: bool,
     cavitation: u64,
     steps: u64,
     unlock: Option<Unlock>,
@@ -285,8 +294,10 @@ pub struct Integrals {
     pub lock_port_j: f64,
     /// (P_switch - P_back) Q_leak,f + (P_back - P_tank) Q_leak,b.
     pub piston_leakage_j: f64,
-    /// c v_p^2 (viscous friction on the piston).
+    /// c v_p^2 (viscous friction on the pistons).
     pub viscous_friction_j: f64,
+    /// (P_switch - P_tank) Q_relief.
+    pub relief_valve_j: f64,
     /// sum over chambers of (P - P_tank) V/beta_e dP/dt: the change of stored fluid energy.
     pub fluid_storage_j: f64,
     /// sum over clamped chambers of (P - P_tank) Q_net: the energy the cavitation clamp removes.
@@ -329,7 +340,9 @@ impl Integrals {
             back_check_valves_j: (pb - pl) * f.load_cv - pb * f.tank_cv,
             lock_port_j: pb * f.lock,
             piston_leakage_j: (ps - pb) * f.leak_front + pb * f.leak_back,
-            viscous_friction_j: c.piston_friction * y.v_piston * y.v_piston,
+            viscous_friction_j: c.piston_friction * y.v_piston * y.v_piston
+                + c.passive_friction * y.v_passive * y.v_passive,
+            relief_valve_j: ps * f.relief,
             fluid_storage_j: store_s + store_b,
             cavitation_j: cav_s + cav_b,
             pump_abs_j: y.p_switch * f.pump,
@@ -353,6 +366,7 @@ impl Integrals {
         self.lock_port_j += w * o.lock_port_j;
         self.piston_leakage_j += w * o.piston_leakage_j;
         self.viscous_friction_j += w * o.viscous_friction_j;
+        self.relief_valve_j += w * o.relief_valve_j;
         self.fluid_storage_j += w * o.fluid_storage_j;
         self.cavitation_j += w * o.cavitation_j;
         self.pump_abs_j += w * o.pump_abs_j;
@@ -393,12 +407,19 @@ pub struct SpanRecord<'a> {
     pub clamped: bool,
 }
 
-/// Kinetic plus spring energy of the piston, J.
+/// Kinetic plus spring energy of the pistons, J (the passive piston's only where it moves).
 pub fn mechanical_energy(model: &Model, y: &State) -> f64 {
     let c = &model.c;
-    0.5 * c.piston_mass * y.v_piston * y.v_piston
+    let lock = 0.5 * c.piston_mass * y.v_piston * y.v_piston
         + c.preload * y.x_piston
-        + 0.5 * c.spring_rate * y.x_piston * y.x_piston
+        + 0.5 * c.spring_rate * y.x_piston * y.x_piston;
+    if c.components.passive_piston.is_free() {
+        lock + 0.5 * c.passive_mass * y.v_passive * y.v_passive
+            + c.passive_preload * y.x_passive
+            + 0.5 * c.passive_spring_rate * y.x_passive * y.x_passive
+    } else {
+        lock
+    }
 }
 
 impl PeriodAccumulator {
@@ -419,6 +440,8 @@ impl PeriodAccumulator {
             peak_pb: y.p_back,
             max_x: y.x_piston,
             hit_stop: false,
+            max_passive: y.x_passive,
+            passive_hit_stop: false,
             cavitation: 0,
             steps: 0,
             unlock: None,
@@ -451,6 +474,12 @@ impl PeriodAccumulator {
         l.lock_port_j += pb * f.lock * dt;
         l.piston_leakage_j += ((ps - pb) * f.leak_front + pb * f.leak_back) * dt;
         l.viscous_friction_j += c.piston_friction * y.v_piston * r.after.v_piston * dt;
+        if c.components.passive_piston.is_free() {
+            l.viscous_friction_j += c.passive_friction * y.v_passive * r.after.v_passive * dt;
+        }
+        if c.components.relief_valve {
+            l.relief_valve_j += ps * f.relief * dt;
+        }
         l.piston_stops_j += r.stop_energy;
         let dps = r.after.p_switch - y.p_switch;
         let dpb = r.after.p_back - y.p_back;
@@ -495,6 +524,7 @@ impl PeriodAccumulator {
         l.lock_port_j += q.lock_port_j;
         l.piston_leakage_j += q.piston_leakage_j;
         l.viscous_friction_j += q.viscous_friction_j;
+        l.relief_valve_j += q.relief_valve_j;
         l.piston_stops_j += r.stop_energy;
         l.cavitation_j += q.cavitation_j;
         self.fluid_storage += q.fluid_storage_j;
@@ -562,6 +592,12 @@ impl PeriodAccumulator {
         if c.piston_hold.is_none() && n.x_piston >= c.max_displacement {
             self.hit_stop = true;
         }
+        if n.x_passive > self.max_passive {
+            self.max_passive = n.x_passive;
+        }
+        if c.components.passive_piston.is_free() && n.x_passive >= c.passive_stroke {
+            self.passive_hit_stop = true;
+        }
         if r.clamped {
             self.cavitation += 1;
         }
@@ -603,6 +639,7 @@ impl PeriodAccumulator {
                 + l.piston_leakage_j
                 + l.viscous_friction_j
                 + l.piston_stops_j
+                + l.relief_valve_j
                 + l.stored_change_j
                 + l.cavitation_j);
         let ratio = |a: f64, b: f64| if b != 0.0 { a / b } else { 0.0 };
@@ -657,6 +694,8 @@ impl PeriodAccumulator {
             peak_switch_pressure_pa: self.peak_ps,
             peak_back_pressure_pa: self.peak_pb,
             max_piston_displacement_m: self.max_x,
+            max_passive_displacement_m: self.max_passive,
+            passive_hits_stop: self.passive_hit_stop,
             unlock_time_s: self.unlock.map(|u| u.phase),
             unlock_relative_s,
             reseat_time_s: reseat,

@@ -2,14 +2,18 @@
 //! from the component functions. Solvers step any state through [`Model`].
 
 use crate::check_valve::{self, DiscDynamics};
+use crate::circuit::{Components, LoadPath, Presence};
 use crate::error::Error;
 use crate::fluid::BulkModulus;
+use crate::layout::Body;
 use crate::leakage::{LeakGeometry, annulus_conductance};
 use crate::math;
 use crate::orifice;
 use crate::params::Case;
+use crate::passive::PassiveDynamics;
 use crate::piston::{self, PistonDynamics};
 use crate::pressure;
+use crate::relief;
 use crate::state::State;
 use crate::valve::{self, Schedule, SpoolMotion};
 
@@ -49,6 +53,8 @@ pub struct Flows {
     pub leak_front: f64,
     /// Back volume to tank past the piston (Eq 2.24).
     pub leak_back: f64,
+    /// Switched volume to tank through the relief valve ([`crate::relief`]; 0 without one).
+    pub relief: f64,
 }
 
 /// Coefficients built once per run from a [`Case`]; the hot loop reads only these.
@@ -114,6 +120,26 @@ pub struct Coeffs {
     pub max_displacement: f64,
     /// Held piston displacement (locked or no soft switch), or `None` for a free piston.
     pub piston_hold: Option<f64>,
+    /// The circuit's components.
+    pub components: Components,
+    /// Passive piston dynamics.
+    pub passive: PassiveDynamics,
+    /// Passive piston face area A_pp, m^2.
+    pub passive_area: f64,
+    /// Passive piston mass, kg.
+    pub passive_mass: f64,
+    /// Passive piston viscous friction coefficient, N s/m.
+    pub passive_friction: f64,
+    /// Passive spring rate, N/m.
+    pub passive_spring_rate: f64,
+    /// Passive spring preload p_spring A_pp, N.
+    pub passive_preload: f64,
+    /// Passive piston stroke, m.
+    pub passive_stroke: f64,
+    /// Relief valve gain, m^3/(s Pa).
+    pub relief_gain: f64,
+    /// Relief valve cracking pressure over tank, Pa.
+    pub relief_crack: f64,
     /// Load check valve disc.
     pub load_disc: DiscDynamics,
     /// Tank check valve disc.
@@ -160,6 +186,9 @@ impl Coeffs {
             max_lift: cv.max_lift,
         };
         let friction = p.viscosity * p.piston_surface / p.piston_gap;
+        let pp = &p.passive;
+        let passive_area = pp.area();
+        let components = case.circuit.components();
         Ok(Coeffs {
             schedule: Schedule {
                 period: p.period,
@@ -213,6 +242,21 @@ impl Coeffs {
             preload: p.preload,
             max_displacement: p.max_displacement,
             piston_hold: case.circuit.held_at(),
+            components,
+            passive: PassiveDynamics {
+                area_over_mass: passive_area / pp.mass,
+                rate_over_mass: pp.spring_rate / pp.mass,
+                preload_over_mass: pp.spring_pressure * passive_area / pp.mass,
+                friction_over_mass: pp.friction / pp.mass,
+            },
+            passive_area,
+            passive_mass: pp.mass,
+            passive_friction: pp.friction,
+            passive_spring_rate: pp.spring_rate,
+            passive_preload: pp.spring_pressure * passive_area,
+            passive_stroke: pp.stroke,
+            relief_gain: p.relief.gain,
+            relief_crack: p.relief.crack_pressure,
             load_disc: disc(&p.load_cv),
             tank_disc: disc(&p.tank_cv),
             load_cv_diameter: p.load_cv.diameter,
@@ -261,8 +305,8 @@ impl Model {
         Ok(Model { c: Coeffs::new(case)?, case: *case })
     }
 
-    /// Initial state (model-notes): spool at tank, both pressures at tank pressure, piston seated
-    /// (or at its held displacement), discs closed.
+    /// Initial state (model-notes): spool at tank, both pressures at tank pressure, pistons
+    /// seated (or at their held displacement), discs closed.
     pub fn initial_state(&self) -> State {
         State {
             spool: self.c.spool_stroke,
@@ -281,8 +325,72 @@ impl Model {
         const MS: f64 = 1e-3;
         let c = &self.c;
         let p = c.load_pressure;
-        let (xp, xl, xt) = (c.max_displacement, c.load_disc.max_lift, c.tank_disc.max_lift);
-        [c.spool_stroke, p, p, xp, xp / MS, xl, xl / MS, xt, xt / MS]
+        let mut s = [c.spool_stroke, p, p, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        for b in Body::ALL {
+            let (ix, iv) = b.slots();
+            s[ix] = self.travel(b);
+            s[iv] = self.travel(b) / MS;
+        }
+        s
+    }
+
+    /// How many leading components of [`State::to_array`] the circuit uses: absent bodies' slots
+    /// come last ([`crate::layout`]), and solvers work on these alone.
+    #[inline]
+    pub fn active_len(&self) -> usize {
+        if self.c.components.passive_piston == Presence::Absent { Body::Passive.slots().0 } else { State::LEN }
+    }
+
+    /// Whether a body moves, is held or is absent in this circuit.
+    #[inline]
+    pub fn presence(&self, b: Body) -> Presence {
+        match b {
+            Body::Piston => self.c.components.lock_piston,
+            Body::LoadDisc | Body::TankDisc => Presence::Free,
+            Body::Passive => self.c.components.passive_piston,
+        }
+    }
+
+    /// A body's travel between its stops, m.
+    #[inline]
+    pub fn travel(&self, b: Body) -> f64 {
+        match b {
+            Body::Piston => self.c.max_displacement,
+            Body::LoadDisc => self.c.load_disc.max_lift,
+            Body::TankDisc => self.c.tank_disc.max_lift,
+            Body::Passive => self.c.passive_stroke,
+        }
+    }
+
+    /// A body's mass, kg (the discs' enter no ledger term, [`Body::in_ledger`]).
+    #[inline]
+    pub fn mass(&self, b: Body) -> f64 {
+        match b {
+            Body::Piston => self.c.piston_mass,
+            Body::Passive => self.c.passive_mass,
+            Body::LoadDisc | Body::TankDisc => 0.0,
+        }
+    }
+
+    /// A free body's acceleration at a state (Eqs 2.25, 2.29, 2.32, and the passive piston's).
+    #[inline]
+    pub fn acceleration(&self, b: Body, y: &State) -> f64 {
+        match b {
+            Body::Piston => self.piston_acceleration(y),
+            Body::LoadDisc => self.load_disc_acceleration(y),
+            Body::TankDisc => self.tank_disc_acceleration(y),
+            Body::Passive => self.passive_acceleration(y),
+        }
+    }
+
+    /// The passive piston's acceleration ([`PassiveDynamics::acceleration`]; 0 unless free).
+    #[inline]
+    pub fn passive_acceleration(&self, y: &State) -> f64 {
+        if self.c.components.passive_piston.is_free() {
+            self.c.passive.acceleration(y.p_switch, self.c.tank_pressure, y.x_passive, y.v_passive)
+        } else {
+            0.0
+        }
     }
 
     /// Phase of time `t` within the period, t mod T.
@@ -328,16 +436,17 @@ impl Model {
             Some(cda_in) => orifice::series(cda_in, c.cd * a.lock_port),
             None => c.cd * a.lock_port,
         };
+        let dp_load = y.p_switch - c.load_path_threshold;
         Flows {
             pump: c.pump_flow,
-            valve_load: orifice::load_path_flow_laminar(
-                c.cd * a.load_port,
-                c.load_line_cda,
-                k,
-                y.p_switch - c.load_path_threshold,
-                pl,
-                sp,
-            ),
+            valve_load: match c.components.load_path {
+                LoadPath::Valve => {
+                    orifice::load_path_flow_laminar(c.cd * a.load_port, c.load_line_cda, k, dp_load, pl, sp)
+                }
+                // the static load-line check valve alone: no flow below its cracking pressure
+                LoadPath::CheckValve if dp_load > 0.0 => orifice::flow_laminar(c.load_line_cda, k, dp_load, pl, sp),
+                LoadPath::CheckValve => 0.0,
+            },
             valve_tank: orifice::flow_laminar(c.cd * a.tank_port, k, y.p_switch - c.tank_pressure, pl, sp),
             load_cv: check_valve::flow_laminar(
                 c.cd * a.load_cv,
@@ -356,6 +465,11 @@ impl Model {
             lock: orifice::flow_laminar(lock_cda, k, y.p_back - c.tank_pressure, pl, sp),
             leak_front: c.leak.front_flow(y.x_piston, y.p_switch, y.p_back),
             leak_back: c.leak.back_flow(y.x_piston, y.p_back, c.tank_pressure),
+            relief: if c.components.relief_valve {
+                relief::flow(c.relief_gain, y.p_switch, c.tank_pressure, c.relief_crack)
+            } else {
+                0.0
+            },
         }
     }
 
@@ -388,24 +502,33 @@ impl Model {
         self.c.tank_disc.acceleration(self.c.tank_pressure - y.p_back, y.x_tank_cv, y.v_tank_cv)
     }
 
-    /// Eqs 2.12-2.13: net inflows of the two chambers with the given flows and piston velocity.
+    /// Eqs 2.12-2.13: net inflows of the two chambers with the given flows and the velocities of
+    /// the locking and the passive piston; the relief flow and the passive piston's displacement
+    /// flow leave the switched volume where the circuit has them.
     #[inline]
-    pub fn net_inflows(&self, f: &Flows, v_piston: f64) -> (f64, f64) {
-        let a_p = self.c.piston_area;
-        (
-            pressure::switch_net_inflow(f.pump, f.valve_load, f.valve_tank, f.leak_front, a_p, v_piston),
-            pressure::back_net_inflow(f.tank_cv, f.leak_front, f.load_cv, f.lock, f.leak_back, a_p, v_piston),
-        )
+    pub fn net_inflows(&self, f: &Flows, v_piston: f64, v_passive: f64) -> (f64, f64) {
+        let c = &self.c;
+        let a_p = c.piston_area;
+        let mut q_s = pressure::switch_net_inflow(f.pump, f.valve_load, f.valve_tank, f.leak_front, a_p, v_piston);
+        if c.components.relief_valve {
+            q_s -= f.relief;
+        }
+        if c.components.passive_piston.is_free() {
+            q_s -= c.passive_area * v_passive;
+        }
+        (q_s, pressure::back_net_inflow(f.tank_cv, f.leak_front, f.load_cv, f.lock, f.leak_back, a_p, v_piston))
     }
 
-    /// Eqs 2.12-2.13: the chamber volumes at piston displacement `x`.
+    /// Eqs 2.12-2.13: the chamber volumes at locking piston displacement `x` and passive piston
+    /// displacement `x_passive` (the passive chamber adds to the switched volume).
     #[inline]
-    pub fn volumes(&self, x: f64) -> (f64, f64) {
+    pub fn volumes(&self, x: f64, x_passive: f64) -> (f64, f64) {
         let c = &self.c;
-        (
-            pressure::switch_volume(c.switch_volume, c.piston_area, x),
-            pressure::back_volume(c.dead_volume, c.piston_area, c.max_displacement, x),
-        )
+        let mut v_s = pressure::switch_volume(c.switch_volume, c.piston_area, x);
+        if c.components.passive_piston.is_free() {
+            v_s += c.passive_area * x_passive;
+        }
+        (v_s, pressure::back_volume(c.dead_volume, c.piston_area, c.max_displacement, x))
     }
 
     /// Eq 2.10 at both chamber pressures.
@@ -419,9 +542,10 @@ impl Model {
     pub fn rhs(&self, t: f64, y: &State) -> (State, Eval) {
         let c = &self.c;
         let e = self.eval(y);
-        let (q_s, q_b) = self.net_inflows(&e.flows, y.v_piston);
+        let (q_s, q_b) = self.net_inflows(&e.flows, y.v_piston, y.v_passive);
         let (b_s, b_b) = self.bulk_moduli(y);
-        let (v_s, v_b) = self.volumes(y.x_piston);
+        let (v_s, v_b) = self.volumes(y.x_piston, y.x_passive);
+        let passive = c.components.passive_piston.is_free();
         let motion = self.motion(t);
         let held = c.piston_hold.is_some();
         let d = State {
@@ -434,6 +558,8 @@ impl Model {
             v_load_cv: self.load_disc_acceleration(y),
             x_tank_cv: y.v_tank_cv,
             v_tank_cv: self.tank_disc_acceleration(y),
+            x_passive: if passive { y.v_passive } else { 0.0 },
+            v_passive: self.passive_acceleration(y),
         };
         (d, e)
     }

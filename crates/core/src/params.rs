@@ -28,6 +28,42 @@ pub struct CheckValveParams {
     pub max_lift: f64,
 }
 
+/// Parameters of the passive soft switch chamber ([`crate::passive`]), SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct PassiveParams {
+    /// Piston diameter, m.
+    pub diameter: f64,
+    /// Piston mass, kg.
+    pub mass: f64,
+    /// Spring pressure: the switched-over-tank pressure at which the piston leaves its seat,
+    /// F_pre / A, Pa.
+    pub spring_pressure: f64,
+    /// Spring rate, N/m.
+    pub spring_rate: f64,
+    /// Stroke to the stop, m.
+    pub stroke: f64,
+    /// Viscous friction coefficient c (force = c v), N s/m.
+    pub friction: f64,
+}
+
+impl PassiveParams {
+    /// Piston face area pi d^2 / 4, m^2.
+    pub fn area(&self) -> f64 {
+        0.25 * core::f64::consts::PI * self.diameter * self.diameter
+    }
+}
+
+/// Parameters of the relief valve on the switched volume ([`crate::relief`]), SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ReliefParams {
+    /// Cracking pressure, switched over tank, Pa.
+    pub crack_pressure: f64,
+    /// Pressure-flow gain past cracking, m^3/(s Pa).
+    pub gain: f64,
+}
+
 /// Every physical parameter of the circuit model, SI units (Tables 2.1-2.4 and 4.4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -135,6 +171,12 @@ pub struct Params {
     /// flags the report (Table 3.2: the 3-way valve and the pressure transducers, 20.7 MPa).
     #[cfg_attr(feature = "serde", serde(default = "default_pressure_rating"))]
     pub pressure_rating: f64,
+    /// The passive soft switch chamber (circuits `passive` and `dual`).
+    #[cfg_attr(feature = "serde", serde(default = "default_passive"))]
+    pub passive: PassiveParams,
+    /// The relief valve (circuit `relief`).
+    #[cfg_attr(feature = "serde", serde(default = "default_relief"))]
+    pub relief: ReliefParams,
 }
 
 /// Default pressure rating, Pa gauge (Table 3.2: 3-way valve SV08-30 and transducers, 20.7 MPa).
@@ -145,42 +187,36 @@ fn default_pressure_rating() -> f64 {
     DEFAULT_PRESSURE_RATING
 }
 
-/// Which variant of the circuit is simulated.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case", tag = "kind"))]
-pub enum Circuit {
-    /// The soft switch piston moves freely (Figs 2.9, 4.2).
-    SoftSwitch,
-    /// The piston is locked at a displacement below the unlock point (thesis control case).
-    Locked {
-        /// Locked piston displacement, m.
-        displacement: f64,
-    },
-    /// PWM without a soft switch (Fig 4.13): the piston is held at zero.
-    /// Same dynamics as `Locked { displacement: 0.0 }`.
-    NoSoftSwitch,
+/// Default passive chamber: the locking piston's bore and mass (Tables 2.3, 2.4), so the two
+/// soft switches share one part; spring pressure 7.5 MPa (above the design model's 6.89 MPa load,
+/// Table 2.3, so the chamber stays seated while the load port is open); 2 MPa more over a 6.35 mm
+/// stroke (0.80 cm^3, about 13 ms of the design pump flow: a 12-22 ms valve transition); friction
+/// 2.5 N s/m, the locking piston's mu A_surf / c_p (Table 2.4). Our sizing, docs/model.md.
+pub const DEFAULT_PASSIVE: PassiveParams = PassiveParams {
+    diameter: 12.7e-3,
+    mass: 17.0e-3,
+    spring_pressure: 7.5e6,
+    spring_rate: 2.0e6 * (0.25 * core::f64::consts::PI * 12.7e-3 * 12.7e-3) / 6.35e-3,
+    stroke: 6.35e-3,
+    friction: 2.5,
+};
+
+/// Default relief valve: cracking 2 MPa above the design model's load pressure (6.89 MPa, Table
+/// 2.3), gain 4 L/min per MPa (a small direct-acting valve passes the design pump flow of 3.8
+/// L/min about 1 MPa past cracking). Our sizing, docs/model.md.
+pub const DEFAULT_RELIEF: ReliefParams = ReliefParams { crack_pressure: 8.9e6 - 101e3, gain: 4e-3 / 60.0 / 1e6 };
+
+#[cfg(feature = "serde")]
+fn default_passive() -> PassiveParams {
+    DEFAULT_PASSIVE
 }
 
-impl Circuit {
-    /// The piston displacement at which the piston is held, or `None` when it moves freely.
-    pub fn held_at(&self) -> Option<f64> {
-        match *self {
-            Circuit::SoftSwitch => None,
-            Circuit::Locked { displacement } => Some(displacement),
-            Circuit::NoSoftSwitch => Some(0.0),
-        }
-    }
-
-    /// Short name used in presets, tables and file names.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Circuit::SoftSwitch => "soft-switch",
-            Circuit::Locked { .. } => "locked",
-            Circuit::NoSoftSwitch => "none",
-        }
-    }
+#[cfg(feature = "serde")]
+fn default_relief() -> ReliefParams {
+    DEFAULT_RELIEF
 }
+
+pub use crate::circuit::Circuit;
 
 /// Which solver steps the model (preset key `solver`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -393,6 +429,8 @@ impl Params {
             pressure_floor: 1e3,
             pressure_limit: 1e9,
             pressure_rating: DEFAULT_PRESSURE_RATING,
+            passive: DEFAULT_PASSIVE,
+            relief: DEFAULT_RELIEF,
         }
     }
 
@@ -468,6 +506,10 @@ pub enum Group {
     Piston,
     /// Check valves behind the piston.
     CheckValve,
+    /// The passive soft switch chamber (circuits `passive`, `dual`).
+    Passive,
+    /// The relief valve (circuit `relief`).
+    Relief,
     /// Numerical regularisation and guards.
     Numerics,
     /// Run settings (solver, step or tolerances, steady-state criterion).
@@ -658,6 +700,14 @@ specs! {
     "tank_cv_crack_kpa", "kPa", 1e3, 0.0, 10000.0, false, Real, CheckValve, |c| c.params.tank_cv.crack_pressure, "Tank check valve cracking pressure P_t (Table 2.4)";
     "tank_cv_spring_n_m", "N/m", 1.0, 0.0, 1e6, false, Real, CheckValve, |c| c.params.tank_cv.spring_rate, "Tank check valve spring rate (Table 2.4)";
     "tank_cv_max_lift_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.tank_cv.max_lift, "Tank check valve maximum lift (Table 2.4)";
+    "passive_diameter_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Passive, |c| c.params.passive.diameter, "Passive soft switch piston diameter (our sizing: the locking piston's bore, Table 2.3)";
+    "passive_mass_g", "g", 1e-3, 0.0, 1e5, true, Real, Passive, |c| c.params.passive.mass, "Passive soft switch piston mass (our sizing: the locking piston's, Table 2.4)";
+    "passive_spring_pressure_mpa", "MPa", 1e6, 0.0, 100.0, false, Real, Passive, |c| c.params.passive.spring_pressure, "Switched-over-tank pressure at which the passive piston leaves its seat, F_pre / A (our sizing: just above the load pressure)";
+    "passive_spring_rate_kn_m", "kN/m", 1e3, 0.0, 1e4, false, Real, Passive, |c| c.params.passive.spring_rate, "Passive soft switch spring rate (our sizing, docs/model.md)";
+    "passive_stroke_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Passive, |c| c.params.passive.stroke, "Passive soft switch stroke to its stop (our sizing: the transition flow, docs/model.md)";
+    "passive_friction_n_s_m", "N s/m", 1.0, 0.0, 1e5, false, Real, Passive, |c| c.params.passive.friction, "Passive piston viscous friction coefficient (our sizing, docs/model.md)";
+    "relief_crack_pressure_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, Relief, |c| c.params.relief.crack_pressure, "Relief valve cracking pressure, switched over tank (our sizing: above the load pressure)";
+    "relief_gain_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 1e4, true, Real, Relief, |c| c.params.relief.gain, "Relief valve pressure-flow gain past cracking (our sizing, docs/model.md)";
     "min_leak_length_um", "um", 1e-6, 0.0, 10000.0, true, Real, Numerics, |c| c.params.min_leak_length, "Floor on leakage lengths (our regularisation, model-notes)";
     "pressure_floor_kpa", "kPa", 1e3, 0.0, 100.0, true, Real, Numerics, |c| c.params.pressure_floor, "Cavitation clamp and bulk-modulus guard, absolute (model-notes)";
     "pressure_limit_mpa", "MPa", 1e6, 1.0, 10000.0, false, Real, Numerics, |c| c.params.pressure_limit, "Pressure that stops a run as a blow-up";

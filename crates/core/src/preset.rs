@@ -2,8 +2,9 @@
 //!
 //! Keys carry their unit in the name (`load_pressure_mpa`, `gap_um`, ...; see
 //! [`crate::params::PARAM_SPECS`]). Besides those, a preset may hold `extends = "other.toml"`
-//! (relative to the preset's folder), `name` (see [`check_name`]), `description`, `circuit =
-//! "soft-switch" | "locked" | "none"`, `locked_displacement_mm` (with `circuit = "locked"` only),
+//! (relative to the preset's folder), `name` (see [`check_name`]), `description`, `circuit` (a
+//! simulated architecture of [`crate::circuit`]), `locked_displacement_mm` (with `circuit =
+//! "locked"` only),
 //! `solver = "euler" | "adaptive"`, and a `[sweep]` table (read by the CLI, not inherited).
 //! Keys a preset does not state keep the value of the preset it extends, or the design model's.
 //! Unknown keys are errors; so are numbers for a bool key (only `true` and `false`).
@@ -14,6 +15,7 @@ use std::path::{Path, PathBuf};
 use std::string::{String, ToString};
 use std::vec::Vec;
 
+use crate::circuit::Architecture;
 use crate::params::{Case, Circuit, Kind, PARAM_SPECS, ParamSpec, Solver, spec};
 
 /// A loaded preset.
@@ -133,12 +135,14 @@ pub fn set_key(case: &mut Case, key: &str, v: &toml::Value) -> Result<(), String
                 Circuit::Locked { displacement } => displacement,
                 _ => 0.0,
             };
-            case.circuit = match s {
-                "soft-switch" => Circuit::SoftSwitch,
-                "locked" => Circuit::Locked { displacement: held },
-                "none" => Circuit::NoSoftSwitch,
-                _ => return Err(format!("unknown circuit \"{s}\": allowed \"soft-switch\", \"locked\", \"none\"")),
-            };
+            case.circuit = Architecture::from_name(s).and_then(|a| a.circuit(held)).ok_or_else(|| {
+                let hint = if s == "throttling" {
+                    " (throttling is the analytic reference of a sweep's `circuits`, not a simulated circuit)"
+                } else {
+                    ""
+                };
+                format!("unknown circuit \"{s}\": allowed {}{hint}", Architecture::names_quoted(true))
+            })?;
             Ok(())
         }
         "solver" => {
@@ -486,9 +490,13 @@ pub fn key_table() -> BTreeMap<&'static str, String> {
     for (key, doc, allowed, unit) in [
         (
             "circuit",
-            "Circuit variant: piston free (Figs 2.9, 4.2), locked (the control case of section 4.1, \
-             Fig 4.1), or PWM without soft switch (Fig 4.13)",
-            "circuit = \"soft-switch\" | \"locked\" | \"none\"; default \"soft-switch\"",
+            "Circuit architecture (docs/model.md): soft-switch (piston free, Figs 2.9, 4.2), locked (the \
+             control case of section 4.1, Fig 4.1), none (PWM without soft switch, Fig 4.13), passive \
+             (a passive soft switch chamber), dual (passive + locking soft switch, chapter 1), \
+             check-valve (a check valve in place of the valve's load port, section 4.3), relief (a relief \
+             valve on the switched volume, chapter 1)",
+            "circuit = \"soft-switch\" | \"locked\" | \"none\" | \"passive\" | \"dual\" | \"check-valve\" | \
+             \"relief\"; default \"soft-switch\"",
             "(name)",
         ),
         (

@@ -1,6 +1,10 @@
 //! The state vector of the circuit.
+//!
+//! Its components are ordered so that a circuit's absent bodies come last: every circuit uses
+//! the first [`crate::model::Model::active_len`] of them, and solvers work on those alone.
 
-/// Dynamic state of the circuit: spool, two pressures, piston and two check valve discs. SI.
+/// Dynamic state of the circuit: spool, two pressures, piston, two check valve discs and the
+/// passive soft switch piston. SI.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct State {
@@ -22,11 +26,15 @@ pub struct State {
     pub x_tank_cv: f64,
     /// Tank check valve disc velocity, m/s.
     pub v_tank_cv: f64,
+    /// Passive soft switch piston displacement, m (0 where the circuit has none).
+    pub x_passive: f64,
+    /// Passive soft switch piston velocity, m/s.
+    pub v_passive: f64,
 }
 
 impl State {
     /// Number of components.
-    pub const LEN: usize = 9;
+    pub const LEN: usize = 11;
 
     /// The components in a fixed order (see [`State::from_array`]).
     pub fn to_array(&self) -> [f64; Self::LEN] {
@@ -40,6 +48,8 @@ impl State {
             self.v_load_cv,
             self.x_tank_cv,
             self.v_tank_cv,
+            self.x_passive,
+            self.v_passive,
         ]
     }
 
@@ -55,6 +65,8 @@ impl State {
             v_load_cv: a[6],
             x_tank_cv: a[7],
             v_tank_cv: a[8],
+            x_passive: a[9],
+            v_passive: a[10],
         }
     }
 
@@ -80,6 +92,8 @@ pub enum StateComponent {
     VLoadCv,
     XTankCv,
     VTankCv,
+    XPassive,
+    VPassive,
 }
 
 impl StateComponent {
@@ -94,6 +108,8 @@ impl StateComponent {
         StateComponent::VLoadCv,
         StateComponent::XTankCv,
         StateComponent::VTankCv,
+        StateComponent::XPassive,
+        StateComponent::VPassive,
     ];
 }
 
@@ -102,7 +118,7 @@ impl core::fmt::Display for State {
         write!(
             f,
             "spool {:.4e} m, P_switch {:.4e} Pa, P_back {:.4e} Pa, x_p {:.4e} m, v_p {:.4e} m/s, \
-             load disc {:.3e} m / {:.3e} m/s, tank disc {:.3e} m / {:.3e} m/s",
+             load disc {:.3e} m / {:.3e} m/s, tank disc {:.3e} m / {:.3e} m/s, passive {:.3e} m / {:.3e} m/s",
             self.spool,
             self.p_switch,
             self.p_back,
@@ -111,7 +127,9 @@ impl core::fmt::Display for State {
             self.x_load_cv,
             self.v_load_cv,
             self.x_tank_cv,
-            self.v_tank_cv
+            self.v_tank_cv,
+            self.x_passive,
+            self.v_passive
         )
     }
 }

@@ -3,6 +3,7 @@
 use std::collections::VecDeque;
 use std::vec::Vec;
 
+use crate::circuit::Components;
 use crate::simulate::{Observer, Sample};
 
 /// One trace row, SI units (columns listed in [`TraceRow::COLUMNS`]).
@@ -53,11 +54,39 @@ pub struct TraceRow {
     pub x_load_cv: f64,
     /// Tank check valve disc lift, m.
     pub x_tank_cv: f64,
+    /// Passive soft switch piston displacement, m.
+    pub x_passive: f64,
+    /// Passive soft switch piston velocity, m/s.
+    pub v_passive: f64,
+    /// Relief valve flow, m^3/s.
+    pub q_relief: f64,
 }
+
+/// Number of trace columns (every circuit's; [`TraceRow::columns_for`] picks a circuit's).
+pub const TRACE_COLUMNS: usize = 25;
+
+/// Which component a trace column belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ColumnOf {
+    /// Every circuit has it.
+    Always,
+    /// Only circuits with a moving passive piston.
+    Passive,
+    /// Only circuits with a relief valve.
+    Relief,
+}
+
+const COLUMN_OF: [ColumnOf; TRACE_COLUMNS] = {
+    let mut a = [ColumnOf::Always; TRACE_COLUMNS];
+    a[22] = ColumnOf::Passive;
+    a[23] = ColumnOf::Passive;
+    a[24] = ColumnOf::Relief;
+    a
+};
 
 impl TraceRow {
     /// Column names with units, in the order of [`TraceRow::values`].
-    pub const COLUMNS: [&'static str; 22] = [
+    pub const COLUMNS: [&'static str; TRACE_COLUMNS] = [
         "t_s",
         "phase_s",
         "period",
@@ -80,10 +109,13 @@ impl TraceRow {
         "v_piston_ms",
         "x_load_cv_m",
         "x_tank_cv_m",
+        "x_passive_m",
+        "v_passive_ms",
+        "q_relief_m3s",
     ];
 
     /// What each column of [`TraceRow::COLUMNS`] holds, with its unit (for tables and bindings).
-    pub const DOCS: [&'static str; 22] = [
+    pub const DOCS: [&'static str; TRACE_COLUMNS] = [
         "Time since the start of the run, s",
         "Phase within the period, s",
         "Zero-based period index",
@@ -106,10 +138,30 @@ impl TraceRow {
         "Piston velocity, m/s",
         "Load check valve disc lift, m",
         "Tank check valve disc lift, m",
+        "Passive soft switch piston displacement, m",
+        "Passive soft switch piston velocity, m/s",
+        "Relief valve flow (switched volume to tank), m^3/s",
     ];
 
+    /// The indices into [`TraceRow::COLUMNS`] of the columns a circuit has: every column of a
+    /// component the circuit lacks is left out (the thesis circuits keep their 22 columns).
+    pub fn columns_for(c: &Components) -> Vec<usize> {
+        (0..TRACE_COLUMNS)
+            .filter(|&i| match COLUMN_OF[i] {
+                ColumnOf::Always => true,
+                ColumnOf::Passive => c.passive_piston.is_free(),
+                ColumnOf::Relief => c.relief_valve,
+            })
+            .collect()
+    }
+
+    /// The names of [`TraceRow::columns_for`]'s columns.
+    pub fn column_names_for(c: &Components) -> Vec<&'static str> {
+        Self::columns_for(c).into_iter().map(|i| Self::COLUMNS[i]).collect()
+    }
+
     /// The values in the order of [`TraceRow::COLUMNS`].
-    pub fn values(&self) -> [f64; 22] {
+    pub fn values(&self) -> [f64; TRACE_COLUMNS] {
         [
             self.t,
             self.phase,
@@ -133,6 +185,9 @@ impl TraceRow {
             self.v_piston,
             self.x_load_cv,
             self.x_tank_cv,
+            self.x_passive,
+            self.v_passive,
+            self.q_relief,
         ]
     }
 
@@ -162,6 +217,9 @@ impl TraceRow {
             v_piston: y.v_piston,
             x_load_cv: y.x_load_cv,
             x_tank_cv: y.x_tank_cv,
+            x_passive: y.x_passive,
+            v_passive: y.v_passive,
+            q_relief: f.relief,
         }
     }
 }

@@ -30,8 +30,8 @@ fn chamber_volume_balance_closes() {
         let next = out.next;
         let at = softswitch_core::State { spool: next.spool, ..y };
         let flows = model.eval(&at).flows;
-        let (q_s, q_b) = model.net_inflows(&flows, next.v_piston);
-        let (v_s, v_b) = model.volumes(next.x_piston);
+        let (q_s, q_b) = model.net_inflows(&flows, next.v_piston, next.v_passive);
+        let (v_s, v_b) = model.volumes(next.x_piston, next.x_passive);
         let (b_s, b_b) = model.bulk_moduli(&y);
         assert!(!out.clamped.0 && !out.clamped.1, "baseline does not cavitate");
         inflow[0] += q_s * dt;

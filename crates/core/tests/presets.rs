@@ -20,7 +20,7 @@ fn every_preset_loads() {
             n += 1;
         }
     }
-    assert_eq!(n, 16, "design, updated 1-3, baseline, control and ten cases");
+    assert_eq!(n, 20, "design, updated 1-3, baseline, control, ten cases and four architectures");
 }
 
 #[test]

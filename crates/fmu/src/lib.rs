@@ -319,11 +319,7 @@ impl Instance {
     /// Read an Integer variable.
     pub fn get_integer(&self, vr: u32) -> Option<i32> {
         if vr == VR_CIRCUIT {
-            return Some(match self.case.circuit {
-                Circuit::SoftSwitch => 0,
-                Circuit::Locked { .. } => 1,
-                Circuit::NoSoftSwitch => 2,
-            });
+            return Some(variables::circuit_index(&self.case.circuit));
         }
         let s = param_spec(vr).filter(|s| s.kind == Kind::Integer)?;
         Some(((s.get)(&self.case) / s.scale) as i32)
@@ -337,12 +333,8 @@ impl Instance {
                 Circuit::Locked { displacement } => displacement,
                 _ => self.locked_mm * 1e-3,
             };
-            self.case.circuit = match v {
-                0 => Circuit::SoftSwitch,
-                1 => Circuit::Locked { displacement: held },
-                2 => Circuit::NoSoftSwitch,
-                _ => return Err(format!("circuit = {v}: allowed 0 (soft switch), 1 (locked), 2 (none)")),
-            };
+            self.case.circuit = variables::circuit_of_index(v, held)
+                .ok_or_else(|| format!("circuit = {v}: allowed {}", variables::circuit_choices()))?;
             return Ok(());
         }
         let s = param_spec(vr).filter(|s| s.kind == Kind::Integer).ok_or(format!("no Integer variable {vr}"))?;

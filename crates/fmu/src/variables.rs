@@ -6,15 +6,16 @@
 use std::fmt::Write as _;
 
 use sha2::{Digest, Sha256};
-use softswitch_core::Case;
 use softswitch_core::params::{Group, Kind, PARAM_SPECS, ParamSpec};
+use softswitch_core::{Case, Circuit};
 
 /// The FMU's model identifier: the name of its shared library in `binaries/<platform>/`.
 pub const MODEL_IDENTIFIER: &str = "softswitch";
 
 /// Value reference of the valve command input (Boolean: true = load).
 pub const VR_VALVE_COMMAND: u32 = 1;
-/// Value reference of the `circuit` parameter (Integer: 0 soft-switch, 1 locked, 2 none).
+/// Value reference of the `circuit` parameter (Integer: the index in [`Circuit::ALL`]: 0
+/// soft-switch, 1 locked, 2 none, 3 passive, 4 dual, 5 check-valve, 6 relief).
 pub const VR_CIRCUIT: u32 = 90;
 /// Value reference of the `locked_displacement_mm` parameter.
 pub const VR_LOCKED_DISPLACEMENT: u32 = 91;
@@ -240,19 +241,18 @@ fn variables_xml(case: &Case) -> String {
         outputs.push(i);
     }
     let fixed = "causality=\"parameter\" variability=\"fixed\"";
-    let (circuit, locked) = match case.circuit {
-        softswitch_core::Circuit::SoftSwitch => (0, 0.0),
-        softswitch_core::Circuit::Locked { displacement } => (1, displacement * 1e3),
-        softswitch_core::Circuit::NoSoftSwitch => (2, 0.0),
+    let circuit = circuit_index(&case.circuit);
+    let locked = match case.circuit {
+        softswitch_core::Circuit::Locked { displacement } => displacement * 1e3,
+        _ => 0.0,
     };
     var(
         &mut x,
         "circuit",
         VR_CIRCUIT,
         fixed,
-        "Circuit variant: 0 = soft switch piston free, 1 = piston locked at locked_displacement_mm, \
-         2 = no soft switch (piston held at 0)",
-        &format!("<Integer start=\"{circuit}\" min=\"0\" max=\"2\"/>"),
+        &format!("Circuit variant: {}", circuit_choices()),
+        &format!("<Integer start=\"{circuit}\" min=\"0\" max=\"{}\"/>", Circuit::ALL.len() - 1),
     );
     var(
         &mut x,
@@ -346,4 +346,31 @@ mod tests {
         assert_eq!(vrs.len(), n);
         assert!(OUTPUTS.iter().all(|o| o.vr < VR_CIRCUIT));
     }
+}
+
+/// The `circuit` parameter's value of a circuit: its index in [`Circuit::ALL`].
+pub fn circuit_index(c: &Circuit) -> i32 {
+    Circuit::ALL.iter().position(|k| k.architecture() == c.architecture()).unwrap_or(0) as i32
+}
+
+/// The circuit of a `circuit` parameter value, the locked one held at `held` m.
+pub fn circuit_of_index(v: i32, held: f64) -> Option<Circuit> {
+    let c = *Circuit::ALL.get(usize::try_from(v).ok()?)?;
+    Some(match c {
+        Circuit::Locked { .. } => Circuit::Locked { displacement: held },
+        c => c,
+    })
+}
+
+/// The allowed `circuit` values in words: `0 = soft-switch, 1 = locked (at locked_displacement_mm), ...`.
+pub fn circuit_choices() -> String {
+    Circuit::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, c)| match c {
+            Circuit::Locked { .. } => format!("{i} = locked (at locked_displacement_mm)"),
+            c => format!("{i} = {}", c.name()),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -51,8 +51,19 @@ fn cli_error(e: anyhow::Error) -> PyErr {
 }
 
 /// Names of the [`State`] fields in the order of [`State::to_array`].
-const STATE_FIELDS: [&str; State::LEN] =
-    ["spool", "p_switch", "p_back", "x_piston", "v_piston", "x_load_cv", "v_load_cv", "x_tank_cv", "v_tank_cv"];
+const STATE_FIELDS: [&str; State::LEN] = [
+    "spool",
+    "p_switch",
+    "p_back",
+    "x_piston",
+    "v_piston",
+    "x_load_cv",
+    "v_load_cv",
+    "x_tank_cv",
+    "v_tank_cv",
+    "x_passive",
+    "v_passive",
+];
 
 /// A `SimulationError` with the command line's message and, when the error has them, the time
 /// and the state of the failure as attributes.

@@ -238,6 +238,8 @@ fn group_name(g: Group) -> &'static str {
         Group::Fluid => "fluid",
         Group::Piston => "piston",
         Group::CheckValve => "check-valve",
+        Group::Passive => "passive",
+        Group::Relief => "relief",
         Group::Numerics => "numerics",
         Group::Run => "run",
     }

@@ -28,6 +28,7 @@
 //! explicit pairs (they do not feed back), see [`Integrals::rates`].
 
 use crate::error::Error;
+use crate::layout::{self, Body};
 use crate::metrics::{Integrals, PeriodAccumulator, SpanRecord};
 use crate::model::{Eval, Model};
 use crate::params::Case;
@@ -223,20 +224,27 @@ enum Contact {
 /// The discrete part of the hybrid state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Modes {
-    piston: Contact,
-    load_disc: Contact,
-    tank_disc: Contact,
+    /// Each body's contact, in [`Body::ALL`] order.
+    bodies: [Contact; N_BODIES],
     clamp_switch: bool,
     clamp_back: bool,
 }
+
+const N_BODIES: usize = Body::ALL.len();
 
 impl Modes {
     /// The state components these modes hold fixed (a body on its stop: position and velocity;
     /// a clamped pressure): their derivatives and Jacobian rows are zero.
     fn frozen(&self) -> [bool; N] {
-        let (p, l, t) =
-            (self.piston != Contact::Free, self.load_disc != Contact::Free, self.tank_disc != Contact::Free);
-        [false, self.clamp_switch, self.clamp_back, p, p, l, l, t, t]
+        let mut f = [false; N];
+        f[layout::P_SWITCH] = self.clamp_switch;
+        f[layout::P_BACK] = self.clamp_back;
+        for (b, contact) in Body::ALL.iter().zip(self.bodies) {
+            let (ix, iv) = b.slots();
+            f[ix] = contact != Contact::Free;
+            f[iv] = contact != Contact::Free;
+        }
+        f
     }
 }
 
@@ -257,10 +265,12 @@ struct Attempt {
     integrals: Integrals,
 }
 
-const N_EVENTS: usize = 9;
-const EV_UNLOCK: usize = 6;
-const EV_SWITCH: usize = 7;
-const EV_BACK: usize = 8;
+/// Events: each body's two stops (2 i: low, 2 i + 1: high, i its index in [`Body::ALL`]), then
+/// the lock port edge and the two cavitation floors.
+const N_EVENTS: usize = 2 * N_BODIES + 3;
+const EV_UNLOCK: usize = 2 * N_BODIES;
+const EV_SWITCH: usize = 2 * N_BODIES + 1;
+const EV_BACK: usize = 2 * N_BODIES + 2;
 const INACTIVE: f64 = f64::MAX;
 
 /// Which time boundary ends the current segment.
@@ -309,6 +319,8 @@ struct Lu {
     m: Mat9,
     perm: [usize; N],
     inv_diag: Vec9,
+    /// The block ends here ([`Model::active_len`]): the absent bodies' rows are the identity.
+    end: usize,
 }
 
 /// First index of the factored block (index 0, the spool, is the identity).
@@ -318,15 +330,15 @@ impl Lu {
     /// Factor `a` (Gaussian elimination with partial pivoting) on the block past the spool. A
     /// zero pivot leaves a zero there; [`Lu::solve`] then produces non-finite values and the
     /// step is rejected.
-    fn new(mut m: Mat9) -> Self {
+    fn new(mut m: Mat9, end: usize) -> Self {
         let mut perm = [0usize; N];
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
-        for k in LU_START..N {
+        for k in LU_START..end {
             let mut piv = k;
             let mut best = libm::fabs(m[k][k]);
-            for (i, row) in m.iter().enumerate().skip(k + 1) {
+            for (i, row) in m.iter().enumerate().take(end).skip(k + 1) {
                 let v = libm::fabs(row[k]);
                 if v > best {
                     best = v;
@@ -342,37 +354,39 @@ impl Lu {
                 continue;
             }
             let pivot_row = m[k];
-            for row in m.iter_mut().skip(k + 1) {
+            for row in m.iter_mut().take(end).skip(k + 1) {
                 let f = row[k] / d;
                 row[k] = f;
                 if f != 0.0 {
-                    for (rj, pj) in row.iter_mut().zip(pivot_row.iter()).skip(k + 1) {
+                    for (rj, pj) in row.iter_mut().zip(pivot_row.iter()).take(end).skip(k + 1) {
                         *rj -= f * pj;
                     }
                 }
             }
         }
         let mut inv_diag = [0.0; N];
-        for (i, v) in inv_diag.iter_mut().enumerate().skip(LU_START) {
+        for (i, v) in inv_diag.iter_mut().enumerate().take(end).skip(LU_START) {
             *v = 1.0 / m[i][i];
         }
-        Lu { m, perm, inv_diag }
+        Lu { m, perm, inv_diag, end }
     }
 
     /// Solve W x = b.
     fn solve(&self, b: &Vec9) -> Vec9 {
         let mut x = [0.0; N];
+        let end = self.end;
         x[..LU_START].copy_from_slice(&b[..LU_START]);
-        for i in LU_START..N {
+        x[end..].copy_from_slice(&b[end..]);
+        for i in LU_START..end {
             let mut s = b[self.perm[i]];
             for (mij, xj) in self.m[i][LU_START..i].iter().zip(&x[LU_START..i]) {
                 s -= mij * xj;
             }
             x[i] = s;
         }
-        for i in (LU_START..N).rev() {
+        for i in (LU_START..end).rev() {
             let mut s = x[i];
-            for (mij, xj) in self.m[i][i + 1..].iter().zip(&x[i + 1..]) {
+            for (mij, xj) in self.m[i][i + 1..end].iter().zip(&x[i + 1..end]) {
                 s -= mij * xj;
             }
             x[i] = s * self.inv_diag[i];
@@ -432,7 +446,7 @@ impl<'m> Integrator<'m> {
         let model = self.model;
         let s = State::from_array(*y);
         let (d, eval) = self.derivative(phase, y, m);
-        let q = model.net_inflows(&eval.flows, s.v_piston);
+        let q = model.net_inflows(&eval.flows, s.v_piston, s.v_passive);
         let rates = Integrals::rates(model, &s, &eval.flows, q, (m.clamp_switch, m.clamp_back));
         Point { d, eval, q, rates }
     }
@@ -464,13 +478,14 @@ impl<'m> Integrator<'m> {
     #[inline]
     fn norm(&self, e: &Vec9, y0: &Vec9, y1: &Vec9) -> f64 {
         let mut sum = 0.0;
-        for n in 0..N {
+        let len = self.model.active_len();
+        for n in 0..len {
             let mag = if libm::fabs(y0[n]) > libm::fabs(y1[n]) { libm::fabs(y0[n]) } else { libm::fabs(y1[n]) };
             let sc = self.opts.atol * self.nominal[n] + self.opts.rtol * mag;
             let r = e[n] / sc;
             sum += r * r;
         }
-        crate::math::sqrt(sum / N as f64)
+        crate::math::sqrt(sum / len as f64)
     }
 
     /// Jacobian of the hybrid right-hand side at `y0` (whose derivative is `p0`): the analytic
@@ -495,7 +510,7 @@ impl<'m> Integrator<'m> {
     fn jacobian_fd(&mut self, phase: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Mat9 {
         self.stats.jacobians += 1;
         let mut j = [[0.0; N]; N];
-        for col in 1..N {
+        for col in 1..self.model.active_len() {
             let mut y = *y0;
             let mut d = 1e-7 * self.nominal[col];
             let rel = 1e-7 * libm::fabs(y0[col]);
@@ -503,7 +518,7 @@ impl<'m> Integrator<'m> {
                 d = rel;
             }
             // perturb away from the stops so the difference stays on one side of them
-            if (col == 3 || col == 5 || col == 7) && y0[col] > 0.5 * self.nominal[col] {
+            if Body::ALL.iter().any(|b| b.slots().0 == col) && y0[col] > 0.5 * self.nominal[col] {
                 d = -d;
             }
             y[col] += d;
@@ -540,7 +555,7 @@ impl<'m> Integrator<'m> {
                     wr[i] += 1.0;
                 }
                 self.stats.lu_factorizations += 1;
-                let lu = Lu::new(w);
+                let lu = Lu::new(w, self.model.active_len());
                 self.lu = Some((hg, lu));
                 self.jac_fresh_since_lu = false;
                 lu
@@ -696,13 +711,16 @@ impl<'m> Integrator<'m> {
                 Contact::AtHigh => (INACTIVE, acc()),
             }
         };
+        for (i, b) in Body::ALL.into_iter().enumerate() {
+            if model.presence(b).is_free() {
+                let x = y[b.slots().0];
+                (g[2 * i], g[2 * i + 1]) = body(m.bodies[i], x, model.travel(b), &|| model.acceleration(b, &s));
+            }
+        }
         if c.piston_hold.is_none() {
-            (g[0], g[1]) = body(m.piston, s.x_piston, c.max_displacement, &|| model.piston_acceleration(&s));
             let u = s.x_piston - c.unlock_distance;
             g[EV_UNLOCK] = if unlock_right { u } else { -u };
         }
-        (g[2], g[3]) = body(m.load_disc, s.x_load_cv, c.load_disc.max_lift, &|| model.load_disc_acceleration(&s));
-        (g[4], g[5]) = body(m.tank_disc, s.x_tank_cv, c.tank_disc.max_lift, &|| model.tank_disc_acceleration(&s));
         let floor = c.pressure_floor;
         g[EV_SWITCH] = if m.clamp_switch { q.0 } else { s.p_switch - floor };
         g[EV_BACK] = if m.clamp_back { q.1 } else { s.p_back - floor };
@@ -757,9 +775,7 @@ fn step_factor(err: f64, low_order: f64) -> f64 {
 /// Whether event `k` in modes `m` is a body leaving its stop or a pressure leaving the floor.
 fn is_release(k: usize, m: &Modes) -> bool {
     match k {
-        0 | 1 => m.piston != Contact::Free,
-        2 | 3 => m.load_disc != Contact::Free,
-        4 | 5 => m.tank_disc != Contact::Free,
+        k if k < EV_UNLOCK => m.bodies[k / 2] != Contact::Free,
         EV_SWITCH => m.clamp_switch,
         EV_BACK => m.clamp_back,
         _ => false,
@@ -779,41 +795,28 @@ fn next_breakpoint(s: &Schedule, phase: f64) -> f64 {
 
 /// Modes implied by a state: bodies on a stop and pressing into it are held there.
 fn settle(model: &Model, y: &mut Vec9, m: &mut Modes) {
-    for which in 0..3 {
-        settle_body(model, y, m, which);
+    for (i, b) in Body::ALL.into_iter().enumerate() {
+        if model.presence(b).is_free() {
+            settle_body(model, y, m, i, b);
+        }
     }
 }
 
-/// Snap one body that has reached a stop onto it and choose its contact mode.
-/// `which`: 0 piston, 1 load disc, 2 tank disc.
-fn settle_body(model: &Model, y: &mut Vec9, m: &mut Modes, which: usize) {
-    let c = &model.c;
-    if which == 0 && c.piston_hold.is_some() {
-        return;
-    }
-    let (ix, max) = match which {
-        0 => (3, c.max_displacement),
-        1 => (5, c.load_disc.max_lift),
-        _ => (7, c.tank_disc.max_lift),
-    };
-    let s = State::from_array(*y);
-    let a = match which {
-        0 => model.piston_acceleration(&State { v_piston: 0.0, ..s }),
-        1 => model.load_disc_acceleration(&State { v_load_cv: 0.0, ..s }),
-        _ => model.tank_disc_acceleration(&State { v_tank_cv: 0.0, ..s }),
-    };
-    let contact = match which {
-        0 => &mut m.piston,
-        1 => &mut m.load_disc,
-        _ => &mut m.tank_disc,
-    };
-    if y[ix] <= 0.0 && y[ix + 1] <= 0.0 {
+/// Snap body `b` (index `i` of [`Body::ALL`]) onto a stop it has reached and choose its contact.
+fn settle_body(model: &Model, y: &mut Vec9, m: &mut Modes, i: usize, b: Body) {
+    let (ix, iv) = b.slots();
+    let max = model.travel(b);
+    let mut at_rest = *y;
+    at_rest[iv] = 0.0;
+    let a = model.acceleration(b, &State::from_array(at_rest));
+    let contact = &mut m.bodies[i];
+    if y[ix] <= 0.0 && y[iv] <= 0.0 {
         y[ix] = 0.0;
-        y[ix + 1] = 0.0;
+        y[iv] = 0.0;
         *contact = if a > 0.0 { Contact::Free } else { Contact::AtLow };
-    } else if y[ix] >= max && y[ix + 1] >= 0.0 {
+    } else if y[ix] >= max && y[iv] >= 0.0 {
         y[ix] = max;
-        y[ix + 1] = 0.0;
+        y[iv] = 0.0;
         *contact = if a < 0.0 { Contact::Free } else { Contact::AtHigh };
     } else {
         *contact = Contact::Free;
@@ -832,13 +835,7 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
     let period_len = sched.period;
     let mut it = Integrator::new(&model, *opts);
     let mut y = model.initial_state().to_array();
-    let mut modes = Modes {
-        piston: Contact::Free,
-        load_disc: Contact::Free,
-        tank_disc: Contact::Free,
-        clamp_switch: false,
-        clamp_back: false,
-    };
+    let mut modes = Modes { bodies: [Contact::Free; N_BODIES], clamp_switch: false, clamp_back: false };
     settle(&model, &mut y, &mut modes);
     let mut acc = PeriodAccumulator::new(&model, &State::from_array(y));
     let first = model.eval(&State::from_array(y)).areas;
@@ -982,10 +979,13 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
         if let (true, Some(sp)) = (reached_bound, bound.spool) {
             y1[0] = sp;
         }
-        // A held piston stays exactly where it is held (the linear solve may leave rounding).
-        if let Some(x) = model.c.piston_hold {
-            y1[3] = x;
-            y1[4] = 0.0;
+        // A held body stays exactly where it is held (the linear solve may leave rounding).
+        for b in Body::ALL {
+            if let Some(x) = model.presence(b).hold() {
+                let (ix, iv) = b.slots();
+                y1[ix] = x;
+                y1[iv] = 0.0;
+            }
         }
         model.check(period as f64 * period_len + phase, &State::from_array(y1))?;
         // --- apply the event at the step's end
@@ -1103,47 +1103,27 @@ fn apply_event(
 ) {
     let c = &model.c;
     match k {
-        0 | 1 => {
-            if m.piston == Contact::Free {
-                // impact: snap onto the stop, the kinetic energy goes to the ledger
-                *stop_energy += 0.5 * c.piston_mass * y[4] * y[4];
-                y[3] = if k == 0 { 0.0 } else { c.max_displacement };
-                y[4] = 0.0;
-                let a = model.piston_acceleration(&State::from_array(*y));
-                m.piston = match (k, a) {
-                    (0, a) if a > 0.0 => Contact::Free,
-                    (0, _) => Contact::AtLow,
-                    (_, a) if a < 0.0 => Contact::Free,
-                    _ => Contact::AtHigh,
-                };
-            } else {
-                let a = model.piston_acceleration(&State::from_array(*y));
-                let leaves = if m.piston == Contact::AtLow { a > 0.0 } else { a < 0.0 };
-                if leaves {
-                    m.piston = Contact::Free;
-                }
-            }
-        }
-        2..=5 => {
-            let (contact, ix, max, which) = if k < 4 {
-                (&mut m.load_disc, 5, c.load_disc.max_lift, 1)
-            } else {
-                (&mut m.tank_disc, 7, c.tank_disc.max_lift, 2)
-            };
-            let s = State::from_array(*y);
+        k if k < EV_UNLOCK => {
+            let (i, high) = (k / 2, k % 2 == 1);
+            let b = Body::ALL[i];
+            let (ix, iv) = b.slots();
+            let contact = &mut m.bodies[i];
             if *contact == Contact::Free {
-                y[ix] = if k % 2 == 0 { 0.0 } else { max };
-                y[ix + 1] = 0.0;
-                let s = State::from_array(*y);
-                let a = if which == 1 { model.load_disc_acceleration(&s) } else { model.tank_disc_acceleration(&s) };
-                *contact = match (k % 2, a) {
-                    (0, a) if a > 0.0 => Contact::Free,
-                    (0, _) => Contact::AtLow,
-                    (_, a) if a < 0.0 => Contact::Free,
+                // impact: snap onto the stop; a piston's kinetic energy goes to the ledger
+                if b.in_ledger() {
+                    *stop_energy += 0.5 * model.mass(b) * y[iv] * y[iv];
+                }
+                y[ix] = if high { model.travel(b) } else { 0.0 };
+                y[iv] = 0.0;
+                let a = model.acceleration(b, &State::from_array(*y));
+                *contact = match (high, a) {
+                    (false, a) if a > 0.0 => Contact::Free,
+                    (false, _) => Contact::AtLow,
+                    (true, a) if a < 0.0 => Contact::Free,
                     _ => Contact::AtHigh,
                 };
             } else {
-                let a = if which == 1 { model.load_disc_acceleration(&s) } else { model.tank_disc_acceleration(&s) };
+                let a = model.acceleration(b, &State::from_array(*y));
                 let leaves = if *contact == Contact::AtLow { a > 0.0 } else { a < 0.0 };
                 if leaves {
                     *contact = Contact::Free;

@@ -1,9 +1,12 @@
 //! The thesis solver (section 2.3): explicit Euler at a fixed step, in the thesis' order.
 //!
 //! One step: spool position; port areas; flows from the pressures and positions at the start of
-//! the step; piston and disc accelerations, then v += a dt, x += v dt (new v), then the stops;
-//! then bulk moduli and pressures, whose volume terms use the new x_p and v_p (model-notes).
+//! the step; each body's acceleration, then v += a dt, x += v dt (new v), then the stops; then
+//! bulk moduli and pressures, whose volume terms use the new positions and velocities
+//! (model-notes). The bodies are the layout's ([`Body::ALL`]).
 
+use crate::circuit::Presence;
+use crate::layout::Body;
 use crate::model::{Eval, Model};
 use crate::piston::apply_stops;
 use crate::pressure;
@@ -42,38 +45,40 @@ pub fn step(model: &Model, phase: f64, dt: f64, y: &State) -> StepOutcome {
     // 2-3. areas and flows: new spool, old pressures and positions
     let at = State { spool, ..*y };
     let eval = model.eval(&at);
-    // 4. piston and discs (Eqs 2.25-2.35)
-    let (x_p, v_p, stop_energy) = match c.piston_hold {
-        Some(x) => (x, 0.0, 0.0),
-        None => {
-            let v = y.v_piston + model.piston_acceleration(y) * dt;
-            let (x, v_after, stopped) = apply_stops(y.x_piston + v * dt, v, c.max_displacement);
-            (x, v_after, if stopped { 0.5 * c.piston_mass * y.v_piston * y.v_piston } else { 0.0 })
-        }
-    };
-    let v_l = y.v_load_cv + model.load_disc_acceleration(y) * dt;
-    let (x_l, v_l, _) = apply_stops(y.x_load_cv + v_l * dt, v_l, c.load_disc.max_lift);
-    let v_t = y.v_tank_cv + model.tank_disc_acceleration(y) * dt;
-    let (x_t, v_t, _) = apply_stops(y.x_tank_cv + v_t * dt, v_t, c.tank_disc.max_lift);
+    // 4. pistons and discs (Eqs 2.25-2.35): every body of the layout, from the old state
+    let old = y.to_array();
+    let mut new = at.to_array();
+    let mut stop_energy = 0.0;
+    for body in Body::ALL {
+        let (ix, iv) = body.slots();
+        let (x, v) = match model.presence(body) {
+            Presence::Free => {
+                let v = old[iv] + model.acceleration(body, y) * dt;
+                let (x, v_after, stopped) = apply_stops(old[ix] + v * dt, v, model.travel(body));
+                if stopped && body.in_ledger() {
+                    stop_energy += 0.5 * model.mass(body) * old[iv] * old[iv];
+                }
+                (x, v_after)
+            }
+            p => (p.hold().unwrap_or(0.0), 0.0),
+        };
+        new[ix] = x;
+        new[iv] = v;
+    }
+    let bodies = State::from_array(new);
     // 5. bulk moduli (old pressures) and pressures (new x_p, v_p)
     let (b_s, b_b) = model.bulk_moduli(y);
-    let (vol_s, vol_b) = model.volumes(x_p);
-    let (q_s, q_b) = model.net_inflows(&eval.flows, v_p);
+    let (vol_s, vol_b) = model.volumes(bodies.x_piston, bodies.x_passive);
+    let (q_s, q_b) = model.net_inflows(&eval.flows, bodies.v_piston, bodies.v_passive);
     let dp_s = pressure::rate(b_s, vol_s, q_s) * dt;
     let dp_b = pressure::rate(b_b, vol_b, q_b) * dt;
     let floor = c.pressure_floor;
     let p_s = y.p_switch + dp_s;
     let p_b = y.p_back + dp_b;
     let next = State {
-        spool,
         p_switch: if p_s < floor { floor } else { p_s },
         p_back: if p_b < floor { floor } else { p_b },
-        x_piston: x_p,
-        v_piston: v_p,
-        x_load_cv: x_l,
-        v_load_cv: v_l,
-        x_tank_cv: x_t,
-        v_tank_cv: v_t,
+        ..bodies
     };
     StepOutcome {
         next,

@@ -10,8 +10,8 @@
 //! where the motion changes.
 
 use super::{
-    Contact, EVENT_TIME_TOL, INACTIVE, Integrator, MAX_ATTEMPTS_PER_PERIOD, MIN_EVENT_STEP, MIN_STEP, Modes, N_EVENTS,
-    Options, Point, Vec9, apply_event, hermite, is_release, settle, step_factor,
+    Contact, EVENT_TIME_TOL, INACTIVE, Integrator, MAX_ATTEMPTS_PER_PERIOD, MIN_EVENT_STEP, MIN_STEP, Modes, N_BODIES,
+    N_EVENTS, Options, Point, Vec9, apply_event, hermite, is_release, settle, step_factor,
 };
 use crate::error::Error;
 use crate::metrics::Integrals;
@@ -64,13 +64,7 @@ impl Stepper {
     /// pressure, piston seated or held, discs closed), bodies settled on their stops.
     pub fn new(model: &Model, opts: &Options) -> Self {
         let mut y = model.initial_state().to_array();
-        let mut modes = Modes {
-            piston: Contact::Free,
-            load_disc: Contact::Free,
-            tank_disc: Contact::Free,
-            clamp_switch: false,
-            clamp_back: false,
-        };
+        let mut modes = Modes { bodies: [Contact::Free; N_BODIES], clamp_switch: false, clamp_back: false };
         settle(model, &mut y, &mut modes);
         Stepper {
             y,
