@@ -40,6 +40,7 @@ pub mod model;
 pub mod orifice;
 pub mod params;
 pub mod passive;
+pub mod periodic;
 pub mod piston;
 #[cfg(feature = "preset")]
 pub mod preset;

@@ -32,7 +32,7 @@ use crate::layout::{self, Body};
 use crate::metrics::{Integrals, PeriodAccumulator, SpanRecord};
 use crate::model::{Eval, Model};
 use crate::params::Case;
-use crate::simulate::{Observer, Outcome, Periods, Sample};
+use crate::periodic::{Observer, Outcome, PeriodStepper, Sample, run_periods};
 use crate::solver::SolveStats;
 use crate::solver::rosenbrock;
 use crate::state::State;
@@ -255,6 +255,19 @@ struct Point {
     eval: Eval,
     q: (f64, f64),
     rates: Integrals,
+}
+
+/// A step the error test and the event search accepted ([`Integrator::accepted_step`]).
+struct Accepted {
+    att: Attempt,
+    /// Its length, s.
+    h_used: f64,
+    /// Whether it reached the time boundary.
+    reached: bool,
+    /// The state event it ends on.
+    aim: Option<usize>,
+    /// Which side of the lock port edge the piston was on at its start.
+    unlock_right: bool,
 }
 
 /// An attempted step.
@@ -727,6 +740,128 @@ impl<'m> Integrator<'m> {
         g
     }
 
+    /// One accepted step from `y` (derivative `p0`) in modes `m`, not past `bound`, shortened to
+    /// the first state event on it: rejected attempts shrink the step, an event found inside
+    /// the step is aimed at by a retry of the right length. `h` is the step to try, updated to
+    /// the proposal for the next one; `attempts` counts tries against the chattering guard;
+    /// `phase` is where the right-hand side is evaluated and `t_now` the time errors name.
+    #[allow(clippy::too_many_arguments)]
+    fn accepted_step(
+        &mut self,
+        phase: f64,
+        y: &Vec9,
+        p0: &Point,
+        modes: &Modes,
+        bound: &Bound,
+        h: &mut f64,
+        attempts: &mut u64,
+        t_now: f64,
+        keep_h_at_bound: bool,
+    ) -> Result<Accepted, Error> {
+        let unlock_right = y[Body::Piston.slots().0] >= self.model.c.unlock_distance;
+        let g0 = self.events(y, p0.q, modes, unlock_right);
+        let mut aim: Option<usize> = None;
+        let mut forced_h: Option<f64> = None;
+        let (att, h_used, reached) = loop {
+            let mut hs = forced_h.unwrap_or(*h);
+            if hs > self.opts.h_max {
+                hs = self.opts.h_max;
+            }
+            let mut reached = false;
+            if hs >= bound.h * (1.0 - 1e-9) {
+                hs = bound.h;
+                reached = true;
+            } else if forced_h.is_none() && hs > 0.5 * bound.h {
+                hs = 0.5 * bound.h;
+            }
+            *attempts += 1;
+            if *attempts > MAX_ATTEMPTS_PER_PERIOD {
+                return Err(Error::StepTooSmall { t: t_now, state: State::from_array(*y) });
+            }
+            let att = self.attempt(phase, hs, y, p0, modes);
+            if att.err.is_nan() || att.err > 1.0 {
+                self.stats.rejected += 1;
+                let fac = if att.err.is_finite() {
+                    let f = 0.9 * step_factor(att.err, self.low_order());
+                    if f < 0.2 { 0.2 } else { f }
+                } else {
+                    0.2
+                };
+                *h = hs * fac;
+                forced_h = None;
+                aim = None;
+                if *h < MIN_STEP {
+                    return Err(Error::StepTooSmall { t: t_now, state: State::from_array(*y) });
+                }
+                continue;
+            }
+            // events on [0, hs]
+            let g1 = self.events(&att.y1, att.end.q, modes, unlock_right);
+            let mut first: Option<(usize, f64)> = None;
+            for k in 0..N_EVENTS {
+                if g1[k] < 0.0 && g0[k] != INACTIVE {
+                    // bisection on the interpolant for the far side of the crossing
+                    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+                    if g0[k] >= 0.0 && is_release(k, modes) {
+                        // leaving a stop or the floor: the event function is a smooth function
+                        // of the pressures; the secant on the step's own end values is robust
+                        // where the cubic interpolant of stiff pressures is not
+                        hi = g0[k] / (g0[k] - g1[k]);
+                    } else if g0[k] >= 0.0 {
+                        while (hi - lo) * hs > EVENT_TIME_TOL {
+                            let mid = 0.5 * (lo + hi);
+                            let ym = hermite(y, &p0.d, &att.y1, &att.end.d, hs, mid);
+                            let qm = (p0.q.0 + mid * (att.end.q.0 - p0.q.0), p0.q.1 + mid * (att.end.q.1 - p0.q.1));
+                            let gm = self.events(&ym, qm, modes, unlock_right)[k];
+                            if gm < 0.0 {
+                                hi = mid;
+                            } else {
+                                lo = mid;
+                            }
+                        }
+                    } else {
+                        hi = 0.0;
+                    }
+                    if first.is_none_or(|(_, t)| hi < t) {
+                        first = Some((k, hi));
+                    }
+                }
+            }
+            match first {
+                Some((k, th)) if (1.0 - th) * hs > EVENT_TIME_TOL && aim.is_none() => {
+                    // shorten the step to just past the event and take it again
+                    let mut hn = th * hs;
+                    let floor = if MIN_EVENT_STEP < 0.5 * hs { MIN_EVENT_STEP } else { 0.5 * hs };
+                    if hn < floor {
+                        hn = floor;
+                    }
+                    aim = Some(k);
+                    forced_h = Some(hn);
+                    self.stats.rejected += 1;
+                    continue;
+                }
+                Some((k, _)) => {
+                    aim = Some(k);
+                    break (att, hs, reached);
+                }
+                None => break (att, hs, reached),
+            }
+        };
+        // the step-size proposal for the next step
+        if forced_h.is_none() || h_used >= *h {
+            let err = if att.err > 1e-10 { att.err } else { 1e-10 };
+            let mut fac = 0.9 * step_factor(err, self.low_order());
+            if fac > 5.0 {
+                fac = 5.0;
+            }
+            // keep the step (and the factored W) unless it would grow by more than a quarter
+            let proposal = if (1.0..1.25).contains(&fac) { h_used } else { h_used * fac };
+            // a step cut short by the end of a co-simulation stretch keeps the size it had
+            *h = if keep_h_at_bound && reached && h_used < *h && proposal < *h { *h } else { proposal };
+        }
+        Ok(Accepted { att, h_used, reached, aim, unlock_right })
+    }
+
     /// The spool's next time boundary from `phase` and spool position `spool` in `motion`.
     fn bound(&self, phase: f64, spool: f64, motion: SpoolMotion, sched_next: f64) -> Bound {
         let c = &self.model.c;
@@ -830,264 +965,218 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
     model.c.laminar_pressure = opts.laminar_pressure;
     model.c.sqrt_laminar_pressure = crate::math::sqrt(opts.laminar_pressure);
     let model = model;
-    let c = &model.c;
-    let sched = c.schedule;
-    let period_len = sched.period;
-    let mut it = Integrator::new(&model, *opts);
-    let mut y = model.initial_state().to_array();
-    let mut modes = Modes { bodies: [Contact::Free; N_BODIES], clamp_switch: false, clamp_back: false };
-    settle(&model, &mut y, &mut modes);
-    let mut acc = PeriodAccumulator::new(&model, &State::from_array(y));
-    let first = model.eval(&State::from_array(y)).areas;
-    let mut prev_open = (first.load_port > 0.0, first.tank_port > 0.0);
-    let mut periods = Periods::new(&model, &State::from_array(y));
-    let mut period: u32 = 0;
-    let mut phase = 0.0;
-    let mut h = 1e-6_f64.min(opts.h_max);
-    let mut fsal: Option<Point> = None;
-    let mut total_steps: u64 = 0;
-    let mut it_count: u64 = 0;
-    let sample_dt = obs.sample_interval().filter(|d| *d > 0.0);
-    let mut next_sample: u64 = 1;
-    let xu = c.unlock_distance;
-    loop {
-        // --- the segment: constant spool motion up to the next time boundary
-        let sched_next = next_breakpoint(&sched, phase);
-        let seg_phase = 0.5 * (phase + sched_next);
-        let motion = sched.motion(seg_phase);
-        let bound = it.bound(phase, y[0], motion, sched_next);
-        let s_mid = {
-            let v = valve::spool_velocity(y[0], motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
-            y[0] + 0.5 * bound.h * v
-        };
-        let load_open = valve::load_port_area(s_mid, c.load_port_height, c.load_port_base) > 0.0;
-        let tank_open = s_mid > c.tank_start;
-        let p0 = match fsal.take() {
-            Some(p) => p,
-            None => it.point(seg_phase, &y, &modes),
-        };
-        // --- one accepted step (possibly shortened to an event)
-        let unlock_right = y[3] >= xu;
-        let g0 = it.events(&y, p0.q, &modes, unlock_right);
-        let mut aim: Option<usize> = None;
-        let mut forced_h: Option<f64> = None;
-        let (att, h_used, reached_bound) = loop {
-            let mut hs = forced_h.unwrap_or(h);
-            if hs > opts.h_max {
-                hs = opts.h_max;
+    let mut run = AdaptiveRun::new(&model, opts, obs.sample_interval().filter(|d| *d > 0.0));
+    let done = run_periods(&model, &mut run, obs)?;
+    let evidence = SolverEvidence { adaptive_tolerances: Some((opts.rtol, opts.atol)), ..SolverEvidence::default() };
+    Ok(done.into_outcome(&model, &evidence, run.it.stats, State::from_array(run.y)))
+}
+
+/// The adaptive solver's march through a periodic run: the integrator, the continuous and
+/// discrete state, and what carries over from step to step.
+struct AdaptiveRun<'m> {
+    model: &'m Model,
+    it: Integrator<'m>,
+    opts: Options,
+    y: Vec9,
+    modes: Modes,
+    prev_open: (bool, bool),
+    h: f64,
+    fsal: Option<Point>,
+    total_steps: u64,
+    sample_dt: Option<f64>,
+    next_sample: u64,
+}
+
+impl<'m> AdaptiveRun<'m> {
+    /// A run at time 0 from the initial state, bodies settled on their stops; with
+    /// `sample_dt`, the observer is shown the dense output at its multiples.
+    fn new(model: &'m Model, opts: &Options, sample_dt: Option<f64>) -> Self {
+        let mut y = model.initial_state().to_array();
+        let mut modes = Modes { bodies: [Contact::Free; N_BODIES], clamp_switch: false, clamp_back: false };
+        settle(model, &mut y, &mut modes);
+        let first = model.eval(&State::from_array(y)).areas;
+        AdaptiveRun {
+            model,
+            it: Integrator::new(model, *opts),
+            opts: *opts,
+            y,
+            modes,
+            prev_open: (first.load_port > 0.0, first.tank_port > 0.0),
+            h: 1e-6_f64.min(opts.h_max),
+            fsal: None,
+            total_steps: 0,
+            sample_dt,
+            next_sample: 1,
+        }
+    }
+}
+
+impl PeriodStepper for AdaptiveRun<'_> {
+    fn period<O: Observer>(&mut self, period: u32, obs: &mut O) -> Result<PeriodAccumulator, Error> {
+        let model = self.model;
+        let c = &model.c;
+        let opts = &self.opts;
+        let sched = c.schedule;
+        let period_len = sched.period;
+        let it = &mut self.it;
+        let (mut y, mut modes, mut prev_open, mut phase, mut h) = (self.y, self.modes, self.prev_open, 0.0, self.h);
+        let mut fsal = self.fsal.take();
+        let mut total_steps = self.total_steps;
+        let mut it_count: u64 = 0;
+        let sample_dt = self.sample_dt;
+        let mut next_sample = self.next_sample;
+        let mut acc = PeriodAccumulator::new(model, &State::from_array(y));
+        loop {
+            // --- the segment: constant spool motion up to the next time boundary
+            let sched_next = next_breakpoint(&sched, phase);
+            let seg_phase = 0.5 * (phase + sched_next);
+            let motion = sched.motion(seg_phase);
+            let bound = it.bound(phase, y[0], motion, sched_next);
+            let s_mid = {
+                let v = valve::spool_velocity(y[0], motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
+                y[0] + 0.5 * bound.h * v
+            };
+            let load_open = valve::load_port_area(s_mid, c.load_port_height, c.load_port_base) > 0.0;
+            let tank_open = s_mid > c.tank_start;
+            let p0 = match fsal.take() {
+                Some(p) => p,
+                None => it.point(seg_phase, &y, &modes),
+            };
+            // --- one accepted step (possibly shortened to an event)
+            let t_now = period as f64 * period_len + phase;
+            let Accepted { att, h_used, reached: reached_bound, aim, unlock_right } =
+                it.accepted_step(seg_phase, &y, &p0, &modes, &bound, &mut h, &mut it_count, t_now, false)?;
+            let y0 = y;
+            let mut y1 = att.y1;
+            let phase0 = phase;
+            phase = match (reached_bound, bound.phase) {
+                (true, Some(p)) => p,
+                _ => phase + h_used,
+            };
+            if let (true, Some(sp)) = (reached_bound, bound.spool) {
+                y1[0] = sp;
             }
-            let mut reached = false;
-            if hs >= bound.h * (1.0 - 1e-9) {
-                hs = bound.h;
-                reached = true;
-            } else if forced_h.is_none() && hs > 0.5 * bound.h {
-                hs = 0.5 * bound.h;
-            }
-            it_count += 1;
-            if it_count > MAX_ATTEMPTS_PER_PERIOD {
-                return Err(Error::StepTooSmall { t: period as f64 * period_len + phase, state: State::from_array(y) });
-            }
-            let att = it.attempt(seg_phase, hs, &y, &p0, &modes);
-            if att.err.is_nan() || att.err > 1.0 {
-                it.stats.rejected += 1;
-                let fac = if att.err.is_finite() {
-                    let f = 0.9 * step_factor(att.err, it.low_order());
-                    if f < 0.2 { 0.2 } else { f }
-                } else {
-                    0.2
-                };
-                h = hs * fac;
-                forced_h = None;
-                aim = None;
-                if h < MIN_STEP {
-                    return Err(Error::StepTooSmall {
-                        t: period as f64 * period_len + phase,
-                        state: State::from_array(y),
-                    });
+            // A held body stays exactly where it is held (the linear solve may leave rounding).
+            for b in Body::ALL {
+                if let Some(x) = model.presence(b).hold() {
+                    let (ix, iv) = b.slots();
+                    y1[ix] = x;
+                    y1[iv] = 0.0;
                 }
+            }
+            model.check(period as f64 * period_len + phase, &State::from_array(y1))?;
+            // --- apply the event at the step's end
+            let mut stop_energy = 0.0;
+            let mut changed = reached_bound;
+            if let Some(k) = aim {
+                it.stats.events += 1;
+                changed = true;
+                apply_event(model, k, &mut y1, &mut modes, &att.end, &mut stop_energy, unlock_right);
+            }
+            if reached_bound {
+                it.stats.events += 1;
+            }
+            it.stats.steps += 1;
+            total_steps += 1;
+            let before = State::from_array(y0);
+            let after = State::from_array(y1);
+            if opts.dense_peaks {
+                for th in [0.25, 0.5, 0.75] {
+                    let ym = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th);
+                    acc.note_pressures(ym[1], ym[2]);
+                }
+            }
+            acc.add_span(
+                model,
+                &SpanRecord {
+                    phase_start: phase0,
+                    phase_end: phase,
+                    dt: h_used,
+                    before: &before,
+                    after: &after,
+                    integrals: &att.integrals,
+                    motion,
+                    load_open,
+                    tank_open,
+                    prev_open,
+                    stop_energy,
+                    clamped: modes.clamp_switch || modes.clamp_back,
+                },
+            );
+            prev_open = (load_open, tank_open);
+            y = y1;
+            match sample_dt {
+                None => obs.observe(&Sample {
+                    period,
+                    t: period as f64 * period_len + phase,
+                    phase,
+                    load_command: sched.load_command(phase0),
+                    state: &after,
+                    eval: &att.end.eval,
+                }),
+                Some(dt_s) => {
+                    // dense output: the step's cubic Hermite interpolant at each sample time in it
+                    let t0 = period as f64 * period_len + phase0;
+                    loop {
+                        let ts = next_sample as f64 * dt_s;
+                        let th = (ts - t0) / h_used;
+                        if th > 1.0 + 1e-9 {
+                            break;
+                        }
+                        let ys = if th >= 1.0 {
+                            after
+                        } else {
+                            let mut v =
+                                hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, if th > 0.0 { th } else { 0.0 });
+                            v[0] = y0[0] + (y1[0] - y0[0]) * th;
+                            State::from_array(v)
+                        };
+                        let ph = phase0 + th * h_used;
+                        let eval = model.eval(&ys);
+                        obs.observe(&Sample {
+                            period,
+                            t: ts,
+                            phase: ph,
+                            load_command: sched.load_command(ph),
+                            state: &ys,
+                            eval: &eval,
+                        });
+                        next_sample += 1;
+                    }
+                }
+            }
+            if !changed {
+                fsal = Some(att.end);
+            }
+            it.jac_age += 1;
+            if changed || it.jac_age >= it.jac_max_age {
+                it.jac = None;
+            }
+            if !(reached_bound && bound.phase == Some(period_len)) {
                 continue;
             }
-            // events on [0, hs]
-            let g1 = it.events(&att.y1, att.end.q, &modes, unlock_right);
-            let mut first: Option<(usize, f64)> = None;
-            for k in 0..N_EVENTS {
-                if g1[k] < 0.0 && g0[k] != INACTIVE {
-                    // bisection on the interpolant for the far side of the crossing
-                    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-                    if g0[k] >= 0.0 && is_release(k, &modes) {
-                        // leaving a stop or the floor: the event function is a smooth function
-                        // of the pressures; the secant on the step's own end values is robust
-                        // where the cubic interpolant of stiff pressures is not
-                        hi = g0[k] / (g0[k] - g1[k]);
-                    } else if g0[k] >= 0.0 {
-                        while (hi - lo) * hs > EVENT_TIME_TOL {
-                            let mid = 0.5 * (lo + hi);
-                            let ym = hermite(&y, &p0.d, &att.y1, &att.end.d, hs, mid);
-                            let qm = (p0.q.0 + mid * (att.end.q.0 - p0.q.0), p0.q.1 + mid * (att.end.q.1 - p0.q.1));
-                            let gm = it.events(&ym, qm, &modes, unlock_right)[k];
-                            if gm < 0.0 {
-                                hi = mid;
-                            } else {
-                                lo = mid;
-                            }
-                        }
-                    } else {
-                        hi = 0.0;
-                    }
-                    if first.is_none_or(|(_, t)| hi < t) {
-                        first = Some((k, hi));
-                    }
-                }
-            }
-            match first {
-                Some((k, th)) if (1.0 - th) * hs > EVENT_TIME_TOL && aim.is_none() => {
-                    // shorten the step to just past the event and take it again
-                    let mut hn = th * hs;
-                    let floor = if MIN_EVENT_STEP < 0.5 * hs { MIN_EVENT_STEP } else { 0.5 * hs };
-                    if hn < floor {
-                        hn = floor;
-                    }
-                    aim = Some(k);
-                    forced_h = Some(hn);
-                    it.stats.rejected += 1;
-                    continue;
-                }
-                Some((k, _)) => {
-                    aim = Some(k);
-                    break (att, hs, reached);
-                }
-                None => break (att, hs, reached),
-            }
-        };
-        // --- step-size proposal for the next step
-        if forced_h.is_none() || h_used >= h {
-            let err = if att.err > 1e-10 { att.err } else { 1e-10 };
-            let mut fac = 0.9 * step_factor(err, it.low_order());
-            if fac > 5.0 {
-                fac = 5.0;
-            }
-            // keep the step (and the factored W) unless it would grow by more than a quarter
-            h = if (1.0..1.25).contains(&fac) { h_used } else { h_used * fac };
+            // --- period boundary
+            self.y = y;
+            self.modes = modes;
+            self.prev_open = prev_open;
+            self.h = h;
+            self.fsal = fsal;
+            self.total_steps = total_steps;
+            self.next_sample = next_sample;
+            return Ok(acc);
         }
-        let y0 = y;
-        let mut y1 = att.y1;
-        let phase0 = phase;
-        phase = match (reached_bound, bound.phase) {
-            (true, Some(p)) => p,
-            _ => phase + h_used,
-        };
-        if let (true, Some(sp)) = (reached_bound, bound.spool) {
-            y1[0] = sp;
-        }
-        // A held body stays exactly where it is held (the linear solve may leave rounding).
-        for b in Body::ALL {
-            if let Some(x) = model.presence(b).hold() {
-                let (ix, iv) = b.slots();
-                y1[ix] = x;
-                y1[iv] = 0.0;
-            }
-        }
-        model.check(period as f64 * period_len + phase, &State::from_array(y1))?;
-        // --- apply the event at the step's end
-        let mut stop_energy = 0.0;
-        let mut changed = reached_bound;
-        if let Some(k) = aim {
-            it.stats.events += 1;
-            changed = true;
-            apply_event(&model, k, &mut y1, &mut modes, &att.end, &mut stop_energy, unlock_right);
-        }
-        if reached_bound {
-            it.stats.events += 1;
-        }
-        it.stats.steps += 1;
-        total_steps += 1;
-        let before = State::from_array(y0);
-        let after = State::from_array(y1);
-        if opts.dense_peaks {
-            for th in [0.25, 0.5, 0.75] {
-                let ym = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th);
-                acc.note_pressures(ym[1], ym[2]);
-            }
-        }
-        acc.add_span(
-            &model,
-            &SpanRecord {
-                phase_start: phase0,
-                phase_end: phase,
-                dt: h_used,
-                before: &before,
-                after: &after,
-                integrals: &att.integrals,
-                motion,
-                load_open,
-                tank_open,
-                prev_open,
-                stop_energy,
-                clamped: modes.clamp_switch || modes.clamp_back,
-            },
-        );
-        prev_open = (load_open, tank_open);
-        y = y1;
-        match sample_dt {
-            None => obs.observe(&Sample {
-                period,
-                t: period as f64 * period_len + phase,
-                phase,
-                load_command: sched.load_command(phase0),
-                state: &after,
-                eval: &att.end.eval,
-            }),
-            Some(dt_s) => {
-                // dense output: the step's cubic Hermite interpolant at each sample time in it
-                let t0 = period as f64 * period_len + phase0;
-                loop {
-                    let ts = next_sample as f64 * dt_s;
-                    let th = (ts - t0) / h_used;
-                    if th > 1.0 + 1e-9 {
-                        break;
-                    }
-                    let ys = if th >= 1.0 {
-                        after
-                    } else {
-                        let mut v = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, if th > 0.0 { th } else { 0.0 });
-                        v[0] = y0[0] + (y1[0] - y0[0]) * th;
-                        State::from_array(v)
-                    };
-                    let ph = phase0 + th * h_used;
-                    let eval = model.eval(&ys);
-                    obs.observe(&Sample {
-                        period,
-                        t: ts,
-                        phase: ph,
-                        load_command: sched.load_command(ph),
-                        state: &ys,
-                        eval: &eval,
-                    });
-                    next_sample += 1;
-                }
-            }
-        }
-        if !changed {
-            fsal = Some(att.end);
-        }
-        it.jac_age += 1;
-        if changed || it.jac_age >= it.jac_max_age {
-            it.jac = None;
-        }
-        if !(reached_bound && bound.phase == Some(period_len)) {
-            continue;
-        }
-        // --- period boundary
-        phase = 0.0;
-        it_count = 0;
-        let rep = acc.finish(&model, &after);
-        if let Some(done) = periods.close(rep, &after, total_steps, obs) {
-            let evidence =
-                SolverEvidence { adaptive_tolerances: Some((opts.rtol, opts.atol)), ..SolverEvidence::default() };
-            return Ok(done.into_outcome(&model, &evidence, it.stats, after));
-        }
-        period = periods.period();
-        acc = PeriodAccumulator::new(&model, &after);
+    }
+
+    fn state(&self) -> State {
+        State::from_array(self.y)
+    }
+
+    fn total_steps(&self) -> u64 {
+        self.total_steps
+    }
+
+    fn stats(&self) -> SolveStats {
+        self.it.stats
     }
 }
 

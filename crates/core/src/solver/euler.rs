@@ -6,11 +6,16 @@
 //! (model-notes). The bodies are the layout's ([`Body::ALL`]).
 
 use crate::circuit::Presence;
+use crate::error::Error;
 use crate::layout::Body;
+use crate::metrics::{CycleReport, PeriodAccumulator, StepRecord};
 use crate::model::{Eval, Model};
+use crate::params::Case;
+use crate::periodic::{NoObserver, Observer, Outcome, PeriodStepper, Sample, SolveStats, run_periods};
 use crate::piston::apply_stops;
 use crate::pressure;
 use crate::state::State;
+use crate::validity::SolverEvidence;
 use crate::valve::{self, SpoolMotion};
 
 /// Everything one Euler step computed, for metrics and traces.
@@ -89,5 +94,164 @@ pub fn step(model: &Model, phase: f64, dt: f64, y: &State) -> StepOutcome {
         compliance: (vol_s / b_s, vol_b / b_b),
         stop_energy,
         clamped: (p_s < floor, p_b < floor),
+    }
+}
+
+/// Simulate a case to cyclic steady state with the thesis solver (whatever the settings say);
+/// with `step_check`, the step-halving check of [`crate::validity::Check::EulerStep`] (the
+/// converged reference at 0.1 us leaves it out, being checked against a run at half its step).
+pub fn simulate_with<O: Observer>(case: &Case, obs: &mut O, step_check: bool) -> Result<Outcome, Error> {
+    let model = Model::new(case)?;
+    let dt = case.settings.time_step;
+    let mut run = EulerRun::new(&model, dt, &model.initial_state());
+    let done = run_periods(&model, &mut run, obs)?;
+    let mut stats = run.stats();
+    let mut evidence = SolverEvidence::default();
+    if step_check {
+        let (error, steps) = euler_step_error(&model, &done.start, dt, &done.report);
+        evidence.euler_step_error = Some(error);
+        stats.check_steps = steps;
+    }
+    Ok(done.into_outcome(&model, &evidence, stats, run.y))
+}
+
+/// The thesis solver's march through time: step count, state and port openings of the last step.
+pub struct EulerRun<'m> {
+    model: &'m Model,
+    clock: Clock,
+    dt: f64,
+    n: u64,
+    y: State,
+    prev_open: (bool, bool),
+}
+
+impl<'m> EulerRun<'m> {
+    /// A run of `model` at step `dt` from state `y`.
+    pub fn new(model: &'m Model, dt: f64, y: &State) -> Self {
+        let first = model.eval(y).areas;
+        EulerRun {
+            model,
+            clock: Clock::new(model.c.schedule.period, dt),
+            dt,
+            n: 0,
+            y: *y,
+            prev_open: (first.load_port > 0.0, first.tank_port > 0.0),
+        }
+    }
+}
+
+impl PeriodStepper for EulerRun<'_> {
+    /// Step to the end of the current period, showing every step to `obs`; the period's sums.
+    fn period<O: Observer>(&mut self, period: u32, obs: &mut O) -> Result<PeriodAccumulator, Error> {
+        let model = self.model;
+        let (dt, period_len) = (self.dt, model.c.schedule.period);
+        let mut acc = PeriodAccumulator::new(model, &self.y);
+        loop {
+            let phase_start = self.clock.phase(self.n);
+            let out = step(model, phase_start, dt, &self.y);
+            self.n += 1;
+            let t_end = self.n as f64 * dt;
+            model.check(t_end, &out.next)?;
+            let wrapped = self.clock.period_ends(self.n);
+            let phase_in = if wrapped { period_len } else { self.clock.phase(self.n) };
+            acc.add(
+                model,
+                &StepRecord {
+                    phase_end: phase_in,
+                    dt,
+                    before: &self.y,
+                    after: &out.next,
+                    eval: &out.eval,
+                    motion: out.motion,
+                    compliance: out.compliance,
+                    dp_unclamped: out.dp_unclamped,
+                    stop_energy: out.stop_energy,
+                    clamped: out.clamped.0 || out.clamped.1,
+                    prev_open: self.prev_open,
+                },
+            );
+            self.prev_open = (out.eval.areas.load_port > 0.0, out.eval.areas.tank_port > 0.0);
+            self.y = out.next;
+            obs.observe(&Sample {
+                period,
+                t: t_end,
+                phase: phase_in,
+                load_command: model.c.schedule.load_command(phase_start),
+                state: &self.y,
+                eval: &out.eval,
+            });
+            if wrapped {
+                return Ok(acc);
+            }
+        }
+    }
+
+    fn state(&self) -> State {
+        self.y
+    }
+
+    fn total_steps(&self) -> u64 {
+        self.n
+    }
+
+    fn stats(&self) -> SolveStats {
+        SolveStats { steps: self.n, rhs_evals: self.n, ..SolveStats::default() }
+    }
+}
+
+/// The step-halving check of the thesis solver: the reported period run again from its start
+/// state at half the step. Its efficiency and flow duty estimate the error of the reported ones
+/// (first order: error ~ 2 |coarse - fine|, Richardson); returns the larger estimate (infinite if
+/// the rerun fails) and the steps the rerun took.
+fn euler_step_error(model: &Model, start: &State, dt: f64, report: &CycleReport) -> (f64, u64) {
+    let mut run = EulerRun::new(model, 0.5 * dt, start);
+    match run.period(0, &mut NoObserver) {
+        Ok(acc) => {
+            let fine = acc.finish(model, &run.y);
+            let e = 2.0 * libm::fabs(report.efficiency - fine.efficiency);
+            let f = 2.0 * libm::fabs(report.flow_duty - fine.flow_duty);
+            // a NaN estimate stays NaN, which fails the check
+            let worst = if e.is_nan() || f.is_nan() { f64::NAN } else { e.max(f) };
+            (worst, run.n)
+        }
+        Err(_) => (f64::INFINITY, run.n),
+    }
+}
+
+/// Maps step numbers to phases within the period. When T/dt is a whole number N (to 1e-9), each
+/// period is exactly N steps and phase = (n mod N) dt, so period boundaries never drift; otherwise
+/// phase = (n dt) mod T.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clock {
+    period: f64,
+    dt: f64,
+    steps_per_period: Option<u64>,
+}
+
+impl Clock {
+    /// A clock for period `period` and step `dt`.
+    pub fn new(period: f64, dt: f64) -> Self {
+        let r = period / dt;
+        let n = libm::round(r);
+        let exact = n >= 1.0 && libm::fabs(r - n) <= 1e-9 * n;
+        Clock { period, dt, steps_per_period: if exact { Some(n as u64) } else { None } }
+    }
+
+    /// Phase at the start of step `n` (time n dt).
+    #[inline]
+    pub fn phase(&self, n: u64) -> f64 {
+        match self.steps_per_period {
+            Some(m) => (n % m) as f64 * self.dt,
+            None => libm::fmod(n as f64 * self.dt, self.period),
+        }
+    }
+
+    /// Whether time n dt is a period boundary (n > 0), i.e. step n-1 closed a period.
+    #[inline]
+    pub fn period_ends(&self, n: u64) -> bool {
+        match self.steps_per_period {
+            Some(m) => n % m == 0,
+            None => self.phase(n) < self.phase(n - 1),
+        }
     }
 }

@@ -9,11 +9,9 @@
 //! command into spool motions (with the valve's delays) and splits its communication steps
 //! where the motion changes.
 
-use super::{
-    Contact, EVENT_TIME_TOL, INACTIVE, Integrator, MAX_ATTEMPTS_PER_PERIOD, MIN_EVENT_STEP, MIN_STEP, Modes, N_BODIES,
-    N_EVENTS, Options, Point, Vec9, apply_event, hermite, is_release, settle, step_factor,
-};
+use super::{Accepted, Contact, Integrator, Modes, N_BODIES, Options, Point, Vec9, apply_event, hermite, settle};
 use crate::error::Error;
+use crate::layout::Body;
 use crate::metrics::Integrals;
 use crate::model::{Eval, Model};
 use crate::params::Case;
@@ -120,10 +118,8 @@ impl Stepper {
         let mut m = *model;
         m.c.schedule = constant_schedule(motion);
         let m = m;
-        let c = &m.c;
         let opts = self.opts;
         let mut it = Integrator::new(&m, opts);
-        let xu = c.unlock_distance;
         let mut fsal: Option<Point> = None;
         let mut attempts: u64 = 0;
         let mut y = self.y;
@@ -138,103 +134,13 @@ impl Stepper {
                 Some(p) => p,
                 None => it.point(PHASE, &y, &modes),
             };
-            let unlock_right = y[3] >= xu;
-            let g0 = it.events(&y, p0.q, &modes, unlock_right);
-            let mut aim: Option<usize> = None;
-            let mut forced_h: Option<f64> = None;
-            let step = loop {
-                let mut hs = forced_h.unwrap_or(h);
-                if hs > opts.h_max {
-                    hs = opts.h_max;
-                }
-                let mut reached = false;
-                if hs >= bound.h * (1.0 - 1e-9) {
-                    hs = bound.h;
-                    reached = true;
-                } else if forced_h.is_none() && hs > 0.5 * bound.h {
-                    hs = 0.5 * bound.h;
-                }
-                attempts += 1;
-                if attempts > MAX_ATTEMPTS_PER_PERIOD {
-                    break Err(Error::StepTooSmall { t: self.t, state: State::from_array(y) });
-                }
-                let att = it.attempt(PHASE, hs, &y, &p0, &modes);
-                if att.err.is_nan() || att.err > 1.0 {
-                    it.stats.rejected += 1;
-                    let fac = if att.err.is_finite() {
-                        let f = 0.9 * step_factor(att.err, it.low_order());
-                        if f < 0.2 { 0.2 } else { f }
-                    } else {
-                        0.2
-                    };
-                    h = hs * fac;
-                    forced_h = None;
-                    aim = None;
-                    if h < MIN_STEP {
-                        break Err(Error::StepTooSmall { t: self.t, state: State::from_array(y) });
-                    }
-                    continue;
-                }
-                // the first state event on [0, hs], located as in a periodic run
-                let g1 = it.events(&att.y1, att.end.q, &modes, unlock_right);
-                let mut first: Option<(usize, f64)> = None;
-                for k in 0..N_EVENTS {
-                    if g1[k] < 0.0 && g0[k] != INACTIVE {
-                        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-                        if g0[k] >= 0.0 && is_release(k, &modes) {
-                            hi = g0[k] / (g0[k] - g1[k]);
-                        } else if g0[k] >= 0.0 {
-                            while (hi - lo) * hs > EVENT_TIME_TOL {
-                                let mid = 0.5 * (lo + hi);
-                                let ym = hermite(&y, &p0.d, &att.y1, &att.end.d, hs, mid);
-                                let qm = (p0.q.0 + mid * (att.end.q.0 - p0.q.0), p0.q.1 + mid * (att.end.q.1 - p0.q.1));
-                                if it.events(&ym, qm, &modes, unlock_right)[k] < 0.0 {
-                                    hi = mid;
-                                } else {
-                                    lo = mid;
-                                }
-                            }
-                        } else {
-                            hi = 0.0;
-                        }
-                        if first.is_none_or(|(_, t)| hi < t) {
-                            first = Some((k, hi));
-                        }
-                    }
-                }
-                match first {
-                    Some((k, th)) if (1.0 - th) * hs > EVENT_TIME_TOL && aim.is_none() => {
-                        let mut hn = th * hs;
-                        let floor = if MIN_EVENT_STEP < 0.5 * hs { MIN_EVENT_STEP } else { 0.5 * hs };
-                        if hn < floor {
-                            hn = floor;
-                        }
-                        aim = Some(k);
-                        forced_h = Some(hn);
-                        it.stats.rejected += 1;
-                        continue;
-                    }
-                    Some((k, _)) => {
-                        aim = Some(k);
-                        break Ok((att, hs, reached));
-                    }
-                    None => break Ok((att, hs, reached)),
-                }
-            };
-            let (att, h_used, reached) = match step {
-                Ok(s) => s,
-                Err(e) => break Err(e),
-            };
-            // next step size; a step cut short by the end of the stretch keeps the size it had
-            if forced_h.is_none() || h_used >= h {
-                let err = if att.err > 1e-10 { att.err } else { 1e-10 };
-                let mut fac = 0.9 * step_factor(err, it.low_order());
-                if fac > 5.0 {
-                    fac = 5.0;
-                }
-                let proposal = if (1.0..1.25).contains(&fac) { h_used } else { h_used * fac };
-                h = if reached && h_used < h && proposal < h { h } else { proposal };
-            }
+            // one accepted step, as in a periodic run; a step cut short by the end of the
+            // stretch keeps the size it had
+            let Accepted { att, h_used, reached, aim, unlock_right } =
+                match it.accepted_step(PHASE, &y, &p0, &modes, &bound, &mut h, &mut attempts, self.t, true) {
+                    Ok(a) => a,
+                    Err(e) => break Err(e),
+                };
             let y0 = y;
             let mut y1 = att.y1;
             let t_new = match (reached, bound.phase) {
@@ -244,9 +150,12 @@ impl Stepper {
             if let (true, Some(sp)) = (reached, bound.spool) {
                 y1[0] = sp;
             }
-            if let Some(x) = c.piston_hold {
-                y1[3] = x;
-                y1[4] = 0.0;
+            for b in Body::ALL {
+                if let Some(x) = m.presence(b).hold() {
+                    let (ix, iv) = b.slots();
+                    y1[ix] = x;
+                    y1[iv] = 0.0;
+                }
             }
             if let Err(e) = m.check(t_new, &State::from_array(y1)) {
                 break Err(e);

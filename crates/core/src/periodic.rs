@@ -1,0 +1,183 @@
+//! The period driver both solvers share: a solver marches through one period at a time
+//! ([`PeriodStepper`]), and [`run_periods`] closes each period (its report, the steady-state test
+//! of [`steady::judge`], the observer's callback, the cap on periods) until the run ends.
+//!
+//! The solvers import this module and nothing of [`crate::simulate`], which picks a solver and
+//! runs it: there is no import cycle between the entry points and the solvers.
+
+use crate::error::Error;
+use crate::metrics::{CycleReport, PeriodAccumulator};
+use crate::model::{Eval, Model};
+use crate::state::State;
+use crate::steady;
+use crate::validity::{self, SolverEvidence};
+
+/// One step as seen by an [`Observer`].
+#[derive(Clone, Copy, Debug)]
+pub struct Sample<'a> {
+    /// Zero-based index of the period the step belongs to.
+    pub period: u32,
+    /// Time at the end of the step, s.
+    pub t: f64,
+    /// Phase within the period at the end of the step, s.
+    pub phase: f64,
+    /// Whether the load command is on.
+    pub load_command: bool,
+    /// State at the end of the step.
+    pub state: &'a State,
+    /// Areas and flows used during the step.
+    pub eval: &'a Eval,
+}
+
+/// Receives every step of a run (e.g. to write a decimated trace).
+pub trait Observer {
+    /// Called after each step.
+    fn observe(&mut self, sample: &Sample);
+    /// Called when a period ends, with its report (steady-state fields filled in, validity not).
+    fn period_done(&mut self, _period: u32, _report: &CycleReport) {}
+    /// For variable-step solvers: the interval, s, at which this observer wants samples. With
+    /// `Some(dt)` the adaptive solver calls [`Observer::observe`] at every multiple of `dt`
+    /// (interpolating its steps) instead of at its own steps; the thesis solver ignores it.
+    fn sample_interval(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// An observer that ignores everything.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    #[inline(always)]
+    fn observe(&mut self, _sample: &Sample) {}
+}
+
+/// The result of a run: the last period's report and the work done.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// Report of the last simulated period.
+    pub report: CycleReport,
+    /// The previous period's report (for convergence checks).
+    pub previous: Option<CycleReport>,
+    /// Work counters.
+    pub stats: SolveStats,
+    /// State at the end of the run.
+    pub final_state: State,
+}
+
+/// Work counters of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SolveStats {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected steps (adaptive solvers; includes trial steps shortened to reach an event).
+    pub rejected: u64,
+    /// Right-hand-side evaluations (areas + flows + rates).
+    pub rhs_evals: u64,
+    /// Jacobian evaluations.
+    pub jacobians: u64,
+    /// LU factorisations.
+    pub lu_factorizations: u64,
+    /// Located state events and time boundaries reached (adaptive solvers).
+    pub events: u64,
+    /// Steps of validity reruns, not part of the result (the thesis solver's step-halving check).
+    pub check_steps: u64,
+}
+
+/// A solver that marches through a run one period at a time: what [`run_periods`] needs of it.
+pub trait PeriodStepper {
+    /// Step to the end of the current period (zero-based index `period`), showing the steps to
+    /// `obs`; the period's sums and events.
+    fn period<O: Observer>(&mut self, period: u32, obs: &mut O) -> Result<PeriodAccumulator, Error>;
+    /// The state now (at the end of the last period stepped).
+    fn state(&self) -> State;
+    /// Steps taken in the whole run.
+    fn total_steps(&self) -> u64;
+    /// Work counters so far.
+    fn stats(&self) -> SolveStats;
+}
+
+/// Run `stepper` period after period to cyclic steady state or the period cap; the last period.
+pub fn run_periods<S: PeriodStepper, O: Observer>(
+    model: &Model,
+    stepper: &mut S,
+    obs: &mut O,
+) -> Result<Finished, Error> {
+    let mut periods = Periods::new(model, &stepper.state());
+    loop {
+        let acc = stepper.period(periods.period(), obs)?;
+        let end = stepper.state();
+        let rep = acc.finish(model, &end);
+        if let Some(done) = periods.close(rep, &end, stepper.total_steps(), obs) {
+            return Ok(done);
+        }
+    }
+}
+
+/// The period bookkeeping both solvers share: the steady-state test of [`steady::judge`], the
+/// observer's period callback and the cap on periods.
+struct Periods<'m> {
+    model: &'m Model,
+    previous: Option<CycleReport>,
+    start: State,
+    period: u32,
+}
+
+/// The last period of a run, once [`Periods::close`] ends it.
+pub struct Finished {
+    /// Its report (steady-state fields filled in, validity not yet).
+    pub report: CycleReport,
+    /// The report of the period before it.
+    pub previous: Option<CycleReport>,
+    /// The state it started from.
+    pub start: State,
+}
+
+impl Finished {
+    /// The run's outcome, with the validity checks of [`validity::assess`] applied.
+    pub fn into_outcome(self, model: &Model, evidence: &SolverEvidence, stats: SolveStats, end: State) -> Outcome {
+        let mut report = self.report;
+        report.euler_step_error = evidence.euler_step_error;
+        report.warnings = validity::assess(model, &report, evidence);
+        report.valid = report.warnings.is_empty();
+        Outcome { report, previous: self.previous, stats, final_state: end }
+    }
+}
+
+impl<'m> Periods<'m> {
+    /// Start counting periods at state `y`.
+    pub fn new(model: &'m Model, y: &State) -> Self {
+        Periods { model, previous: None, start: *y, period: 0 }
+    }
+
+    /// Zero-based index of the current period.
+    pub fn period(&self) -> u32 {
+        self.period
+    }
+
+    /// Close the current period, which ended at state `end` after `total_steps` steps of the
+    /// run: judge steady state, show the report to `obs`; the last period if the run ends here
+    /// (steady, or at the cap).
+    pub fn close<O: Observer>(
+        &mut self,
+        mut rep: CycleReport,
+        end: &State,
+        total_steps: u64,
+        obs: &mut O,
+    ) -> Option<Finished> {
+        let settings = &self.model.case.settings;
+        rep.periods_simulated = self.period + 1;
+        rep.steps = total_steps;
+        rep.steady_state = steady::judge(self.model, settings, &self.start, end, &rep, self.previous.as_ref());
+        rep.steady_state_reached = rep.steady_state.holds();
+        obs.period_done(self.period, &rep);
+        self.period += 1;
+        if rep.steady_state_reached || self.period >= settings.max_periods {
+            return Some(Finished { report: rep, previous: self.previous, start: self.start });
+        }
+        self.previous = Some(rep);
+        self.start = *end;
+        None
+    }
+}
