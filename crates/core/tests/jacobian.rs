@@ -1,50 +1,109 @@
 //! The analytic Jacobian ([`Model::jacobian`]) against central differences of the right-hand
 //! side, at states along adaptive runs of presets that cover every flow path (free and held
-//! piston, lock port with and without the internal port in series, both check valves).
+//! piston, lock port with and without the internal port in series, both check valves) and every
+//! circuit architecture (circuit.rs): the passive chamber mid-stroke and moving, the relief valve
+//! open, the check-valve load path open, each at many states.
 #![cfg(feature = "preset")]
 
+use softswitch_core::circuit::LoadPath;
 use softswitch_core::model::Model;
-use softswitch_core::preset::load;
+use softswitch_core::preset::{apply_overrides, load};
 use softswitch_core::simulate::{Observer, Sample};
 use softswitch_core::solver::adaptive::{self, Options};
 use softswitch_core::state::State;
+use softswitch_core::{Case, Circuit};
 use std::path::PathBuf;
 
-struct Collect(Vec<(f64, State)>, u64);
+/// Where a state is on the new components' branches (thresholds from the model's coefficients).
+#[derive(Clone, Copy, Default)]
+struct Where {
+    /// The passive piston between its stops and moving.
+    passive_moving: bool,
+    /// The relief valve past cracking.
+    relief_open: bool,
+    /// The check-valve circuit's load path (check valve alone) open.
+    check_valve_open: bool,
+}
 
-impl Observer for Collect {
+impl Where {
+    fn of(model: &Model, y: &State) -> Self {
+        let c = &model.c;
+        Where {
+            passive_moving: c.components.passive_piston.is_free()
+                && y.x_passive > 0.0
+                && y.x_passive < c.passive_stroke
+                && y.v_passive != 0.0,
+            relief_open: c.components.relief_valve && y.p_switch - c.tank_pressure > c.relief_crack,
+            check_valve_open: c.components.load_path == LoadPath::CheckValve && y.p_switch > c.load_path_threshold,
+        }
+    }
+
+    fn any(&self) -> bool {
+        self.passive_moving || self.relief_open || self.check_valve_open
+    }
+}
+
+/// Every 7th accepted step, and every step on one of the new components' branches.
+struct Collect<'m> {
+    model: &'m Model,
+    states: Vec<(f64, State)>,
+    n: u64,
+}
+
+impl Observer for Collect<'_> {
     fn observe(&mut self, s: &Sample) {
-        self.1 += 1;
-        if self.1 % 7 == 0 {
-            self.0.push((s.t, *s.state));
+        self.n += 1;
+        if self.n % 7 == 0 || Where::of(self.model, s.state).any() {
+            self.states.push((s.t, *s.state));
         }
     }
 }
 
-fn check(name: &str) -> usize {
+/// What one circuit's check covered, and the largest relative error of an entry against the
+/// closest of the three differences (entries above the absolute floor only; at a kink or a
+/// strongly curved entry it can exceed the tolerances when the analytic value lies between
+/// the one-sided differences, which the assertion accepts).
+#[derive(Clone, Copy, Debug, Default)]
+struct Checked {
+    states: usize,
+    passive_moving: usize,
+    relief_open: usize,
+    check_valve_open: usize,
+    max_rel: f64,
+    /// The same over the new components' entries alone: the passive piston's rows and columns,
+    /// and d(dP_switch/dt)/dP_switch where the relief valve or the check-valve load path is open.
+    max_rel_new: f64,
+}
+
+/// The passive piston's position slot (layout.rs), the first of its two.
+const PASSIVE_X: usize = softswitch_core::layout::Body::Passive.slots().0;
+
+fn preset(name: &str) -> Case {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets").join(format!("{name}.toml"));
-    let case = load(&p).unwrap_or_else(|e| panic!("{e}")).case;
-    let opts = Options::from_case(&case);
-    let mut states = Collect(Vec::new(), 0);
-    adaptive::simulate_with(&case, &opts, &mut states).unwrap();
-    let mut model = Model::new(&case).unwrap();
+    load(&p).unwrap_or_else(|e| panic!("{e}")).case
+}
+
+fn check(name: &str) -> usize {
+    check_case(name, &preset(name)).states
+}
+
+fn check_case(name: &str, case: &Case) -> Checked {
+    let opts = Options::from_case(case);
+    let mut model = Model::new(case).unwrap();
     model.c.laminar_pressure = opts.laminar_pressure;
     model.c.sqrt_laminar_pressure = opts.laminar_pressure.sqrt();
-    let c = &model.c;
-    let p = c.load_pressure;
-    let nominal = [
-        c.spool_stroke,
-        p,
-        p,
-        c.max_displacement,
-        c.max_displacement / 1e-3,
-        c.load_disc.max_lift,
-        c.load_disc.max_lift / 1e-3,
-        c.tank_disc.max_lift,
-        c.tank_disc.max_lift / 1e-3,
-    ];
-    let mut checked = 0;
-    for (t, y) in &states.0 {
+    let states = {
+        let mut obs = Collect { model: &model, states: Vec::new(), n: 0 };
+        adaptive::simulate_with(case, &opts, &mut obs).unwrap();
+        obs.states
+    };
+    let nominal = model.nominal_scales();
+    let mut checked = Checked::default();
+    for (t, y) in &states {
+        let at = Where::of(&model, y);
+        checked.passive_moving += at.passive_moving as usize;
+        checked.relief_open += at.relief_open as usize;
+        checked.check_valve_open += at.check_valve_open as usize;
         let j = model.jacobian(y);
         let y0 = y.to_array();
         // central, forward and backward differences: at a kink (a stop, a leakage length's branch,
@@ -79,6 +138,19 @@ fn check(name: &str) -> usize {
                 // one-sided differences
                 let (fw, bw) = (scaled(&diffs[1], col), scaled(&diffs[2], col));
                 let between = a >= fw.min(bw) - 1e-9 && a <= fw.max(bw) + 1e-9;
+                let floor = 1e-9 * row_max + 1e-9;
+                let rel = (0..3)
+                    .map(|m| {
+                        let f = scaled(&diffs[m], col);
+                        if f.abs() > floor { (a - f).abs() / f.abs() } else { 0.0 }
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                checked.max_rel = checked.max_rel.max(rel);
+                let passive_entry = row >= PASSIVE_X || col >= PASSIVE_X;
+                let open_entry = row == 1 && col == 1 && (at.relief_open || at.check_valve_open);
+                if (passive_entry && at.passive_moving) || open_entry {
+                    checked.max_rel_new = checked.max_rel_new.max(rel);
+                }
                 assert!(
                     close(&diffs[0], 1e-4) || close(&diffs[1], 2e-4) || close(&diffs[2], 2e-4) || between,
                     "{name} at t = {t}: d f[{row}] / d y[{col}]: analytic {} against differences {} / {} / {}\nstate {y}",
@@ -89,8 +161,9 @@ fn check(name: &str) -> usize {
                 );
             }
         }
-        checked += 1;
+        checked.states += 1;
     }
+    eprintln!("{name}: {checked:?}");
     checked
 }
 
@@ -108,4 +181,41 @@ fn analytic_jacobian_matches_differences_with_the_internal_port_in_series() {
 fn analytic_jacobian_matches_differences_on_the_design_and_control_circuits() {
     assert!(check("design") > 100);
     assert!(check("control") > 50);
+}
+
+#[test]
+fn analytic_jacobian_matches_differences_with_the_passive_chamber_moving() {
+    for name in ["passive", "dual"] {
+        let c = check_case(name, &preset(name));
+        assert!(c.states > 100, "{name}: {c:?}");
+        // the chamber's rows and its columns in the switched volume's row are exercised
+        assert!(c.passive_moving > 100, "{name}: the passive piston was rarely mid-stroke and moving: {c:?}");
+    }
+}
+
+#[test]
+fn analytic_jacobian_matches_differences_with_the_relief_valve_open() {
+    let c = check_case("relief", &preset("relief"));
+    assert!(c.states > 100 && c.relief_open > 20, "the relief valve was rarely open: {c:?}");
+}
+
+#[test]
+fn analytic_jacobian_matches_differences_with_the_check_valve_load_path_open() {
+    let c = check_case("check-valve", &preset("check-valve"));
+    assert!(c.states > 100 && c.check_valve_open > 100, "the load path was rarely open: {c:?}");
+}
+
+/// Every simulated circuit on the baseline (`--set circuit=...`), with the default chamber and
+/// relief sizing (DEFAULT_PASSIVE, DEFAULT_RELIEF): the baseline's transition spike still moves
+/// the chamber and opens the relief valve there, and the rest of the period checks that their
+/// terms vanish on the inactive branch as the right-hand side's do.
+#[test]
+fn analytic_jacobian_matches_differences_for_every_circuit_on_the_baseline() {
+    for circuit in Circuit::ALL {
+        let mut case = preset("baseline");
+        apply_overrides(&mut case, &[format!("circuit={}", circuit.name())]).unwrap();
+        assert_eq!(case.circuit, circuit);
+        let c = check_case(circuit.name(), &case);
+        assert!(c.states > 50, "{}: {c:?}", circuit.name());
+    }
 }
