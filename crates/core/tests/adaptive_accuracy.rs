@@ -22,6 +22,7 @@ fn check(name: &str) {
     assert!(out.report.steady_state_reached, "{name}: no cyclic steady state");
     let f = Figures::of(&out.report);
     let d = Deviation::of(&f, &reference);
+    eprintln!("{name}: {d:?}, efficiency {} against {}", f.efficiency, reference.efficiency);
     assert!(d.within_bar(), "{name}: outside the accuracy bar: {d:?}\nadaptive {f:?}\nreference {reference:?}");
     // the ledger closes to the integration error
     assert!(f.closure.abs() < 1e-4, "{name}: ledger closure {}", f.closure);
@@ -51,6 +52,20 @@ fn control_within_bar() {
 fn early_unlock_cases_within_bar() {
     check("pressure-high");
     check("unlock-low");
+}
+
+/// The architecture presets (circuit.rs): the passive chamber's events and modes (its stops),
+/// the relief valve's kink at cracking and the check valve alone on the load path.
+#[test]
+fn passive_and_dual_within_bar() {
+    check("passive");
+    check("dual");
+}
+
+#[test]
+fn check_valve_and_relief_within_bar() {
+    check("check-valve");
+    check("relief");
 }
 
 #[test]
