@@ -2,10 +2,11 @@
 //! convergence, blow-up errors, and validation of every parameter range.
 #![cfg(feature = "preset")]
 
+use softswitch_core::circuit::Presence;
 use softswitch_core::params::{Kind, PARAM_SPECS};
-use softswitch_core::simulate::{Clock, simulate};
+use softswitch_core::simulate::{Clock, Observer, Sample, simulate, simulate_with};
 use softswitch_core::solver::euler;
-use softswitch_core::{Case, Error, Model, preset};
+use softswitch_core::{Case, Error, Model, Solver, preset};
 use std::path::PathBuf;
 
 fn case(name: &str) -> Case {
@@ -149,4 +150,93 @@ fn locked_and_none_hold_the_piston() {
     c.circuit = softswitch_core::Circuit::Locked { displacement: 2e-3 };
     let at2 = simulate(&c).unwrap().report;
     assert_eq!(at2.max_piston_displacement_m, 2e-3);
+}
+
+/// The ledger closes within 0.1 % of pump energy for every simulated architecture, with both
+/// solvers: on the four architecture presets (passive, dual, check-valve, relief: the new terms
+/// relief_valve_j and the passive piston's friction, stops and stored energy active) and on
+/// the baseline with each circuit set as `--set circuit=...` would.
+#[test]
+fn energy_ledger_closes_for_every_architecture_and_solver() {
+    let mut runs: Vec<(String, Case)> = ["passive", "dual", "check-valve", "relief"]
+        .into_iter()
+        .map(|n| (n.to_string(), case(&format!("{n}.toml"))))
+        .collect();
+    for circuit in softswitch_core::Circuit::ALL {
+        let mut c = case("baseline.toml");
+        preset::apply_overrides(&mut c, &[format!("circuit={}", circuit.name())]).unwrap();
+        runs.push((format!("baseline circuit={}", circuit.name()), c));
+    }
+    for (name, c) in runs {
+        for solver in [Solver::Euler, Solver::Adaptive] {
+            let mut c = c;
+            if solver == Solver::Adaptive {
+                c.settings = softswitch_core::Settings::fast();
+            }
+            let r = simulate(&c).unwrap().report;
+            let l = r.ledger;
+            eprintln!("{name} {solver:?}: closure {:+.3e} of pump energy", r.closure_error_fraction);
+            assert!(l.pump_j > 0.0, "{name} {solver:?}");
+            assert!(
+                r.closure_error_fraction.abs() < 1e-3,
+                "{name} {solver:?}: closure {:e} of pump energy",
+                r.closure_error_fraction
+            );
+            assert!(l.relief_valve_j >= 0.0 && l.viscous_friction_j >= 0.0 && l.piston_stops_j >= 0.0);
+            assert_eq!(
+                l.relief_valve_j > 0.0,
+                c.circuit == softswitch_core::Circuit::Relief,
+                "{name} {solver:?}: relief {}",
+                l.relief_valve_j
+            );
+            assert!(r.efficiency > 0.0 && r.efficiency < 1.0, "{name} {solver:?}: {}", r.efficiency);
+            assert!(r.steady_state_reached, "{name} {solver:?}");
+        }
+    }
+}
+
+/// Records the largest |x| and |v| of the passive piston at every Euler step.
+struct PassiveSlots(f64);
+
+impl Observer for PassiveSlots {
+    fn observe(&mut self, s: &Sample) {
+        self.0 = self.0.max(s.state.x_passive.abs()).max(s.state.v_passive.abs());
+    }
+}
+
+/// The Euler step's loop over the bodies (section 2.3 order, every body of the layout): where
+/// the passive chamber is absent its slots stay exactly 0 at every step; where it is present but
+/// its spring pressure is the 100 MPa maximum, it never leaves its seat (the stop clamps it
+/// back to 0 each step), and `dual` is then bit for bit `soft-switch`: the component adds
+/// nothing when inactive.
+#[test]
+fn an_inactive_passive_chamber_adds_nothing_to_the_euler_step() {
+    for circuit in softswitch_core::Circuit::ALL {
+        let mut c = case("baseline.toml");
+        c.circuit = circuit;
+        c.settings.max_periods = 2;
+        let mut obs = PassiveSlots(0.0);
+        let out = simulate_with(&c, &mut obs).unwrap();
+        if circuit.components().passive_piston == Presence::Absent {
+            assert_eq!(obs.0, 0.0, "{}: passive slots moved", circuit.name());
+            assert_eq!(out.final_state.x_passive.to_bits(), 0, "{}", circuit.name());
+            assert_eq!(out.final_state.v_passive.to_bits(), 0, "{}", circuit.name());
+        }
+    }
+    let mut soft = case("baseline.toml");
+    soft.circuit = softswitch_core::Circuit::SoftSwitch;
+    let mut dual = case("dual.toml");
+    preset::apply_overrides(&mut dual, &["passive_spring_pressure_mpa=100".to_string()]).unwrap();
+    assert_eq!(dual.circuit, softswitch_core::Circuit::Dual);
+    let mut obs = PassiveSlots(0.0);
+    let d = simulate_with(&dual, &mut obs).unwrap().report;
+    let s = simulate(&soft).unwrap().report;
+    assert_eq!(obs.0, 0.0, "the passive piston left its seat");
+    assert_eq!(d.efficiency.to_bits(), s.efficiency.to_bits(), "dual {} vs soft-switch {}", d.efficiency, s.efficiency);
+    assert_eq!(d.flow_duty.to_bits(), s.flow_duty.to_bits());
+    assert_eq!(d.ledger, s.ledger);
+    assert_eq!(d.periods_simulated, s.periods_simulated);
+    // and the chamber does act at the preset's own spring pressure
+    let acting = simulate(&case("dual.toml")).unwrap().report;
+    assert!(acting.max_passive_displacement_m > 0.0 && acting.efficiency != s.efficiency);
 }
