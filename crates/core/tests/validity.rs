@@ -24,6 +24,33 @@ fn drawable() -> Vec<&'static ParamSpec> {
 
 /// A value of `spec` from `u` in [0, 1]: log-uniform over the range where it spans more than two
 /// decades above a positive floor (a millionth of the maximum when the minimum is 0), else uniform.
+/// The drawable keys of the components a circuit adds to `none` (the passive chamber's, the
+/// relief valve's), empty for the others.
+fn own_keys(circuit: Circuit) -> Vec<&'static ParamSpec> {
+    let k = circuit.components();
+    drawable()
+        .into_iter()
+        .filter(|s| {
+            (s.group == Group::Passive && k.passive_piston.is_free()) || (s.group == Group::Relief && k.relief_valve)
+        })
+        .collect()
+}
+
+#[test]
+fn the_new_components_keys_are_drawn() {
+    let keys: Vec<&str> = drawable().iter().map(|s| s.key).collect();
+    let new: Vec<&str> =
+        PARAM_SPECS.iter().map(|s| s.key).filter(|k| k.starts_with("passive_") || k.starts_with("relief_")).collect();
+    assert_eq!(new.len(), 8, "{new:?}");
+    for k in &new {
+        assert!(keys.contains(k), "{k} is not drawn");
+    }
+    assert_eq!(own_keys(Circuit::Passive).len(), 6);
+    assert_eq!(own_keys(Circuit::Dual).len(), 6);
+    assert_eq!(own_keys(Circuit::Relief).len(), 2);
+    assert!(own_keys(Circuit::CheckValve).is_empty() && own_keys(Circuit::SoftSwitch).is_empty());
+}
+
 fn value_of(spec: &ParamSpec, u: f64) -> f64 {
     let lo = if spec.min > 0.0 { spec.min } else { spec.max * 1e-6 };
     let v = if spec.max / lo > 100.0 { lo * (spec.max / lo).powf(u) } else { spec.min + u * (spec.max - spec.min) };
@@ -38,23 +65,27 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: cases(), timeout: 60_000, ..ProptestConfig::default() })]
 
     /// One to three keys of the design model set anywhere in their ranges, either solver, any
-    /// circuit; a few periods (runs cut at the cap must be flagged not steady).
+    /// circuit of [`Circuit::ALL`]; a circuit with a passive chamber or a relief valve also gets
+    /// one key of that component drawn (passive_*, relief_*), so its own keys meet it; a few
+    /// periods (runs cut at the cap must be flagged not steady).
     #[test]
     fn random_valid_inputs_are_valid_flagged_or_refused(
         picks in proptest::collection::vec((0usize..1000, 0.0f64..=1.0), 1..=3),
+        own in (0usize..1000, 0.0f64..=1.0),
         euler in proptest::bool::weighted(0.25),
-        circuit in 0u8..3,
+        circuit in 0usize..Circuit::ALL.len(),
     ) {
         let keys = drawable();
         let mut c = Case::default();
-        let mut set = Vec::new();
-        for (k, u) in &picks {
-            let spec = keys[k % keys.len()];
-            let v = value_of(spec, *u);
+        c.circuit = Circuit::ALL[circuit];
+        let mut set = vec![format!("circuit={}", c.circuit.name())];
+        let own_keys = own_keys(c.circuit);
+        let own_pick = (!own_keys.is_empty()).then(|| (own_keys[own.0 % own_keys.len()], own.1));
+        for (spec, u) in picks.iter().map(|(k, u)| (keys[k % keys.len()], *u)).chain(own_pick) {
+            let v = value_of(spec, u);
             (spec.set)(&mut c, v * spec.scale);
             set.push(format!("{}={v}", spec.key));
         }
-        c.circuit = match circuit { 0 => Circuit::SoftSwitch, 1 => Circuit::Locked { displacement: 0.0 }, _ => Circuit::NoSoftSwitch };
         c.settings.max_periods = 6;
         // the thesis solver's cost grows with the period (a step of 1 us): keep its cases short
         c.settings.solver = if euler && c.params.period <= 0.3 { Solver::Euler } else { Solver::Adaptive };
