@@ -76,8 +76,7 @@ proptest! {
         circuit in 0usize..Circuit::ALL.len(),
     ) {
         let keys = drawable();
-        let mut c = Case::default();
-        c.circuit = Circuit::ALL[circuit];
+        let mut c = Case { circuit: Circuit::ALL[circuit], ..Case::default() };
         let mut set = vec![format!("circuit={}", c.circuit.name())];
         let own_keys = own_keys(c.circuit);
         let own_pick = (!own_keys.is_empty()).then(|| (own_keys[own.0 % own_keys.len()], own.1));
