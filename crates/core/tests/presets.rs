@@ -69,3 +69,24 @@ fn a_preferred_solver_yields_to_the_preset_s_own_choice() {
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(chosen.case_preferring(Solver::Adaptive).settings.solver, Solver::Euler);
 }
+
+#[test]
+fn architecture_presets_set_their_circuit_at_the_baseline_point() {
+    let base = load(&preset("baseline.toml")).unwrap().case;
+    for (name, circuit) in [
+        ("passive.toml", Circuit::Passive),
+        ("dual.toml", Circuit::Dual),
+        ("check-valve.toml", Circuit::CheckValve),
+        ("relief.toml", Circuit::Relief),
+    ] {
+        let c = load(&preset(name)).unwrap().case;
+        assert_eq!(c.circuit, circuit, "{name}");
+        // the operating point and every shared component are the baseline's: only the
+        // component's own keys differ (circuit.rs: each architecture differs by what it adds)
+        let p = Params { passive: base.params.passive, relief: base.params.relief, ..c.params };
+        assert_eq!(p, base.params, "{name}");
+    }
+    let dual = load(&preset("dual.toml")).unwrap().case.params.passive;
+    let passive = load(&preset("passive.toml")).unwrap().case.params.passive;
+    assert!(dual.spring_pressure < passive.spring_pressure, "dual's chamber opens below passive's");
+}
