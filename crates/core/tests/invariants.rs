@@ -240,3 +240,60 @@ fn an_inactive_passive_chamber_adds_nothing_to_the_euler_step() {
     let acting = simulate(&case("dual.toml")).unwrap().report;
     assert!(acting.max_passive_displacement_m > 0.0 && acting.efficiency != s.efficiency);
 }
+
+/// The switched-volume pressure at which the load path passes the whole pump flow with the load
+/// port fully open (spool at the load end of its stroke, Eq 2.5): the level the switched volume
+/// holds while the load port is open, found by bisection on the model's own flows (Eq 2.16).
+fn load_open_plateau(model: &Model) -> f64 {
+    let y0 = softswitch_core::State { spool: 0.0, ..model.initial_state() };
+    let (mut lo, mut hi) = (model.c.tank_pressure, 10.0 * model.c.load_path_threshold);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        let q = model.eval(&softswitch_core::State { p_switch: mid, ..y0 }).flows.valve_load;
+        if q > model.c.pump_flow {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    lo
+}
+
+/// The new components on their presets do what their sizing says (docs/model.md, circuit
+/// architectures), against `none` at the same point (adaptive solver):
+/// - relief: the switched pressure never rises past cracking plus the pump flow over the gain
+///   (there the relief valve alone takes all the pump flow, so dP_switch/dt < 0, Eq 2.12), and
+///   the valve is shut at the load-open level;
+/// - passive: the spring pressure is above the load-open level (seated while the load port is
+///   open), the chamber moves on the transition spike, and does not reach its stop;
+/// - check-valve and each of the three cut the peak of `none` (Fig 4.13's spike).
+#[test]
+fn each_component_does_what_it_is_sized_for() {
+    let run = |name: &str, circuit: Option<softswitch_core::Circuit>| {
+        let mut c = case(name);
+        if let Some(k) = circuit {
+            c.circuit = k;
+        }
+        c.settings = softswitch_core::Settings::fast();
+        (Model::new(&c).unwrap(), simulate(&c).unwrap().report)
+    };
+    let (_, none) = run("baseline.toml", Some(softswitch_core::Circuit::NoSoftSwitch));
+    for name in ["passive.toml", "dual.toml", "check-valve.toml", "relief.toml"] {
+        let (_, r) = run(name, None);
+        assert!(
+            r.peak_switch_pressure_pa < 0.5 * none.peak_switch_pressure_pa,
+            "{name}: peak {} against none's {}",
+            r.peak_switch_pressure_pa,
+            none.peak_switch_pressure_pa
+        );
+    }
+    let (m, r) = run("relief.toml", None);
+    let bound = m.c.tank_pressure + m.c.relief_crack + m.c.pump_flow / m.c.relief_gain;
+    assert!(r.peak_switch_pressure_pa <= bound, "relief: peak {} above {bound}", r.peak_switch_pressure_pa);
+    assert!(load_open_plateau(&m) < m.c.tank_pressure + m.c.relief_crack, "relief open at the load-open level");
+    assert!(r.ledger.relief_valve_j > 0.0);
+    let (m, r) = run("passive.toml", None);
+    let seat = m.c.tank_pressure + m.c.passive_preload / m.c.passive_area;
+    assert!(load_open_plateau(&m) < seat, "passive: off its seat at the load-open level");
+    assert!(r.max_passive_displacement_m > 0.0 && !r.passive_hits_stop, "passive: {}", r.max_passive_displacement_m);
+}
