@@ -2,7 +2,8 @@
 //! flow duty), and turn the results into output cells.
 
 use super::flat::{flatten, fmt_f64};
-use super::spec::{CircuitKind, Plan, SweepDef, Target, set_value, tidy};
+use super::spec::{Plan, SweepDef, Target, set_value, tidy};
+use softswitch_core::circuit::{Architecture, throttling_efficiency};
 use softswitch_core::metrics::PeriodAccumulator;
 use softswitch_core::params::spec;
 use softswitch_core::simulate::{Clock, simulate};
@@ -101,17 +102,16 @@ pub fn point_case(base: &Case, sweep: &SweepDef, local: usize) -> Result<Case, S
     Ok(case)
 }
 
-/// A point's case with the circuit of `kind` (throttling rows keep the soft switch case).
-pub fn with_circuit(case: &Case, base: &Case, kind: CircuitKind) -> Case {
-    let mut c = *case;
-    c.circuit = match kind {
-        CircuitKind::SoftSwitch | CircuitKind::Throttling => Circuit::SoftSwitch,
-        CircuitKind::None => Circuit::NoSoftSwitch,
-        CircuitKind::Locked => match base.circuit {
-            Circuit::Locked { displacement } => Circuit::Locked { displacement },
-            _ => Circuit::Locked { displacement: 0.0 },
-        },
+/// A point's case with the circuit of architecture `kind`: the locked piston is held at the
+/// base case's locked displacement (0 unless the preset locks it elsewhere); throttling rows,
+/// which are not simulated, keep the soft switch case.
+pub fn with_circuit(case: &Case, base: &Case, kind: Architecture) -> Case {
+    let locked_at = match base.circuit {
+        Circuit::Locked { displacement } => displacement,
+        _ => 0.0,
     };
+    let mut c = *case;
+    c.circuit = kind.circuit(locked_at).unwrap_or(Circuit::SoftSwitch);
     c
 }
 
@@ -308,20 +308,22 @@ fn find_duty(case: &Case, target: &Target) -> Result<Found, String> {
     ))
 }
 
-/// The reference row of a throttling circuit delivering flow fraction `f`.
+/// The reference row of a throttling circuit delivering flow fraction `f`, at the core's
+/// analytic efficiency ([`throttling_efficiency`], Fig 4.13).
 fn throttling_cells(case: &Case, f: f64) -> Vec<(String, String)> {
     let p = &case.params;
     let v_pump = p.pump_flow * p.period;
     let e_pump = (p.load_pressure - p.tank_pressure) * v_pump;
     let n = |k: &str, v: f64| (k.to_string(), fmt_f64(v));
+    let eff = throttling_efficiency(f);
     vec![
-        n("efficiency", f),
-        n("efficiency_absolute", f),
-        n("efficiency_with_back_flow", f),
+        n("efficiency", eff),
+        n("efficiency_absolute", eff),
+        n("efficiency_with_back_flow", eff),
         n("flow_duty", f),
         n("flow_duty_with_back_flow", f),
         n("control_valve_duty", f),
-        n("energy_load_j", f * e_pump),
+        n("energy_load_j", eff * e_pump),
         n("energy_pump_j", e_pump),
         n("volume_pump_m3", v_pump),
         n("volume_load_m3", f * v_pump),

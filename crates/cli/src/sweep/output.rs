@@ -4,7 +4,8 @@ use super::XAxis;
 use super::exec::{ERROR_COLUMN, STATUS_COLUMN, Status, WARNINGS_COLUMN};
 use super::flat::fmt_f64;
 use super::journal::Records;
-use super::spec::{CircuitKind, Plan, SweepDef};
+use super::spec::{Plan, SweepDef};
+use softswitch_core::circuit::Architecture;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -18,7 +19,7 @@ pub struct Row {
     /// Local point index within its sweep.
     pub local: usize,
     /// Circuit.
-    pub circuit: CircuitKind,
+    pub circuit: Architecture,
     /// Its `status` cell: ok, invalid (a validity check failed) or failed.
     pub status: Status,
     /// Cells in `plan.columns` order.
@@ -78,7 +79,7 @@ impl<'a> Table<'a> {
     }
 
     /// Rows of one sweep and circuit, in point order.
-    pub fn series(&self, sweep: usize, circuit: CircuitKind) -> Vec<&Row> {
+    pub fn series(&self, sweep: usize, circuit: Architecture) -> Vec<&Row> {
         self.rows.iter().filter(|r| r.sweep == sweep && r.circuit == circuit).collect()
     }
 }
@@ -205,7 +206,7 @@ fn axis_text(t: &Table, s: &SweepDef, r: &Row) -> String {
 
 /// Crossings of two efficiency curves over a one-axis sweep: (x before, x after, x interpolated,
 /// efficiency interpolated, which curve is higher after).
-pub fn crossings(t: &Table, s: &SweepDef, si: usize, a: CircuitKind, b: CircuitKind, x_axis: XAxis) -> Vec<Crossing> {
+pub fn crossings(t: &Table, s: &SweepDef, si: usize, a: Architecture, b: Architecture, x_axis: XAxis) -> Vec<Crossing> {
     let ra = t.series(si, a);
     let rb = t.series(si, b);
     let mut out = Vec::new();
@@ -252,7 +253,7 @@ pub struct Crossing {
     /// Interpolated efficiency of the first curve.
     pub efficiency: f64,
     /// The curve that is higher after the crossing.
-    pub higher_after: CircuitKind,
+    pub higher_after: Architecture,
 }
 
 /// Most failed (and most invalid) rows `summary.md` lists by name.
@@ -357,7 +358,7 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
                     })
             };
             let mut lines = vec![(c.name().to_string(), best(false))];
-            if c == CircuitKind::SoftSwitch {
+            if c == Architecture::SoftSwitch {
                 lines.push(("soft-switch, proper operation only".into(), best(true)));
             }
             for (label, b) in lines {
@@ -382,8 +383,8 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
                 }
             }
         }
-        if sw.circuits.contains(&CircuitKind::SoftSwitch) {
-            let rows = t.series(si, CircuitKind::SoftSwitch);
+        if sw.circuits.contains(&Architecture::SoftSwitch) {
+            let rows = t.series(si, Architecture::SoftSwitch);
             let mut counts: Vec<(String, usize)> = Vec::new();
             for r in &rows {
                 let v = match r.status {

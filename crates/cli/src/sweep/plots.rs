@@ -10,12 +10,13 @@
 use super::XAxis;
 use super::exec::Status;
 use super::output::{Row, Table, axis_display, x_label, x_of};
-use super::spec::{CircuitKind, SweepDef};
+use super::spec::SweepDef;
 use crate::plot::{init_fonts, palette};
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use softswitch_core::circuit::Architecture;
 use std::path::Path;
 
 const FONT: &str = "sans-serif";
@@ -46,13 +47,60 @@ pub fn write_all(t: &Table, x_axis: XAxis, out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn circuit_color(c: CircuitKind) -> RGBColor {
-    match c {
-        CircuitKind::SoftSwitch => palette(0),
-        CircuitKind::None => palette(1),
-        CircuitKind::Locked => palette(3),
-        CircuitKind::Throttling => palette(6),
-    }
+/// How an architecture's line is drawn: colour, dash pattern (None: solid), width and point
+/// marker, so that the eight curves of an architecture comparison (Fig 4.13 style) stay apart
+/// in colour and, printed in grey, in pattern.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct LineStyle {
+    /// Line and marker colour.
+    pub color: RGBColor,
+    /// Dash length and gap, px; None for a solid line.
+    pub dash: Option<(u32, u32)>,
+    /// Stroke width, px.
+    pub width: u32,
+    /// Marker drawn at every trusted point.
+    pub marker: Marker,
+}
+
+/// A point marker of a line chart.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Marker {
+    /// No marker.
+    None,
+    /// A filled square.
+    Square,
+    /// A hollow diamond.
+    Diamond,
+}
+
+/// The line style of each architecture (the first four as before the architecture comparison).
+pub(super) fn line_style(c: Architecture) -> LineStyle {
+    let (color, dash, width, marker) = match c {
+        Architecture::SoftSwitch => (palette(0), None, 3, Marker::None),
+        Architecture::None => (palette(1), None, 3, Marker::None),
+        Architecture::Locked => (palette(3), None, 3, Marker::None),
+        Architecture::Throttling => (palette(6), Some((10, 6)), 2, Marker::None),
+        Architecture::Passive => (palette(2), Some((8, 4)), 3, Marker::None),
+        Architecture::Dual => (palette(5), None, 3, Marker::Square),
+        Architecture::CheckValve => (palette(4), Some((3, 4)), 3, Marker::None),
+        Architecture::Relief => (RGBColor(120, 72, 24), None, 2, Marker::Diamond),
+    };
+    LineStyle { color, dash, width, marker }
+}
+
+/// The three dashes of a 24 px legend line, (from, to) px: one full-length dash when solid.
+fn legend_dashes(dash: Option<(u32, u32)>) -> [(i32, i32); 3] {
+    let Some((d, g)) = dash else { return [(0, 24), (24, 24), (24, 24)] };
+    let (d, g) = (d as i32, g as i32);
+    let dash = |k: i32| {
+        let a = (k * (d + g)).min(24);
+        (a, (a + d).min(24))
+    };
+    [dash(0), dash(1), dash(2)]
+}
+
+fn circuit_color(c: Architecture) -> RGBColor {
+    line_style(c).color
 }
 
 /// Failure criteria of a soft-switch row: (column, letter, description).
@@ -100,11 +148,11 @@ where
     root.fill(&WHITE).map_err(e)?;
     // per circuit: the trusted points (None, a gap in the line, for a failed or invalid row)
     // and the invalid rows' points, drawn apart
-    let mut series: Vec<(CircuitKind, Vec<Option<Point>>)> = Vec::new();
-    let mut invalid: Vec<(CircuitKind, Vec<Point>)> = Vec::new();
+    let mut series: Vec<(Architecture, Vec<Option<Point>>)> = Vec::new();
+    let mut invalid: Vec<(Architecture, Vec<Point>)> = Vec::new();
     for &c in &s.circuits {
         let point = |r: &'_ Row| -> Option<(f64, f64)> {
-            let x = if c == CircuitKind::Throttling && s.axes[0].key == "duty" && x_axis != XAxis::CommandDuty {
+            let x = if c == Architecture::Throttling && s.axes[0].key == "duty" && x_axis != XAxis::CommandDuty {
                 // the throttle is opened as long as the valve (or to the target flow duty):
                 // on either duty axis it sits on the line efficiency = duty
                 t.num(r, "flow_duty").map(|v| 100.0 * v)
@@ -201,8 +249,8 @@ where
         }
     }
     for (c, pts) in &series {
-        let color = circuit_color(*c);
-        let style = color.stroke_width(if *c == CircuitKind::Throttling { 2 } else { 3 });
+        let ls = line_style(*c);
+        let style = ls.color.stroke_width(ls.width);
         let mut segments: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
         for p in pts {
             match p {
@@ -210,21 +258,50 @@ where
                 None => segments.push(Vec::new()),
             }
         }
+        let (filled, ring) = (ls.color.filled(), ls.color.stroke_width(2));
+        let square = move |p: (f64, f64)| EmptyElement::at(p) + Rectangle::new([(-3, -3), (3, 3)], filled);
+        let diamond = move |p: (f64, f64)| {
+            EmptyElement::at(p) + PathElement::new(vec![(0, -5), (5, 0), (0, 5), (-5, 0), (0, -5)], ring)
+        };
         let mut first = true;
         for seg in segments.into_iter().filter(|v| !v.is_empty()) {
-            let drawn = if *c == CircuitKind::Throttling {
-                chart.draw_series(DashedLineSeries::new(seg, 10, 6, style)).map_err(e)?
-            } else {
-                chart.draw_series(LineSeries::new(seg, style)).map_err(e)?
+            let drawn = match ls.dash {
+                Some((size, gap)) => {
+                    chart.draw_series(DashedLineSeries::new(seg.clone(), size, gap, style)).map_err(e)?
+                }
+                None => chart.draw_series(LineSeries::new(seg.clone(), style)).map_err(e)?,
             };
             if first {
-                drawn.label(c.label()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+                let marker = ls.marker;
+                let segs = legend_dashes(ls.dash);
+                drawn.label(c.label()).legend(move |(x, y)| {
+                    let seg = |i: usize| PathElement::new(vec![(segs[i].0, 0), (segs[i].1, 0)], style);
+                    let hidden = TRANSPARENT.filled();
+                    EmptyElement::at((x, y))
+                        + seg(0)
+                        + seg(1)
+                        + seg(2)
+                        + Rectangle::new([(9, -3), (15, 3)], if marker == Marker::Square { filled } else { hidden })
+                        + PathElement::new(
+                            vec![(12, -5), (17, 0), (12, 5), (7, 0), (12, -5)],
+                            if marker == Marker::Diamond { ring } else { hidden },
+                        )
+                });
                 first = false;
+            }
+            match ls.marker {
+                Marker::Square => {
+                    chart.draw_series(seg.iter().map(|&p| square(p))).map_err(e)?;
+                }
+                Marker::Diamond => {
+                    chart.draw_series(seg.iter().map(|&p| diamond(p))).map_err(e)?;
+                }
+                Marker::None => {}
             }
         }
     }
     // soft switch verdict markers
-    if let Some((_, pts)) = series.iter().find(|(c, _)| *c == CircuitKind::SoftSwitch) {
+    if let Some((_, pts)) = series.iter().find(|(c, _)| *c == Architecture::SoftSwitch) {
         let marks: [(&str, RGBColor); 4] = [
             ("failures.early_unlock", RGBColor(213, 94, 0)),
             ("failures.late_unlock", RGBColor(120, 120, 120)),
@@ -346,7 +423,7 @@ fn edges(sorted: &[f64]) -> Vec<f64> {
     e
 }
 
-fn heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, t: &Table, si: usize, circuit: CircuitKind) -> Result<()>
+fn heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, t: &Table, si: usize, circuit: Architecture) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -462,7 +539,7 @@ where
         }
     }
     // proper-operation outline
-    if circuit == CircuitKind::SoftSwitch {
+    if circuit == Architecture::SoftSwitch {
         let proper =
             |gx: usize, gy: usize| grid[gx * ny + gy].is_some_and(|r| r.trusted() && t.text(r, "verdict") == "proper");
         let style = WHITE.stroke_width(4);
@@ -528,7 +605,7 @@ where
     // key to the marks
     let ring = format!("red ring: base point of preset {}", t.plan.preset);
     let mut lines = match circuit {
-        CircuitKind::SoftSwitch => vec![
+        Architecture::SoftSwitch => vec![
             "cell letters: E early unlock, L late or no unlock, S hits the stop, R no reseat, \u{d7} run failed (grey)"
                 .to_string(),
             format!("thick outline: proper operation (thesis section 4.1); {ring}"),
@@ -536,7 +613,7 @@ where
         _ => vec!["\u{d7} run failed (grey); piston held, so the section 4.1 criteria do not apply".to_string(), ring],
     };
     if any_invalid {
-        let left_out = if circuit == CircuitKind::SoftSwitch { "colour scale and outline" } else { "colour scale" };
+        let left_out = if circuit == Architecture::SoftSwitch { "colour scale and outline" } else { "colour scale" };
         lines.push(format!(
             "! and red outline, paled: invalid row (a validity check failed, see warnings in points.csv); \
              left out of the {left_out}"

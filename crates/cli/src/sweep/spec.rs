@@ -15,59 +15,9 @@
 
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
+use softswitch_core::circuit::Architecture;
 use softswitch_core::params::{Kind, spec};
 use softswitch_core::preset::{PresetError, set_key, value_to_si};
-
-/// The circuits a sweep can compare at each point.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum CircuitKind {
-    /// Soft switch piston free (`Circuit::SoftSwitch`).
-    SoftSwitch,
-    /// Piston locked at the preset's locked displacement (0 unless the preset says otherwise).
-    Locked,
-    /// PWM without a soft switch: piston held at 0 (`Circuit::NoSoftSwitch`).
-    None,
-    /// Throttling reference: efficiency equals the flow fraction delivered; not simulated.
-    Throttling,
-}
-
-impl CircuitKind {
-    /// Name as written in sweep files and outputs.
-    pub fn name(self) -> &'static str {
-        match self {
-            CircuitKind::SoftSwitch => "soft-switch",
-            CircuitKind::Locked => "locked",
-            CircuitKind::None => "none",
-            CircuitKind::Throttling => "throttling",
-        }
-    }
-
-    /// Legend label in plots.
-    pub fn label(self) -> &'static str {
-        match self {
-            CircuitKind::SoftSwitch => "PWM with soft switch",
-            CircuitKind::Locked => "PWM, soft switch locked",
-            CircuitKind::None => "PWM without soft switch",
-            CircuitKind::Throttling => "throttling control",
-        }
-    }
-
-    fn parse(s: &str) -> Option<Self> {
-        Some(match s {
-            "soft-switch" => CircuitKind::SoftSwitch,
-            "locked" => CircuitKind::Locked,
-            "none" => CircuitKind::None,
-            "throttling" => CircuitKind::Throttling,
-            _ => return None,
-        })
-    }
-
-    /// Whether the circuit is simulated (everything but the throttling reference).
-    pub fn simulated(self) -> bool {
-        self != CircuitKind::Throttling
-    }
-}
 
 /// One axis: a preset key and its values, in the key's units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -86,7 +36,7 @@ pub struct SweepDef {
     /// Title for plots and the summary.
     pub title: String,
     /// Circuits compared at each point, in the order given.
-    pub circuits: Vec<CircuitKind>,
+    pub circuits: Vec<Architecture>,
     /// Axes; the first varies slowest in the point order.
     pub axes: Vec<Axis>,
     /// Fixed overrides applied before the axes, as (key, TOML value text).
@@ -318,7 +268,7 @@ fn axis_values(t: &toml::Table, kind: Kind) -> Result<Vec<f64>, String> {
     }
 }
 
-fn circuits(v: &toml::Value) -> Result<Vec<CircuitKind>, String> {
+fn circuits(v: &toml::Value) -> Result<Vec<Architecture>, String> {
     let a = v.as_array().ok_or("`circuits` must be an array of names")?;
     if a.is_empty() {
         return Err("`circuits` is empty".into());
@@ -327,8 +277,8 @@ fn circuits(v: &toml::Value) -> Result<Vec<CircuitKind>, String> {
     for c in a {
         let k = c
             .as_str()
-            .and_then(CircuitKind::parse)
-            .ok_or(format!("unknown circuit {c}: allowed \"soft-switch\", \"locked\", \"none\", \"throttling\""))?;
+            .and_then(Architecture::from_name)
+            .ok_or(format!("unknown circuit {c}: allowed {}", Architecture::names_quoted(false)))?;
         if out.contains(&k) {
             return Err(format!("circuit \"{}\" listed twice", k.name()));
         }
@@ -355,7 +305,7 @@ struct Raw<'a> {
 /// bad definition fails here, before any simulation, with the file, line, key and allowed range.
 pub fn parse(sweep: &toml::Table, src: &Source, base: &Case, only: &[String]) -> Result<Vec<SweepDef>, PresetError> {
     let mut raws: Vec<Raw> = Vec::new();
-    let mut default_circuits: Option<Vec<CircuitKind>> = None;
+    let mut default_circuits: Option<Vec<Architecture>> = None;
     let mut default_set: Vec<(String, toml::Value)> = Vec::new();
     if sweep.contains_key("axes") {
         raws.push(Raw { name: "sweep".into(), section: "sweep".into(), table: sweep });
@@ -407,7 +357,7 @@ fn parse_one(
     r: &Raw,
     src: &Source,
     base: &Case,
-    default_circuits: Option<&[CircuitKind]>,
+    default_circuits: Option<&[Architecture]>,
     default_set: &[(String, toml::Value)],
 ) -> Result<SweepDef, PresetError> {
     let sec = r.section.as_str();
@@ -425,7 +375,7 @@ fn parse_one(
     };
     let circuits = match r.table.get("circuits") {
         Some(v) => circuits(v).map_err(|m| e("circuits", format!("{sec}.circuits"), m))?,
-        None => default_circuits.map(|c| c.to_vec()).unwrap_or_else(|| vec![CircuitKind::SoftSwitch]),
+        None => default_circuits.map(|c| c.to_vec()).unwrap_or_else(|| vec![Architecture::SoftSwitch]),
     };
     let mut set: Vec<(String, toml::Value)> = default_set.to_vec();
     if let Some(v) = r.table.get("set") {
@@ -563,7 +513,7 @@ mod tests {
         let s = SweepDef {
             name: "s".into(),
             title: "s".into(),
-            circuits: vec![CircuitKind::SoftSwitch],
+            circuits: vec![Architecture::SoftSwitch],
             axes: vec![
                 Axis { key: "duty".into(), values: vec![0.1, 0.2] },
                 Axis { key: "period_s".into(), values: vec![0.1, 0.2, 0.3] },
