@@ -384,8 +384,15 @@ pub fn valve_panels(rows: &[TraceRow], period_s: f64) -> Vec<Panel> {
 }
 
 /// The piston figure (like thesis Figs 2.9 and 4.2): piston displacement and both pressures
-/// over the rows given (the last period), against the phase in ms, with t1..t4 marked.
-pub fn piston_panels(rows: &[TraceRow], report: &CycleReport, unlock_distance_m: f64) -> Vec<Panel> {
+/// over the rows given (the last period), against the phase in ms, with t1..t4 marked; with the
+/// passive piston's displacement when the circuit has one, and a panel of the relief valve's
+/// flow when it has a relief valve (the architectures of chapter 1).
+pub fn piston_panels(
+    rows: &[TraceRow],
+    report: &CycleReport,
+    unlock_distance_m: f64,
+    components: &softswitch_core::circuit::Components,
+) -> Vec<Panel> {
     let x = |r: &TraceRow| r.phase * 1e3;
     let ev = &report.valve_events;
     let markers: Vec<(f64, String)> =
@@ -412,7 +419,15 @@ pub fn piston_panels(rows: &[TraceRow], report: &CycleReport, unlock_distance_m:
             color: 4,
         });
     }
-    vec![
+    // the passive soft switch's piston (circuits passive and dual, chapter 1), on the same axis
+    if components.passive_piston.is_free() {
+        disp.push(Series {
+            label: "passive piston displacement".into(),
+            points: rows.iter().map(|r| (x(r), r.x_passive * 1e3)).collect(),
+            color: 2,
+        });
+    }
+    let mut panels = vec![
         Panel {
             title: if report.verdict == softswitch_core::Verdict::NotApplicable {
                 "Soft switch piston (held by the circuit variant)".into()
@@ -441,10 +456,26 @@ pub fn piston_panels(rows: &[TraceRow], report: &CycleReport, unlock_distance_m:
                     color: 2,
                 },
             ],
-            markers,
+            markers: markers.clone(),
             y_range: None,
         },
-    ]
+    ];
+    // the relief valve's flow from the switched volume to tank (circuit relief)
+    if components.relief_valve {
+        panels.push(Panel {
+            title: "Relief valve".into(),
+            x_label: "time in period (ms)".into(),
+            y_label: "flow to tank (L/min)".into(),
+            series: vec![Series {
+                label: "Q_relief".into(),
+                points: rows.iter().map(|r| (x(r), r.q_relief * 6e4)).collect(),
+                color: 5,
+            }],
+            markers,
+            y_range: None,
+        });
+    }
+    panels
 }
 
 /// Run the command.
@@ -534,7 +565,7 @@ pub fn write_outputs(dir: &Path, doc: &JsonReport, case: &Case, rows: &[TraceRow
     save_panels(
         &dir.join("piston"),
         &title,
-        &piston_panels(&one, &doc.report, case.params.unlock_distance()),
+        &piston_panels(&one, &doc.report, case.params.unlock_distance(), &case.circuit.components()),
         1000,
         340,
     )?;

@@ -7,6 +7,7 @@
 //! so they are byte-identical whatever the thread count, after `--resume`, and after `merge`.
 //! See `docs/sweep.md`.
 
+pub mod breakdown;
 pub mod check;
 pub mod exec;
 pub mod flat;

@@ -400,7 +400,9 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
             let list: Vec<String> = counts.iter().map(|(k, n)| format!("{k}: {n}")).collect();
             let _ = writeln!(s, "\nSoft switch verdicts (thesis section 4.1) over the points: {}.", list.join(", "));
         }
-        if sw.axes.len() == 1 {
+        if super::breakdown::is_breakdown(sw.points) {
+            s.push_str(&super::breakdown::summary_table(t, si));
+        } else if sw.axes.len() == 1 {
             let _ = writeln!(s, "\nCrossovers of the efficiency curves (x = {}):\n", x_label(plan, sw, x_axis));
             let mut any = false;
             for (i, &a) in sw.circuits.iter().enumerate() {

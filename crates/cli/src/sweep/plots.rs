@@ -22,10 +22,17 @@ use std::path::Path;
 const FONT: &str = "sans-serif";
 
 /// Write every plot of a sweep into `out`: `<sweep>.png/.svg` for one-axis sweeps,
-/// `<sweep>-<circuit>.png/.svg` for two-axis sweeps (simulated circuits only).
+/// `<sweep>-<circuit>.png/.svg` for two-axis sweeps (simulated circuits only), and for a
+/// single-point sweep its energy breakdown, `<sweep>.png/.svg` and `<sweep>.csv`
+/// ([`super::breakdown`]).
 pub fn write_all(t: &Table, x_axis: XAxis, out: &Path) -> Result<()> {
     init_fonts();
     for (si, s) in t.plan.sweeps.iter().enumerate() {
+        if super::breakdown::is_breakdown(s.points) {
+            super::breakdown::write_csv(t, si, &out.join(super::breakdown::csv_name(&s.name)))?;
+            super::breakdown::write_plots(t, si, &out.join(&s.name))?;
+            continue;
+        }
         match s.axes.len() {
             1 => {
                 let stem = out.join(&s.name);
