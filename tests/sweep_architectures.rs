@@ -1,7 +1,8 @@
 //! Sweeps over every circuit architecture (docs/sweep.md): each row runs (status ok, or invalid
 //! with its warnings), the names read from the file come back in every output, a misspelt name
 //! is a usage error that lists the allowed ones, and the single-point breakdown accounts for
-//! the pump energy (thesis section 4.2's ledger) with the same bytes on any thread count.
+//! the pump energy (thesis section 4.2's ledger) with the same bytes on any thread count and
+//! through shards and merge.
 
 mod common;
 use common::{assert_same_files, csv_rows};
@@ -106,11 +107,20 @@ fn a_misspelt_circuit_is_a_usage_error_listing_the_architectures() {
 }
 
 #[test]
-fn the_breakdown_accounts_for_the_pump_energy_with_the_same_bytes_on_any_thread_count() {
+fn the_breakdown_accounts_for_the_pump_energy_with_the_same_bytes_on_any_thread_count_and_merged() {
     let (one, two) = (tmp("t1"), tmp("t2"));
     run_ok(&one, "1");
     run_ok(&two, "2");
     assert_same_files(&one, &two);
+    // and through two shards and a merge
+    let (s0, s1, merged) = (tmp("s0"), tmp("s1"), tmp("merged"));
+    for (k, dir) in [("0/2", &s0), ("1/2", &s1)] {
+        let o = sweep(&sweep_file(), dir, &["--shard", k]);
+        assert_eq!(o.status.code(), Some(0), "shard {k}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let o = Command::new(BIN).arg("merge").arg(&s0).arg(&s1).arg("--out").arg(&merged).arg("--quiet").output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "merge: {}", String::from_utf8_lossy(&o.stderr));
+    assert_same_files(&one, &merged);
     let (h, rows) = read_csv(&one.join("breakdown.csv"));
     let (ph, prow) = csv_rows(&one);
     assert_eq!(rows.len(), 7);
