@@ -137,3 +137,65 @@ fn c_abi_runs_a_step() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A repository preset's case on the FMU's adaptive solver.
+fn preset_case(file: &str) -> Case {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../presets").join(file);
+    let mut case = softswitch_core::preset::load(&path).unwrap_or_else(|e| panic!("{file}: {e}")).case;
+    case.settings.solver = Solver::Adaptive;
+    case
+}
+
+/// The circuits added after the thesis' three, chosen by their `circuit` index on an instance
+/// that starts as the soft switch: the index selects the circuit, and stepping it reproduces the
+/// core's periodic run of the same circuit (so its passive chamber or relief valve is simulated,
+/// not dropped).
+#[test]
+fn dual_and_relief_are_selected_by_index_and_simulated() {
+    for (index, file, want_circuit) in [(4, "dual.toml", Circuit::Dual), (6, "relief.toml", Circuit::Relief)] {
+        let case = preset_case(file);
+        assert_eq!(case.circuit, want_circuit, "{file}");
+        let mut start = case;
+        start.circuit = Circuit::SoftSwitch;
+        let mut inst = Instance::new("test", start);
+        inst.set_integer(VR_CIRCUIT, index).unwrap();
+        assert_eq!(inst.case.circuit, want_circuit, "index {index}");
+        assert_eq!(inst.get_integer(VR_CIRCUIT), Some(index));
+        assert_eq!(inst.case, case, "index {index}: only the circuit changed");
+        let want = periodic(&case, 2);
+        let got = fmu_run(&inst.case, 2, 1e-3, true);
+        for (what, g, w) in [("pump", got.0, want.0), ("load", got.1, want.1), ("peak", got.2, want.2)] {
+            assert!(rel(g, w) < 2e-3, "{file}: {what} {g} vs {w}");
+        }
+    }
+    // the relief valve caps the switched-volume peak the same circuit without it reaches
+    let relief = preset_case("relief.toml");
+    let none = Case { circuit: Circuit::NoSoftSwitch, ..relief };
+    let (peak_relief, peak_none) = (fmu_run(&relief, 1, 1e-3, true).2, fmu_run(&none, 1, 1e-3, true).2);
+    assert!(peak_relief < peak_none, "relief peak {peak_relief} vs none {peak_none}");
+}
+
+#[test]
+fn a_circuit_index_past_the_last_is_refused_naming_every_allowed_value() {
+    let mut inst = Instance::new("test", baseline_like());
+    for bad in [7, -1] {
+        let e = inst.set_integer(VR_CIRCUIT, bad).unwrap_err();
+        assert!(e.starts_with(&format!("circuit = {bad}: allowed ")), "{e}");
+        for (i, c) in Circuit::ALL.iter().enumerate() {
+            assert!(e.contains(&format!("{i} = {}", c.name())), "{e} lacks {i} = {}", c.name());
+        }
+    }
+    assert_eq!(inst.case.circuit, Circuit::SoftSwitch, "a refused value leaves the circuit as it was");
+}
+
+#[test]
+fn the_model_description_lists_all_seven_circuits() {
+    let (xml, _) = variables::model_description(&preset_case("relief.toml"));
+    let line = xml.lines().find(|l| l.contains("name=\"circuit\"")).expect("a circuit variable");
+    assert_eq!(Circuit::ALL.len(), 7);
+    for (i, c) in Circuit::ALL.iter().enumerate() {
+        assert!(line.contains(&format!("{i} = {}", c.name())), "{line} lacks {i} = {}", c.name());
+    }
+    // its range is exactly the seven, and the start value is the relief preset's index
+    assert!(xml.contains("<Integer start=\"6\" min=\"0\" max=\"6\"/>"), "{xml}");
+}

@@ -309,6 +309,33 @@ fn doc_of(s: &ParamSpec) -> String {
     format!("{} [{}]", s.doc, s.allowed())
 }
 
+/// The `circuit` parameter's value of a circuit: its index in [`Circuit::ALL`].
+pub fn circuit_index(c: &Circuit) -> i32 {
+    Circuit::ALL.iter().position(|k| k.architecture() == c.architecture()).unwrap_or(0) as i32
+}
+
+/// The circuit of a `circuit` parameter value, the locked one held at `held` m.
+pub fn circuit_of_index(v: i32, held: f64) -> Option<Circuit> {
+    let c = *Circuit::ALL.get(usize::try_from(v).ok()?)?;
+    Some(match c {
+        Circuit::Locked { .. } => Circuit::Locked { displacement: held },
+        c => c,
+    })
+}
+
+/// The allowed `circuit` values in words: `0 = soft-switch, 1 = locked (at locked_displacement_mm), ...`.
+pub fn circuit_choices() -> String {
+    Circuit::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, c)| match c {
+            Circuit::Locked { .. } => format!("{i} = locked (at locked_displacement_mm)"),
+            c => format!("{i} = {}", c.name()),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -346,31 +373,4 @@ mod tests {
         assert_eq!(vrs.len(), n);
         assert!(OUTPUTS.iter().all(|o| o.vr < VR_CIRCUIT));
     }
-}
-
-/// The `circuit` parameter's value of a circuit: its index in [`Circuit::ALL`].
-pub fn circuit_index(c: &Circuit) -> i32 {
-    Circuit::ALL.iter().position(|k| k.architecture() == c.architecture()).unwrap_or(0) as i32
-}
-
-/// The circuit of a `circuit` parameter value, the locked one held at `held` m.
-pub fn circuit_of_index(v: i32, held: f64) -> Option<Circuit> {
-    let c = *Circuit::ALL.get(usize::try_from(v).ok()?)?;
-    Some(match c {
-        Circuit::Locked { .. } => Circuit::Locked { displacement: held },
-        c => c,
-    })
-}
-
-/// The allowed `circuit` values in words: `0 = soft-switch, 1 = locked (at locked_displacement_mm), ...`.
-pub fn circuit_choices() -> String {
-    Circuit::ALL
-        .iter()
-        .enumerate()
-        .map(|(i, c)| match c {
-            Circuit::Locked { .. } => format!("{i} = locked (at locked_displacement_mm)"),
-            c => format!("{i} = {}", c.name()),
-        })
-        .collect::<Vec<_>>()
-        .join(", ")
 }
