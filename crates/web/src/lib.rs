@@ -14,6 +14,7 @@
 
 use serde::Serialize;
 use serde_json::{Map, Value, json};
+use softswitch_core::circuit::{Components, LoadPath, Presence};
 use softswitch_core::params::{Group, Kind, PARAM_SPECS, spec};
 use softswitch_core::preset::{self, PresetError};
 use softswitch_core::simulate::{Observer, Outcome, Sample, simulate_with};
@@ -23,7 +24,9 @@ use wasm_bindgen::prelude::*;
 
 include!(concat!(env!("OUT_DIR"), "/presets.rs"));
 
-/// Number of values per trace row in the flat arrays ([`TraceRow::COLUMNS`]).
+/// Number of values per trace row in the flat arrays ([`TraceRow::COLUMNS`]): every circuit's
+/// rows are this wide, a column of a component the circuit lacks holding zeros (the report's
+/// `columns` names the ones it has, [`TraceRow::columns_for`]).
 pub const TRACE_WIDTH: usize = TraceRow::COLUMNS.len();
 
 /// A problem with the page's input: the preset key it concerns (if any) and the core's message.
@@ -145,13 +148,53 @@ pub fn case_values(case: &Case) -> Value {
     })
 }
 
+/// A circuit's components as JSON: `{lock_piston, passive_piston, load_path, relief_valve}`, a
+/// piston being `"free"`, `"held"` or `"absent"` and the load path `"valve"` or `"check-valve"`,
+/// so the page shows the plots and readouts of the components the circuit has.
+pub fn components_json(c: &Components) -> Value {
+    let body = |p: Presence| match p {
+        Presence::Free => "free",
+        Presence::Held(_) => "held",
+        Presence::Absent => "absent",
+    };
+    let load_path = match c.load_path {
+        LoadPath::Valve => "valve",
+        LoadPath::CheckValve => "check-valve",
+    };
+    json!({
+        "lock_piston": body(c.lock_piston),
+        "passive_piston": body(c.passive_piston),
+        "load_path": load_path,
+        "relief_valve": c.relief_valve,
+    })
+}
+
+/// Every simulated circuit, in [`Circuit::ALL`] order, from the core's architecture table:
+/// `[{name, label, description, components, columns}]` (`columns`: the trace columns it has).
+pub fn circuits_json() -> Value {
+    let list = Circuit::ALL.iter().map(|c| {
+        let spec = c.architecture().spec();
+        let parts = c.components();
+        json!({
+            "name": spec.name,
+            "label": spec.label,
+            "description": spec.description,
+            "components": components_json(&parts),
+            "columns": TraceRow::column_names_for(&parts),
+        })
+    });
+    Value::Array(list.collect())
+}
+
 /// The validity of a finished run's report as JSON: `{valid, warnings: [{check, value, limit,
 /// text}]}` (the core's checks, [`softswitch_core::validity`]).
 pub fn validity_json(report: &CycleReport) -> Value {
     json!({"valid": report.valid, "warnings": report.warnings})
 }
 
-/// The report as JSON, with the verdict and each failing criterion in words, and `validity`:
+/// The report as JSON, with the verdict and each failing criterion in words, the circuit's
+/// name, label, components and trace columns, the lines the plots draw (unlock distance, passive
+/// stroke, relief cracking pressure, absolute), and `validity`:
 /// [`validity_json`] for the report of a finished run (`assessed`), `null` for a period reported
 /// while the run goes on (the core checks validity once the run ends; such a report's own
 /// `valid` is false and says nothing).
@@ -169,6 +212,7 @@ pub fn report_json(case: &Case, report: &CycleReport, assessed: bool) -> Value {
         }
     }
     let p = &case.params;
+    let parts = case.circuit.components();
     json!({
         "report": report,
         "verdict_text": report.verdict.describe(),
@@ -179,7 +223,12 @@ pub fn report_json(case: &Case, report: &CycleReport, assessed: bool) -> Value {
         "max_displacement_m": p.max_displacement,
         "load_pressure_pa": p.load_pressure,
         "tank_pressure_pa": p.tank_pressure,
+        "passive_stroke_m": p.passive.stroke,
+        "relief_crack_pressure_pa": p.tank_pressure + p.relief.crack_pressure,
         "circuit": case.circuit.name(),
+        "circuit_label": case.circuit.architecture().label(),
+        "components": components_json(&parts),
+        "columns": TraceRow::column_names_for(&parts),
         "solver": case.settings.solver.name(),
         "validity": if assessed { validity_json(report) } else { Value::Null },
     })
@@ -276,6 +325,13 @@ pub fn param_specs() -> String {
         })
         .collect();
     Value::Array(list).to_string()
+}
+
+/// The simulated circuits as JSON (see [`circuits_json`]), so the page lists the core's table
+/// instead of its own copy of it.
+#[wasm_bindgen]
+pub fn circuits() -> String {
+    circuits_json().to_string()
 }
 
 /// The trace column names (with units), in the order of the flat trace arrays.
@@ -484,5 +540,59 @@ mod tests {
         let n = (case.params.period / 1e-3).round() as usize;
         assert!(rows.len().abs_diff(n) <= 1, "{} rows for {n}", rows.len());
         assert_eq!(flatten(&rows).len(), rows.len() * TRACE_WIDTH);
+    }
+
+    #[test]
+    fn every_simulated_circuit_is_listed_from_the_core_table() {
+        let list = circuits_json();
+        let names: Vec<&str> = list.as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+        assert_eq!(names, ["soft-switch", "locked", "none", "passive", "dual", "check-valve", "relief"]);
+        for (c, entry) in Circuit::ALL.iter().zip(list.as_array().unwrap()) {
+            assert_eq!(entry["label"], c.architecture().label());
+            assert!(entry["description"].as_str().is_some_and(|d| !d.is_empty()));
+            let cols: Vec<&str> = entry["columns"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+            assert_eq!(cols, TraceRow::column_names_for(&c.components()), "{}", c.name());
+            // each name is accepted as the `circuit` override and gives that circuit
+            let case = case_from("baseline", &obj(&format!(r#"{{"circuit": "{}"}}"#, c.name()))).unwrap();
+            assert_eq!(case.circuit.name(), c.name());
+        }
+        let dual = &list[4];
+        assert_eq!(dual["components"]["lock_piston"], "free");
+        assert_eq!(dual["components"]["passive_piston"], "free");
+        assert_eq!(list[5]["components"]["load_path"], "check-valve");
+        assert_eq!(list[6]["components"]["relief_valve"], true);
+        assert_eq!(list[2]["components"]["lock_piston"], "held");
+    }
+
+    #[test]
+    fn the_new_presets_are_embedded_and_their_reports_name_their_components() {
+        let stems: Vec<String> = serde_json::from_str::<Value>(&presets())
+            .unwrap()
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["stem"].to_string())
+            .collect();
+        for stem in ["passive", "dual", "check-valve", "relief"] {
+            assert!(stems.contains(&format!("\"{stem}\"")), "{stem} not in {stems:?}");
+        }
+        let mut case = case_from("relief", &Map::new()).unwrap();
+        case.settings.max_periods = 2;
+        let (out, rows) = run_case(&case, 1e-4, &mut |_, _, _| {}).unwrap();
+        let v = report_json(&case, &out.report, true);
+        assert_eq!(v["circuit"], "relief");
+        assert!(v["columns"].as_array().unwrap().contains(&json!("q_relief_m3s")));
+        assert!(!v["columns"].as_array().unwrap().contains(&json!("x_passive_m")));
+        assert_eq!(v["relief_crack_pressure_pa"], json!(case.params.tank_pressure + case.params.relief.crack_pressure));
+        // the relief valve passes flow at the switched volume's spike, and its loss is in the ledger
+        let q = TraceRow::COLUMNS.iter().position(|c| *c == "q_relief_m3s").unwrap();
+        assert!(rows.iter().any(|r| r.values()[q] > 0.0));
+        assert!(v["report"]["ledger"]["relief_valve_j"].as_f64().unwrap() > 0.0, "{}", v["report"]["ledger"]);
+        let dual = case_from("dual", &Map::new()).unwrap();
+        let v = report_json(&dual, &softswitch_core::simulate::simulate(&dual).unwrap().report, true);
+        assert!(v["columns"].as_array().unwrap().contains(&json!("x_passive_m")));
+        assert!(v["report"]["max_passive_displacement_m"].as_f64().unwrap() > 0.0);
+        assert!(v["report"]["passive_hits_stop"].is_boolean());
+        assert!(v["validity"]["valid"].is_boolean());
     }
 }

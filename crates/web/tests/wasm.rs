@@ -4,7 +4,7 @@
 #![cfg(target_arch = "wasm32")]
 
 use serde_json::Value;
-use softswitch_web::{TRACE_WIDTH, case_toml, inspect, param_specs, presets, run, summary, trace_columns};
+use softswitch_web::{TRACE_WIDTH, case_toml, circuits, inspect, param_specs, presets, run, summary, trace_columns};
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::wasm_bindgen_test;
 
@@ -22,6 +22,9 @@ fn presets_and_specs_are_listed() {
     let list = parse(&presets());
     let stems: Vec<&str> = list.as_array().unwrap().iter().map(|p| p["stem"].as_str().unwrap()).collect();
     assert!(stems.contains(&"baseline") && stems.contains(&"design") && stems.contains(&"control"), "{stems:?}");
+    for stem in ["passive", "dual", "check-valve", "relief"] {
+        assert!(stems.contains(&stem), "{stem} not in {stems:?}");
+    }
     let specs = parse(&param_specs());
     assert!(specs.as_array().unwrap().iter().any(|s| s["key"] == "duty"));
     assert_eq!(trace_columns().len(), TRACE_WIDTH);
@@ -98,4 +101,22 @@ fn toml_download_holds_the_overrides() {
     let text = case_toml("baseline", r#"{"duty": 0.55}"#).unwrap_or_else(|e| panic!("{}", message(e)));
     assert!(text.lines().any(|l| l == "duty = 0.55"), "{text}");
     assert!(text.lines().any(|l| l == "circuit = \"soft-switch\""));
+}
+
+#[wasm_bindgen_test]
+fn every_circuit_is_listed_and_dual_gives_a_checked_result() {
+    let list = parse(&circuits());
+    let names: Vec<&str> = list.as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["soft-switch", "locked", "none", "passive", "dual", "check-valve", "relief"]);
+    assert!(list.as_array().unwrap().iter().all(|c| c["label"].as_str().is_some_and(|l| !l.is_empty())));
+    let r = parse(&summary("baseline", r#"{"circuit": "dual"}"#).unwrap_or_else(|e| panic!("{}", message(e))));
+    assert_eq!(r["circuit"], "dual");
+    assert!(r["validity"]["valid"].is_boolean(), "{}", r["validity"]);
+    assert!(r["verdict_text"].as_str().is_some_and(|t| !t.is_empty()));
+    assert!(r["report"]["efficiency"].as_f64().is_some_and(|e| e > 0.0 && e < 1.0));
+    assert!(r["columns"].as_array().unwrap().iter().any(|c| c == "x_passive_m"));
+    assert_eq!(r["components"]["passive_piston"], "free");
+    // a name the core does not know is refused with its message
+    let bad = parse(&inspect("baseline", r#"{"circuit": "bypass"}"#));
+    assert_eq!(bad["error"]["key"], "circuit");
 }
