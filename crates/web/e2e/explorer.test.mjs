@@ -5,7 +5,8 @@
 // panel fills in, the TOML download reloads natively to the same efficiency, the CSV download
 // has the trace columns, the baseline shows "valid" and a result that fails a validity check
 // (a URL with a components' rating below its peak pressure) a "NOT VALID" badge with the CLI's
-// warnings and greyed readouts. Prints the slider-to-redraw medians and the WASM/native time ratio.
+// warnings and greyed readouts, the circuit control offers every simulated circuit (`dual` gives
+// a checked result, the relief preset its relief plot and readout). Prints the slider-to-redraw medians and the WASM/native time ratio.
 import { chromium } from 'playwright-core';
 import { spawn, spawnSync } from 'node:child_process';
 import { createHash } from 'node:crypto';
@@ -187,8 +188,10 @@ try {
     const csvPath = join(out, 'explorer-trace.csv');
     await dc.saveAs(csvPath);
     const lines = readFileSync(csvPath, 'utf8').trim().split('\n');
-    const cols = await page.evaluate(() => window.explorer.columns.join(','));
-    check(lines[0] === cols && lines.length > 1000, `trace CSV: ${lines.length - 1} rows, columns ${lines[0].split(',').length}`);
+    // the circuit's columns: the soft switch has no passive chamber or relief valve
+    const cols = await page.evaluate(() => window.explorer.last.report.columns.join(','));
+    check(lines[0] === cols && lines.length > 1000 && !cols.includes('x_passive_m') && !cols.includes('q_relief_m3s') && cols.includes('x_piston_m'),
+      `trace CSV: ${lines.length - 1} rows, the soft switch's ${lines[0].split(',').length} columns`);
   }
 
   // Invalid values: the core's message next to the control, plots kept.
@@ -227,6 +230,60 @@ try {
     const e2 = (await p2.locator('#ro-eff-precise').textContent()).replace(/^η = /, '');
     check(e2 === (await text('#ro-eff-precise')).replace(/^η = /, ''), `opening the URL ${hash} reproduces the efficiency`);
     await p2.close();
+  }
+
+  // Every simulated circuit is offered, from the core's table; `dual` on the baseline runs to a
+  // checked result (the CLI's efficiency and validity when the CLI is there) with the passive
+  // piston plotted and its readout shown; the relief preset shows its relief valve's flow plot
+  // and loss readout, and reproduces the native efficiency.
+  {
+    const p4 = await context.newPage();
+    p4.on('pageerror', (e) => pageErrors.push(String(e)));
+    p4.on('console', (m) => { if (m.type() === 'error') pageErrors.push(m.text()); });
+    const settled4 = (n) => p4.waitForFunction((n) => window.explorer && window.explorer.steady && window.explorer.timings.length >= n, n, { timeout: T });
+    await p4.goto(base + '#preset=baseline');
+    await settled4(1);
+    const radios = await p4.$$eval('input[name=circuit]', (rs) => rs.map((r) => r.value));
+    const expected = ['soft-switch', 'locked', 'none', 'passive', 'dual', 'check-valve', 'relief'];
+    check(JSON.stringify(radios) === JSON.stringify(expected), `the circuit control offers every simulated circuit: ${radios.join(', ')}`);
+    const labels = await p4.$$eval('#circuit-choices label', (ls) => ls.map((l) => l.textContent.trim()));
+    check(labels.length === 7 && labels[4].startsWith('PWM with passive + locking soft switch'), `circuit labels are the core's: "${labels[4]}"`);
+    check(await p4.locator('#ro-passive-box').isHidden() && await p4.locator('#plot-relief').isHidden(), 'the soft switch shows no passive or relief readout or plot');
+    await p4.check('input[name=circuit][value=dual]');
+    await settled4(2);
+    check((await p4.evaluate(() => location.hash)).includes('circuit=dual'), 'the circuit choice is in the URL hash');
+    const rep4 = await p4.evaluate(() => window.explorer.last.report);
+    const badge = await p4.locator('#ro-valid').textContent();
+    const dv = await p4.getAttribute('#ro-valid', 'data-valid');
+    check(rep4.circuit === 'dual' && rep4.validity !== null && ((badge === 'valid' && dv === 'true' && rep4.validity.valid) || (badge === 'NOT VALID' && dv === 'false' && !rep4.validity.valid)),
+      `dual: a checked result with its badge "${badge}" (${rep4.validity && rep4.validity.warnings.map((w) => w.check).join(', ')})`);
+    const verdict4 = await p4.locator('#ro-verdict').textContent();
+    check(verdict4.length > 0 && verdict4 === rep4.verdict_text, `dual: the verdict is shown: "${verdict4}"`);
+    check(await p4.locator('#ro-passive-box').isVisible() && /mm$/.test(await p4.locator('#ro-passive').textContent()) && rep4.report.max_passive_displacement_m >= 0,
+      `dual: the passive piston readout shows ${await p4.locator('#ro-passive').textContent()} (${await p4.locator('#ro-passive-stop').textContent()})`);
+    check(rep4.columns.includes('x_passive_m') && await p4.locator('#plot-relief').isHidden() && await p4.locator('#ro-relief-box').isHidden(),
+      'dual: the passive piston is traced, no relief valve shown');
+    const effDual = (await p4.locator('#ro-eff-precise').textContent()).replace(/^η = /, '');
+    const cliDual = cargo(['run', '-q', '--release', '-p', 'softswitch-cli', '--', 'simulate', 'presets/baseline.toml', '--json',
+      '--solver', 'adaptive', '--set', 'circuit=dual']);
+    let dualRef = null;
+    try { dualRef = JSON.parse(cliDual.stdout); } catch { /* the CLI is unavailable */ }
+    if (dualRef && typeof dualRef.efficiency === 'number') {
+      check(Number(effDual) === dualRef.efficiency && rep4.validity.valid === dualRef.valid,
+        `dual: efficiency ${effDual} and validity ${rep4.validity.valid} equal the CLI's (${dualRef.efficiency}, ${dualRef.valid})`);
+    } else log('CLI simulate unavailable: dual not compared with it');
+    await p4.selectOption('#preset', 'relief');
+    await settled4(3);
+    const rep5 = await p4.evaluate(() => window.explorer.last.report);
+    check(await p4.isChecked('input[name=circuit][value=relief]'), 'the relief preset checks the relief circuit');
+    check(await p4.locator('#plot-relief').isVisible() && await p4.locator('#ro-relief-box').isVisible() && await p4.locator('#ro-passive-box').isHidden(),
+      `relief: the relief flow plot and loss readout are shown (${await p4.locator('#ro-relief').textContent()}, ${await p4.locator('#ro-relief-frac').textContent()})`);
+    check(rep5.columns.includes('q_relief_m3s') && rep5.report.ledger.relief_valve_j > 0, `relief: its valve passes flow (${rep5.report.ledger.relief_valve_j} J per period)`);
+    const effRelief = (await p4.locator('#ro-eff-precise').textContent()).replace(/^η = /, '');
+    const nativeRelief = nativeExample('relief');
+    check(Number(effRelief) === Number(nativeRelief.literal), `relief: efficiency ${effRelief} equals the native ${nativeRelief.literal}`);
+    await p4.screenshot({ path: join(out, 'explorer-relief.png'), fullPage: true });
+    await p4.close();
   }
 
   // A result that fails a validity check: the components' rating (a key without a slider, set

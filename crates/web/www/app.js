@@ -1,6 +1,6 @@
 // The explorer page: controls, URL state, workers, plots and readouts. The model is the core,
 // compiled to WASM; this file only moves numbers around and draws them.
-import init, { presets, param_specs, inspect, case_toml, trace_columns } from './pkg/softswitch_web.js';
+import init, { presets, param_specs, inspect, case_toml, trace_columns, circuits } from './pkg/softswitch_web.js';
 import { drawPlot } from './plot.js';
 
 // Sliders: preset key (core units), label, and a comfortable slider range. The number box takes
@@ -24,7 +24,7 @@ const FIG_DUTIES = Array.from({ length: 19 }, (_, i) => Math.round((0.05 + 0.05 
 
 const $ = (id) => document.getElementById(id);
 const app = {
-  presets: [], specs: {}, columns: [], module: null,
+  presets: [], specs: {}, columns: [], circuits: [], module: null,
   state: { preset: 'baseline', overrides: {} },
   values: null, gen: 0, pending: null, live: null,
   last: null, // {report, trace, final}
@@ -86,6 +86,18 @@ function buildControls() {
     sel.appendChild(o);
   }
   sel.addEventListener('change', (ev) => { app.state = { preset: sel.value, overrides: {} }; changed(ev, true); });
+  // one radio button per simulated circuit, names, labels and descriptions from the core's table
+  const choices = $('circuit-choices');
+  for (const c of app.circuits) {
+    const label = document.createElement('label');
+    const input = document.createElement('input');
+    input.type = 'radio'; input.name = 'circuit'; input.value = c.name;
+    const name = document.createElement('code');
+    name.textContent = c.name;
+    label.append(input, ' ' + c.label + ' ', name);
+    label.title = c.description;
+    choices.appendChild(label);
+  }
   for (const name of ['circuit', 'solver']) {
     for (const r of document.querySelectorAll(`input[name=${name}]`)) {
       r.addEventListener('change', (ev) => { app.state.overrides[name] = r.value; changed(ev); });
@@ -136,6 +148,8 @@ function syncControls(info) {
   const pd = app.presets.find((p) => p.stem === app.state.preset);
   $('preset-desc').textContent = pd && pd.description ? pd.description : '';
   for (const r of document.querySelectorAll('input[name=circuit]')) r.checked = r.value === info.circuit;
+  const cd = app.circuits.find((c) => c.name === info.circuit);
+  $('circuit-desc').textContent = cd ? cd.description : '';
   for (const r of document.querySelectorAll('input[name=solver]')) r.checked = r.value === info.solver;
   $('solver').hidden = !info.solver; // a core without the solver key
   for (const s of SLIDERS) {
@@ -240,12 +254,21 @@ function render() {
   $('ro-flow').textContent = pct(r.flow_duty);
   $('ro-cvd').textContent = pct(r.control_valve_duty);
   $('ro-peak').textContent = (r.peak_switch_pressure_pa / 1e6).toFixed(3) + ' MPa';
-  if (r.unlock_time_s === null) { $('ro-unlock').textContent = 'never'; $('ro-unlock-rel').textContent = report.circuit === 'soft-switch' ? '' : 'piston held'; }
+  const parts = report.components;
+  if (r.unlock_time_s === null) { $('ro-unlock').textContent = 'never'; $('ro-unlock-rel').textContent = parts.lock_piston === 'free' ? '' : 'piston held'; }
   else {
     $('ro-unlock').textContent = (r.unlock_time_s * 1e3).toFixed(2) + ' ms';
     const rel = r.unlock_relative_s * 1e3;
     $('ro-unlock-rel').textContent = `${rel >= 0 ? '+' : ''}${rel.toFixed(2)} ms from t_off + t_d`;
   }
+  // the passive soft switch and the relief valve, for the circuits that have them
+  $('ro-passive-box').hidden = parts.passive_piston !== 'free';
+  $('ro-passive').textContent = (r.max_passive_displacement_m * 1e3).toFixed(3) + ' mm';
+  $('ro-passive-stop').textContent = r.passive_hits_stop ? `hits its stop (stroke ${fmtNum(report.passive_stroke_m * 1e3)} mm)` : `of ${fmtNum(report.passive_stroke_m * 1e3)} mm stroke`;
+  $('ro-relief-box').hidden = !parts.relief_valve;
+  const relief = r.ledger.relief_valve_j;
+  $('ro-relief').textContent = relief.toPrecision(4) + ' J';
+  $('ro-relief-frac').textContent = `${pct(relief / r.energy_pump_j)} of the pump's energy per period`;
   const v = $('ro-verdict');
   v.textContent = report.verdict_text; v.dataset.verdict = r.verdict;
   $('ro-failing').textContent = report.failing.length > 1 ? 'also failing: ' + report.failing.slice(1).join('; ') : '';
@@ -290,7 +313,7 @@ function column(trace, name, scale) {
 
 function redraw(message) {
   if (!app.last) {
-    for (const id of ['plot-piston', 'plot-pressure', 'plot-spool', 'plot-areas']) drawPlot($(id), { title: '', series: [], message: message || 'simulating…' });
+    for (const id of ['plot-piston', 'plot-pressure', 'plot-spool', 'plot-areas', 'plot-relief']) drawPlot($(id), { title: '', series: [], message: message || 'simulating…' });
     return;
   }
   const { report, trace } = app.last;
@@ -306,10 +329,19 @@ function redraw(message) {
   const msg = message || (app.error ? 'invalid parameters: showing the last valid result' : undefined);
   const xrange = [0, report.period_s * 1e3];
   const xlabel = 'time in period (ms)';
+  // the columns this circuit has (the flat trace holds every column, zeros for absent components)
+  const has = (name) => report.columns.includes(name);
+  const passive = has('x_passive_m');
+  const pistonSeries = [{ x: t, y: column(trace, 'x_piston_m', 1e3), color: '#1f5fbf', label: 'x_p' }];
+  const pistonLines = [{ y: report.unlock_distance_m * 1e3, label: 'unlock distance', color: '#7a3db8' }];
+  if (passive) {
+    pistonSeries.push({ x: t, y: column(trace, 'x_passive_m', 1e3), color: '#e67e22', label: 'x_passive' });
+    pistonLines.push({ y: report.passive_stroke_m * 1e3, label: 'passive stroke', color: '#e67e22' });
+  }
   drawPlot($('plot-piston'), {
-    title: 'Piston displacement', xlabel, ylabel: 'x_p (mm)', xrange, message: msg,
-    series: [{ x: t, y: column(trace, 'x_piston_m', 1e3), color: '#1f5fbf', label: 'x_p' }],
-    hlines: [{ y: report.unlock_distance_m * 1e3, label: 'unlock distance', color: '#7a3db8' }],
+    title: passive ? 'Piston displacements' : 'Piston displacement', xlabel, ylabel: 'displacement (mm)', xrange, message: msg,
+    series: pistonSeries,
+    hlines: pistonLines,
     markers: markers.concat(unlockMk),
   });
   drawPlot($('plot-pressure'), {
@@ -318,7 +350,8 @@ function redraw(message) {
       { x: t, y: column(trace, 'p_switch_pa', 1e-6), color: '#c0392b', label: 'P_switch' },
       { x: t, y: column(trace, 'p_back_pa', 1e-6), color: '#16a085', label: 'P_back' },
     ],
-    hlines: [{ y: report.load_pressure_pa / 1e6, label: 'P_load', color: '#888' }],
+    hlines: [{ y: report.load_pressure_pa / 1e6, label: 'P_load', color: '#888' }]
+      .concat(has('q_relief_m3s') ? [{ y: report.relief_crack_pressure_pa / 1e6, label: 'relief cracking', color: '#8e44ad' }] : []),
     markers: markers.concat(unlockMk),
   });
   drawPlot($('plot-spool'), {
@@ -334,6 +367,15 @@ function redraw(message) {
     ],
     markers,
   });
+  const relief = $('plot-relief');
+  relief.hidden = !has('q_relief_m3s');
+  if (!relief.hidden) {
+    drawPlot(relief, {
+      title: 'Relief valve flow', xlabel, ylabel: 'flow (L/min)', xrange, message: msg,
+      series: [{ x: t, y: column(trace, 'q_relief_m3s', 6e4), color: '#8e44ad', label: 'Q_relief' }],
+      markers,
+    });
+  }
   app.draws++;
   document.body.dataset.draws = String(app.draws);
 }
@@ -409,8 +451,10 @@ function download(name, text, type) {
 }
 function downloadCsv() {
   if (!app.last) return;
-  const w = app.columns.length, tr = app.last.trace, lines = [app.columns.join(',')];
-  for (let i = 0; i + w <= tr.length; i += w) lines.push(Array.from(tr.subarray(i, i + w), String).join(','));
+  // the circuit's columns only, as the report names them
+  const names = app.last.report.columns, idx = names.map((n) => app.columns.indexOf(n));
+  const w = app.columns.length, tr = app.last.trace, lines = [names.join(',')];
+  for (let i = 0; i + w <= tr.length; i += w) lines.push(idx.map((j) => String(tr[i + j])).join(','));
   download(`softswitch-${app.state.preset}-trace.csv`, lines.join('\n') + '\n', 'text/csv');
 }
 function downloadToml() {
@@ -425,6 +469,7 @@ async function main() {
   app.presets = JSON.parse(presets());
   for (const s of JSON.parse(param_specs())) app.specs[s.key] = s;
   app.columns = trace_columns();
+  app.circuits = JSON.parse(circuits());
   buildControls();
   runner = spawn(); spare = spawn();
   app.state = readHash();
