@@ -10,9 +10,10 @@
 //! - **Outputs**: both chamber pressures, the flows to load and to tank, piston displacement,
 //!   spool position, the cumulative pump and load energies, and the pressure peaks of the last
 //!   step ([`variables::OUTPUTS`]).
-//! - **Parameters**: the preset keys in their units ([`variables`]), `circuit`,
-//!   `locked_displacement_mm`, and `internal_pwm` (run the preset's own PWM instead of the
-//!   command input).
+//! - **Parameters**: the preset keys in their units ([`variables`]), `circuit` (the index in
+//!   `Circuit::ALL`: 0 soft-switch, 1 locked, 2 none, 3 passive, 4 dual, 5 check-valve, 6 relief;
+//!   any other value is refused with that list), `locked_displacement_mm`, and `internal_pwm`
+//!   (run the preset's own PWM instead of the command input).
 //!
 //! Start values come from the case in the FMU's `resources/case.toml`, written with the
 //! `modelDescription.xml` by the `softswitch-fmu-description` generator (`build.sh`).
