@@ -128,7 +128,8 @@ impl NativeCase {
         self.overrides.clone()
     }
 
-    /// Circuit variant: "soft-switch", "locked" or "none".
+    /// Circuit variant: a simulated circuit's name ("soft-switch", "locked", "none", "passive",
+    /// "dual", "check-valve" or "relief").
     #[getter]
     fn circuit(&self) -> &'static str {
         self.case.circuit.name()
@@ -168,8 +169,8 @@ impl NativeCase {
     }
 
     /// Simulate to cyclic steady state after `overrides` (e.g. `solver=adaptive`); returns the
-    /// JSON report text and, when `trace`, a dict of the trace columns (last `periods` periods,
-    /// sampled every `sample_interval` s).
+    /// JSON report text and, when `trace`, a dict of the circuit's trace columns (last `periods`
+    /// periods, sampled every `sample_interval` s; see [`trace_dict`]).
     fn simulate<'py>(
         &self,
         py: Python<'py>,
@@ -208,7 +209,7 @@ impl NativeCase {
         let outcome = outcome.map_err(|e| simulation_error(py, &self.file, &e))?;
         let doc = JsonReport::new(&self.preset.name, Path::new(&self.file), &all, &case, &outcome, wall);
         let json = doc.to_json().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        let columns = if trace { Some(trace_dict(py, &rec.rows())?) } else { None };
+        let columns = if trace { Some(trace_dict(py, &case, &rec.rows())?) } else { None };
         Ok((json, columns, widened))
     }
 
@@ -294,12 +295,15 @@ fn sweep_table(
     Ok(Some((t, format!("{file} (circuits=...)"))))
 }
 
-/// The trace rows as a dict of numpy arrays, one per column of `TraceRow::COLUMNS` (SI units;
-/// `period` as whole numbers).
-fn trace_dict<'py>(py: Python<'py>, rows: &[TraceRow]) -> PyResult<Bound<'py, PyDict>> {
+/// The trace rows as a dict of numpy arrays, one per column the case's circuit has
+/// (`TraceRow::columns_for`: the passive piston's columns only with a passive soft switch, the
+/// relief flow only with a relief valve, as the command line's trace CSV), in
+/// `TraceRow::COLUMNS` order (SI units; `period` as whole numbers).
+fn trace_dict<'py>(py: Python<'py>, case: &Case, rows: &[TraceRow]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (i, name) in TraceRow::COLUMNS.iter().enumerate() {
-        if *name == "period" {
+    for i in TraceRow::columns_for(&case.circuit.components()) {
+        let name = TraceRow::COLUMNS[i];
+        if name == "period" {
             let v: Vec<i64> = rows.iter().map(|r| r.period as i64).collect();
             d.set_item(name, PyArray1::from_vec(py, v))?;
         } else {
@@ -364,7 +368,8 @@ fn keys(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     Ok(out)
 }
 
-/// The trace columns and what each holds (name, description with unit).
+/// Every trace column and what each holds (name, description with unit); a circuit's trace has
+/// those of them its components give (`TraceRow::columns_for`).
 #[pyfunction]
 fn trace_columns() -> Vec<(&'static str, &'static str)> {
     TraceRow::COLUMNS.iter().copied().zip(TraceRow::DOCS).collect()

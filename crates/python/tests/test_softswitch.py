@@ -96,12 +96,18 @@ def test_report_equals_the_cli_json_to_the_last_bit(preset, kwargs, sets, solver
     assert result.trace is None
 
 
+# The trace columns of components only some circuits have.
+COMPONENT_COLUMNS = {"x_passive_m", "v_passive_ms", "q_relief_m3s"}
+
+
 def test_trace_columns_are_si_arrays_with_docs():
     case = softswitch.load("presets/baseline.toml", max_periods=3)
     result = case.simulate(solver="adaptive", trace=True, sample_interval=1e-4)
     trace = result.trace
     docs = softswitch.trace_columns()
-    assert list(trace) == list(docs) and trace.docs == docs
+    # the soft switch has neither a passive chamber nor a relief valve: not their columns
+    assert list(trace) == [c for c in docs if c not in COMPONENT_COLUMNS]
+    assert trace.docs == {c: docs[c] for c in trace}
     n = len(trace["t_s"])
     period = case["period_s"]
     assert n == pytest.approx(2 * period / 1e-4, abs=2)  # the last two periods
@@ -116,6 +122,82 @@ def test_trace_columns_are_si_arrays_with_docs():
     assert "Pa" in docs["p_switch_pa"] and "m^3/s" in docs["q_pump_m3s"]
     # the trace's last sample is the state the report ends on
     assert trace["t_s"][-1] == pytest.approx((last + 1) * period)
+
+
+# The circuits added to the thesis' three: (preset, overrides, the same as --set texts, circuit,
+# the component columns its trace has)
+NEW_CIRCUIT_CASES = [
+    ("presets/dual.toml", {}, [], "dual", {"x_passive_m", "v_passive_ms"}),
+    ("presets/passive.toml", {}, [], "passive", {"x_passive_m", "v_passive_ms"}),
+    ("presets/relief.toml", {}, [], "relief", {"q_relief_m3s"}),
+    ("presets/check-valve.toml", {}, [], "check-valve", set()),
+    ("presets/baseline.toml", {"circuit": "relief"}, ["circuit=relief"], "relief", {"q_relief_m3s"}),
+    # (on the baseline the locking soft switch alone keeps the peak below where `dual`'s passive
+    # chamber moves, presets/dual.toml: `passive` shows the override giving a moving chamber)
+    ("presets/baseline.toml", {"circuit": "passive"}, ["circuit=passive"], "passive", {"x_passive_m", "v_passive_ms"}),
+]
+
+
+@pytest.mark.parametrize("preset,kwargs,sets,circuit,has", NEW_CIRCUIT_CASES)
+def test_new_circuits_load_simulate_and_trace_their_components(preset, kwargs, sets, circuit, has):
+    args = ["simulate", preset, "--json", "--solver", "adaptive"]
+    for s in sets:
+        args += ["--set", s]
+    expected = cli_json(*args)
+    case = softswitch.load(preset, **kwargs)
+    assert case.circuit == circuit == expected["circuit"]
+    result = case.simulate(solver="adaptive", trace=True, sample_interval=1e-4, periods=1)
+    assert_identical(without_wall_time(result.report), without_wall_time(expected))
+    trace = result.trace
+    assert set(trace) & COMPONENT_COLUMNS == has
+    assert list(trace) == [c for c in softswitch.trace_columns() if c in trace]
+    if "x_passive_m" in has:
+        assert trace["x_passive_m"].max() == pytest.approx(result.report["max_passive_displacement_m"], rel=0.05)
+        assert trace["x_passive_m"].max() > 0
+    if "q_relief_m3s" in has:
+        # the relief valve opens at the switched volume's spike, and its loss is in the ledger
+        assert trace["q_relief_m3s"].max() > 0 and result.report["ledger"]["relief_valve_j"] > 0
+    else:
+        assert result.report["ledger"]["relief_valve_j"] == 0
+
+
+def test_a_new_circuits_trace_has_the_cli_trace_csv_columns(tmp_path):
+    o = cli("simulate", "presets/baseline.toml", "--set", "circuit=relief", "--solver", "adaptive",
+            "--out", str(tmp_path))
+    assert o.returncode in REPORT_PRINTED, o.stderr
+    header = (tmp_path / "trace.csv").read_text().split("\n", 1)[0].split(",")
+    trace = softswitch.load("presets/baseline.toml", circuit="relief").simulate(solver="adaptive", trace=True).trace
+    assert list(trace) == header and "q_relief_m3s" in header
+
+
+def test_a_sweep_of_the_new_circuits_is_the_cli_sweep(tmp_path):
+    """The same rows as `softswitch sweep`, or, while its circuit list lacks them, the same
+    refusal: the Python package adds no circuit names of its own to the command line's."""
+    circuits = ["dual", "relief", "check-valve", "passive"]
+    preset = tmp_path / "new.toml"
+    preset.write_text(
+        f'extends = "{ROOT / "presets" / "baseline.toml"}"\n'
+        "max_periods = 3\n"
+        "[sweep]\n"
+        f"circuits = {json.dumps(circuits)}\n"
+        'axes = [{ key = "duty", values = [0.6] }]\n'
+    )
+    out = tmp_path / "out"
+    o = cli("sweep", str(preset), "--out", str(out), "--quiet", "--threads", "1")
+    case = softswitch.load("presets/baseline.toml", max_periods=3)
+    if o.returncode == 0:
+        expected = json.loads((out / "points.json").read_text())
+        rows = softswitch.sweep(case, axes={"duty": [0.6]}, circuits=circuits, frame=False)
+        assert_identical(rows, expected, "rows")
+        assert sorted(r["circuit"] for r in rows) == sorted(circuits)
+    else:
+        assert o.returncode == 2, o.stderr
+        cli_message = o.stderr.strip().splitlines()[-1]
+        with pytest.raises(softswitch.InputError) as e:
+            softswitch.sweep(case, axes={"duty": [0.6]}, circuits=circuits, frame=False)
+        # the same reason, naming the same circuit (the file named differs: a table vs axes)
+        reason = cli_message.split("unknown circuit", 1)
+        assert len(reason) == 2 and str(e.value).endswith("unknown circuit" + reason[1]), (cli_message, str(e.value))
 
 
 def test_keys_are_the_cli_key_table():

@@ -68,7 +68,9 @@ def _assignments(overrides: Mapping[str, Any]) -> List[str]:
 class Trace(dict):
     """The trace of a run: column name -> numpy array, SI units (``period`` as integers).
 
-    ``docs`` maps each column to what it holds, with its unit. Rows cover the last periods of
+    The columns are those of :func:`trace_columns` that the run's circuit has (no passive piston
+    or relief flow columns for a circuit without them). ``docs`` maps each column to what it
+    holds, with its unit. Rows cover the last periods of
     the run at the sample interval asked for.
     """
 
@@ -129,7 +131,8 @@ class Case:
 
     @property
     def circuit(self) -> str:
-        """Circuit variant: ``"soft-switch"``, ``"locked"`` or ``"none"``."""
+        """Circuit variant: ``"soft-switch"``, ``"locked"``, ``"none"``, ``"passive"``, ``"dual"``,
+        ``"check-valve"`` or ``"relief"``."""
         return self._native.circuit
 
     @property
@@ -180,7 +183,10 @@ class Case:
                 stacklevel=2,
             )
         report = json.loads(text)
-        return Result(report, Trace(columns, trace_columns()) if columns is not None else None)
+        if columns is None:
+            return Result(report, None)
+        docs = trace_columns()
+        return Result(report, Trace(columns, {name: docs[name] for name in columns}))
 
     def __repr__(self) -> str:
         extra = f" {' '.join(self.overrides)}" if self.overrides else ""
@@ -208,7 +214,9 @@ def keys() -> List[Dict[str, Any]]:
 
 
 def trace_columns() -> Dict[str, str]:
-    """The trace columns and what each holds (with its SI unit), in order."""
+    """Every trace column and what each holds (with its SI unit), in order. A circuit's trace has
+    the ones its components give: ``x_passive_m`` and ``v_passive_ms`` only with a passive soft
+    switch (``passive``, ``dual``), ``q_relief_m3s`` only with a relief valve (``relief``)."""
     return dict(_native.trace_columns())
 
 
@@ -232,7 +240,8 @@ def sweep(
     ``axes`` maps preset keys to values in the key's units, the first axis varying slowest
     (``{"duty": numpy.linspace(0.05, 0.95, 91)}``); without ``axes`` the preset's own
     ``[sweep]`` tables run (``only`` picks some by name). ``circuits`` lists the circuits
-    compared at each point: ``"soft-switch"``, ``"none"``, ``"locked"``, ``"throttling"``.
+    compared at each point: the simulated circuits (``"soft-switch"``, ``"locked"``, ``"none"``,
+    ``"passive"``, ``"dual"``, ``"check-valve"``, ``"relief"``) and ``"throttling"``.
     ``target_flow_duty`` finds at each point the command duty giving that flow duty (to within
     ``target_tol``). ``threads=0`` uses every core. Like ``softswitch sweep``, points run the
     adaptive solver unless the preset or an override chooses ``solver``.
