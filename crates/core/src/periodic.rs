@@ -124,7 +124,7 @@ struct Periods<'m> {
     period: u32,
 }
 
-/// The last period of a run, once [`Periods::close`] ends it.
+/// The last period of a run, as [`run_periods`] returns it.
 pub struct Finished {
     /// Its report (steady-state fields filled in, validity not yet).
     pub report: CycleReport,
