@@ -8,7 +8,7 @@
 //! - **Inputs**: `valve_command` (Boolean; the spool follows with the valve's delays,
 //!   [`valve_command::Command`]), `pump_flow_lpm` and `load_pressure_mpa` (held over each step).
 //! - **Outputs**: both chamber pressures, the flows to load and to tank, piston displacement,
-//!   spool position, the cumulative pump and load energies, and the pressure peaks of the last
+//!   spool position, the passive chamber's displacement and the relief flow (0 without them), the cumulative pump and load energies, and the pressure peaks of the last
 //!   step ([`variables::OUTPUTS`]).
 //! - **Parameters**: the preset keys in their units ([`variables`]), `circuit` (the index in
 //!   `Circuit::ALL`: 0 soft-switch, 1 locked, 2 none, 3 passive, 4 dual, 5 check-valve, 6 relief;
@@ -267,6 +267,8 @@ impl Instance {
             "energy_load_j" => integrals.load_j,
             "p_switch_peak_pa" => peaks.0,
             "p_back_peak_pa" => peaks.1,
+            "x_passive_m" => s.x_passive,
+            "q_relief_m3s" => f.relief,
             _ => return None,
         })
     }

@@ -199,3 +199,46 @@ fn the_model_description_lists_all_seven_circuits() {
     // its range is exactly the seven, and the start value is the relief preset's index
     assert!(xml.contains("<Integer start=\"6\" min=\"0\" max=\"6\"/>"), "{xml}");
 }
+
+/// Outputs 22 and 23 follow the components they name: the passive chamber's displacement stays
+/// within its stroke and reaches the periodic run's peak travel (passive preset), the relief
+/// flow is the relief law of the output pressure at every communication point and opens during
+/// the run (relief preset), and both stay 0 on the soft switch, which has neither component.
+#[test]
+fn passive_displacement_and_relief_flow_are_outputs() {
+    let run = |case: &Case| {
+        let mut inst = Instance::new("test", *case);
+        inst.internal_pwm = true;
+        inst.start_run().unwrap();
+        let h = 1e-4;
+        let steps = (2.0 * case.params.period / h).round() as usize;
+        let mut rows = Vec::with_capacity(steps);
+        for n in 0..steps {
+            inst.do_step(n as f64 * h, h).unwrap();
+            rows.push((inst.get_real(10).unwrap(), inst.get_real(22).unwrap(), inst.get_real(23).unwrap()));
+        }
+        rows
+    };
+    let passive = preset_case("passive.toml");
+    let mut two = passive;
+    two.settings.max_periods = 2;
+    let report = adaptive::simulate_with(&two, &Options::from_case(&two), &mut NoObserver).unwrap().report;
+    let rows = run(&passive);
+    let max_x = rows.iter().map(|r| r.1).fold(0.0, f64::max);
+    assert!(rows.iter().all(|r| (0.0..=passive.params.passive.stroke).contains(&r.1)));
+    let want = report.max_passive_displacement_m;
+    assert!(want > 0.0 && rel(max_x, want) < 0.05, "passive travel {max_x} vs the periodic run's {want}");
+
+    let relief = preset_case("relief.toml");
+    let r = relief.params.relief;
+    let rows = run(&relief);
+    for &(p, _, q) in &rows {
+        let law = softswitch_core::relief::flow(r.gain, p, relief.params.tank_pressure, r.crack_pressure);
+        assert!((q - law).abs() <= 1e-12 * law.abs().max(1e-12), "relief flow {q} at {p} Pa, law {law}");
+    }
+    assert!(rows.iter().any(|r| r.2 > 0.0), "the relief valve never opened");
+
+    for &(_, x, q) in &run(&baseline_like()) {
+        assert_eq!((x, q), (0.0, 0.0), "soft-switch has no passive chamber or relief valve");
+    }
+}

@@ -45,7 +45,7 @@ pub struct Output {
 }
 
 /// What each output is (the values are computed in `lib.rs`).
-pub const OUTPUTS: [Output; 12] = [
+pub const OUTPUTS: [Output; 14] = [
     Output { name: "p_switch_pa", vr: 10, unit: "Pa", doc: "Switched-volume pressure (absolute)" },
     Output { name: "p_back_pa", vr: 11, unit: "Pa", doc: "Back-volume pressure (absolute)" },
     Output {
@@ -97,6 +97,18 @@ pub const OUTPUTS: [Output; 12] = [
         vr: 21,
         unit: "Pa",
         doc: "Highest back-volume pressure during the last communication step",
+    },
+    Output {
+        name: "x_passive_m",
+        vr: 22,
+        unit: "m",
+        doc: "Passive chamber piston displacement (circuits passive and dual; 0 in the others)",
+    },
+    Output {
+        name: "q_relief_m3s",
+        vr: 23,
+        unit: "m3/s",
+        doc: "Flow to tank through the relief valve (circuit relief; 0 in the others)",
     },
 ];
 
