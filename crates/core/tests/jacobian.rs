@@ -185,8 +185,12 @@ fn analytic_jacobian_matches_differences_on_the_design_and_control_circuits() {
 
 #[test]
 fn analytic_jacobian_matches_differences_with_the_passive_chamber_moving() {
-    for name in ["passive", "dual"] {
-        let c = check_case(name, &preset(name));
+    // dual's preset chamber barely leaves its seat (0.02 mm at the baseline point, README), so the
+    // dual circuit is checked with a chamber that opens below the load pressure and moves all period
+    let mut dual = preset("dual");
+    dual.params.passive.spring_pressure = 4.5e6;
+    for (name, case) in [("passive", preset("passive")), ("dual", dual)] {
+        let c = check_case(name, &case);
         assert!(c.states > 100, "{name}: {c:?}");
         // the chamber's rows and its columns in the switched volume's row are exercised
         assert!(c.passive_moving > 100, "{name}: the passive piston was rarely mid-stroke and moving: {c:?}");
