@@ -88,5 +88,7 @@ fn architecture_presets_set_their_circuit_at_the_baseline_point() {
     }
     let dual = load(&preset("dual.toml")).unwrap().case.params.passive;
     let passive = load(&preset("passive.toml")).unwrap().case.params.passive;
-    assert!(dual.spring_pressure < passive.spring_pressure, "dual's chamber opens below passive's");
+    // dual adds the locking switch to passive's chamber (dual.toml extends passive.toml): one
+    // chamber sizing, so the two circuits differ only by the locking switch
+    assert_eq!(dual, passive, "dual's chamber is passive's");
 }
