@@ -1,7 +1,10 @@
 //! How each elementary function is computed, so results are bit-identical on every target.
 //!
-//! Transcendental functions go through the `libm` crate everywhere (platform math libraries
-//! differ in the last bit). `sqrt` is correctly rounded by IEEE 754, so the hardware instruction
+//! Transcendental functions are `libm`'s everywhere (platform math libraries differ in the last
+//! bit). `exp` and `ln`, the hot bulk-modulus term of Eq 2.10, are `libm`'s algorithms inlined
+//! here for the inputs the model gives them (plain `f64` operations, no `mul_add`: Rust never
+//! contracts to FMA), so they return `libm`'s bits on every target, only faster; the others call
+//! `libm`. `sqrt` is correctly rounded by IEEE 754, so the hardware instruction
 //! is used: `f64::sqrt` with `std` (one instruction on x86-64 and wasm32). Without `std`, `libm::sqrt`
 //! (the SSE2 instruction on x86-64; a correctly rounded software routine elsewhere, since the
 //! wasm32 intrinsic is not stable in `core`): the same bits, only slower. The web build uses `std`.
@@ -20,16 +23,109 @@ pub fn sqrt(x: f64) -> f64 {
     }
 }
 
-/// e^x through `libm`.
+// `exp` and `ln` below are the algorithms of `libm` 0.2.16 (`libm::exp`, `libm::log`: FreeBSD
+// msun's e_exp.c and e_log.c, i.e. fdlibm), restricted to the inputs the model passes them so
+// that they inline without the special-case branches; on those inputs every operation is the
+// same IEEE operation in the same order, so the results are `libm`'s bits exactly (checked by
+// the tests below). fdlibm's notice, which its licence asks to keep:
+//
+//   Copyright (C) 2004 by Sun Microsystems, Inc. All rights reserved.
+//   Permission to use, copy, modify, and distribute this software is freely granted, provided
+//   that this notice is preserved.
+
+/// ln 2 split in two (fdlibm's `ln2HI`, `ln2LO`): `LN2_HI` has 32 significant bits, so k * `LN2_HI`
+/// is exact for the k of both functions.
+const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+/// The low part of ln 2 (see `LN2_HI`).
+const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+/// 1 / ln 2 as fdlibm writes it (the correctly rounded value).
+const INV_LN2: f64 = 1.442_695_040_888_963_387_00;
+/// fdlibm e_exp.c's coefficients of its Remez fit R(r^2) of r (e^r + 1)/(e^r - 1) on
+/// [0, 0.34658] (error below 2^-59).
+const EXP_P: [f64; 5] = [
+    1.666_666_666_666_660_190_37e-1,
+    -2.777_777_777_701_559_338_42e-3,
+    6.613_756_321_437_934_361_17e-5,
+    -1.653_390_220_546_525_153_90e-6,
+    4.138_136_797_057_238_460_39e-8,
+];
+/// fdlibm e_log.c's coefficients Lg1..Lg7 of its Remez fit of (ln(1+f) - 2s)/s, s = f/(2+f).
+const LOG_LG: [f64; 7] = [
+    6.666_666_666_666_735_130e-1,
+    3.999_999_999_940_941_908e-1,
+    2.857_142_874_366_239_149e-1,
+    2.222_219_843_214_978_396e-1,
+    1.818_357_216_161_805_012e-1,
+    1.531_383_769_920_937_332e-1,
+    1.479_819_860_511_658_591e-1,
+];
+
+/// e^x, bit-identical to `libm::exp`: for 2^-28 < |x| < 708.39 (high word of |x| between
+/// 0x3e300000 and 0x4086232b, fdlibm's own case limits) fdlibm's reduction x = k ln 2 + r,
+/// |r| <= ln 2 / 2, and its rational form of e^r, inlined, scaled by 2^k built from its bits
+/// (exact: the result is normal there); other inputs (tiny, huge, infinite, NaN) call
+/// `libm::exp`.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
-    libm::exp(x)
+    let hx = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
+    if !(hx > 0x3e30_0000 && hx < 0x4086_232b) {
+        return libm::exp(x);
+    }
+    let negative = x < 0.0;
+    let (k, hi, lo) = if hx > 0x3fd6_2e42 {
+        // |x| > ln 2 / 2
+        let k = if hx >= 0x3ff0_a2b2 {
+            // |x| >= 1.5 ln 2: round x / ln 2 half away from zero (truncating conversion)
+            (INV_LN2 * x + if negative { -0.5 } else { 0.5 }) as i32
+        } else if negative {
+            -1
+        } else {
+            1
+        };
+        let kf = k as f64;
+        (k, x - kf * LN2_HI, kf * LN2_LO)
+    } else {
+        (0, x, 0.0)
+    };
+    let r = hi - lo;
+    let p = &EXP_P;
+    let rr = r * r;
+    let c = r - rr * (p[0] + rr * (p[1] + rr * (p[2] + rr * (p[3] + rr * p[4]))));
+    let y = 1.0 + (r * c / (2.0 - c) - lo + hi);
+    if k == 0 {
+        y
+    } else {
+        // 2^k, k in [-1021, 1022], from its biased exponent
+        y * f64::from_bits(((k + 1023) as u64) << 52)
+    }
 }
 
-/// Natural logarithm through `libm`.
+/// Natural logarithm, bit-identical to `libm::log`: for positive normal finite x, fdlibm's
+/// reduction x = 2^k m with m in [sqrt(2)/2, sqrt(2)) from the bits and its polynomial in
+/// s = (m - 1)/(m + 1), inlined; other inputs (zero, subnormal, negative, infinite, NaN) call
+/// `libm::log`.
 #[inline(always)]
 pub fn ln(x: f64) -> f64 {
-    libm::log(x)
+    if !(x >= f64::MIN_POSITIVE && x < f64::INFINITY) {
+        return libm::log(x);
+    }
+    let ui = x.to_bits();
+    // the high word's offset moves the cut between exponents from 1 to sqrt(2) (fdlibm)
+    let hx = ((ui >> 32) as u32) + (0x3ff0_0000 - 0x3fe6_a09e);
+    let k = ((hx >> 20) as i32) - 0x3ff;
+    let hx = (hx & 0x000f_ffff) + 0x3fe6_a09e;
+    let m = f64::from_bits(((hx as u64) << 32) | (ui & 0xffff_ffff));
+    let f = m - 1.0;
+    let hfsq = 0.5 * f * f;
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let w = z * z;
+    let g = &LOG_LG;
+    let t1 = w * (g[1] + w * (g[3] + w * g[5]));
+    let t2 = z * (g[0] + w * (g[2] + w * (g[4] + w * g[6])));
+    let r = t2 + t1;
+    let dk = k as f64;
+    s * (hfsq + r) + dk * LN2_LO - hfsq + f + dk * LN2_HI
 }
 
 /// Arc cosine through `libm`.
@@ -80,5 +176,82 @@ pub fn signed_sqrt_laminar_slope(x: f64, p: f64, sqrt_p: f64) -> f64 {
     } else {
         let a = if x >= 0.0 { x } else { -x };
         0.5 / sqrt(if a > 1.0 { a } else { 1.0 })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic uniform sample in [0, 1) (64-bit LCG, Knuth's MMIX constants).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn exp_is_libm_bit_for_bit() {
+        let mut st = 1;
+        for i in 0..600_000 {
+            let x = match i % 3 {
+                // the whole range, overflow and underflow included
+                0 => (uniform(&mut st) * 2.0 - 1.0) * 760.0,
+                // densely where Eq 2.10 puts it: ln(P/P0)/gamma + (P0-P)/beta, about -12 .. 13
+                1 => (uniform(&mut st) * 2.0 - 1.0) * 20.0,
+                // small arguments, across the 2^-28 and ln 2 / 2 case limits
+                _ => (uniform(&mut st) * 2.0 - 1.0) * libm::exp2(-30.0 * uniform(&mut st)),
+            };
+            assert!(same(exp(x), libm::exp(x)), "exp({x:e}) = {:e}, libm {:e}", exp(x), libm::exp(x));
+        }
+        let ln2 = core::f64::consts::LN_2;
+        for x in [
+            0.0,
+            -0.0,
+            1e-300,
+            3.7e-9,
+            0.5 * ln2,
+            -0.5 * ln2,
+            1.5 * ln2,
+            -1.5 * ln2,
+            708.39,
+            -708.39,
+            708.4,
+            709.0,
+            -745.0,
+            710.0,
+            -800.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ] {
+            for x in [x, f64::from_bits(x.to_bits() + 1), f64::from_bits(x.to_bits().saturating_sub(1))] {
+                assert!(same(exp(x), libm::exp(x)), "exp({x:e})");
+            }
+        }
+    }
+
+    #[test]
+    fn ln_is_libm_bit_for_bit() {
+        let mut st = 7;
+        for i in 0..600_000 {
+            let x = match i % 3 {
+                // log-uniform over the normal floats
+                0 => libm::exp((uniform(&mut st) * 2.0 - 1.0) * 708.0),
+                // P/P0 over the model's pressures: 1 Pa / 200 kPa .. 1e10 Pa / 50 kPa
+                1 => libm::exp(libm::log(5e-6) + uniform(&mut st) * (libm::log(2e5) - libm::log(5e-6))),
+                // near 1 and around the sqrt(2) cut
+                _ => [1.0, core::f64::consts::SQRT_2][i % 2] * (1.0 + (uniform(&mut st) * 2.0 - 1.0) * 1e-3),
+            };
+            assert!(same(ln(x), libm::log(x)), "ln({x:e}) = {:e}, libm {:e}", ln(x), libm::log(x));
+        }
+        for x in [1.0, 2.0, 0.5, f64::MIN_POSITIVE, f64::MAX, 0.0, -0.0, 1e-310, -1.0, f64::INFINITY, f64::NAN] {
+            for x in [x, f64::from_bits(x.to_bits() + 1), f64::from_bits(x.to_bits().saturating_sub(1))] {
+                assert!(same(ln(x), libm::log(x)), "ln({x:e})");
+            }
+        }
     }
 }

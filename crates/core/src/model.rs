@@ -169,6 +169,12 @@ pub struct Coeffs {
     pub laminar_pressure: f64,
     /// sqrt(laminar_pressure).
     pub sqrt_laminar_pressure: f64,
+    /// Tank port area A_t (Eq 2.6) with the spool at its tank stop (s = x_max), where it rests
+    /// most of a period: [`Model::areas`] takes it from here instead of recomputing the same
+    /// `acos` (the same function of the same inputs, so the same bits).
+    pub tank_port_area_at_stroke: f64,
+    /// Lock port area A_lock (Eq 2.8) with the piston on its end stop (x_p = x_p,max), likewise.
+    pub lock_port_area_at_stop: f64,
 }
 
 impl Coeffs {
@@ -277,6 +283,20 @@ impl Coeffs {
             pressure_limit: p.pressure_limit,
             laminar_pressure: 0.0,
             sqrt_laminar_pressure: 0.0,
+            tank_port_area_at_stroke: valve::tank_port_area(
+                valve::tank_port_depth(
+                    x_max,
+                    valve::tank_port_start(p.load_port_height, p.port_overlap),
+                    valve::tank_depth_per_travel(p.tank_port_radius, p.tank_port_angle, p.tank_port_height),
+                ),
+                p.tank_port_radius,
+            ),
+            lock_port_area_at_stop: piston::lock_port_area(
+                p.max_displacement - p.unlock_distance(),
+                p.sleeve_hole_diameter,
+                p.groove_width,
+                p.sleeve_hole_count as f64,
+            ),
         })
     }
 }
@@ -409,16 +429,25 @@ impl Model {
     #[inline]
     pub fn areas(&self, y: &State) -> Areas {
         let c = &self.c;
-        let depth = valve::tank_port_depth(y.spool, c.tank_start, c.tank_depth_per_travel);
+        // at the spool's tank stop and the piston's end stop the areas are precomputed (the
+        // same bits: the same functions of the same inputs)
+        let tank_port = if y.spool == c.spool_stroke {
+            c.tank_port_area_at_stroke
+        } else {
+            valve::tank_port_area(
+                valve::tank_port_depth(y.spool, c.tank_start, c.tank_depth_per_travel),
+                c.tank_port_radius,
+            )
+        };
+        let lock_port = if y.x_piston == c.max_displacement {
+            c.lock_port_area_at_stop
+        } else {
+            piston::lock_port_area(y.x_piston - c.unlock_distance, c.hole_diameter, c.groove_width, c.hole_count)
+        };
         Areas {
             load_port: valve::load_port_area(y.spool, c.load_port_height, c.load_port_base),
-            tank_port: valve::tank_port_area(depth, c.tank_port_radius),
-            lock_port: piston::lock_port_area(
-                y.x_piston - c.unlock_distance,
-                c.hole_diameter,
-                c.groove_width,
-                c.hole_count,
-            ),
+            tank_port,
+            lock_port,
             load_cv: check_valve::open_area(c.load_cv_diameter, y.x_load_cv),
             tank_cv: check_valve::open_area(c.tank_cv_diameter, y.x_tank_cv),
         }
