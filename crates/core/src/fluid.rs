@@ -40,7 +40,9 @@ impl BulkModulus {
 
     /// Eq 2.10's gas term at absolute pressure `p` (floored): (P, X) with
     /// X = (P/P0)^(1/gamma) e^((P0-P)/beta), computed as one `exp` of (ln(P/P0)/gamma + (P0-P)/beta).
-    #[inline]
+    /// Always inlined: the two chambers' terms are independent chains of dependent divisions, which
+    /// the processor overlaps only when both sit in the caller's code.
+    #[inline(always)]
     fn gas_term(&self, p: f64) -> (f64, f64) {
         let p = if p > self.p_floor { p } else { self.p_floor };
         (p, math::exp(math::ln(p * self.inv_p0) * self.inv_gamma + (self.p0 - p) * self.inv_beta))
@@ -48,7 +50,7 @@ impl BulkModulus {
 
     /// Eq 2.10: effective bulk modulus at absolute pressure `p`, evaluated at max(p, p_floor):
     /// beta_e = beta * (X + R) / (R/gamma * beta/P + X).
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, p: f64) -> f64 {
         let (p, x) = self.gas_term(p);
         self.beta * (x + self.air) / (self.air_beta_over_gamma / p + x)

@@ -561,7 +561,7 @@ impl Model {
     }
 
     /// Eq 2.10 at both chamber pressures.
-    #[inline]
+    #[inline(always)]
     pub fn bulk_moduli(&self, y: &State) -> (f64, f64) {
         (self.c.bulk_switch.at(y.p_switch), self.c.bulk_back.at(y.p_back))
     }

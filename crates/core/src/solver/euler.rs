@@ -146,8 +146,9 @@ impl PeriodStepper for EulerRun<'_> {
         let model = self.model;
         let (dt, period_len) = (self.dt, model.c.schedule.period);
         let mut acc = PeriodAccumulator::new(model, &self.y);
+        // the phase at the start of each step is the one the step before ended at
+        let mut phase_start = self.clock.phase(self.n);
         loop {
-            let phase_start = self.clock.phase(self.n);
             let out = step(model, phase_start, dt, &self.y);
             self.n += 1;
             let t_end = self.n as f64 * dt;
@@ -183,6 +184,7 @@ impl PeriodStepper for EulerRun<'_> {
             if wrapped {
                 return Ok(acc);
             }
+            phase_start = phase_in;
         }
     }
 
