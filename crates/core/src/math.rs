@@ -32,32 +32,34 @@ pub fn sqrt(x: f64) -> f64 {
 //   Copyright (C) 2004 by Sun Microsystems, Inc. All rights reserved.
 //   Permission to use, copy, modify, and distribute this software is freely granted, provided
 //   that this notice is preserved.
+//
+// The constants are given by their bits, the hexadecimal words fdlibm lists beside each one.
 
 /// ln 2 split in two (fdlibm's `ln2HI`, `ln2LO`): `LN2_HI` has 32 significant bits, so k * `LN2_HI`
 /// is exact for the k of both functions.
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
 /// The low part of ln 2 (see `LN2_HI`).
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
-/// 1 / ln 2 as fdlibm writes it (the correctly rounded value).
-const INV_LN2: f64 = 1.442_695_040_888_963_387_00;
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+/// 1 / ln 2 (fdlibm's `invln2`, the correctly rounded value).
+const INV_LN2: f64 = f64::from_bits(0x3ff7_1547_652b_82fe);
 /// fdlibm e_exp.c's coefficients of its Remez fit R(r^2) of r (e^r + 1)/(e^r - 1) on
 /// [0, 0.34658] (error below 2^-59).
 const EXP_P: [f64; 5] = [
-    1.666_666_666_666_660_190_37e-1,
-    -2.777_777_777_701_559_338_42e-3,
-    6.613_756_321_437_934_361_17e-5,
-    -1.653_390_220_546_525_153_90e-6,
-    4.138_136_797_057_238_460_39e-8,
+    f64::from_bits(0x3fc5_5555_5555_553e),
+    f64::from_bits(0xbf66_c16c_16be_bd93),
+    f64::from_bits(0x3f11_566a_af25_de2c),
+    f64::from_bits(0xbebb_bd41_c5d2_6bf1),
+    f64::from_bits(0x3e66_3769_72be_a4d0),
 ];
 /// fdlibm e_log.c's coefficients Lg1..Lg7 of its Remez fit of (ln(1+f) - 2s)/s, s = f/(2+f).
 const LOG_LG: [f64; 7] = [
-    6.666_666_666_666_735_130e-1,
-    3.999_999_999_940_941_908e-1,
-    2.857_142_874_366_239_149e-1,
-    2.222_219_843_214_978_396e-1,
-    1.818_357_216_161_805_012e-1,
-    1.531_383_769_920_937_332e-1,
-    1.479_819_860_511_658_591e-1,
+    f64::from_bits(0x3fe5_5555_5555_5593),
+    f64::from_bits(0x3fd9_9999_9997_fa04),
+    f64::from_bits(0x3fd2_4924_9422_9359),
+    f64::from_bits(0x3fcc_71c5_1d8e_78af),
+    f64::from_bits(0x3fc7_4664_96cb_03de),
+    f64::from_bits(0x3fc3_9a09_d078_c69f),
+    f64::from_bits(0x3fc2_f112_df3e_5244),
 ];
 
 /// e^x, bit-identical to `libm::exp`: for 2^-28 < |x| < 708.39 (high word of |x| between
@@ -68,7 +70,7 @@ const LOG_LG: [f64; 7] = [
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
     let hx = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
-    if !(hx > 0x3e30_0000 && hx < 0x4086_232b) {
+    if !(0x3e30_0001..0x4086_232b).contains(&hx) {
         return libm::exp(x);
     }
     let negative = x < 0.0;
@@ -106,7 +108,7 @@ pub fn exp(x: f64) -> f64 {
 /// `libm::log`.
 #[inline(always)]
 pub fn ln(x: f64) -> f64 {
-    if !(x >= f64::MIN_POSITIVE && x < f64::INFINITY) {
+    if !(f64::MIN_POSITIVE..f64::INFINITY).contains(&x) {
         return libm::log(x);
     }
     let ui = x.to_bits();
