@@ -3,7 +3,7 @@
 //! fixed command duty), in parallel, then reduced in point order (bytes independent of threads).
 
 use super::spec::{Spec, Variable};
-use crate::sweep::exec::{compute_point, point_case};
+use crate::sweep::exec::{Status, compute_point, point_case};
 use crate::sweep::flat::fmt_f64;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -17,7 +17,7 @@ pub type WindowRows = Vec<Vec<Vec<String>>>;
 /// What one window point contributed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointScore {
-    /// The run succeeded (status ok).
+    /// The run succeeded (status `ok` or `invalid`: a report with figures).
     pub ok: bool,
     /// Its report passed every validity check.
     pub valid: bool,
@@ -106,6 +106,12 @@ pub fn cell<'a>(spec: &Spec, w: usize, row: &'a [String], col: &str) -> &'a str 
         .unwrap_or("")
 }
 
+/// Whether the point of window `w` ran: its status is `ok` or `invalid` (simulated, a report
+/// with figures), not `failed` (the run errored: no figures).
+pub fn ran(spec: &Spec, w: usize, row: &[String]) -> bool {
+    Status::parse(cell(spec, w, row, "status")) != Status::Failed
+}
+
 fn num(spec: &Spec, w: usize, row: &[String], col: &str) -> Option<f64> {
     cell(spec, w, row, col).parse::<f64>().ok()
 }
@@ -113,7 +119,7 @@ fn num(spec: &Spec, w: usize, row: &[String], col: &str) -> Option<f64> {
 /// Score one point of window `w` of a design.
 pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String]) -> PointScore {
     let plan = &spec.windows[w].plan;
-    let ok = cell(spec, w, row, "status") == "ok";
+    let ok = ran(spec, w, row);
     let simulations = match num(spec, w, row, "target_evaluations") {
         Some(n) => n as u64,
         None => u64::from(ok || plan.target.is_none()),
@@ -130,7 +136,7 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
             simulations,
         };
     }
-    let valid = cell(spec, w, row, "valid") == "true";
+    let valid = Status::parse(cell(spec, w, row, "status")) == Status::Ok && cell(spec, w, row, "valid") == "true";
     let proper = cell(spec, w, row, "verdict") == "proper";
     let efficiency = num(spec, w, row, "efficiency");
     // the point's case, at the duty found

@@ -2,7 +2,7 @@
 //! whatever the thread count and after `--resume`): `history.csv`, `convergence.png/svg`,
 //! `best.toml`, `window-start-<window>.png/svg`, `window-best-<window>.png/svg`, `summary.md`.
 
-use super::eval::{PointScore, Score, WindowRows, cell, design_case, run_windows, score};
+use super::eval::{PointScore, Score, WindowRows, cell, design_case, ran, run_windows, score};
 use super::{Entry, Header, Problem};
 use crate::plot::{init_fonts, palette};
 use crate::sweep::exec::point_case;
@@ -207,7 +207,7 @@ fn recheck(p: &Problem, design: &Case, rows: &WindowRows) -> Vec<Recheck> {
                 verdict_reference: String::new(),
                 error: None,
             };
-            if cell(&p.spec, w, row, "status") != "ok" {
+            if !ran(&p.spec, w, row) {
                 r.error = Some("the point's run failed".into());
                 return r;
             }
@@ -536,7 +536,7 @@ fn summary(
 }
 
 fn verdict_of(p: &Problem, w: usize, row: &[String]) -> String {
-    if cell(&p.spec, w, row, "status") != "ok" {
+    if !ran(&p.spec, w, row) {
         return "(run failed)".into();
     }
     cell(&p.spec, w, row, "verdict").to_string()
