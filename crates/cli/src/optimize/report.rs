@@ -170,8 +170,10 @@ fn window_maps(p: &Problem, rows: &WindowRows, stem: &str, what: &str, out: &Pat
             rows[w].iter().enumerate().map(|(i, r)| (i, vec![r.clone()])).collect();
         let table = crate::sweep::output::Table::new(&plan, &records);
         crate::sweep::plots::write_all(&table, crate::sweep::XAxis::ControlValveDuty, out)?;
+        // the sweep's heatmap is named after the window's one circuit
+        let circuit = plan.sweeps.first().and_then(|s| s.circuits.first()).map_or("soft-switch", |c| c.name());
         for ext in ["png", "svg"] {
-            let from = out.join(format!("{name}-soft-switch.{ext}"));
+            let from = out.join(format!("{name}-{circuit}.{ext}"));
             std::fs::rename(&from, out.join(format!("{name}.{ext}")))
                 .map_err(|e| anyhow!("cannot rename {}: {e}", from.display()))?;
         }
@@ -373,8 +375,9 @@ fn summary(
     let _ = writeln!(
         s,
         "{} evaluations ({stop}); {sims} simulations (each a run to cyclic steady state; the target-flow-duty search \
-         runs several per point). Best: evaluation {bi}. Solver: {}.\n",
+         runs several per point). Best: evaluation {bi}. Circuit: `{}`. Solver: {}.\n",
         entries.len(),
+        p.base.circuit.name(),
         spec.windows.first().map(|w| w.plan.solver.clone()).unwrap_or_default()
     );
     let _ = writeln!(s, "## Windows\n");
@@ -406,10 +409,16 @@ fn summary(
     if let Some(l) = spec.max_piston_travel_mm {
         cons.push(format!("piston travel <= {} mm", fmt_f64(l)));
     }
+    let passive = p.base.circuit.components().passive_piston.is_free();
     let _ = writeln!(
         s,
-        "\nA point is covered when its run succeeded, its report is valid, its verdict is `proper` (thesis section 4.1){}.\n",
-        if cons.is_empty() { String::new() } else { format!(" and it meets the constraints: {}", cons.join(", ")) }
+        "\nA point is covered when its run succeeded, its report is valid, its verdict is `proper` (thesis section 4.1){}{}.\n",
+        if passive {
+            ": the locking soft switch's unlock timing, stop and reseat; the passive chamber does not enter it"
+        } else {
+            ""
+        },
+        if cons.is_empty() { String::new() } else { format!(", and it meets the constraints: {}", cons.join(", ")) }
     );
     let _ = writeln!(s, "## Start against best\n");
     let _ = writeln!(s, "| | start | best |\n|---|---|---|");
@@ -442,6 +451,25 @@ fn summary(
         format!("{} / {} / {}", a.failed, a.invalid, a.violations),
         format!("{} / {} / {}", b.failed, b.invalid, b.violations),
     );
+    if passive {
+        // informative: a chamber at its stroke stops absorbing flow
+        let at_stroke = |rows: &WindowRows| -> usize {
+            rows.iter()
+                .enumerate()
+                .map(|(w, r)| {
+                    r.iter()
+                        .filter(|row| ran(spec, w, row) && cell(spec, w, row, "passive_hits_stop") == "true")
+                        .count()
+                })
+                .sum()
+        };
+        row(
+            &mut s,
+            "passive chamber reaching its stroke (points)",
+            at_stroke(start.1).to_string(),
+            at_stroke(best.1).to_string(),
+        );
+    }
     row(&mut s, "objective", format!("{:.5}", a.objective), format!("{:.5}", b.objective));
     let _ = writeln!(s, "\n## Variables\n");
     let _ = writeln!(s, "| key | unit | bounds | start | best | on a bound |\n|---|---|---|---|---|---|");

@@ -20,9 +20,15 @@
 //! The windows are read by the sweep's own parser ([`crate::sweep::spec::parse`]), so their
 //! axes, `set` and errors are those of `[sweep]` (docs/sweep.md); errors name the file, line and
 //! `optimize...` key.
+//!
+//! Every window runs the circuit of the file's case (`circuit = ..`, possibly through
+//! `extends`, or `--set circuit=..`): `soft-switch` or `dual`. Coverage counts the points whose
+//! locking soft switch operates properly, so a circuit without a moving locking piston is
+//! refused: it has no unlock timing to judge.
 
 use crate::sweep::spec::{Plan, Source};
 use softswitch_core::Case;
+use softswitch_core::circuit::Presence;
 use softswitch_core::params::{Group, Kind, spec};
 use softswitch_core::preset::{Preset, PresetError, value_to_si};
 
@@ -44,7 +50,7 @@ pub struct Variable {
     pub start: f64,
 }
 
-/// One operating window: a one-sweep plan of the soft-switch circuit.
+/// One operating window: a one-sweep plan of the base case's circuit (`soft-switch` or `dual`).
 #[derive(Clone, Debug)]
 pub struct Window {
     /// Name (`[optimize.window.NAME]`).
@@ -119,6 +125,56 @@ pub fn strip_optimize(text: &str) -> String {
         out.push('\n');
     }
     out
+}
+
+/// Line (1-based) of the top-level assignment `key = ..` of a preset text (before any table).
+fn top_level_line(text: &str, key: &str) -> Option<usize> {
+    for (i, l) in text.lines().enumerate() {
+        let t = l.trim_start();
+        if t.starts_with('[') {
+            return None;
+        }
+        if let Some(rest) = t.strip_prefix(key) {
+            if rest.trim_start().starts_with('=') {
+                return Some(i + 1);
+            }
+        }
+    }
+    None
+}
+
+/// Refuse a base case whose circuit has no moving locking soft switch, naming where its
+/// circuit was chosen: an override, this file's `circuit` line, or its `extends` line.
+fn check_circuit(
+    file: &str,
+    text: &str,
+    preset: &Preset,
+    base: &Case,
+    overrides: &[String],
+) -> Result<(), PresetError> {
+    if base.circuit.components().lock_piston.is_free() {
+        return Ok(());
+    }
+    let name = base.circuit.name();
+    let why = format!(
+        "circuit `{name}` has no moving locking soft switch, so the coverage (points whose soft switch \
+         unlocks in time, thesis section 4.1) is undefined: an optimisation runs `soft-switch` or `dual`"
+    );
+    let set = overrides.iter().rev().find(|o| o.split('=').next().is_some_and(|k| k.trim() == "circuit"));
+    let (line, message) = if let Some(o) = set {
+        (None, format!("{why} (chosen by `--set {o}`)"))
+    } else if let Some(l) = top_level_line(text, "circuit") {
+        (Some(l), why)
+    } else {
+        // the nearest preset of the chain that sets `circuit` (the default circuit otherwise)
+        let from = preset.chain.iter().skip(1).find_map(|f| {
+            let t = std::fs::read_to_string(f).ok()?;
+            top_level_line(&t, "circuit").map(|l| format!("{}:{l}", f.display()))
+        });
+        let from = from.map_or("the default circuit of the presets it extends".to_string(), |f| format!("set at {f}"));
+        (top_level_line(text, "extends"), format!("{why} ({from}, through `extends`)"))
+    };
+    Err(PresetError { file: file.to_string(), line, key: Some("circuit".into()), message })
 }
 
 fn number(v: &toml::Value) -> Option<f64> {
@@ -243,6 +299,9 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
     let max_peak_switch_pressure_mpa = opt_real("max_peak_switch_pressure_mpa")?;
     let max_piston_travel_mm = opt_real("max_piston_travel_mm")?;
 
+    check_circuit(file, text, preset, base, overrides)?;
+    let circuit = base.circuit.name();
+
     // windows first: the variables may not be their axes
     let wt = opt.get("window").and_then(|w| w.as_table()).ok_or_else(|| {
         err(sec, "", "optimize.window".into(), "no operating window: add `[optimize.window.NAME]` with `axes`".into())
@@ -264,10 +323,14 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
                 &wsec,
                 "circuits",
                 format!("{wsec}.circuits"),
-                "a window runs the soft-switch circuit only".into(),
+                format!(
+                    "a window runs the file's circuit (here `{circuit}`; choose it with `circuit = ..` at \
+                     the top of the file): `circuits` cannot compare others"
+                ),
             )
             .into());
         }
+        stripped.insert("circuits".into(), toml::Value::Array(vec![toml::Value::String(circuit.into())]));
         let target = match target {
             None => None,
             Some(v) => match number(&v) {
@@ -304,6 +367,10 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
         crate::sweep::spec::parse(&one, &src, base, &[]).map_err(|mut e| {
             e.key = e.key.map(|k| k.replacen("sweep.", "optimize.window.", 1));
             e.message = e.message.replace("[sweep.NAME]", "[optimize.window.NAME]");
+            if e.key.as_deref().is_some_and(|k| k.ends_with(".set.circuit")) {
+                e.message =
+                    "a window runs the file's circuit: choose it with `circuit = ..` at the top of the file".into();
+            }
             e
         })?;
         let plan = crate::sweep::prepare(&crate::sweep::Request {
@@ -373,6 +440,19 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
         };
         if ps.kind != Kind::Real || ps.group == Group::Run {
             return Err(e(format!("`{key}` cannot be a design variable: only real-valued circuit keys can (not counts, switches or run settings)")).into());
+        }
+        let parts = base.circuit.components();
+        let absent = match ps.group {
+            Group::Passive if parts.passive_piston == Presence::Absent => Some("passive soft switch chamber"),
+            Group::Relief if !parts.relief_valve => Some("relief valve"),
+            _ => None,
+        };
+        if let Some(what) = absent {
+            return Err(e(format!(
+                "`{key}` has no effect: circuit `{circuit}` has no {what} (choose a circuit with one, e.g. \
+                 `circuit = \"dual\"`)"
+            ))
+            .into());
         }
         if variables.iter().any(|x| x.key == key) {
             return Err(e(format!("key `{key}` is a variable twice")).into());
