@@ -1,6 +1,8 @@
 //! End-to-end tests of `softswitch optimize` on `tests/optimize-tiny.toml` (2 variables, a 2 x 2
-//! window, at most 6 periods per run): bad `[optimize]` tables, the same bytes with 1 and 2
-//! threads, and `--resume` after a stop or a cut journal line giving the bytes of a straight run.
+//! window, at most 6 periods per run) and `tests/optimize-tiny-dual.toml` (the same on the `dual`
+//! circuit, a soft-switch and a passive variable): bad `[optimize]` tables, circuits without a
+//! moving locking piston refused, the same bytes with 1 and 2 threads, and `--resume` after a
+//! stop or a cut journal line giving the bytes of a straight run.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -9,6 +11,14 @@ const BIN: &str = env!("CARGO_BIN_EXE_softswitch");
 
 fn tiny() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/optimize-tiny.toml")
+}
+
+fn tiny_dual() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/optimize-tiny-dual.toml")
+}
+
+fn preset(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../presets/{name}.toml")).canonicalize().unwrap()
 }
 
 fn baseline() -> PathBuf {
@@ -166,4 +176,78 @@ fn resume_gives_the_bytes_of_a_straight_run() {
     // a journal of another run is refused
     let o = optimize(&tiny(), &r, &["--budget", "5", "--resume", "--seed", "9"]);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn circuits_without_a_moving_locking_piston_are_refused() {
+    let d = tmp("circuit");
+    let at = |name: &str| format!("extends = {:?}\n", preset(name).display().to_string());
+    let body = "\n[optimize]\nvariables = [\n  { key = \"preload_n\", bounds = [10.0, 40.0] },\n]\n\n[optimize.window.w]\ntarget_flow_duty = 0.3\naxes = [\n  { key = \"load_pressure_mpa\", values = [5.0] },\n]\n";
+    let why = "has no moving locking soft switch";
+    // (name, text, extra arguments, where, what)
+    let cases: Vec<(&str, String, Vec<&str>, &str, &str)> = vec![
+        ("in-file", format!("{}circuit = \"passive\"\n{body}", at("baseline")), vec![], ":2: key `circuit`", why),
+        ("extended", format!("{}{body}", at("passive")), vec![], ":1: key `circuit`", "passive.toml:"),
+        (
+            "override",
+            format!("{}{body}", at("dual")),
+            vec!["--set", "circuit=none"],
+            ": key `circuit`",
+            "--set circuit=none",
+        ),
+        (
+            "passive-variable",
+            format!(
+                "{}\n[optimize]\nvariables = [\n  {{ key = \"preload_n\", bounds = [10.0, 40.0] }},\n  {{ key = \"passive_stroke_mm\", bounds = [1.0, 9.0] }},\n]\n\n[optimize.window.w]\naxes = [\n  {{ key = \"load_pressure_mpa\", values = [5.0] }},\n]\n",
+                at("baseline")
+            ),
+            vec![],
+            ":6: key `optimize.variables[1] (passive_stroke_mm)`",
+            "circuit `soft-switch` has no passive soft switch chamber",
+        ),
+        (
+            "window-circuits",
+            format!(
+                "{}\n[optimize]\nvariables = [{{ key = \"preload_n\", bounds = [10.0, 40.0] }}]\n\n[optimize.window.w]\ncircuits = [\"dual\"]\naxes = [\n  {{ key = \"load_pressure_mpa\", values = [5.0] }},\n]\n",
+                at("dual")
+            ),
+            vec![],
+            ":7: key `optimize.window.w.circuits`",
+            "a window runs the file's circuit (here `dual`",
+        ),
+    ];
+    for (name, text, extra, at, what) in cases {
+        let f = d.join(format!("{name}.toml"));
+        std::fs::write(&f, text).unwrap();
+        let o = optimize(&f, &d.join(format!("out-{name}")), &extra);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        let want = format!("{}{at}", f.display());
+        assert!(err.contains(&want), "{name}: expected `{want}` in: {err}");
+        assert!(err.contains(what), "{name}: expected `{what}` in: {err}");
+    }
+}
+
+#[test]
+fn dual_runs_give_the_same_bytes_with_one_and_two_threads() {
+    let d = tmp("dual");
+    let (a, b) = (d.join("t1"), d.join("t2"));
+    ok(&optimize(&tiny_dual(), &a, &["--threads", "1"]));
+    ok(&optimize(&tiny_dual(), &b, &["--threads", "2"]));
+    same_files(&a, &b);
+    let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
+    for want in [
+        "3 evaluations",
+        "Circuit: `dual`",
+        "the passive chamber does not enter it",
+        "passive chamber reaching its stroke",
+    ] {
+        assert!(summary.contains(want), "expected `{want}` in: {summary}");
+    }
+    let history = std::fs::read_to_string(a.join("history.csv")).unwrap();
+    assert!(history.lines().next().unwrap().ends_with(",preload_n,passive_spring_pressure_mpa"), "{history}");
+    let best = std::fs::read_to_string(a.join("best.toml")).unwrap();
+    assert!(best.contains("circuit = \"dual\""), "{best}");
+    // the window maps are named after the window, not the circuit
+    assert!(a.join("window-best-tiny.png").exists() && a.join("window-start-tiny.svg").exists());
 }
