@@ -500,3 +500,40 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    /// Every shipped file of presets/optimize loads: the search files with their `[optimize]`
+    /// table (variables, windows and a budget), the optima as plain presets that `simulate` runs.
+    #[test]
+    fn the_shipped_optimize_presets_load() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../presets/optimize");
+        let mut searches = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_none_or(|e| e != "toml") {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            if text.lines().any(|l| l.trim() == "[optimize]") {
+                let cli = Cli::try_parse_from(["optimize".as_ref(), path.as_os_str()]).unwrap();
+                let p = load(&cli.args).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                assert!(!p.spec.variables.is_empty() && !p.spec.windows.is_empty(), "{}", path.display());
+                assert!(p.spec.budget > 0, "{}", path.display());
+                searches += 1;
+            } else {
+                softswitch_core::preset::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            }
+        }
+        assert!(searches >= 2, "window.toml and window-dual.toml");
+    }
+}
