@@ -4,7 +4,7 @@
 //! small sweep's rows (invalid rows in general: tests/sweep_validity.rs).
 
 mod common;
-use common::{assert_same_files, csv_rows};
+use common::{assert_same_files, csv_rows, sweep};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -21,22 +21,7 @@ fn presets() -> PathBuf {
 
 /// A fresh, empty temporary folder for one test.
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("softswitch-sweep-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn sweep(preset: &Path, out: &Path, extra: &[&str]) -> Output {
-    Command::new(BIN)
-        .arg("sweep")
-        .arg(preset)
-        .arg("--out")
-        .arg(out)
-        .arg("--quiet")
-        .args(extra)
-        .output()
-        .expect("run softswitch")
+    common::tmp("sweep-test", name)
 }
 
 fn ok(o: &Output) {

@@ -5,9 +5,9 @@
 //! through shards and merge.
 
 mod common;
-use common::{assert_same_files, csv_rows};
+use common::{assert_same_files, csv_rows, sweep};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_softswitch");
 
@@ -20,22 +20,7 @@ fn sweep_file() -> PathBuf {
 
 /// A fresh, empty temporary folder for one test.
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("softswitch-sweep-arch-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn sweep(preset: &Path, out: &Path, extra: &[&str]) -> Output {
-    Command::new(BIN)
-        .arg("sweep")
-        .arg(preset)
-        .arg("--out")
-        .arg(out)
-        .arg("--quiet")
-        .args(extra)
-        .output()
-        .expect("run softswitch")
+    common::tmp("sweep-arch", name)
 }
 
 fn run_ok(out: &Path, threads: &str) {

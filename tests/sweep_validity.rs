@@ -9,7 +9,7 @@
 //! and that row has the highest efficiency of its curve.
 
 mod common;
-use common::{assert_same_files, csv_rows};
+use common::{assert_same_files, csv_rows, sweep};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -24,10 +24,7 @@ fn presets() -> PathBuf {
 
 /// A fresh, empty temporary folder for one test.
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("softswitch-sweep-validity-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmp("sweep-validity", name)
 }
 
 /// A sweep file on the baseline preset with the test rating (no period cap of its own).
@@ -40,18 +37,6 @@ fn sweep_file(dir: &Path, body: &str) -> PathBuf {
 
 const LOAD_LINE: &str = "[sweep.load]\ncircuits = [\"soft-switch\", \"none\", \"throttling\"]\n\
                          axes = [{ key = \"load_pressure_mpa\", values = [5, 6, 7] }]\n";
-
-fn sweep(preset: &Path, out: &Path, extra: &[&str]) -> Output {
-    Command::new(BIN)
-        .arg("sweep")
-        .arg(preset)
-        .arg("--out")
-        .arg(out)
-        .arg("--quiet")
-        .args(extra)
-        .output()
-        .expect("run softswitch")
-}
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()

@@ -1,8 +1,30 @@
-//! Helpers shared by the sweep test files (`mod common;`): the files of an output folder, byte
-//! comparison of two folders, and the rows of `points.csv`.
+//! Helpers shared by the sweep test files (`mod common;`): a scratch folder, a quiet sweep run,
+//! the files of an output folder, byte comparison of two folders, and the rows of `points.csv`.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A fresh, empty temporary folder for one test, named by its file's `prefix` and the test.
+pub fn tmp(prefix: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("softswitch-{prefix}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `softswitch sweep PRESET --out OUT --quiet EXTRA..`.
+pub fn sweep(preset: &Path, out: &Path, extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_softswitch"))
+        .arg("sweep")
+        .arg(preset)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra)
+        .output()
+        .expect("run softswitch")
+}
 
 /// Every file of a folder, by name.
 pub fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
