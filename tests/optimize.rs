@@ -124,15 +124,21 @@ fn bad_optimize_tables_name_file_line_and_key() {
         ("no-table", head.clone(), ": key `optimize`", "no [optimize] table"),
     ];
     for (name, text, at, what) in cases {
-        let f = d.join(format!("{name}.toml"));
-        std::fs::write(&f, text).unwrap();
-        let o = optimize(&f, &d.join(format!("out-{name}")), &[]);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-        let want = format!("{}{at}", f.display());
-        assert!(err.contains(&want), "{name}: expected `{want}` in: {err}");
-        assert!(err.contains(what), "{name}: expected `{what}` in: {err}");
+        assert_refused(&d, name, &text, &[], at, what);
     }
+}
+
+/// Write `text` as `DIR/NAME.toml`, run optimize on it with `extra`: exit 2, and stderr names the
+/// file at `at` (`:LINE: key ...`) and says `what`.
+fn assert_refused(d: &Path, name: &str, text: &str, extra: &[&str], at: &str, what: &str) {
+    let f = d.join(format!("{name}.toml"));
+    std::fs::write(&f, text).unwrap();
+    let o = optimize(&f, &d.join(format!("out-{name}")), extra);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+    let want = format!("{}{at}", f.display());
+    assert!(err.contains(&want), "{name}: expected `{want}` in: {err}");
+    assert!(err.contains(what), "{name}: expected `{what}` in: {err}");
 }
 
 #[test]
@@ -217,14 +223,7 @@ fn circuits_without_a_moving_locking_piston_are_refused() {
         ),
     ];
     for (name, text, extra, at, what) in cases {
-        let f = d.join(format!("{name}.toml"));
-        std::fs::write(&f, text).unwrap();
-        let o = optimize(&f, &d.join(format!("out-{name}")), &extra);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-        let want = format!("{}{at}", f.display());
-        assert!(err.contains(&want), "{name}: expected `{want}` in: {err}");
-        assert!(err.contains(what), "{name}: expected `{what}` in: {err}");
+        assert_refused(&d, name, &text, &extra, at, what);
     }
 }
 
