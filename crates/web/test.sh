@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The web crate's tests: wasm-bindgen-test tests of the bindings (Node), the site build, and the
+# The web crate's tests: wasm-bindgen-test tests of the bindings (Node), the site build, every
+# preset run native and wasm32 compared bit for bit (e2e/bits.mjs, e2e/bits.py), and the
 # end-to-end test in headless Chromium. Run crates/web/ci-setup.sh first on a fresh machine.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -12,6 +13,10 @@ CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner \
 
 echo "--- web: build site"
 "$here/build.sh"
+
+echo "--- web: native and wasm32 give the same bits on every preset (Node)"
+cargo build -p softswitch-cli --quiet
+node "$here/e2e/bits.mjs" | python3 "$here/e2e/bits.py" "${CARGO_TARGET_DIR:-$root/target}/debug/softswitch"
 
 echo "--- web: end-to-end (headless Chromium)"
 if ! [ -d "$here/node_modules/playwright-core" ]; then
