@@ -408,6 +408,18 @@ impl Lu {
     }
 }
 
+/// Put every held body of the circuit exactly where it is held, at rest: the linear solve of an
+/// accepted step may leave rounding in its slots.
+fn pin_held_bodies(model: &Model, y: &mut Vec9) {
+    for b in Body::ALL {
+        if let Some(x) = model.presence(b).hold() {
+            let (ix, iv) = b.slots();
+            y[ix] = x;
+            y[iv] = 0.0;
+        }
+    }
+}
+
 #[inline]
 fn hermite(y0: &Vec9, f0: &Vec9, y1: &Vec9, f1: &Vec9, h: f64, th: f64) -> Vec9 {
     let t2 = th * th;
@@ -1056,14 +1068,7 @@ impl PeriodStepper for AdaptiveRun<'_> {
             if let (true, Some(sp)) = (reached_bound, bound.spool) {
                 y1[0] = sp;
             }
-            // A held body stays exactly where it is held (the linear solve may leave rounding).
-            for b in Body::ALL {
-                if let Some(x) = model.presence(b).hold() {
-                    let (ix, iv) = b.slots();
-                    y1[ix] = x;
-                    y1[iv] = 0.0;
-                }
-            }
+            pin_held_bodies(model, &mut y1);
             model.check(period as f64 * period_len + phase, &State::from_array(y1))?;
             // --- apply the event at the step's end
             let mut stop_energy = 0.0;

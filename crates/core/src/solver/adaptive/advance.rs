@@ -9,9 +9,10 @@
 //! command into spool motions (with the valve's delays) and splits its communication steps
 //! where the motion changes.
 
-use super::{Accepted, Contact, Integrator, Modes, N_BODIES, Options, Point, Vec9, apply_event, hermite, settle};
+use super::{
+    Accepted, Contact, Integrator, Modes, N_BODIES, Options, Point, Vec9, apply_event, hermite, pin_held_bodies, settle,
+};
 use crate::error::Error;
-use crate::layout::Body;
 use crate::metrics::Integrals;
 use crate::model::{Eval, Model};
 use crate::params::Case;
@@ -150,13 +151,7 @@ impl Stepper {
             if let (true, Some(sp)) = (reached, bound.spool) {
                 y1[0] = sp;
             }
-            for b in Body::ALL {
-                if let Some(x) = m.presence(b).hold() {
-                    let (ix, iv) = b.slots();
-                    y1[ix] = x;
-                    y1[iv] = 0.0;
-                }
-            }
+            pin_held_bodies(&m, &mut y1);
             if let Err(e) = m.check(t_new, &State::from_array(y1)) {
                 break Err(e);
             }
