@@ -1,7 +1,10 @@
 //! Golden traces, reports and solver counters of the `design`, `baseline` and `control` presets.
 //!
 //! Each test runs one preset to cyclic steady state with the default (Euler) solver, exactly as
-//! `softswitch simulate` does, and compares three tiers with the files in `tests/golden/`:
+//! `softswitch simulate` does, and compares three tiers with the files in `tests/golden/`;
+//! `baseline.adaptive.*` are the same three for `baseline` with `--set solver=adaptive`, so a
+//! change of the adaptive solver's work (steps, rejections, Jacobians, LU factorisations,
+//! events) shows as a reviewed diff too:
 //!
 //! 1. `<preset>.counters.json`: the solver's work counters (steps per period, steps in the run,
 //!    periods simulated, the whole `SolveStats`) and the number of trace rows. Compared
@@ -33,6 +36,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 use softswitch_cli::simulate_cmd::{JsonReport, write_trace_csv};
+use softswitch_core::params::Solver;
 use softswitch_core::simulate::simulate_with;
 use softswitch_core::trace::{TraceRecorder, TraceRow};
 
@@ -60,23 +64,22 @@ struct Fresh {
     trace_csv: String,
 }
 
-fn compute(name: &str) -> Fresh {
+fn compute(name: &str, stem: &str, sets: &[String]) -> Fresh {
     let rel = format!("presets/{name}.toml");
-    let (preset, case) = softswitch_cli::load_case(&root().join(&rel), &[]).expect("preset loads");
+    let (preset, case) = softswitch_cli::load_case(&root().join(&rel), sets).expect("preset loads");
     let mut rec = TraceRecorder::new(TRACE_INTERVAL_S, 1);
     let outcome = simulate_with(&case, &mut rec).expect("preset simulates");
     let last = outcome.report.periods_simulated - 1;
     let rows: Vec<TraceRow> = rec.rows().into_iter().filter(|r| r.period == last).collect();
 
-    let doc = JsonReport::new(&preset.name, Path::new(&rel), &[], &case, &outcome, 0.0);
+    let doc = JsonReport::new(&preset.name, Path::new(&rel), sets, &case, &outcome, 0.0);
     let mut report: Value = serde_json::from_str(&doc.to_json().expect("json")).expect("parses");
     if let Value::Object(m) = &mut report {
         m.remove("wall_time_s");
     }
     let r = &outcome.report;
-    let counters = json!({
-        "solver": "euler",
-        "time_step_s": case.settings.time_step,
+    let mut counters = json!({
+        "solver": case.settings.solver.name(),
         "period_steps": r.period_steps,
         "steps": r.steps,
         "periods_simulated": r.periods_simulated,
@@ -84,8 +87,16 @@ fn compute(name: &str) -> Fresh {
         "stats": outcome.stats,
         "trace_rows": rows.len(),
     });
+    // the step control each solver runs with
+    match case.settings.solver {
+        Solver::Euler => counters["time_step_s"] = json!(case.settings.time_step),
+        Solver::Adaptive => {
+            counters["rtol"] = json!(case.settings.rtol);
+            counters["atol"] = json!(case.settings.atol);
+        }
+    }
 
-    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("golden-{name}-{}.csv", std::process::id()));
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("golden-{stem}-{}.csv", std::process::id()));
     write_trace_csv(&tmp, &rows, &case.circuit).expect("trace written");
     let trace_csv = std::fs::read_to_string(&tmp).expect("trace read");
     let _ = std::fs::remove_file(&tmp);
@@ -201,20 +212,21 @@ fn compare_trace(new: &str, old: &str, diffs: &mut Vec<String>) {
     }
 }
 
-fn check(name: &str) {
-    let fresh = compute(name);
+/// Compare preset `name`, run with the `sets` overrides, with the golden files `<stem>.*`.
+fn check(name: &str, stem: &str, sets: &[String]) {
+    let fresh = compute(name, stem, sets);
     let dir = golden_dir();
     let files = [
-        (format!("{name}.counters.json"), pretty(&fresh.counters)),
-        (format!("{name}.report.json"), pretty(&fresh.report)),
-        (format!("{name}.trace.csv"), fresh.trace_csv.clone()),
+        (format!("{stem}.counters.json"), pretty(&fresh.counters)),
+        (format!("{stem}.report.json"), pretty(&fresh.report)),
+        (format!("{stem}.trace.csv"), fresh.trace_csv.clone()),
     ];
     if updating() {
         std::fs::create_dir_all(&dir).expect("golden folder");
         for (f, text) in &files {
             std::fs::write(dir.join(f), text).expect("golden written");
         }
-        eprintln!("golden files of {name} rewritten in {}", dir.display());
+        eprintln!("golden files {stem}.* rewritten in {}", dir.display());
         return;
     }
     let read = |f: &str| {
@@ -234,7 +246,7 @@ fn check(name: &str) {
     // Tier 3: trace with tolerances.
     compare_trace(&fresh.trace_csv, &read(&files[2].0), &mut diffs);
     if !diffs.is_empty() {
-        let mut msg = format!("{name}: {} differences from tests/golden/:\n", diffs.len());
+        let mut msg = format!("{stem}: {} differences from tests/golden/:\n", diffs.len());
         for d in &diffs {
             let _ = writeln!(msg, "  {d}");
         }
@@ -245,17 +257,24 @@ fn check(name: &str) {
 
 #[test]
 fn design_matches_golden() {
-    check("design");
+    check("design", "design", &[]);
 }
 
 #[test]
 fn baseline_matches_golden() {
-    check("baseline");
+    check("baseline", "baseline", &[]);
+}
+
+/// The adaptive solver's work on the baseline: its counters exactly, its report and trace with
+/// the same tolerances as the Euler goldens.
+#[test]
+fn baseline_adaptive_matches_golden() {
+    check("baseline", "baseline.adaptive", &["solver=adaptive".to_string()]);
 }
 
 #[test]
 fn control_matches_golden() {
-    check("control");
+    check("control", "control", &[]);
 }
 
 /// The comparison itself must be able to fail: a perturbed report and trace are caught.
