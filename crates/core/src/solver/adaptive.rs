@@ -308,12 +308,17 @@ struct Integrator<'m> {
     opts: Options,
     nominal: Vec9,
     stats: SolveStats,
-    /// Finite-difference Jacobian of the hybrid right-hand side (Rosenbrock only), row-major.
-    jac: Option<Mat9>,
+    /// Jacobian of the hybrid right-hand side (Rosenbrock only), row-major; valid when
+    /// `jac_valid`.
+    jac: Mat9,
+    /// `jac` is the current Jacobian (false: evaluate one before the next factorisation).
+    jac_valid: bool,
     /// Accepted steps since the Jacobian was evaluated.
     jac_age: u32,
-    /// LU factors of W = I - h d J for the step length they were built for.
-    lu: Option<(f64, Lu)>,
+    /// LU factors of W = I - h d J, kept in place (no copy per step) ...
+    lu: Lu,
+    /// ... for this h d (None: not built yet).
+    lu_hg: Option<f64>,
     /// A new Jacobian was evaluated since `lu` was built.
     jac_fresh_since_lu: bool,
 }
@@ -340,11 +345,18 @@ struct Lu {
 const LU_START: usize = 1;
 
 impl Lu {
-    /// Factor `a` (Gaussian elimination with partial pivoting) on the block past the spool. A
-    /// zero pivot leaves a zero there; [`Lu::solve`] then produces non-finite values and the
-    /// step is rejected.
-    fn new(mut m: Mat9, end: usize) -> Self {
-        let mut perm = [0usize; N];
+    /// Factor W = I - hg `jac` in place (Gaussian elimination with partial pivoting) on the
+    /// block past the spool, up to `end`. A zero pivot leaves a zero there; [`Lu::solve`] then
+    /// produces non-finite values and the step is rejected.
+    fn factor(&mut self, jac: &Mat9, hg: f64, end: usize) {
+        let m = &mut self.m;
+        for (i, (wr, jr)) in m.iter_mut().zip(jac).enumerate() {
+            for (wk, jk) in wr.iter_mut().zip(jr) {
+                *wk = -hg * jk;
+            }
+            wr[i] += 1.0;
+        }
+        let perm = &mut self.perm;
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
@@ -377,19 +389,19 @@ impl Lu {
                 }
             }
         }
-        let mut inv_diag = [0.0; N];
+        let inv_diag = &mut self.inv_diag;
+        *inv_diag = [0.0; N];
         for (i, v) in inv_diag.iter_mut().enumerate().take(end).skip(LU_START) {
             *v = 1.0 / m[i][i];
         }
-        Lu { m, perm, inv_diag, end }
+        self.end = end;
     }
 
     /// Solve W x = b.
     fn solve(&self, b: &Vec9) -> Vec9 {
-        let mut x = [0.0; N];
+        // outside the block W is the identity; inside, each x[i] is written before it is read
+        let mut x = *b;
         let end = self.end;
-        x[..LU_START].copy_from_slice(&b[..LU_START]);
-        x[end..].copy_from_slice(&b[end..]);
         for i in LU_START..end {
             let mut s = b[self.perm[i]];
             for (mij, xj) in self.m[i][LU_START..i].iter().zip(&x[LU_START..i]) {
@@ -449,9 +461,11 @@ impl<'m> Integrator<'m> {
             opts,
             nominal: model.nominal_scales(),
             stats: SolveStats::default(),
-            jac: None,
+            jac: [[0.0; N]; N],
+            jac_valid: false,
             jac_age: 0,
-            lu: None,
+            lu: Lu { m: [[0.0; N]; N], perm: [0; N], inv_diag: [0.0; N], end: LU_START },
+            lu_hg: None,
             jac_fresh_since_lu: true,
         }
     }
@@ -558,34 +572,20 @@ impl<'m> Integrator<'m> {
 
     /// LU factors of W = I - hg J, with J the (possibly reused) Jacobian at or before `y0`; the
     /// factors are kept while hg and the Jacobian are unchanged.
-    fn factor(&mut self, phase: f64, hg: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Lu {
-        let jac = match self.jac {
-            Some(j) => j,
-            None => {
-                let j = self.jacobian(phase, y0, p0, m);
-                self.jac = Some(j);
-                self.jac_age = 0;
-                self.jac_fresh_since_lu = true;
-                j
-            }
-        };
-        match self.lu {
-            Some((hl, lu)) if hl == hg && !self.jac_fresh_since_lu => lu,
-            _ => {
-                let mut w = [[0.0; N]; N];
-                for (i, wr) in w.iter_mut().enumerate() {
-                    for (k, wk) in wr.iter_mut().enumerate() {
-                        *wk = -hg * jac[i][k];
-                    }
-                    wr[i] += 1.0;
-                }
-                self.stats.lu_factorizations += 1;
-                let lu = Lu::new(w, self.model.active_len());
-                self.lu = Some((hg, lu));
-                self.jac_fresh_since_lu = false;
-                lu
-            }
+    fn factor(&mut self, phase: f64, hg: f64, y0: &Vec9, p0: &Point, m: &Modes) {
+        if !self.jac_valid {
+            self.jac = self.jacobian(phase, y0, p0, m);
+            self.jac_valid = true;
+            self.jac_age = 0;
+            self.jac_fresh_since_lu = true;
         }
+        if self.lu_hg == Some(hg) && !self.jac_fresh_since_lu {
+            return;
+        }
+        self.stats.lu_factorizations += 1;
+        self.lu.factor(&self.jac, hg, self.model.active_len());
+        self.lu_hg = Some(hg);
+        self.jac_fresh_since_lu = false;
     }
 
     /// One step of a general Rosenbrock method in transformed form ([`rosenbrock::Tableau`]);
@@ -593,7 +593,7 @@ impl<'m> Integrator<'m> {
     fn attempt_general_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
         let Some(t) = self.ros else { unreachable!("a general Rosenbrock method has a tableau") };
         let hg = h * t.gamma;
-        let lu = self.factor(phase, hg, y0, p0, m);
+        self.factor(phase, hg, y0, p0, m);
         let mut u = [[0.0; N]; rosenbrock::MAX_STAGES];
         let mut f = p0.d;
         for i in 0..t.stages {
@@ -618,7 +618,7 @@ impl<'m> Integrator<'m> {
                     }
                 }
             }
-            let mut v = lu.solve(&r);
+            let mut v = self.lu.solve(&r);
             for vn in v.iter_mut() {
                 *vn *= hg;
             }
@@ -645,9 +645,9 @@ impl<'m> Integrator<'m> {
     fn attempt_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
         const D: f64 = 1.0 / (2.0 + core::f64::consts::SQRT_2);
         const E32: f64 = 6.0 + core::f64::consts::SQRT_2;
-        let lu = self.factor(phase, h * D, y0, p0, m);
+        self.factor(phase, h * D, y0, p0, m);
         let f0 = &p0.d;
-        let k1 = lu.solve(f0);
+        let k1 = self.lu.solve(f0);
         let mut y_mid = *y0;
         for n in 0..N {
             y_mid[n] += 0.5 * h * k1[n];
@@ -657,7 +657,7 @@ impl<'m> Integrator<'m> {
         for n in 0..N {
             r[n] = f1[n] - k1[n];
         }
-        let mut k2 = lu.solve(&r);
+        let mut k2 = self.lu.solve(&r);
         let mut y1 = *y0;
         for n in 0..N {
             k2[n] += k1[n];
@@ -667,7 +667,7 @@ impl<'m> Integrator<'m> {
         for n in 0..N {
             r[n] = end.d[n] - E32 * (k2[n] - f1[n]) - 2.0 * (k1[n] - f0[n]);
         }
-        let k3 = lu.solve(&r);
+        let k3 = self.lu.solve(&r);
         let mut e = [0.0; N];
         for n in 0..N {
             e[n] = h / 6.0 * (k1[n] - 2.0 * k2[n] + k3[n]);
@@ -1155,7 +1155,7 @@ impl PeriodStepper for AdaptiveRun<'_> {
             }
             it.jac_age += 1;
             if changed || it.jac_age >= it.jac_max_age {
-                it.jac = None;
+                it.jac_valid = false;
             }
             if !(reached_bound && bound.phase == Some(period_len)) {
                 continue;

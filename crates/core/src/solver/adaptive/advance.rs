@@ -187,7 +187,7 @@ impl Stepper {
             }
             it.jac_age += 1;
             if changed || it.jac_age >= it.jac_max_age {
-                it.jac = None;
+                it.jac_valid = false;
             }
         };
         self.y = y;
