@@ -20,7 +20,7 @@ fn every_preset_loads() {
             n += 1;
         }
     }
-    assert_eq!(n, 20, "design, updated 1-3, baseline, control, ten cases and four architectures");
+    assert_eq!(n, 21, "design, updated 1-3, baseline, control, ten cases, four architectures and the optimised design");
 }
 
 #[test]

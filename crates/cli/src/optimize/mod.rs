@@ -513,7 +513,7 @@ mod tests {
     }
 
     /// Every shipped file of presets/optimize loads: the search files with their `[optimize]`
-    /// table (variables, windows and a budget), the optima as plain presets that `simulate` runs.
+    /// table (variables, windows and a budget), any other as a plain preset that `simulate` runs.
     #[test]
     fn the_shipped_optimize_presets_load() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../presets/optimize");
@@ -535,5 +535,29 @@ mod tests {
             }
         }
         assert!(searches >= 2, "window.toml and window-dual.toml");
+    }
+
+    /// `presets/optimized.toml` is what its header says, a design of `presets/optimize/window.toml`:
+    /// every variable inside its bounds and at 4 significant digits (the search's rounding), every
+    /// other key the search's start design's.
+    #[test]
+    fn the_shipped_optimum_is_a_design_of_its_search() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let search = root.join("presets/optimize/window.toml");
+        let cli = Cli::try_parse_from(["optimize".as_ref(), search.as_os_str()]).unwrap();
+        let problem = load(&cli.args).unwrap();
+        let best = softswitch_core::preset::load(&root.join("presets/optimized.toml")).unwrap().case;
+        let start = problem.preset_case;
+        for spec in softswitch_core::params::PARAM_SPECS {
+            let (b, s) = ((spec.get)(&best) / spec.scale, (spec.get)(&start) / spec.scale);
+            match problem.spec.variables.iter().find(|v| v.key == spec.key) {
+                Some(v) => {
+                    assert!(v.lo <= b && b <= v.hi, "{}: {b} outside [{}, {}]", spec.key, v.lo, v.hi);
+                    assert_eq!(format!("{:.3e}", b).parse::<f64>().unwrap(), b, "{}: {b} not at 4 digits", spec.key);
+                }
+                None => assert_eq!(b.to_bits(), s.to_bits(), "{}: {b} differs from the start's {s}", spec.key),
+            }
+        }
+        assert_eq!(best.circuit, start.circuit);
     }
 }
