@@ -8,12 +8,12 @@
 // warnings and greyed readouts, the circuit control offers every simulated circuit (`dual` gives
 // a checked result, the relief preset its relief plot and readout). Prints the slider-to-redraw medians and the WASM/native time ratio.
 import { chromium } from 'playwright-core';
-import { spawn, spawnSync } from 'node:child_process';
+import { spawnSync } from 'node:child_process';
 import { createHash } from 'node:crypto';
 import { mkdirSync, readFileSync, readdirSync, writeFileSync, existsSync } from 'node:fs';
-import { createServer } from 'node:net';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { serve } from './serve.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const webDir = resolve(here, '..');
@@ -66,15 +66,8 @@ log(`native efficiency source: ${native.source}: ${native.literal}`);
 log(`native run time: ${example.json.ms_per_period.toFixed(2)} ms per period (${example.json.periods} periods, trace every ${TRACE_INTERVAL_S} s)`);
 
 // ---------- server ----------
-const port = await new Promise((res) => { const s = createServer(); s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => res(p)); }); });
 if (!existsSync(join(dist, 'index.html'))) throw new Error('dist/ not built: run crates/web/build.sh');
-const server = spawn('/usr/bin/python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '-d', dist], { stdio: 'ignore' });
-const base = `http://127.0.0.1:${port}/`;
-for (let i = 0; ; i++) {
-  try { const r = await fetch(base); if (r.ok) break; } catch { /* not up yet */ }
-  if (i > 100) throw new Error('static server did not start');
-  await new Promise((r) => setTimeout(r, 100));
-}
+const { base, server } = await serve(dist);
 
 const browser = await chromium.launch({
   executablePath: '/usr/bin/chromium',

@@ -5,11 +5,11 @@
 // next to the native CLI. A diagnostic, not a test:
 //   crates/web/build.sh && cargo build --release -p softswitch-cli && node crates/web/e2e/tiering.mjs
 import { readFileSync, existsSync } from 'node:fs';
-import { spawn, spawnSync } from 'node:child_process';
-import { createServer } from 'node:net';
+import { spawnSync } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
 import { dirname, join } from 'node:path';
 import { chromium } from 'playwright-core';
+import { serve } from './serve.mjs';
 import { initSync, summary } from '../dist/pkg/softswitch_web.js';
 
 const here = dirname(fileURLToPath(import.meta.url));
@@ -40,14 +40,7 @@ if (existsSync(bin)) {
 }
 
 // Chromium
-const port = await new Promise((res) => { const s = createServer(); s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => res(p)); }); });
-const server = spawn('/usr/bin/python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '-d', dist], { stdio: 'ignore' });
-const base = `http://127.0.0.1:${port}/`;
-for (let i = 0; ; i++) {
-  try { const r = await fetch(base); if (r.ok) break; } catch { /* not up yet */ }
-  if (i > 100) throw new Error('static server did not start');
-  await new Promise((r) => setTimeout(r, 100));
-}
+const { base, server } = await serve(dist);
 const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: ['--headless', '--no-sandbox', '--disable-gpu'] });
 let page;
 try {
