@@ -317,10 +317,8 @@ struct Integrator<'m> {
     jac_age: u32,
     /// LU factors of W = I - h d J, kept in place (no copy per step) ...
     lu: Lu,
-    /// ... for this h d (None: not built yet).
+    /// ... for this h d and the current `jac` (None: to be built).
     lu_hg: Option<f64>,
-    /// A new Jacobian was evaluated since `lu` was built.
-    jac_fresh_since_lu: bool,
 }
 
 type Mat9 = [[f64; N]; N];
@@ -466,7 +464,6 @@ impl<'m> Integrator<'m> {
             jac_age: 0,
             lu: Lu { m: [[0.0; N]; N], perm: [0; N], inv_diag: [0.0; N], end: LU_START },
             lu_hg: None,
-            jac_fresh_since_lu: true,
         }
     }
 
@@ -577,15 +574,14 @@ impl<'m> Integrator<'m> {
             self.jac = self.jacobian(phase, y0, p0, m);
             self.jac_valid = true;
             self.jac_age = 0;
-            self.jac_fresh_since_lu = true;
+            self.lu_hg = None;
         }
-        if self.lu_hg == Some(hg) && !self.jac_fresh_since_lu {
+        if self.lu_hg == Some(hg) {
             return;
         }
         self.stats.lu_factorizations += 1;
         self.lu.factor(&self.jac, hg, self.model.active_len());
         self.lu_hg = Some(hg);
-        self.jac_fresh_since_lu = false;
     }
 
     /// One step of a general Rosenbrock method in transformed form ([`rosenbrock::Tableau`]);
