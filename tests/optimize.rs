@@ -141,14 +141,21 @@ fn assert_refused(d: &Path, name: &str, text: &str, extra: &[&str], at: &str, wh
     assert!(err.contains(what), "{name}: expected `{what}` in: {err}");
 }
 
-#[test]
-fn same_bytes_with_one_and_two_threads() {
-    let d = tmp("threads");
+/// Run `preset` on 1 and on 2 threads into scratch folder `name`; both must write the same
+/// bytes. Returns the 1-thread output folder and its summary.
+fn same_bytes_on_one_and_two_threads(preset: &Path, name: &str) -> (PathBuf, String) {
+    let d = tmp(name);
     let (a, b) = (d.join("t1"), d.join("t2"));
-    ok(&optimize(&tiny(), &a, &["--threads", "1"]));
-    ok(&optimize(&tiny(), &b, &["--threads", "2"]));
+    ok(&optimize(preset, &a, &["--threads", "1"]));
+    ok(&optimize(preset, &b, &["--threads", "2"]));
     same_files(&a, &b);
     let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
+    (a, summary)
+}
+
+#[test]
+fn same_bytes_with_one_and_two_threads() {
+    let (a, summary) = same_bytes_on_one_and_two_threads(&tiny(), "threads");
     assert!(summary.contains("4 evaluations"), "{summary}");
     let history = std::fs::read_to_string(a.join("history.csv")).unwrap();
     assert_eq!(history.lines().count(), 5, "{history}");
@@ -229,12 +236,7 @@ fn circuits_without_a_moving_locking_piston_are_refused() {
 
 #[test]
 fn dual_runs_give_the_same_bytes_with_one_and_two_threads() {
-    let d = tmp("dual");
-    let (a, b) = (d.join("t1"), d.join("t2"));
-    ok(&optimize(&tiny_dual(), &a, &["--threads", "1"]));
-    ok(&optimize(&tiny_dual(), &b, &["--threads", "2"]));
-    same_files(&a, &b);
-    let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
+    let (a, summary) = same_bytes_on_one_and_two_threads(&tiny_dual(), "dual");
     for want in [
         "3 evaluations",
         "Circuit: `dual`",
