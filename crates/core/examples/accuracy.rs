@@ -5,7 +5,7 @@
 //! `cargo run --release -p softswitch-core --features preset --example accuracy -- --all`
 //! (or name presets: `-- baseline control`; `--rtol X --atol Y` to try other tolerances,
 //! `--method NAME` another formula of `solver::adaptive::Method`).
-use softswitch_core::preset::load;
+use softswitch_core::preset::{files_in, load};
 use softswitch_core::simulate::NoObserver;
 use softswitch_core::solver::adaptive::{self, Method, Options};
 use softswitch_core::solver::reference::{Deviation, Figures, REFERENCE_TIME_STEP, euler_fine, richardson};
@@ -24,15 +24,8 @@ fn main() {
     while i < args.len() {
         match args[i].as_str() {
             "--all" => {
-                let mut all: Vec<String> = std::fs::read_dir(&dir)
-                    .unwrap()
-                    .filter_map(|e| {
-                        let p = e.unwrap().path();
-                        (p.extension()? == "toml").then(|| p.file_stem().unwrap().to_string_lossy().to_string())
-                    })
-                    .collect();
-                all.sort();
-                names.extend(all);
+                let files = files_in(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+                names.extend(files.iter().filter_map(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned()));
             }
             "--rtol" => {
                 i += 1;

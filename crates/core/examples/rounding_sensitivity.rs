@@ -7,7 +7,7 @@
 //! `cargo run --release -p softswitch-core --features preset --example rounding_sensitivity [-- baseline unlock-high]`
 //! (no names: every preset in `presets/`).
 use softswitch_core::params::{Case, Params, Solver};
-use softswitch_core::preset::load;
+use softswitch_core::preset::{files_in, load};
 use softswitch_core::simulate::{NoObserver, simulate_euler_checked, simulate_with};
 use std::path::{Path, PathBuf};
 
@@ -40,16 +40,15 @@ fn main() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets");
     let mut names: Vec<String> = std::env::args().skip(1).collect();
     if names.is_empty() {
-        let mut all: Vec<String> = std::fs::read_dir(&dir)
-            .map(|d| {
-                d.filter_map(|e| e.ok().map(|e| e.path()))
-                    .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-                    .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
-                    .collect()
-            })
-            .unwrap_or_default();
-        all.sort();
-        names = all;
+        match files_in(&dir) {
+            Ok(files) => {
+                names = files.iter().filter_map(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned()).collect()
+            }
+            Err(e) => {
+                eprintln!("{}: {e}", dir.display());
+                std::process::exit(2);
+            }
+        }
     }
     println!(
         "largest |efficiency change| over +-1 and +-2 ulp of preload, load pressure and pump flow (one at a time)"

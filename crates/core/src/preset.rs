@@ -220,6 +220,19 @@ fn parse_table(file: &str, text: &str) -> Result<toml::Table, PresetError> {
     })
 }
 
+/// The preset files of a folder (`*.toml`, not its subfolders), sorted by name.
+pub fn files_in(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir)? {
+        let p = entry?.path();
+        if p.is_file() && p.extension().is_some_and(|x| x == "toml") {
+            files.push(p);
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
 /// Load a preset file (following `extends`), validate it and convert it to SI.
 pub fn load(path: &Path) -> Result<Preset, PresetError> {
     let mut chain: Vec<(PathBuf, toml::Table, String)> = Vec::new();

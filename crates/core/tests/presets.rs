@@ -1,7 +1,7 @@
 //! Every preset in `presets/` loads, validates and states what its header says.
 #![cfg(feature = "preset")]
 
-use softswitch_core::preset::load;
+use softswitch_core::preset::{files_in, load};
 use softswitch_core::{Circuit, Params};
 use std::path::PathBuf;
 
@@ -12,15 +12,15 @@ fn preset(name: &str) -> PathBuf {
 #[test]
 fn every_preset_loads() {
     let dir = preset("");
-    let mut n = 0;
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.extension().is_some_and(|x| x == "toml") {
-            load(&p).unwrap_or_else(|e| panic!("{e}"));
-            n += 1;
-        }
+    let files = files_in(&dir).unwrap();
+    for p in &files {
+        load(p).unwrap_or_else(|e| panic!("{e}"));
     }
-    assert_eq!(n, 21, "design, updated 1-3, baseline, control, ten cases, four architectures and the optimised design");
+    assert_eq!(
+        files.len(),
+        21,
+        "design, updated 1-3, baseline, control, ten cases, four architectures and the optimised design"
+    );
 }
 
 #[test]
