@@ -9,7 +9,7 @@
 use softswitch_core::params::{Case, Params, Solver};
 use softswitch_core::preset::{files_in, load};
 use softswitch_core::simulate::{NoObserver, simulate_euler_checked, simulate_with};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A perturbed input: its name and where it sits in the parameters.
 type Input = (&'static str, fn(&mut Params) -> &mut f64);
@@ -38,18 +38,15 @@ fn run(case: &Case) -> Option<(f64, u32)> {
 
 fn main() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets");
-    let mut names: Vec<String> = std::env::args().skip(1).collect();
-    if names.is_empty() {
-        match files_in(&dir) {
-            Ok(files) => {
-                names = files.iter().filter_map(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned()).collect()
-            }
-            Err(e) => {
-                eprintln!("{}: {e}", dir.display());
-                std::process::exit(2);
-            }
-        }
-    }
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let paths = if args.is_empty() {
+        files_in(&dir).unwrap_or_else(|e| {
+            eprintln!("{}: {e}", dir.display());
+            std::process::exit(2);
+        })
+    } else {
+        args.iter().map(|name| dir.join(format!("{name}.toml"))).collect()
+    };
     println!(
         "largest |efficiency change| over +-1 and +-2 ulp of preload, load pressure and pump flow (one at a time)"
     );
@@ -58,9 +55,9 @@ fn main() {
         "preset", "solver", "eta %", "periods", "max d pp", "input", "periods'"
     );
     let mut above = [0usize; 2];
-    for name in &names {
-        let path = dir.join(format!("{name}.toml"));
-        let preset = match load(Path::new(&path)) {
+    for path in &paths {
+        let name = path.file_stem().map(|s| s.to_string_lossy()).unwrap_or_default();
+        let preset = match load(path) {
             Ok(p) => p,
             Err(e) => {
                 eprintln!("{}: {e}", path.display());
@@ -105,7 +102,7 @@ fn main() {
     println!(
         "above 0.001 pp: {} of {} presets with the thesis Euler solver, {} with the adaptive solver",
         above[0],
-        names.len(),
+        paths.len(),
         above[1]
     );
 }
