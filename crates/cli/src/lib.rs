@@ -106,5 +106,6 @@ pub fn load_case(
     let preset = softswitch_core::preset::load(path)?;
     let mut case = preset.case;
     softswitch_core::preset::apply_overrides(&mut case, sets)?;
+    softswitch_core::preset::check_overrides_apply(sets, &[case.circuit])?;
     Ok((preset, case))
 }

@@ -72,6 +72,19 @@ pub struct Components {
     pub relief_valve: bool,
 }
 
+impl Components {
+    /// The component that keys of `group` size, when this circuit lacks it (its keys then have
+    /// no effect); `None` when the circuit has it or the group sizes a shared component.
+    pub fn lacks(&self, group: crate::params::Group) -> Option<&'static str> {
+        use crate::params::Group;
+        match group {
+            Group::Passive if self.passive_piston == Presence::Absent => Some("passive soft switch chamber"),
+            Group::Relief if !self.relief_valve => Some("relief valve"),
+            _ => None,
+        }
+    }
+}
+
 /// Which variant of the circuit is simulated (preset key `circuit`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]

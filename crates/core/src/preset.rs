@@ -193,6 +193,34 @@ pub fn set_key(case: &mut Case, key: &str, v: &toml::Value) -> Result<(), String
     }
 }
 
+/// Refuse a key that sizes a component none of `circuits` has (a passive chamber's or a relief
+/// valve's key on a circuit without one), as `locked_displacement_mm` is refused on a circuit
+/// that does not hold its piston: such a key would be accepted and have no effect.
+pub fn check_key_applies(key: &str, circuits: &[Circuit]) -> Result<(), String> {
+    let Some(s) = spec(key) else { return Ok(()) };
+    let Some(first) = circuits.first() else { return Ok(()) };
+    let Some(what) = circuits.iter().map(|c| c.components().lacks(s.group)).reduce(|a, b| a.and(b)).flatten() else {
+        return Ok(());
+    };
+    let with: Vec<String> = Circuit::ALL
+        .iter()
+        .filter(|c| c.components().lacks(s.group).is_none())
+        .map(|c| format!("\"{}\"", c.name()))
+        .collect();
+    let named = if circuits.len() == 1 {
+        format!("circuit \"{}\" has", first.name())
+    } else {
+        format!(
+            "none of the circuits {} has",
+            circuits.iter().map(|c| format!("\"{}\"", c.name())).collect::<Vec<_>>().join(", ")
+        )
+    };
+    Err(format!(
+        "{key} has no effect: {named} no {what} (circuits with one: {}); choose one of them, or leave {key} out",
+        with.join(", ")
+    ))
+}
+
 fn unknown_key_message(key: &str) -> String {
     let close: Vec<&str> = PARAM_SPECS
         .iter()
@@ -211,7 +239,8 @@ fn unknown_key_message(key: &str) -> String {
     }
 }
 
-fn parse_table(file: &str, text: &str) -> Result<toml::Table, PresetError> {
+/// Parse a TOML text, a syntax error (a duplicate key included) naming the file and its line.
+pub fn parse_table(file: &str, text: &str) -> Result<toml::Table, PresetError> {
     text.parse::<toml::Table>().map_err(|e| PresetError {
         file: file.to_string(),
         line: e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
@@ -350,6 +379,15 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
                 message,
             })?;
         }
+        // a file's keys must size components of the circuit it leaves in force
+        for key in table.keys() {
+            check_key_applies(key, &[case.circuit]).map_err(|message| PresetError {
+                file: file.clone(),
+                line: line_of(text, key),
+                key: Some(key.clone()),
+                message,
+            })?;
+        }
     }
     let (first_path, first_table, _) = &chain[0];
     case.validate().map_err(|e| {
@@ -413,18 +451,49 @@ pub fn parse_assignment(s: &str) -> Result<(String, toml::Value), PresetError> {
     let err = |m: String, k: Option<String>| PresetError { file: "--set".into(), line: None, key: k, message: m };
     let (k, v) = s.split_once('=').ok_or_else(|| err(format!("expected KEY=VALUE, got \"{s}\""), None))?;
     let key = k.trim().to_string();
-    let text = format!("v = {}", v.trim());
-    let value = match text.parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(v.trim().into())),
-        Err(_) => toml::Value::String(v.trim().to_string()),
-    };
     if key.is_empty() {
         return Err(err("empty key".into(), None));
     }
+    // One value and nothing after it: a line break would end the value and start another
+    // assignment (`duty=0.5\npreload_n=50` used to set the duty and drop the preload silently).
+    if v.contains(['\n', '\r']) {
+        return Err(err(
+            format!(
+                "the value of {key} holds a line break: a value is one TOML value (set each key with its own --set)"
+            ),
+            Some(key),
+        ));
+    }
+    let text = format!("v = {}", v.trim());
+    let value = match text.parse::<toml::Table>() {
+        Ok(mut t) if t.len() == 1 => t.remove("v").unwrap_or(toml::Value::String(v.trim().into())),
+        Ok(_) => {
+            return Err(err(format!("the value of {key}, `{}`, is more than one TOML value", v.trim()), Some(key)));
+        }
+        Err(_) => toml::Value::String(v.trim().to_string()),
+    };
     Ok((key, value))
 }
 
+/// Refuse an override that sizes a component none of `circuits` has ([`check_key_applies`]):
+/// `simulate` checks its `--set` against the case's circuit, a sweep against every circuit it
+/// runs.
+pub fn check_overrides_apply(sets: &[String], circuits: &[Circuit]) -> Result<(), PresetError> {
+    for s in sets {
+        let (key, _) = parse_assignment(s)?;
+        check_key_applies(&key, circuits).map_err(|message| PresetError {
+            file: "--set".into(),
+            line: None,
+            key: Some(key.clone()),
+            message,
+        })?;
+    }
+    Ok(())
+}
+
 /// Apply `KEY=VALUE` overrides to a case, with the same units and validation as preset keys.
+/// Whether each key sizes a component of the circuit is checked apart
+/// ([`check_overrides_apply`]), since a sweep's overrides size every circuit it runs.
 ///
 /// As in a preset file, `circuit` is applied before the other keys (whatever the order given),
 /// so `--set locked_displacement_mm=1 --set circuit=locked` holds the piston at 1 mm.
