@@ -7,7 +7,10 @@ use crate::state::State;
 #[non_exhaustive]
 pub enum Error {
     /// A parameter is outside its documented range.
-    #[error("{key} = {value} is out of range: allowed {min} to {max} {unit}")]
+    #[error(
+        "{key} = {value} is out of range: allowed {min} {} {key} <= {max} {unit}",
+        if *.min_exclusive { "<" } else { "<=" }
+    )]
     InvalidParam {
         /// Preset key of the parameter.
         key: &'static str,
@@ -15,6 +18,8 @@ pub enum Error {
         value: f64,
         /// Smallest allowed value, key units.
         min: f64,
+        /// Whether `min` itself is excluded (`0 < pump_flow_lpm`).
+        min_exclusive: bool,
         /// Largest allowed value, key units.
         max: f64,
         /// Unit of the key.

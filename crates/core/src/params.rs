@@ -484,6 +484,7 @@ impl Case {
                     key: "locked_displacement_mm",
                     value: displacement * 1e3,
                     min: 0.0,
+                    min_exclusive: false,
                     max: self.params.unlock_distance() * 1e3,
                     unit: "mm (below the unlock distance)",
                 });
@@ -595,6 +596,7 @@ impl ParamSpec {
             key: self.key,
             value: v,
             min: self.min,
+            min_exclusive: self.min_exclusive,
             max: self.max,
             unit: if self.kind == Kind::Integer { "(whole number)" } else { self.unit },
         }

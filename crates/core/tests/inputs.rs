@@ -107,3 +107,15 @@ fn preset_names_are_safe_file_name_parts() {
         assert!(e.contains("allowed 1 to 64 characters of A-Z a-z 0-9 . _ -"), "{bad}: {e}");
     }
 }
+
+#[test]
+fn a_range_error_says_whether_its_lower_bound_is_excluded() {
+    // issue 20: `allowed 0 to 1000 L/min` did not say that 0 itself is refused
+    for s in PARAM_SPECS.iter().filter(|s| s.kind == Kind::Real) {
+        let below = if s.min_exclusive { s.min } else { s.min - 1e-3 * (s.max - s.min) };
+        let msg = s.check(below * s.scale).map(|()| String::new()).unwrap_or_else(|e| e.to_string());
+        let op = if s.min_exclusive { "<" } else { "<=" };
+        let want = format!("allowed {} {op} {} <= {}", s.min, s.key, s.max);
+        assert!(msg.contains(&want), "{}: {msg:?} should contain {want:?}", s.key);
+    }
+}
