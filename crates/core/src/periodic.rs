@@ -139,6 +139,7 @@ impl Finished {
     pub fn into_outcome(self, model: &Model, evidence: &SolverEvidence, stats: SolveStats, end: State) -> Outcome {
         let mut report = self.report;
         report.euler_step_error = evidence.euler_step_error;
+        validity::snap_to_bounds(&mut report);
         report.warnings = validity::assess(model, &report, evidence);
         report.valid = report.warnings.is_empty();
         Outcome { report, previous: self.previous, stats, final_state: end }

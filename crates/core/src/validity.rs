@@ -189,7 +189,41 @@ pub fn exceeds(value: f64, limit: f64) -> bool {
     !matches!(value.partial_cmp(&limit), Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal))
 }
 
-/// Run every check on a finished report (its steady-state fields already filled in).
+/// Smallest tolerance of the bounds checks, as a fraction: a few hundred ulps of 1, the round-off
+/// of energies summed over a period's steps when nothing (or everything) is delivered.
+pub const BOUNDS_ROUND_OFF: f64 = 256.0 * f64::EPSILON;
+
+/// The tolerance of the efficiency and flow-duty bounds for report `r`: the ledger's own closure
+/// error (a figure cannot be resolved more finely than the energies it is made of add up), at
+/// least [`BOUNDS_ROUND_OFF`] and at most [`LEDGER_CLOSURE_LIMIT`] (past that the ledger check
+/// fails anyway).
+pub fn bounds_tolerance(r: &CycleReport) -> f64 {
+    let closure = libm::fabs(r.closure_error_fraction);
+    if closure.is_finite() { closure.clamp(BOUNDS_ROUND_OFF, LEDGER_CLOSURE_LIMIT) } else { BOUNDS_ROUND_OFF }
+}
+
+/// Report an efficiency or flow duty that is outside [0, 1] by no more than
+/// [`bounds_tolerance`] as the bound itself: `-1.2e-14` of a circuit that delivers nothing is a
+/// round-off of 0, not a broken energy balance, and must not make the report invalid.
+pub fn snap_to_bounds(r: &mut CycleReport) {
+    let tol = bounds_tolerance(r);
+    for v in [
+        &mut r.efficiency,
+        &mut r.efficiency_absolute,
+        &mut r.efficiency_with_back_flow,
+        &mut r.flow_duty,
+        &mut r.flow_duty_with_back_flow,
+    ] {
+        if *v < 0.0 && *v >= -tol {
+            *v = 0.0;
+        } else if *v > 1.0 && *v <= 1.0 + tol {
+            *v = 1.0;
+        }
+    }
+}
+
+/// Run every check on a finished report (its steady-state fields already filled in, its figures
+/// passed through [`snap_to_bounds`]).
 pub fn assess(model: &Model, r: &CycleReport, evidence: &SolverEvidence) -> Warnings {
     let mut w = Warnings::default();
     let mut flag = |check, value: f64, limit: f64| w.push(Warning { check, value, limit });
