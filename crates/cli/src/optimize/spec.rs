@@ -194,12 +194,7 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
         key: Some(key),
         message,
     };
-    let whole: toml::Table = text.parse().map_err(|e: toml::de::Error| PresetError {
-        file: file.to_string(),
-        line: None,
-        key: None,
-        message: format!("malformed TOML: {}", e.message()),
-    })?;
+    let whole = softswitch_core::preset::parse_table(file, text)?;
     let Some(opt) = whole.get("optimize") else {
         return Err(
             err("", "", "optimize".into(), "no [optimize] table (see docs/optimize.md for the format)".into()).into()
@@ -330,7 +325,7 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
             )
             .into());
         }
-        stripped.insert("circuits".into(), toml::Value::Array(vec![toml::Value::String(circuit.into())]));
+        // no `circuits`: the window runs the base case's circuit (the sweep's rule)
         let target = match target {
             None => None,
             Some(v) => match number(&v) {
@@ -364,7 +359,7 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
         let mut one = toml::Table::new();
         one.insert(name.clone(), toml::Value::Table(stripped));
         let src = Source { file, text: &sweep_text };
-        crate::sweep::spec::parse(&one, &src, base, &[]).map_err(|mut e| {
+        crate::sweep::spec::parse(&one, &src, base, &[], None).map_err(|mut e| {
             e.key = e.key.map(|k| k.replacen("sweep.", "optimize.window.", 1));
             e.message = e.message.replace("[sweep.NAME]", "[optimize.window.NAME]");
             if e.key.as_deref().is_some_and(|k| k.ends_with(".set.circuit")) {
@@ -461,6 +456,22 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
             return Err(
                 e(format!("key `{key}` is an axis of window `{}`; it cannot also be a variable", w.name)).into()
             );
+        }
+        // a window's `set` is applied to every evaluation, so it would hold the variable fixed
+        // while the history and best design report the searched values
+        if let Some(w) = windows.iter().find(|w| w.plan.sweeps.iter().any(|s| s.set.iter().any(|(k, _)| k == key))) {
+            let wsec = format!("optimize.window.{}", w.name);
+            return Err(err(
+                &wsec,
+                key,
+                format!("{wsec}.set.{key}"),
+                format!(
+                    "key `{key}` is a design variable (optimize.variables[{i}]) and window `{}` sets it: the \
+                     window's value would replace every searched value; leave it out of `set` (or of `variables`)",
+                    w.name
+                ),
+            )
+            .into());
         }
         if key == "duty" {
             if let Some(w) = windows.iter().find(|w| w.plan.target.is_some()) {

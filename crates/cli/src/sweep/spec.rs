@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
 use softswitch_core::circuit::Architecture;
 use softswitch_core::params::{Kind, spec};
-use softswitch_core::preset::{PresetError, set_key, value_to_si};
+use softswitch_core::preset::{PresetError, check_key_applies, set_key, value_to_si};
 
 /// One axis: a preset key and its values, in the key's units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -303,7 +303,18 @@ struct Raw<'a> {
 ///
 /// Every axis value is checked against its key's range and applied to a copy of `base`, so a
 /// bad definition fails here, before any simulation, with the file, line, key and allowed range.
-pub fn parse(sweep: &toml::Table, src: &Source, base: &Case, only: &[String]) -> Result<Vec<SweepDef>, PresetError> {
+///
+/// The circuits: a sweep with a `circuits` list (its own or the table's default) runs those; a
+/// sweep without one runs the base case's own circuit. `circuit_override` is the `--set
+/// circuit=..` assignment the base case was built with, if any: together with a `circuits` list
+/// it is an error naming both, since one of them would be ignored.
+pub fn parse(
+    sweep: &toml::Table,
+    src: &Source,
+    base: &Case,
+    only: &[String],
+    circuit_override: Option<&str>,
+) -> Result<Vec<SweepDef>, PresetError> {
     let mut raws: Vec<Raw> = Vec::new();
     let mut default_circuits: Option<Vec<Architecture>> = None;
     let mut default_set: Vec<(String, toml::Value)> = Vec::new();
@@ -348,7 +359,7 @@ pub fn parse(sweep: &toml::Table, src: &Source, base: &Case, only: &[String]) ->
     }
     let mut out = Vec::new();
     for r in raws.iter().filter(|r| only.is_empty() || only.contains(&r.name)) {
-        out.push(parse_one(r, src, base, default_circuits.as_deref(), &default_set)?);
+        out.push(parse_one(r, src, base, default_circuits.as_deref(), &default_set, circuit_override)?);
     }
     Ok(out)
 }
@@ -359,6 +370,7 @@ fn parse_one(
     base: &Case,
     default_circuits: Option<&[Architecture]>,
     default_set: &[(String, toml::Value)],
+    circuit_override: Option<&str>,
 ) -> Result<SweepDef, PresetError> {
     let sec = r.section.as_str();
     let e = |needle: &str, key: String, m: String| src.err(sec, needle, key, m);
@@ -373,10 +385,29 @@ fn parse_one(
         }
         None => r.name.clone(),
     };
-    let circuits = match r.table.get("circuits") {
-        Some(v) => circuits(v).map_err(|m| e("circuits", format!("{sec}.circuits"), m))?,
-        None => default_circuits.map(|c| c.to_vec()).unwrap_or_else(|| vec![Architecture::SoftSwitch]),
+    let listed = match r.table.get("circuits") {
+        Some(v) => Some((circuits(v).map_err(|m| e("circuits", format!("{sec}.circuits"), m))?, sec.to_string())),
+        None => default_circuits.map(|c| (c.to_vec(), "sweep".to_string())),
     };
+    let circuits = match (listed, circuit_override) {
+        (Some((_, at)), Some(o)) => {
+            return Err(src.err(
+                &at,
+                "circuits",
+                format!("{at}.circuits"),
+                format!(
+                    "`{at}.circuits` lists the circuits to run and `--set {o}` chooses one: give one or the \
+                     other (leave out --set circuit to run the listed circuits, or sweep a table without \
+                     `circuits` to run the case's own circuit)"
+                ),
+            ));
+        }
+        (Some((c, _)), None) => c,
+        // no list: the case's own circuit (`circuit = ..` of the preset or `--set circuit=..`)
+        (None, _) => vec![base.circuit.architecture()],
+    };
+    let simulated: Vec<softswitch_core::params::Circuit> =
+        circuits.iter().filter_map(|a| a.circuit(base.circuit.held_at().unwrap_or(0.0))).collect();
     let mut set: Vec<(String, toml::Value)> = default_set.to_vec();
     if let Some(v) = r.table.get("set") {
         for (k, v) in set_table(v).map_err(|m| e("set", format!("{sec}.set"), m))? {
@@ -390,6 +421,7 @@ fn parse_one(
             return Err(e(k, format!("{sec}.set.{k}"), "set the circuits with `circuits = [..]`".into()));
         }
         set_key(&mut case, k, v).map_err(|m| e(k, format!("{sec}.set.{k}"), m))?;
+        check_key_applies(k, &simulated).map_err(|m| e(k, format!("{sec}.set.{k}"), m))?;
     }
     let axes_v = r
         .table
@@ -431,6 +463,7 @@ fn parse_one(
         if axes.iter().any(|x| x.key == key) {
             return Err(e(&needle, named, format!("key `{key}` is swept twice")));
         }
+        check_key_applies(key, &simulated).map_err(|m| e(&needle, named.clone(), m))?;
         let values = axis_values(t, ps.kind).map_err(|m| e(&needle, named.clone(), m))?;
         for &v in &values {
             let tv = match ps.kind {
