@@ -25,5 +25,8 @@ if [ "${SLURM_ARRAY_TASK_MIN}" != 0 ] || [ "${SLURM_ARRAY_TASK_COUNT:-$N}" != "$
   echo "the array must be 0-(N-1) without gaps, got ${SLURM_ARRAY_TASK_MIN}-${SLURM_ARRAY_TASK_MAX} (${SLURM_ARRAY_TASK_COUNT:-?} tasks)" >&2
   exit 2
 fi
+# --threads only when Slurm says how many CPUs a task has (otherwise every core)
+threads=()
+if [ -n "${SLURM_CPUS_PER_TASK:-}" ]; then threads=(--threads "$SLURM_CPUS_PER_TASK"); fi
 srun "${SOFTSWITCH:-target/release/softswitch}" sweep "$preset" \
-  --shard "$K/$N" --threads "${SLURM_CPUS_PER_TASK:-0}" --out "$shards/$K" --resume "$@"
+  --shard "$K/$N" "${threads[@]}" --out "$shards/$K" --resume "$@"

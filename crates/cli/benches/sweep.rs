@@ -26,7 +26,7 @@ fn bench(c: &mut Criterion) {
     let args = Args {
         preset: file.clone(),
         out: None,
-        threads: 0,
+        threads: None,
         only: Vec::new(),
         set: Vec::new(),
         x_axis: XAxis::ControlValveDuty,

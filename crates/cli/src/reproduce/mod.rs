@@ -30,9 +30,9 @@ pub struct Args {
     /// Make only this item (repeatable); default: every item.
     #[arg(long, value_name = "ID")]
     pub only: Vec<String>,
-    /// Worker threads for the simulations (0 = all cores).
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
+    /// Worker threads for the simulations (default: every core; more are capped at the cores there are).
+    #[arg(long, value_name = "N", value_parser = crate::runner::parse_threads, allow_negative_numbers = true)]
+    pub threads: Option<usize>,
     /// Folder of the preset files (default: `presets` in the current folder, else the
     /// repository's `presets` folder this binary was built from).
     #[arg(long, value_name = "DIR")]
@@ -188,7 +188,7 @@ pub fn run(args: &Args) -> Result<()> {
     let measured = Measured::load(&measured_path).map_err(|e| UsageError(format!("{e:#}")))?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     let ctx = Ctx { presets, out: args.out.clone(), measured, measured_path };
-    let pool = crate::runner::pool(args.threads)?;
+    let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
     let total = Instant::now();
     let mut docs = Vec::new();
     let mut failed = Vec::new();

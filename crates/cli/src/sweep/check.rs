@@ -279,7 +279,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     file.flush()?;
     let file = Mutex::new(file);
     let progress = progress::Progress::new(work.len() as u64, args.quiet);
-    let pool = crate::runner::pool(args.threads)?;
+    let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
     let mut rows: Vec<Row> = pool.install(|| {
         work.par_iter()
             .map(|&(p, i)| {
