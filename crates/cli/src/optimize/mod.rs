@@ -21,8 +21,44 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-/// Version of the journal format.
-pub const JOURNAL_VERSION: u32 = 1;
+/// Version of the journal format (2: each evaluation line carries the SHA-256 of the header and
+/// itself, so an edited or foreign line is refused instead of copied into the outputs).
+pub const JOURNAL_VERSION: u32 = 2;
+
+/// The journal line of an evaluation: `{"sha256":"<hex>","entry":<entry>}`, the digest taken
+/// over the header line, a newline and the entry's JSON text. Not a secret: it catches edits and
+/// lines from another run, which would otherwise be copied into `history.csv` as results.
+pub fn entry_line(header_line: &str, entry: &Entry) -> String {
+    let json = serde_json::to_string(entry).unwrap_or_default();
+    format!("{{\"sha256\":\"{}\",\"entry\":{json}}}", entry_digest(header_line, &json))
+}
+
+fn entry_digest(header_line: &str, entry_json: &str) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update(header_line.as_bytes());
+    h.update(b"\n");
+    h.update(entry_json.as_bytes());
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Read an evaluation line written by [`entry_line`]: the entry, or why the line is not one.
+fn parse_entry_line(header_line: &str, line: &str) -> Result<Entry, String> {
+    let rest = line.strip_prefix("{\"sha256\":\"").ok_or("not an evaluation line (no sha256 field first)")?;
+    let (digest, rest) = rest.split_at_checked(64).ok_or("not an evaluation line (short sha256)")?;
+    let json = rest
+        .strip_prefix("\",\"entry\":")
+        .and_then(|r| r.strip_suffix('}'))
+        .ok_or("not an evaluation line (no entry after the sha256)")?;
+    let entry: Entry = serde_json::from_str(json).map_err(|e| e.to_string())?;
+    if entry_digest(header_line, json) != digest {
+        return Err(format!(
+            "evaluation {}'s sha256 does not match its text: the line was edited or comes from another run",
+            entry.eval
+        ));
+    }
+    Ok(entry)
+}
 
 /// Search method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
@@ -51,9 +87,9 @@ pub struct Args {
     /// Search method.
     #[arg(long, value_enum, default_value_t = Method::Cmaes)]
     pub method: Method,
-    /// Worker threads (0 = all cores); the outputs do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
+    /// Worker threads (default: every core; more are capped at the cores there are); the outputs do not depend on it.
+    #[arg(long, value_name = "N", value_parser = crate::runner::parse_threads, allow_negative_numbers = true)]
+    pub threads: Option<usize>,
     /// Keep the evaluations already in the output folder's journal, run the rest.
     #[arg(long)]
     pub resume: bool,
@@ -151,35 +187,81 @@ pub fn journal_path(out: &Path) -> PathBuf {
     out.join("journal.jsonl")
 }
 
-/// Read a journal: its header line and entries. An incomplete last line is dropped (returned
-/// as its line number); any other bad line is an error naming it.
-pub fn read_journal(out: &Path) -> anyhow::Result<(String, Vec<Entry>, Option<usize>)> {
+/// Read the journal of `out` for the run whose header line is `expected`: its evaluations and
+/// the line number of a last line cut by an interruption. A file that is not this run's journal
+/// (empty, a sweep's, another format version, another run) or whose lines do not check out is
+/// a usage error naming the file, the line and what was expected.
+pub fn read_journal(out: &Path, expected: &str) -> anyhow::Result<(Vec<Entry>, Option<usize>)> {
     let path = journal_path(out);
     let text = std::fs::read_to_string(&path).map_err(|e| usage(format!("{}: cannot read: {e}", path.display())))?;
     let complete = text.ends_with('\n');
     let lines: Vec<&str> = text.lines().collect();
-    let header = lines.first().map(|s| s.to_string()).unwrap_or_default();
-    let mut entries = Vec::new();
+    let first = lines.first().copied().unwrap_or_default();
+    let refuse = |why: String| {
+        usage(format!(
+            "--resume: {}:1: {why}; expected the journal of this optimize run (delete it to start again, or \
+             choose another --out)",
+            path.display()
+        ))
+    };
+    if first.trim().is_empty() {
+        return Err(refuse("the journal is empty (no header line)".into()));
+    }
+    let value: serde_json::Value =
+        serde_json::from_str(first).map_err(|e| refuse(format!("the first line is not a journal header ({e})")))?;
+    if value.get("plan").is_some() {
+        return Err(refuse("this is a sweep journal (written by `softswitch sweep`), not an optimize journal".into()));
+    }
+    let header: Header = serde_json::from_value(value.clone()).map_err(|e| {
+        match value.get("version").and_then(|v| v.as_u64()).filter(|&v| v != u64::from(JOURNAL_VERSION)) {
+            Some(v) => refuse(format!(
+                "an optimize journal of format version {v}; this softswitch reads version {JOURNAL_VERSION}"
+            )),
+            None => refuse(format!("the first line is not an optimize journal header ({e})")),
+        }
+    })?;
+    if first != expected {
+        let want: Header = serde_json::from_str(expected)?;
+        let mut differ = Vec::new();
+        if header.version != want.version {
+            differ.push(format!("format version {} (this softswitch writes {})", header.version, want.version));
+        }
+        if header.preset != want.preset {
+            differ.push(format!("preset {:?} (this run: {:?})", header.preset, want.preset));
+        }
+        if header.spec != want.spec {
+            differ.push("the [optimize] table".into());
+        }
+        if header.base_case != want.base_case {
+            differ.push("the base case (preset keys, overrides or solver)".into());
+        }
+        if header.overrides != want.overrides {
+            differ.push(format!("overrides {:?} (this run: {:?})", header.overrides, want.overrides));
+        }
+        if header.method != want.method {
+            differ.push(format!("method {:?} (this run: {:?})", header.method, want.method));
+        }
+        if header.seed != want.seed {
+            differ.push(format!("seed {} (this run: {})", header.seed, want.seed));
+        }
+        if differ.is_empty() {
+            differ.push("its header text".into());
+        }
+        return Err(refuse(format!("written for a different run: {} differ", differ.join(", "))));
+    }
+    let mut entries: Vec<Entry> = Vec::new();
     let mut cut = None;
     for (i, l) in lines.iter().enumerate().skip(1) {
-        match serde_json::from_str::<Entry>(l) {
+        let n = i + 1;
+        let corrupt = |why: String| usage(format!("{}:{n}: corrupt optimize journal: {why}", path.display()));
+        match parse_entry_line(first, l) {
             Ok(e) if e.eval == entries.len() => entries.push(e),
-            Ok(e) => {
-                return Err(usage(format!(
-                    "{}:{}: corrupt optimize journal: evaluation {} where {} was expected",
-                    path.display(),
-                    i + 1,
-                    e.eval,
-                    entries.len()
-                )));
-            }
-            Err(_) if i + 1 == lines.len() && !complete => cut = Some(i + 1),
-            Err(e) => {
-                return Err(usage(format!("{}:{}: corrupt optimize journal: {e}", path.display(), i + 1)));
-            }
+            Ok(e) => return Err(corrupt(format!("evaluation {} where {} was expected", e.eval, entries.len()))),
+            Err(_) if n == lines.len() && !complete => cut = Some(n),
+            Err(e) => return Err(corrupt(e)),
         }
     }
-    Ok((header, entries, cut))
+    Ok((entries, cut))
 }
 
 /// Progress on stderr: a bar with the best so far on a terminal, a line every few seconds
@@ -238,6 +320,8 @@ struct Evaluator<'a> {
     entries: Vec<Entry>,
     next: usize,
     journal: std::fs::File,
+    /// The journal's header line (each evaluation line's digest covers it).
+    header_line: String,
     progress: Progress,
     cache: HashMap<String, Score>,
     best: Option<usize>,
@@ -308,8 +392,8 @@ impl Evaluator<'_> {
                 }
             };
             // canonical: the value fed to the search is the one read back from the journal
-            let line = serde_json::to_string(&Entry { eval: i, x, score }).unwrap_or_default();
-            let back: Entry = match serde_json::from_str(&line) {
+            let line = entry_line(&self.header_line, &Entry { eval: i, x, score });
+            let back: Entry = match parse_entry_line(&self.header_line, &line) {
                 Ok(b) => b,
                 Err(e) => {
                     self.error = Some(anyhow::anyhow!("journal entry does not read back: {e}"));
@@ -421,14 +505,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let header_line = serde_json::to_string(&header)?;
     let mut entries = Vec::new();
     if args.resume && journal_path(&out).exists() {
-        let (h, e, cut) = read_journal(&out)?;
-        if h != header_line {
-            return Err(usage(format!(
-                "--resume: {} was written for a different run (preset, [optimize] table, overrides, method or seed \
-                 differ); remove it or choose another --out",
-                journal_path(&out).display()
-            )));
-        }
+        let (e, cut) = read_journal(&out, &header_line)?;
         if let Some(n) = cut {
             eprintln!(
                 "resume: dropped line {n} of {}, cut by an interruption; it runs again",
@@ -440,13 +517,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // rewrite the journal with the entries kept (drops a cut line)
     let mut text = format!("{header_line}\n");
     for e in &entries {
-        text.push_str(&serde_json::to_string(e)?);
+        text.push_str(&entry_line(&header_line, e));
         text.push('\n');
     }
     std::fs::write(journal_path(&out), text)?;
     let journal = std::fs::OpenOptions::new().append(true).open(journal_path(&out))?;
     let points: usize = spec.windows.iter().map(|w| w.plan.total_points).sum();
-    let threads = if args.threads == 0 { rayon::current_num_threads() } else { args.threads };
+    let threads = crate::runner::capped(args.threads.unwrap_or(0));
     if !args.quiet {
         eprintln!(
             "optimize {}: {} variables, {} windows ({points} points), budget {budget} evaluations ({} in the journal), \
@@ -459,7 +536,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     let started = Instant::now();
-    let pool = crate::runner::pool(args.threads)?;
+    let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
     let done_before = entries.len().min(budget);
     let mut ev = Evaluator {
         problem: &problem,
@@ -467,6 +544,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         entries,
         next: 0,
         journal,
+        header_line: header_line.clone(),
         progress: Progress::new(budget, done_before, args.quiet),
         cache: HashMap::new(),
         best: None,

@@ -157,9 +157,36 @@ where
     Ok(())
 }
 
-/// Window maps of one design through the sweep's heatmap: `<stem>-<window>.png/svg`.
+/// How a window's results are shown, by its shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum MapKind {
+    /// Two axes: the sweep's heatmap, `<stem>-<window>.png/svg`.
+    Heatmap,
+    /// One axis: the sweep's line plot, `<stem>-<window>.png/svg`.
+    Line,
+    /// A single point: a table in `summary.md`, no plot.
+    Table,
+    /// Three or more axes: no plot (the sweep draws none); the coverage tables say it all.
+    None,
+}
+
+fn map_kind(w: &super::spec::Window) -> MapKind {
+    match (w.plan.total_points, w.plan.sweeps.first().map_or(0, |s| s.axes.len())) {
+        (1, _) => MapKind::Table,
+        (_, 1) => MapKind::Line,
+        (_, 2) => MapKind::Heatmap,
+        _ => MapKind::None,
+    }
+}
+
+/// Window plots of one design through the sweep's plots: `<stem>-<window>.png/svg` for the
+/// windows of one or two axes ([`MapKind`]).
 fn window_maps(p: &Problem, rows: &WindowRows, stem: &str, what: &str, out: &Path) -> Result<()> {
     for (w, win) in p.spec.windows.iter().enumerate() {
+        let kind = map_kind(win);
+        if !matches!(kind, MapKind::Heatmap | MapKind::Line) {
+            continue;
+        }
         let mut plan = win.plan.clone();
         let name = format!("{stem}-{}", win.name);
         if let Some(s) = plan.sweeps.first_mut() {
@@ -170,15 +197,53 @@ fn window_maps(p: &Problem, rows: &WindowRows, stem: &str, what: &str, out: &Pat
             rows[w].iter().enumerate().map(|(i, r)| (i, vec![r.clone()])).collect();
         let table = crate::sweep::output::Table::new(&plan, &records);
         crate::sweep::plots::write_all(&table, crate::sweep::XAxis::ControlValveDuty, out)?;
-        // the sweep's heatmap is named after the window's one circuit
-        let circuit = plan.sweeps.first().and_then(|s| s.circuits.first()).map_or("soft-switch", |c| c.name());
-        for ext in ["png", "svg"] {
-            let from = out.join(format!("{name}-{circuit}.{ext}"));
-            std::fs::rename(&from, out.join(format!("{name}.{ext}")))
-                .map_err(|e| anyhow!("cannot rename {}: {e}", from.display()))?;
+        if kind == MapKind::Heatmap {
+            // the sweep's heatmap is named after the window's one circuit
+            let circuit = plan.sweeps.first().and_then(|s| s.circuits.first()).map_or("soft-switch", |c| c.name());
+            for ext in ["png", "svg"] {
+                let from = out.join(format!("{name}-{circuit}.{ext}"));
+                std::fs::rename(&from, out.join(format!("{name}.{ext}")))
+                    .map_err(|e| anyhow!("cannot rename {}: {e}", from.display()))?;
+            }
         }
     }
     Ok(())
+}
+
+/// The `summary.md` section that says where each window's results are shown, with the table
+/// of a single-point window (start and best design side by side).
+fn window_results(s: &mut String, p: &Problem, start: &WindowRows, best: &WindowRows) {
+    let spec = &p.spec;
+    let _ = writeln!(s, "\n## Window plots\n");
+    for (w, win) in spec.windows.iter().enumerate() {
+        let n = &win.name;
+        match map_kind(win) {
+            MapKind::Heatmap => {
+                let _ = writeln!(s, "- `{n}`: maps `window-start-{n}.png/svg`, `window-best-{n}.png/svg`");
+            }
+            MapKind::Line => {
+                let _ = writeln!(s, "- `{n}`: line plots `window-start-{n}.png/svg`, `window-best-{n}.png/svg`");
+            }
+            MapKind::None => {
+                let _ = writeln!(s, "- `{n}`: no plot (more than two axes); its coverage is in the table above");
+            }
+            MapKind::Table => {
+                let _ = writeln!(s, "- `{n}`: a single point, no plot:\n");
+                let _ = writeln!(s, "  | | start | best |\n  |---|---|---|");
+                for (label, col) in [
+                    ("status", "status"),
+                    ("verdict", "verdict"),
+                    ("efficiency", "efficiency"),
+                    ("flow duty", "flow_duty"),
+                    ("command duty", "duty"),
+                    ("peak switched pressure (Pa, absolute)", "peak_switch_pressure_pa"),
+                ] {
+                    let get = |rows: &WindowRows| rows[w].first().map_or("", |r| cell(spec, w, r, col)).to_string();
+                    let _ = writeln!(s, "  | {label} | {} | {} |", get(start), get(best));
+                }
+            }
+        }
+    }
 }
 
 /// One point of the reference recheck.
@@ -307,8 +372,6 @@ pub fn write_all(
     if start_score != entries[0].score || best_score != best.score {
         return Err(anyhow!("internal error: a rerun design does not give its journaled score"));
     }
-    window_maps(p, &start_rows, "window-start", "start design", out)?;
-    window_maps(p, &best_rows, "window-best", "best design", out)?;
 
     let command = format!(
         "softswitch optimize {} --method {} --seed {} --budget {}",
@@ -351,6 +414,9 @@ pub fn write_all(
         checks.as_deref(),
     );
     std::fs::write(out.join("summary.md"), s)?;
+    // the plots last: every other output is written whatever happens to them
+    window_maps(p, &start_rows, "window-start", "start design", out)?;
+    window_maps(p, &best_rows, "window-best", "best design", out)?;
     Ok(())
 }
 
@@ -555,10 +621,12 @@ fn summary(
             }
         }
     }
+    window_results(&mut s, p, start.1, best.1);
     let _ = writeln!(
         s,
         "\nFiles: `best.toml` (the best design as a complete preset), `history.csv`, `convergence.png/svg`, \
-         `window-start-<window>.png/svg`, `window-best-<window>.png/svg`, `journal.jsonl`."
+         `window-start-<window>.png/svg`, `window-best-<window>.png/svg` (windows of one or two axes), \
+         `journal.jsonl`."
     );
     s
 }

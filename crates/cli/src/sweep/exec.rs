@@ -41,6 +41,12 @@ impl Status {
         }
     }
 
+    /// The status a cell names exactly, or `None` for any other text (a journal checks its rows
+    /// with it: a tampered `okk` is corruption, not a failed point).
+    pub fn from_name(cell: &str) -> Option<Status> {
+        [Status::Ok, Status::Invalid, Status::Failed].into_iter().find(|s| s.name() == cell)
+    }
+
     /// Read a `status` cell: anything but `ok` or `invalid` is a failure.
     pub fn parse(cell: &str) -> Status {
         match cell {

@@ -81,8 +81,18 @@ pub fn read(dir: &Path) -> anyhow::Result<Loaded> {
         return Err(corrupt(1, "the file is empty".into()));
     };
     let header_line = String::from_utf8_lossy(first).into_owned();
-    let header: Header = serde_json::from_str(&header_line)
-        .map_err(|e| corrupt(1, format!("the first line is not a sweep journal header ({e})")))?;
+    let header: Header = serde_json::from_str(&header_line).map_err(|e| {
+        let v: Option<serde_json::Value> = serde_json::from_str(&header_line).ok();
+        if v.as_ref().is_some_and(|v| v.get("spec").is_some() && v.get("method").is_some()) {
+            anyhow::Error::new(UsageError(format!(
+                "{}:1: this is an optimize journal (written by `softswitch optimize`), not a sweep journal; \
+                 expected the journal of a sweep: choose another --out (or resume it with `softswitch optimize`)",
+                p.display()
+            )))
+        } else {
+            corrupt(1, format!("the first line is not a sweep journal header ({e})"))
+        }
+    })?;
     let mut records = Records::new();
     let mut line_of: BTreeMap<usize, usize> = BTreeMap::new();
     let mut cut = None;
@@ -149,6 +159,13 @@ fn check(header: &Header, r: &Record) -> Result<(), String> {
                 cell("point"),
                 cell("sweep"),
                 cell("circuit")
+            ));
+        }
+        let status = cell("status");
+        if super::exec::Status::from_name(status).is_none() {
+            return Err(format!(
+                "a row of point {p} (circuit `{}`) has status `{status}`: allowed ok, invalid, failed",
+                kind.name()
             ));
         }
     }
