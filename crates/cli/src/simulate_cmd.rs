@@ -488,6 +488,15 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let overrides = args.overrides();
     let (preset, case) = args.load()?;
+    // a longer interval leaves periods without a row: an empty trace.csv and empty plots
+    let period_us = case.params.period * 1e6;
+    if interval_us > period_us {
+        return Err(UsageError(format!(
+            "--sample-interval-us {interval_us}: allowed 0 < X <= {period_us} (the period, us): the trace needs at \
+             least one row per period"
+        ))
+        .into());
+    }
 
     let mut interval = interval_us * 1e-6;
     let keep = 2u32;

@@ -50,9 +50,9 @@ pub struct Args {
     /// Output folder (default: `out/sweep-<preset name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Worker threads (0 = all cores).
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
+    /// Worker threads (default: every core; more are capped at the cores there are).
+    #[arg(long, value_name = "N", value_parser = crate::runner::parse_threads, allow_negative_numbers = true)]
+    pub threads: Option<usize>,
     /// Run only the named sweep(s) of the file (repeatable).
     #[arg(long = "only", value_name = "NAME")]
     pub only: Vec<String>,
@@ -235,7 +235,21 @@ pub fn prepare(req: &Request) -> anyhow::Result<Plan> {
         }
     };
     let src = Source { file: &file_name, text: &text };
-    let mut sweeps = spec::parse(&table, &src, base, req.only)?;
+    let circuit_override =
+        req.overrides.iter().rev().find(|o| o.split('=').next().is_some_and(|k| k.trim() == "circuit"));
+    let mut sweeps = spec::parse(&table, &src, base, req.only, circuit_override.map(String::as_str))?;
+    // the overrides size every circuit the run simulates (a passive key needs a passive chamber in one)
+    let mut run: Vec<softswitch_core::params::Circuit> = Vec::new();
+    for s in &sweeps {
+        for a in &s.circuits {
+            if let Some(c) = a.circuit(base.circuit.held_at().unwrap_or(0.0)) {
+                if !run.contains(&c) {
+                    run.push(c);
+                }
+            }
+        }
+    }
+    softswitch_core::preset::check_overrides_apply(&req.overrides, &run)?;
     let mut first = 0usize;
     for s in &mut sweeps {
         s.first_point = first;
@@ -356,7 +370,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             mine.len(),
             todo.len(),
             mine.len() - todo.len(),
-            if args.threads == 0 { rayon::current_num_threads() } else { args.threads },
+            crate::runner::capped(args.threads.unwrap_or(0)),
             match &plan.target {
                 Some(t) => format!(
                     "; finding the duty for flow duty {} to within {}",
@@ -371,7 +385,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let progress = progress::Progress::new(todo.len() as u64, args.quiet);
     let results = Mutex::new(done);
     let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
-    let pool = crate::runner::pool(args.threads)?;
+    let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
     pool.install(|| {
         todo.par_iter().for_each(|&p| {
             let rows = exec::compute_point(plan, &base, p);
@@ -434,6 +448,19 @@ fn finish(plan: &Plan, records: &Records, out: &Path, x_axis: XAxis, full: bool,
 
 /// Run `merge`.
 pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
+    // the merged journal would replace a shard's own: refuse an --out that is one of the inputs
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    };
+    if let Some(d) = args.dirs.iter().find(|d| same(d, &args.out)) {
+        return Err(usage(format!(
+            "merge: --out {} is one of the shard folders to merge ({}): its journal would be overwritten; \
+             choose another --out",
+            args.out.display(),
+            d.display()
+        )));
+    }
     let mut header_line: Option<String> = None;
     let mut plan: Option<Plan> = None;
     let mut records = Records::new();
