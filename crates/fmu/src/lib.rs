@@ -30,6 +30,7 @@ use softswitch_core::model::Model;
 use softswitch_core::params::{Kind, spec};
 use softswitch_core::solver::adaptive::Options;
 use softswitch_core::solver::adaptive::advance::{self, Stepper};
+use softswitch_core::valve::{Schedule, SpoolMotion};
 use softswitch_core::{Case, Circuit, Solver};
 use valve_command::Command;
 use variables::{
@@ -218,25 +219,20 @@ impl Instance {
             }
             let (b, motion) = if internal {
                 // the preset's own PWM: Eq 4.3's schedule, split at its breakpoints
-                let period = sched.period;
-                let k = (a / period).floor();
-                let mut next = (k + 1.0) * period;
-                for kk in [k, k + 1.0] {
-                    for bp in sched.breakpoints() {
-                        let t = kk * period + bp;
-                        if t > a + 1e-12 && t < next {
-                            next = t;
-                        }
-                    }
-                }
-                let b = next.min(t1);
-                let mid = 0.5 * (a + b);
-                (b, sched.motion(mid - (mid / sched.period).floor() * sched.period))
+                let (next, motion) = pwm_stretch(&sched, a)?;
+                (next.min(t1), motion)
             } else {
                 let b = run.command.next_change(a + 1e-12).min(t1);
                 (b, run.command.motion(0.5 * (a + b)))
             };
+            // every sub-step must advance: one that does not is an error, never a spin
+            if b.is_nan() || b <= a {
+                return Err(format!("no progress at t = {a} s: a sub-step to t = {b} s (doStep({t0}, {h}))"));
+            }
             run.stepper.advance(&run.model, motion, b).map_err(|e| format!("simulation failed: {e}"))?;
+            if run.stepper.time() <= a {
+                return Err(format!("no progress at t = {a} s: the solver did not advance (doStep({t0}, {h}))"));
+            }
         }
         run.peaks = run.stepper.take_peaks();
         Ok(())
@@ -372,6 +368,39 @@ impl Instance {
         }
         Ok(())
     }
+}
+
+/// The internal PWM's stretch of constant spool motion that starts at time `a`: where it ends
+/// (the first breakpoint of Eq 4.3's schedule strictly after `a`) and the motion over it.
+///
+/// The cycle k is stepped until k T <= a < (k + 1) T as computed, because `floor(a / T)` can be
+/// one off when `(k + 1) T` rounds to `a` (which used to give zero-length stretches for ever).
+/// An error, never a stretch that does not advance, when no such cycle is found.
+fn pwm_stretch(sched: &Schedule, a: f64) -> Result<(f64, SpoolMotion), String> {
+    let period = sched.period;
+    let mut k = (a / period).floor();
+    for _ in 0..4 {
+        if k * period > a {
+            k -= 1.0;
+        } else if (k + 1.0) * period <= a {
+            k += 1.0;
+        } else {
+            break;
+        }
+    }
+    let start = k * period;
+    let mut next = (k + 1.0) * period;
+    if !(start <= a && next > a) {
+        return Err(format!("internal PWM: no schedule breakpoint found after t = {a} s (period {period} s)"));
+    }
+    for bp in sched.breakpoints() {
+        let t = start + bp;
+        if t > a && t < next {
+            next = t;
+        }
+    }
+    let mid = 0.5 * (a + next);
+    Ok((next, sched.motion(mid - start)))
 }
 
 /// The locked displacement of a case in mm (0 unless it is locked).

@@ -242,3 +242,84 @@ fn passive_displacement_and_relief_flow_are_outputs() {
         assert_eq!((x, q), (0.0, 0.0), "soft-switch has no passive chamber or relief valve");
     }
 }
+
+/// Run `f` on another thread and fail if it has not finished within `secs` seconds, so a
+/// regression that spins fails the test instead of hanging the suite.
+fn within<T: Send + 'static>(secs: u64, what: &str, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    match rx.recv_timeout(std::time::Duration::from_secs(secs)) {
+        Ok(v) => v,
+        Err(_) => panic!("{what}: did not finish within {secs} s (a loop without progress?)"),
+    }
+}
+
+/// With `internal_pwm` every doStep of 1 ms returns and ends exactly at t0 + h, at the periods
+/// and communication points where `(k + 1) * period` rounded to the FMU's time and the old
+/// schedule arithmetic took zero-length sub-steps for ever (0.15 s at doStep(4.649, 0.001),
+/// 0.12 s at 1.32 s, 1/3 s at 2.333 s, ...).
+#[test]
+fn internal_pwm_do_steps_advance_past_every_period_boundary() {
+    for (period, until) in [(0.15_f64, 4.7_f64), (0.12, 1.4), (0.09, 1.4), (1.0 / 3.0, 2.4), (0.17, 2.3), (0.11, 2.6)] {
+        let mut case = baseline_like();
+        case.params.period = period;
+        let h: f64 = 1e-3;
+        let steps = (until / h).round() as usize;
+        within(120, &format!("period {period}"), move || {
+            let mut inst = Instance::new("test", case);
+            inst.internal_pwm = true;
+            inst.start_run().unwrap();
+            for n in 0..steps {
+                let t0 = n as f64 * h;
+                if let Err(e) = inst.do_step(t0, h) {
+                    panic!("period {period}: doStep({t0}, {h}): {e}");
+                }
+                let now = inst.run.as_ref().unwrap().stepper.time();
+                assert_eq!(now, t0 + h, "period {period}: doStep({t0}, {h}) ended at {now}");
+            }
+        });
+    }
+}
+
+/// The internal PWM's stretches, for many periods and times at, just below and just above
+/// (computed several ways) multiples of the period and the schedule's breakpoints: each ends
+/// strictly after its start and at most one period later, and a walk through them from any
+/// start crosses a 1 ms communication step in a handful of stretches.
+#[test]
+fn internal_pwm_stretches_always_advance() {
+    let mut periods: Vec<f64> = (1..=400).map(|i| i as f64 * 0.005).collect();
+    periods.extend([1.0 / 3.0, 0.1, 0.7, 1e-3, 0.0123456789, 2.0 / 7.0, 9.99]);
+    // a few irregular periods from a fixed linear congruential sequence
+    let mut x: u64 = 12345;
+    for _ in 0..100 {
+        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        periods.push(1e-3 + (x >> 11) as f64 / (1u64 << 53) as f64);
+    }
+    let mut checked = 0usize;
+    for &period in &periods {
+        let sched = Schedule { period, t_off: 0.6 * period, load_delay: 0.3 * period, tank_delay: 0.05 * period };
+        let mut sum = 0.0;
+        for k in 1..=600u32 {
+            sum += period;
+            let exact = k as f64 * period;
+            let mut times = vec![exact, sum, (k - 1) as f64 * period + period, exact.next_down(), exact.next_up()];
+            times.extend(sched.breakpoints().iter().map(|bp| (k - 1) as f64 * period + bp));
+            for a in times {
+                let (b, _) = pwm_stretch(&sched, a).unwrap_or_else(|e| panic!("period {period}, t = {a}: {e}"));
+                assert!(b > a && b - a <= period * (1.0 + 1e-9), "period {period}: stretch [{a}, {b}]");
+                checked += 1;
+            }
+        }
+        // a walk over one communication step from just before a boundary ends in few stretches
+        let t0 = (50.0 * period).next_down() - 5e-4;
+        let (mut a, t1, mut n) = (t0, t0 + 1e-3, 0);
+        while a < t1 {
+            a = pwm_stretch(&sched, a).unwrap().0.min(t1);
+            n += 1;
+            assert!(n <= 4 * (1e-3 / period).ceil() as usize + 8, "period {period}: {n} stretches in 1 ms");
+        }
+    }
+    assert!(checked > 1_000_000);
+}

@@ -13,6 +13,7 @@ import csv
 import json
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import fmpy
@@ -178,3 +179,24 @@ def test_inputs_drive_the_circuit():
 def test_bad_parameters_fail_initialisation():
     with pytest.raises(Exception):
         fmpy.simulate_fmu(FMU, stop_time=0.01, start_values={"tank_pressure_kpa": 9000.0})
+
+
+def run_isolated(code, timeout=60):
+    """Run `code` (with the FMU's path as sys.argv[1]) in a fresh Python; a run that does not end
+    within `timeout` s fails the test instead of hanging the suite (the child is killed)."""
+    try:
+        return subprocess.run([sys.executable, "-c", code, FMU], capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"did not finish within {timeout} s (a loop without progress in the FMU?)")
+
+
+def test_internal_pwm_runs_past_the_period_boundary_that_hung():
+    """Issue 20: with internal_pwm this call spun for ever in doStep(4.649, 0.001), where
+    31 * 0.15 rounds to the FMU's time and the schedule took zero-length sub-steps."""
+    o = run_isolated("import fmpy, sys\n"
+                     "r = fmpy.simulate_fmu(sys.argv[1], stop_time=4.7, output_interval=1e-3,\n"
+                     "                      start_values={'internal_pwm': True})\n"
+                     "print(len(r), float(r['time'][-1]))")
+    assert o.returncode == 0, o.stderr
+    n, t_end = o.stdout.split()
+    assert int(n) == 4701 and abs(float(t_end) - 4.7) < 1e-9, o.stdout
