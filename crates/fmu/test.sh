@@ -3,8 +3,10 @@
 # fmpy, numpy and pytest, build
 # the FMU (build.sh) and the `softswitch` binary, run crates/fmu/tests with pytest: the FMU
 # validates, 0.6 s of the baseline driven by a PWM input table gives the cyclic pressures and
-# per-period energies of `softswitch simulate` within 0.5 %, and 1 ms and 0.1 ms communication
-# steps agree. Repeated runs skip the venv setup; cargo rebuilds only what changed.
+# per-period energies of `softswitch simulate` within 0.5 %, 1 ms and 0.1 ms communication
+# steps agree, the internal PWM runs to 4.7 s (in a subprocess with a timeout: it used to hang) and
+# misuse (wrong GUID, calls out of order, a step past the stop time) is refused with a log line.
+# Repeated runs skip the venv setup; cargo rebuilds only what changed.
 # Usage: crates/fmu/test.sh [pytest arguments]      (from anywhere)
 set -euo pipefail
 cd "$(dirname "$0")/../.."

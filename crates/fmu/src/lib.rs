@@ -12,8 +12,15 @@
 //!   step ([`variables::OUTPUTS`]).
 //! - **Parameters**: the preset keys in their units ([`variables`]), `circuit` (the index in
 //!   `Circuit::ALL`: 0 soft-switch, 1 locked, 2 none, 3 passive, 4 dual, 5 check-valve, 6 relief;
-//!   any other value is refused with that list), `locked_displacement_mm`, and `internal_pwm`
-//!   (run the preset's own PWM instead of the command input).
+//!   any other value is refused with that list), `locked_displacement_mm` (circuit 1 only: on
+//!   any other circuit a value other than its start value fails fmi2ExitInitializationMode, as
+//!   the command line refuses the key there), and `internal_pwm` (run the preset's own PWM
+//!   instead of the command input).
+//! - **State machine** (FMI 2.0): fmi2Instantiate returns NULL for a GUID other than the model
+//!   description's; fmi2SetupExperiment and fmi2EnterInitializationMode only after
+//!   instantiation (or fmi2Reset), fmi2ExitInitializationMode once after entering, fmi2DoStep
+//!   not past a stop time the importer defined. Each refusal is fmi2Error (NULL) with a line
+//!   through the logger callback.
 //!
 //! Start values come from the case in the FMU's `resources/case.toml`, written with the
 //! `modelDescription.xml` by the `softswitch-fmu-description` generator (`build.sh`).
@@ -101,11 +108,14 @@ pub struct Instance {
     /// The case from the resources: what fmi2Reset returns to.
     start: Case,
     case: Case,
-    /// The locked displacement, mm, kept for when `circuit` becomes 1 after it is set.
+    /// The locked displacement, mm, as last set (or the start value): kept for when `circuit`
+    /// becomes 1 after it is set, and compared with the start value on the other circuits.
     locked_mm: f64,
     valve_command: bool,
     internal_pwm: bool,
     tolerance: Option<f64>,
+    /// The stop time of fmi2SetupExperiment, s, when the importer defined one: no step past it.
+    stop_time: Option<f64>,
     phase: Phase,
     run: Option<Run>,
 }
@@ -124,6 +134,7 @@ impl Instance {
             valve_command: false,
             internal_pwm: false,
             tolerance: None,
+            stop_time: None,
             phase: Phase::Instantiated,
             run: None,
         }
@@ -171,6 +182,18 @@ impl Instance {
     pub fn start_run(&mut self) -> Result<(), String> {
         let mut case = self.case;
         case.settings.solver = Solver::Adaptive;
+        // the command line's rule: locked_displacement_mm only on the circuit that locks the
+        // piston (its start value, which importers may set back, is not a choice)
+        let start_mm = locked_mm(&self.start);
+        if !matches!(case.circuit, Circuit::Locked { .. }) && self.locked_mm != start_mm {
+            return Err(format!(
+                "locked_displacement_mm = {} applies only with circuit = 1 (locked), and the circuit is {} ({}): \
+                 set circuit = 1 too, or leave locked_displacement_mm at its start value {start_mm}",
+                self.locked_mm,
+                variables::circuit_index(&case.circuit),
+                case.circuit.name()
+            ));
+        }
         case.validate().map_err(|e| format!("invalid parameters: {e}"))?;
         let opts = self.options();
         let model = advance::model(&case, &opts).map_err(|e| format!("invalid parameters: {e}"))?;
@@ -200,6 +223,14 @@ impl Instance {
         }
         if (t0 - now).abs() > 1e-9 * now.abs().max(1.0) {
             return Err(format!("doStep at t = {t0} s, but the FMU is at t = {now} s"));
+        }
+        if let Some(stop) = self.stop_time {
+            if t0 + h > stop + 1e-9 * stop.abs().max(1.0) {
+                return Err(format!(
+                    "doStep({t0}, {h}) ends at t = {} s, past the stop time {stop} s of fmi2SetupExperiment",
+                    t0 + h
+                ));
+            }
         }
         // the inputs held over this step
         let inputs = (input_value(&case, 0), input_value(&case, 1));
@@ -291,10 +322,10 @@ impl Instance {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("locked_displacement_mm = {v}: allowed >= 0 mm"));
             }
+            // kept as given (mm), so the start value an importer sets back compares equal
+            self.locked_mm = v;
             if let Circuit::Locked { displacement } = &mut self.case.circuit {
                 *displacement = v * 1e-3;
-            } else {
-                self.locked_mm = v;
             }
             return Ok(());
         }
@@ -503,7 +534,8 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-/// fmi2Instantiate: reads the start values from `<resources>/case.toml`.
+/// fmi2Instantiate: reads the start values from `<resources>/case.toml`; NULL (with a log
+/// line) for a GUID other than that of the model description generated for them.
 ///
 /// # Safety
 /// The strings are null or NUL-terminated; `functions` is null or points to the callbacks.
@@ -511,13 +543,14 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 pub unsafe extern "C" fn fmi2Instantiate(
     instance_name: *const c_char,
     fmu_type: c_int,
-    _guid: *const c_char,
+    guid: *const c_char,
     resource_location: *const c_char,
     functions: *const CallbackFunctions,
     _visible: c_int,
     logging_on: c_int,
 ) -> *mut c_void {
     let name = unsafe { text(instance_name) };
+    let guid = unsafe { text(guid) };
     let resources = uri_to_path(&unsafe { text(resource_location) });
     let (logger, env) = if functions.is_null() {
         (None, std::ptr::null_mut())
@@ -536,6 +569,15 @@ pub unsafe extern "C" fn fmi2Instantiate(
         }
         match resource_case(&resources) {
             Ok(case) => {
+                // the GUID of the model description the generator made for these start values
+                let want = variables::model_description(&case).1;
+                if guid != want {
+                    inst.log(
+                        FMI2_ERROR,
+                        &format!("GUID \"{guid}\" is not this FMU's {want} (a modelDescription.xml of another build?)"),
+                    );
+                    return None;
+                }
                 inst.set_start(case);
                 Some(inst)
             }
@@ -581,7 +623,8 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     }
 }
 
-/// fmi2SetupExperiment: a given tolerance becomes the solver's rtol (atol = rtol / 10).
+/// fmi2SetupExperiment: a given tolerance becomes the solver's rtol (atol = rtol / 10); a given
+/// stop time is the last time fmi2DoStep may reach.
 ///
 /// # Safety
 /// `c` is null or a live instance.
@@ -591,11 +634,14 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     tolerance_defined: c_int,
     tolerance: f64,
     start_time: f64,
-    _stop_time_defined: c_int,
-    _stop_time: f64,
+    stop_time_defined: c_int,
+    stop_time: f64,
 ) -> Fmi2Status {
     unsafe {
         with(c, |i| {
+            if i.phase != Phase::Instantiated {
+                return i.fail("fmi2SetupExperiment: allowed only after fmi2Instantiate (or fmi2Reset)");
+            }
             if start_time != 0.0 {
                 return i.fail("the start time must be 0 (the circuit starts at rest)");
             }
@@ -605,12 +651,18 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
                 }
                 i.tolerance = Some(tolerance);
             }
+            if stop_time_defined != 0 {
+                if !(stop_time >= start_time && stop_time.is_finite()) {
+                    return i.fail(&format!("stop time {stop_time}: allowed a finite time >= the start time"));
+                }
+                i.stop_time = Some(stop_time);
+            }
             FMI2_OK
         })
     }
 }
 
-/// fmi2EnterInitializationMode.
+/// fmi2EnterInitializationMode: once, from the instantiated state.
 ///
 /// # Safety
 /// `c` is null or a live instance.
@@ -618,27 +670,36 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Fmi2Status {
     unsafe {
         with(c, |i| {
+            if i.phase != Phase::Instantiated {
+                return i.fail("fmi2EnterInitializationMode: allowed once, after fmi2Instantiate (or fmi2Reset)");
+            }
             i.phase = Phase::Initialization;
             FMI2_OK
         })
     }
 }
 
-/// fmi2ExitInitializationMode: validates the parameters and starts the run at t = 0.
+/// fmi2ExitInitializationMode (once, after fmi2EnterInitializationMode): validates the
+/// parameters and starts the run at t = 0.
 ///
 /// # Safety
 /// `c` is null or a live instance.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Fmi2Status {
     unsafe {
-        with(c, |i| match i.start_run() {
-            Ok(()) => {
-                i.phase = Phase::Stepping;
-                FMI2_OK
+        with(c, |i| {
+            if i.phase != Phase::Initialization {
+                return i.fail("fmi2ExitInitializationMode: allowed once, after fmi2EnterInitializationMode");
             }
-            Err(e) => {
-                i.phase = Phase::Failed;
-                i.fail(&e)
+            match i.start_run() {
+                Ok(()) => {
+                    i.phase = Phase::Stepping;
+                    FMI2_OK
+                }
+                Err(e) => {
+                    i.phase = Phase::Failed;
+                    i.fail(&e)
+                }
             }
         })
     }
@@ -670,6 +731,7 @@ pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> Fmi2Status {
             i.valve_command = false;
             i.internal_pwm = false;
             i.tolerance = None;
+            i.stop_time = None;
             i.run = None;
             i.phase = Phase::Instantiated;
             FMI2_OK

@@ -106,13 +106,9 @@ fn file_uris_become_paths() {
 /// The C ABI end to end: instantiate from a resources folder, set, initialise, step, read.
 #[test]
 fn c_abi_runs_a_step() {
-    let dir = std::env::temp_dir().join(format!("softswitch-fmu-test-{}", std::process::id()));
-    let res = dir.join("resources");
-    std::fs::create_dir_all(&res).unwrap();
-    std::fs::write(res.join("case.toml"), softswitch_core::preset::to_toml(&baseline_like(), "test")).unwrap();
-    let uri = CString::new(format!("file://{}", res.display())).unwrap();
+    let (dir, uri, guid) = resources(&baseline_like(), "test");
     unsafe {
-        let c = fmi2Instantiate(c"t".as_ptr(), FMI2_COSIMULATION, c"".as_ptr(), uri.as_ptr(), std::ptr::null(), 0, 0);
+        let c = fmi2Instantiate(c"t".as_ptr(), FMI2_COSIMULATION, guid.as_ptr(), uri.as_ptr(), std::ptr::null(), 0, 0);
         assert!(!c.is_null());
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
         assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
@@ -132,7 +128,7 @@ fn c_abi_runs_a_step() {
         fmi2FreeInstance(c);
         let missing = CString::new(format!("file://{}", dir.join("nowhere").display())).unwrap();
         let c =
-            fmi2Instantiate(c"t".as_ptr(), FMI2_COSIMULATION, c"".as_ptr(), missing.as_ptr(), std::ptr::null(), 0, 0);
+            fmi2Instantiate(c"t".as_ptr(), FMI2_COSIMULATION, guid.as_ptr(), missing.as_ptr(), std::ptr::null(), 0, 0);
         assert!(c.is_null());
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -322,4 +318,170 @@ fn internal_pwm_stretches_always_advance() {
         }
     }
     assert!(checked > 1_000_000);
+}
+/// What the FMU logged through the logger callback: (status, message).
+type Log = std::sync::Mutex<Vec<(Fmi2Status, String)>>;
+
+/// The tests' logger: appends (status, message) to the [`Log`] behind `env`. The FMU always
+/// logs with the format "%s" and one string, so this six-argument function receives it (on
+/// x86_64 System V a variadic pointer argument travels like a fixed one); stable Rust cannot
+/// define a C-variadic function.
+unsafe extern "C" fn test_logger(
+    env: *mut c_void,
+    _instance: *const c_char,
+    status: Fmi2Status,
+    _category: *const c_char,
+    _format: *const c_char,
+    message: *const c_char,
+) {
+    // SAFETY: `env` is the &Log of `callbacks`, `message` the FMU's NUL-terminated text.
+    let (log, text) = unsafe { (&*(env as *const Log), CStr::from_ptr(message).to_string_lossy().into_owned()) };
+    log.lock().unwrap().push((status, text));
+}
+
+/// Callbacks whose logger appends to `log`.
+fn callbacks(log: &Log) -> CallbackFunctions {
+    type Fixed =
+        unsafe extern "C" fn(*mut c_void, *const c_char, Fmi2Status, *const c_char, *const c_char, *const c_char);
+    // SAFETY: see `test_logger` (x86_64 only, as the tests that use it).
+    let logger = unsafe { std::mem::transmute::<Fixed, Logger>(test_logger as Fixed) };
+    CallbackFunctions {
+        logger: Some(logger),
+        allocate_memory: std::ptr::null_mut(),
+        free_memory: std::ptr::null_mut(),
+        step_finished: std::ptr::null_mut(),
+        component_environment: log as *const Log as *mut c_void,
+    }
+}
+
+/// The error lines logged since the last call, emptying the log.
+fn errors(log: &Log) -> Vec<String> {
+    log.lock().unwrap().drain(..).filter(|(s, _)| *s == FMI2_ERROR).map(|(_, m)| m).collect()
+}
+
+/// A resources folder holding `case` as its `case.toml` (a fresh directory per `tag`), its
+/// `file:` URI and the GUID the generator writes into the model description of `case`.
+fn resources(case: &Case, tag: &str) -> (PathBuf, CString, CString) {
+    let dir = std::env::temp_dir().join(format!("softswitch-fmu-{tag}-{}", std::process::id()));
+    let res = dir.join("resources");
+    std::fs::create_dir_all(&res).unwrap();
+    std::fs::write(res.join("case.toml"), softswitch_core::preset::to_toml(case, "test")).unwrap();
+    let uri = CString::new(format!("file://{}", res.display())).unwrap();
+    let guid = CString::new(variables::model_description(case).1).unwrap();
+    (dir, uri, guid)
+}
+
+/// fmi2Instantiate refuses a GUID other than the model description's (returns NULL and logs
+/// why); the right one instantiates.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn a_wrong_guid_is_refused_with_a_log_line() {
+    let (dir, uri, guid) = resources(&baseline_like(), "guid");
+    let log = Log::default();
+    let cb = callbacks(&log);
+    let wrong = c"{00000000-0000-0000-0000-000000000000}";
+    unsafe {
+        for bad in [wrong.as_ptr(), c"".as_ptr(), std::ptr::null()] {
+            let c = fmi2Instantiate(c"t".as_ptr(), FMI2_COSIMULATION, bad, uri.as_ptr(), &cb, 0, 0);
+            assert!(c.is_null(), "a wrong GUID was accepted");
+            let e = errors(&log);
+            assert!(e.len() == 1 && e[0].contains("GUID"), "{e:?}");
+        }
+        let c = fmi2Instantiate(c"t".as_ptr(), FMI2_COSIMULATION, guid.as_ptr(), uri.as_ptr(), &cb, 0, 0);
+        assert!(!c.is_null(), "{:?}", errors(&log));
+        fmi2FreeInstance(c);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The FMI 2.0 state machine: a second fmi2EnterInitializationMode, a second
+/// fmi2ExitInitializationMode and a doStep past the stop time of fmi2SetupExperiment are each
+/// fmi2Error with a log line; a step that ends at the stop time is fine.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn calls_out_of_order_and_steps_past_the_stop_time_are_errors_with_a_log_line() {
+    let (dir, uri, guid) = resources(&baseline_like(), "states");
+    let log = Log::default();
+    let cb = callbacks(&log);
+    unsafe {
+        let c = fmi2Instantiate(c"t".as_ptr(), FMI2_COSIMULATION, guid.as_ptr(), uri.as_ptr(), &cb, 0, 0);
+        assert!(!c.is_null());
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 0.01), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_ERROR, "a second fmi2EnterInitializationMode");
+        let e = errors(&log);
+        assert!(e.len() == 1 && e[0].contains("fmi2EnterInitializationMode"), "{e:?}");
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK, "{:?}", errors(&log));
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_ERROR, "a second fmi2ExitInitializationMode");
+        let e = errors(&log);
+        assert!(e.len() == 1 && e[0].contains("fmi2ExitInitializationMode"), "{e:?}");
+        assert_eq!(fmi2DoStep(c, 0.0, 0.005, 1), FMI2_OK, "{:?}", errors(&log));
+        assert_eq!(fmi2DoStep(c, 0.005, 0.005, 1), FMI2_OK, "a step to the stop time: {:?}", errors(&log));
+        assert_eq!(fmi2DoStep(c, 0.01, 0.001, 1), FMI2_ERROR, "a step past the stop time");
+        let e = errors(&log);
+        assert!(e.len() == 1 && e[0].contains("stop time"), "{e:?}");
+        fmi2FreeInstance(c);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `locked_displacement_mm` changed from its start value on a circuit that does not lock the
+/// piston (3 = passive) fails fmi2ExitInitializationMode with a log line, as the command line
+/// refuses the key there; its start value on such a circuit, and any valid value on circuit 1
+/// (locked), initialise.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn locked_displacement_on_a_circuit_that_does_not_lock_fails_initialization() {
+    assert_eq!(Circuit::ALL[3], Circuit::Passive);
+    let (dir, uri, guid) = resources(&baseline_like(), "locked");
+    let log = Log::default();
+    let cb = callbacks(&log);
+    let init = |circuit: i32, locked_mm: Option<f64>| unsafe {
+        let c = fmi2Instantiate(c"t".as_ptr(), FMI2_COSIMULATION, guid.as_ptr(), uri.as_ptr(), &cb, 0, 0);
+        assert!(!c.is_null());
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        if let Some(mm) = locked_mm {
+            assert_eq!(fmi2SetReal(c, [VR_LOCKED_DISPLACEMENT].as_ptr(), 1, [mm].as_ptr()), FMI2_OK);
+        }
+        assert_eq!(fmi2SetInteger(c, [VR_CIRCUIT].as_ptr(), 1, [circuit].as_ptr()), FMI2_OK);
+        let status = fmi2ExitInitializationMode(c);
+        fmi2FreeInstance(c);
+        status
+    };
+    assert_eq!(init(3, Some(1.0)), FMI2_ERROR, "circuit 3 with locked_displacement_mm = 1");
+    let e = errors(&log);
+    assert!(e.len() == 1 && e[0].contains("locked_displacement_mm") && e[0].contains("passive"), "{e:?}");
+    assert_eq!(init(3, Some(0.0)), FMI2_OK, "the start value: {:?}", errors(&log));
+    assert_eq!(init(3, None), FMI2_OK, "{:?}", errors(&log));
+    assert_eq!(init(1, Some(1.0)), FMI2_OK, "{:?}", errors(&log));
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // from a locked start: its own displacement set back is no choice, another one is
+    let locked = Case { circuit: Circuit::Locked { displacement: 0.3e-3 }, ..baseline_like() };
+    for (set_back, ok) in [(None, true), (Some(true), true), (Some(false), false)] {
+        let mut inst = Instance::new("test", locked);
+        let start = inst.get_real(VR_LOCKED_DISPLACEMENT).unwrap();
+        if let Some(same) = set_back {
+            inst.set_real(VR_LOCKED_DISPLACEMENT, if same { start } else { 0.5 * start }).unwrap();
+        }
+        inst.set_integer(VR_CIRCUIT, 3).unwrap();
+        assert_eq!(inst.start_run().is_ok(), ok, "locked start {start} mm, set back {set_back:?}, then circuit 3");
+    }
+}
+
+/// fmi2Instantiate recomputes the GUID from the start values it reads back from case.toml: for
+/// every repository preset that is the GUID the generator writes (the case survives the trip).
+#[test]
+fn every_preset_keeps_its_guid_through_case_toml() {
+    let presets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../presets");
+    let files = softswitch_core::preset::files_in(&presets).unwrap();
+    assert!(files.len() >= 7, "{files:?}");
+    for file in files {
+        let case = softswitch_core::preset::load(&file).unwrap().case;
+        let tag = format!("guid-{}", file.file_stem().unwrap().to_string_lossy());
+        let (dir, _, guid) = resources(&case, &tag);
+        let back = resource_case(&dir.join("resources")).unwrap();
+        assert_eq!(variables::model_description(&back).1, guid.to_str().unwrap(), "{}", file.display());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

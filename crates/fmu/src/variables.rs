@@ -271,7 +271,8 @@ fn variables_xml(case: &Case) -> String {
         "locked_displacement_mm",
         VR_LOCKED_DISPLACEMENT,
         fixed,
-        "Displacement the piston is locked at when circuit = 1, mm (below the unlock distance)",
+        "Displacement the piston is locked at when circuit = 1, mm (below the unlock distance); with any \
+         other circuit it must keep its start value",
         &format!("<Real unit=\"mm\" start=\"{}\" min=\"0.0\"/>", num(locked)),
     );
     var(

@@ -12,6 +12,7 @@ drop, where the command line's 1 ms trace is interpolated inside a solver step).
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -19,6 +20,8 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -200,3 +203,63 @@ def test_internal_pwm_runs_past_the_period_boundary_that_hung():
     assert o.returncode == 0, o.stderr
     n, t_end = o.stdout.split()
     assert int(n) == 4701 and abs(float(t_end) - 4.7) < 1e-9, o.stdout
+
+
+@pytest.fixture
+def slave():
+    """A function making an FMPy FMU2Slave of the packaged FMU (the model description's GUID
+    unless another is given); the instances are freed and the unzipped folder removed after."""
+    md = fmpy.read_model_description(FMU)
+    unzipdir = fmpy.extract(FMU)
+    made = []
+
+    def make(guid=None):
+        fmu = FMU2Slave(guid=guid or md.guid, unzipDirectory=unzipdir,
+                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName="t")
+        made.append(fmu)
+        return fmu
+
+    make.vr = {v.name: v.valueReference for v in md.modelVariables}
+    yield make
+    for fmu in made:
+        if fmu.component is not None:
+            fmu.freeInstance()
+    shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def errors_logged(capsys):
+    """The FMU's error lines FMPy's default logger printed since the last call."""
+    return [line for line in capsys.readouterr().out.splitlines() if line.startswith("[ERROR]")]
+
+
+def test_misuse_is_an_error_with_a_log_line(slave, capsys):
+    """Issue 20: a wrong GUID, a second fmi2EnterInitializationMode, a doStep past the stop
+    time and locked_displacement_mm on circuit 3 (passive) were accepted silently; each is now
+    refused with a line through the importer's logger."""
+    wrong = slave("{00000000-0000-0000-0000-000000000000}")
+    with pytest.raises(Exception, match="instantiate"):
+        wrong.instantiate()
+    wrong.component = None
+    assert any("GUID" in e for e in errors_logged(capsys))
+
+    fmu = slave()
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0, stopTime=0.01)
+    fmu.enterInitializationMode()
+    with pytest.raises(FMICallException):
+        fmu.enterInitializationMode()
+    assert any("fmi2EnterInitializationMode" in e for e in errors_logged(capsys))
+    fmu.exitInitializationMode()
+    fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    with pytest.raises(FMICallException):
+        fmu.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.001)
+    assert any("stop time" in e for e in errors_logged(capsys))
+
+    fmu = slave()
+    fmu.instantiate()
+    fmu.enterInitializationMode()
+    fmu.setInteger([slave.vr["circuit"]], [3])
+    fmu.setReal([slave.vr["locked_displacement_mm"]], [1.0])
+    with pytest.raises(FMICallException):
+        fmu.exitInitializationMode()
+    assert any("locked_displacement_mm" in e and "passive" in e for e in errors_logged(capsys))

@@ -33,8 +33,14 @@ fn main() -> ExitCode {
         }
         std::fs::write(&p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))
     };
-    let done =
-        write(dir.join("modelDescription.xml"), &xml).and_then(|_| write(dir.join("resources/case.toml"), &case_toml));
+    // fmi2Instantiate recomputes the GUID from the case it reads back: check it gets this one
+    let done = write(dir.join("modelDescription.xml"), &xml)
+        .and_then(|_| write(dir.join("resources/case.toml"), &case_toml))
+        .and_then(|_| softswitch_fmu::resource_case(&dir.join("resources")))
+        .and_then(|back| match softswitch_fmu::variables::model_description(&back).1 {
+            g if g == guid => Ok(()),
+            g => Err(format!("resources/case.toml reads back as GUID {g}, not {guid}: the FMU would refuse it")),
+        });
     match done {
         Ok(()) => {
             println!("{guid}");
