@@ -485,3 +485,56 @@ fn every_preset_keeps_its_guid_through_case_toml() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// Each `min` and `max` attribute of a Real or Integer variable in modelDescription.xml, by
+/// variable name.
+fn declared_ranges(xml: &str) -> Vec<(String, Option<f64>, Option<f64>)> {
+    let attr = |block: &str, name: &str| {
+        let key = format!(" {name}=\"");
+        let at = block.find(&key)? + key.len();
+        block[at..].split('"').next().map(|v| v.parse::<f64>().unwrap())
+    };
+    xml.split("<ScalarVariable ")
+        .skip(1)
+        .filter(|b| b.contains("<Real") || b.contains("<Integer"))
+        .map(|b| {
+            let name = b.split("name=\"").nth(1).and_then(|r| r.split('"').next()).unwrap().to_string();
+            let typ = &b[b.find("<Real").or_else(|| b.find("<Integer")).unwrap()..];
+            (name, attr(typ, "min"), attr(typ, "max"))
+        })
+        .collect()
+}
+
+/// Every parameter and input takes the `min` and the `max` its modelDescription.xml declares
+/// (an importer that honours the attributes may send either), so an exclusive lower bound such
+/// as pump_flow_lpm's 0 is declared as a value above it: the set is accepted and the
+/// initialisation that follows (each bound alone on the baseline) succeeds or fails only on a
+/// relation with another parameter (tank below load pressure, ...), never on the range.
+#[test]
+fn every_declared_min_and_max_is_accepted() {
+    let case = baseline_like();
+    let (xml, _) = variables::model_description(&case);
+    let ranges = declared_ranges(&xml);
+    let flow_min = ranges.iter().find(|r| r.0 == "pump_flow_lpm").and_then(|r| r.1);
+    assert!(flow_min.is_some_and(|m| m > 0.0), "pump_flow_lpm's min {flow_min:?}");
+    let mut checked = 0;
+    for (name, min, max) in ranges {
+        let Some((i, s)) = softswitch_core::params::PARAM_SPECS.iter().enumerate().find(|(_, s)| s.key == name) else {
+            continue;
+        };
+        let vr = variables::PARAM_VR_BASE + i as u32;
+        for v in [min, max].into_iter().flatten() {
+            let mut inst = Instance::new("test", case);
+            let set = match s.kind {
+                Kind::Integer => inst.set_integer(vr, v as i32),
+                _ => inst.set_real(vr, v),
+            };
+            assert!(set.is_ok(), "{name} = {v} (declared bound): {set:?}");
+            if let Err(e) = inst.start_run() {
+                assert!(e.starts_with("invalid parameters: inconsistent parameters"), "{name} = {v}: {e}");
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 60, "{checked} bounds checked");
+}

@@ -291,7 +291,7 @@ fn variables_xml(case: &Case) -> String {
         let typ = match s.kind {
             Kind::Real => real_type(s, case),
             Kind::Integer => {
-                format!("<Integer start=\"{}\" min=\"{}\" max=\"{}\"/>", v as i64, s.min as i64, s.max as i64)
+                format!("<Integer start=\"{}\" min=\"{}\" max=\"{}\"/>", v as i64, declared_min(s) as i64, s.max as i64)
             }
             Kind::Bool => format!("<Boolean start=\"{}\"/>", v != 0.0),
         };
@@ -314,7 +314,28 @@ fn real_type(s: &ParamSpec, case: &Case) -> String {
     let v = (s.get)(case) / s.scale;
     let unit = fmi_unit(s.unit).map(|u| format!(" unit=\"{}\"", escape(&u))).unwrap_or_default();
     let max = if s.max.is_finite() { format!(" max=\"{}\"", num(s.max)) } else { String::new() };
-    format!("<Real{unit} start=\"{}\" min=\"{}\"{max}/>", num(v), num(s.min))
+    format!("<Real{unit} start=\"{}\" min=\"{}\"{max}/>", num(v), num(declared_min(s)))
+}
+
+/// The `min` attribute of a key, in its unit: the bound itself when it is inclusive. Above an
+/// exclusive bound (FMI has no exclusive `min`), the bound plus the smallest power-of-two
+/// multiple of about its ulp (of the smallest normal number above 0) that the FMU's range
+/// check accepts with the value and its SI value both normal numbers, so an importer that
+/// honours `min` never sends a value the FMU refuses.
+pub fn declared_min(s: &ParamSpec) -> f64 {
+    if !s.min_exclusive {
+        return s.min;
+    }
+    let mut d = f64::MIN_POSITIVE.max(s.min.abs() * f64::EPSILON);
+    for _ in 0..2200 {
+        let m = s.min + d;
+        if m.is_normal() && (m * s.scale).is_normal() && s.check_value(m).is_ok() && s.check(m * s.scale).is_ok() {
+            return m;
+        }
+        d *= 2.0;
+    }
+    // (never reached for the key table: max is accepted, and d doubles past it)
+    s.max
 }
 
 /// A key's description: the table's line, its unit and range.

@@ -263,3 +263,27 @@ def test_misuse_is_an_error_with_a_log_line(slave, capsys):
     with pytest.raises(FMICallException):
         fmu.exitInitializationMode()
     assert any("locked_displacement_mm" in e and "passive" in e for e in errors_logged(capsys))
+
+
+def test_every_declared_min_and_max_is_accepted(slave):
+    """Issue 20: modelDescription.xml said min="0.0" for keys the FMU refuses at 0 (pump_flow_lpm,
+    period_s, ...); every declared bound, as FMPy reads it, is now accepted by fmi2SetReal /
+    fmi2SetInteger."""
+    md = fmpy.read_model_description(FMU)
+    fmu = slave()
+    fmu.instantiate()
+    fmu.enterInitializationMode()
+    checked = 0
+    for v in md.modelVariables:
+        if v.causality not in ("parameter", "input") or v.type not in ("Real", "Integer"):
+            continue
+        for bound in (v.min, v.max):
+            if bound is None:
+                continue
+            if v.type == "Real":
+                fmu.setReal([v.valueReference], [float(bound)])
+            else:
+                fmu.setInteger([v.valueReference], [int(bound)])
+            checked += 1
+    assert checked > 60
+    assert float(next(v.min for v in md.modelVariables if v.name == "pump_flow_lpm")) > 0.0
