@@ -320,12 +320,14 @@ fn internal_pwm_stretches_always_advance() {
     assert!(checked > 1_000_000);
 }
 /// What the FMU logged through the logger callback: (status, message).
+#[cfg(target_arch = "x86_64")]
 type Log = std::sync::Mutex<Vec<(Fmi2Status, String)>>;
 
 /// The tests' logger: appends (status, message) to the [`Log`] behind `env`. The FMU always
 /// logs with the format "%s" and one string, so this six-argument function receives it (on
 /// x86_64 System V a variadic pointer argument travels like a fixed one); stable Rust cannot
 /// define a C-variadic function.
+#[cfg(target_arch = "x86_64")]
 unsafe extern "C" fn test_logger(
     env: *mut c_void,
     _instance: *const c_char,
@@ -340,6 +342,7 @@ unsafe extern "C" fn test_logger(
 }
 
 /// Callbacks whose logger appends to `log`.
+#[cfg(target_arch = "x86_64")]
 fn callbacks(log: &Log) -> CallbackFunctions {
     type Fixed =
         unsafe extern "C" fn(*mut c_void, *const c_char, Fmi2Status, *const c_char, *const c_char, *const c_char);
@@ -355,6 +358,7 @@ fn callbacks(log: &Log) -> CallbackFunctions {
 }
 
 /// The error lines logged since the last call, emptying the log.
+#[cfg(target_arch = "x86_64")]
 fn errors(log: &Log) -> Vec<String> {
     log.lock().unwrap().drain(..).filter(|(s, _)| *s == FMI2_ERROR).map(|(_, m)| m).collect()
 }
