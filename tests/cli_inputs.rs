@@ -274,7 +274,7 @@ fn locked_displacement_never_changes_the_circuit() {
     let o = softswitch(&["simulate", "presets/control.toml", "--set", "locked_displacement_mm=6"]);
     assert_usage_error(
         &o,
-        &["--set: key `locked_displacement_mm`", "allowed 0 to 4.83 mm (below the unlock distance)"],
+        &["--set: key `locked_displacement_mm`", "allowed 0 <= locked_displacement_mm < 4.83 mm (the unlock distance)"],
     );
     // And in a file, at the line that sets it.
     let p = preset_with("locked-far", "circuit = \"locked\"\nlocked_displacement_mm = 6.0\n");

@@ -214,10 +214,7 @@ fn keys_of_a_component_the_circuit_lacks_are_refused() {
         let key = set.split('=').next().unwrap();
         refused(&o, &[key, "has no effect", "soft-switch"]);
     }
-    // a preset file's own key, named at its line
     let d = tmp("lacks");
-    let f = preset_file(&d, "p.toml", "baseline", "relief_gain_lpm_mpa = 3.0\n");
-    refused(&run(&["simulate", s(&f)]), &["p.toml:2", "relief_gain_lpm_mpa"]);
     // a sweep's set, an axis and --set against the circuits it runs
     let sw = preset_file(
         &d,

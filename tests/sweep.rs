@@ -138,16 +138,18 @@ fn resume_after_interruption_gives_the_same_files() {
     ok(&o);
     assert_same_files(r, &d);
 
-    // resume really skips finished points: a marked cell in a kept point survives
+    // resume really skips finished points: a marked cell in a kept point survives (the first
+    // figure after the status and error cells; a status that is no status is corruption)
     let j = std::fs::read_to_string(d.join("journal.jsonl")).unwrap();
     let lines: Vec<&str> = j.lines().collect();
-    let marked = lines[1].replacen("\"ok\"", "\"ok-kept\"", 1);
+    let at = lines[1].find("\"ok\",\"\",\"").unwrap() + "\"ok\",\"\",\"".len();
+    let end = at + lines[1][at..].find('"').unwrap();
+    let marked = format!("{}0.123456789{}", &lines[1][..at], &lines[1][end..]);
     assert_ne!(marked, lines[1]);
     std::fs::write(d.join("journal.jsonl"), format!("{}\n{}\n", lines[0], marked)).unwrap();
     let o = sweep(&small(), &d, &["--resume"]);
-    // the marked row no longer counts as ok: exit 3, and the mark is in the CSV
-    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(std::fs::read_to_string(d.join("points.csv")).unwrap().contains("ok-kept"));
+    ok(&o);
+    assert!(std::fs::read_to_string(d.join("points.csv")).unwrap().contains("0.123456789"));
 }
 
 #[test]

@@ -195,7 +195,9 @@ fn merge_refuses_corrupt_interrupted_and_conflicting_shards() {
     // a point in two folders with different results: a copy of shard 1 with its rows marked
     let other = base.join("other");
     std::fs::create_dir_all(&other).unwrap();
-    let marked: Vec<String> = lines.iter().skip(1).map(|l| l.replacen("\"ok\"", "\"ok-other\"", 1)).collect();
+    // (the error cell of each row's first circuit; a status that is no status is corruption)
+    let marked: Vec<String> = lines.iter().skip(1).map(|l| l.replacen("\"ok\",\"\"", "\"ok\",\"other\"", 1)).collect();
+    assert_ne!(marked.join("\n"), lines[1..].join("\n"));
     std::fs::write(other.join("journal.jsonl"), format!("{}\n{}\n", lines[0], marked.join("\n"))).unwrap();
     refused(&merge(&[shards[0].clone(), shards[1].clone(), other], &base.join("m3")), &["with different results"]);
     // the same folder twice is harmless

@@ -42,9 +42,10 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
 }
 
-/// Exit 0 and, on stderr, exactly the one line that counts the invalid rows.
+/// Exit 0 and, on stderr, exactly the one line that counts the invalid rows (beside the note of a
+/// thread count above the machine's, which is capped).
 fn ok_with_invalid(o: &Output, n: usize, out: &Path) {
-    let err = stderr(o);
+    let err: String = stderr(o).lines().filter(|l| !l.contains(": capped at")).map(|l| format!("{l}\n")).collect();
     assert_eq!(o.status.code(), Some(0), "stderr:\n{err}");
     let rows = if n == 1 { "row" } else { "rows" };
     let line =

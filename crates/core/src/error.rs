@@ -8,8 +8,9 @@ use crate::state::State;
 pub enum Error {
     /// A parameter is outside its documented range.
     #[error(
-        "{key} = {value} is out of range: allowed {min} {} {key} <= {max} {unit}",
-        if *.min_exclusive { "<" } else { "<=" }
+        "{key} = {value} is out of range: allowed {min} {} {key} {} {max} {unit}",
+        if *.min_exclusive { "<" } else { "<=" },
+        if *.max_exclusive { "<" } else { "<=" }
     )]
     InvalidParam {
         /// Preset key of the parameter.
@@ -22,6 +23,8 @@ pub enum Error {
         min_exclusive: bool,
         /// Largest allowed value, key units.
         max: f64,
+        /// Whether `max` itself is excluded (`locked_displacement_mm < unlock distance`).
+        max_exclusive: bool,
         /// Unit of the key.
         unit: &'static str,
     },

@@ -486,7 +486,8 @@ impl Case {
                     min: 0.0,
                     min_exclusive: false,
                     max: self.params.unlock_distance() * 1e3,
-                    unit: "mm (below the unlock distance)",
+                    max_exclusive: true,
+                    unit: "mm (the unlock distance)",
                 });
             }
         }
@@ -598,6 +599,7 @@ impl ParamSpec {
             min: self.min,
             min_exclusive: self.min_exclusive,
             max: self.max,
+            max_exclusive: false,
             unit: if self.kind == Kind::Integer { "(whole number)" } else { self.unit },
         }
     }

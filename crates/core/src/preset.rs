@@ -195,7 +195,9 @@ pub fn set_key(case: &mut Case, key: &str, v: &toml::Value) -> Result<(), String
 
 /// Refuse a key that sizes a component none of `circuits` has (a passive chamber's or a relief
 /// valve's key on a circuit without one), as `locked_displacement_mm` is refused on a circuit
-/// that does not hold its piston: such a key would be accepted and have no effect.
+/// that does not hold its piston: such a key would be accepted and have no effect. Checked on
+/// what a user changes (`--set`, a sweep's `set` and axes, an optimize window); a preset file may
+/// hold every key, as the resolved `case.toml` and `best.toml` that [`to_toml`] writes do.
 pub fn check_key_applies(key: &str, circuits: &[Circuit]) -> Result<(), String> {
     let Some(s) = spec(key) else { return Ok(()) };
     let Some(first) = circuits.first() else { return Ok(()) };
@@ -373,15 +375,6 @@ fn finish(chain: Vec<(PathBuf, toml::Table, String)>) -> Result<Preset, PresetEr
                 continue;
             }
             set_key(&mut case, key, v).map_err(|message| PresetError {
-                file: file.clone(),
-                line: line_of(text, key),
-                key: Some(key.clone()),
-                message,
-            })?;
-        }
-        // a file's keys must size components of the circuit it leaves in force
-        for key in table.keys() {
-            check_key_applies(key, &[case.circuit]).map_err(|message| PresetError {
                 file: file.clone(),
                 line: line_of(text, key),
                 key: Some(key.clone()),
