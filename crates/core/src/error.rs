@@ -52,4 +52,11 @@ pub enum Error {
         /// The state at that time.
         state: State,
     },
+    /// The observer asked the run to stop ([`crate::simulate::Observer::stop_requested`], e.g.
+    /// on Ctrl-C); no result.
+    #[error("interrupted at t = {t:.6} s")]
+    Interrupted {
+        /// Simulated time when the run stopped, s.
+        t: f64,
+    },
 }

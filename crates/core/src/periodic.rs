@@ -41,7 +41,16 @@ pub trait Observer {
     fn sample_interval(&self) -> Option<f64> {
         None
     }
+    /// Whether the run should stop now with [`Error::Interrupted`] (e.g. Ctrl-C in a caller).
+    /// Solvers ask every [`STOP_CHECK_STEPS`] steps and at each period's end, so it may be slow.
+    fn stop_requested(&mut self) -> bool {
+        false
+    }
 }
+
+/// Steps between two calls of [`Observer::stop_requested`] within a period (a power of two):
+/// rare enough to cost nothing in the hot loop, often enough to stop within milliseconds.
+pub const STOP_CHECK_STEPS: u64 = 4096;
 
 /// An observer that ignores everything.
 #[derive(Clone, Copy, Debug, Default)]
@@ -111,6 +120,9 @@ pub fn run_periods<S: PeriodStepper, O: Observer>(
         let rep = acc.finish(model, &end);
         if let Some(done) = periods.close(rep, &end, stepper.total_steps(), obs) {
             return Ok(done);
+        }
+        if obs.stop_requested() {
+            return Err(Error::Interrupted { t: periods.period() as f64 * model.c.schedule.period });
         }
     }
 }

@@ -32,7 +32,7 @@ use crate::layout::{self, Body};
 use crate::metrics::{Integrals, PeriodAccumulator, SpanRecord};
 use crate::model::{Eval, Model};
 use crate::params::Case;
-use crate::periodic::{Observer, Outcome, PeriodStepper, Sample, run_periods};
+use crate::periodic::{Observer, Outcome, PeriodStepper, STOP_CHECK_STEPS, Sample, run_periods};
 use crate::solver::SolveStats;
 use crate::solver::rosenbrock;
 use crate::state::State;
@@ -1154,6 +1154,9 @@ impl PeriodStepper for AdaptiveRun<'_> {
                 it.jac_valid = false;
             }
             if !(reached_bound && bound.phase == Some(period_len)) {
+                if total_steps % STOP_CHECK_STEPS == 0 && obs.stop_requested() {
+                    return Err(Error::Interrupted { t: period as f64 * period_len + phase });
+                }
                 continue;
             }
             // --- period boundary

@@ -11,7 +11,9 @@ use crate::layout::Body;
 use crate::metrics::{CycleReport, PeriodAccumulator, StepRecord};
 use crate::model::{Eval, Model};
 use crate::params::Case;
-use crate::periodic::{NoObserver, Observer, Outcome, PeriodStepper, Sample, SolveStats, run_periods};
+use crate::periodic::{
+    NoObserver, Observer, Outcome, PeriodStepper, STOP_CHECK_STEPS, Sample, SolveStats, run_periods,
+};
 use crate::piston::apply_stops;
 use crate::pressure;
 use crate::state::State;
@@ -183,6 +185,9 @@ impl PeriodStepper for EulerRun<'_> {
             });
             if wrapped {
                 return Ok(acc);
+            }
+            if self.n % STOP_CHECK_STEPS == 0 && obs.stop_requested() {
+                return Err(Error::Interrupted { t: t_end });
             }
             phase_start = phase_in;
         }
