@@ -399,9 +399,26 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
 /// Compute `points` on `pool` without a journal (benchmarks, library use).
 pub fn compute_all(plan: &Plan, base: &Case, points: &[usize], pool: &rayon::ThreadPool) -> Records {
-    pool.install(|| points.par_iter().map(|&p| (p, exec::compute_point(plan, base, p))).collect::<Vec<_>>())
-        .into_iter()
-        .collect()
+    compute_until(plan, base, points, pool, &|| false)
+}
+
+/// [`compute_all`] that starts no more points once `stop()` is true (e.g. after Ctrl-C in a
+/// caller): the points finished by then, the same rows as `compute_all` gives for them.
+pub fn compute_until(
+    plan: &Plan,
+    base: &Case,
+    points: &[usize],
+    pool: &rayon::ThreadPool,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Records {
+    pool.install(|| {
+        points
+            .par_iter()
+            .filter_map(|&p| (!stop()).then(|| (p, exec::compute_point(plan, base, p))))
+            .collect::<Vec<_>>()
+    })
+    .into_iter()
+    .collect()
 }
 
 /// Write the outputs of finished points, say how many rows are invalid (one line on stderr, also
