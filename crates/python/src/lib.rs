@@ -9,7 +9,9 @@
 //! optional pandas conversion. Long computations run with the GIL released.
 
 use std::path::Path;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 use numpy::PyArray1;
 use pyo3::create_exception;
@@ -18,9 +20,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use softswitch_cli::simulate_cmd::{JsonReport, MAX_TRACE_ROWS};
 use softswitch_cli::sweep::{self, Request, output};
+use softswitch_core::metrics::CycleReport;
 use softswitch_core::params::{Kind, PARAM_SPECS, spec};
 use softswitch_core::preset::{Preset, apply_overrides};
-use softswitch_core::simulate::{NoObserver, simulate_with};
+use softswitch_core::simulate::{NoObserver, Observer, Outcome, Sample, simulate_with};
 use softswitch_core::trace::{TraceRecorder, TraceRow};
 use softswitch_core::{Case, Error, State};
 
@@ -48,6 +51,63 @@ fn input_error(e: impl std::fmt::Display) -> PyErr {
 fn cli_error(e: anyhow::Error) -> PyErr {
     let msg = format!("{e:#}");
     if softswitch_cli::exit_code(&e) == 2 { InputError::new_err(msg) } else { SimulationError::new_err(msg) }
+}
+
+/// How often the interpreter's signal handlers run while a computation is under way: a Ctrl-C
+/// stops it within about this, plus the time the workers take to notice (milliseconds).
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// Run `work` on its own thread while this one, detached from the interpreter, runs Python's
+/// signal handlers every [`SIGNAL_POLL`] (they run only on the main thread, with the GIL). When
+/// a handler raises (Ctrl-C: `KeyboardInterrupt`), `stop` is set for `work` to notice; the
+/// result of `work` comes back with that exception, to be raised once the work has wound down.
+fn interruptible<T: Send>(py: Python<'_>, stop: &AtomicBool, work: impl FnOnce() -> T + Send) -> (T, Option<PyErr>) {
+    py.detach(|| {
+        std::thread::scope(|s| {
+            let (done, finished) = mpsc::channel::<()>();
+            let worker = s.spawn(move || {
+                let out = work();
+                // the receiver outlives the worker: a send cannot fail while it waits
+                let _ = done.send(());
+                out
+            });
+            let mut raised = None;
+            while let Err(mpsc::RecvTimeoutError::Timeout) = finished.recv_timeout(SIGNAL_POLL) {
+                if raised.is_none()
+                    && let Err(e) = Python::attach(|py| py.check_signals())
+                {
+                    stop.store(true, Ordering::Relaxed);
+                    raised = Some(e);
+                }
+            }
+            match worker.join() {
+                Ok(out) => (out, raised),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        })
+    })
+}
+
+/// An observer that also asks the run to stop once `stop` is set (see [`interruptible`]).
+struct Stoppable<'a, O> {
+    inner: O,
+    stop: &'a AtomicBool,
+}
+
+impl<O: Observer> Observer for Stoppable<'_, O> {
+    #[inline]
+    fn observe(&mut self, sample: &Sample) {
+        self.inner.observe(sample);
+    }
+    fn period_done(&mut self, period: u32, report: &CycleReport) {
+        self.inner.period_done(period, report);
+    }
+    fn sample_interval(&self) -> Option<f64> {
+        self.inner.sample_interval()
+    }
+    fn stop_requested(&mut self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
 }
 
 /// Names of the [`State`] fields in the order of [`State::to_array`].
@@ -169,8 +229,9 @@ impl NativeCase {
     }
 
     /// Simulate to cyclic steady state after `overrides` (e.g. `solver=adaptive`); returns the
-    /// JSON report text and, when `trace`, a dict of the circuit's trace columns (last `periods`
-    /// periods, sampled every `sample_interval` s; see [`trace_dict`]).
+    /// JSON report text, when `trace` a dict of the circuit's trace columns (the last `periods`
+    /// periods the run has, sampled every `sample_interval` s; see [`trace_dict`]), and the
+    /// interval the trace was widened to, if it was. Ctrl-C stops the run (see [`interruptible`]).
     fn simulate<'py>(
         &self,
         py: Python<'py>,
@@ -191,30 +252,58 @@ impl NativeCase {
         if periods < 1 {
             return Err(InputError::new_err("periods 0: allowed a whole number >= 1"));
         }
-        // the command line's cap on the trace length, widening the interval to fit
-        let mut interval = sample_interval;
-        let mut widened = None;
-        let rows = periods as f64 * case.params.period / interval;
-        if trace && rows > MAX_TRACE_ROWS {
-            interval = periods as f64 * case.params.period / MAX_TRACE_ROWS;
-            widened = Some(interval);
-        }
-        let run = || {
+        let stop = AtomicBool::new(false);
+        let run = || -> Result<(Outcome, Option<TraceRecorder>, Option<f64>, f64), Error> {
+            let plain = || Stoppable { inner: NoObserver, stop: &stop };
+            if !trace {
+                let start = Instant::now();
+                let o = simulate_with(&case, &mut plain())?;
+                return Ok((o, None, None, start.elapsed().as_secs_f64()));
+            }
+            // The command line's cap on the trace length, widening the interval to fit the
+            // periods the trace holds: at most `max_periods`, fewer when the run reaches steady
+            // state sooner. When the cap could bite, a run without a trace says how many there
+            // are (the same run: the trace only watches).
+            let period = case.params.period;
+            let mut keep = periods.min(case.settings.max_periods);
+            if f64::from(keep) * period / sample_interval > MAX_TRACE_ROWS {
+                keep = periods.min(simulate_with(&case, &mut plain())?.report.periods_simulated);
+            }
+            let (interval, widened) = match f64::from(keep) * period / sample_interval {
+                rows if rows > MAX_TRACE_ROWS => {
+                    let wide = f64::from(keep) * period / MAX_TRACE_ROWS;
+                    (wide, Some(wide))
+                }
+                _ => (sample_interval, None),
+            };
             let start = Instant::now();
-            let mut rec = TraceRecorder::new(interval, periods as usize);
-            let outcome = if trace { simulate_with(&case, &mut rec) } else { simulate_with(&case, &mut NoObserver) };
-            (outcome, rec, start.elapsed().as_secs_f64())
+            let mut obs = Stoppable { inner: TraceRecorder::new(interval, keep as usize), stop: &stop };
+            let o = simulate_with(&case, &mut obs)?;
+            Ok((o, Some(obs.inner), widened, start.elapsed().as_secs_f64()))
         };
-        let (outcome, rec, wall) = py.detach(run);
-        let outcome = outcome.map_err(|e| simulation_error(py, &self.file, &e))?;
+        let (outcome, raised) = interruptible(py, &stop, run);
+        if let Some(e) = raised {
+            // the simulated time the run stopped at, or None if it ended before it could stop
+            let t = match &outcome {
+                Err(Error::Interrupted { t }) => Some(*t),
+                _ => None,
+            };
+            e.value(py).setattr("t", t)?;
+            return Err(e);
+        }
+        let (outcome, rec, widened, wall) = outcome.map_err(|e| simulation_error(py, &self.file, &e))?;
         let doc = JsonReport::new(&self.preset.name, Path::new(&self.file), &all, &case, &outcome, wall);
         let json = doc.to_json().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        let columns = if trace { Some(trace_dict(py, &case, &rec.rows())?) } else { None };
+        let columns = match rec {
+            Some(rec) => Some(trace_dict(py, &case, &rec.rows())?),
+            None => None,
+        };
         Ok((json, columns, widened))
     }
 
-    /// Run a sweep from this case (`sweep` of the Python package); returns the columns and the
-    /// `points.json` text of the rows.
+    /// Run a sweep from this case (`sweep` of the Python package); returns the columns, the
+    /// `points.json` text of the rows finished and, when Ctrl-C (or another signal handler's
+    /// exception) stopped it before the end, that exception, for the caller to raise.
     #[allow(clippy::too_many_arguments)]
     fn sweep(
         &self,
@@ -225,7 +314,7 @@ impl NativeCase {
         target_flow_duty: Option<f64>,
         target_tol: f64,
         threads: usize,
-    ) -> PyResult<(Vec<String>, String)> {
+    ) -> PyResult<(Vec<String>, String, Option<Py<pyo3::exceptions::PyBaseException>>)> {
         let base = sweep::base_case(&self.preset, &self.overrides).map_err(cli_error)?;
         let table = sweep_table(&self.preset, &self.file, axes, circuits)?;
         let plan = sweep::prepare(&Request {
@@ -239,14 +328,16 @@ impl NativeCase {
             target_tol,
         })
         .map_err(cli_error)?;
+        let stop = AtomicBool::new(false);
         let run = || -> anyhow::Result<String> {
             let pool = softswitch_cli::runner::pool(threads)?;
             let points: Vec<usize> = (0..plan.total_points).collect();
-            let records = sweep::compute_all(&plan, &base, &points, &pool);
+            let records = sweep::compute_until(&plan, &base, &points, &pool, &|| stop.load(Ordering::Relaxed));
             Ok(output::json_text(&output::Table::new(&plan, &records)))
         };
-        let text = py.detach(run).map_err(|e| PyRuntimeError::new_err(format!("{e:#}")))?;
-        Ok((plan.columns.clone(), text))
+        let (text, raised) = interruptible(py, &stop, run);
+        let text = text.map_err(|e| PyRuntimeError::new_err(format!("{e:#}")))?;
+        Ok((plan.columns.clone(), text, raised.map(|e| e.into_value(py))))
     }
 }
 
@@ -375,6 +466,13 @@ fn trace_columns() -> Vec<(&'static str, &'static str)> {
     TraceRow::COLUMNS.iter().copied().zip(TraceRow::DOCS).collect()
 }
 
+/// Threads the machine can run at once (`std::thread::available_parallelism`, 1 if unknown):
+/// the most a sweep uses.
+#[pyfunction]
+fn available_parallelism() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// The native module.
 #[pymodule]
 fn _softswitch(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -385,5 +483,6 @@ fn _softswitch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(keys, m)?)?;
     m.add_function(wrap_pyfunction!(trace_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(available_parallelism, m)?)?;
     Ok(())
 }

@@ -385,3 +385,151 @@ def test_version_and_exports():
     for name in softswitch.__all__:
         assert hasattr(softswitch, name)
     assert math.isfinite(softswitch.DEFAULT_SAMPLE_INTERVAL)
+
+
+# --- issue 20: reliability defects found by the probe pass ---------------------------------------
+
+# A child process that runs `CODE` after printing "ready", then prints one JSON line saying how it
+# ended; the parent sends SIGINT shortly after "ready" (the test of Ctrl-C in a computation).
+_INTERRUPTED_CHILD = r"""
+import json, sys, time
+import numpy as np
+import softswitch
+print("ready", flush=True)
+start = time.perf_counter()
+try:
+{code}
+    print(json.dumps({{"ended": "returned", "elapsed": time.perf_counter() - start}}), flush=True)
+except KeyboardInterrupt as e:
+    rows = getattr(e, "rows", None)
+    print(json.dumps({{
+        "ended": "interrupted",
+        "elapsed": time.perf_counter() - start,
+        "rows": None if rows is None else [[r["point"], r["circuit"], r["status"]] for r in rows],
+        "t": getattr(e, "t", None),
+    }}), flush=True)
+"""
+
+
+def _interrupt_after(code, delay):
+    """Run `code` (indented Python) in a child, SIGINT it `delay` s after it starts computing;
+    (how it ended as a dict, seconds from the signal to the child's exit)."""
+    import signal
+    import sys
+
+    src = _INTERRUPTED_CHILD.format(code="\n".join("    " + l for l in code.strip().splitlines()))
+    p = subprocess.Popen([sys.executable, "-c", src], cwd=ROOT, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "ready", p.stderr.read()
+        time.sleep(delay)
+        sent = time.perf_counter()
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+        took = time.perf_counter() - sent
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    lines = out.strip().splitlines()
+    assert lines, err
+    return json.loads(lines[-1]), took
+
+
+def test_ctrl_c_stops_a_sweep_promptly_and_keeps_the_finished_rows():
+    # 6000 points on one thread: 20 s or more uninterrupted
+    ended, took = _interrupt_after(
+        'rows = softswitch.sweep("presets/baseline.toml", axes={"duty": np.linspace(0.1, 0.9, 6000)},\n'
+        '                        circuits=["soft-switch"], threads=1, frame=False)',
+        delay=2.0,
+    )
+    assert ended["ended"] == "interrupted", ended
+    assert took < 3.0, f"the sweep ended {took:.1f} s after SIGINT"
+    rows = ended["rows"]
+    assert rows is not None, "the finished rows are attached to the KeyboardInterrupt as .rows"
+    assert 0 < len(rows) < 6000, len(rows)
+    # the rows kept are whole finished points, each ok or invalid, never failed by the interruption
+    assert all(status in ("ok", "invalid") for _, _, status in rows), rows
+
+
+def test_ctrl_c_stops_a_long_simulation_promptly():
+    # the thesis solver at a 10 ns step: 15 million steps a period
+    ended, took = _interrupt_after(
+        'softswitch.load("presets/baseline.toml", time_step_s=1e-8).simulate(solver="euler", trace=True)',
+        delay=1.5,
+    )
+    assert ended["ended"] == "interrupted", ended
+    assert took < 3.0, f"the simulation ended {took:.1f} s after SIGINT"
+    assert ended["t"] is not None and ended["t"] > 0.0, ended
+
+
+TINY = dict(axes={"duty": [0.5]}, circuits=["none"], frame=False)
+
+
+@pytest.mark.parametrize("threads", [-1, 2.5, True, "2", None])
+def test_sweep_threads_must_be_a_whole_number_at_least_zero(threads):
+    with pytest.raises(softswitch.InputError, match=r"threads"):
+        softswitch.sweep(softswitch.load("presets/baseline.toml", max_periods=2), threads=threads, **TINY)
+
+
+def test_sweep_threads_above_the_cores_are_capped_with_a_warning():
+    case = softswitch.load("presets/baseline.toml", max_periods=2)
+    start = time.perf_counter()
+    with pytest.warns(UserWarning, match=r"threads=18446744073709551615.*capped"):
+        rows = softswitch.sweep(case, threads=2**64 - 1, **TINY)
+    assert len(rows) == 1 and time.perf_counter() - start < 20
+    assert rows == softswitch.sweep(case, threads=1, **TINY)
+
+
+def test_simulate_periods_returns_what_exists_and_says_why():
+    # the adaptive solver reaches cyclic steady state on the baseline in two periods
+    case = softswitch.load("presets/baseline.toml", solver="adaptive")
+    two = case.simulate(trace=True, periods=2)
+    assert two.report["periods_simulated"] == 2
+    with pytest.warns(UserWarning, match=r"periods=3: .*steady state after 2 periods"):
+        r = case.simulate(trace=True, periods=3)
+    assert sorted(set(r.trace["period"].tolist())) == [0, 1]
+    assert_identical(without_wall_time(r.report), without_wall_time(two.report))
+
+
+def test_simulate_many_periods_keeps_the_sample_interval_of_the_periods_returned():
+    case = softswitch.load("presets/baseline.toml", solver="adaptive")
+    n = case.simulate().report["periods_simulated"]
+    import warnings as w
+
+    with w.catch_warnings(record=True) as caught:
+        w.simplefilter("always")
+        r = case.simulate(trace=True, periods=1000)
+    assert not any("widened" in str(c.message) for c in caught), [str(c.message) for c in caught]
+    assert len(set(r.trace["period"].tolist())) == n
+    assert np.allclose(np.diff(r.trace["t_s"]), softswitch.DEFAULT_SAMPLE_INTERVAL, rtol=1e-6)
+
+
+def test_the_row_cap_counts_the_periods_the_run_has_not_those_asked():
+    # three periods at 0.4 us would pass a million rows; the two the run has (750,000) do not
+    case = softswitch.load("presets/baseline.toml", solver="adaptive")
+    import warnings as w
+
+    with w.catch_warnings(record=True) as caught:
+        w.simplefilter("always")
+        r = case.simulate(trace=True, periods=3, sample_interval=4e-7)
+    messages = [str(c.message) for c in caught]
+    assert not any("widened" in m for m in messages), messages
+    assert any(m.startswith("periods=3: ") for m in messages), messages
+    assert sorted(set(r.trace["period"].tolist())) == [0, 1]
+    assert np.allclose(np.diff(r.trace["t_s"][:1000]), 4e-7, rtol=1e-6)
+
+
+@pytest.mark.parametrize("periods", [-1, 0, 2.5, True, "2"])
+def test_simulate_periods_must_be_a_whole_number_at_least_one(periods):
+    with pytest.raises(softswitch.InputError, match=r"periods"):
+        softswitch.load("presets/baseline.toml").simulate(trace=True, periods=periods)
+
+
+def test_a_single_string_is_a_one_element_list():
+    case = softswitch.load("presets/baseline.toml", max_periods=2)
+    rows = softswitch.sweep(case, axes={"duty": [0.5]}, circuits="none", frame=False)
+    assert [r["circuit"] for r in rows] == ["none"]
+    listed = softswitch.sweep(case, only=["breakdown"], circuits=["none"], frame=False)
+    assert softswitch.sweep(case, only="breakdown", circuits="none", frame=False) == listed
+    assert {r["sweep"] for r in listed} == {"breakdown"}

@@ -65,6 +65,38 @@ def _assignments(overrides: Mapping[str, Any]) -> List[str]:
     return [_assignment(k, v) for k, v in overrides.items()]
 
 
+def _whole(name: str, value: Any, allowed: str, minimum: int) -> int:
+    """An integer argument as an ``int``: a bool, float, string or anything else that is not an
+    integer, or one below ``minimum``, raises :class:`InputError` naming it and ``allowed``
+    (never silently truncated)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or int(value) < minimum:
+        raise InputError(f"{name}={value!r}: allowed {allowed}")
+    return int(value)
+
+
+def _names(name: str, value: Optional[Union[str, Iterable[str]]]) -> Optional[List[str]]:
+    """A list of names, where a single string is a one-element list (not its characters)."""
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return [value]
+    try:
+        return [str(v) for v in value]
+    except TypeError:
+        raise InputError(f"{name}={value!r}: allowed a name or a list of names") from None
+
+
+def _threads(threads: Any) -> int:
+    """The worker count of a sweep: 0 (every core) or a whole number >= 1, capped with a warning at
+    the threads the machine can run at once (more would only queue, and a huge count hangs)."""
+    most = _native.available_parallelism()
+    n = _whole("threads", threads, f"0 (every core) or a whole number from 1 to {most} (the cores here)", 0)
+    if n > most:
+        warnings.warn(f"threads={n}: capped at {most}, the threads this machine runs at once", stacklevel=3)
+        return most
+    return n
+
+
 class Trace(dict):
     """The trace of a run: column name -> numpy array, SI units (``period`` as integers).
 
@@ -170,13 +202,22 @@ class Case:
         ``solver`` is ``"euler"`` (the thesis' fixed step) or ``"adaptive"``; ``None`` keeps the
         case's (like the command line without ``--solver``). With ``trace=True`` the result
         carries the last ``periods`` periods sampled every ``sample_interval`` seconds (widened,
-        with a warning, to stay under a million rows). The GIL is released while it runs.
+        with a warning, to keep the periods returned under a million rows). A run has only the
+        periods it took to reach cyclic steady state (or ``max_periods``): when that is fewer than
+        ``periods``, the trace holds all of them and a warning says so (more periods would
+        not change the report; raise ``max_periods`` if the run stopped at it). The GIL is
+        released while it runs; Ctrl-C stops the run within a fraction of a second with
+        ``KeyboardInterrupt`` (its ``t`` attribute is the simulated time reached, s).
 
-        Raises :class:`InputError` for a bad solver name or interval, :class:`SimulationError`
-        when the run fails numerically.
+        Raises :class:`InputError` for a bad solver name, interval or period count (a whole
+        number >= 1), :class:`SimulationError` when the run fails numerically.
         """
         extra = [] if solver is None else [_assignment("solver", solver)]
-        text, columns, widened = self._native.simulate(extra, bool(trace), float(sample_interval), int(periods))
+        n = _whole("periods", periods, "a whole number >= 1", 1)
+        if isinstance(sample_interval, bool) or not isinstance(sample_interval, numbers.Real):
+            raise InputError(f"sample_interval={sample_interval!r}: allowed a number of seconds > 0")
+        # no run has more than 1000 periods (the cap on max_periods): a larger count keeps them all
+        text, columns, widened = self._native.simulate(extra, bool(trace), float(sample_interval), min(n, 2**32 - 1))
         if widened is not None:
             warnings.warn(
                 f"sample interval widened to {widened * 1e6:.3f} us to keep the trace under a million rows",
@@ -185,6 +226,14 @@ class Case:
         report = json.loads(text)
         if columns is None:
             return Result(report, None)
+        ran = report["periods_simulated"]
+        if ran < n:
+            why = (
+                f"the run reached cyclic steady state after {ran} periods"
+                if report["steady_state_reached"]
+                else f"the run stopped at max_periods={ran} before cyclic steady state"
+            )
+            warnings.warn(f"periods={n}: {why}, so the trace holds those {ran}", stacklevel=2)
         docs = trace_columns()
         return Result(report, Trace(columns, {name: docs[name] for name in columns}))
 
@@ -226,11 +275,11 @@ _Axes = Union[Mapping[str, Iterable[float]], Sequence[Tuple[str, Iterable[float]
 def sweep(
     path_or_case: Union[str, "os.PathLike[str]", Case],
     axes: _Axes = None,
-    circuits: Optional[Sequence[str]] = None,
+    circuits: Optional[Union[str, Sequence[str]]] = None,
     target_flow_duty: Optional[float] = None,
     threads: int = 0,
     *,
-    only: Optional[Sequence[str]] = None,
+    only: Optional[Union[str, Sequence[str]]] = None,
     target_tol: float = 1e-3,
     frame: Optional[bool] = None,
 ) -> Any:
@@ -241,16 +290,22 @@ def sweep(
     (``{"duty": numpy.linspace(0.05, 0.95, 91)}``); without ``axes`` the preset's own
     ``[sweep]`` tables run (``only`` picks some by name). ``circuits`` lists the circuits
     compared at each point: the simulated circuits (``"soft-switch"``, ``"locked"``, ``"none"``,
-    ``"passive"``, ``"dual"``, ``"check-valve"``, ``"relief"``) and ``"throttling"``.
+    ``"passive"``, ``"dual"``, ``"check-valve"``, ``"relief"``) and ``"throttling"``; a single
+    string is one circuit (and a single string ``only`` one sweep name).
     ``target_flow_duty`` finds at each point the command duty giving that flow duty (to within
-    ``target_tol``). ``threads=0`` uses every core. Like ``softswitch sweep``, points run the
-    adaptive solver unless the preset or an override chooses ``solver``.
+    ``target_tol``). ``threads=0`` uses every core; a larger count than the machine runs at once
+    is capped at that, with a warning. Like ``softswitch sweep``, points run the adaptive solver
+    unless the preset or an override chooses ``solver``.
 
     Returns one row per point and circuit with the columns of ``points.json`` (axis values,
     ``status``, ``error`` and every report field): a pandas DataFrame when pandas is installed
     (``frame=None``) or asked for (``frame=True``), else a list of dicts. Failed points are rows
-    with ``status == "failed"`` and the message in ``error``; bad input raises
-    :class:`InputError`.
+    with ``status == "failed"`` and the message in ``error``; bad input (also ``threads`` that is
+    not a whole number >= 0) raises :class:`InputError`.
+
+    Ctrl-C stops the sweep within a fraction of a second (points under way finish, no new ones
+    start) and raises ``KeyboardInterrupt`` whose ``rows`` attribute holds the rows of the points
+    finished, in the form the sweep would have returned (as a journal keeps them).
     """
     case = path_or_case if isinstance(path_or_case, Case) else load(path_or_case)
     if axes is None:
@@ -260,15 +315,23 @@ def sweep(
         axis_list = [(str(k), [float(v) for v in values]) for k, values in items]
         if not axis_list:
             raise InputError("sweep: `axes` is empty; give at least one key and its values")
-    columns, text = case._native.sweep(
+    columns, text, interrupted = case._native.sweep(
         axis_list,
-        None if circuits is None else [str(c) for c in circuits],
-        [] if only is None else [str(o) for o in only],
+        _names("circuits", circuits),
+        _names("only", only) or [],
         None if target_flow_duty is None else float(target_flow_duty),
         float(target_tol),
-        int(threads),
+        _threads(threads),
     )
-    rows = json.loads(text)
+    rows = _rows(columns, json.loads(text), frame)
+    if interrupted is not None:
+        interrupted.rows = rows
+        raise interrupted
+    return rows
+
+
+def _rows(columns: List[str], rows: List[Dict[str, Any]], frame: Optional[bool]) -> Any:
+    """Sweep rows as :func:`sweep` returns them: a DataFrame or a list of dicts (see ``frame``)."""
     if frame is False:
         return rows
     try:
