@@ -533,3 +533,32 @@ def test_a_single_string_is_a_one_element_list():
     listed = softswitch.sweep(case, only=["breakdown"], circuits=["none"], frame=False)
     assert softswitch.sweep(case, only="breakdown", circuits="none", frame=False) == listed
     assert {r["sweep"] for r in listed} == {"breakdown"}
+
+
+# Fixes made in the shared core and command line for issue 20 (on main); they fail here until
+# merged.
+
+
+@pytest.mark.xfail(strict=True, reason="needs main's fix for issue 20 item: a sweep without circuits runs the case's circuit")
+def test_a_sweep_without_circuits_runs_the_cases_own_circuit():
+    rows = softswitch.sweep(softswitch.load("presets/passive.toml"), axes={"duty": [0.5]}, frame=False)
+    assert rows and {r["circuit"] for r in rows} == {"passive"}
+
+
+@pytest.mark.xfail(strict=True, reason="needs main's fix for issue 20 item: one TOML value per override")
+def test_an_override_value_with_a_newline_is_refused():
+    with pytest.raises(softswitch.InputError):
+        softswitch.load("presets/baseline.toml", passive_diameter_mm="5\nduty=0.9")
+
+
+@pytest.mark.xfail(strict=True, reason="needs main's fix for issue 20 item: passive keys need a passive chamber")
+def test_a_passive_key_on_a_circuit_without_a_passive_chamber_is_refused():
+    assert softswitch.load("presets/baseline.toml").circuit == "soft-switch"
+    with pytest.raises(softswitch.InputError):
+        softswitch.load("presets/baseline.toml", passive_diameter_mm=40)
+
+
+@pytest.mark.xfail(strict=True, reason="needs main's fix for issue 20 item: a sample interval longer than the trace")
+def test_a_sample_interval_longer_than_the_trace_is_refused():
+    with pytest.raises(softswitch.InputError, match="sample_interval"):
+        softswitch.load("presets/baseline.toml").simulate(trace=True, sample_interval=10.0)
