@@ -35,7 +35,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default=str(ROOT / "presets" / "baseline.toml"))
     ap.add_argument("--points", type=int, default=91, help="command duties from 5 %% to 95 %%")
-    ap.add_argument("--threads", type=int, default=0, help="0 = every core")
+    ap.add_argument("--threads", type=int, default=None, help="worker threads (default: every core)")
     ap.add_argument("--out", default="out/fig413-python.png")
     args = ap.parse_args()
 

@@ -252,6 +252,14 @@ impl NativeCase {
         if periods < 1 {
             return Err(InputError::new_err("periods 0: allowed a whole number >= 1"));
         }
+        // as `simulate --sample-interval-us`: a longer interval leaves periods without a row
+        if trace && sample_interval > case.params.period {
+            return Err(InputError::new_err(format!(
+                "sample_interval {sample_interval}: allowed 0 < sample_interval <= {} (the period, s): the trace \
+                 needs at least one row per period",
+                case.params.period
+            )));
+        }
         let stop = AtomicBool::new(false);
         let run = || -> Result<(Outcome, Option<TraceRecorder>, Option<f64>, f64), Error> {
             let plain = || Stoppable { inner: NoObserver, stop: &stop };

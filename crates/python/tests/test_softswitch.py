@@ -466,8 +466,8 @@ def test_ctrl_c_stops_a_long_simulation_promptly():
 TINY = dict(axes={"duty": [0.5]}, circuits=["none"], frame=False)
 
 
-@pytest.mark.parametrize("threads", [-1, 2.5, True, "2", None])
-def test_sweep_threads_must_be_a_whole_number_at_least_zero(threads):
+@pytest.mark.parametrize("threads", [0, -1, 2.5, True, "2"])
+def test_sweep_threads_must_be_a_whole_number_at_least_one(threads):
     with pytest.raises(softswitch.InputError, match=r"threads"):
         softswitch.sweep(softswitch.load("presets/baseline.toml", max_periods=2), threads=threads, **TINY)
 
@@ -539,26 +539,22 @@ def test_a_single_string_is_a_one_element_list():
 # merged.
 
 
-@pytest.mark.xfail(strict=True, reason="needs main's fix for issue 20 item: a sweep without circuits runs the case's circuit")
 def test_a_sweep_without_circuits_runs_the_cases_own_circuit():
     rows = softswitch.sweep(softswitch.load("presets/passive.toml"), axes={"duty": [0.5]}, frame=False)
     assert rows and {r["circuit"] for r in rows} == {"passive"}
 
 
-@pytest.mark.xfail(strict=True, reason="needs main's fix for issue 20 item: one TOML value per override")
 def test_an_override_value_with_a_newline_is_refused():
     with pytest.raises(softswitch.InputError):
         softswitch.load("presets/baseline.toml", passive_diameter_mm="5\nduty=0.9")
 
 
-@pytest.mark.xfail(strict=True, reason="needs main's fix for issue 20 item: passive keys need a passive chamber")
 def test_a_passive_key_on_a_circuit_without_a_passive_chamber_is_refused():
     assert softswitch.load("presets/baseline.toml").circuit == "soft-switch"
     with pytest.raises(softswitch.InputError):
         softswitch.load("presets/baseline.toml", passive_diameter_mm=40)
 
 
-@pytest.mark.xfail(strict=True, reason="needs main's fix for issue 20 item: a sample interval longer than the trace")
 def test_a_sample_interval_longer_than_the_trace_is_refused():
     with pytest.raises(softswitch.InputError, match="sample_interval"):
         softswitch.load("presets/baseline.toml").simulate(trace=True, sample_interval=10.0)

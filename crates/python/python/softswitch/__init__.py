@@ -87,10 +87,13 @@ def _names(name: str, value: Optional[Union[str, Iterable[str]]]) -> Optional[Li
 
 
 def _threads(threads: Any) -> int:
-    """The worker count of a sweep: 0 (every core) or a whole number >= 1, capped with a warning at
-    the threads the machine can run at once (more would only queue, and a huge count hangs)."""
+    """The worker count of a sweep, as the command line's ``--threads``: ``None`` for every core
+    (passed on as 0), else a whole number >= 1, capped with a warning at the threads the machine
+    can run at once (more would only queue, and a huge count hangs)."""
     most = _native.available_parallelism()
-    n = _whole("threads", threads, f"0 (every core) or a whole number from 1 to {most} (the cores here)", 0)
+    if threads is None:
+        return 0
+    n = _whole("threads", threads, f"None (every core) or a whole number >= 1 (at most {most} are used here)", 1)
     if n > most:
         warnings.warn(f"threads={n}: capped at {most}, the threads this machine runs at once", stacklevel=3)
         return most
@@ -277,7 +280,7 @@ def sweep(
     axes: _Axes = None,
     circuits: Optional[Union[str, Sequence[str]]] = None,
     target_flow_duty: Optional[float] = None,
-    threads: int = 0,
+    threads: Optional[int] = None,
     *,
     only: Optional[Union[str, Sequence[str]]] = None,
     target_tol: float = 1e-3,
@@ -293,8 +296,9 @@ def sweep(
     ``"passive"``, ``"dual"``, ``"check-valve"``, ``"relief"``) and ``"throttling"``; a single
     string is one circuit (and a single string ``only`` one sweep name).
     ``target_flow_duty`` finds at each point the command duty giving that flow duty (to within
-    ``target_tol``). ``threads=0`` uses every core; a larger count than the machine runs at once
-    is capped at that, with a warning. Like ``softswitch sweep``, points run the adaptive solver
+    ``target_tol``). ``threads=None`` (the default) uses every core; 0, negatives and
+    non-integers are refused, and a larger count than the machine runs at once is capped at that,
+    with a warning. Like ``softswitch sweep``, points run the adaptive solver
     unless the preset or an override chooses ``solver``.
 
     Returns one row per point and circuit with the columns of ``points.json`` (axis values,
