@@ -5,6 +5,7 @@
 pub mod optimize;
 pub mod plot;
 pub mod reproduce;
+pub mod robust;
 pub mod runner;
 pub mod simulate_cmd;
 pub mod sweep;

@@ -25,6 +25,9 @@ enum Command {
     /// Search the soft switch's design variables for proper operation over an operating window
     /// (the preset's `optimize` table; docs/optimize.md).
     Optimize(softswitch_cli::optimize::Args),
+    /// The spread of a design's window coverage over builds drawn from its tolerances, and over
+    /// wear (the preset's `tolerances` and `wear` tables; docs/robust.md).
+    Robust(softswitch_cli::robust::Args),
     /// Reproduce the thesis' model figures and tables.
     Reproduce(softswitch_cli::reproduce::Args),
     /// List every preset key with its unit, range and source.
@@ -38,6 +41,7 @@ fn main() {
         Command::Sweep(a) => softswitch_cli::sweep::run(&a),
         Command::Merge(a) => softswitch_cli::sweep::merge(&a),
         Command::Optimize(a) => softswitch_cli::optimize::run(&a),
+        Command::Robust(a) => softswitch_cli::robust::run(&a),
         Command::Reproduce(a) => softswitch_cli::reproduce::run(&a),
         Command::Keys => {
             for (k, v) in softswitch_core::preset::key_table() {

@@ -33,7 +33,8 @@ pub fn entry_line(header_line: &str, entry: &Entry) -> String {
     format!("{{\"sha256\":\"{}\",\"entry\":{json}}}", entry_digest(header_line, &json))
 }
 
-fn entry_digest(header_line: &str, entry_json: &str) -> String {
+/// SHA-256 (hex) over a journal's header line, a newline and an entry's JSON text.
+pub(crate) fn entry_digest(header_line: &str, entry_json: &str) -> String {
     use sha2::{Digest, Sha256};
     let mut h = Sha256::new();
     h.update(header_line.as_bytes());
@@ -159,7 +160,25 @@ pub fn load(args: &Args) -> anyhow::Result<Problem> {
     let path = &args.preset;
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{file}: cannot read preset: {e}")))?;
-    let stripped = spec::strip_optimize(&text);
+    let preset = load_preset_text(path, spec::strip_optimize(&text))?;
+    let overrides: Vec<String> =
+        args.set.iter().cloned().chain(args.solver.assignments().into_iter().map(|(_, s)| s)).collect();
+    let mut base = crate::sweep::base_case(&preset, &args.set)?;
+    args.solver.apply(&mut base)?;
+    let mut preset_case = preset.case;
+    softswitch_core::preset::apply_overrides(&mut preset_case, &args.set)?;
+    args.solver.apply(&mut preset_case)?;
+    let spec = spec::parse(&file, &text, &preset, &base, &overrides)?;
+    Ok(Problem { spec, base, preset_case, name: preset.name.clone() })
+}
+
+/// Load the preset at `path` from `stripped`, its text with the study tables commented out
+/// ([`spec::strip_tables`]); the presets it `extends` are read from their files.
+pub fn load_preset_text(
+    path: &Path,
+    stripped: String,
+) -> Result<softswitch_core::preset::Preset, softswitch_core::preset::PresetError> {
+    let file = path.display().to_string();
     let mut dirs: Vec<PathBuf> = Vec::new();
     let mut read = |name: &str| -> Result<String, String> {
         if dirs.is_empty() {
@@ -170,16 +189,7 @@ pub fn load(args: &Args) -> anyhow::Result<Problem> {
         dirs.push(p.parent().map(Path::to_path_buf).unwrap_or_default());
         std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
     };
-    let preset = softswitch_core::preset::load_with(&file, &mut read)?;
-    let overrides: Vec<String> =
-        args.set.iter().cloned().chain(args.solver.assignments().into_iter().map(|(_, s)| s)).collect();
-    let mut base = crate::sweep::base_case(&preset, &args.set)?;
-    args.solver.apply(&mut base)?;
-    let mut preset_case = preset.case;
-    softswitch_core::preset::apply_overrides(&mut preset_case, &args.set)?;
-    args.solver.apply(&mut preset_case)?;
-    let spec = spec::parse(&file, &text, &preset, &base, &overrides)?;
-    Ok(Problem { spec, base, preset_case, name: preset.name.clone() })
+    softswitch_core::preset::load_with(&file, &mut read)
 }
 
 /// The journal file of a folder.

@@ -87,7 +87,7 @@ pub struct Spec {
 }
 
 /// Line of the first `needle` after the `[section]` header (or of the header), 1-based.
-fn line_of(text: &str, section: &str, needle: &str) -> Option<usize> {
+pub(crate) fn line_of(text: &str, section: &str, needle: &str) -> Option<usize> {
     let lines: Vec<&str> = text.lines().collect();
     let header = format!("[{section}]");
     let start = lines.iter().position(|l| l.trim_start().starts_with(&header));
@@ -110,13 +110,22 @@ fn line_of(text: &str, section: &str, needle: &str) -> Option<usize> {
 /// The preset text without its `[optimize...]` tables (commented out, so line numbers stay):
 /// the preset loader does not know them.
 pub fn strip_optimize(text: &str) -> String {
+    strip_tables(text, &["optimize"])
+}
+
+/// The preset text with every table named in `names` (and its sub-tables, `[NAME.x]`) commented
+/// out, so line numbers stay: the study tables (`[optimize]`, `[tolerances]`, `[wear]`,
+/// `[robust]`) that the preset loader does not know.
+pub fn strip_tables(text: &str, names: &[&str]) -> String {
     let mut inside = false;
     let mut out = String::with_capacity(text.len());
     for l in text.lines() {
         let t = l.trim_start();
         if t.starts_with('[') {
             let name = t.trim_start_matches('[').trim_start();
-            inside = name.starts_with("optimize]") || name.starts_with("optimize.");
+            inside = names
+                .iter()
+                .any(|n| name.strip_prefix(n).is_some_and(|r| r.trim_start().starts_with(']') || r.starts_with('.')));
         }
         if inside {
             out.push('#');
@@ -145,7 +154,7 @@ fn top_level_line(text: &str, key: &str) -> Option<usize> {
 
 /// Refuse a base case whose circuit has no moving locking soft switch, naming where its
 /// circuit was chosen: an override, this file's `circuit` line, or its `extends` line.
-fn check_circuit(
+pub(crate) fn check_circuit(
     file: &str,
     text: &str,
     preset: &Preset,
@@ -177,12 +186,117 @@ fn check_circuit(
     Err(PresetError { file: file.to_string(), line, key: Some("circuit".into()), message })
 }
 
-fn number(v: &toml::Value) -> Option<f64> {
+pub(crate) fn number(v: &toml::Value) -> Option<f64> {
     match v {
         toml::Value::Float(x) => Some(*x),
         toml::Value::Integer(i) => Some(*i as f64),
         _ => None,
     }
+}
+
+/// Read the operating windows `[optimize.window.NAME]` of the `[optimize]` table `opt` of the
+/// file `file` (text `text`), each a one-sweep plan of the base case `base` of `preset`, in the
+/// order of the file. Shared by `optimize` and `robust` (which has no variables).
+pub fn parse_windows(
+    file: &str,
+    text: &str,
+    preset: &Preset,
+    base: &Case,
+    overrides: &[String],
+    opt: &toml::Table,
+) -> Result<Vec<Window>, PresetError> {
+    let err = |section: &str, needle: &str, key: String, message: String| PresetError {
+        file: file.to_string(),
+        line: line_of(text, section, needle),
+        key: Some(key),
+        message,
+    };
+    let sec = "optimize";
+    let circuit = base.circuit.name();
+    let wt = opt.get("window").and_then(|w| w.as_table()).ok_or_else(|| {
+        err(sec, "", "optimize.window".into(), "no operating window: add `[optimize.window.NAME]` with `axes`".into())
+    })?;
+    // The sweep parser finds lines under `[sweep.NAME]`: show it the text with the window headers
+    // renamed (same lines), then name the keys as written.
+    let sweep_text = text.replace("[optimize.window.", "[sweep.");
+    let mut windows = Vec::new();
+    for (name, w) in wt {
+        let wsec = format!("optimize.window.{name}");
+        let w = w.as_table().ok_or_else(|| {
+            err(sec, name, wsec.clone(), "expected a window table `[optimize.window.NAME]` with `axes`".into())
+        })?;
+        let mut stripped = w.clone();
+        let target = stripped.remove("target_flow_duty");
+        let tol = stripped.remove("target_tol");
+        if stripped.contains_key("circuits") {
+            return Err(err(
+                &wsec,
+                "circuits",
+                format!("{wsec}.circuits"),
+                format!(
+                    "a window runs the file's circuit (here `{circuit}`; choose it with `circuit = ..` at \
+                     the top of the file): `circuits` cannot compare others"
+                ),
+            ));
+        }
+        // no `circuits`: the window runs the base case's circuit (the sweep's rule)
+        let target = match target {
+            None => None,
+            Some(v) => match number(&v) {
+                Some(x) if x > 0.0 && x < 1.0 => Some(x),
+                _ => {
+                    return Err(err(
+                        &wsec,
+                        "target_flow_duty",
+                        format!("{wsec}.target_flow_duty"),
+                        format!("allowed 0 < target_flow_duty < 1, found {v}"),
+                    ));
+                }
+            },
+        };
+        let tol = match tol {
+            None => 1e-3,
+            Some(v) => match number(&v) {
+                Some(x) if x > 0.0 && x < 0.1 => x,
+                _ => {
+                    return Err(err(
+                        &wsec,
+                        "target_tol",
+                        format!("{wsec}.target_tol"),
+                        format!("allowed 0 < target_tol < 0.1, found {v}"),
+                    ));
+                }
+            },
+        };
+        let mut one = toml::Table::new();
+        one.insert(name.clone(), toml::Value::Table(stripped));
+        let src = Source { file, text: &sweep_text };
+        crate::sweep::spec::parse(&one, &src, base, &[], None).map_err(|mut e| {
+            e.key = e.key.map(|k| k.replacen("sweep.", "optimize.window.", 1));
+            e.message = e.message.replace("[sweep.NAME]", "[optimize.window.NAME]");
+            if e.key.as_deref().is_some_and(|k| k.ends_with(".set.circuit")) {
+                e.message =
+                    "a window runs the file's circuit: choose it with `circuit = ..` at the top of the file".into();
+            }
+            e
+        })?;
+        let plan = crate::sweep::prepare(&crate::sweep::Request {
+            preset,
+            source: file,
+            base,
+            overrides: overrides.to_vec(),
+            table: Some((one, file.to_string())),
+            only: &[],
+            target_flow_duty: target,
+            target_tol: tol,
+        })
+        .map_err(|e| err(&wsec, "", wsec.clone(), format!("{e:#}")))?;
+        windows.push(Window { name: name.clone(), plan });
+    }
+    windows.sort_by_key(|w| {
+        (line_of(text, &format!("optimize.window.{}", w.name), "").unwrap_or(usize::MAX), w.name.clone())
+    });
+    Ok(windows)
 }
 
 /// Read the `[optimize]` table of the file `file` (text `text`) for the preset `preset`, whose
@@ -298,92 +412,7 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
     let circuit = base.circuit.name();
 
     // windows first: the variables may not be their axes
-    let wt = opt.get("window").and_then(|w| w.as_table()).ok_or_else(|| {
-        err(sec, "", "optimize.window".into(), "no operating window: add `[optimize.window.NAME]` with `axes`".into())
-    })?;
-    // The sweep parser finds lines under `[sweep.NAME]`: show it the text with the window headers
-    // renamed (same lines), then name the keys as written.
-    let sweep_text = text.replace("[optimize.window.", "[sweep.");
-    let mut windows = Vec::new();
-    for (name, w) in wt {
-        let wsec = format!("optimize.window.{name}");
-        let w = w.as_table().ok_or_else(|| {
-            err(sec, name, wsec.clone(), "expected a window table `[optimize.window.NAME]` with `axes`".into())
-        })?;
-        let mut stripped = w.clone();
-        let target = stripped.remove("target_flow_duty");
-        let tol = stripped.remove("target_tol");
-        if stripped.contains_key("circuits") {
-            return Err(err(
-                &wsec,
-                "circuits",
-                format!("{wsec}.circuits"),
-                format!(
-                    "a window runs the file's circuit (here `{circuit}`; choose it with `circuit = ..` at \
-                     the top of the file): `circuits` cannot compare others"
-                ),
-            )
-            .into());
-        }
-        // no `circuits`: the window runs the base case's circuit (the sweep's rule)
-        let target = match target {
-            None => None,
-            Some(v) => match number(&v) {
-                Some(x) if x > 0.0 && x < 1.0 => Some(x),
-                _ => {
-                    return Err(err(
-                        &wsec,
-                        "target_flow_duty",
-                        format!("{wsec}.target_flow_duty"),
-                        format!("allowed 0 < target_flow_duty < 1, found {v}"),
-                    )
-                    .into());
-                }
-            },
-        };
-        let tol = match tol {
-            None => 1e-3,
-            Some(v) => match number(&v) {
-                Some(x) if x > 0.0 && x < 0.1 => x,
-                _ => {
-                    return Err(err(
-                        &wsec,
-                        "target_tol",
-                        format!("{wsec}.target_tol"),
-                        format!("allowed 0 < target_tol < 0.1, found {v}"),
-                    )
-                    .into());
-                }
-            },
-        };
-        let mut one = toml::Table::new();
-        one.insert(name.clone(), toml::Value::Table(stripped));
-        let src = Source { file, text: &sweep_text };
-        crate::sweep::spec::parse(&one, &src, base, &[], None).map_err(|mut e| {
-            e.key = e.key.map(|k| k.replacen("sweep.", "optimize.window.", 1));
-            e.message = e.message.replace("[sweep.NAME]", "[optimize.window.NAME]");
-            if e.key.as_deref().is_some_and(|k| k.ends_with(".set.circuit")) {
-                e.message =
-                    "a window runs the file's circuit: choose it with `circuit = ..` at the top of the file".into();
-            }
-            e
-        })?;
-        let plan = crate::sweep::prepare(&crate::sweep::Request {
-            preset,
-            source: file,
-            base,
-            overrides: overrides.to_vec(),
-            table: Some((one, file.to_string())),
-            only: &[],
-            target_flow_duty: target,
-            target_tol: tol,
-        })
-        .map_err(|e| err(&wsec, "", wsec.clone(), format!("{e:#}")))?;
-        windows.push(Window { name: name.clone(), plan });
-    }
-    windows.sort_by_key(|w| {
-        (line_of(text, &format!("optimize.window.{}", w.name), "").unwrap_or(usize::MAX), w.name.clone())
-    });
+    let windows = parse_windows(file, text, preset, base, overrides, opt)?;
 
     let vars = opt.get("variables").ok_or_else(|| {
         err(
@@ -532,5 +561,16 @@ mod tests {
         let s = strip_optimize(t);
         assert_eq!(s.lines().count(), t.lines().count());
         assert_eq!(s, "a = 1\n#[optimize]\n#budget = 3\n#[optimize.window.w]\n#axes = []\n[sweep.x]\nb = 2\n");
+    }
+
+    #[test]
+    fn stripping_the_robust_tables_keeps_lookalike_names() {
+        let t =
+            "[tolerances]\na = { uniform = 0.1 }\n[wear]\nkey = \"gap_um\"\n[wearing]\nb = 1\n[robust]\ndraws = 3\n";
+        let s = strip_tables(t, &["tolerances", "wear", "robust"]);
+        assert_eq!(
+            s,
+            "#[tolerances]\n#a = { uniform = 0.1 }\n#[wear]\n#key = \"gap_um\"\n[wearing]\nb = 1\n#[robust]\n#draws = 3\n"
+        );
     }
 }

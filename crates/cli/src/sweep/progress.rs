@@ -23,6 +23,8 @@ struct Lines {
 /// Counts finished points.
 pub struct Progress {
     total: u64,
+    command: &'static str,
+    unit: &'static str,
     start: Instant,
     mode: Mode,
 }
@@ -30,21 +32,26 @@ pub struct Progress {
 impl Progress {
     /// Progress over `total` points.
     pub fn new(total: u64, quiet: bool) -> Self {
+        Self::labelled(total, quiet, "sweep", "points")
+    }
+
+    /// Progress over `total` items called `unit`, its lines starting with `command`.
+    pub fn labelled(total: u64, quiet: bool, command: &'static str, unit: &'static str) -> Self {
         let start = Instant::now();
         let mode = if quiet || total == 0 {
             Mode::Quiet
         } else if std::io::stderr().is_terminal() {
             let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-            let style = ProgressStyle::with_template(
-                "{bar:40.cyan/blue} {pos}/{len} points  {per_sec}  elapsed {elapsed}  ETA {eta}",
-            )
+            let style = ProgressStyle::with_template(&format!(
+                "{{bar:40.cyan/blue}} {{pos}}/{{len}} {unit}  {{per_sec}}  elapsed {{elapsed}}  ETA {{eta}}"
+            ))
             .unwrap_or_else(|_| ProgressStyle::default_bar());
             bar.set_style(style);
             Mode::Bar(bar)
         } else {
             Mode::Lines(Mutex::new(Lines { done: 0, last: start }))
         };
-        Progress { total, start, mode }
+        Progress { total, command, unit, start, mode }
     }
 
     /// One more point finished.
@@ -69,9 +76,12 @@ impl Progress {
         let rate = if el > 0.0 { done as f64 / el } else { 0.0 };
         let eta = if rate > 0.0 { (self.total - done) as f64 / rate } else { f64::INFINITY };
         format!(
-            "sweep: {done}/{} points ({:.0} %), {rate:.2} points/s, elapsed {el:.0} s, ETA {eta:.0} s",
+            "{}: {done}/{} {} ({:.0} %), {rate:.2} {}/s, elapsed {el:.0} s, ETA {eta:.0} s",
+            self.command,
             self.total,
-            100.0 * done as f64 / self.total.max(1) as f64
+            self.unit,
+            100.0 * done as f64 / self.total.max(1) as f64,
+            self.unit
         )
     }
 
