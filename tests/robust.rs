@@ -1,5 +1,5 @@
 //! End-to-end tests of `softswitch robust` on `tests/robust-tiny.toml` (3 toleranced keys, a
-//! 2-value wear curve, a 2-point window at the fixed command duty, at most 3 periods per run):
+//! 2-value wear curve, a 2-point and a 2 x 2 window at the fixed command duty, at most 3 periods per run):
 //! bad `[tolerances]`/`[wear]` tables, zero-width tolerances giving the nominal design, a single
 //! scenario giving a plain sweep's rows, the same bytes with 1 and 2 threads, and `--resume`
 //! after a cut journal line giving the bytes of a straight run.
@@ -38,7 +38,7 @@ fn ok(o: &Output) {
     assert!(o.status.success(), "exit {:?}\nstderr: {}", o.status.code(), String::from_utf8_lossy(&o.stderr));
 }
 
-const FILES: [&str; 9] = [
+const FILES: [&str; 13] = [
     "summary.md",
     "draws.csv",
     "points.csv",
@@ -48,6 +48,10 @@ const FILES: [&str; 9] = [
     "sensitivity-tornado.svg",
     "wear-curve.svg",
     "coverage-histogram.png",
+    "share-tiny.svg",
+    "share-grid.svg",
+    "share-grid.png",
+    "journal.jsonl",
 ];
 
 fn same_files(a: &Path, b: &Path) {
@@ -181,7 +185,7 @@ fn zero_width_tolerances_give_the_nominal_design_for_every_build() {
     }
     let (ph, pts) = csv(&out.join("points.csv"));
     let strip = |b: &str| -> Vec<Vec<String>> { pts.iter().filter(|r| r[0] == b).map(|r| r[1..].to_vec()).collect() };
-    assert_eq!(strip("0").len(), 2, "{ph:?}");
+    assert_eq!(strip("0").len().to_string(), rows[0][col(&h, "points")], "{ph:?}");
     assert_eq!(strip("0"), strip("1"));
     assert_eq!(strip("0"), strip("2"));
 }
@@ -250,7 +254,7 @@ fn resume_after_a_cut_line_gives_the_bytes_of_a_straight_run() {
     cut.push('\n');
     cut.push_str(&lines[keep][..lines[keep].len() / 2]);
     std::fs::write(&j, cut).unwrap();
-    for f in FILES {
+    for f in FILES.iter().filter(|f| **f != "journal.jsonl") {
         std::fs::remove_file(r.join(f)).unwrap();
     }
     let o = robust(&tiny(), &r, &["--resume"]);

@@ -395,7 +395,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let threads = crate::runner::capped(args.threads.unwrap_or(0));
     if !args.quiet {
         eprintln!(
-            "robust {}: {} toleranced keys, {} builds, {} runs in all ({} in the journal), {} windows ({points} points), \
+            "robust {}: {} toleranced keys, {} builds, {} runs in all ({} in the journal), {} window(s) ({points} points), \
              seed {}, {threads} thread(s)",
             study.name,
             study.spec.tolerances.len(),
@@ -433,6 +433,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         anyhow::bail!("cannot write the journal in {}: {e}", out.display());
     }
     done.extend(results);
+    // the journal in run order (as the sweep's): the same bytes whatever the threads or resumes
+    drop(journal);
+    let mut text = format!("{header_line}\n");
+    for (run, rows) in &done {
+        text.push_str(&entry_line(&header_line, &Entry { run: *run, rows: rows.clone() }));
+        text.push('\n');
+    }
+    let tmp = out.join("journal.jsonl.tmp");
+    std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, journal_path(&out)))?;
     let rows: Vec<WindowRows> = (0..study.runs.len()).map(|i| done.remove(&i).unwrap_or_default()).collect();
     let sims = report::write_all(&study, &rows, &out)?;
     if !args.quiet {

@@ -1,7 +1,7 @@
 //! The outputs of `robust`, written from the runs' rows in run order (so the same bytes whatever
 //! the thread count and after `--resume`; no timings): `summary.md`, `draws.csv`, `points.csv`,
 //! `sensitivity.csv`, `wear.csv` and the plots `coverage-histogram`, `sensitivity-tornado`,
-//! `wear-curve` (PNG and SVG).
+//! `wear-curve`, `share-<window>` (PNG and SVG).
 
 use super::{RunKind, Study};
 use crate::optimize::eval::{PointScore, Score, WindowRows, cell, score};
@@ -258,7 +258,7 @@ fn summary(
     let _ = writeln!(s, "# Robustness of `{}`\n", study.name);
     let _ = writeln!(
         s,
-        "{} builds (Owen-scrambled Sobol points, seed {}), {} windows, {} points per build; a point is covered when \
+        "{} builds (Owen-scrambled Sobol points, seed {}), {} window(s), {} points per build; a point is covered when \
          its run succeeded, its report is valid, its verdict is `proper` and the constraints hold (as `optimize` \
          scores it).\n",
         n,
@@ -400,7 +400,8 @@ fn summary(
         s,
         "\nFiles: `draws.csv` (each build's values and coverage), `points.csv` (each build x point), \
          `sensitivity.csv`, `wear.csv`, `coverage-histogram.png/svg`, `sensitivity-tornado.png/svg`, \
-         `wear-curve.png/svg`, `journal.jsonl`."
+         `wear-curve.png/svg`, `share-<window>.png/svg` (the share of builds covered at each point of a window \
+         of one or two axes), `journal.jsonl`."
     );
     s
 }
@@ -437,6 +438,8 @@ where
         .configure_mesh()
         .x_desc("coverage of the window (%)")
         .y_desc("builds")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| if v.fract() == 0.0 { format!("{v:.0}") } else { String::new() })
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(plot_err)?;
@@ -461,8 +464,9 @@ where
     Ok(())
 }
 
-/// Tornado of the one-at-a-time sensitivities: per key, bars from the nominal coverage to the
-/// coverage at each edge.
+/// Tornado of the one-at-a-time sensitivities: per key (top to bottom in the order of the
+/// summary), one bar per edge from the nominal coverage to the coverage there (a thin tick when
+/// equal), the key's name at the left.
 fn tornado<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, study: &Study, sc: &Scored, sens: &[Sens]) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -470,53 +474,195 @@ where
     root.fill(&WHITE).map_err(plot_err)?;
     let nominal = 100.0 * sc.scores[0].coverage;
     let n = sens.len().max(1);
+    let label_area = 20;
     let mut chart = ChartBuilder::on(root)
         .caption("one key at a time: coverage at the band's edges", ("sans-serif", 20))
         .margin(12)
+        .margin_left(170)
         .x_label_area_size(40)
-        .y_label_area_size(150)
-        .build_cartesian_2d(0.0..100.0, (0.0..n as f64).step(1.0).use_round())
+        .y_label_area_size(label_area)
+        .build_cartesian_2d(0.0..100.0, 0.0..n as f64)
         .map_err(plot_err)?;
-    let names: Vec<String> = sens.iter().map(|(k, _, _)| study.spec.tolerances[*k].key.clone()).collect();
     chart
         .configure_mesh()
+        .disable_y_mesh()
+        .y_labels(0)
         .x_desc("coverage of the window (%)")
-        .y_labels(n + 1)
-        .y_label_formatter(&|y| {
-            let i = (*y - 0.5).round();
-            if (y - 0.5 - i).abs() < 1e-9 && i >= 0.0 {
-                names.get(n - 1 - i as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        })
+        .x_label_formatter(&|v| format!("{v:.0}"))
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(plot_err)?;
-    for (row, (_, _, edges)) in sens.iter().enumerate() {
+    for (row, (k, _, edges)) in sens.iter().enumerate() {
         let y = (n - 1 - row) as f64;
         let m = edges.len().max(1) as f64;
-        for (j, (_, _, i)) in edges.iter().enumerate() {
+        for (j, (l, _, i)) in edges.iter().enumerate() {
             let c = 100.0 * sc.scores[*i].coverage;
             let (a, b) = (y + 0.1 + 0.8 * j as f64 / m, y + 0.1 + 0.8 * (j + 1) as f64 / m);
-            let (lo, hi) = if c < nominal { (c, nominal) } else { (nominal, c.max(nominal + 0.3)) };
+            let (lo, hi) = if c < nominal { (c, nominal) } else { (nominal, c) };
+            let (lo, hi) = if hi - lo < 0.4 { (lo - 0.2, hi + 0.2) } else { (lo, hi) };
+            let color = crate::plot::palette(j);
+            chart.draw_series(std::iter::once(Rectangle::new([(lo, a), (hi, b)], color.filled()))).map_err(plot_err)?;
             chart
-                .draw_series(std::iter::once(Rectangle::new([(lo, a), (hi, b)], crate::plot::palette(j).filled())))
+                .draw_series(std::iter::once(Text::new(
+                    format!("{l}: {c:.0} %"),
+                    (hi + 1.0, 0.5 * (a + b) + 0.05 / m),
+                    ("sans-serif", 11),
+                )))
                 .map_err(plot_err)?;
         }
+        // the key's name, left of the plot area
+        let (px, py) = chart.backend_coord(&(0.0, y + 0.5));
+        root.draw(&Text::new(
+            study.spec.tolerances[*k].key.clone(),
+            (px - 160, py - 7),
+            ("sans-serif", 13).into_font(),
+        ))
+        .map_err(plot_err)?;
     }
     chart
         .draw_series(std::iter::once(PathElement::new(
             vec![(nominal, 0.0), (nominal, n as f64)],
             BLACK.stroke_width(2),
         )))
-        .map_err(plot_err)?;
+        .map_err(plot_err)?
+        .label(format!("nominal design: {nominal:.0} %"))
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    crate::plot::draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
     root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// Per window point, the share of builds whose point is covered: `share[window][point]`.
+fn shares(study: &Study, sc: &Scored) -> Vec<Vec<f64>> {
+    let idx: Vec<usize> = builds(study).map(|(_, i)| i).collect();
+    let n = idx.len().max(1) as f64;
+    study
+        .eval
+        .windows
+        .iter()
+        .enumerate()
+        .map(|(w, win)| {
+            (0..win.plan.total_points)
+                .map(|p| {
+                    let c = idx
+                        .iter()
+                        .filter(|&&i| sc.points[i].get(w).and_then(|v| v.get(p)).is_some_and(|ps| ps.covered))
+                        .count();
+                    c as f64 / n
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// A grid of a two-axis window: each cell coloured (viridis) and labelled with the share of builds
+/// covered there, the first axis across.
+fn share_grid<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    win: &crate::optimize::spec::Window,
+    share: &[f64],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(plot_err)?;
+    let Some(s) = win.plan.sweeps.first() else { return Ok(()) };
+    let (ax, ay) = (&s.axes[0], &s.axes[1]);
+    let (nx, ny) = (ax.values.len(), ay.values.len());
+    let unit = |k: &str| softswitch_core::params::spec(k).map_or(String::new(), |p| format!(" ({})", p.unit));
+    let mut chart = ChartBuilder::on(root)
+        .caption(format!("window {}: share of builds covered", win.name), ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+        .map_err(plot_err)?;
+    let label = |vals: &[f64], v: f64| {
+        let i = (v - 0.5).round();
+        if (v - 0.5 - i).abs() < 1e-9 && i >= 0.0 {
+            vals.get(i as usize).map_or(String::new(), |x| crate::plot::tick_label(*x))
+        } else {
+            String::new()
+        }
+    };
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(format!("{}{}", ax.key, unit(&ax.key)))
+        .y_desc(format!("{}{}", ay.key, unit(&ay.key)))
+        .x_labels(2 * nx + 1)
+        .y_labels(2 * ny + 1)
+        .x_label_formatter(&|v| label(&ax.values, *v))
+        .y_label_formatter(&|v| label(&ay.values, *v))
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(plot_err)?;
+    for (p, f) in share.iter().enumerate() {
+        let idx = s.indices(p);
+        let (x, y) = (idx[0] as f64, idx[1] as f64);
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(x, y), (x + 1.0, y + 1.0)],
+                crate::sweep::plots::viridis(*f).filled(),
+            )))
+            .map_err(plot_err)?;
+        let color = if *f > 0.6 { BLACK } else { WHITE };
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("{:.0}", 100.0 * f),
+                (x + 0.35, y + 0.6),
+                ("sans-serif", 12).into_font().color(&color),
+            )))
+            .map_err(plot_err)?;
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// Per window, the share of builds covered at each point: a grid for two axes, a line for one.
+fn share_maps(study: &Study, sc: &Scored, out: &Path) -> Result<()> {
+    for (win, share) in study.eval.windows.iter().zip(shares(study, sc)) {
+        let Some(s) = win.plan.sweeps.first() else { continue };
+        let stem = out.join(format!("share-{}", win.name));
+        match s.axes.len() {
+            2 if win.plan.total_points > 1 => {
+                let size = (800, 600);
+                share_grid(&BitMapBackend::new(&stem.with_extension("png"), size).into_drawing_area(), win, &share)?;
+                share_grid(&SVGBackend::new(&stem.with_extension("svg"), size).into_drawing_area(), win, &share)?;
+            }
+            1 if win.plan.total_points > 1 => {
+                use crate::plot::{Panel, Series};
+                let a = &s.axes[0];
+                let unit = softswitch_core::params::spec(&a.key).map_or("", |p| p.unit);
+                let panel = Panel {
+                    title: format!("window {}", win.name),
+                    x_label: format!("{} ({unit})", a.key),
+                    y_label: "builds covered (%)".into(),
+                    series: vec![Series {
+                        label: "share of builds covered".into(),
+                        points: (0..share.len()).map(|p| (a.values[s.indices(p)[0]], 100.0 * share[p])).collect(),
+                        color: 0,
+                    }],
+                    markers: Vec::new(),
+                    y_range: Some((0.0, 100.0)),
+                };
+                crate::plot::save_panels(
+                    &stem,
+                    &format!("window {}: share of builds covered", win.name),
+                    &[panel],
+                    800,
+                    360,
+                )?;
+            }
+            _ => {}
+        }
+    }
     Ok(())
 }
 
 fn plots(study: &Study, sc: &Scored, cov: &[f64], sens: &[Sens], wear: &[(f64, usize)], out: &Path) -> Result<()> {
     crate::plot::init_fonts();
+    share_maps(study, sc, out)?;
     let size = (800, 500);
     let nominal = sc.scores[0].coverage;
     let points = sc.scores[0].points;
@@ -532,7 +678,7 @@ fn plots(study: &Study, sc: &Scored, cov: &[f64], sens: &[Sens], wear: &[(f64, u
     if let Some(w) = &study.spec.wear {
         use crate::plot::{Panel, Series};
         let line = |f: &dyn Fn(&Score) -> f64| wear.iter().map(|(v, i)| (*v, 100.0 * f(&sc.scores[*i]))).collect();
-        let panels = [
+        let mut panels = vec![
             Panel {
                 title: "coverage".into(),
                 x_label: format!("{} ({})", w.key, w.unit),
@@ -558,6 +704,10 @@ fn plots(study: &Study, sc: &Scored, cov: &[f64], sens: &[Sens], wear: &[(f64, u
                 y_range: None,
             },
         ];
+        // an efficiency line needs two wear values with covered points
+        if panels[1].series[0].points.len() < 2 {
+            panels.truncate(1);
+        }
         crate::plot::save_panels(&out.join("wear-curve"), &format!("wear: {}", w.key), &panels, 800, 320)?;
     }
     Ok(())

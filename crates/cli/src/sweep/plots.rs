@@ -388,7 +388,7 @@ where
 }
 
 /// Viridis, by linear interpolation between 9 stops.
-fn viridis(f: f64) -> RGBColor {
+pub(crate) fn viridis(f: f64) -> RGBColor {
     const S: [(u8, u8, u8); 9] = [
         (68, 1, 84),
         (71, 44, 122),
