@@ -268,3 +268,32 @@ fn resume_after_a_cut_line_gives_the_bytes_of_a_straight_run() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("different run") && err.contains("seed 5 (this run: 9)"), "{err}");
 }
+
+/// Common random numbers: two designs (another preload, the entries listed in another order) with
+/// the same seed and toleranced keys draw the same builds relative to their own nominal values.
+#[test]
+fn two_designs_see_the_same_builds_relative_to_their_nominal_values() {
+    let d = tmp("crn");
+    let a = study(
+        &d,
+        "a",
+        "[tolerances]\npreload_n = { uniform = 0.1, relative = true }\nsleeve_shim_mm = { uniform = 0.2 }\n[robust]\ndraws = 5\n",
+    );
+    let b = study(
+        &d,
+        "b",
+        "[tolerances]\nsleeve_shim_mm = { uniform = 0.2 }\npreload_n = { uniform = 0.1, relative = true }\n[robust]\ndraws = 5\n",
+    );
+    ok(&robust(&a, &d.join("oa"), &[]));
+    ok(&robust(&b, &d.join("ob"), &["--set", "preload_n=30", "--set", "sleeve_shim_mm=3"]));
+    let (ha, ra) = csv(&d.join("oa").join("draws.csv"));
+    let (hb, rb) = csv(&d.join("ob").join("draws.csv"));
+    assert_eq!(ha[..3], hb[..3]);
+    for (x, y) in ra.iter().zip(&rb) {
+        let f = |r: &[String], h: &[String], k: &str| r[col(h, k)].parse::<f64>().unwrap();
+        let (pa, pb) = (f(x, &ha, "preload_n") / 27.3, f(y, &hb, "preload_n") / 30.0);
+        assert!((pa - pb).abs() < 1e-12, "{pa} vs {pb}");
+        let (sa, sb) = (f(x, &ha, "sleeve_shim_mm") - 2.54, f(y, &hb, "sleeve_shim_mm") - 3.0);
+        assert!((sa - sb).abs() < 1e-12, "{sa} vs {sb}");
+    }
+}

@@ -117,6 +117,11 @@ fn write_csv(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result<()>
     Ok(())
 }
 
+/// The mean efficiency over the covered points as a CSV cell: empty when none is covered.
+fn covered_eff(s: &Score) -> String {
+    if s.covered > 0 { fmt_f64(s.efficiency_covered) } else { String::new() }
+}
+
 /// Write every output; returns the simulations the runs used (for stderr).
 pub fn write_all(study: &Study, rows: &[WindowRows], out: &Path) -> Result<u64> {
     let sc = score_all(study, rows);
@@ -131,7 +136,7 @@ pub fn write_all(study: &Study, rows: &[WindowRows], out: &Path) -> Result<u64> 
         let s = &sc.scores[i];
         let mut r = vec![b.to_string()];
         r.extend(study.draws[b].iter().map(|x| fmt_f64(*x)));
-        r.extend([fmt_f64(s.coverage), s.covered.to_string(), s.points.to_string(), fmt_f64(s.efficiency_covered)]);
+        r.extend([fmt_f64(s.coverage), s.covered.to_string(), s.points.to_string(), covered_eff(s)]);
         lines.push(r);
     }
     write_csv(&out.join("draws.csv"), &header, &lines)?;
@@ -229,7 +234,7 @@ pub fn write_all(study: &Study, rows: &[WindowRows], out: &Path) -> Result<u64> 
                     fmt_f64(s.coverage),
                     s.covered.to_string(),
                     s.points.to_string(),
-                    fmt_f64(s.efficiency_covered),
+                    covered_eff(s),
                     fmt_f64(s.efficiency_mean),
                 ]
             })
@@ -352,7 +357,7 @@ fn summary(
     let order = ["proper", "early-unlock", "late-unlock", "hits-stop", "no-reseat"];
     verdicts.sort_by_key(|(v, _)| (order.iter().position(|o| o == v).unwrap_or(order.len()), v.clone()));
     let total: usize = builds.iter().map(|&i| sc.scores[i].points).sum();
-    let _ = writeln!(s, "\n## Verdicts over every build x point ({total} runs)\n\n| verdict | runs |\n|---|---|");
+    let _ = writeln!(s, "\n## Verdicts over every build x point ({total} cases)\n\n| verdict | runs |\n|---|---|");
     for (v, c) in &verdicts {
         let _ = writeln!(s, "| {v} (valid) | {c} |");
     }

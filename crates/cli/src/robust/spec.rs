@@ -69,15 +69,6 @@ impl Tolerance {
         spec(&self.key)
     }
 
-    /// Whether every build gets the nominal value (zero width).
-    pub fn is_fixed(&self) -> bool {
-        match &self.dist {
-            Dist::Uniform { half } => *half == 0.0,
-            Dist::Normal { sigma } => *sigma == 0.0,
-            Dist::Values(v) => v.iter().all(|x| *x == self.nominal),
-        }
-    }
-
     /// The one-at-a-time cases of the sensitivity sweep: (label, value). Uniform: the band's
     /// edges; normal: ±2 sigma clipped to the key's range; values: each value.
     pub fn edges(&self) -> Vec<(String, f64)> {
