@@ -530,13 +530,14 @@ def test_a_single_string_is_a_one_element_list():
     case = softswitch.load("presets/baseline.toml", max_periods=2)
     rows = softswitch.sweep(case, axes={"duty": [0.5]}, circuits="none", frame=False)
     assert [r["circuit"] for r in rows] == ["none"]
-    listed = softswitch.sweep(case, only=["breakdown"], circuits=["none"], frame=False)
-    assert softswitch.sweep(case, only="breakdown", circuits="none", frame=False) == listed
-    assert {r["sweep"] for r in listed} == {"breakdown"}
+    # fig413: its `set` sizes no component that `none` lacks (breakdown's passive keys would be
+    # refused on `none` alone: they would have no effect)
+    listed = softswitch.sweep(case, only=["fig413"], circuits=["none"], frame=False)
+    assert softswitch.sweep(case, only="fig413", circuits="none", frame=False) == listed
+    assert {r["sweep"] for r in listed} == {"fig413"}
 
 
-# Fixes made in the shared core and command line for issue 20 (on main); they fail here until
-# merged.
+# Fixes made in the shared core and command line for issue 20.
 
 
 def test_a_sweep_without_circuits_runs_the_cases_own_circuit():

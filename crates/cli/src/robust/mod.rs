@@ -454,3 +454,34 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    /// Every shipped study of presets/robust loads with the search's windows
+    /// (`--window presets/optimize/window.toml`, as their headers say) and draws its builds.
+    #[test]
+    fn the_shipped_robust_studies_load() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let window = root.join("presets/optimize/window.toml");
+        let mut n = 0;
+        for path in softswitch_core::preset::files_in(&root.join("presets/robust")).unwrap() {
+            let cli =
+                Cli::try_parse_from(["robust".as_ref(), path.as_os_str(), "--window".as_ref(), window.as_os_str()])
+                    .unwrap();
+            let s = load(&cli.args).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+            assert_eq!(s.draws.len(), 64, "{}", path.display());
+            assert_eq!(s.eval.windows.len(), 2, "{}", path.display());
+            n += 1;
+        }
+        assert!(n >= 2, "the thesis design and optimized.toml");
+    }
+}
