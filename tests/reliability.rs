@@ -59,6 +59,21 @@ fn preset_file(dir: &Path, name: &str, base: &str, text: &str) -> PathBuf {
     p
 }
 
+/// A preset of one sweep `p` over `duties` on `presets/<base>.toml`, two periods a run.
+fn duty_sweep(dir: &Path, name: &str, base: &str, duties: &str) -> PathBuf {
+    preset_file(
+        dir,
+        name,
+        base,
+        &format!("max_periods = 2\n[sweep.p]\naxes = [{{ key = \"duty\", values = [{duties}] }}]\n"),
+    )
+}
+
+/// The line number an error message gives after `file:`.
+fn error_line(o: &Output, file: &str) -> String {
+    stderr(o).split(&format!("{file}:")).nth(1).and_then(|r| r.split(':').next()).unwrap_or("").to_string()
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -109,12 +124,7 @@ fn optimize_writes_every_output_for_one_axis_and_single_point_windows() {
 fn a_sweep_runs_the_cases_own_circuit_unless_it_lists_circuits() {
     // item 3: the case's circuit without `circuits`; `--set circuit=` with a list is refused
     let d = tmp("circuit-rule");
-    let f = preset_file(
-        &d,
-        "passive-sweep.toml",
-        "passive",
-        "max_periods = 2\n[sweep.p]\naxes = [{ key = \"duty\", values = [0.5] }]\n",
-    );
+    let f = duty_sweep(&d, "passive-sweep.toml", "passive", "0.5");
     let out = d.join("out");
     ok(&run(&["sweep", s(&f), "--out", s(&out), "--quiet"]));
     let csv = std::fs::read_to_string(out.join("points.csv")).unwrap();
@@ -146,7 +156,7 @@ fn a_window_set_cannot_hold_a_design_variable() {
     );
     let o = optimize(&f, &d.join("out"), &[]);
     refused(&o, &["opt.toml:", "optimize.window.w.set.preload_n", "design variable"]);
-    let line = stderr(&o).split("opt.toml:").nth(1).and_then(|r| r.split(':').next()).unwrap_or("").to_string();
+    let line = error_line(&o, "opt.toml");
     assert_eq!(line, "11", "the line of the window's set: {}", stderr(&o));
 }
 
@@ -154,12 +164,7 @@ fn a_window_set_cannot_hold_a_design_variable() {
 fn thread_counts_are_capped_and_bad_ones_refused() {
     // item 6
     let d = tmp("threads");
-    let f = preset_file(
-        &d,
-        "one.toml",
-        "baseline",
-        "max_periods = 2\n[sweep.p]\naxes = [{ key = \"duty\", values = [0.5] }]\n",
-    );
+    let f = duty_sweep(&d, "one.toml", "baseline", "0.5");
     for bad in ["0", "-1", "2.5"] {
         let o = run(&["sweep", s(&f), "--out", s(&d.join("x")), "--quiet", "--threads", bad]);
         refused(&o, &["--threads", "whole number >= 1"]);
@@ -295,12 +300,7 @@ fn journals_that_are_not_this_runs_are_refused() {
     refused(&o, &["journal.jsonl:1", "optimize journal", "not a sweep journal"]);
     // an optimize resumed on a sweep journal
     let sw = d.join("sweep");
-    let one = preset_file(
-        &d,
-        "one.toml",
-        "baseline",
-        "max_periods = 2\n[sweep.p]\naxes = [{ key = \"duty\", values = [0.5, 0.6] }]\n",
-    );
+    let one = duty_sweep(&d, "one.toml", "baseline", "0.5, 0.6");
     ok(&run(&["sweep", s(&one), "--out", s(&sw), "--quiet"]));
     refused(&optimize(&f, &sw, &["--resume"]), &["sweep journal", "not an optimize journal"]);
 
@@ -325,6 +325,6 @@ fn optimize_names_the_line_of_a_duplicate_key() {
     let f = optimize_file(&d, "[optimize.window.w]\naxes = [{ key = \"duty\", values = [0.5] }]\naxes = []\n");
     let o = optimize(&f, &d.join("out"), &[]);
     refused(&o, &["opt.toml:", "duplicate key"]);
-    let line = stderr(&o).split("opt.toml:").nth(1).and_then(|r| r.split(':').next()).unwrap_or("").to_string();
+    let line = error_line(&o, "opt.toml");
     assert!(line.parse::<usize>().is_ok(), "a line number: {}", stderr(&o));
 }
