@@ -381,7 +381,8 @@ fn summary(
             let _ = writeln!(
                 s,
                 "| {key} | {rr} | {l} | {} {} | {}/{} ({}) |",
-                fmt_f64(*v),
+                // 12 significant digits in the summary (35.196, not 35.196000000000005); the CSV is exact
+                fmt_f64(crate::sweep::spec::tidy(*v)),
                 t.unit,
                 sc.covered,
                 sc.points,
