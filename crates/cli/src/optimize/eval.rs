@@ -2,7 +2,7 @@
 //! point code ([`crate::sweep::exec::compute_point`]: the target-flow-duty root finder or the
 //! fixed command duty), in parallel, then reduced in point order (bytes independent of threads).
 
-use super::spec::{Spec, Variable};
+use super::spec::{Objective, Spec, Variable};
 use crate::sweep::exec::{Status, compute_point, point_case};
 use crate::sweep::flat::fmt_f64;
 use rayon::prelude::*;
@@ -64,6 +64,10 @@ pub struct Score {
     pub simulations: u64,
     /// Objective (lower is better).
     pub objective: f64,
+    /// For the `quantile` and `worst` objectives, each build's (or scenario's) coverage, in
+    /// build (scenario) order; empty (and absent from the journal) for the nominal objective.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub per_run: Vec<f64>,
 }
 
 /// Cap on a point's margin in the objective: beyond it, deeper inside earns nothing more.
@@ -81,19 +85,126 @@ pub fn design_case(base: &Case, vars: &[Variable], x: &[f64]) -> Result<Case, St
 
 /// Run every window point of a design on the current rayon pool.
 pub fn run_windows(spec: &Spec, design: &Case) -> WindowRows {
-    let jobs: Vec<(usize, usize)> =
-        spec.windows.iter().enumerate().flat_map(|(w, win)| (0..win.plan.total_points).map(move |p| (w, p))).collect();
+    run_many(spec, std::slice::from_ref(design)).pop().unwrap_or_default()
+}
+
+/// Run every window point of each design (the builds or scenarios of one evaluation) on the
+/// current rayon pool, all design x point jobs at once, reduced in design, window and point
+/// order (the same rows whatever the thread count).
+pub fn run_many(spec: &Spec, designs: &[Case]) -> Vec<WindowRows> {
+    let jobs: Vec<(usize, usize, usize)> = (0..designs.len())
+        .flat_map(|d| {
+            spec.windows.iter().enumerate().flat_map(move |(w, win)| (0..win.plan.total_points).map(move |p| (d, w, p)))
+        })
+        .collect();
     let flat: Vec<Vec<String>> = jobs
         .par_iter()
-        .map(|&(w, p)| compute_point(&spec.windows[w].plan, design, p).into_iter().next().unwrap_or_default())
+        .map(|&(d, w, p)| compute_point(&spec.windows[w].plan, &designs[d], p).into_iter().next().unwrap_or_default())
         .collect();
-    let mut out: WindowRows = spec.windows.iter().map(|_| Vec::new()).collect();
-    for ((w, _), row) in jobs.into_iter().zip(flat) {
-        out[w].push(row);
+    let mut out: Vec<WindowRows> = designs.iter().map(|_| spec.windows.iter().map(|_| Vec::new()).collect()).collect();
+    for ((d, w, _), row) in jobs.into_iter().zip(flat) {
+        out[d][w].push(row);
     }
     out
 }
 
+/// The cases one evaluation of `design` runs: the design itself (nominal), each build (the
+/// unit-cube points `units[build][tolerance]` mapped around the design's own values, so every
+/// design sees the same builds: common random numbers), or each scenario applied to it.
+pub fn runs_of(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Vec<Case> {
+    match &spec.objective {
+        Objective::Nominal => vec![*design],
+        Objective::Quantile { tolerances, .. } => units
+            .iter()
+            .map(|u| {
+                let mut c = *design;
+                for (t, &ui) in tolerances.iter().zip(u) {
+                    let Some(ps) = softswitch_core::params::spec(&t.key) else { continue };
+                    let nominal = crate::sweep::spec::tidy((ps.get)(design) / ps.scale);
+                    let x = crate::robust::sample::map(&t.around(nominal), ui);
+                    crate::robust::with_value(&mut c, &t.key, Some(nominal), x);
+                }
+                c
+            })
+            .collect(),
+        Objective::Worst { scenarios } => scenarios
+            .iter()
+            .map(|sc| {
+                let mut c = *design;
+                for (k, x) in &sc.set {
+                    crate::robust::with_value(&mut c, k, None, *x);
+                }
+                c
+            })
+            .collect(),
+    }
+}
+
+/// Score one design under the spec's objective: its runs ([`runs_of`]) over every window,
+/// reduced by [`aggregate`] (or [`score`] for the nominal objective).
+pub fn evaluate(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Score {
+    let cases = runs_of(spec, units, design);
+    let rows = run_many(spec, &cases);
+    if spec.objective == Objective::Nominal {
+        return score(spec, design, &rows[0]).0;
+    }
+    let scored: Vec<(Score, Vec<Vec<PointScore>>)> = cases.iter().zip(&rows).map(|(c, r)| score(spec, c, r)).collect();
+    aggregate(spec, &scored)
+}
+
+/// Mean by the running update m += (x - m) / k: equal values give that value exactly, so a
+/// robust objective over identical builds (zero-width tolerances) gives the nominal figures.
+fn running_mean(v: impl Iterator<Item = f64>) -> f64 {
+    let mut m = 0.0;
+    for (k, x) in v.enumerate() {
+        m += (x - m) / (k + 1) as f64;
+    }
+    m
+}
+
+/// The objective's terms of one run's points: (mean margin, mean efficiency with a failed point
+/// at 0, constraint penalty).
+fn terms(all: &[&PointScore]) -> (f64, f64, f64) {
+    let n = all.len().max(1) as f64;
+    let margin = all.iter().map(|p| p.margin.min(MARGIN_CAP)).sum::<f64>() / n;
+    let eff_all = all.iter().map(|p| p.efficiency.unwrap_or(0.0)).sum::<f64>() / n;
+    let penalty = 10.0 * all.iter().map(|p| p.violation).sum::<f64>() / n;
+    (margin, eff_all, penalty)
+}
+
+/// Reduce the runs of one evaluation (builds or scenarios, each `score`d) to the design's score:
+/// coverage is the objective's figure (the `q`-quantile of the runs' coverage, Hyndman-Fan type
+/// 7 as robust's report, or the lowest over the scenarios); the margin, the efficiency term and
+/// the constraint penalty of the objective are their means over the runs; the counts (points,
+/// covered, failed, ...) and efficiencies are over every run x point; `per_run` keeps each run's
+/// coverage.
+pub fn aggregate(spec: &Spec, runs: &[(Score, Vec<Vec<PointScore>>)]) -> Score {
+    let per_run: Vec<f64> = runs.iter().map(|(s, _)| s.coverage).collect();
+    let coverage = match &spec.objective {
+        Objective::Quantile { q, .. } => {
+            let mut sorted = per_run.clone();
+            sorted.sort_by(f64::total_cmp);
+            crate::robust::report::quantile(&sorted, *q)
+        }
+        _ => per_run.iter().copied().fold(f64::INFINITY, f64::min),
+    };
+    let t: Vec<(f64, f64, f64)> =
+        runs.iter().map(|(_, pts)| terms(&pts.iter().flatten().collect::<Vec<_>>())).collect();
+    let margin = running_mean(t.iter().map(|x| x.0));
+    let eff_all = running_mean(t.iter().map(|x| x.1));
+    let penalty = running_mean(t.iter().map(|x| x.2));
+    // every run x point, window by window
+    let windows = spec.windows.len();
+    let merged: Vec<Vec<PointScore>> = (0..windows)
+        .map(|w| runs.iter().flat_map(|(_, pts)| pts.get(w).cloned().unwrap_or_default()).collect())
+        .collect();
+    let mut s = reduce(spec, &merged);
+    s.coverage = coverage;
+    s.margin = margin;
+    s.objective = -(coverage + spec.margin_weight * margin + spec.efficiency_weight * eff_all) + penalty;
+    s.per_run = per_run;
+    s
+}
 /// The cell of column `col` of a row of window `w`.
 pub fn cell<'a>(spec: &Spec, w: usize, row: &'a [String], col: &str) -> &'a str {
     spec.windows[w]
@@ -195,18 +306,21 @@ pub fn score(spec: &Spec, design: &Case, rows: &WindowRows) -> (Score, Vec<Vec<P
         .enumerate()
         .map(|(w, r)| r.iter().enumerate().map(|(p, row)| score_point(spec, design, w, p, row)).collect())
         .collect();
+    (reduce(spec, &pts), pts)
+}
+
+/// The score of scored points `pts[window][point]`.
+fn reduce(spec: &Spec, pts: &[Vec<PointScore>]) -> Score {
     let all: Vec<&PointScore> = pts.iter().flatten().collect();
     let n = all.len().max(1) as f64;
     let covered = all.iter().filter(|p| p.covered).count();
     let effs: Vec<f64> = all.iter().filter_map(|p| p.efficiency).collect();
     let mean = |v: &[f64]| if v.is_empty() { 0.0 } else { v.iter().sum::<f64>() / v.len() as f64 };
     let cov_effs: Vec<f64> = all.iter().filter(|p| p.covered).filter_map(|p| p.efficiency).collect();
-    let margin = all.iter().map(|p| p.margin.min(MARGIN_CAP)).sum::<f64>() / n;
-    let eff_all = all.iter().map(|p| p.efficiency.unwrap_or(0.0)).sum::<f64>() / n;
-    let penalty = 10.0 * all.iter().map(|p| p.violation).sum::<f64>() / n;
+    let (margin, eff_all, penalty) = terms(&all);
     let coverage = covered as f64 / n;
     let objective = -(coverage + spec.margin_weight * margin + spec.efficiency_weight * eff_all) + penalty;
-    let s = Score {
+    Score {
         points: all.len(),
         covered,
         covered_per_window: pts.iter().map(|w| w.iter().filter(|p| p.covered).count()).collect(),
@@ -224,8 +338,8 @@ pub fn score(spec: &Spec, design: &Case, rows: &WindowRows) -> (Score, Vec<Vec<P
         violations: all.iter().filter(|p| p.violation > 0.0).count(),
         simulations: all.iter().map(|p| p.simulations).sum(),
         objective,
-    };
-    (s, pts)
+        per_run: Vec::new(),
+    }
 }
 
 /// A short description of a score.

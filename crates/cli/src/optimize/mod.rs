@@ -11,7 +11,7 @@ pub mod report;
 pub mod spec;
 
 use crate::UsageError;
-use eval::{Score, design_case, run_windows, score};
+use eval::{Score, design_case, evaluate};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
@@ -129,6 +129,10 @@ pub struct Header {
     pub method: Method,
     /// Seed.
     pub seed: u64,
+    /// The `[tolerances]` and `[wear]` tables, when the file has them (absent otherwise, so the
+    /// header of a nominal run without them is the one earlier versions wrote).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub robust: String,
 }
 
 /// One finished evaluation.
@@ -153,6 +157,15 @@ pub struct Problem {
     pub preset_case: Case,
     /// Preset name.
     pub name: String,
+    /// The builds' unit-cube points `units[build][tolerance]` of the quantile objective, drawn
+    /// once from the seed (empty for the other objectives).
+    pub units: Vec<Vec<f64>>,
+}
+
+/// The Sobol seed of the builds: the low 32 bits of the search's seed (`sobol_burley` takes a
+/// `u32`), so `--seed` changes the builds with the search.
+pub fn build_seed(seed: u64) -> u32 {
+    seed as u32
 }
 
 /// Load the preset and its `[optimize]` table. Errors are usage errors (exit code 2).
@@ -160,7 +173,7 @@ pub fn load(args: &Args) -> anyhow::Result<Problem> {
     let path = &args.preset;
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{file}: cannot read preset: {e}")))?;
-    let preset = load_preset_text(path, spec::strip_optimize(&text))?;
+    let preset = load_preset_text(path, spec::strip_tables(&text, &["optimize", "tolerances", "wear"]))?;
     let overrides: Vec<String> =
         args.set.iter().cloned().chain(args.solver.assignments().into_iter().map(|(_, s)| s)).collect();
     let mut base = crate::sweep::base_case(&preset, &args.set)?;
@@ -169,7 +182,13 @@ pub fn load(args: &Args) -> anyhow::Result<Problem> {
     softswitch_core::preset::apply_overrides(&mut preset_case, &args.set)?;
     args.solver.apply(&mut preset_case)?;
     let spec = spec::parse(&file, &text, &preset, &base, &overrides)?;
-    Ok(Problem { spec, base, preset_case, name: preset.name.clone() })
+    let units = match &spec.objective {
+        spec::Objective::Quantile { draws, tolerances, .. } => {
+            crate::robust::sample::draw_units(tolerances, *draws, build_seed(args.seed.unwrap_or(spec.seed)))
+        }
+        _ => Vec::new(),
+    };
+    Ok(Problem { spec, base, preset_case, name: preset.name.clone(), units })
 }
 
 /// Load the preset at `path` from `stripped`, its text with the study tables commented out
@@ -240,7 +259,18 @@ pub fn read_journal(out: &Path, expected: &str) -> anyhow::Result<(Vec<Entry>, O
             differ.push(format!("preset {:?} (this run: {:?})", header.preset, want.preset));
         }
         if header.spec != want.spec {
-            differ.push("the [optimize] table".into());
+            let objective = |t: &str| {
+                let v: Option<toml::Table> = toml::from_str(t).ok();
+                v.map(|v| ["objective", "quantile", "draws", "scenarios"].map(|k| v.get(k).map(|x| x.to_string())))
+            };
+            if objective(&header.spec) != objective(&want.spec) {
+                differ.push("the objective (objective, quantile, draws or scenarios of [optimize])".into());
+            } else {
+                differ.push("the [optimize] table".into());
+            }
+        }
+        if header.robust != want.robust {
+            differ.push("the [tolerances] or [wear] table".into());
         }
         if header.base_case != want.base_case {
             differ.push("the base case (preset keys, overrides or solver)".into());
@@ -398,7 +428,7 @@ impl Evaluator<'_> {
                             return None;
                         }
                     };
-                    score(&p.spec, &d, &run_windows(&p.spec, &d)).0
+                    evaluate(&p.spec, &p.units, &d)
                 }
             };
             // canonical: the value fed to the search is the one read back from the journal
@@ -511,6 +541,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         overrides: problem.spec.windows.first().map(|w| w.plan.overrides.clone()).unwrap_or_default(),
         method: args.method,
         seed,
+        robust: spec.robust_text.clone(),
     };
     let header_line = serde_json::to_string(&header)?;
     let mut entries = Vec::new();
@@ -622,7 +653,49 @@ mod tests {
                 softswitch_core::preset::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             }
         }
-        assert!(searches >= 2, "window.toml and window-dual.toml");
+        assert!(searches >= 3, "window.toml, window-dual.toml and window-robust.toml");
+    }
+
+    /// `presets/optimize/window-robust.toml` is the robust version of `window.toml`: the 10th
+    /// percentile over 16 builds of its six tolerances, the gap searched in its design band from
+    /// the as-built 12.7 um, window.toml's windows, a 5-value wear curve of the gap; and the builds
+    /// are drawn (16 unit-cube points of 6 coordinates).
+    #[test]
+    fn the_robust_window_preset_loads_with_its_objective() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let load_file = |name: &str| {
+            let path = root.join("presets/optimize").join(name);
+            load(&Cli::try_parse_from(["optimize".as_ref(), path.as_os_str()]).unwrap().args).unwrap()
+        };
+        let (robust, plain) = (load_file("window-robust.toml"), load_file("window.toml"));
+        match &robust.spec.objective {
+            spec::Objective::Quantile { q, draws, tolerances } => {
+                assert_eq!((*q, *draws), (0.1, 16));
+                let keys: Vec<&str> = tolerances.iter().map(|t| t.key.as_str()).collect();
+                for k in [
+                    "gap_um",
+                    "preload_n",
+                    "spring_rate_kn_m",
+                    "sleeve_shim_mm",
+                    "sleeve_hole_diameter_mm",
+                    "piston_mass_g",
+                ] {
+                    assert!(keys.contains(&k), "{k} in {keys:?}");
+                }
+            }
+            o => panic!("objective {o:?}"),
+        }
+        assert_eq!(robust.units.len(), 16);
+        assert!(robust.units.iter().all(|u| u.len() == 6 && u.iter().all(|x| (0.0..1.0).contains(x))));
+        let gap = robust.spec.variables.iter().find(|v| v.key == "gap_um").unwrap();
+        assert_eq!((gap.lo, gap.hi, gap.start), (2.54, 17.8, 12.7));
+        let wear = robust.spec.wear.as_ref().unwrap();
+        assert_eq!((wear.key.as_str(), wear.values.len()), ("gap_um", 5));
+        assert_eq!((wear.values[0], wear.values[4]), (12.7, 31.2));
+        let names =
+            |p: &Problem| p.spec.windows.iter().map(|w| (w.name.clone(), w.plan.total_points)).collect::<Vec<_>>();
+        assert_eq!(names(&robust), names(&plain));
+        assert_eq!(plain.spec.objective, spec::Objective::Nominal);
     }
 
     /// `presets/optimized.toml` is what its header says, a design of `presets/optimize/window.toml`:

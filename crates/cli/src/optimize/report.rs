@@ -2,7 +2,8 @@
 //! whatever the thread count and after `--resume`): `history.csv`, `convergence.png/svg`,
 //! `best.toml`, `window-start-<window>.png/svg`, `window-best-<window>.png/svg`, `summary.md`.
 
-use super::eval::{PointScore, Score, WindowRows, cell, design_case, ran, run_windows, score};
+use super::eval::{PointScore, Score, WindowRows, cell, design_case, ran, run_many, run_windows, score};
+use super::spec::Objective;
 use super::{Entry, Header, Problem};
 use crate::plot::{init_fonts, palette};
 use crate::sweep::exec::point_case;
@@ -369,9 +370,37 @@ pub fn write_all(
     let best_rows = if bi == 0 { start_rows.clone() } else { run_windows(spec, &best_design) };
     let (start_score, start_pts) = score(spec, &start_design, &start_rows);
     let (best_score, best_pts) = score(spec, &best_design, &best_rows);
-    if start_score != entries[0].score || best_score != best.score {
+    // a nominal run's reruns are its evaluations; a robust objective's evaluations ran the
+    // builds or scenarios, and the reruns give the nominal figures beside them
+    let robust = spec.objective != Objective::Nominal;
+    if !robust && (start_score != entries[0].score || best_score != best.score) {
         return Err(anyhow!("internal error: a rerun design does not give its journaled score"));
     }
+    // the best design's wear curve: its nominal values with the wear key at each value
+    let wear: Vec<(f64, Score)> = match &spec.wear {
+        None => Vec::new(),
+        Some(w) => {
+            if !quiet {
+                eprintln!("optimize: the best design's wear curve ({} values of {})", w.values.len(), w.key);
+            }
+            let nominal = softswitch_core::params::spec(&w.key)
+                .map(|s| crate::sweep::spec::tidy((s.get)(&best_design) / s.scale));
+            let cases: Vec<Case> = w
+                .values
+                .iter()
+                .map(|&x| {
+                    let mut c = best_design;
+                    crate::robust::with_value(&mut c, &w.key, nominal, x);
+                    c
+                })
+                .collect();
+            let rows = run_many(spec, &cases);
+            w.values.iter().zip(cases.iter().zip(&rows)).map(|(v, (c, r))| (*v, score(spec, c, r).0)).collect()
+        }
+    };
+    let rerun_sims = start_score.simulations
+        + if bi == 0 { 0 } else { best_score.simulations }
+        + wear.iter().map(|(_, s)| s.simulations).sum::<u64>();
 
     let command = format!(
         "softswitch optimize {} --method {} --seed {} --budget {}",
@@ -384,13 +413,28 @@ pub fn write_all(
         entries.len()
     );
     let preset_best = design_case(&p.preset_case, &spec.variables, &best.x).map_err(|e| anyhow!(e))?;
+    let figure = match &spec.objective {
+        Objective::Nominal => format!("coverage {}/{} of the window", best.score.covered, best.score.points),
+        Objective::Quantile { q, draws, .. } => format!(
+            "coverage {} % at the {} quantile over {draws} builds ({}/{} at nominal values)",
+            pct(best.score.coverage),
+            fmt_f64(*q),
+            best_score.covered,
+            best_score.points
+        ),
+        Objective::Worst { scenarios } => format!(
+            "coverage {} % in the worst of {} scenarios ({}/{} at nominal values)",
+            pct(best.score.coverage),
+            scenarios.len(),
+            best_score.covered,
+            best_score.points
+        ),
+    };
     let toml_header = format!(
-        "Best design of `{command}` (evaluation {} of {}): coverage {}/{} of the window.\n\
+        "Best design of `{command}` (evaluation {} of {}): {figure}.\n\
          Written by softswitch optimize: every key, thesis units; the variables: {}",
         bi,
         entries.len(),
-        best.score.covered,
-        best.score.points,
         spec.variables.iter().map(|v| v.key.as_str()).collect::<Vec<_>>().join(", ")
     );
     std::fs::write(out.join("best.toml"), softswitch_core::preset::to_toml(&preset_best, &toml_header))?;
@@ -412,6 +456,7 @@ pub fn write_all(
         (&start_score, &start_rows, &start_pts),
         (&best_score, &best_rows, &best_pts),
         checks.as_deref(),
+        &Extra { wear: &wear, rerun_sims, seed: super::build_seed(header.seed) },
     );
     std::fs::write(out.join("summary.md"), s)?;
     // the plots last: every other output is written whatever happens to them
@@ -421,6 +466,78 @@ pub fn write_all(
 }
 
 type Side<'a> = (&'a Score, &'a WindowRows, &'a [Vec<PointScore>]);
+
+/// What the report ran besides the evaluations: the best design's wear curve and the
+/// simulations of the reruns (start, best, wear), for the summary's total.
+struct Extra<'a> {
+    wear: &'a [(f64, Score)],
+    rerun_sims: u64,
+    /// The builds' Sobol seed ([`super::build_seed`]).
+    seed: u32,
+}
+
+/// The summary's section on a robust objective: how each design was scored, and the start's and
+/// best's figures (nominal from the reruns, the rest from their journaled scores).
+fn robust_section(s: &mut String, p: &Problem, entries: &[Entry], bi: usize, seed: u32, start: &Score, best: &Score) {
+    let spec = &p.spec;
+    let (a, b) = (&entries[0].score, &entries[bi].score);
+    let row = |s: &mut String, name: &str, x: String, y: String| {
+        let _ = writeln!(s, "| {name} | {x} | {y} |");
+    };
+    let nominal = |x: &Score| format!("{}/{} ({} %)", x.covered, x.points, pct(x.coverage));
+    match &spec.objective {
+        Objective::Nominal => {}
+        Objective::Quantile { q, draws, tolerances } => {
+            let _ = writeln!(
+                s,
+                "## Objective: the {} quantile over {draws} builds\n\nEach design is scored over the same {draws} \
+                 builds: Owen-scrambled Sobol points (seed {}, the low 32 bits of the search's seed) drawn once and \
+                 mapped around the design's own values (a relative width follows the searched value; a band that \
+                 leaves the key's range is clipped to it). Its coverage is the {} quantile of the builds' coverage \
+                 (linear between the sorted builds, Hyndman-Fan type 7, as `softswitch robust`); the margin, the \
+                 efficiency term and the constraint penalty of the objective are their means over the builds.\n",
+                fmt_f64(*q),
+                seed,
+                fmt_f64(*q)
+            );
+            let _ = writeln!(s, "| key | spread (around the design's value) |\n|---|---|");
+            for t in tolerances {
+                let _ = writeln!(s, "| {} | {} |", t.key, t.written);
+            }
+            let mean = |x: &Score| x.per_run.iter().sum::<f64>() / x.per_run.len().max(1) as f64;
+            let min = |x: &Score| x.per_run.iter().copied().fold(f64::INFINITY, f64::min);
+            let _ = writeln!(s, "\n| | start | best |\n|---|---|---|");
+            row(s, "coverage at nominal values", nominal(start), nominal(best));
+            row(s, "mean coverage over the builds (%)", pct(mean(a)), pct(mean(b)));
+            row(
+                s,
+                &format!("{} quantile of the builds' coverage (%, the objective's)", fmt_f64(*q)),
+                pct(a.coverage),
+                pct(b.coverage),
+            );
+            row(s, "lowest build coverage (%)", pct(min(a)), pct(min(b)));
+            row(s, "objective", format!("{:.5}", a.objective), format!("{:.5}", b.objective));
+        }
+        Objective::Worst { scenarios } => {
+            let _ = writeln!(
+                s,
+                "## Objective: the worst of {} scenarios\n\nEach design is run with each scenario's keys set on it; its \
+                 coverage is the lowest over the scenarios; the margin, the efficiency term and the constraint penalty \
+                 of the objective are their means over the scenarios.\n",
+                scenarios.len()
+            );
+            let _ = writeln!(s, "| | start | best |\n|---|---|---|");
+            row(s, "coverage at nominal values", nominal(start), nominal(best));
+            for (i, sc) in scenarios.iter().enumerate() {
+                let c = |x: &Score| x.per_run.get(i).map_or("-".to_string(), |c| format!("{} %", pct(*c)));
+                row(s, &format!("coverage, scenario {} ({})", i + 1, sc.label), c(a), c(b));
+            }
+            row(s, "worst scenario's coverage (%, the objective's)", pct(a.coverage), pct(b.coverage));
+            row(s, "objective", format!("{:.5}", a.objective), format!("{:.5}", b.objective));
+        }
+    }
+    let _ = writeln!(s);
+}
 
 #[allow(clippy::too_many_arguments)]
 fn summary(
@@ -432,8 +549,10 @@ fn summary(
     start: Side,
     best: Side,
     checks: Option<&[Recheck]>,
+    extra: &Extra,
 ) -> String {
     let spec = &p.spec;
+    let robust = spec.objective != Objective::Nominal;
     let mut s = String::new();
     let _ = writeln!(s, "# {}\n", spec.title);
     let _ = writeln!(s, "Command: `{command}`\n");
@@ -486,7 +605,10 @@ fn summary(
         },
         if cons.is_empty() { String::new() } else { format!(", and it meets the constraints: {}", cons.join(", ")) }
     );
-    let _ = writeln!(s, "## Start against best\n");
+    if robust {
+        robust_section(&mut s, p, entries, bi, extra.seed, start.0, best.0);
+    }
+    let _ = writeln!(s, "## Start against best{}\n", if robust { " at nominal values" } else { "" });
     let _ = writeln!(s, "| | start | best |\n|---|---|---|");
     let (a, b) = (start.0, best.0);
     let row = |s: &mut String, name: &str, x: String, y: String| {
@@ -536,7 +658,8 @@ fn summary(
             at_stroke(best.1).to_string(),
         );
     }
-    row(&mut s, "objective", format!("{:.5}", a.objective), format!("{:.5}", b.objective));
+    let objective = if robust { "objective of the nominal values alone" } else { "objective" };
+    row(&mut s, objective, format!("{:.5}", a.objective), format!("{:.5}", b.objective));
     let _ = writeln!(s, "\n## Variables\n");
     let _ = writeln!(s, "| key | unit | bounds | start | best | on a bound |\n|---|---|---|---|---|---|");
     for (i, v) in spec.variables.iter().enumerate() {
@@ -582,6 +705,26 @@ fn summary(
                 let _ = writeln!(s, "{l}");
             }
         }
+    }
+    if let Some(w) = &spec.wear {
+        let points: Vec<(f64, &Score)> = extra.wear.iter().map(|(v, sc)| (*v, sc)).collect();
+        crate::robust::report::wear_section(&mut s, w, "The best design at its nominal values", &points);
+    }
+    if robust || spec.wear.is_some() {
+        let searched: u64 = entries.iter().map(|e| e.score.simulations).sum();
+        let _ = writeln!(
+            s,
+            "\nSimulations in total: {} ({searched} in the {} evaluations, {} in the reruns for this summary: the start \
+             and best designs at nominal values{}){}.",
+            searched + extra.rerun_sims,
+            entries.len(),
+            extra.rerun_sims,
+            if spec.wear.is_some() { ", the wear curve" } else { "" },
+            match checks {
+                Some(c) => format!(", and {} reference runs of the recheck", c.len()),
+                None => String::new(),
+            }
+        );
     }
     let _ = writeln!(s, "\n## Best design against the converged reference\n");
     match checks {

@@ -26,6 +26,7 @@
 //! locking soft switch operates properly, so a circuit without a moving locking piston is
 //! refused: it has no unlock timing to judge.
 
+use crate::robust::spec::{MAX_DRAWS, Tolerance, Wear, check_key, in_range, parse_tolerances, parse_wear};
 use crate::sweep::spec::{Plan, Source};
 use softswitch_core::Case;
 use softswitch_core::circuit::Presence;
@@ -59,6 +60,48 @@ pub struct Window {
     pub plan: Plan,
 }
 
+/// One scenario of the `worst` objective: keys set on the design, key units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// (key, value in the key's units), in the order written.
+    pub set: Vec<(String, f64)>,
+    /// `key = value, ..` as written (for the summary).
+    pub label: String,
+}
+
+/// What a design is scored on (docs/optimize.md, "Objectives").
+#[derive(Clone, Debug, PartialEq)]
+pub enum Objective {
+    /// The design at its nominal values (the default).
+    Nominal,
+    /// The `q`-quantile of the coverage over `draws` builds drawn from `tolerances` (the same
+    /// unit-cube Sobol points for every design, mapped around that design's own values).
+    Quantile {
+        /// The quantile, 0 < q < 1.
+        q: f64,
+        /// Builds per design.
+        draws: usize,
+        /// The `[tolerances]` table, read by robust's parser around the start design.
+        tolerances: Vec<Tolerance>,
+    },
+    /// The lowest coverage over the scenarios.
+    Worst {
+        /// At least one.
+        scenarios: Vec<Scenario>,
+    },
+}
+
+impl Objective {
+    /// The runs one evaluation makes per design (1, the draws or the scenarios).
+    pub fn runs(&self) -> usize {
+        match self {
+            Objective::Nominal => 1,
+            Objective::Quantile { draws, .. } => *draws,
+            Objective::Worst { scenarios } => scenarios.len(),
+        }
+    }
+}
+
 /// The optimisation problem.
 #[derive(Clone, Debug)]
 pub struct Spec {
@@ -84,6 +127,13 @@ pub struct Spec {
     pub initial_step: f64,
     /// The `[optimize]` table as TOML text (recorded in the journal).
     pub text: String,
+    /// What each design is scored on.
+    pub objective: Objective,
+    /// The wear curve of the best design's summary, if the file has `[wear]`.
+    pub wear: Option<Wear>,
+    /// The `[tolerances]` and `[wear]` tables as TOML text (recorded in the journal when not
+    /// empty, so a nominal run without them keeps its header).
+    pub robust_text: String,
 }
 
 /// Line of the first `needle` after the `[section]` header (or of the header), 1-based.
@@ -105,6 +155,31 @@ pub(crate) fn line_of(text: &str, section: &str, needle: &str) -> Option<usize> 
         }
     }
     start.map(|i| i + 1)
+}
+
+/// Line (1-based) of the assignment `key = ..` in the `[section]` table (before its next table).
+fn assignment_line(text: &str, section: &str, key: &str) -> Option<usize> {
+    let header = format!("[{section}]");
+    let mut inside = false;
+    for (i, l) in text.lines().enumerate() {
+        let t = l.trim_start();
+        if t.starts_with('[') {
+            inside = t.starts_with(&header);
+            continue;
+        }
+        if inside && t.strip_prefix(key).is_some_and(|r| r.trim_start().starts_with('=')) {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// Line (1-based) of the first `needle` at or after the first line holding `anchor` in the
+/// `[section]` table; the anchor's line when the needle is not found after it.
+fn line_after(text: &str, section: &str, anchor: &str, needle: &str) -> Option<usize> {
+    let from = assignment_line(text, section, anchor).or_else(|| line_of(text, section, anchor))?;
+    let found = text.lines().enumerate().skip(from - 1).find(|(_, l)| l.contains(needle)).map(|(i, _)| i + 1);
+    found.or(Some(from))
 }
 
 /// The preset text without its `[optimize...]` tables (commented out, so line numbers stay):
@@ -330,13 +405,17 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
                 | "max_peak_switch_pressure_mpa"
                 | "max_piston_travel_mm"
                 | "initial_step"
+                | "objective"
+                | "quantile"
+                | "draws"
+                | "scenarios"
         ) {
             return Err(err(
                 sec,
                 k,
                 format!("optimize.{k}"),
                 "unknown field: allowed title, budget, seed, variables, window, efficiency_weight, margin_weight, \
-                 max_peak_switch_pressure_mpa, max_piston_travel_mm, initial_step"
+                 max_peak_switch_pressure_mpa, max_piston_travel_mm, initial_step, objective, quantile, draws, scenarios"
                     .into(),
             )
             .into());
@@ -536,6 +615,17 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
         }
         variables.push(Variable { key: key.to_string(), unit: ps.unit, lo: b.0, hi: b.1, start });
     }
+    let start =
+        crate::optimize::eval::design_case(base, &variables, &variables.iter().map(|v| v.start).collect::<Vec<_>>())
+            .map_err(|m| err(sec, "", "optimize.variables".into(), m))?;
+    let objective = parse_objective(file, text, &whole, opt, &start, &windows)?;
+    let wear = parse_wear(file, text, &whole, &start, &windows)?;
+    let mut recorded = toml::Table::new();
+    for k in ["tolerances", "wear"] {
+        if let Some(v) = whole.get(k) {
+            recorded.insert(k.to_string(), v.clone());
+        }
+    }
     Ok(Spec {
         title,
         variables,
@@ -548,7 +638,136 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
         max_piston_travel_mm,
         initial_step,
         text: toml::to_string(opt).unwrap_or_default(),
+        objective,
+        wear,
+        robust_text: if recorded.is_empty() { String::new() } else { toml::to_string(&recorded).unwrap_or_default() },
     })
+}
+
+/// Read `objective`, `quantile`, `draws` and `scenarios` of the `[optimize]` table `opt` (and
+/// `[tolerances]` of the whole file `whole`) for the start design `start`, whose windows are
+/// `windows`. Each field belongs to one objective, so a field of another is refused rather than
+/// silently ignored.
+fn parse_objective(
+    file: &str,
+    text: &str,
+    whole: &toml::Table,
+    opt: &toml::Table,
+    start: &Case,
+    windows: &[Window],
+) -> Result<Objective, PresetError> {
+    let sec = "optimize";
+    // the line assigning `needle = ..` (`quantile` also appears in `objective = "quantile"`)
+    let err = |needle: &str, key: &str, message: String| PresetError {
+        file: file.to_string(),
+        line: assignment_line(text, sec, needle).or_else(|| line_of(text, sec, needle)),
+        key: Some(key.to_string()),
+        message,
+    };
+    let kind = match opt.get("objective") {
+        None => "nominal",
+        Some(v) => match v.as_str() {
+            Some(k @ ("nominal" | "quantile" | "worst")) => k,
+            _ => {
+                return Err(err(
+                    "objective",
+                    "optimize.objective",
+                    format!("unknown objective {v}: allowed \"nominal\" (default), \"quantile\", \"worst\""),
+                ));
+            }
+        },
+    };
+    for (field, owner) in [("quantile", "quantile"), ("draws", "quantile"), ("scenarios", "worst")] {
+        if opt.contains_key(field) && kind != owner {
+            return Err(err(
+                field,
+                &format!("optimize.{field}"),
+                format!("`{field}` belongs to objective = \"{owner}\" (this table's objective is \"{kind}\")"),
+            ));
+        }
+    }
+    if whole.contains_key("tolerances") && kind != "quantile" {
+        return Err(PresetError {
+            file: file.to_string(),
+            line: line_of(text, "tolerances", ""),
+            key: Some("tolerances".into()),
+            message: format!(
+                "[tolerances] is read only with objective = \"quantile\" (this file's objective is \"{kind}\"); \
+                 `softswitch robust` reads it too"
+            ),
+        });
+    }
+    match kind {
+        "quantile" => {
+            let q = match opt.get("quantile") {
+                None => {
+                    return Err(err(
+                        "objective",
+                        "optimize.quantile",
+                        "objective = \"quantile\" needs `quantile = Q`, 0 < Q < 1 (e.g. 0.1)".into(),
+                    ));
+                }
+                Some(v) => number(v).filter(|q| *q > 0.0 && *q < 1.0).ok_or_else(|| {
+                    err("quantile", "optimize.quantile", format!("allowed 0 < quantile < 1, found {v}"))
+                })?,
+            };
+            let draws = match opt.get("draws") {
+                None => crate::robust::spec::DEFAULT_DRAWS,
+                Some(v) => v.as_integer().filter(|n| (1..=MAX_DRAWS as i64).contains(n)).ok_or_else(|| {
+                    err("draws", "optimize.draws", format!("expected a whole number 1..{MAX_DRAWS}, found {v}"))
+                })? as usize,
+            };
+            if !whole.contains_key("tolerances") {
+                return Err(err(
+                    "objective",
+                    "optimize.objective",
+                    "objective = \"quantile\" draws its builds from a [tolerances] table: add one (docs/robust.md)"
+                        .into(),
+                ));
+            }
+            let tolerances = parse_tolerances(file, text, whole, start, windows)?;
+            Ok(Objective::Quantile { q, draws, tolerances })
+        }
+        "worst" => {
+            let arr = opt.get("scenarios").and_then(|v| v.as_array()).filter(|a| !a.is_empty()).ok_or_else(|| {
+                err(
+                    if opt.contains_key("scenarios") { "scenarios" } else { "objective" },
+                    "optimize.scenarios",
+                    "objective = \"worst\" needs `scenarios = [ { key = value, .. }, .. ]` (at least one)".into(),
+                )
+            })?;
+            let mut scenarios = Vec::new();
+            for (i, sc) in arr.iter().enumerate() {
+                let at = format!("optimize.scenarios[{i}]");
+                let t = sc.as_table().filter(|t| !t.is_empty()).ok_or_else(|| {
+                    err("scenarios", &at, format!("expected a table of key = value (key units), found {sc}"))
+                })?;
+                let mut set = Vec::new();
+                for (key, v) in t {
+                    let named = format!("{at}.{key}");
+                    // the key's line at or after `scenarios` (a variable may name the same key above)
+                    let e = |m: String| PresetError {
+                        file: file.to_string(),
+                        line: line_after(text, sec, "scenarios", key),
+                        key: Some(named.clone()),
+                        message: m,
+                    };
+                    let ps = check_key(key, start, windows, "be set by a scenario").map_err(e)?;
+                    let x = number(v).ok_or_else(|| e(format!("expected a number in {}, found {v}", ps.unit)))?;
+                    in_range(ps, x).map_err(e)?;
+                    set.push((key.clone(), x));
+                }
+                let label = set
+                    .iter()
+                    .map(|(k, x)| format!("{k} = {}", crate::sweep::flat::fmt_f64(*x)))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                scenarios.push(Scenario { set, label });
+            }
+            Ok(Objective::Worst { scenarios })
+        }
+        _ => Ok(Objective::Nominal),
+    }
 }
 
 #[cfg(test)]

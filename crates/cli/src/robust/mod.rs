@@ -216,6 +216,9 @@ fn eval_spec(spec: &RobustSpec, windows: Vec<Window>, name: &str) -> EvalSpec {
         max_piston_travel_mm: spec.max_piston_travel_mm,
         initial_step: 0.3,
         text: String::new(),
+        objective: crate::optimize::spec::Objective::Nominal,
+        wear: None,
+        robust_text: String::new(),
     }
 }
 

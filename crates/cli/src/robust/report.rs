@@ -390,16 +390,8 @@ fn summary(
         }
     }
     if let Some(w) = &study.spec.wear {
-        let _ = writeln!(
-            s,
-            "\n## Wear\n\nThe nominal design with `{}` at each value.\n\n| {} ({}) | coverage | mean efficiency, covered |\n|---|---|---|",
-            w.key, w.key, w.unit
-        );
-        for (v, i) in wear {
-            let sc = &sc.scores[*i];
-            let e = if sc.covered > 0 { format!("{:.2} %", 100.0 * sc.efficiency_covered) } else { "-".into() };
-            let _ = writeln!(s, "| {} | {}/{} ({}) | {e} |", fmt_f64(*v), sc.covered, sc.points, pct(sc.coverage));
-        }
+        let points: Vec<(f64, &Score)> = wear.iter().map(|(v, i)| (*v, &sc.scores[*i])).collect();
+        wear_section(&mut s, w, "The nominal design", &points);
     }
     let _ = writeln!(
         s,
@@ -409,6 +401,21 @@ fn summary(
          of one or two axes), `journal.jsonl`."
     );
     s
+}
+
+/// The `## Wear` section of a summary: `design` (e.g. "The nominal design") with the wear key
+/// at each value, its coverage and mean efficiency over the covered points. Shared by `robust`
+/// and `optimize` (the best design's wear curve).
+pub(crate) fn wear_section(s: &mut String, w: &super::spec::Wear, design: &str, points: &[(f64, &Score)]) {
+    let _ = writeln!(
+        s,
+        "\n## Wear\n\n{design} with `{}` at each value.\n\n| {} ({}) | coverage | mean efficiency, covered |\n|---|---|---|",
+        w.key, w.key, w.unit
+    );
+    for (v, sc) in points {
+        let e = if sc.covered > 0 { format!("{:.2} %", 100.0 * sc.efficiency_covered) } else { "-".into() };
+        let _ = writeln!(s, "| {} | {}/{} ({}) | {e} |", fmt_f64(*v), sc.covered, sc.points, pct(sc.coverage));
+    }
 }
 
 fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {

@@ -115,9 +115,19 @@ pub fn map(t: &Tolerance, u: f64) -> f64 {
     }
 }
 
+/// Every build's unit-cube point: `units[build][tolerance]`, each coordinate in [0, 1). These
+/// are the common random numbers: `optimize` draws them once and maps them around each
+/// searched design ([`map`] of [`Tolerance::around`](super::spec::Tolerance::around)).
+pub fn draw_units(tolerances: &[Tolerance], n: usize, seed: u32) -> Vec<Vec<f64>> {
+    (0..n).map(|b| tolerances.iter().map(|t| unit(b, &t.key, seed)).collect()).collect()
+}
+
 /// Every build's values (key units): `draws[build][tolerance]`.
 pub fn draw(tolerances: &[Tolerance], n: usize, seed: u32) -> Vec<Vec<f64>> {
-    (0..n).map(|b| tolerances.iter().map(|t| map(t, unit(b, &t.key, seed))).collect()).collect()
+    draw_units(tolerances, n, seed)
+        .iter()
+        .map(|u| tolerances.iter().zip(u).map(|(t, &x)| map(t, x)).collect())
+        .collect()
 }
 
 #[cfg(test)]
@@ -126,7 +136,7 @@ mod tests {
 
     fn tol(key: &str, dist: Dist) -> Tolerance {
         let s = softswitch_core::params::spec(key).unwrap();
-        Tolerance { key: key.into(), unit: s.unit, nominal: 27.3, dist, written: String::new() }
+        Tolerance { key: key.into(), unit: s.unit, nominal: 27.3, dist, written: String::new(), share: None }
     }
 
     #[test]

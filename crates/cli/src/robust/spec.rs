@@ -61,12 +61,31 @@ pub struct Tolerance {
     pub dist: Dist,
     /// The entry as written (for the summary), e.g. `uniform ±20 %`.
     pub written: String,
+    /// The share of the design's value when the width is relative (`relative = true`), so the
+    /// width can follow another design's value ([`Tolerance::around`]); `None` for absolute widths.
+    pub share: Option<f64>,
 }
 
 impl Tolerance {
     /// The key's spec (the key was checked when parsed).
     pub fn spec(&self) -> Option<&'static ParamSpec> {
         spec(&self.key)
+    }
+
+    /// This tolerance around another design's value `nominal` (key units): a relative width is
+    /// the same share of the new value, an absolute width and `values` stay. `optimize` uses it
+    /// to spread each searched design by its own tolerances (docs/optimize.md).
+    pub fn around(&self, nominal: f64) -> Tolerance {
+        let mut t = self.clone();
+        t.nominal = nominal;
+        if let Some(r) = self.share {
+            t.dist = match &self.dist {
+                Dist::Uniform { .. } => Dist::Uniform { half: r * nominal.abs() },
+                Dist::Normal { .. } => Dist::Normal { sigma: r * nominal.abs() },
+                d => d.clone(),
+            };
+        }
+        t
     }
 
     /// The one-at-a-time cases of the sensitivity sweep: (label, value). Uniform: the band's
@@ -132,7 +151,7 @@ fn keys_hint(key: &str) -> String {
 
 /// Check that `key` can be varied in this study: a real-valued circuit key of the base case's
 /// circuit, not an axis or `set` key of a window (which would replace the drawn value).
-fn check_key(key: &str, base: &Case, windows: &[Window], what: &str) -> Result<&'static ParamSpec, String> {
+pub(crate) fn check_key(key: &str, base: &Case, windows: &[Window], what: &str) -> Result<&'static ParamSpec, String> {
     let ps = spec(key).ok_or_else(|| keys_hint(key))?;
     if ps.kind != Kind::Real || ps.group == Group::Run {
         return Err(format!(
@@ -164,7 +183,7 @@ fn check_key(key: &str, base: &Case, windows: &[Window], what: &str) -> Result<&
 }
 
 /// Whether `x` (key units) is inside the key's range.
-fn in_range(ps: &ParamSpec, x: f64) -> Result<(), String> {
+pub(crate) fn in_range(ps: &ParamSpec, x: f64) -> Result<(), String> {
     value_to_si(ps, &toml::Value::Float(x)).map(|_| ())
 }
 
@@ -177,6 +196,83 @@ pub fn parse(
     base: &Case,
     windows: &[Window],
 ) -> Result<RobustSpec, PresetError> {
+    let err = |section: &str, needle: &str, key: String, message: String| PresetError {
+        file: file.to_string(),
+        line: line_of(text, section, needle),
+        key: Some(key),
+        message,
+    };
+    let tolerances = parse_tolerances(file, text, whole, base, windows)?;
+    let wear = parse_wear(file, text, whole, base, windows)?;
+    // [robust]
+    let mut draws = DEFAULT_DRAWS;
+    let mut seed = 1u32;
+    let mut max_peak_switch_pressure_mpa = None;
+    let mut max_piston_travel_mm = None;
+    if let Some(r) = whole.get("robust") {
+        let sec = "robust";
+        let r = r.as_table().ok_or_else(|| err("", "robust", "robust".into(), "expected a table `[robust]`".into()))?;
+        for (k, v) in r {
+            let e = |m: String| err(sec, k, format!("robust.{k}"), m);
+            match k.as_str() {
+                "draws" => {
+                    draws = v
+                        .as_integer()
+                        .filter(|n| (1..=MAX_DRAWS as i64).contains(n))
+                        .ok_or_else(|| e(format!("expected a whole number 1..{MAX_DRAWS}, found {v}")))?
+                        as usize;
+                }
+                "seed" => {
+                    seed = v
+                        .as_integer()
+                        .and_then(|n| u32::try_from(n).ok())
+                        .ok_or_else(|| e(format!("expected a whole number 0..{}, found {v}", u32::MAX)))?;
+                }
+                "max_peak_switch_pressure_mpa" | "max_piston_travel_mm" => {
+                    let x = number(v)
+                        .filter(|x| *x > 0.0 && x.is_finite())
+                        .ok_or_else(|| e(format!("expected a positive number, found {v}")))?;
+                    if k == "max_piston_travel_mm" {
+                        max_piston_travel_mm = Some(x);
+                    } else {
+                        max_peak_switch_pressure_mpa = Some(x);
+                    }
+                }
+                _ => {
+                    return Err(e(
+                        "unknown field: allowed draws, seed, max_peak_switch_pressure_mpa, max_piston_travel_mm".into(),
+                    ));
+                }
+            }
+        }
+    }
+    let mut recorded = toml::Table::new();
+    for k in ["tolerances", "wear", "robust"] {
+        if let Some(v) = whole.get(k) {
+            recorded.insert(k.to_string(), v.clone());
+        }
+    }
+    Ok(RobustSpec {
+        tolerances,
+        wear,
+        draws,
+        seed,
+        max_peak_switch_pressure_mpa,
+        max_piston_travel_mm,
+        text: toml::to_string(&recorded).unwrap_or_default(),
+    })
+}
+
+/// Read the `[tolerances]` table of the file `file` (text `text`, parsed as `whole`) around the
+/// design `base`, whose windows are `windows`: the toleranced keys in the order of `softswitch
+/// keys`. Shared by `robust` and `optimize`'s quantile objective (the same syntax and errors).
+pub(crate) fn parse_tolerances(
+    file: &str,
+    text: &str,
+    whole: &toml::Table,
+    base: &Case,
+    windows: &[Window],
+) -> Result<Vec<Tolerance>, PresetError> {
     let err = |section: &str, needle: &str, key: String, message: String| PresetError {
         file: file.to_string(),
         line: line_of(text, section, needle),
@@ -230,6 +326,8 @@ pub fn parse(
         };
         let nominal = crate::sweep::spec::tidy((ps.get)(base) / ps.scale);
         let unit = ps.unit;
+        // the written width, kept for a relative tolerance around another design's value
+        let raw_share = t.get(kinds[0]).and_then(number).unwrap_or(0.0);
         let (dist, written) = match kinds[0] {
             "values" => {
                 if relative {
@@ -284,7 +382,14 @@ pub fn parse(
                 }
             }
         };
-        tolerances.push(Tolerance { key: key.clone(), unit, nominal, dist, written });
+        tolerances.push(Tolerance {
+            key: key.clone(),
+            unit,
+            nominal,
+            dist,
+            written,
+            share: relative.then_some(raw_share),
+        });
     }
     if tolerances.is_empty() {
         return Err(err(sec, "", "tolerances".into(), "empty [tolerances] table: give at least one key".into()));
@@ -292,6 +397,24 @@ pub fn parse(
     let order = |k: &str| softswitch_core::params::PARAM_SPECS.iter().position(|s| s.key == k).unwrap_or(usize::MAX);
     tolerances.sort_by_key(|t| order(&t.key));
 
+    Ok(tolerances)
+}
+
+/// Read the optional `[wear]` table of the file `file` (text `text`, parsed as `whole`) for the
+/// design `base`, whose windows are `windows`. Shared by `robust` and `optimize`.
+pub(crate) fn parse_wear(
+    file: &str,
+    text: &str,
+    whole: &toml::Table,
+    base: &Case,
+    windows: &[Window],
+) -> Result<Option<Wear>, PresetError> {
+    let err = |section: &str, needle: &str, key: String, message: String| PresetError {
+        file: file.to_string(),
+        line: line_of(text, section, needle),
+        key: Some(key),
+        message,
+    };
     // [wear]
     let wear = match whole.get("wear") {
         None => None,
@@ -370,61 +493,5 @@ pub fn parse(
         }
     };
 
-    // [robust]
-    let mut draws = DEFAULT_DRAWS;
-    let mut seed = 1u32;
-    let mut max_peak_switch_pressure_mpa = None;
-    let mut max_piston_travel_mm = None;
-    if let Some(r) = whole.get("robust") {
-        let sec = "robust";
-        let r = r.as_table().ok_or_else(|| err("", "robust", "robust".into(), "expected a table `[robust]`".into()))?;
-        for (k, v) in r {
-            let e = |m: String| err(sec, k, format!("robust.{k}"), m);
-            match k.as_str() {
-                "draws" => {
-                    draws = v
-                        .as_integer()
-                        .filter(|n| (1..=MAX_DRAWS as i64).contains(n))
-                        .ok_or_else(|| e(format!("expected a whole number 1..{MAX_DRAWS}, found {v}")))?
-                        as usize;
-                }
-                "seed" => {
-                    seed = v
-                        .as_integer()
-                        .and_then(|n| u32::try_from(n).ok())
-                        .ok_or_else(|| e(format!("expected a whole number 0..{}, found {v}", u32::MAX)))?;
-                }
-                "max_peak_switch_pressure_mpa" | "max_piston_travel_mm" => {
-                    let x = number(v)
-                        .filter(|x| *x > 0.0 && x.is_finite())
-                        .ok_or_else(|| e(format!("expected a positive number, found {v}")))?;
-                    if k == "max_piston_travel_mm" {
-                        max_piston_travel_mm = Some(x);
-                    } else {
-                        max_peak_switch_pressure_mpa = Some(x);
-                    }
-                }
-                _ => {
-                    return Err(e(
-                        "unknown field: allowed draws, seed, max_peak_switch_pressure_mpa, max_piston_travel_mm".into(),
-                    ));
-                }
-            }
-        }
-    }
-    let mut recorded = toml::Table::new();
-    for k in ["tolerances", "wear", "robust"] {
-        if let Some(v) = whole.get(k) {
-            recorded.insert(k.to_string(), v.clone());
-        }
-    }
-    Ok(RobustSpec {
-        tolerances,
-        wear,
-        draws,
-        seed,
-        max_peak_switch_pressure_mpa,
-        max_piston_travel_mm,
-        text: toml::to_string(&recorded).unwrap_or_default(),
-    })
+    Ok(wear)
 }
