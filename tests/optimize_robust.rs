@@ -88,6 +88,13 @@ fn a_quantile_of_zero_width_builds_is_the_nominal_score() {
     for col in ["coverage", "objective", "margin", "preload_n", "sleeve_shim_mm"] {
         assert_eq!(column(&d.join("n"), col), column(&d.join("q"), col), "{col}");
     }
+    // a nominal run's journal is the format earlier versions wrote: no `robust` header field,
+    // no `per_run` in its lines
+    let j = std::fs::read_to_string(d.join("n/journal.jsonl")).unwrap();
+    let head: serde_json::Value = serde_json::from_str(j.lines().next().unwrap()).unwrap();
+    let keys: Vec<&String> = head.as_object().unwrap().keys().collect();
+    assert_eq!(keys, ["base_case", "method", "overrides", "preset", "seed", "spec", "version"], "{head}");
+    assert!(!j.contains("per_run"), "{j}");
     // the counts are over every build x point: 3 builds of the 2 points
     assert!(column(&d.join("q"), "points").iter().all(|p| p == "6"));
     let summary = std::fs::read_to_string(d.join("q/summary.md")).unwrap();

@@ -656,6 +656,34 @@ mod tests {
         assert!(searches >= 3, "window.toml, window-dual.toml and window-robust.toml");
     }
 
+    /// The builds of the quantile objective are the same unit-cube points for every design,
+    /// mapped around that design's own values: a relative tolerance on a design variable (the
+    /// gap, ±20 %) gives two designs the same relative offsets, inside their own bands, and a
+    /// key that is not a variable the same values.
+    #[test]
+    fn builds_follow_each_designs_own_values() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../presets/optimize/window-robust.toml");
+        let p = load(&Cli::try_parse_from(["optimize".as_ref(), path.as_os_str()]).unwrap().args).unwrap();
+        let gap = |c: &Case| c.params.piston_gap * 1e6;
+        let vars = &p.spec.variables;
+        let at = |g: f64| {
+            let x: Vec<f64> = vars.iter().map(|v| if v.key == "gap_um" { g } else { v.start }).collect();
+            design_case(&p.base, vars, &x).unwrap()
+        };
+        let (small, large) = (at(5.0), at(15.0));
+        let (a, b) = (eval::runs_of(&p.spec, &p.units, &small), eval::runs_of(&p.spec, &p.units, &large));
+        assert_eq!((a.len(), b.len()), (16, 16));
+        for (x, y) in a.iter().zip(&b) {
+            let (rx, ry) = (gap(x) / 5.0, gap(y) / 15.0);
+            assert!((0.8..=1.2).contains(&rx), "{rx}");
+            assert!((rx - ry).abs() < 1e-9, "{rx} against {ry}");
+            // the spring rate is no variable here: the same build value for both designs
+            assert_eq!(x.params.spring_rate.to_bits(), y.params.spring_rate.to_bits());
+        }
+        // the builds differ from one another
+        assert!(a.windows(2).any(|w| gap(&w[0]) != gap(&w[1])));
+    }
+
     /// `presets/optimize/window-robust.toml` is the robust version of `window.toml`: the 10th
     /// percentile over 16 builds of its six tolerances, the gap searched in its design band from
     /// the as-built 12.7 um, window.toml's windows, a 5-value wear curve of the gap; and the builds

@@ -21,6 +21,10 @@
 //! axes, `set` and errors are those of `[sweep]` (docs/sweep.md); errors name the file, line and
 //! `optimize...` key.
 //!
+//! `objective = "quantile"` (with `quantile`, `draws` and the file's `[tolerances]`, read by
+//! robust's parser) and `objective = "worst"` (with `scenarios`) score each design over several
+//! runs of it instead of its nominal values ([`Objective`]; docs/optimize.md, "Robust objectives").
+//!
 //! Every window runs the circuit of the file's case (`circuit = ..`, possibly through
 //! `extends`, or `--set circuit=..`): `soft-switch` or `dual`. Coverage counts the points whose
 //! locking soft switch operates properly, so a circuit without a moving locking piston is
