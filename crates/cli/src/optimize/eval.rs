@@ -342,8 +342,20 @@ fn reduce(spec: &Spec, pts: &[Vec<PointScore>]) -> Score {
     }
 }
 
-/// A short description of a score.
+/// A short description of a score (for a robust objective, its coverage figure and the covered
+/// share of every run x point).
 pub fn describe(s: &Score) -> String {
+    if !s.per_run.is_empty() {
+        return format!(
+            "coverage {:.1} % (objective's; {}/{} points covered over its {} runs), margin {}, mean efficiency {:.2} %",
+            100.0 * s.coverage,
+            s.covered,
+            s.points,
+            s.per_run.len(),
+            fmt_f64((s.margin * 1e4).round() / 1e4),
+            100.0 * s.efficiency_mean
+        );
+    }
     format!(
         "coverage {}/{} ({:.1} %), margin {}, mean efficiency {:.2} %",
         s.covered,

@@ -568,12 +568,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if !args.quiet {
         eprintln!(
             "optimize {}: {} variables, {} windows ({points} points), budget {budget} evaluations ({} in the journal), \
-             {:?} seed {seed}, {threads} thread(s)",
+             {:?} seed {seed}, {threads} thread(s), objective {}",
             problem.name,
             spec.variables.len(),
             spec.windows.len(),
             entries.len().min(budget),
-            args.method
+            args.method,
+            match &spec.objective {
+                spec::Objective::Nominal => "nominal".to_string(),
+                spec::Objective::Quantile { q, draws, .. } => format!("the {q} quantile over {draws} builds"),
+                spec::Objective::Worst { scenarios } => format!("the worst of {} scenarios", scenarios.len()),
+            }
         );
     }
     let started = Instant::now();
