@@ -18,8 +18,9 @@ fn every_preset_loads() {
     }
     assert_eq!(
         files.len(),
-        21,
-        "design, updated 1-3, baseline, control, ten cases, four architectures and the optimised design"
+        22,
+        "design, updated 1-3, baseline, control, ten cases, four architectures and the optimised designs \
+         (nominal and robust)"
     );
 }
 

@@ -731,27 +731,31 @@ mod tests {
         assert_eq!(plain.spec.objective, spec::Objective::Nominal);
     }
 
-    /// `presets/optimized.toml` is what its header says, a design of `presets/optimize/window.toml`:
-    /// every variable inside its bounds and at 4 significant digits (the search's rounding), every
-    /// other key the search's start design's.
+    /// `presets/optimized.toml` and `presets/optimized-robust.toml` are what their headers say,
+    /// designs of `presets/optimize/window.toml` and `window-robust.toml`: every variable inside
+    /// its bounds and at 4 significant digits (the search's rounding), every other key the
+    /// search's start design's.
     #[test]
-    fn the_shipped_optimum_is_a_design_of_its_search() {
+    fn the_shipped_optima_are_designs_of_their_searches() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let search = root.join("presets/optimize/window.toml");
-        let cli = Cli::try_parse_from(["optimize".as_ref(), search.as_os_str()]).unwrap();
-        let problem = load(&cli.args).unwrap();
-        let best = softswitch_core::preset::load(&root.join("presets/optimized.toml")).unwrap().case;
-        let start = problem.preset_case;
-        for spec in softswitch_core::params::PARAM_SPECS {
-            let (b, s) = ((spec.get)(&best) / spec.scale, (spec.get)(&start) / spec.scale);
-            match problem.spec.variables.iter().find(|v| v.key == spec.key) {
-                Some(v) => {
-                    assert!(v.lo <= b && b <= v.hi, "{}: {b} outside [{}, {}]", spec.key, v.lo, v.hi);
-                    assert_eq!(format!("{:.3e}", b).parse::<f64>().unwrap(), b, "{}: {b} not at 4 digits", spec.key);
+        for (search, optimum) in [("window.toml", "optimized.toml"), ("window-robust.toml", "optimized-robust.toml")] {
+            let search = root.join("presets/optimize").join(search);
+            let cli = Cli::try_parse_from(["optimize".as_ref(), search.as_os_str()]).unwrap();
+            let problem = load(&cli.args).unwrap();
+            let best = softswitch_core::preset::load(&root.join("presets").join(optimum)).unwrap().case;
+            let start = problem.preset_case;
+            for spec in softswitch_core::params::PARAM_SPECS {
+                let (b, s) = ((spec.get)(&best) / spec.scale, (spec.get)(&start) / spec.scale);
+                match problem.spec.variables.iter().find(|v| v.key == spec.key) {
+                    Some(v) => {
+                        assert!(v.lo <= b && b <= v.hi, "{optimum} {}: {b} outside [{}, {}]", spec.key, v.lo, v.hi);
+                        let four = format!("{:.3e}", b).parse::<f64>().unwrap();
+                        assert_eq!(four, b, "{optimum} {}: {b} not at 4 digits", spec.key);
+                    }
+                    None => assert_eq!(b.to_bits(), s.to_bits(), "{optimum} {}: {b} differs from {s}", spec.key),
                 }
-                None => assert_eq!(b.to_bits(), s.to_bits(), "{}: {b} differs from the start's {s}", spec.key),
             }
+            assert_eq!(best.circuit, start.circuit);
         }
-        assert_eq!(best.circuit, start.circuit);
     }
 }
