@@ -39,6 +39,9 @@ pub enum Check {
     EfficiencyBounds,
     /// A flow duty is outside [0, 1].
     FlowDutyBounds,
+    /// The pump did no positive work over the period (tank-referenced, Eq 4.1's denominator):
+    /// the efficiency is undefined, whatever its figure.
+    PumpEnergy,
     /// A peak pressure exceeds the components' rating (`pressure_rating_mpa`, gauge).
     PressureRating,
     /// The thesis Euler solver's result changes by more than [`EULER_STEP_LIMIT`] when its
@@ -60,6 +63,7 @@ impl Check {
             Check::LedgerClosure => "ledger-closure",
             Check::EfficiencyBounds => "efficiency-bounds",
             Check::FlowDutyBounds => "flow-duty-bounds",
+            Check::PumpEnergy => "pump-energy",
             Check::PressureRating => "pressure-rating",
             Check::EulerStep => "euler-step",
             Check::NonFinite => "non-finite",
@@ -78,6 +82,10 @@ impl Check {
             Check::LedgerClosure => "energy ledger does not close (closure error over pump energy)",
             Check::EfficiencyBounds => "an efficiency is outside the physical bounds [0, 1]",
             Check::FlowDutyBounds => "a flow duty is outside the physical bounds [0, 1]",
+            Check::PumpEnergy => {
+                "the pump did no positive work over the period (J, tank-referenced): the efficiency of Eq 4.1 \
+                 is undefined"
+            }
             Check::PressureRating => "peak pressure above the components' rating (gauge, Pa)",
             Check::EulerStep => {
                 "Euler result moves when the step is halved (estimated error of efficiency or flow duty): \
@@ -263,6 +271,11 @@ pub fn assess(model: &Model, r: &CycleReport, evidence: &SolverEvidence) -> Warn
         if !(0.0..=1.0).contains(&e) {
             flag(Check::EfficiencyBounds, e, if e < 0.0 { 0.0 } else { 1.0 });
         }
+    }
+    // a ratio over a pump energy that is not positive is no efficiency (a switched volume held
+    // below tank pressure made it negative, and the efficiency -0.0 passed the bounds)
+    if !matches!(r.ledger.pump_j.partial_cmp(&0.0), Some(core::cmp::Ordering::Greater)) {
+        flag(Check::PumpEnergy, r.ledger.pump_j, 0.0);
     }
     for d in [r.flow_duty, r.flow_duty_with_back_flow] {
         if !(0.0..=1.0).contains(&d) {

@@ -131,3 +131,19 @@ fn unlock_time_is_relative_to_its_own_command_cycle() {
     assert!((unlock_relative(&c, 0.001) - (0.001 + 0.3 - 0.302)).abs() < 1e-12);
     assert!(unlock_relative(&c, 0.2) < 0.0);
 }
+
+#[test]
+fn a_period_without_positive_pump_work_is_not_valid() {
+    // found by the property test above once the bounds allowed round-off: the switched volume
+    // held below tank pressure, pump energy -0.95 J, efficiency -0.0 inside the bounds
+    let mut c = Case { circuit: Circuit::Dual, ..Case::default() };
+    for (key, v) in [("air_switch_pct", 0.00005), ("passive_stroke_mm", 0.287704877538988)] {
+        let s = softswitch_core::params::spec(key).unwrap();
+        (s.set)(&mut c, v * s.scale);
+    }
+    c.settings.max_periods = 6;
+    c.settings.solver = Solver::Adaptive;
+    let r = simulate(&c).unwrap().report;
+    assert!(r.ledger.pump_j <= 0.0, "the case still has no positive pump work: {}", r.ledger.pump_j);
+    assert!(!r.valid && r.warnings.has(Check::PumpEnergy), "{:?}", r.warnings);
+}
