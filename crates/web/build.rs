@@ -12,8 +12,10 @@ fn main() {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".toml"))
         .collect();
-    names.sort();
-    let mut out = String::from("/// Every preset file of `presets/`: (file name, text), sorted by name.\n");
+    // by preset name (the stem), as the picker lists them: `optimized` before `optimized-robust`
+    // (by file name '-' would sort before '.')
+    names.sort_by(|a, b| a.trim_end_matches(".toml").cmp(b.trim_end_matches(".toml")));
+    let mut out = String::from("/// Every preset file of `presets/`: (file name, text), sorted by preset name.\n");
     out.push_str("pub static PRESET_FILES: &[(&str, &str)] = &[\n");
     for n in &names {
         let path = dir.join(n).canonicalize().unwrap();
