@@ -192,6 +192,13 @@ pub fn strip_optimize(text: &str) -> String {
     strip_tables(text, &["optimize"])
 }
 
+/// The tables `names` of a file (those it has) as TOML text, empty when it has none: what a
+/// journal header records of them, so a resume with other tables is refused.
+pub fn tables_text(whole: &toml::Table, names: &[&str]) -> String {
+    let recorded: toml::Table = names.iter().filter_map(|k| Some((k.to_string(), whole.get(*k)?.clone()))).collect();
+    if recorded.is_empty() { String::new() } else { toml::to_string(&recorded).unwrap_or_default() }
+}
+
 /// The preset text with every table named in `names` (and its sub-tables, `[NAME.x]`) commented
 /// out, so line numbers stay: the study tables (`[optimize]`, `[tolerances]`, `[wear]`,
 /// `[robust]`) that the preset loader does not know.
@@ -624,12 +631,6 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
             .map_err(|m| err(sec, "", "optimize.variables".into(), m))?;
     let objective = parse_objective(file, text, &whole, opt, &start, &windows)?;
     let wear = parse_wear(file, text, &whole, &start, &windows)?;
-    let mut recorded = toml::Table::new();
-    for k in ["tolerances", "wear"] {
-        if let Some(v) = whole.get(k) {
-            recorded.insert(k.to_string(), v.clone());
-        }
-    }
     Ok(Spec {
         title,
         variables,
@@ -644,7 +645,7 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
         text: toml::to_string(opt).unwrap_or_default(),
         objective,
         wear,
-        robust_text: if recorded.is_empty() { String::new() } else { toml::to_string(&recorded).unwrap_or_default() },
+        robust_text: tables_text(&whole, &["tolerances", "wear"]),
     })
 }
 

@@ -246,12 +246,6 @@ pub fn parse(
             }
         }
     }
-    let mut recorded = toml::Table::new();
-    for k in ["tolerances", "wear", "robust"] {
-        if let Some(v) = whole.get(k) {
-            recorded.insert(k.to_string(), v.clone());
-        }
-    }
     Ok(RobustSpec {
         tolerances,
         wear,
@@ -259,7 +253,7 @@ pub fn parse(
         seed,
         max_peak_switch_pressure_mpa,
         max_piston_travel_mm,
-        text: toml::to_string(&recorded).unwrap_or_default(),
+        text: crate::optimize::spec::tables_text(whole, &["tolerances", "wear", "robust"]),
     })
 }
 
