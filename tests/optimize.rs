@@ -166,6 +166,13 @@ fn same_bytes_with_one_and_two_threads() {
         .output()
         .unwrap();
     assert!(matches!(o.status.code(), Some(0) | Some(4)), "{}", String::from_utf8_lossy(&o.stderr));
+    // the preset leaves the solver to its reader, and so does its best design; --solver pins it
+    let best = std::fs::read_to_string(a.join("best.toml")).unwrap();
+    assert!(!best.contains("\nsolver ="), "{best}");
+    let pinned = tmp("threads").join("pinned");
+    ok(&optimize(&tiny(), &pinned, &["--budget", "1", "--solver", "adaptive"]));
+    let best = std::fs::read_to_string(pinned.join("best.toml")).unwrap();
+    assert!(best.contains("\nsolver = \"adaptive\"\n"), "{best}");
 }
 
 #[test]

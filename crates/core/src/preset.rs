@@ -509,6 +509,13 @@ pub fn apply_overrides(case: &mut Case, sets: &[String]) -> Result<(), PresetErr
 
 /// Write a case as a self-contained preset (every key, thesis units), loadable by [`load`].
 pub fn to_toml(case: &Case, header: &str) -> String {
+    to_toml_choosing(case, header, true)
+}
+
+/// [`to_toml`], writing the `solver` line only when `solver_chosen`: a preset that leaves the
+/// solver to its reader (sweeps and studies prefer the adaptive one, [`Preset::case_preferring`])
+/// keeps doing so when written back, e.g. as an optimisation's best design.
+pub fn to_toml_choosing(case: &Case, header: &str, solver_chosen: bool) -> String {
     let mut out = String::new();
     for line in header.lines() {
         out.push_str("# ");
@@ -516,7 +523,9 @@ pub fn to_toml(case: &Case, header: &str) -> String {
         out.push('\n');
     }
     out.push_str(&format!("circuit = \"{}\"\n", case.circuit.name()));
-    out.push_str(&format!("solver = \"{}\"\n", case.settings.solver.name()));
+    if solver_chosen {
+        out.push_str(&format!("solver = \"{}\"\n", case.settings.solver.name()));
+    }
     if let Circuit::Locked { displacement } = case.circuit {
         out.push_str(&format!("locked_displacement_mm = {}\n", fmt_num(displacement * 1e3)));
     }

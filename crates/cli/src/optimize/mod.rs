@@ -157,6 +157,9 @@ pub struct Problem {
     pub preset_case: Case,
     /// Preset name.
     pub name: String,
+    /// Whether the preset chain, `--set` or `--solver` chose the solver: only then does best.toml
+    /// name one (otherwise it leaves the choice to its reader, as the preset did).
+    pub solver_chosen: bool,
     /// The builds' unit-cube points `units[build][tolerance]` of the quantile objective, drawn
     /// once from the seed (empty for the other objectives).
     pub units: Vec<Vec<f64>>,
@@ -188,7 +191,13 @@ pub fn load(args: &Args) -> anyhow::Result<Problem> {
         }
         _ => Vec::new(),
     };
-    Ok(Problem { spec, base, preset_case, name: preset.name.clone(), units })
+    let solver_chosen = preset.keys.iter().any(|k| k == "solver") || overrides.iter().any(|o| is_solver_assignment(o));
+    Ok(Problem { spec, base, preset_case, name: preset.name.clone(), solver_chosen, units })
+}
+
+/// Whether an override `KEY=VALUE` sets the solver.
+fn is_solver_assignment(assignment: &str) -> bool {
+    assignment.split_once('=').is_some_and(|(k, _)| k.trim() == "solver")
 }
 
 /// Load the preset at `path` from `stripped`, its text with the study tables commented out
@@ -742,7 +751,12 @@ mod tests {
             let search = root.join("presets/optimize").join(search);
             let cli = Cli::try_parse_from(["optimize".as_ref(), search.as_os_str()]).unwrap();
             let problem = load(&cli.args).unwrap();
-            let best = softswitch_core::preset::load(&root.join("presets").join(optimum)).unwrap().case;
+            let best = softswitch_core::preset::load(&root.join("presets").join(optimum)).unwrap();
+            // best.toml names a solver only when the search's preset did: a pinned thesis Euler
+            // would make every study of the optimum about 50x slower than the search that found it
+            let names_solver = best.keys.iter().any(|k| k == "solver");
+            assert_eq!(names_solver, problem.solver_chosen, "{optimum}: solver line");
+            let best = best.case;
             let start = problem.preset_case;
             for spec in softswitch_core::params::PARAM_SPECS {
                 let (b, s) = ((spec.get)(&best) / spec.scale, (spec.get)(&start) / spec.scale);

@@ -437,7 +437,10 @@ pub fn write_all(
         entries.len(),
         spec.variables.iter().map(|v| v.key.as_str()).collect::<Vec<_>>().join(", ")
     );
-    std::fs::write(out.join("best.toml"), softswitch_core::preset::to_toml(&preset_best, &toml_header))?;
+    std::fs::write(
+        out.join("best.toml"),
+        softswitch_core::preset::to_toml_choosing(&preset_best, &toml_header, p.solver_chosen),
+    )?;
 
     let checks = if with_recheck {
         if !quiet {
