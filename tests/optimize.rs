@@ -199,21 +199,67 @@ fn resume_gives_the_bytes_of_a_straight_run() {
 }
 
 #[test]
-fn circuits_without_a_moving_locking_piston_are_refused() {
+fn circuits_without_a_moving_locking_piston_are_judged_by_efficiency() {
     let d = tmp("circuit");
     let at = |name: &str| format!("extends = {:?}\n", preset(name).display().to_string());
-    let body = "\n[optimize]\nvariables = [\n  { key = \"preload_n\", bounds = [10.0, 40.0] },\n]\n\n[optimize.window.w]\ntarget_flow_duty = 0.3\naxes = [\n  { key = \"load_pressure_mpa\", values = [5.0] },\n]\n";
-    let why = "has no moving locking soft switch";
-    // (name, text, extra arguments, where, what)
+    let body = "\n[optimize]\nbudget = 2\nvariables = [\n  { key = \"relief_crack_pressure_mpa\", bounds = [5.0, 12.0] },\n]\n\n[optimize.window.w]\ntarget_flow_duty = 0.3\naxes = [\n  { key = \"load_pressure_mpa\", values = [5.0] },\n]\n";
+    let f = d.join("relief.toml");
+    std::fs::write(&f, format!("{}max_periods = 6\n{body}", at("relief"))).unwrap();
+    let out = d.join("relief");
+    ok(&optimize(&f, &out, &[]));
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    for want in ["Circuit: `relief`", "no unlock timing to judge", "operable efficiency (%, points not covered at 0)"] {
+        assert!(summary.contains(want), "expected `{want}` in: {summary}");
+    }
+    // the objective is minus the operable efficiency: the history says so for every evaluation
+    let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 3, "{history}");
+}
+
+#[test]
+fn bad_optimize_circuit_tables_are_refused() {
+    let d = tmp("circuit-refused");
+    let at = |name: &str| format!("extends = {:?}\n", preset(name).display().to_string());
     let cases: Vec<(&str, String, Vec<&str>, &str, &str)> = vec![
-        ("in-file", format!("{}circuit = \"passive\"\n{body}", at("baseline")), vec![], ":2: key `circuit`", why),
-        ("extended", format!("{}{body}", at("passive")), vec![], ":1: key `circuit`", "passive.toml:"),
         (
-            "override",
-            format!("{}{body}", at("dual")),
-            vec!["--set", "circuit=none"],
-            ": key `circuit`",
-            "--set circuit=none",
+            "unknown-circuit",
+            format!(
+                "{}\n[optimize]\n\n[optimize.window.w]\naxes = [{{ key = \"load_pressure_mpa\", values = [5.0] }}]\n\n[optimize.circuit.turbo]\n",
+                at("baseline")
+            ),
+            vec![],
+            ":8: key `optimize.circuit.turbo`",
+            "unknown circuit `turbo`",
+        ),
+        (
+            "top-level-variables",
+            format!(
+                "{}\n[optimize]\nvariables = [{{ key = \"preload_n\", bounds = [10.0, 40.0] }}]\n\n[optimize.window.w]\naxes = [{{ key = \"load_pressure_mpa\", values = [5.0] }}]\n\n[optimize.circuit.relief]\n",
+                at("baseline")
+            ),
+            vec![],
+            ":4: key `optimize.variables`",
+            "gives each circuit its own `variables`",
+        ),
+        (
+            "circuit-field",
+            format!(
+                "{}\n[optimize]\n\n[optimize.window.w]\naxes = [{{ key = \"load_pressure_mpa\", values = [5.0] }}]\n\n[optimize.circuit.relief]\nseed = 3\n",
+                at("baseline")
+            ),
+            vec![],
+            ":9: key `optimize.circuit.relief.seed`",
+            "allowed variables, budget",
+        ),
+        (
+            "circuit-variable-absent-part",
+            format!(
+                "{}\n[optimize]\n\n[optimize.window.w]\naxes = [{{ key = \"load_pressure_mpa\", values = [5.0] }}]\n\n[optimize.circuit.soft-switch]\nvariables = [{{ key = \"relief_gain_lpm_mpa\", bounds = [1.0, 9.0] }}]\n",
+                at("baseline")
+            ),
+            vec![],
+            ":9: key `optimize.circuit.soft-switch.variables[0] (relief_gain_lpm_mpa)`",
+            "circuit `soft-switch` has no relief valve",
         ),
         (
             "passive-variable",
@@ -258,4 +304,52 @@ fn dual_runs_give_the_same_bytes_with_one_and_two_threads() {
     assert!(best.contains("circuit = \"dual\""), "{best}");
     // the window maps are named after the window, not the circuit
     assert!(a.join("window-best-tiny.png").exists() && a.join("window-start-tiny.svg").exists());
+}
+
+fn tiny_architectures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/optimize-tiny-architectures.toml")
+}
+
+#[test]
+fn a_comparison_searches_each_circuit_and_tables_them() {
+    let (a, _) = same_bytes_on_one_and_two_threads_all(&tiny_architectures(), "architectures");
+    let md = std::fs::read_to_string(a.join("architectures.md")).unwrap();
+    let csv = std::fs::read_to_string(a.join("architectures.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    // the file's order, each with its own evaluations: 3, the relief's own budget 2, and 1 without variables
+    for (row, (circuit, evals)) in rows[1..].iter().zip([("soft-switch", "3"), ("relief", "2"), ("none", "1")]) {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!((cells[0], cells[2]), (circuit, evals), "{row}");
+        let summary = std::fs::read_to_string(a.join(circuit).join("summary.md")).unwrap();
+        assert!(summary.contains(&format!("Circuit: `{circuit}`")), "{summary}");
+        assert!(summary.contains(&format!("{evals} evaluations")), "{summary}");
+    }
+    assert!(md.contains("| `none` (operable: no unlock to judge) | none (the preset's values) | 1 |"), "{md}");
+    assert!(md.contains("## Where the pump energy goes"), "{md}");
+    // the relief's searched key is in its best.toml, the soft switch's is not
+    let relief = std::fs::read_to_string(a.join("relief/best.toml")).unwrap();
+    assert!(relief.contains("circuit = \"relief\""), "{relief}");
+    // a circuit override cannot pick one of a comparison's circuits
+    let o = optimize(&tiny_architectures(), &tmp("architectures").join("set"), &["--set", "circuit=dual"]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("compares the circuits"));
+}
+
+/// [`same_bytes_on_one_and_two_threads`] comparing every file below the output folders.
+fn same_bytes_on_one_and_two_threads_all(preset: &Path, name: &str) -> (PathBuf, String) {
+    let d = tmp(name);
+    let (a, b) = (d.join("t1"), d.join("t2"));
+    ok(&optimize(preset, &a, &["--threads", "1"]));
+    ok(&optimize(preset, &b, &["--threads", "2"]));
+    for sub in ["", "soft-switch", "relief", "none"] {
+        let (x, y) = (a.join(sub), b.join(sub));
+        for f in ["architectures.md", "architectures.csv", "summary.md", "history.csv", "best.toml"] {
+            if x.join(f).exists() {
+                assert_eq!(std::fs::read(x.join(f)).unwrap(), std::fs::read(y.join(f)).unwrap(), "{sub}/{f}");
+            }
+        }
+    }
+    let md = std::fs::read_to_string(a.join("architectures.md")).unwrap();
+    (a, md)
 }

@@ -68,6 +68,15 @@ pub struct Score {
     /// build (scenario) order; empty (and absent from the journal) for the nominal objective.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub per_run: Vec<f64>,
+    /// Efficiency over the window under the checks: the mean over every point of its efficiency
+    /// when covered (ran, valid, proper where judged, constraints met), 0 otherwise; for a robust
+    /// objective, its quantile (or lowest) over the runs. The objective of a circuit without a
+    /// moving locking soft switch. Absent from journals written before it (read as 0).
+    #[serde(default)]
+    pub efficiency_operable: f64,
+    /// For the robust objectives, each run's `efficiency_operable`, in run order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub per_run_efficiency: Vec<f64>,
 }
 
 /// Cap on a point's margin in the objective: beyond it, deeper inside earns nothing more.
@@ -172,6 +181,24 @@ fn terms(all: &[&PointScore]) -> (f64, f64, f64) {
     (margin, eff_all, penalty)
 }
 
+/// The mean over `all` points of each one's efficiency when covered, 0 when not: the window's
+/// efficiency under the validity checks and the constraints.
+fn operable_efficiency(all: &[&PointScore]) -> f64 {
+    let n = all.len().max(1) as f64;
+    all.iter().map(|p| if p.covered { p.efficiency.unwrap_or(0.0) } else { 0.0 }).sum::<f64>() / n
+}
+
+/// The objective (lower is better): with a locking soft switch to judge, coverage leads, with
+/// the margin and the efficiency as weighted tie-breakers; without one, the operable efficiency.
+/// The constraint penalty is added to both.
+fn objective_of(spec: &Spec, coverage: f64, margin: f64, eff_all: f64, eff_operable: f64, penalty: f64) -> f64 {
+    if spec.judges_unlock {
+        -(coverage + spec.margin_weight * margin + spec.efficiency_weight * eff_all) + penalty
+    } else {
+        -eff_operable + penalty
+    }
+}
+
 /// Reduce the runs of one evaluation (builds or scenarios, each `score`d) to the design's score:
 /// coverage is the objective's figure (the `q`-quantile of the runs' coverage, Hyndman-Fan type
 /// 7 as robust's report, or the lowest over the scenarios); the margin, the efficiency term and
@@ -180,14 +207,17 @@ fn terms(all: &[&PointScore]) -> (f64, f64, f64) {
 /// coverage.
 pub fn aggregate(spec: &Spec, runs: &[(Score, Vec<Vec<PointScore>>)]) -> Score {
     let per_run: Vec<f64> = runs.iter().map(|(s, _)| s.coverage).collect();
-    let coverage = match &spec.objective {
+    let per_run_efficiency: Vec<f64> = runs.iter().map(|(s, _)| s.efficiency_operable).collect();
+    let figure = |v: &[f64]| match &spec.objective {
         Objective::Quantile { q, .. } => {
-            let mut sorted = per_run.clone();
+            let mut sorted = v.to_vec();
             sorted.sort_by(f64::total_cmp);
             crate::robust::report::quantile(&sorted, *q)
         }
-        _ => per_run.iter().copied().fold(f64::INFINITY, f64::min),
+        _ => v.iter().copied().fold(f64::INFINITY, f64::min),
     };
+    let coverage = figure(&per_run);
+    let efficiency_operable = figure(&per_run_efficiency);
     let t: Vec<(f64, f64, f64)> =
         runs.iter().map(|(_, pts)| terms(&pts.iter().flatten().collect::<Vec<_>>())).collect();
     let margin = running_mean(t.iter().map(|x| x.0));
@@ -201,8 +231,10 @@ pub fn aggregate(spec: &Spec, runs: &[(Score, Vec<Vec<PointScore>>)]) -> Score {
     let mut s = reduce(spec, &merged);
     s.coverage = coverage;
     s.margin = margin;
-    s.objective = -(coverage + spec.margin_weight * margin + spec.efficiency_weight * eff_all) + penalty;
+    s.efficiency_operable = efficiency_operable;
+    s.objective = objective_of(spec, coverage, margin, eff_all, efficiency_operable, penalty);
     s.per_run = per_run;
+    s.per_run_efficiency = per_run_efficiency;
     s
 }
 /// The cell of column `col` of a row of window `w`.
@@ -248,15 +280,18 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
         };
     }
     let valid = Status::parse(cell(spec, w, row, "status")) == Status::Ok && cell(spec, w, row, "valid") == "true";
-    let proper = cell(spec, w, row, "verdict") == "proper";
+    // without a moving locking soft switch the verdict is `not-applicable`: nothing to judge
+    let proper = !spec.judges_unlock || cell(spec, w, row, "verdict") == "proper";
     let efficiency = num(spec, w, row, "efficiency");
     // the point's case, at the duty found
     let mut case = plan.locate(p).and_then(|(s, local)| point_case(design, s, local).ok()).unwrap_or(*design);
     if let Some(d) = num(spec, w, row, "duty") {
         case.params.duty = d;
     }
-    let mut margin = -2.0;
-    if let Ok(model) = Model::new(&case) {
+    let mut margin = if spec.judges_unlock { -2.0 } else { 0.0 };
+    if !spec.judges_unlock {
+        // no unlock timing: no margin term
+    } else if let Ok(model) = Model::new(&case) {
         let sched = model.c.schedule;
         // late limit: the tank port opening, after the spool starts toward tank
         let late = num(spec, w, row, "valve_events.tank_open_s")
@@ -319,7 +354,8 @@ fn reduce(spec: &Spec, pts: &[Vec<PointScore>]) -> Score {
     let cov_effs: Vec<f64> = all.iter().filter(|p| p.covered).filter_map(|p| p.efficiency).collect();
     let (margin, eff_all, penalty) = terms(&all);
     let coverage = covered as f64 / n;
-    let objective = -(coverage + spec.margin_weight * margin + spec.efficiency_weight * eff_all) + penalty;
+    let efficiency_operable = operable_efficiency(&all);
+    let objective = objective_of(spec, coverage, margin, eff_all, efficiency_operable, penalty);
     Score {
         points: all.len(),
         covered,
@@ -339,6 +375,8 @@ fn reduce(spec: &Spec, pts: &[Vec<PointScore>]) -> Score {
         simulations: all.iter().map(|p| p.simulations).sum(),
         objective,
         per_run: Vec::new(),
+        efficiency_operable,
+        per_run_efficiency: Vec::new(),
     }
 }
 

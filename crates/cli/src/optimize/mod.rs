@@ -22,8 +22,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// Version of the journal format (2: each evaluation line carries the SHA-256 of the header and
-/// itself, so an edited or foreign line is refused instead of copied into the outputs).
-pub const JOURNAL_VERSION: u32 = 2;
+/// itself, so an edited or foreign line is refused instead of copied into the outputs; 3: a
+/// score holds its operable efficiency, which a version 2 line lacks).
+pub const JOURNAL_VERSION: u32 = 3;
 
 /// The journal line of an evaluation: `{"sha256":"<hex>","entry":<entry>}`, the digest taken
 /// over the header line, a newline and the entry's JSON text. Not a secret: it catches edits and
@@ -157,6 +158,8 @@ pub struct Problem {
     pub preset_case: Case,
     /// Preset name.
     pub name: String,
+    /// The `[optimize.circuit.NAME]` table this problem searches, in a file comparing circuits.
+    pub circuit_table: Option<String>,
     /// Whether the preset chain, `--set` or `--solver` chose the solver: only then does best.toml
     /// name one (otherwise it leaves the choice to its reader, as the preset did).
     pub solver_chosen: bool,
@@ -171,20 +174,50 @@ pub fn build_seed(seed: u64) -> u32 {
     seed as u32
 }
 
-/// Load the preset and its `[optimize]` table. Errors are usage errors (exit code 2).
+/// Load the preset and its `[optimize]` table. Errors are usage errors (exit code 2). A file
+/// comparing circuits (`[optimize.circuit.NAME]`) loads with [`load_all`].
 pub fn load(args: &Args) -> anyhow::Result<Problem> {
+    load_for(args, None)
+}
+
+/// The problems of a file: one per `[optimize.circuit.NAME]` table, in the file's order, or the
+/// file's single search.
+pub fn load_all(args: &Args) -> anyhow::Result<Vec<Problem>> {
+    let path = &args.preset;
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{file}: cannot read preset: {e}")))?;
+    let circuits = spec::circuit_tables(&file, &text)?;
+    if circuits.is_empty() {
+        return Ok(vec![load_for(args, None)?]);
+    }
+    if let Some(o) = args.set.iter().find(|o| o.split_once('=').is_some_and(|(k, _)| k.trim() == "circuit")) {
+        return Err(usage(format!(
+            "--set {o}: {file} compares the circuits of its [optimize.circuit.NAME] tables ({}); each runs its own",
+            circuits.join(", ")
+        )));
+    }
+    circuits.iter().map(|c| load_for(args, Some(c))).collect()
+}
+
+/// Load the problem of the `[optimize.circuit.NAME]` table `circuit` (the file's own search when
+/// `None`): the preset's case with `circuit = NAME` after the `--set` overrides.
+fn load_for(args: &Args, circuit: Option<&str>) -> anyhow::Result<Problem> {
     let path = &args.preset;
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{file}: cannot read preset: {e}")))?;
     let preset = load_preset_text(path, spec::strip_tables(&text, &["optimize", "tolerances", "wear"]))?;
+    let mut sets = args.set.clone();
+    if let Some(c) = circuit {
+        sets.push(format!("circuit={c}"));
+    }
     let overrides: Vec<String> =
-        args.set.iter().cloned().chain(args.solver.assignments().into_iter().map(|(_, s)| s)).collect();
-    let mut base = crate::sweep::base_case(&preset, &args.set)?;
+        sets.iter().cloned().chain(args.solver.assignments().into_iter().map(|(_, s)| s)).collect();
+    let mut base = crate::sweep::base_case(&preset, &sets)?;
     args.solver.apply(&mut base)?;
     let mut preset_case = preset.case;
-    softswitch_core::preset::apply_overrides(&mut preset_case, &args.set)?;
+    softswitch_core::preset::apply_overrides(&mut preset_case, &sets)?;
     args.solver.apply(&mut preset_case)?;
-    let spec = spec::parse(&file, &text, &preset, &base, &overrides)?;
+    let spec = spec::parse_for(&file, &text, &preset, &base, &overrides, circuit)?;
     let units = match &spec.objective {
         spec::Objective::Quantile { draws, tolerances, .. } => {
             crate::robust::sample::draw_units(tolerances, *draws, build_seed(args.seed.unwrap_or(spec.seed)))
@@ -192,7 +225,15 @@ pub fn load(args: &Args) -> anyhow::Result<Problem> {
         _ => Vec::new(),
     };
     let solver_chosen = preset.keys.iter().any(|k| k == "solver") || overrides.iter().any(|o| is_solver_assignment(o));
-    Ok(Problem { spec, base, preset_case, name: preset.name.clone(), solver_chosen, units })
+    Ok(Problem {
+        spec,
+        base,
+        preset_case,
+        name: preset.name.clone(),
+        circuit_table: circuit.map(String::from),
+        solver_chosen,
+        units,
+    })
 }
 
 /// Whether an override `KEY=VALUE` sets the solver.
@@ -530,16 +571,43 @@ fn run_compass(ev: &mut Evaluator) -> String {
     "compass step below 1e-4".into()
 }
 
-/// Run `optimize`.
+/// Run `optimize`: the file's search, or each circuit's of a comparison (into `<out>/<circuit>/`)
+/// and then the comparison (`<out>/architectures.md`, `.csv`).
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let problem = load(args)?;
+    let problems = load_all(args)?;
+    let name = problems.first().map(|p| p.name.clone()).unwrap_or_default();
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/optimize-{name}")));
+    if problems.len() == 1 && problems[0].circuit_table.is_none() {
+        return run_problem(args, &problems[0], &out).map(|_| ());
+    }
+    std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    let _lock = crate::sweep::lock::Lock::acquire(&out, "optimize")?;
+    let started = Instant::now();
+    let mut outcomes = Vec::new();
+    for (i, p) in problems.iter().enumerate() {
+        let circuit = p.base.circuit.name();
+        if !args.quiet {
+            eprintln!("optimize: circuit {} of {}: `{circuit}`", i + 1, problems.len());
+        }
+        outcomes.push(run_problem(args, p, &out.join(circuit))?);
+    }
+    report::write_comparison(&problems, &outcomes, &args.preset.display().to_string(), &out)?;
+    if !args.quiet {
+        eprintln!("wrote {} (total {:.1} s)", out.join("architectures.md").display(), started.elapsed().as_secs_f64());
+    }
+    Ok(())
+}
+
+/// Run one search into `out`; its outcome feeds a comparison of circuits.
+fn run_problem(args: &Args, problem: &Problem, out: &Path) -> anyhow::Result<report::Outcome> {
     let spec = &problem.spec;
-    let budget = args.budget.unwrap_or(spec.budget);
+    // no variables (a circuit of a comparison without keys of its own): the preset's values once
+    let budget = if spec.variables.is_empty() { 1 } else { args.budget.unwrap_or(spec.budget) };
     if budget == 0 {
         return Err(usage("--budget 0: need at least 1 evaluation"));
     }
     let seed = args.seed.unwrap_or(spec.seed);
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/optimize-{}", problem.name)));
+    let out = out.to_path_buf();
     std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
     let _lock = crate::sweep::lock::Lock::acquire(&out, "optimize")?;
     let header = Header {
@@ -594,7 +662,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
     let done_before = entries.len().min(budget);
     let mut ev = Evaluator {
-        problem: &problem,
+        problem,
         budget,
         entries,
         next: 0,
@@ -609,6 +677,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let first = ev.eval_x(start_z(spec).iter().zip(&spec.variables).map(|(_, v)| v.start).collect());
         if first.is_none() {
             return "budget spent".to_string();
+        }
+        if spec.variables.is_empty() {
+            return "no variables: the preset's values, evaluated once".to_string();
         }
         match args.method {
             Method::Cmaes => run_cmaes(&mut ev, seed),
@@ -627,11 +698,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         eprintln!("optimize: {} evaluations in {search_s:.1} s ({stop}); writing the outputs", entries.len());
     }
     let recheck = !args.no_recheck;
-    pool.install(|| report::write_all(&problem, &header, &entries, &stop, recheck, &out, args.quiet))?;
+    let outcome = pool.install(|| report::write_all(problem, &header, &entries, &stop, recheck, &out, args.quiet))?;
     if !args.quiet {
         eprintln!("wrote {} (total {:.1} s)", out.display(), started.elapsed().as_secs_f64());
     }
-    Ok(())
+    Ok(outcome)
 }
 
 #[cfg(test)]

@@ -348,7 +348,7 @@ pub fn write_all(
     with_recheck: bool,
     out: &Path,
     quiet: bool,
-) -> Result<()> {
+) -> Result<Outcome> {
     if entries.is_empty() {
         return Err(anyhow!("no evaluation finished"));
     }
@@ -465,6 +465,192 @@ pub fn write_all(
     // the plots last: every other output is written whatever happens to them
     window_maps(p, &start_rows, "window-start", "start design", out)?;
     window_maps(p, &best_rows, "window-best", "best design", out)?;
+    Ok(Outcome {
+        evaluations: entries.len(),
+        best_eval: bi,
+        x: best.x.clone(),
+        breakdown: loss_breakdown(p, &best_rows),
+        robust: robust.then(|| best.score.clone()),
+        nominal: best_score,
+        wear,
+        simulations: entries.iter().map(|e| e.score.simulations).sum::<u64>() + rerun_sims,
+    })
+}
+
+/// What one search found, for a comparison of circuits ([`write_comparison`]).
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// Evaluations run.
+    pub evaluations: usize,
+    /// The best evaluation.
+    pub best_eval: usize,
+    /// Its variables, key units.
+    pub x: Vec<f64>,
+    /// The best design at its nominal values.
+    pub nominal: Score,
+    /// Its journaled score over the builds or scenarios (robust objectives only).
+    pub robust: Option<Score>,
+    /// Its loss breakdown at nominal values: (part label, % of the window's pump energy).
+    pub breakdown: Vec<(&'static str, f64)>,
+    /// Its wear curve at nominal values (empty without `[wear]`).
+    pub wear: Vec<(f64, Score)>,
+    /// Simulations of the search and of the reruns for its summary.
+    pub simulations: u64,
+}
+
+/// Where the best design's pump energy goes over the window, by the sweep breakdown's parts
+/// ([`crate::sweep::breakdown::PARTS`]): each part summed over the points that ran and are
+/// valid, in % of their summed pump energy (so a point weighs by its energy), then the closure.
+pub fn loss_breakdown(p: &Problem, rows: &WindowRows) -> Vec<(&'static str, f64)> {
+    use crate::sweep::breakdown::{CLOSURE, PARTS};
+    let spec = &p.spec;
+    let parts: Vec<&crate::sweep::breakdown::Part> = PARTS.iter().chain(std::iter::once(&CLOSURE)).collect();
+    let mut sums = vec![0.0; parts.len()];
+    let mut pump = 0.0;
+    for (w, r) in rows.iter().enumerate() {
+        for row in r {
+            if !ran(spec, w, row) || cell(spec, w, row, "valid") != "true" {
+                continue;
+            }
+            let num = |c: &str| cell(spec, w, row, c).parse::<f64>().ok();
+            let Some(pj) = num("ledger.pump_j") else { continue };
+            pump += pj;
+            for (k, part) in parts.iter().enumerate() {
+                sums[k] += part.columns.iter().filter_map(|c| num(c)).sum::<f64>();
+            }
+        }
+    }
+    parts
+        .iter()
+        .zip(sums)
+        .map(|(part, v)| (part.label, if pump != 0.0 { 100.0 * v / pump } else { f64::NAN }))
+        .collect()
+}
+
+/// `<out>/architectures.md` and `architectures.csv`: each circuit of a comparison file at its
+/// own best, side by side (nominal and robust figures, loss breakdown), from the outcomes of
+/// its searches (each in `<out>/<circuit>/`).
+pub fn write_comparison(problems: &[Problem], outcomes: &[Outcome], file: &str, out: &Path) -> Result<()> {
+    let Some(first) = problems.first() else { return Ok(()) };
+    let spec = &first.spec;
+    let q_label = match &spec.objective {
+        Objective::Quantile { q, draws, .. } => Some(format!("p{} over {draws} builds", fmt_f64(100.0 * q))),
+        Objective::Worst { scenarios } => Some(format!("worst of {} scenarios", scenarios.len())),
+        Objective::Nominal => None,
+    };
+    let mut md = String::new();
+    let title = spec.title.rsplit_once(": circuit").map_or(spec.title.as_str(), |(t, _)| t);
+    let _ = writeln!(
+        md,
+        "# Architectures at their own best: {title}
+"
+    );
+    let _ = writeln!(
+        md,
+        "Command: `softswitch optimize {file}`; each circuit's search and summary in `<circuit>/`.
+"
+    );
+    let _ = writeln!(
+        md,
+        "Each circuit is searched over its own keys on the same windows ({} points), constraints and tolerances. \
+         With a moving locking soft switch (`soft-switch`, `dual`) the objective is led by coverage (points whose \
+         soft switch operates properly, thesis section 4.1); without one, by the operable efficiency: the window's \
+         mean efficiency with every point that fails, is not valid or breaks a constraint at 0. Efficiencies are \
+         over every point that ran; the operable efficiency is the objective's figure.\n",
+        spec.windows.iter().map(|w| w.plan.total_points).sum::<usize>()
+    );
+    let mut head = vec![
+        "circuit".to_string(),
+        "variables".into(),
+        "evaluations".into(),
+        "simulations".into(),
+        "covered at nominal (%)".into(),
+        "mean efficiency at nominal (%)".into(),
+        "operable efficiency at nominal (%)".into(),
+    ];
+    if let Some(l) = &q_label {
+        head.push(format!("covered, {l} (%)"));
+        head.push(format!("operable efficiency, {l} (%)"));
+    }
+    let wear_head = spec.wear.as_ref().map(|w| {
+        let v = |x: f64| fmt_f64(x);
+        (
+            format!("covered, {} = {} (%)", w.key, w.values.first().copied().map(v).unwrap_or_default()),
+            format!("covered, {} = {} (%)", w.key, w.values.last().copied().map(v).unwrap_or_default()),
+        )
+    });
+    if let Some((a, b)) = &wear_head {
+        head.push(a.clone());
+        head.push(b.clone());
+    }
+    let _ = writeln!(md, "| {} |\n|{}", head.join(" | "), "---|".repeat(head.len()));
+    let mut csv_w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+    let mut csv_head: Vec<String> = head.clone();
+    if let Some(o) = outcomes.first() {
+        csv_head.extend(o.breakdown.iter().map(|(l, _)| format!("{l} (% of pump energy)")));
+    }
+    csv_w.write_record(&csv_head)?;
+    for (p, o) in problems.iter().zip(outcomes) {
+        let judged = if p.spec.judges_unlock { "" } else { " (operable: no unlock to judge)" };
+        let vars = if p.spec.variables.is_empty() {
+            "none (the preset's values)".to_string()
+        } else {
+            p.spec.variables.iter().map(|v| v.key.as_str()).collect::<Vec<_>>().join(", ")
+        };
+        let mut cells = vec![
+            format!("`{}`{judged}", p.base.circuit.name()),
+            vars,
+            o.evaluations.to_string(),
+            o.simulations.to_string(),
+            pct(o.nominal.coverage),
+            pct(o.nominal.efficiency_mean),
+            pct(o.nominal.efficiency_operable),
+        ];
+        if q_label.is_some() {
+            let r = o.robust.as_ref();
+            cells.push(r.map_or("-".into(), |r| pct(r.coverage)));
+            cells.push(r.map_or("-".into(), |r| pct(r.efficiency_operable)));
+        }
+        if wear_head.is_some() {
+            cells.push(o.wear.first().map_or("-".into(), |(_, s)| pct(s.coverage)));
+            cells.push(o.wear.last().map_or("-".into(), |(_, s)| pct(s.coverage)));
+        }
+        let _ = writeln!(md, "| {} |", cells.join(" | "));
+        let mut row = cells.clone();
+        row[0] = p.base.circuit.name().to_string();
+        row.extend(o.breakdown.iter().map(|(_, v)| format!("{v:.2}")));
+        csv_w.write_record(&row)?;
+    }
+    let _ =
+        writeln!(md, "\n## Where the pump energy goes (best design, nominal values, % of the window's pump energy)\n");
+    if let Some(o) = outcomes.first() {
+        let labels: Vec<&str> = o.breakdown.iter().map(|(l, _)| *l).collect();
+        let _ = writeln!(md, "| circuit | {} |\n|---|{}", labels.join(" | "), "---|".repeat(labels.len()));
+    }
+    for (p, o) in problems.iter().zip(outcomes) {
+        let v: Vec<String> = o.breakdown.iter().map(|(_, v)| format!("{v:.2}")).collect();
+        let _ = writeln!(md, "| `{}` | {} |", p.base.circuit.name(), v.join(" | "));
+    }
+    let _ = writeln!(
+        md,
+        "\nEach part is summed over the valid points of the best design's window and divided by their summed pump \
+         energy (sweep breakdown parts, docs/sweep.md); invalid points are left out, not trusted.\n\nThe best designs:\n"
+    );
+    for (p, o) in problems.iter().zip(outcomes) {
+        let xs: Vec<String> =
+            p.spec.variables.iter().zip(&o.x).map(|(v, x)| format!("{} = {} {}", v.key, fmt_f64(*x), v.unit)).collect();
+        let _ = writeln!(
+            md,
+            "- `{}`: evaluation {} of {}{}",
+            p.base.circuit.name(),
+            o.best_eval,
+            o.evaluations,
+            if xs.is_empty() { String::new() } else { format!(": {}", xs.join(", ")) }
+        );
+    }
+    std::fs::write(out.join("architectures.md"), md)?;
+    let bytes = csv_w.into_inner().map_err(|e| anyhow!("csv: {e}"))?;
+    std::fs::write(out.join("architectures.csv"), bytes)?;
     Ok(())
 }
 
@@ -519,6 +705,19 @@ fn robust_section(s: &mut String, p: &Problem, entries: &[Entry], bi: usize, see
                 pct(b.coverage),
             );
             row(s, "lowest build coverage (%)", pct(min(a)), pct(min(b)));
+            let mean_e =
+                |x: &Score| x.per_run_efficiency.iter().sum::<f64>() / x.per_run_efficiency.len().max(1) as f64;
+            row(s, "mean operable efficiency over the builds (%)", pct(mean_e(a)), pct(mean_e(b)));
+            row(
+                s,
+                &format!(
+                    "{} quantile of the builds' operable efficiency (%{})",
+                    fmt_f64(*q),
+                    if spec.judges_unlock { "" } else { ", the objective's" }
+                ),
+                pct(a.efficiency_operable),
+                pct(b.efficiency_operable),
+            );
             row(s, "objective", format!("{:.5}", a.objective), format!("{:.5}", b.objective));
         }
         Objective::Worst { scenarios } => {
@@ -598,16 +797,28 @@ fn summary(
         cons.push(format!("piston travel <= {} mm", fmt_f64(l)));
     }
     let passive = p.base.circuit.components().passive_piston.is_free();
-    let _ = writeln!(
-        s,
-        "\nA point is covered when its run succeeded, its report is valid, its verdict is `proper` (thesis section 4.1){}{}.\n",
-        if passive {
-            ": the locking soft switch's unlock timing, stop and reseat; the passive chamber does not enter it"
-        } else {
-            ""
-        },
-        if cons.is_empty() { String::new() } else { format!(", and it meets the constraints: {}", cons.join(", ")) }
-    );
+    let cons_text =
+        if cons.is_empty() { String::new() } else { format!(", and it meets the constraints: {}", cons.join(", ")) };
+    if spec.judges_unlock {
+        let _ = writeln!(
+            s,
+            "\nA point is covered when its run succeeded, its report is valid, its verdict is `proper` (thesis section 4.1){}{cons_text}.\n",
+            if passive {
+                ": the locking soft switch's unlock timing, stop and reseat; the passive chamber does not enter it"
+            } else {
+                ""
+            },
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "\nCircuit `{}` has no moving locking soft switch, so there is no unlock timing to judge: a point is covered \
+             (operable) when its run succeeded and its report is valid{cons_text}. The objective is the operable \
+             efficiency, the window's mean efficiency with a point that is not operable at 0 (plus the constraint \
+             penalty).\n",
+            p.base.circuit.name()
+        );
+    }
     if robust {
         robust_section(&mut s, p, entries, bi, extra.seed, start.0, best.0);
     }
@@ -636,6 +847,12 @@ fn summary(
     row(&mut s, "mean efficiency, all points (%)", pct(a.efficiency_mean), pct(b.efficiency_mean));
     row(&mut s, "worst efficiency (%)", pct(a.efficiency_worst), pct(b.efficiency_worst));
     row(&mut s, "mean efficiency, covered points (%)", pct(a.efficiency_covered), pct(b.efficiency_covered));
+    row(
+        &mut s,
+        "operable efficiency (%, points not covered at 0)",
+        pct(a.efficiency_operable),
+        pct(b.efficiency_operable),
+    );
     row(
         &mut s,
         "failed / not valid / breaking a constraint",

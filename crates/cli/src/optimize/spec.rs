@@ -26,9 +26,15 @@
 //! runs of it instead of its nominal values ([`Objective`]; docs/optimize.md, "Robust objectives").
 //!
 //! Every window runs the circuit of the file's case (`circuit = ..`, possibly through
-//! `extends`, or `--set circuit=..`): `soft-switch` or `dual`. Coverage counts the points whose
-//! locking soft switch operates properly, so a circuit without a moving locking piston is
-//! refused: it has no unlock timing to judge.
+//! `extends`, or `--set circuit=..`); any simulated circuit. With a moving locking soft switch
+//! (`soft-switch`, `dual`) coverage counts the points whose soft switch operates properly and
+//! leads the objective; without one there is no unlock timing to judge, so a point counts when it
+//! is operable (ran, valid, within the constraints) and the objective is the window's efficiency
+//! ([`Spec::judges_unlock`]; docs/optimize.md, "Every circuit").
+//!
+//! `[optimize.circuit.NAME]` tables (each with its own `variables`, optional `budget`) make one
+//! file search several circuits over the same windows, tolerances and constraints, one after the
+//! other ([`parse_for`]; the architecture comparison of `presets/optimize/architectures.toml`).
 
 use crate::robust::spec::{MAX_DRAWS, Tolerance, Wear, check_key, in_range, parse_tolerances, parse_wear};
 use crate::sweep::spec::{Plan, Source};
@@ -138,6 +144,10 @@ pub struct Spec {
     /// The `[tolerances]` and `[wear]` tables as TOML text (recorded in the journal when not
     /// empty, so a nominal run without them keeps its header).
     pub robust_text: String,
+    /// The circuit has a moving locking soft switch, whose unlock timing (thesis section 4.1)
+    /// makes a point covered and leads the objective; without one a point counts when it is
+    /// operable and the objective is the window's efficiency under the checks.
+    pub judges_unlock: bool,
 }
 
 /// Line of the first `needle` after the `[section]` header (or of the header), 1-based.
@@ -253,7 +263,8 @@ pub(crate) fn check_circuit(
     let name = base.circuit.name();
     let why = format!(
         "circuit `{name}` has no moving locking soft switch, so the coverage (points whose soft switch \
-         unlocks in time, thesis section 4.1) is undefined: an optimisation runs `soft-switch` or `dual`"
+         unlocks in time, thesis section 4.1) is undefined: a robust study runs `soft-switch` or `dual` \
+         (`softswitch optimize` takes every circuit, judged by its efficiency)"
     );
     let set = overrides.iter().rev().find(|o| o.split('=').next().is_some_and(|k| k.trim() == "circuit"));
     let (line, message) = if let Some(o) = set {
@@ -385,9 +396,63 @@ pub fn parse_windows(
     Ok(windows)
 }
 
+/// The circuit names of the `[optimize.circuit.NAME]` tables of a file, in the file's order
+/// (empty when it has none: the file searches its own circuit).
+pub fn circuit_tables(file: &str, text: &str) -> Result<Vec<String>, PresetError> {
+    let whole = softswitch_core::preset::parse_table(file, text)?;
+    let Some(ct) = whole.get("optimize").and_then(|o| o.get("circuit")) else { return Ok(Vec::new()) };
+    let bad = |message: String| PresetError {
+        file: file.to_string(),
+        line: line_of(text, "optimize", "circuit"),
+        key: Some("optimize.circuit".into()),
+        message,
+    };
+    let t = ct.as_table().ok_or_else(|| bad("expected tables `[optimize.circuit.NAME]`".into()))?;
+    let mut names: Vec<String> = t.keys().cloned().collect();
+    for n in &names {
+        let at = format!("optimize.circuit.{n}");
+        let e = |message: String| PresetError {
+            file: file.to_string(),
+            line: line_of(text, &at, ""),
+            key: Some(at.clone()),
+            message,
+        };
+        if !t[n].is_table() {
+            return Err(e("expected a table `[optimize.circuit.NAME]` with `variables`".into()));
+        }
+        match softswitch_core::circuit::Architecture::from_name(n).and_then(|a| a.circuit(0.0)) {
+            Some(_) => {}
+            None => {
+                return Err(e(format!(
+                    "unknown circuit `{n}`: allowed {}",
+                    softswitch_core::circuit::Architecture::names_quoted(true)
+                )));
+            }
+        }
+    }
+    names.sort_by_key(|n| (line_of(text, &format!("optimize.circuit.{n}"), "").unwrap_or(usize::MAX), n.clone()));
+    Ok(names)
+}
+
 /// Read the `[optimize]` table of the file `file` (text `text`) for the preset `preset`, whose
 /// base case (solver chosen, overrides applied) is `base`.
 pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[String]) -> anyhow::Result<Spec> {
+    parse_for(file, text, preset, base, overrides, None)
+}
+
+/// [`parse`] for one `[optimize.circuit.NAME]` table (`circuit`, whose circuit `base` runs):
+/// its `variables` and `budget` replace the top-level ones; the windows, constraints, objective
+/// and `[tolerances]` are the file's (tolerances of a part the circuit lacks, `passive_*` or
+/// `relief_*`, are left out of its builds). No variables is allowed there: the circuit is then
+/// evaluated at the preset's values once.
+pub fn parse_for(
+    file: &str,
+    text: &str,
+    preset: &Preset,
+    base: &Case,
+    overrides: &[String],
+    circuit: Option<&str>,
+) -> anyhow::Result<Spec> {
     let err = |section: &str, needle: &str, key: String, message: String| PresetError {
         file: file.to_string(),
         line: line_of(text, section, needle),
@@ -420,18 +485,59 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
                 | "quantile"
                 | "draws"
                 | "scenarios"
+                | "circuit"
         ) {
             return Err(err(
                 sec,
                 k,
                 format!("optimize.{k}"),
                 "unknown field: allowed title, budget, seed, variables, window, efficiency_weight, margin_weight, \
-                 max_peak_switch_pressure_mpa, max_piston_travel_mm, initial_step, objective, quantile, draws, scenarios"
+                 max_peak_switch_pressure_mpa, max_piston_travel_mm, initial_step, objective, quantile, draws, \
+                 scenarios, circuit"
                     .into(),
             )
             .into());
         }
     }
+    if circuit.is_none() && opt.contains_key("circuit") {
+        return Err(err(
+            sec,
+            "circuit",
+            "optimize.circuit".into(),
+            "this file searches several circuits ([optimize.circuit.NAME]): use `parse_for` per circuit".into(),
+        )
+        .into());
+    }
+    // the table holding the variables (and budget): [optimize], or [optimize.circuit.NAME]
+    let (vsec, vt) = match circuit {
+        None => (sec.to_string(), opt),
+        Some(name) => {
+            let at = format!("optimize.circuit.{name}");
+            let t = opt
+                .get("circuit")
+                .and_then(|c| c.get(name))
+                .and_then(|t| t.as_table())
+                .ok_or_else(|| err(sec, "circuit", at.clone(), format!("no table [{at}]")))?;
+            for k in t.keys() {
+                if !matches!(k.as_str(), "variables" | "budget") {
+                    return Err(
+                        err(&at, k, format!("{at}.{k}"), "unknown field: allowed variables, budget".into()).into()
+                    );
+                }
+            }
+            if opt.contains_key("variables") {
+                return Err(err(
+                    sec,
+                    "variables",
+                    "optimize.variables".into(),
+                    "a file with [optimize.circuit.NAME] tables gives each circuit its own `variables` there".into(),
+                )
+                .into());
+            }
+            (at, t)
+        }
+    };
+    let vsec = vsec.as_str();
     let real = |k: &str, default: f64, lo: f64, hi: f64| -> Result<f64, PresetError> {
         match opt.get(k) {
             None => Ok(default),
@@ -462,18 +568,17 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
             .to_string(),
         None => format!("operating window of {}", preset.name),
     };
-    let budget = match opt.get("budget") {
+    let budget = match vt.get("budget").or_else(|| opt.get("budget")) {
         None => DEFAULT_BUDGET,
         Some(v) => match v.as_integer() {
             Some(n) if (1..=1_000_000).contains(&n) => n as usize,
             _ => {
-                return Err(err(
-                    sec,
-                    "budget",
-                    "optimize.budget".into(),
-                    format!("expected a whole number 1..1000000, found {v}"),
-                )
-                .into());
+                let (bsec, bkey) = if vt.contains_key("budget") {
+                    (vsec, format!("{vsec}.budget"))
+                } else {
+                    (sec, "optimize.budget".into())
+                };
+                return Err(err(bsec, "budget", bkey, format!("expected a whole number 1..1000000, found {v}")).into());
             }
         },
     };
@@ -498,31 +603,38 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
     let max_peak_switch_pressure_mpa = opt_real("max_peak_switch_pressure_mpa")?;
     let max_piston_travel_mm = opt_real("max_piston_travel_mm")?;
 
-    check_circuit(file, text, preset, base, overrides)?;
-    let circuit = base.circuit.name();
+    let circuit_name = base.circuit.name();
+    let judges_unlock = base.circuit.components().lock_piston.is_free();
 
     // windows first: the variables may not be their axes
     let windows = parse_windows(file, text, preset, base, overrides, opt)?;
 
-    let vars = opt.get("variables").ok_or_else(|| {
-        err(
-            sec,
-            "",
-            "optimize.variables".into(),
-            "no design variables: add `variables = [{ key = .., bounds = [lo, hi] }]`".into(),
-        )
-    })?;
-    let arr = vars.as_array().filter(|a| !a.is_empty()).ok_or_else(|| {
-        err(
-            sec,
-            "variables",
-            "optimize.variables".into(),
-            "`variables` must be a non-empty array of { key, bounds } tables".into(),
-        )
-    })?;
+    let empty = Vec::new();
+    let arr = match vt.get("variables") {
+        // a circuit of a comparison may have none: it is evaluated once, at the preset's values
+        None if circuit.is_some() => &empty,
+        None => {
+            return Err(err(
+                sec,
+                "",
+                "optimize.variables".into(),
+                "no design variables: add `variables = [{ key = .., bounds = [lo, hi] }]`".into(),
+            )
+            .into());
+        }
+        Some(vars) => vars.as_array().filter(|a| circuit.is_some() || !a.is_empty()).ok_or_else(|| {
+            err(
+                vsec,
+                "variables",
+                format!("{vsec}.variables"),
+                "`variables` must be a non-empty array of { key, bounds } tables".into(),
+            )
+        })?,
+    };
     let mut variables: Vec<Variable> = Vec::new();
     for (i, v) in arr.iter().enumerate() {
-        let at = format!("optimize.variables[{i}]");
+        let at = format!("{vsec}.variables[{i}]");
+        let sec = vsec;
         let t = v.as_table().ok_or_else(|| {
             err(sec, "variables", at.clone(), "expected `{ key = \"preload_n\", bounds = [lo, hi] }`".into())
         })?;
@@ -563,7 +675,7 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
         };
         if let Some(what) = absent {
             return Err(e(format!(
-                "`{key}` has no effect: circuit `{circuit}` has no {what} (choose a circuit with one, e.g. \
+                "`{key}` has no effect: circuit `{circuit_name}` has no {what} (choose a circuit with one, e.g. \
                  `circuit = \"dual\"`)"
             ))
             .into());
@@ -585,7 +697,7 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
                 key,
                 format!("{wsec}.set.{key}"),
                 format!(
-                    "key `{key}` is a design variable (optimize.variables[{i}]) and window `{}` sets it: the \
+                    "key `{key}` is a design variable ({vsec}.variables[{i}]) and window `{}` sets it: the \
                      window's value would replace every searched value; leave it out of `set` (or of `variables`)",
                     w.name
                 ),
@@ -629,8 +741,20 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
     let start =
         crate::optimize::eval::design_case(base, &variables, &variables.iter().map(|v| v.start).collect::<Vec<_>>())
             .map_err(|m| err(sec, "", "optimize.variables".into(), m))?;
+    // a comparison's circuit draws only the tolerances of parts it has
+    let mut filtered = whole.clone();
+    if circuit.is_some() {
+        if let Some(toml::Value::Table(tt)) = filtered.get_mut("tolerances") {
+            tt.retain(|k, _| !part_absent(k, base));
+        }
+    }
+    let whole = filtered;
     let objective = parse_objective(file, text, &whole, opt, &start, &windows)?;
     let wear = parse_wear(file, text, &whole, &start, &windows)?;
+    let title = match circuit {
+        Some(_) => format!("{title}: circuit `{circuit_name}`"),
+        None => title,
+    };
     Ok(Spec {
         title,
         variables,
@@ -646,7 +770,19 @@ pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[
         objective,
         wear,
         robust_text: tables_text(&whole, &["tolerances", "wear"]),
+        judges_unlock,
     })
+}
+
+/// Whether `key` belongs to a part the circuit of `case` lacks (a `passive_*` key without the
+/// passive chamber, a `relief_*` key without the relief valve).
+fn part_absent(key: &str, case: &Case) -> bool {
+    let parts = case.circuit.components();
+    match spec(key).map(|s| s.group) {
+        Some(Group::Passive) => parts.passive_piston == Presence::Absent,
+        Some(Group::Relief) => !parts.relief_valve,
+        _ => false,
+    }
 }
 
 /// Read `objective`, `quantile`, `draws` and `scenarios` of the `[optimize]` table `opt` (and

@@ -219,6 +219,8 @@ fn eval_spec(spec: &RobustSpec, windows: Vec<Window>, name: &str) -> EvalSpec {
         objective: crate::optimize::spec::Objective::Nominal,
         wear: None,
         robust_text: String::new(),
+        // robust refuses a circuit without a moving locking soft switch (`check_circuit`)
+        judges_unlock: true,
     }
 }
 
