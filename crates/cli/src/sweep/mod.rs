@@ -463,21 +463,27 @@ fn finish(plan: &Plan, records: &Records, out: &Path, x_axis: XAxis, full: bool,
     Ok(())
 }
 
-/// Run `merge`.
-pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
-    // the merged journal would replace a shard's own: refuse an --out that is one of the inputs
+/// Refuse a merge `--out` that is one of the shard folders `dirs`: the merged journal would
+/// replace that shard's own (sweep and robust merges).
+pub(crate) fn refuse_out_among(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
     let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
         (Ok(x), Ok(y)) => x == y,
         _ => a == b,
     };
-    if let Some(d) = args.dirs.iter().find(|d| same(d, &args.out)) {
+    if let Some(d) = dirs.iter().find(|d| same(d, out)) {
         return Err(usage(format!(
             "merge: --out {} is one of the shard folders to merge ({}): its journal would be overwritten; \
              choose another --out",
-            args.out.display(),
+            out.display(),
             d.display()
         )));
     }
+    Ok(())
+}
+
+/// Run `merge`.
+pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
+    refuse_out_among(&args.dirs, &args.out)?;
     let mut header_line: Option<String> = None;
     let mut plan: Option<Plan> = None;
     let mut records = Records::new();
