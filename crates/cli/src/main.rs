@@ -20,7 +20,8 @@ enum Command {
     Simulate(softswitch_cli::simulate_cmd::Args),
     /// Sweep parameters of a preset into efficiency maps (adaptive solver unless --solver euler).
     Sweep(softswitch_cli::sweep::Args),
-    /// Merge the outputs of sweep shards into the files an unsharded run writes.
+    /// Merge the outputs of sweep shards, or of robust shards, into the files an unsharded run
+    /// writes (the kind is read from the journals).
     Merge(softswitch_cli::sweep::MergeArgs),
     /// Search the soft switch's design variables for proper operation over an operating window
     /// (the preset's `optimize` table; docs/optimize.md).
@@ -39,6 +40,7 @@ fn main() {
     let result = match cli.command {
         Command::Simulate(a) => softswitch_cli::simulate_cmd::run(&a),
         Command::Sweep(a) => softswitch_cli::sweep::run(&a),
+        Command::Merge(a) if softswitch_cli::robust::merges(&a.dirs) => softswitch_cli::robust::merge(&a),
         Command::Merge(a) => softswitch_cli::sweep::merge(&a),
         Command::Optimize(a) => softswitch_cli::optimize::run(&a),
         Command::Robust(a) => softswitch_cli::robust::run(&a),

@@ -7,7 +7,8 @@
 //! build, the one-at-a-time cases, each wear value) is scored over the windows exactly as
 //! `optimize` scores a design ([`crate::optimize::eval::score`]), runs in parallel and journaled;
 //! the outputs are written from the results in run order ([`report`]), so they are the same bytes
-//! whatever the thread count and after `--resume`.
+//! whatever the thread count, after `--resume`, and after `--shard K/N` runs combined by
+//! `softswitch merge` ([`merge`], which rebuilds the study from the journal header alone).
 
 pub mod report;
 pub mod sample;
@@ -50,6 +51,10 @@ pub struct Args {
     /// Keep the runs already in the output folder's journal, run the rest.
     #[arg(long)]
     pub resume: bool,
+    /// Run only the runs with index mod N = K (K = 0..N-1), e.g. `--shard 0/4`, writing only the
+    /// journal; `softswitch merge` combines the shards into the outputs of an unsharded run.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
@@ -174,7 +179,13 @@ pub fn load(args: &Args) -> anyhow::Result<Study> {
         return Err(usage(format!("--draws {draws_n}: allowed 1..{}", spec::MAX_DRAWS)));
     }
     let seed = args.seed.unwrap_or(spec.seed);
-    let eval = eval_spec(&spec, windows, &preset.name);
+    Ok(assemble(spec, windows, base, &preset.name, draws_n, seed))
+}
+
+/// The study of `spec` over `windows` around the design `base`: the builds drawn from the seed
+/// and every run in output order (shared by [`load`] and the merge's [`rebuild`]).
+fn assemble(spec: RobustSpec, windows: Vec<Window>, base: Case, name: &str, draws_n: usize, seed: u32) -> Study {
+    let eval = eval_spec(&spec, windows, name);
     let draws = sample::draw(&spec.tolerances, draws_n, seed);
     let mut runs = vec![Run { kind: RunKind::Nominal, case: base }];
     for (b, values) in draws.iter().enumerate() {
@@ -199,7 +210,7 @@ pub fn load(args: &Args) -> anyhow::Result<Study> {
             runs.push(Run { kind: RunKind::Wear(i), case: c });
         }
     }
-    Ok(Study { spec, eval, base, name: preset.name.clone(), draws, seed, runs })
+    Study { spec, eval, base, name: name.to_string(), draws, seed, runs }
 }
 
 /// The windows and constraints in the form `optimize` scores (no variables).
@@ -243,6 +254,68 @@ pub struct Header {
     pub seed: u32,
     /// Builds drawn.
     pub draws: usize,
+    /// `(K, N)` for a shard (`--shard K/N`); not written for a whole study, so its header line is
+    /// the one written before shards existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<(usize, usize)>,
+}
+
+/// The journal header of `study`, loaded from the preset file `preset` (as given), for `shard`.
+fn header_of(study: &Study, preset: &str, shard: Option<(usize, usize)>) -> Header {
+    Header {
+        study: "robust".into(),
+        version: JOURNAL_VERSION,
+        preset: preset.to_string(),
+        spec: study.spec.text.clone(),
+        base_case: softswitch_core::preset::to_toml(&study.base, ""),
+        overrides: study.eval.windows.first().map(|w| w.plan.overrides.clone()).unwrap_or_default(),
+        windows: study.eval.windows.iter().map(|w| (w.name.clone(), w.plan.clone())).collect(),
+        seed: study.seed,
+        draws: study.draws.len(),
+        shard,
+    }
+}
+
+/// `K/N`, or `none` for a whole study.
+fn shard_text(shard: Option<(usize, usize)>) -> String {
+    shard.map_or("none".into(), |(k, n)| format!("{k}/{n}"))
+}
+
+/// What differs between two headers, each item saying `have`'s value and `want`'s (`other`
+/// names `want`, e.g. `this run`); the header text itself when no field does.
+fn differences(have: &Header, want: &Header, other: &str) -> Vec<String> {
+    let mut differ = Vec::new();
+    if have.study != want.study {
+        differ.push(format!("study {:?} ({other}: {:?})", have.study, want.study));
+    }
+    if have.version != want.version {
+        differ.push(format!("format version {} ({other}: {})", have.version, want.version));
+    }
+    if have.preset != want.preset {
+        differ.push(format!("preset {:?} ({other}: {:?})", have.preset, want.preset));
+    }
+    if have.spec != want.spec {
+        differ.push("the [tolerances]/[wear]/[robust] tables".into());
+    }
+    if have.base_case != want.base_case || have.overrides != want.overrides {
+        differ.push("the design (preset keys, overrides or solver)".into());
+    }
+    if have.windows != want.windows {
+        differ.push("the windows".into());
+    }
+    if have.seed != want.seed {
+        differ.push(format!("seed {} ({other}: {})", have.seed, want.seed));
+    }
+    if have.draws != want.draws {
+        differ.push(format!("draws {} ({other}: {})", have.draws, want.draws));
+    }
+    if have.shard != want.shard {
+        differ.push(format!("shard {} ({other}: {})", shard_text(have.shard), shard_text(want.shard)));
+    }
+    if differ.is_empty() {
+        differ.push("its header text".into());
+    }
+    differ
 }
 
 /// One finished run.
@@ -279,105 +352,116 @@ pub fn journal_path(out: &Path) -> PathBuf {
     out.join("journal.jsonl")
 }
 
-/// Read the journal of `out` for the run whose header line is `expected`: the runs finished and
-/// the line number of a last line cut by an interruption (dropped). Another run's journal, a
-/// sweep's or optimize's, or a bad line is a usage error naming the file and line.
+/// A robust journal as read from a folder: its header, the header's exact line and the text.
+struct Journal {
+    path: PathBuf,
+    header: Header,
+    header_line: String,
+    text: String,
+}
+
+/// Read the journal of `dir` and its header. A missing file, a sweep's or optimize's journal or
+/// a first line that is not a robust header is a usage error worded by `refuse(file, why)`.
+fn open_journal(dir: &Path, refuse: &dyn Fn(&Path, String) -> anyhow::Error) -> anyhow::Result<Journal> {
+    let path = journal_path(dir);
+    let text = std::fs::read_to_string(&path).map_err(|e| refuse(&path, format!("cannot read it: {e}")))?;
+    let first = text.lines().next().unwrap_or_default().to_string();
+    let value: serde_json::Value = serde_json::from_str(&first)
+        .map_err(|e| refuse(&path, format!("the first line is not a journal header ({e})")))?;
+    if value.get("plan").is_some() {
+        return Err(refuse(&path, "this is a sweep journal (written by `softswitch sweep`)".into()));
+    }
+    if value.get("method").is_some() {
+        return Err(refuse(&path, "this is an optimize journal (written by `softswitch optimize`)".into()));
+    }
+    let header: Header = serde_json::from_value(value)
+        .map_err(|e| refuse(&path, format!("the first line is not a robust journal header ({e})")))?;
+    Ok(Journal { path, header, header_line: first, text })
+}
+
+impl Journal {
+    /// The finished runs and the line number of a last line cut by an interruption (dropped).
+    /// A line that does not check out (sha256, run in `0..runs` and in the journal's shard, not
+    /// repeated) is a usage error naming the file and line.
+    fn entries(&self, runs: usize) -> anyhow::Result<(BTreeMap<usize, WindowRows>, Option<usize>)> {
+        let complete = self.text.ends_with('\n');
+        let lines: Vec<&str> = self.text.lines().collect();
+        let mut done = BTreeMap::new();
+        let mut cut = None;
+        for (i, l) in lines.iter().enumerate().skip(1) {
+            let n = i + 1;
+            let corrupt = |why: String| usage(format!("{}:{n}: corrupt robust journal: {why}", self.path.display()));
+            match parse_entry_line(&self.header_line, l) {
+                Ok(e) if self.header.shard.is_some_and(|(k, m)| e.run % m != k) => {
+                    return Err(corrupt(format!(
+                        "run {} does not belong to shard {}",
+                        e.run,
+                        shard_text(self.header.shard)
+                    )));
+                }
+                Ok(e) if e.run < runs && !done.contains_key(&e.run) => {
+                    done.insert(e.run, e.rows);
+                }
+                Ok(e) => return Err(corrupt(format!("run {} is out of range or repeated", e.run))),
+                Err(_) if n == lines.len() && !complete => cut = Some(n),
+                Err(e) => return Err(corrupt(e)),
+            }
+        }
+        Ok((done, cut))
+    }
+}
+
+/// Read the journal of `out` for `--resume` of the run whose header is `expected`: the runs
+/// finished and the line of a cut last line. Another run's (or shard's) journal, a sweep's or
+/// optimize's, or a bad line is a usage error naming the file, the line and what differs.
 fn read_journal(
     out: &Path,
-    expected: &str,
+    expected: &Header,
     runs: usize,
 ) -> anyhow::Result<(BTreeMap<usize, WindowRows>, Option<usize>)> {
-    let path = journal_path(out);
-    let text = std::fs::read_to_string(&path).map_err(|e| usage(format!("{}: cannot read: {e}", path.display())))?;
-    let complete = text.ends_with('\n');
-    let lines: Vec<&str> = text.lines().collect();
-    let first = lines.first().copied().unwrap_or_default();
-    let refuse = |why: String| {
+    let refuse = |path: &Path, why: String| {
         usage(format!(
             "--resume: {}:1: {why}; expected the journal of this robust run (delete it to start again, or choose \
              another --out)",
             path.display()
         ))
     };
-    let value: serde_json::Value =
-        serde_json::from_str(first).map_err(|e| refuse(format!("the first line is not a journal header ({e})")))?;
-    if value.get("plan").is_some() {
-        return Err(refuse("this is a sweep journal (written by `softswitch sweep`)".into()));
+    let j = open_journal(out, &refuse)?;
+    if j.header_line != serde_json::to_string(expected)? {
+        let differ = differences(&j.header, expected, "this run");
+        return Err(refuse(&j.path, format!("written for a different run: {} differ", differ.join(", "))));
     }
-    if value.get("method").is_some() {
-        return Err(refuse("this is an optimize journal (written by `softswitch optimize`)".into()));
+    j.entries(runs)
+}
+
+/// Write the journal of the finished runs `done`, in run order (the same bytes whatever the
+/// threads, resumes or shards), atomically: a temporary file, then a rename.
+fn write_journal(out: &Path, header_line: &str, done: &BTreeMap<usize, WindowRows>) -> anyhow::Result<()> {
+    let mut text = format!("{header_line}\n");
+    for (run, rows) in done {
+        text.push_str(&entry_line(header_line, &Entry { run: *run, rows: rows.clone() }));
+        text.push('\n');
     }
-    let header: Header = serde_json::from_value(value)
-        .map_err(|e| refuse(format!("the first line is not a robust journal header ({e})")))?;
-    if first != expected {
-        let want: Header = serde_json::from_str(expected)?;
-        let mut differ = Vec::new();
-        if header.version != want.version {
-            differ.push(format!("format version {} (this softswitch writes {})", header.version, want.version));
-        }
-        if header.preset != want.preset {
-            differ.push(format!("preset {:?} (this run: {:?})", header.preset, want.preset));
-        }
-        if header.spec != want.spec {
-            differ.push("the [tolerances]/[wear]/[robust] tables".into());
-        }
-        if header.base_case != want.base_case || header.overrides != want.overrides {
-            differ.push("the design (preset keys, overrides or solver)".into());
-        }
-        if header.windows != want.windows {
-            differ.push("the windows".into());
-        }
-        if header.seed != want.seed {
-            differ.push(format!("seed {} (this run: {})", header.seed, want.seed));
-        }
-        if header.draws != want.draws {
-            differ.push(format!("draws {} (this run: {})", header.draws, want.draws));
-        }
-        if differ.is_empty() {
-            differ.push("its header text".into());
-        }
-        return Err(refuse(format!("written for a different run: {} differ", differ.join(", "))));
-    }
-    let mut done = BTreeMap::new();
-    let mut cut = None;
-    for (i, l) in lines.iter().enumerate().skip(1) {
-        let n = i + 1;
-        let corrupt = |why: String| usage(format!("{}:{n}: corrupt robust journal: {why}", path.display()));
-        match parse_entry_line(first, l) {
-            Ok(e) if e.run < runs && !done.contains_key(&e.run) => {
-                done.insert(e.run, e.rows);
-            }
-            Ok(e) => return Err(corrupt(format!("run {} is out of range or repeated", e.run))),
-            Err(_) if n == lines.len() && !complete => cut = Some(n),
-            Err(e) => return Err(corrupt(e)),
-        }
-    }
-    Ok((done, cut))
+    let tmp = out.join("journal.jsonl.tmp");
+    std::fs::write(&tmp, text)
+        .and_then(|_| std::fs::rename(&tmp, journal_path(out)))
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", journal_path(out).display()))
 }
 
 /// Run `robust`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let started = Instant::now();
+    let shard = args.shard.as_deref().map(crate::sweep::parse_shard).transpose().map_err(usage)?;
     let study = load(args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/robust-{}", study.name)));
     std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
     let _lock = crate::sweep::lock::Lock::acquire(&out, "robust")?;
-    let overrides = study.eval.windows.first().map(|w| w.plan.overrides.clone()).unwrap_or_default();
-    let header = Header {
-        study: "robust".into(),
-        version: JOURNAL_VERSION,
-        preset: args.preset.display().to_string(),
-        spec: study.spec.text.clone(),
-        base_case: softswitch_core::preset::to_toml(&study.base, ""),
-        overrides,
-        windows: study.eval.windows.iter().map(|w| (w.name.clone(), w.plan.clone())).collect(),
-        seed: study.seed,
-        draws: study.draws.len(),
-    };
+    let header = header_of(&study, &args.preset.display().to_string(), shard);
     let header_line = serde_json::to_string(&header)?;
+    let mine: Vec<usize> = (0..study.runs.len()).filter(|i| shard.is_none_or(|(k, n)| i % n == k)).collect();
     let mut done = BTreeMap::new();
     if args.resume && journal_path(&out).exists() {
-        let (d, cut) = read_journal(&out, &header_line, study.runs.len())?;
+        let (d, cut) = read_journal(&out, &header, study.runs.len())?;
         if let Some(n) = cut {
             eprintln!(
                 "resume: dropped line {n} of {}, cut by an interruption; it runs again",
@@ -386,20 +470,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
         done = d;
     }
-    let mut text = format!("{header_line}\n");
-    for (run, rows) in &done {
-        text.push_str(&entry_line(&header_line, &Entry { run: *run, rows: rows.clone() }));
-        text.push('\n');
-    }
-    std::fs::write(journal_path(&out), text)?;
+    write_journal(&out, &header_line, &done)?;
     let journal = Mutex::new(std::fs::OpenOptions::new().append(true).open(journal_path(&out))?);
-    let todo: Vec<usize> = (0..study.runs.len()).filter(|i| !done.contains_key(i)).collect();
+    let todo: Vec<usize> = mine.iter().copied().filter(|i| !done.contains_key(i)).collect();
     let points: usize = study.eval.windows.iter().map(|w| w.plan.total_points).sum();
     let threads = crate::runner::capped(args.threads.unwrap_or(0));
     if !args.quiet {
+        let what = shard.map_or(String::new(), |(k, n)| format!(" (shard {k}/{n}: {} of them)", mine.len()));
         eprintln!(
-            "robust {}: {} toleranced keys, {} builds, {} runs in all ({} in the journal), {} window(s) ({points} points), \
-             seed {}, {threads} thread(s)",
+            "robust {}: {} toleranced keys, {} builds, {} runs in all{what} ({} in the journal), {} window(s) \
+             ({points} points), seed {}, {threads} thread(s)",
             study.name,
             study.spec.tolerances.len(),
             study.draws.len(),
@@ -436,23 +516,192 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         anyhow::bail!("cannot write the journal in {}: {e}", out.display());
     }
     done.extend(results);
-    // the journal in run order (as the sweep's): the same bytes whatever the threads or resumes
     drop(journal);
-    let mut text = format!("{header_line}\n");
-    for (run, rows) in &done {
-        text.push_str(&entry_line(&header_line, &Entry { run: *run, rows: rows.clone() }));
-        text.push('\n');
+    write_journal(&out, &header_line, &done)?;
+    if let Some((k, n)) = shard {
+        // a shard's outputs would be of part of the builds: only the journal, for the merge
+        if !args.quiet {
+            eprintln!(
+                "wrote shard {k}/{n} of {} to {} ({} of {} runs, {:.1} s); when every shard is done, merge them: \
+                 softswitch merge SHARD_DIR... --out DIR",
+                study.name,
+                journal_path(&out).display(),
+                mine.len(),
+                study.runs.len(),
+                started.elapsed().as_secs_f64()
+            );
+        }
+        return Ok(());
     }
-    let tmp = out.join("journal.jsonl.tmp");
-    std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, journal_path(&out)))?;
-    let rows: Vec<WindowRows> = (0..study.runs.len()).map(|i| done.remove(&i).unwrap_or_default()).collect();
-    let sims = report::write_all(&study, &rows, &out)?;
+    let sims = write_outputs(&study, done, &out)?;
     if !args.quiet {
         eprintln!(
             "wrote {} ({} runs, {sims} simulations, {:.1} s)",
             out.display(),
             study.runs.len(),
             started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+/// Write the outputs of a whole study from every run's rows; returns the simulations they used.
+fn write_outputs(study: &Study, mut done: BTreeMap<usize, WindowRows>, out: &Path) -> anyhow::Result<u64> {
+    let rows: Vec<WindowRows> = (0..study.runs.len()).map(|i| done.remove(&i).unwrap_or_default()).collect();
+    report::write_all(study, &rows, out)
+}
+
+/// What run `i` of `study` is, in words (for the merge's errors), e.g. `run 3 (build 2)`.
+fn run_label(study: &Study, i: usize) -> String {
+    let what = match study.runs.get(i).map(|r| &r.kind) {
+        Some(RunKind::Nominal) => "nominal design".to_string(),
+        Some(RunKind::Build(b)) => format!("build {b}"),
+        Some(RunKind::Edge { key, case }) => {
+            let t = &study.spec.tolerances[*key];
+            let edge = t.edges().get(*case).map(|(l, _)| l.clone()).unwrap_or_default();
+            format!("{} {edge}", t.key)
+        }
+        Some(RunKind::Wear(w)) => format!("wear value {}", w + 1),
+        None => "not in the study".into(),
+    };
+    format!("run {i} ({what})")
+}
+
+/// The study a journal header describes, from the header alone, so a merge needs nothing but the
+/// shard folders: the design from its recorded TOML (which loads to the same bits), the windows'
+/// plans, the tables, the seed and the draws.
+fn rebuild(h: &Header, file: &Path) -> anyhow::Result<Study> {
+    let fail = |why: String| {
+        usage(format!(
+            "merge: {}: cannot rebuild the robust study from its header ({why}); run the study unsharded, or \
+             the shards again with this softswitch",
+            file.display()
+        ))
+    };
+    let base_text = h.base_case.clone();
+    let preset = softswitch_core::preset::load_with("journal-header", &mut |_| Ok(base_text.clone()))
+        .map_err(|e| fail(format!("its design: {e}")))?;
+    let base = preset.case;
+    let windows: Vec<Window> =
+        h.windows.iter().map(|(name, plan)| Window { name: name.clone(), plan: plan.clone() }).collect();
+    let name = windows.first().map(|w| w.plan.preset.clone()).ok_or_else(|| fail("no window".into()))?;
+    let whole =
+        softswitch_core::preset::parse_table(&h.preset, &h.spec).map_err(|e| fail(format!("its tables: {e}")))?;
+    let spec = spec::parse(&h.preset, &h.spec, &whole, &base, &windows).map_err(|e| fail(format!("{e}")))?;
+    let study = assemble(spec, windows, base, &name, h.draws, h.seed);
+    let again = header_of(&study, &h.preset, h.shard);
+    if serde_json::to_string(&again)? != serde_json::to_string(h)? {
+        let differ = differences(&again, h, "the journal");
+        return Err(fail(format!("the rebuilt study's {} differ", differ.join(", "))));
+    }
+    Ok(study)
+}
+
+/// Whether any of `dirs` holds a robust journal: then `softswitch merge` merges robust shards.
+pub fn merges(dirs: &[PathBuf]) -> bool {
+    dirs.iter().any(|d| {
+        std::fs::read_to_string(journal_path(d)).ok().is_some_and(|t| {
+            serde_json::from_str::<serde_json::Value>(t.lines().next().unwrap_or_default())
+                .ok()
+                .is_some_and(|v| v.get("study").and_then(|s| s.as_str()) == Some("robust"))
+        })
+    })
+}
+
+/// `softswitch merge` of robust shards: check that the folders' journals are shards of one study
+/// that together hold every run once and none is cut, then write the files (and the journal) of
+/// an unsharded run, the same bytes.
+pub fn merge(args: &crate::sweep::MergeArgs) -> anyhow::Result<()> {
+    crate::sweep::refuse_out_among(&args.dirs, &args.out)?;
+    let refuse = |path: &Path, why: String| {
+        usage(format!("merge: {}:1: {why}; expected the journal of a `softswitch robust` shard", path.display()))
+    };
+    let journals: Vec<Journal> = args.dirs.iter().map(|d| open_journal(d, &refuse)).collect::<Result<_, _>>()?;
+    let Some(first) = journals.first() else {
+        return Err(usage("merge: no folders given"));
+    };
+    let whole = Header { shard: None, ..first.header.clone() };
+    let whole_line = serde_json::to_string(&whole)?;
+    let d0 = args.dirs[0].display();
+    for (d, j) in args.dirs.iter().zip(&journals).skip(1) {
+        let h = Header { shard: None, ..j.header.clone() };
+        if serde_json::to_string(&h)? != whole_line {
+            let differ = differences(&h, &whole, &d0.to_string());
+            return Err(usage(format!(
+                "merge: {} belongs to a different robust study than {d0}: {} differ",
+                d.display(),
+                differ.join(", ")
+            )));
+        }
+    }
+    for (a, ja) in journals.iter().enumerate() {
+        if let Some(b) = journals.iter().skip(a + 1).position(|jb| jb.header.shard == ja.header.shard) {
+            return Err(usage(format!(
+                "merge: {} and {} are both shard {}: give each shard once",
+                args.dirs[a].display(),
+                args.dirs[a + 1 + b].display(),
+                shard_text(ja.header.shard)
+            )));
+        }
+    }
+    let study = rebuild(&whole, &first.path)?;
+    let mut done: BTreeMap<usize, WindowRows> = BTreeMap::new();
+    // the folder (index in args.dirs) each run came from
+    let mut from: BTreeMap<usize, usize> = BTreeMap::new();
+    for (i, j) in journals.iter().enumerate() {
+        let (entries, cut) = j.entries(study.runs.len())?;
+        if let Some(n) = cut {
+            return Err(usage(format!(
+                "merge: line {n} of {} was cut by an interruption; finish that shard with --resume first",
+                j.path.display()
+            )));
+        }
+        for (r, rows) in entries {
+            if let Some(&f) = from.get(&r) {
+                return Err(usage(format!(
+                    "merge: {} is in {} (shard {}) and in {} (shard {}): give each run once",
+                    run_label(&study, r),
+                    args.dirs[f].display(),
+                    shard_text(journals[f].header.shard),
+                    args.dirs[i].display(),
+                    shard_text(j.header.shard)
+                )));
+            }
+            from.insert(r, i);
+            done.insert(r, rows);
+        }
+    }
+    let missing: Vec<usize> = (0..study.runs.len()).filter(|r| !done.contains_key(r)).collect();
+    if !missing.is_empty() {
+        let first: Vec<String> = missing.iter().take(6).map(|&r| run_label(&study, r)).collect();
+        // with shards of one N, name the shards not given
+        let ns: Vec<usize> = journals.iter().filter_map(|j| j.header.shard.map(|(_, n)| n)).collect();
+        let absent = match ns.first() {
+            Some(&n) if ns.len() == journals.len() && ns.iter().all(|&m| m == n) => {
+                let given: Vec<usize> = journals.iter().filter_map(|j| j.header.shard.map(|(k, _)| k)).collect();
+                let not: Vec<String> = (0..n).filter(|k| !given.contains(k)).map(|k| format!("{k}/{n}")).collect();
+                if not.is_empty() { String::new() } else { format!("; shard(s) {} not given", not.join(", ")) }
+            }
+            _ => String::new(),
+        };
+        return Err(usage(format!(
+            "merge: {} of {} runs missing (first: {}){absent}; run the missing shards (or --resume them) first",
+            missing.len(),
+            study.runs.len(),
+            first.join(", ")
+        )));
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.out.display()))?;
+    let _lock = crate::sweep::lock::Lock::acquire(&args.out, "merge")?;
+    write_journal(&args.out, &whole_line, &done)?;
+    let sims = write_outputs(&study, done, &args.out)?;
+    if !args.quiet {
+        eprintln!(
+            "merged {} shard folder(s) of robust {} into {} ({} runs, {sims} simulations)",
+            journals.len(),
+            study.name,
+            args.out.display(),
+            study.runs.len()
         );
     }
     Ok(())
@@ -486,5 +735,36 @@ mod tests {
             n += 1;
         }
         assert!(n >= 2, "the thesis design and optimized.toml");
+    }
+
+    /// The merge's study, rebuilt from a journal header alone, is the loaded study: the same
+    /// design bits, builds and runs (with overrides and a solver flag, which the header records).
+    #[test]
+    fn a_study_rebuilt_from_its_header_is_the_loaded_study() {
+        let tiny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/robust-tiny.toml");
+        let cli = Cli::try_parse_from([
+            "robust".as_ref(),
+            tiny.as_os_str(),
+            "--set".as_ref(),
+            "preload_n=29.1".as_ref(),
+            "--rtol".as_ref(),
+            "1e-5".as_ref(),
+            "--draws".as_ref(),
+            "3".as_ref(),
+        ])
+        .unwrap();
+        let s = load(&cli.args).unwrap();
+        let h = header_of(&s, "tests/robust-tiny.toml", Some((1, 3)));
+        let r = rebuild(&Header { shard: None, ..h.clone() }, Path::new("journal.jsonl")).unwrap();
+        assert_eq!((&r.name, &r.draws, r.seed, r.base), (&s.name, &s.draws, s.seed, s.base));
+        assert_eq!(r.runs.len(), s.runs.len());
+        for (a, b) in r.runs.iter().zip(&s.runs) {
+            assert_eq!((&a.kind, a.case), (&b.kind, b.case));
+        }
+        assert_eq!(r.spec.tolerances, s.spec.tolerances);
+        assert_eq!(r.spec.wear, s.spec.wear);
+        let again = serde_json::to_string(&header_of(&r, "tests/robust-tiny.toml", None)).unwrap();
+        assert_eq!(again, serde_json::to_string(&Header { shard: None, ..h }).unwrap());
+        assert!(!again.contains("\"shard\":"), "a whole study's header is the one written before shards");
     }
 }

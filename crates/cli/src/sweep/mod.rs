@@ -115,13 +115,13 @@ pub fn solver_label(case: &Case) -> String {
 /// Arguments of `softswitch merge`.
 #[derive(Debug, clap::Args)]
 pub struct MergeArgs {
-    /// Shard output folders to combine.
+    /// Shard output folders to combine (all of one sweep, or all of one robust study).
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
-    /// X axis of the one-axis duty charts (Fig 4.13).
+    /// X axis of the one-axis duty charts (Fig 4.13) of a sweep (a robust study has none).
     #[arg(long, value_enum, default_value_t = XAxis::ControlValveDuty)]
     pub x_axis: XAxis,
     /// No messages.
