@@ -297,3 +297,85 @@ fn two_designs_see_the_same_builds_relative_to_their_nominal_values() {
         assert!((sa - sb).abs() < 1e-12, "{sa} vs {sb}");
     }
 }
+
+fn merge(dirs: &[&Path], out: &Path) -> Output {
+    Command::new(BIN).arg("merge").args(dirs).arg("--out").arg(out).arg("--quiet").output().unwrap()
+}
+
+fn refused(o: &Output, what: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for w in what {
+        assert!(err.contains(w), "expected `{w}` in {err}");
+    }
+}
+
+/// Shards 0/2 and 1/2 write only their journals; merged, they give every file of the unsharded
+/// run, the same bytes (journal too, which `--resume` then accepts); a shard cut by an
+/// interruption is refused until `--resume` finishes it, and a shard's journal is not resumed
+/// as another shard.
+#[test]
+fn merged_shards_give_the_bytes_of_an_unsharded_run() {
+    let d = tmp("shards");
+    let straight = d.join("straight");
+    ok(&robust(&tiny(), &straight, &[]));
+    let (s0, s1) = (d.join("s0"), d.join("s1"));
+    ok(&robust(&tiny(), &s0, &["--shard", "0/2"]));
+    ok(&robust(&tiny(), &s1, &["--shard", "1/2", "--threads", "1"]));
+    let names = |p: &Path| -> Vec<String> {
+        let mut v: Vec<String> =
+            std::fs::read_dir(p).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&s0), ["journal.jsonl"], "a shard writes only its journal");
+    // cut shard 1's last line: the merge asks to finish it first
+    let j = s1.join("journal.jsonl");
+    let text = std::fs::read_to_string(&j).unwrap();
+    std::fs::write(&j, &text[..text.len() - 40]).unwrap();
+    let merged = d.join("merged");
+    refused(&merge(&[&s0, &s1], &merged), &["was cut by an interruption", "finish that shard with --resume first"]);
+    refused(&robust(&tiny(), &s1, &["--shard", "0/2", "--resume"]), &["shard 1/2 (this run: 0/2)"]);
+    ok(&robust(&tiny(), &s1, &["--shard", "1/2", "--resume"]));
+    assert_eq!(std::fs::read_to_string(&j).unwrap(), text, "the resumed shard's journal");
+    ok(&merge(&[&s1, &s0], &merged));
+    same_files(&straight, &merged);
+    assert_eq!(names(&straight), names(&merged), "the same files");
+    // the merged journal is the unsharded run's: resuming it runs nothing and keeps the bytes
+    let o = Command::new(BIN).arg("robust").arg(tiny()).arg("--out").arg(&merged).arg("--resume").output().unwrap();
+    ok(&o);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("(13 in the journal)"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    same_files(&straight, &merged);
+}
+
+/// Bad `--shard` values, a missing shard, a shard given twice, shards of different studies and
+/// an `--out` that is a shard are refused with exit code 2 and say why.
+#[test]
+fn bad_shards_and_merges_are_refused() {
+    let d = tmp("bad-shards");
+    for bad in ["2/2", "1/0", "a/2", "3", "0/x"] {
+        let out = d.join(format!("bad-{}", bad.replace('/', "-")));
+        refused(&robust(&tiny(), &out, &[&format!("--shard={bad}")]), &["--shard"]);
+        assert!(!out.join("journal.jsonl").exists(), "{bad}: nothing runs");
+    }
+    refused(&robust(&tiny(), &d.join("bad-neg"), &["--shard=-1/2"]), &["--shard: K must be a whole number"]);
+    let (a0, a1, b1) = (d.join("a0"), d.join("a1"), d.join("b1"));
+    ok(&robust(&tiny(), &a0, &["--draws", "1", "--shard", "0/2"]));
+    ok(&robust(&tiny(), &a1, &["--draws", "1", "--shard", "1/2"]));
+    ok(&robust(&tiny(), &b1, &["--draws", "1", "--shard", "1/2", "--seed", "9"]));
+    let c1 = d.join("c1");
+    ok(&robust(&tiny(), &c1, &["--draws", "2", "--shard", "1/2"]));
+    let out = d.join("merged");
+    refused(&merge(&[&a0], &out), &["5 of 10 runs missing", "run 1 (build 0)", "shard(s) 1/2 not given"]);
+    refused(&merge(&[&a0, &b1], &out), &["belongs to a different robust study", "seed 9"]);
+    refused(&merge(&[&a0, &c1], &out), &["belongs to a different robust study", "draws 2"]);
+    refused(&merge(&[&a0, &a1, &a0], &out), &["are both shard 0/2", "give each shard once"]);
+    refused(&merge(&[&a0, &a1], &a1), &["is one of the shard folders"]);
+    assert!(!out.exists(), "nothing is written");
+    ok(&merge(&[&a0, &a1], &out));
+    assert!(out.join("summary.md").exists());
+}
