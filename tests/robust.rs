@@ -1,8 +1,9 @@
 //! End-to-end tests of `softswitch robust` on `tests/robust-tiny.toml` (3 toleranced keys, a
 //! 2-value wear curve, a 2-point and a 2 x 2 window at the fixed command duty, at most 3 periods per run):
 //! bad `[tolerances]`/`[wear]` tables, zero-width tolerances giving the nominal design, a single
-//! scenario giving a plain sweep's rows, the same bytes with 1 and 2 threads, and `--resume`
-//! after a cut journal line giving the bytes of a straight run.
+//! scenario giving a plain sweep's rows, the same bytes with 1 and 2 threads, `--resume`
+//! after a cut journal line giving the bytes of a straight run, and `--shard` runs merged by
+//! `softswitch merge` giving them too (bad shards and merges refused).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
