@@ -340,8 +340,10 @@ fn merged_shards_give_the_bytes_of_an_unsharded_run() {
     ok(&robust(&tiny(), &s1, &["--shard", "1/2", "--resume"]));
     assert_eq!(std::fs::read_to_string(&j).unwrap(), text, "the resumed shard's journal");
     ok(&merge(&[&s1, &s0], &merged));
-    same_files(&straight, &merged);
     assert_eq!(names(&straight), names(&merged), "the same files");
+    for f in names(&straight) {
+        assert!(std::fs::read(straight.join(&f)).unwrap() == std::fs::read(merged.join(&f)).unwrap(), "{f} differs");
+    }
     // the merged journal is the unsharded run's: resuming it runs nothing and keeps the bytes
     let o = Command::new(BIN).arg("robust").arg(tiny()).arg("--out").arg(&merged).arg("--resume").output().unwrap();
     ok(&o);
