@@ -730,15 +730,19 @@ mod tests {
             let text = std::fs::read_to_string(&path).unwrap();
             if text.lines().any(|l| l.trim() == "[optimize]") {
                 let cli = Cli::try_parse_from(["optimize".as_ref(), path.as_os_str()]).unwrap();
-                let p = load(&cli.args).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-                assert!(!p.spec.variables.is_empty() && !p.spec.windows.is_empty(), "{}", path.display());
-                assert!(p.spec.budget > 0, "{}", path.display());
+                let all = load_all(&cli.args).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                for p in &all {
+                    // a comparison's circuit may have no keys of its own; a file's single search may not
+                    let searched = !p.spec.variables.is_empty() || p.circuit_table.is_some();
+                    assert!(searched && !p.spec.windows.is_empty(), "{}", path.display());
+                    assert!(p.spec.budget > 0, "{}", path.display());
+                }
                 searches += 1;
             } else {
                 softswitch_core::preset::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             }
         }
-        assert!(searches >= 3, "window.toml, window-dual.toml and window-robust.toml");
+        assert!(searches >= 4, "window.toml, window-dual.toml, window-robust.toml and architectures.toml");
     }
 
     /// The builds of the quantile objective are the same unit-cube points for every design,
