@@ -43,3 +43,53 @@ pub fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
     }
     Ok(rayon::ThreadPoolBuilder::new().num_threads(n).build()?)
 }
+
+/// A caller's request to stop (Ctrl-C in the Python package): asked before each new point, run
+/// or evaluation, and by the solvers of the runs under way (the command line never stops).
+pub type Stop<'a> = &'a (dyn Fn() -> bool + Sync);
+
+/// A [`Stop`] that never asks: the command line's.
+pub fn never() -> bool {
+    false
+}
+
+/// An observer that only passes a [`Stop`] on to the solver (`Observer::stop_requested`), so a
+/// run under way ends with `Error::Interrupted` within milliseconds of the request.
+pub struct StopWhen<'a>(pub Stop<'a>);
+
+impl softswitch_core::simulate::Observer for StopWhen<'_> {
+    #[inline(always)]
+    fn observe(&mut self, _sample: &softswitch_core::simulate::Sample) {}
+    fn stop_requested(&mut self) -> bool {
+        (self.0)()
+    }
+}
+
+/// A study (`robust`, `optimize`) stopped by its caller's [`Stop`] before it finished: the
+/// `finished` runs or evaluations are in the journal of `out`, so a `--resume` goes on from them.
+#[derive(Debug)]
+pub struct Interrupted {
+    /// The output folder.
+    pub out: std::path::PathBuf,
+    /// Runs or evaluations in the journal.
+    pub finished: usize,
+    /// Runs or evaluations the study has in all (the budget for optimize).
+    pub total: usize,
+    /// What they are ("runs", "evaluations").
+    pub what: &'static str,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "interrupted: {} of {} {} finished, kept in {} (resume to go on)",
+            self.finished,
+            self.total,
+            self.what,
+            self.out.join("journal.jsonl").display()
+        )
+    }
+}
+
+impl std::error::Error for Interrupted {}

@@ -3,7 +3,8 @@
 //! fixed command duty), in parallel, then reduced in point order (bytes independent of threads).
 
 use super::spec::{Objective, Spec, Variable};
-use crate::sweep::exec::{Status, compute_point, point_case};
+use crate::runner::{Stop, never};
+use crate::sweep::exec::{Status, compute_point_until, point_case};
 use crate::sweep::flat::fmt_f64;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -85,27 +86,45 @@ pub fn design_case(base: &Case, vars: &[Variable], x: &[f64]) -> Result<Case, St
 
 /// Run every window point of a design on the current rayon pool.
 pub fn run_windows(spec: &Spec, design: &Case) -> WindowRows {
-    run_many(spec, std::slice::from_ref(design)).pop().unwrap_or_default()
+    run_windows_until(spec, design, &never).unwrap_or_default()
+}
+
+/// [`run_windows`] that stops once `stop()` is true: `None` then (some points did not run).
+pub fn run_windows_until(spec: &Spec, design: &Case, stop: Stop) -> Option<WindowRows> {
+    run_many_until(spec, std::slice::from_ref(design), stop).map(|mut r| r.pop().unwrap_or_default())
 }
 
 /// Run every window point of each design (the builds or scenarios of one evaluation) on the
 /// current rayon pool, all design x point jobs at once, reduced in design, window and point
 /// order (the same rows whatever the thread count).
 pub fn run_many(spec: &Spec, designs: &[Case]) -> Vec<WindowRows> {
+    run_many_until(spec, designs, &never).unwrap_or_default()
+}
+
+/// [`run_many`] that starts no more points and stops those under way once `stop()` is true:
+/// `None` then, since the designs' rows are incomplete.
+pub fn run_many_until(spec: &Spec, designs: &[Case], stop: Stop) -> Option<Vec<WindowRows>> {
     let jobs: Vec<(usize, usize, usize)> = (0..designs.len())
         .flat_map(|d| {
             spec.windows.iter().enumerate().flat_map(move |(w, win)| (0..win.plan.total_points).map(move |p| (d, w, p)))
         })
         .collect();
-    let flat: Vec<Vec<String>> = jobs
+    let flat: Option<Vec<Vec<String>>> = jobs
         .par_iter()
-        .map(|&(d, w, p)| compute_point(&spec.windows[w].plan, &designs[d], p).into_iter().next().unwrap_or_default())
+        .map(|&(d, w, p)| {
+            if stop() {
+                return None;
+            }
+            compute_point_until(&spec.windows[w].plan, &designs[d], p, stop)
+                .map(|r| r.into_iter().next().unwrap_or_default())
+        })
         .collect();
+    let flat = flat?;
     let mut out: Vec<WindowRows> = designs.iter().map(|_| spec.windows.iter().map(|_| Vec::new()).collect()).collect();
     for ((d, w, _), row) in jobs.into_iter().zip(flat) {
         out[d][w].push(row);
     }
-    out
+    Some(out)
 }
 
 /// The cases one evaluation of `design` runs: the design itself (nominal), each build (the
@@ -143,13 +162,19 @@ pub fn runs_of(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Vec<Case> {
 /// Score one design under the spec's objective: its runs ([`runs_of`]) over every window,
 /// reduced by [`aggregate`] (or [`score`] for the nominal objective).
 pub fn evaluate(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Score {
+    // `never` does not stop, so the fallback is not reached
+    evaluate_until(spec, units, design, &never).unwrap_or_else(|| score(spec, design, &Vec::new()).0)
+}
+
+/// [`evaluate`] that stops once `stop()` is true: `None` then (the design's runs are incomplete).
+pub fn evaluate_until(spec: &Spec, units: &[Vec<f64>], design: &Case, stop: Stop) -> Option<Score> {
     let cases = runs_of(spec, units, design);
-    let rows = run_many(spec, &cases);
+    let rows = run_many_until(spec, &cases, stop)?;
     if spec.objective == Objective::Nominal {
-        return score(spec, design, &rows[0]).0;
+        return Some(score(spec, design, &rows[0]).0);
     }
     let scored: Vec<(Score, Vec<Vec<PointScore>>)> = cases.iter().zip(&rows).map(|(c, r)| score(spec, c, r)).collect();
-    aggregate(spec, &scored)
+    Some(aggregate(spec, &scored))
 }
 
 /// Mean by the running update m += (x - m) / k: equal values give that value exactly, so a

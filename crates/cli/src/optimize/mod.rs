@@ -11,7 +11,8 @@ pub mod report;
 pub mod spec;
 
 use crate::UsageError;
-use eval::{Score, design_case, evaluate};
+use crate::runner::{Interrupted, Stop};
+use eval::{Score, design_case, evaluate_until};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
@@ -366,11 +367,15 @@ struct Evaluator<'a> {
     cache: HashMap<String, Score>,
     best: Option<usize>,
     error: Option<anyhow::Error>,
+    /// The caller's stop request (never on the command line).
+    stop: Stop<'a>,
+    /// An evaluation was stopped by it: nothing more runs.
+    interrupted: bool,
 }
 
 impl Evaluator<'_> {
     fn exhausted(&self) -> bool {
-        self.next >= self.budget || self.error.is_some()
+        self.next >= self.budget || self.error.is_some() || self.interrupted
     }
 
     /// Variable values (key units) of a point of the unit box (clamped, 4 significant digits).
@@ -428,7 +433,13 @@ impl Evaluator<'_> {
                             return None;
                         }
                     };
-                    evaluate(&p.spec, &p.units, &d)
+                    match evaluate_until(&p.spec, &p.units, &d, self.stop) {
+                        Some(s) => s,
+                        None => {
+                            self.interrupted = true;
+                            return None;
+                        }
+                    }
                 }
             };
             // canonical: the value fed to the search is the one read back from the journal
@@ -523,6 +534,12 @@ fn run_compass(ev: &mut Evaluator) -> String {
 
 /// Run `optimize`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    run_until(args, &crate::runner::never).map(|_| ())
+}
+
+/// Run `optimize` until `until()` (the Python package's Ctrl-C): the output folder, or an
+/// [`Interrupted`] error once stopped, the evaluations finished by then kept in the journal.
+pub fn run_until(args: &Args, until: Stop) -> anyhow::Result<PathBuf> {
     let problem = load(args)?;
     let spec = &problem.spec;
     let budget = args.budget.unwrap_or(spec.budget);
@@ -595,6 +612,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         cache: HashMap::new(),
         best: None,
         error: None,
+        stop: until,
+        interrupted: false,
     };
     let stop = pool.install(|| {
         let first = ev.eval_x(start_z(spec).iter().zip(&spec.variables).map(|(_, v)| v.start).collect());
@@ -612,17 +631,20 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let mut entries = std::mem::take(&mut ev.entries);
     entries.truncate(budget);
+    if ev.interrupted {
+        return Err(Interrupted { out, finished: entries.len(), total: budget, what: "evaluations" }.into());
+    }
     drop(ev);
     let search_s = started.elapsed().as_secs_f64();
     if !args.quiet {
         eprintln!("optimize: {} evaluations in {search_s:.1} s ({stop}); writing the outputs", entries.len());
     }
     let recheck = !args.no_recheck;
-    pool.install(|| report::write_all(&problem, &header, &entries, &stop, recheck, &out, args.quiet))?;
+    pool.install(|| report::write_all_until(&problem, &header, &entries, &stop, recheck, &out, args.quiet, until))?;
     if !args.quiet {
         eprintln!("wrote {} (total {:.1} s)", out.display(), started.elapsed().as_secs_f64());
     }
-    Ok(())
+    Ok(out)
 }
 
 #[cfg(test)]

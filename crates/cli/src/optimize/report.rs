@@ -6,6 +6,7 @@ use super::eval::{PointScore, Score, WindowRows, cell, design_case, ran, run_man
 use super::spec::Objective;
 use super::{Entry, Header, Problem};
 use crate::plot::{init_fonts, palette};
+use crate::runner::{Interrupted, Stop, StopWhen, never};
 use crate::sweep::exec::point_case;
 use crate::sweep::flat::fmt_f64;
 use anyhow::{Result, anyhow};
@@ -13,7 +14,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use softswitch_core::Case;
-use softswitch_core::solver::reference::{REFERENCE_TIME_STEP, euler_fine};
+use softswitch_core::solver::reference::{REFERENCE_TIME_STEP, euler_fine_with};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -258,7 +259,7 @@ struct Recheck {
     error: Option<String>,
 }
 
-fn recheck(p: &Problem, design: &Case, rows: &WindowRows) -> Vec<Recheck> {
+fn recheck(p: &Problem, design: &Case, rows: &WindowRows, stop: Stop) -> Vec<Recheck> {
     let jobs: Vec<(usize, usize)> =
         rows.iter().enumerate().flat_map(|(w, r)| (0..r.len()).map(move |i| (w, i))).collect();
     jobs.par_iter()
@@ -286,7 +287,11 @@ fn recheck(p: &Problem, design: &Case, rows: &WindowRows) -> Vec<Recheck> {
             if let Ok(d) = cell(&p.spec, w, row, "duty").parse::<f64>() {
                 case.params.duty = d;
             }
-            match euler_fine(&case, REFERENCE_TIME_STEP) {
+            if stop() {
+                r.error = Some("interrupted".into());
+                return r;
+            }
+            match euler_fine_with(&case, REFERENCE_TIME_STEP, &mut StopWhen(stop)) {
                 Ok(f) => {
                     let num = |c: &str| cell(&p.spec, w, row, c).parse::<f64>().unwrap_or(f64::NAN);
                     r.efficiency_pp = 100.0 * (num("efficiency") - f.efficiency);
@@ -348,6 +353,22 @@ pub fn write_all(
     with_recheck: bool,
     out: &Path,
     quiet: bool,
+) -> Result<()> {
+    write_all_until(p, header, entries, stop, with_recheck, out, quiet, &never)
+}
+
+/// [`write_all`] whose recheck stops once `until()` is true (the Python package's Ctrl-C),
+/// with an [`Interrupted`] error before the summary is written.
+#[allow(clippy::too_many_arguments)]
+pub fn write_all_until(
+    p: &Problem,
+    header: &Header,
+    entries: &[Entry],
+    stop: &str,
+    with_recheck: bool,
+    out: &Path,
+    quiet: bool,
+    until: Stop,
 ) -> Result<()> {
     if entries.is_empty() {
         return Err(anyhow!("no evaluation finished"));
@@ -443,10 +464,14 @@ pub fn write_all(
         if !quiet {
             eprintln!("optimize: rechecking the best design on every window point against Euler at 1e-7 s");
         }
-        Some(recheck(p, &best_design, &best_rows))
+        Some(recheck(p, &best_design, &best_rows, until))
     } else {
         None
     };
+    if until() {
+        let n = entries.len();
+        return Err(Interrupted { out: out.to_path_buf(), finished: n, total: n, what: "evaluations" }.into());
+    }
     let s = summary(
         p,
         entries,

@@ -14,8 +14,9 @@ pub mod sample;
 pub mod spec;
 
 use crate::UsageError;
-use crate::optimize::eval::{WindowRows, run_windows};
+use crate::optimize::eval::{WindowRows, run_windows_until};
 use crate::optimize::spec::{Spec as EvalSpec, Window};
+use crate::runner::{Interrupted, Stop};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
@@ -357,6 +358,12 @@ fn read_journal(
 
 /// Run `robust`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    run_until(args, &crate::runner::never).map(|_| ())
+}
+
+/// Run `robust` until `stop()` (the Python package's Ctrl-C): the output folder, or an
+/// [`Interrupted`] error once stopped, the runs finished by then kept in the journal.
+pub fn run_until(args: &Args, stop: Stop) -> anyhow::Result<PathBuf> {
     let started = Instant::now();
     let study = load(args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/robust-{}", study.name)));
@@ -414,8 +421,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
     let results: Vec<(usize, WindowRows)> = pool.install(|| {
         todo.par_iter()
-            .map(|&i| {
-                let rows = run_windows(&study.eval, &study.runs[i].case);
+            .filter_map(|&i| {
+                if stop() {
+                    return None;
+                }
+                let rows = run_windows_until(&study.eval, &study.runs[i].case, stop)?;
                 let line = entry_line(&header_line, &Entry { run: i, rows });
                 // canonical: what the outputs use is what the journal reads back
                 let back = parse_entry_line(&header_line, &line).map(|e| e.rows).unwrap_or_default();
@@ -427,13 +437,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     }
                 }
                 progress.inc();
-                (i, back)
+                Some((i, back))
             })
             .collect()
     });
     progress.finish();
     if let Some(e) = io_error.into_inner().ok().flatten() {
         anyhow::bail!("cannot write the journal in {}: {e}", out.display());
+    }
+    if results.len() < todo.len() {
+        let finished = done.len() + results.len();
+        return Err(Interrupted { out, finished, total: study.runs.len(), what: "runs" }.into());
     }
     done.extend(results);
     // the journal in run order (as the sweep's): the same bytes whatever the threads or resumes
@@ -455,7 +469,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             started.elapsed().as_secs_f64()
         );
     }
-    Ok(())
+    Ok(out)
 }
 
 #[cfg(test)]

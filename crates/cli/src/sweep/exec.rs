@@ -3,10 +3,11 @@
 
 use super::flat::{flatten, fmt_f64};
 use super::spec::{Plan, SweepDef, Target, set_value, tidy};
+use crate::runner::{Stop, StopWhen};
 use softswitch_core::circuit::{Architecture, throttling_efficiency};
 use softswitch_core::metrics::PeriodAccumulator;
 use softswitch_core::params::spec;
-use softswitch_core::simulate::{Clock, simulate};
+use softswitch_core::simulate::{Clock, simulate_with};
 use softswitch_core::valve::{load_port_area, spool_step};
 use softswitch_core::{Case, Circuit, CycleReport, Model};
 
@@ -211,13 +212,13 @@ struct Found {
 }
 
 /// Brent's method on duty -> flow duty - target, bracketed by `target.duty_range`.
-fn find_duty(case: &Case, target: &Target) -> Result<Found, String> {
+fn find_duty(case: &Case, target: &Target, stop: Stop) -> Result<Found, String> {
     let count = std::cell::Cell::new(0u32);
     let eval = |d: f64| -> Result<(f64, CycleReport), String> {
         count.set(count.get() + 1);
         let mut c = *case;
         c.params.duty = d;
-        let o = simulate(&c).map_err(|e| format!("at duty {}: {e}", fmt_f64(d)))?;
+        let o = simulate_with(&c, &mut StopWhen(stop)).map_err(|e| format!("at duty {}: {e}", fmt_f64(d)))?;
         Ok((o.report.flow_duty - target.flow_duty, o.report))
     };
     let (mut a, mut b) = target.duty_range;
@@ -339,8 +340,14 @@ fn throttling_cells(case: &Case, f: f64) -> Vec<(String, String)> {
 
 /// Compute every row of one point: one per circuit, cells in `plan.columns` order.
 pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>> {
+    compute_point_until(plan, base, point, &crate::runner::never).unwrap_or_default()
+}
+
+/// [`compute_point`] whose runs stop once `stop()` is true: `None` when it was asked (the point
+/// may be cut short, so it is dropped, to be run again), else the rows `compute_point` gives.
+pub fn compute_point_until(plan: &Plan, base: &Case, point: usize, stop: Stop) -> Option<Vec<Vec<String>>> {
     let Some((sweep, local)) = plan.locate(point) else {
-        return Vec::new();
+        return Some(Vec::new());
     };
     let case = point_case(base, sweep, local);
     let mut rows = Vec::new();
@@ -367,12 +374,12 @@ pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>>
                     v.push(("target_residual".into(), fmt_f64(0.0)));
                     (v, Status::Ok)
                 }),
-                (true, None) => simulate(&c).map_err(|e| e.to_string()).and_then(|o| {
+                (true, None) => simulate_with(&c, &mut StopWhen(stop)).map_err(|e| e.to_string()).and_then(|o| {
                     let v = flatten(&o.report).map_err(|e| e.to_string())?;
                     Ok((v, Status::of_report(&o.report)))
                 }),
                 // the row is the report at the duty found, judged by that report's validity
-                (true, Some(t)) => find_duty(&c, t).and_then(|f| {
+                (true, Some(t)) => find_duty(&c, t, stop).and_then(|f| {
                     duty_found = Some(f.duty);
                     let mut v = flatten(&f.report).map_err(|e| e.to_string())?;
                     v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
@@ -424,5 +431,5 @@ pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>>
             .collect();
         rows.push(row);
     }
-    rows
+    (!stop()).then_some(rows)
 }

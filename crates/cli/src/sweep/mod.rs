@@ -417,7 +417,8 @@ pub fn compute_all(plan: &Plan, base: &Case, points: &[usize], pool: &rayon::Thr
 }
 
 /// [`compute_all`] that starts no more points once `stop()` is true (e.g. after Ctrl-C in a
-/// caller): the points finished by then, the same rows as `compute_all` gives for them.
+/// caller) and stops the runs under way: the points finished by then, the same rows as
+/// `compute_all` gives for them (a point cut short is left out).
 pub fn compute_until(
     plan: &Plan,
     base: &Case,
@@ -428,7 +429,7 @@ pub fn compute_until(
     pool.install(|| {
         points
             .par_iter()
-            .filter_map(|&p| (!stop()).then(|| (p, exec::compute_point(plan, base, p))))
+            .filter_map(|&p| if stop() { None } else { exec::compute_point_until(plan, base, p, stop).map(|r| (p, r)) })
             .collect::<Vec<_>>()
     })
     .into_iter()

@@ -13,7 +13,7 @@
 use crate::error::Error;
 use crate::metrics::{CycleReport, Verdict};
 use crate::params::{Case, Solver};
-use crate::simulate::{NoObserver, simulate, simulate_euler_checked};
+use crate::simulate::{NoObserver, Observer, simulate, simulate_euler_checked};
 
 /// The figures the accuracy bar is about.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,10 +61,16 @@ pub const REFERENCE_TIME_STEP: f64 = 1e-7;
 /// The figures of the thesis Euler solver at step `dt` (the reference: `dt` =
 /// [`REFERENCE_TIME_STEP`]).
 pub fn euler_fine(case: &Case, dt: f64) -> Result<Figures, Error> {
+    euler_fine_with(case, dt, &mut NoObserver)
+}
+
+/// [`euler_fine`] shown to `obs`, whose `stop_requested` can end the (long) run early with
+/// [`Error::Interrupted`].
+pub fn euler_fine_with<O: Observer>(case: &Case, dt: f64, obs: &mut O) -> Result<Figures, Error> {
     let mut c = *case;
     c.settings.solver = Solver::Euler;
     c.settings.time_step = dt;
-    simulate_euler_checked(&c, &mut NoObserver, false).map(|o| Figures::of(&o.report))
+    simulate_euler_checked(&c, obs, false).map(|o| Figures::of(&o.report))
 }
 
 /// Richardson extrapolation 2 F(dt/2) - F(dt) of the Euler figures (verdict of the finer run).
