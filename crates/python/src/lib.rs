@@ -481,6 +481,122 @@ fn available_parallelism() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+/// Run a study (`run`: `robust::run_until` or `optimize::run_until`) inside [`interruptible`]:
+/// the output folder, and the exception to raise when Ctrl-C (or another signal handler) stopped
+/// it, with `out`, `finished` and `total` attributes (finished == total when the study ended
+/// before it noticed). A failed study raises its error (an `InputError` for bad input).
+fn run_study(
+    py: Python<'_>,
+    run: impl FnOnce(softswitch_cli::runner::Stop) -> anyhow::Result<std::path::PathBuf> + Send,
+) -> PyResult<(String, Option<Py<pyo3::exceptions::PyBaseException>>)> {
+    let stop = AtomicBool::new(false);
+    let (result, raised) = interruptible(py, &stop, || run(&|| stop.load(Ordering::Relaxed)));
+    let Some(e) = raised else {
+        return result.map(|out| (out.display().to_string(), None)).map_err(cli_error);
+    };
+    let v = e.value(py);
+    let out = match &result {
+        Ok(out) => {
+            v.setattr("finished", py.None())?;
+            v.setattr("total", py.None())?;
+            Some(out.clone())
+        }
+        Err(err) => match err.downcast_ref::<softswitch_cli::runner::Interrupted>() {
+            Some(i) => {
+                v.setattr("finished", i.finished)?;
+                v.setattr("total", i.total)?;
+                Some(i.out.clone())
+            }
+            None => {
+                v.setattr("finished", py.None())?;
+                v.setattr("total", py.None())?;
+                None
+            }
+        },
+    };
+    v.setattr("out", out.map(|o| o.display().to_string()))?;
+    let folder = match result {
+        Ok(out) => out.display().to_string(),
+        Err(_) => String::new(),
+    };
+    Ok((folder, Some(e.into_value(py))))
+}
+
+/// `softswitch robust PATH ...` (the command line's `robust::run_until`, quiet unless
+/// `progress`): the output folder, whether the study has a wear curve (so `wear.csv` is its
+/// own), and the exception to raise when Ctrl-C stopped it (see [`run_study`]).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn robust(
+    py: Python<'_>,
+    path: &str,
+    window: Option<String>,
+    draws: Option<usize>,
+    seed: Option<u32>,
+    out: Option<String>,
+    threads: usize,
+    resume: bool,
+    overrides: Vec<String>,
+    progress: bool,
+) -> PyResult<(String, bool, Option<Py<pyo3::exceptions::PyBaseException>>)> {
+    let args = softswitch_cli::robust::Args {
+        preset: path.into(),
+        draws,
+        seed,
+        out: out.map(Into::into),
+        threads: (threads > 0).then_some(threads),
+        resume,
+        quiet: !progress,
+        window: window.map(Into::into),
+        set: overrides,
+        solver: softswitch_cli::SolverArgs::default(),
+    };
+    // the study as the run loads it (cheap): bad input is raised before any work starts
+    let wear = softswitch_cli::robust::load(&args).map_err(cli_error)?.spec.wear.is_some();
+    let (folder, raised) = run_study(py, |stop| softswitch_cli::robust::run_until(&args, stop))?;
+    Ok((folder, wear, raised))
+}
+
+/// `softswitch optimize PATH ...` (the command line's `optimize::run_until`, quiet unless
+/// `progress`): the output folder and the exception to raise when Ctrl-C stopped it (see
+/// [`run_study`]).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn optimize(
+    py: Python<'_>,
+    path: &str,
+    budget: Option<usize>,
+    seed: Option<u64>,
+    method: &str,
+    out: Option<String>,
+    threads: usize,
+    resume: bool,
+    recheck: bool,
+    overrides: Vec<String>,
+    progress: bool,
+) -> PyResult<(String, Option<Py<pyo3::exceptions::PyBaseException>>)> {
+    use softswitch_cli::optimize::Method;
+    let method = match method {
+        "cmaes" => Method::Cmaes,
+        "compass" => Method::Compass,
+        m => return Err(InputError::new_err(format!("method={m:?}: allowed \"cmaes\" or \"compass\""))),
+    };
+    let args = softswitch_cli::optimize::Args {
+        preset: path.into(),
+        out: out.map(Into::into),
+        budget,
+        seed,
+        method,
+        threads: (threads > 0).then_some(threads),
+        resume,
+        no_recheck: !recheck,
+        set: overrides,
+        quiet: !progress,
+        solver: softswitch_cli::SolverArgs::default(),
+    };
+    run_study(py, |stop| softswitch_cli::optimize::run_until(&args, stop))
+}
+
 /// The native module.
 #[pymodule]
 fn _softswitch(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -492,5 +608,7 @@ fn _softswitch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(keys, m)?)?;
     m.add_function(wrap_pyfunction!(trace_columns, m)?)?;
     m.add_function(wrap_pyfunction!(available_parallelism, m)?)?;
+    m.add_function(wrap_pyfunction!(robust, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize, m)?)?;
     Ok(())
 }

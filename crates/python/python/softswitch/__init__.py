@@ -10,6 +10,11 @@ in Rust::
     result.trace["p_switch_pa"]          # numpy array, SI; result.trace.docs says what each is
     rows = softswitch.sweep("presets/baseline.toml", axes={"duty": [0.4, 0.5, 0.6]},
                             circuits=["soft-switch", "none", "throttling"])
+    study = softswitch.robust("presets/robust/thesis.toml", window="presets/optimize/window.toml",
+                              draws=8, out="out/robust-thesis")
+    study.summary                        # summary.md as `softswitch robust` writes it
+    study.tables["draws"]["coverage"]    # draws.csv, {column: list}
+    best = softswitch.optimize("presets/optimize/window.toml", budget=20).best   # a Case
 
 Bad input raises :class:`InputError` with the command line's message; a run that fails
 numerically raises :class:`SimulationError` with the time and state of the failure.
@@ -17,10 +22,15 @@ numerically raises :class:`SimulationError` with the time and state of the failu
 
 from __future__ import annotations
 
+import csv
+import io
 import json
+import math
 import numbers
 import os
+import re
 import warnings
+from pathlib import Path
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
 from . import _softswitch as _native
@@ -29,11 +39,16 @@ from ._softswitch import InputError, SimulationError, __version__
 __all__ = [
     "Case",
     "InputError",
+    "OptimizeResult",
     "Result",
+    "RobustResult",
     "SimulationError",
+    "StudyResult",
     "Trace",
     "keys",
     "load",
+    "optimize",
+    "robust",
     "sweep",
     "trace_columns",
     "__version__",
@@ -345,3 +360,221 @@ def _rows(columns: List[str], rows: List[Dict[str, Any]], frame: Optional[bool])
             raise
         return rows
     return pandas.DataFrame(rows, columns=columns)
+
+
+# --- studies: robust and optimize ------------------------------------------------------------
+
+_INT = re.compile(r"[+-]?\d+")
+_FLOAT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|NaN|[+-]?inf")
+
+
+def _column(cells: List[str]) -> List[Any]:
+    """A CSV column with the type its cells hold: ``int`` when every cell is a whole number,
+    ``bool`` when every one is ``true``/``false``, ``float`` when every non-empty one is a number
+    (empty cells are NaN), else the texts as they are (also a column of empty cells only)."""
+    full = [c for c in cells if c != ""]
+    if not full:
+        return list(cells)
+    if len(full) == len(cells) and all(_INT.fullmatch(c) for c in cells):
+        return [int(c) for c in cells]
+    if len(full) == len(cells) and all(c in ("true", "false") for c in cells):
+        return [c == "true" for c in cells]
+    if all(_FLOAT.fullmatch(c) for c in full):
+        return [float(c) if c != "" else math.nan for c in cells]
+    return list(cells)
+
+
+def _table(text: str) -> Dict[str, List[Any]]:
+    """A CSV text as ``{column: list}`` in the file's column order (see :func:`_column`)."""
+    rows = list(csv.reader(io.StringIO(text, newline="")))
+    if not rows:
+        return {}
+    head, body = rows[0], rows[1:]
+    return {name: _column([r[i] if i < len(r) else "" for r in body]) for i, name in enumerate(head)}
+
+
+class StudyResult:
+    """What a study (:func:`robust`, :func:`optimize`) wrote, read back from its folder.
+
+    ``out`` is the output folder (a :class:`pathlib.Path`); ``summary`` the text of its
+    ``summary.md``; ``csv`` maps each table's name (the CSV file's stem, e.g. ``"draws"``) to the
+    file's text, byte for byte what the command line writes; ``tables`` maps the same names to
+    the table as ``{column: list}`` in file order, ready for ``pandas.DataFrame(tables[name])``:
+    a column of whole numbers is ``int``, of ``true``/``false`` ``bool``, of numbers ``float``
+    (empty cells NaN), any other column the texts. The plots are files in ``out``.
+    """
+
+    out: Path
+    summary: str
+    csv: Dict[str, str]
+    tables: Dict[str, Dict[str, List[Any]]]
+
+    def __init__(self, out: str, names: Sequence[str]):
+        self.out = Path(out)
+        self.summary = _read(self.out / "summary.md")
+        self.csv = {n: _read(self.out / f"{n}.csv") for n in names}
+        self.tables = {n: _table(t) for n, t in self.csv.items()}
+
+    def __repr__(self) -> str:
+        return f"<softswitch.{type(self).__name__} {str(self.out)!r} tables={list(self.tables)}>"
+
+
+def _read(path: Path) -> str:
+    """A text file exactly as written (no newline translation)."""
+    with open(path, encoding="utf-8", newline="") as f:
+        return f.read()
+
+
+class RobustResult(StudyResult):
+    """The outcome of :func:`robust`: ``tables`` ``draws``, ``points``, ``sensitivity`` and, when
+    the study has a ``[wear]`` table, ``wear`` (see :class:`StudyResult` and docs/robust.md)."""
+
+
+class OptimizeResult(StudyResult):
+    """The outcome of :func:`optimize`: the table ``history`` (one row per evaluation, see
+    :class:`StudyResult` and docs/optimize.md), ``best_toml`` the text of ``best.toml`` and
+    ``best`` that design loaded as a :class:`Case` (``best.simulate()`` runs it)."""
+
+    best_toml: str
+    best: Case
+
+    def __init__(self, out: str):
+        super().__init__(out, ["history"])
+        self.best_toml = _read(self.out / "best.toml")
+        self.best = load(self.out / "best.toml")
+
+
+def _overrides(overrides: Union[Mapping[str, Any], Iterable[str], None]) -> List[str]:
+    """Study overrides as ``--set`` texts: a mapping of preset keys to values (as :func:`load`'s
+    keywords) or ``KEY=VALUE`` strings."""
+    if overrides is None:
+        return []
+    if isinstance(overrides, Mapping):
+        return _assignments(overrides)
+    if isinstance(overrides, str):
+        return [overrides]
+    try:
+        return [str(o) for o in overrides]
+    except TypeError:
+        raise InputError(
+            f"overrides={overrides!r}: allowed a mapping of preset keys to values or a list of KEY=VALUE texts"
+        ) from None
+
+
+def _optional_whole(name: str, value: Any, minimum: int, maximum: int) -> Optional[int]:
+    """An optional whole-number argument (``None``: the file's value) in ``minimum..maximum``."""
+    if value is None:
+        return None
+    n = _whole(name, value, f"None (the file's) or a whole number {minimum}..{maximum}", minimum)
+    if n > maximum:
+        raise InputError(f"{name}={value!r}: allowed None (the file's) or a whole number {minimum}..{maximum}")
+    return n
+
+
+def _path(value: Any) -> Optional[str]:
+    """A path argument as text (``None`` stays ``None``)."""
+    return None if value is None else os.fspath(value)
+
+
+def _raise_interrupted(interrupted: BaseException) -> None:
+    """Raise a study's ``KeyboardInterrupt`` with ``out`` as a :class:`pathlib.Path`."""
+    out = getattr(interrupted, "out", None)
+    interrupted.out = None if out is None else Path(out)
+    raise interrupted
+
+
+def robust(
+    path: Union[str, "os.PathLike[str]"],
+    window: Union[str, "os.PathLike[str]", None] = None,
+    draws: Optional[int] = None,
+    seed: Optional[int] = None,
+    out: Union[str, "os.PathLike[str]", None] = None,
+    threads: Optional[int] = None,
+    resume: bool = False,
+    overrides: Union[Mapping[str, Any], Iterable[str], None] = None,
+    *,
+    progress: bool = False,
+) -> RobustResult:
+    """Run ``softswitch robust``: a design's coverage of its operating window over builds drawn
+    from its ``[tolerances]``, one-at-a-time tolerance edges and its ``[wear]`` curve
+    (docs/robust.md).
+
+    The arguments are the command line's: ``window`` (``--window FILE``, the windows taken from
+    another file), ``draws`` and ``seed`` (None: the file's ``[robust]`` values, else 64 and 1),
+    ``out`` (None: ``out/robust-<preset name>`` under the current directory, as the command
+    line), ``threads`` (None: every core; 0 and non-integers are refused, more than the cores is
+    capped with a warning; the results do not depend on it), ``resume`` (keep the runs in
+    ``out``'s journal) and ``overrides`` (a mapping like :func:`load`'s keywords, or
+    ``KEY=VALUE`` texts, applied to every run as ``--set``). ``progress=True`` shows the command
+    line's progress on stderr.
+
+    The files are written into ``out`` exactly as the command line writes them, and returned as
+    a :class:`RobustResult` (``summary``, ``tables``, ``csv``, ``out``). Bad input raises
+    :class:`InputError` with the command line's message. The GIL is released while it runs.
+    Ctrl-C stops it within a fraction of a second and raises ``KeyboardInterrupt`` with ``out``,
+    ``finished`` and ``total`` (runs) attributes; the finished runs are in the journal, so
+    ``resume=True`` goes on from them to the bytes of an uninterrupted run.
+    """
+    folder, wear, interrupted = _native.robust(
+        os.fspath(path),
+        _path(window),
+        _optional_whole("draws", draws, 1, 2**63 - 1),
+        _optional_whole("seed", seed, 0, 2**32 - 1),
+        _path(out),
+        _threads(threads),
+        bool(resume),
+        _overrides(overrides),
+        bool(progress),
+    )
+    if interrupted is not None:
+        _raise_interrupted(interrupted)
+    return RobustResult(folder, ["draws", "points", "sensitivity"] + (["wear"] if wear else []))
+
+
+def optimize(
+    path: Union[str, "os.PathLike[str]"],
+    budget: Optional[int] = None,
+    seed: Optional[int] = None,
+    out: Union[str, "os.PathLike[str]", None] = None,
+    threads: Optional[int] = None,
+    resume: bool = False,
+    recheck: bool = True,
+    overrides: Union[Mapping[str, Any], Iterable[str], None] = None,
+    *,
+    method: str = "cmaes",
+    progress: bool = False,
+) -> OptimizeResult:
+    """Run ``softswitch optimize``: search the ``[optimize]`` table's design variables for the
+    design that operates properly over the widest share of its windows (docs/optimize.md).
+
+    The arguments are the command line's: ``budget`` (evaluations, the start design included)
+    and ``seed`` (None: the file's), ``out`` (None: ``out/optimize-<preset name>`` under the
+    current directory, as the command line), ``threads`` (as :func:`robust`'s), ``resume`` (keep
+    the evaluations in ``out``'s journal), ``recheck`` (False: ``--no-recheck``, skip the
+    recheck of the best design against Euler at 1e-7 s), ``overrides`` (as :func:`robust`'s),
+    ``method`` (``"cmaes"`` or ``"compass"``). ``progress=True`` shows the command line's progress
+    on stderr.
+
+    The files are written into ``out`` exactly as the command line writes them, and returned as
+    an :class:`OptimizeResult` (``summary``, ``tables["history"]``, ``csv``, ``best_toml``,
+    ``best`` as a :class:`Case`, ``out``). Bad input raises :class:`InputError` with the command
+    line's message. The GIL is released while it runs. Ctrl-C stops it within a fraction of a
+    second (also during the recheck) and raises ``KeyboardInterrupt`` with ``out``, ``finished``
+    and ``total`` (evaluations) attributes; the finished evaluations are in the journal, so
+    ``resume=True`` goes on from them to the bytes of an uninterrupted run.
+    """
+    folder, interrupted = _native.optimize(
+        os.fspath(path),
+        _optional_whole("budget", budget, 1, 2**63 - 1),
+        _optional_whole("seed", seed, 0, 2**64 - 1),
+        str(method),
+        _path(out),
+        _threads(threads),
+        bool(resume),
+        bool(recheck),
+        _overrides(overrides),
+        bool(progress),
+    )
+    if interrupted is not None:
+        _raise_interrupted(interrupted)
+    return OptimizeResult(folder)

@@ -48,3 +48,26 @@ def load(path: str, overrides: Sequence[str]) -> NativeCase: ...
 def keys() -> List[Dict[str, object]]: ...
 def trace_columns() -> List[Tuple[str, str]]: ...
 def available_parallelism() -> int: ...
+def robust(
+    path: str,
+    window: Optional[str],
+    draws: Optional[int],
+    seed: Optional[int],
+    out: Optional[str],
+    threads: int,
+    resume: bool,
+    overrides: Sequence[str],
+    progress: bool,
+) -> Tuple[str, bool, Optional[BaseException]]: ...
+def optimize(
+    path: str,
+    budget: Optional[int],
+    seed: Optional[int],
+    method: str,
+    out: Optional[str],
+    threads: int,
+    resume: bool,
+    recheck: bool,
+    overrides: Sequence[str],
+    progress: bool,
+) -> Tuple[str, Optional[BaseException]]: ...
