@@ -4,7 +4,9 @@
 //! `softswitch_cli::load_case` (the `--set` rules), reports are the `softswitch simulate --json`
 //! document (`softswitch_cli::simulate_cmd::JsonReport`), traces come from the core's
 //! `TraceRecorder`, and sweeps are planned by `softswitch_cli::sweep::prepare` and run by
-//! `softswitch_cli::sweep::compute_all`, whose rows are the `points.json` rows. The pure-Python
+//! `softswitch_cli::sweep::compute_until`, whose rows are the `points.json` rows; robustness
+//! studies and design searches are `softswitch_cli::robust::run_until` and
+//! `softswitch_cli::optimize::run_until`, writing the command line's folder. The pure-Python
 //! half (`python/softswitch/__init__.py`) holds the documented API, keyword overrides and the
 //! optional pandas conversion. Long computations run with the GIL released.
 

@@ -10,8 +10,8 @@ in Rust::
     result.trace["p_switch_pa"]          # numpy array, SI; result.trace.docs says what each is
     rows = softswitch.sweep("presets/baseline.toml", axes={"duty": [0.4, 0.5, 0.6]},
                             circuits=["soft-switch", "none", "throttling"])
-    study = softswitch.robust("presets/robust/thesis.toml", window="presets/optimize/window.toml",
-                              draws=8, out="out/robust-thesis")
+    study = softswitch.robust("presets/robust/baseline.toml", window="presets/optimize/window.toml",
+                              draws=8, out="out/robust-baseline")
     study.summary                        # summary.md as `softswitch robust` writes it
     study.tables["draws"]["coverage"]    # draws.csv, {column: list}
     best = softswitch.optimize("presets/optimize/window.toml", budget=20).best   # a Case
@@ -322,9 +322,10 @@ def sweep(
     with ``status == "failed"`` and the message in ``error``; bad input (also ``threads`` that is
     not a whole number >= 0) raises :class:`InputError`.
 
-    Ctrl-C stops the sweep within a fraction of a second (points under way finish, no new ones
-    start) and raises ``KeyboardInterrupt`` whose ``rows`` attribute holds the rows of the points
-    finished, in the form the sweep would have returned (as a journal keeps them).
+    Ctrl-C stops the sweep within a fraction of a second (the points under way stop and are left
+    out, no new ones start) and raises ``KeyboardInterrupt`` whose ``rows`` attribute holds the
+    rows of the points finished, in the form the sweep would have returned (as a journal keeps
+    them).
     """
     case = path_or_case if isinstance(path_or_case, Case) else load(path_or_case)
     if axes is None:
