@@ -485,8 +485,9 @@ fn available_parallelism() -> usize {
 
 /// Run a study (`run`: `robust::run_until` or `optimize::run_until`) inside [`interruptible`]:
 /// the output folder, and the exception to raise when Ctrl-C (or another signal handler) stopped
-/// it, with `out`, `finished` and `total` attributes (finished == total when the study ended
-/// before it noticed). A failed study raises its error (an `InputError` for bad input).
+/// it, with `out`, `finished` and `total` attributes (`finished` and `total` None when the study
+/// ended, its files written, before it noticed). A failed study raises its error (an
+/// `InputError` for bad input).
 fn run_study(
     py: Python<'_>,
     run: impl FnOnce(softswitch_cli::runner::Stop) -> anyhow::Result<std::path::PathBuf> + Send,
