@@ -11,7 +11,8 @@ pub mod report;
 pub mod spec;
 
 use crate::UsageError;
-use eval::{Score, design_case, evaluate};
+use crate::runner::{Interrupted, Stop};
+use eval::{Score, design_case, evaluate_until};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
@@ -416,11 +417,15 @@ struct Evaluator<'a> {
     cache: HashMap<String, Score>,
     best: Option<usize>,
     error: Option<anyhow::Error>,
+    /// The caller's stop request (never on the command line).
+    stop: Stop<'a>,
+    /// An evaluation was stopped by it: nothing more runs.
+    interrupted: bool,
 }
 
 impl Evaluator<'_> {
     fn exhausted(&self) -> bool {
-        self.next >= self.budget || self.error.is_some()
+        self.next >= self.budget || self.error.is_some() || self.interrupted
     }
 
     /// Variable values (key units) of a point of the unit box (clamped, 4 significant digits).
@@ -478,7 +483,13 @@ impl Evaluator<'_> {
                             return None;
                         }
                     };
-                    evaluate(&p.spec, &p.units, &d)
+                    match evaluate_until(&p.spec, &p.units, &d, self.stop) {
+                        Some(s) => s,
+                        None => {
+                            self.interrupted = true;
+                            return None;
+                        }
+                    }
                 }
             };
             // canonical: the value fed to the search is the one read back from the journal
@@ -574,11 +585,20 @@ fn run_compass(ev: &mut Evaluator) -> String {
 /// Run `optimize`: the file's search, or each circuit's of a comparison (into `<out>/<circuit>/`)
 /// and then the comparison (`<out>/architectures.md`, `.csv`).
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    run_until(args, &crate::runner::never).map(|_| ())
+}
+
+/// Run `optimize` until `until()` (the Python package's Ctrl-C): the output folder, or an
+/// [`Interrupted`] error once stopped, the evaluations finished by then kept in the journal. A
+/// file comparing circuits runs each one's search into `<out>/<circuit>/` and then writes the
+/// comparison (`<out>/architectures.md`, `.csv`).
+pub fn run_until(args: &Args, until: Stop) -> anyhow::Result<PathBuf> {
     let problems = load_all(args)?;
     let name = problems.first().map(|p| p.name.clone()).unwrap_or_default();
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/optimize-{name}")));
     if problems.len() == 1 && problems[0].circuit_table.is_none() {
-        return run_problem(args, &problems[0], &out).map(|_| ());
+        run_problem(args, &problems[0], &out, until)?;
+        return Ok(out);
     }
     std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
     let _lock = crate::sweep::lock::Lock::acquire(&out, "optimize")?;
@@ -589,17 +609,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         if !args.quiet {
             eprintln!("optimize: circuit {} of {}: `{circuit}`", i + 1, problems.len());
         }
-        outcomes.push(run_problem(args, p, &out.join(circuit))?);
+        outcomes.push(run_problem(args, p, &out.join(circuit), until)?);
     }
     report::write_comparison(&problems, &outcomes, &args.preset.display().to_string(), &out)?;
     if !args.quiet {
         eprintln!("wrote {} (total {:.1} s)", out.join("architectures.md").display(), started.elapsed().as_secs_f64());
     }
-    Ok(())
+    Ok(out)
 }
 
-/// Run one search into `out`; its outcome feeds a comparison of circuits.
-fn run_problem(args: &Args, problem: &Problem, out: &Path) -> anyhow::Result<report::Outcome> {
+/// Run one search into `out` until `until()`; its outcome feeds a comparison of circuits.
+fn run_problem(args: &Args, problem: &Problem, out: &Path, until: Stop) -> anyhow::Result<report::Outcome> {
     let spec = &problem.spec;
     // no variables (a circuit of a comparison without keys of its own): the preset's values once
     let budget = if spec.variables.is_empty() { 1 } else { args.budget.unwrap_or(spec.budget) };
@@ -672,6 +692,8 @@ fn run_problem(args: &Args, problem: &Problem, out: &Path) -> anyhow::Result<rep
         cache: HashMap::new(),
         best: None,
         error: None,
+        stop: until,
+        interrupted: false,
     };
     let stop = pool.install(|| {
         let first = ev.eval_x(start_z(spec).iter().zip(&spec.variables).map(|(_, v)| v.start).collect());
@@ -692,13 +714,17 @@ fn run_problem(args: &Args, problem: &Problem, out: &Path) -> anyhow::Result<rep
     }
     let mut entries = std::mem::take(&mut ev.entries);
     entries.truncate(budget);
+    if ev.interrupted {
+        return Err(Interrupted { out, finished: entries.len(), total: budget, what: "evaluations" }.into());
+    }
     drop(ev);
     let search_s = started.elapsed().as_secs_f64();
     if !args.quiet {
         eprintln!("optimize: {} evaluations in {search_s:.1} s ({stop}); writing the outputs", entries.len());
     }
     let recheck = !args.no_recheck;
-    let outcome = pool.install(|| report::write_all(problem, &header, &entries, &stop, recheck, &out, args.quiet))?;
+    let outcome =
+        pool.install(|| report::write_all_until(problem, &header, &entries, &stop, recheck, &out, args.quiet, until))?;
     if !args.quiet {
         eprintln!("wrote {} (total {:.1} s)", out.display(), started.elapsed().as_secs_f64());
     }

@@ -15,8 +15,9 @@ pub mod sample;
 pub mod spec;
 
 use crate::UsageError;
-use crate::optimize::eval::{WindowRows, run_windows};
+use crate::optimize::eval::{WindowRows, run_windows_until};
 use crate::optimize::spec::{Spec as EvalSpec, Window};
+use crate::runner::{Interrupted, Stop};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
@@ -452,6 +453,12 @@ fn write_journal(out: &Path, header_line: &str, done: &BTreeMap<usize, WindowRow
 
 /// Run `robust`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    run_until(args, &crate::runner::never).map(|_| ())
+}
+
+/// Run `robust` until `stop()` (the Python package's Ctrl-C): the output folder, or an
+/// [`Interrupted`] error once stopped, the runs finished by then kept in the journal.
+pub fn run_until(args: &Args, stop: Stop) -> anyhow::Result<PathBuf> {
     let started = Instant::now();
     let shard = args.shard.as_deref().map(crate::sweep::parse_shard).transpose().map_err(usage)?;
     let study = load(args)?;
@@ -496,8 +503,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
     let results: Vec<(usize, WindowRows)> = pool.install(|| {
         todo.par_iter()
-            .map(|&i| {
-                let rows = run_windows(&study.eval, &study.runs[i].case);
+            .filter_map(|&i| {
+                if stop() {
+                    return None;
+                }
+                let rows = run_windows_until(&study.eval, &study.runs[i].case, stop)?;
                 let line = entry_line(&header_line, &Entry { run: i, rows });
                 // canonical: what the outputs use is what the journal reads back
                 let back = parse_entry_line(&header_line, &line).map(|e| e.rows).unwrap_or_default();
@@ -509,13 +519,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     }
                 }
                 progress.inc();
-                (i, back)
+                Some((i, back))
             })
             .collect()
     });
     progress.finish();
     if let Some(e) = io_error.into_inner().ok().flatten() {
         anyhow::bail!("cannot write the journal in {}: {e}", out.display());
+    }
+    if results.len() < todo.len() {
+        let finished = done.len() + results.len();
+        return Err(Interrupted { out, finished, total: study.runs.len(), what: "runs" }.into());
     }
     done.extend(results);
     drop(journal);
@@ -533,7 +547,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 started.elapsed().as_secs_f64()
             );
         }
-        return Ok(());
+        return Ok(out);
     }
     let sims = write_outputs(&study, done, &out)?;
     if !args.quiet {
@@ -544,7 +558,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             started.elapsed().as_secs_f64()
         );
     }
-    Ok(())
+    Ok(out)
 }
 
 /// Write the outputs of a whole study from every run's rows; returns the simulations they used.
