@@ -226,6 +226,14 @@ fn a_single_scenario_gives_the_rows_of_a_plain_sweep() {
     let (dh, drows) = csv(&out.join("draws.csv"));
     assert_eq!(drows[0][col(&dh, "sleeve_shim_mm")], "2.2");
     assert_eq!(drows[0][col(&dh, "covered")], proper.to_string());
+    // a fixed command duty runs each point once: the summary counts one simulation per run x point
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    let line = summary.lines().find(|l| l.starts_with("Simulations: ")).expect("a Simulations line");
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let (sims, runs, points): (usize, usize, usize) =
+        (words[1].parse().unwrap(), words[3].parse().unwrap(), words[6].parse().unwrap());
+    assert_eq!((points, sims), (2, runs * 2), "{line}");
+    assert!(line.contains("(1 per point;"), "{line}");
 }
 
 #[test]

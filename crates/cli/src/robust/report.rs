@@ -394,6 +394,17 @@ fn summary(
         let points: Vec<(f64, &Score)> = wear.iter().map(|(v, i)| (*v, &sc.scores[*i])).collect();
         wear_section(&mut s, w, "The nominal design", &points);
     }
+    // the work behind the figures: every run's window points, each with its flow-duty search
+    let sims: u64 = sc.scores.iter().map(|x| x.simulations).sum();
+    let points: usize = sc.scores.iter().map(|x| x.points).sum();
+    let _ = writeln!(
+        s,
+        "\nSimulations: {sims} over {} runs x {} points ({} per point; each a run to cyclic steady state, \
+         the target-flow-duty search runs several per point).",
+        sc.scores.len(),
+        sc.scores.first().map_or(0, |x| x.points),
+        fmt_f64((sims as f64 / points.max(1) as f64 * 100.0).round() / 100.0)
+    );
     let _ = writeln!(
         s,
         "\nFiles: `draws.csv` (each build's values and coverage), `points.csv` (each build x point), \
