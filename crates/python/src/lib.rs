@@ -553,6 +553,8 @@ fn robust(
         window: window.map(Into::into),
         set: overrides,
         solver: softswitch_cli::SolverArgs::default(),
+        // shards are for a cluster's job array (`softswitch robust --shard`, then `merge`)
+        shard: None,
     };
     // the study as the run loads it (cheap): bad input is raised before any work starts
     let wear = softswitch_cli::robust::load(&args).map_err(cli_error)?.spec.wear.is_some();
@@ -597,6 +599,19 @@ fn optimize(
         quiet: !progress,
         solver: softswitch_cli::SolverArgs::default(),
     };
+    // a comparison of circuits writes architectures.md and a folder per circuit, not one search's files
+    // (a file that cannot be read or parsed is left to the run, which says so as the command line does)
+    let circuits = std::fs::read_to_string(path)
+        .ok()
+        .and_then(|text| softswitch_cli::optimize::spec::circuit_tables(path, &text).ok())
+        .unwrap_or_default();
+    if !circuits.is_empty() {
+        return Err(InputError::new_err(format!(
+            "{path} compares circuits ([optimize.circuit.NAME] tables: {}): run it with `softswitch optimize {path}`, \
+             or optimize one circuit's file from Python",
+            circuits.join(", ")
+        )));
+    }
     run_study(py, |stop| softswitch_cli::optimize::run_until(&args, stop))
 }
 

@@ -183,6 +183,7 @@ def test_bad_study_input_raises_input_error_with_the_cli_message(tmp_path):
         (lambda: softswitch.optimize(OPTIMIZE, budget=0), "budget"),
         (lambda: softswitch.optimize(OPTIMIZE, method="simplex"), "method"),
         (lambda: softswitch.robust(ROBUST, overrides=3), "overrides"),
+        (lambda: softswitch.optimize("tests/optimize-tiny-architectures.toml"), "compares circuits"),
     ],
 )
 def test_bad_study_arguments_raise_input_error(call, match):

@@ -504,7 +504,9 @@ pub fn parse_for(
             sec,
             "circuit",
             "optimize.circuit".into(),
-            "this file searches several circuits ([optimize.circuit.NAME]): use `parse_for` per circuit".into(),
+            "this file compares circuits ([optimize.circuit.NAME] tables): each is loaded with its table \
+             (`softswitch optimize` does so)"
+                .into(),
         )
         .into());
     }
