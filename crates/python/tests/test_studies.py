@@ -285,10 +285,14 @@ def test_ctrl_c_stops_optimize_promptly_and_resume_gives_the_bytes_of_a_straight
 
 
 def test_ctrl_c_stops_the_recheck_promptly(tmp_path):
-    # the recheck runs Euler at 1e-7 s on every window point of the best design: seconds a point
+    # the recheck runs Euler at 1e-7 s on every window point of the best design; a 0.45 s period
+    # makes it about 6 s (the evaluation itself 0.1 s), so the signal at 2.5 s lands in it whatever
+    # the machine (at the tiny file's 0.15 s the whole call can end in 2.5 s)
     out = tmp_path / "recheck"
     ended, took = interrupt_after(
-        f"softswitch.optimize({OPTIMIZE!r}, budget=1, threads=1, out={str(out)!r})", delay=2.5
+        f"softswitch.optimize({OPTIMIZE!r}, budget=1, threads=1, overrides=['period_s=0.45'], "
+        f"out={str(out)!r})",
+        delay=2.5,
     )
     assert ended["ended"] == "interrupted", ended
     assert took < 3.0, f"the recheck ended {took:.1f} s after SIGINT"
