@@ -414,26 +414,9 @@ except KeyboardInterrupt as e:
 def _interrupt_after(code, delay):
     """Run `code` (indented Python) in a child, SIGINT it `delay` s after it starts computing;
     (how it ended as a dict, seconds from the signal to the child's exit)."""
-    import signal
-    import sys
+    import _interrupt
 
-    src = _INTERRUPTED_CHILD.format(code="\n".join("    " + l for l in code.strip().splitlines()))
-    p = subprocess.Popen([sys.executable, "-c", src], cwd=ROOT, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
-    try:
-        assert p.stdout.readline().strip() == "ready", p.stderr.read()
-        time.sleep(delay)
-        sent = time.perf_counter()
-        p.send_signal(signal.SIGINT)
-        out, err = p.communicate(timeout=30)
-        took = time.perf_counter() - sent
-    finally:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
-    lines = out.strip().splitlines()
-    assert lines, err
-    return json.loads(lines[-1]), took
+    return _interrupt.interrupt_after(_INTERRUPTED_CHILD, code, delay, ROOT, timeout=30)
 
 
 def test_ctrl_c_stops_a_sweep_promptly_and_keeps_the_finished_rows():

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 
+import _interrupt
 import softswitch
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -222,23 +223,7 @@ except KeyboardInterrupt as e:
 def interrupt_after(code, delay):
     """Run `code` in a child, SIGINT it `delay` s after it starts; (how it ended, seconds from
     the signal to the child's exit)."""
-    src = _CHILD.format(code="\n".join("    " + l for l in code.strip().splitlines()))
-    p = subprocess.Popen([sys.executable, "-c", src], cwd=ROOT, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
-    try:
-        assert p.stdout.readline().strip() == "ready", p.stderr.read()
-        time.sleep(delay)
-        sent = time.perf_counter()
-        p.send_signal(signal.SIGINT)
-        out, err = p.communicate(timeout=60)
-        took = time.perf_counter() - sent
-    finally:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
-    lines = out.strip().splitlines()
-    assert lines, err
-    return json.loads(lines[-1]), took
+    return _interrupt.interrupt_after(_CHILD, code, delay, ROOT, timeout=60)
 
 
 def journal_runs(folder):
