@@ -169,13 +169,8 @@ pub fn runs_of(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Vec<Case> {
 }
 
 /// Score one design under the spec's objective: its runs ([`runs_of`]) over every window,
-/// reduced by [`aggregate`] (or [`score`] for the nominal objective).
-pub fn evaluate(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Score {
-    // `never` does not stop, so the fallback is not reached
-    evaluate_until(spec, units, design, &never).unwrap_or_else(|| score(spec, design, &Vec::new()).0)
-}
-
-/// [`evaluate`] that stops once `stop()` is true: `None` then (the design's runs are incomplete).
+/// reduced by [`aggregate`] (or [`score`] for the nominal objective); `None` once `stop()` is
+/// true (the design's runs are incomplete).
 pub fn evaluate_until(spec: &Spec, units: &[Vec<f64>], design: &Case, stop: Stop) -> Option<Score> {
     let cases = runs_of(spec, units, design);
     let rows = run_many_until(spec, &cases, stop)?;

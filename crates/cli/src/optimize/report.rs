@@ -6,7 +6,7 @@ use super::eval::{PointScore, Score, WindowRows, cell, design_case, ran, run_man
 use super::spec::Objective;
 use super::{Entry, Header, Problem};
 use crate::plot::{init_fonts, palette};
-use crate::runner::{Interrupted, Stop, StopWhen, never};
+use crate::runner::{Interrupted, Stop, StopWhen};
 use crate::sweep::exec::point_case;
 use crate::sweep::flat::fmt_f64;
 use anyhow::{Result, anyhow};
@@ -344,20 +344,7 @@ fn problems(p: &Problem, rows: &WindowRows, pts: &[Vec<PointScore>]) -> Vec<Stri
     v
 }
 
-/// Write every output.
-pub fn write_all(
-    p: &Problem,
-    header: &Header,
-    entries: &[Entry],
-    stop: &str,
-    with_recheck: bool,
-    out: &Path,
-    quiet: bool,
-) -> Result<Outcome> {
-    write_all_until(p, header, entries, stop, with_recheck, out, quiet, &never)
-}
-
-/// [`write_all`] whose recheck stops once `until()` is true (the Python package's Ctrl-C),
+/// Write every output; the recheck stops once `until()` is true (the Python package's Ctrl-C),
 /// with an [`Interrupted`] error before the summary is written.
 #[allow(clippy::too_many_arguments)]
 pub fn write_all_until(
