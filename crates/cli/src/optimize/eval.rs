@@ -308,10 +308,11 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
     if let Some(d) = num(spec, w, row, "duty") {
         case.params.duty = d;
     }
+    // no unlock timing to judge: no margin term
     let mut margin = if spec.judges_unlock { -2.0 } else { 0.0 };
-    if !spec.judges_unlock {
-        // no unlock timing: no margin term
-    } else if let Ok(model) = Model::new(&case) {
+    if spec.judges_unlock
+        && let Ok(model) = Model::new(&case)
+    {
         let sched = model.c.schedule;
         // late limit: the tank port opening, after the spool starts toward tank
         let late = num(spec, w, row, "valve_events.tank_open_s")
