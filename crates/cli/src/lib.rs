@@ -58,6 +58,12 @@ pub fn exit_code(e: &anyhow::Error) -> i32 {
     }
 }
 
+/// Whether the override `KEY=VALUE` assigns `key` (spaces around the key allowed, as `--set`
+/// reads it).
+pub fn assigns(assignment: &str, key: &str) -> bool {
+    assignment.split_once('=').is_some_and(|(k, _)| k.trim() == key)
+}
+
 /// The solver flags of `simulate` and `sweep`: shorthands for `--set` assignments.
 #[derive(Clone, Debug, Default, clap::Args)]
 pub struct SolverArgs {

@@ -191,7 +191,7 @@ pub fn load_all(args: &Args) -> anyhow::Result<Vec<Problem>> {
     if circuits.is_empty() {
         return Ok(vec![load_for(args, None)?]);
     }
-    if let Some(o) = args.set.iter().find(|o| o.split_once('=').is_some_and(|(k, _)| k.trim() == "circuit")) {
+    if let Some(o) = args.set.iter().find(|o| crate::assigns(o, "circuit")) {
         return Err(usage(format!(
             "--set {o}: {file} compares the circuits of its [optimize.circuit.NAME] tables ({}); each runs its own",
             circuits.join(", ")
@@ -225,7 +225,8 @@ fn load_for(args: &Args, circuit: Option<&str>) -> anyhow::Result<Problem> {
         }
         _ => Vec::new(),
     };
-    let solver_chosen = preset.keys.iter().any(|k| k == "solver") || overrides.iter().any(|o| is_solver_assignment(o));
+    let solver_chosen =
+        preset.keys.iter().any(|k| k == "solver") || overrides.iter().any(|o| crate::assigns(o, "solver"));
     Ok(Problem {
         spec,
         base,
@@ -235,11 +236,6 @@ fn load_for(args: &Args, circuit: Option<&str>) -> anyhow::Result<Problem> {
         solver_chosen,
         units,
     })
-}
-
-/// Whether an override `KEY=VALUE` sets the solver.
-fn is_solver_assignment(assignment: &str) -> bool {
-    assignment.split_once('=').is_some_and(|(k, _)| k.trim() == "solver")
 }
 
 /// Load the preset at `path` from `stripped`, its text with the study tables commented out

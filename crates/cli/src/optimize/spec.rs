@@ -266,7 +266,7 @@ pub(crate) fn check_circuit(
          unlocks in time, thesis section 4.1) is undefined: a robust study runs `soft-switch` or `dual` \
          (`softswitch optimize` takes every circuit, judged by its efficiency)"
     );
-    let set = overrides.iter().rev().find(|o| o.split('=').next().is_some_and(|k| k.trim() == "circuit"));
+    let set = overrides.iter().rev().find(|o| crate::assigns(o, "circuit"));
     let (line, message) = if let Some(o) = set {
         (None, format!("{why} (chosen by `--set {o}`)"))
     } else if let Some(l) = top_level_line(text, "circuit") {

@@ -235,8 +235,7 @@ pub fn prepare(req: &Request) -> anyhow::Result<Plan> {
         }
     };
     let src = Source { file: &file_name, text: &text };
-    let circuit_override =
-        req.overrides.iter().rev().find(|o| o.split('=').next().is_some_and(|k| k.trim() == "circuit"));
+    let circuit_override = req.overrides.iter().rev().find(|o| crate::assigns(o, "circuit"));
     let mut sweeps = spec::parse(&table, &src, base, req.only, circuit_override.map(String::as_str))?;
     // the overrides size every circuit the run simulates (a passive key needs a passive chamber in one)
     let mut run: Vec<softswitch_core::params::Circuit> = Vec::new();
