@@ -178,18 +178,28 @@ pub fn build_seed(seed: u64) -> u32 {
 /// Load the preset and its `[optimize]` table. Errors are usage errors (exit code 2). A file
 /// comparing circuits (`[optimize.circuit.NAME]`) loads with [`load_all`].
 pub fn load(args: &Args) -> anyhow::Result<Problem> {
-    load_for(args, None)
+    let (text, preset) = read(args)?;
+    load_for(args, &text, &preset, None)
+}
+
+/// The file's text and its preset (the study tables commented out), read once for every
+/// problem of the file.
+fn read(args: &Args) -> anyhow::Result<(String, softswitch_core::preset::Preset)> {
+    let path = &args.preset;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| usage(format!("{}: cannot read preset: {e}", path.display())))?;
+    let preset = load_preset_text(path, spec::strip_tables(&text, &["optimize", "tolerances", "wear"]))?;
+    Ok((text, preset))
 }
 
 /// The problems of a file: one per `[optimize.circuit.NAME]` table, in the file's order, or the
 /// file's single search.
 pub fn load_all(args: &Args) -> anyhow::Result<Vec<Problem>> {
-    let path = &args.preset;
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{file}: cannot read preset: {e}")))?;
+    let file = args.preset.display().to_string();
+    let (text, preset) = read(args)?;
     let circuits = spec::circuit_tables(&file, &text)?;
     if circuits.is_empty() {
-        return Ok(vec![load_for(args, None)?]);
+        return Ok(vec![load_for(args, &text, &preset, None)?]);
     }
     if let Some(o) = args.set.iter().find(|o| crate::assigns(o, "circuit")) {
         return Err(usage(format!(
@@ -197,28 +207,31 @@ pub fn load_all(args: &Args) -> anyhow::Result<Vec<Problem>> {
             circuits.join(", ")
         )));
     }
-    circuits.iter().map(|c| load_for(args, Some(c))).collect()
+    circuits.iter().map(|c| load_for(args, &text, &preset, Some(c))).collect()
 }
 
 /// Load the problem of the `[optimize.circuit.NAME]` table `circuit` (the file's own search when
-/// `None`): the preset's case with `circuit = NAME` after the `--set` overrides.
-fn load_for(args: &Args, circuit: Option<&str>) -> anyhow::Result<Problem> {
-    let path = &args.preset;
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{file}: cannot read preset: {e}")))?;
-    let preset = load_preset_text(path, spec::strip_tables(&text, &["optimize", "tolerances", "wear"]))?;
+/// `None`) from the file's `text` and `preset`: the preset's case with `circuit = NAME` after the
+/// `--set` overrides.
+fn load_for(
+    args: &Args,
+    text: &str,
+    preset: &softswitch_core::preset::Preset,
+    circuit: Option<&str>,
+) -> anyhow::Result<Problem> {
+    let file = args.preset.display().to_string();
     let mut sets = args.set.clone();
     if let Some(c) = circuit {
         sets.push(format!("circuit={c}"));
     }
     let overrides: Vec<String> =
         sets.iter().cloned().chain(args.solver.assignments().into_iter().map(|(_, s)| s)).collect();
-    let mut base = crate::sweep::base_case(&preset, &sets)?;
+    let mut base = crate::sweep::base_case(preset, &sets)?;
     args.solver.apply(&mut base)?;
     let mut preset_case = preset.case;
     softswitch_core::preset::apply_overrides(&mut preset_case, &sets)?;
     args.solver.apply(&mut preset_case)?;
-    let spec = spec::parse_for(&file, &text, &preset, &base, &overrides, circuit)?;
+    let spec = spec::parse_for(&file, text, preset, &base, &overrides, circuit)?;
     let units = match &spec.objective {
         spec::Objective::Quantile { draws, tolerances, .. } => {
             crate::robust::sample::draw_units(tolerances, *draws, build_seed(args.seed.unwrap_or(spec.seed)))
