@@ -39,7 +39,6 @@
 use crate::robust::spec::{MAX_DRAWS, Tolerance, Wear, check_key, in_range, parse_tolerances, parse_wear};
 use crate::sweep::spec::{Plan, Source};
 use softswitch_core::Case;
-use softswitch_core::circuit::Presence;
 use softswitch_core::params::{Group, Kind, spec};
 use softswitch_core::preset::{Preset, PresetError, value_to_si};
 
@@ -669,13 +668,7 @@ pub fn parse_for(
         if ps.kind != Kind::Real || ps.group == Group::Run {
             return Err(e(format!("`{key}` cannot be a design variable: only real-valued circuit keys can (not counts, switches or run settings)")).into());
         }
-        let parts = base.circuit.components();
-        let absent = match ps.group {
-            Group::Passive if parts.passive_piston == Presence::Absent => Some("passive soft switch chamber"),
-            Group::Relief if !parts.relief_valve => Some("relief valve"),
-            _ => None,
-        };
-        if let Some(what) = absent {
+        if let Some(what) = base.circuit.components().lacks(ps.group) {
             return Err(e(format!(
                 "`{key}` has no effect: circuit `{circuit_name}` has no {what} (choose a circuit with one, e.g. \
                  `circuit = \"dual\"`)"
@@ -779,12 +772,7 @@ pub fn parse_for(
 /// Whether `key` belongs to a part the circuit of `case` lacks (a `passive_*` key without the
 /// passive chamber, a `relief_*` key without the relief valve).
 fn part_absent(key: &str, case: &Case) -> bool {
-    let parts = case.circuit.components();
-    match spec(key).map(|s| s.group) {
-        Some(Group::Passive) => parts.passive_piston == Presence::Absent,
-        Some(Group::Relief) => !parts.relief_valve,
-        _ => false,
-    }
+    spec(key).is_some_and(|s| case.circuit.components().lacks(s.group).is_some())
 }
 
 /// Read `objective`, `quantile`, `draws` and `scenarios` of the `[optimize]` table `opt` (and

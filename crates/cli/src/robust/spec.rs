@@ -22,7 +22,6 @@
 
 use crate::optimize::spec::{Window, line_of, number};
 use softswitch_core::Case;
-use softswitch_core::circuit::Presence;
 use softswitch_core::params::{Group, Kind, ParamSpec, spec};
 use softswitch_core::preset::{PresetError, value_to_si};
 
@@ -158,13 +157,7 @@ pub(crate) fn check_key(key: &str, base: &Case, windows: &[Window], what: &str) 
             "`{key}` cannot {what}: only real-valued circuit keys can (not counts, switches or run settings)"
         ));
     }
-    let parts = base.circuit.components();
-    let absent = match ps.group {
-        Group::Passive if parts.passive_piston == Presence::Absent => Some("passive soft switch chamber"),
-        Group::Relief if !parts.relief_valve => Some("relief valve"),
-        _ => None,
-    };
-    if let Some(c) = absent {
+    if let Some(c) = base.circuit.components().lacks(ps.group) {
         return Err(format!("`{key}` has no effect: circuit `{}` has no {c}", base.circuit.name()));
     }
     if let Some(w) = windows.iter().find(|w| w.plan.axis_keys().iter().any(|k| k == key)) {
