@@ -585,11 +585,8 @@ pub fn write_comparison(problems: &[Problem], outcomes: &[Outcome], file: &str, 
         head.push(format!("operable efficiency, {l} (%)"));
     }
     let wear_head = spec.wear.as_ref().map(|w| {
-        let v = |x: f64| fmt_f64(x);
-        (
-            format!("covered, {} = {} (%)", w.key, w.values.first().copied().map(v).unwrap_or_default()),
-            format!("covered, {} = {} (%)", w.key, w.values.last().copied().map(v).unwrap_or_default()),
-        )
+        let at = |x: Option<&f64>| format!("covered, {} = {} (%)", w.key, x.copied().map(fmt_f64).unwrap_or_default());
+        (at(w.values.first()), at(w.values.last()))
     });
     if let Some((a, b)) = &wear_head {
         head.push(a.clone());
