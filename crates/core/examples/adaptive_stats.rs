@@ -28,18 +28,11 @@ impl Observer for Hist {
         self.bins[b] += 1;
         if let Some((a, b)) = self.window {
             if s.period == self.show_period && s.phase >= a && s.phase <= b {
-                let st = s.state;
+                // the trace row names the first soft switch's parts
+                let r = softswitch_core::trace::TraceRow::from_sample(s);
                 println!(
                     "{:.7} h={:.2e} ps={:.4e} pb={:.4e} x={:.4e} v={:.3e} xl={:.3e} xt={:.3e} lock={:.3e}",
-                    s.phase,
-                    h,
-                    st.p_switch,
-                    st.p_back,
-                    st.x_piston,
-                    st.v_piston,
-                    st.x_load_cv,
-                    st.x_tank_cv,
-                    s.eval.flows.lock
+                    s.phase, h, r.p_switch, r.p_back, r.x_piston, r.v_piston, r.x_load_cv, r.x_tank_cv, r.q_lock
                 );
             }
         }

@@ -13,11 +13,26 @@
 //! | `dual` | free | free | valve + check valve | - | yes |
 //! | `check-valve` | held at 0 | - | check valve only | - | yes |
 //! | `relief` | held at 0 | - | valve + check valve | on the switched volume | yes |
+//! | `twin` | two, free (the second sized by `switch2_*`) | - | valve + check valve | - | yes |
+//! | `accumulator` | held at 0 | - | valve + check valve | - (an accumulator on the switched volume) | yes |
 //! | `throttling` | - | - | a throttle | - | no: efficiency = flow fraction |
 //!
 //! Held pistons keep their hardware (leakage, back volume and check valves), as the thesis'
 //! "PWM without soft switch" of Fig 4.13 does: an architecture then differs from `none` by
 //! exactly the components it adds.
+
+use crate::components::accumulator::{GasCharge, Inlet};
+use crate::components::check_valve::{self, CheckValve};
+use crate::components::leakage::{BackGap, FrontGap, LeakGeometry, annulus_conductance};
+use crate::components::load_path::LoadPath as LoadPathLaw;
+use crate::components::lock_port::{self, LockPort};
+use crate::components::pump::Pump;
+use crate::components::relief::Relief;
+use crate::components::tank_port::{self, TankPort};
+use crate::components::volume::{Compliance, Volume};
+use crate::components::{Port, Restriction, System, locking_piston, passive};
+use crate::fluid::BulkModulus;
+use crate::params::Params;
 
 /// Whether a moving body is part of the circuit, and how.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,12 +79,18 @@ pub struct Components {
     /// The locking soft switch piston (Eqs 2.8, 2.21-2.28, 4.2).
     pub lock_piston: Presence,
     /// The passive soft switch: a spring-loaded piston chamber on the switched volume, back side
-    /// vented to tank, no lock ([`crate::passive`]).
+    /// vented to tank, no lock ([`crate::components::passive`]).
     pub passive_piston: Presence,
     /// The load path.
     pub load_path: LoadPath,
-    /// A relief valve from the switched volume to tank ([`crate::relief`]).
+    /// A relief valve from the switched volume to tank ([`crate::components::relief`]).
     pub relief_valve: bool,
+    /// A second locking soft switch on the switched volume, with its own back volume and check
+    /// valves (sized by the `switch2_*` keys).
+    pub second_switch: bool,
+    /// A gas-charged accumulator on the switched volume
+    /// ([`crate::components::accumulator`]).
+    pub accumulator: bool,
 }
 
 impl Components {
@@ -80,8 +101,233 @@ impl Components {
         match group {
             Group::Passive if self.passive_piston == Presence::Absent => Some("passive soft switch chamber"),
             Group::Relief if !self.relief_valve => Some("relief valve"),
+            Group::Switch2 if !self.second_switch => Some("second soft switch"),
+            Group::Accumulator if !self.accumulator => Some("accumulator"),
             _ => None,
         }
+    }
+}
+
+/// Which instance plays which part in the report, the traces and the FMU outputs: the valve's
+/// two ports, the pump, and the parts of the first soft switch (the thesis' figures are of
+/// one switch). Indices into [`System::restrictions`] and [`System::bodies`]; `None` where the
+/// circuit has no such part.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Roles {
+    /// The pump.
+    pub pump: usize,
+    /// The valve's load path.
+    pub load_path: usize,
+    /// The valve's tank port.
+    pub tank_port: usize,
+    /// The back volume behind the first locking piston (a node index).
+    pub back: Option<usize>,
+    /// The first locking piston (a body index).
+    pub piston: Option<usize>,
+    /// Its lock port.
+    pub lock_port: Option<usize>,
+    /// Its front leakage gap.
+    pub front_gap: Option<usize>,
+    /// Its back leakage gap.
+    pub back_gap: Option<usize>,
+    /// Its back-to-load check valve, and that valve's disc.
+    pub load_cv: Option<(usize, usize)>,
+    /// Its tank-to-back check valve, and that valve's disc.
+    pub tank_cv: Option<(usize, usize)>,
+    /// The passive piston (a body index).
+    pub passive: Option<usize>,
+    /// The relief valve.
+    pub relief: Option<usize>,
+    /// The accumulator's node (a node index).
+    pub accumulator: Option<usize>,
+    /// The accumulator's inlet.
+    pub accumulator_inlet: Option<usize>,
+}
+
+/// Adds a locking soft switch to a system under construction: its back volume first (nodes come
+/// before bodies in the layout), then its bodies, then its restrictions.
+struct SwitchBuilder {
+    back: Port,
+    back_node: usize,
+}
+
+impl SwitchBuilder {
+    /// The back volume behind the piston (Eq 2.13: V_dead plus the piston's swept volume).
+    fn node(sys: &mut System, p: &Params) -> Self {
+        let back = sys.add_node(Volume::oil(
+            "back volume",
+            "back",
+            p.dead_volume,
+            BulkModulus::new(p.bulk_modulus, p.gamma, p.atmospheric_pressure, p.air_back, p.pressure_floor),
+        ));
+        SwitchBuilder { back, back_node: sys.n_nodes - 1 }
+    }
+
+    /// The piston and its two check-valve discs; their body indices.
+    fn bodies(&self, sys: &mut System, p: &Params, presence: Presence) -> (usize, usize, usize) {
+        let switch = Port::node(0);
+        sys.add_body(locking_piston::piston(switch, 0, self.back, self.back_node, p, presence));
+        sys.add_body(check_valve::disc(
+            "load check valve disc",
+            "load_cv",
+            self.back,
+            Port::LOAD,
+            &p.load_cv,
+            p.viscosity,
+        ));
+        sys.add_body(check_valve::disc(
+            "tank check valve disc",
+            "tank_cv",
+            Port::TANK,
+            self.back,
+            &p.tank_cv,
+            p.viscosity,
+        ));
+        let n = sys.n_bodies;
+        (n - 3, n - 2, n - 1)
+    }
+
+    /// Its restrictions, in the order the back volume's net inflow sums them (Eq 2.13): the tank
+    /// check valve, the front leakage, the load check valve, the lock port, the back leakage.
+    fn restrictions(&self, sys: &mut System, p: &Params, bodies: (usize, usize, usize), roles: &mut Roles) {
+        let switch = Port::node(0);
+        let (piston, load_disc, tank_disc) = bodies;
+        let x = sys.body_slot(piston);
+        let geometry = LeakGeometry {
+            front_land: p.front_land,
+            rear_land: p.rear_land,
+            shim: p.sleeve_shim,
+            close_travel: p.lock_close_travel(),
+            open_travel: p.lock_open_travel,
+            min_len: p.min_leak_length,
+            conductance: annulus_conductance(p.piston_diameter, p.piston_gap, p.viscosity),
+        };
+        let unlock_distance = p.unlock_distance();
+        let (d, w, n) = (p.sleeve_hole_diameter, p.groove_width, p.sleeve_hole_count as f64);
+        let (x_load_disc, x_tank_disc) = (sys.body_slot(load_disc), sys.body_slot(tank_disc));
+        let add = |sys: &mut System, r: Restriction| {
+            sys.add(r);
+            sys.n_restrictions - 1
+        };
+        let tank_cv = add(
+            sys,
+            Restriction::CheckValve(CheckValve {
+                from: Port::TANK,
+                to: self.back,
+                diameter: p.tank_cv.diameter,
+                crack: p.tank_cv.crack_pressure,
+                disc: x_tank_disc,
+            }),
+        );
+        let front_gap = add(sys, Restriction::FrontGap(FrontGap { from: switch, to: self.back, piston: x, geometry }));
+        let load_cv = add(
+            sys,
+            Restriction::CheckValve(CheckValve {
+                from: self.back,
+                to: Port::LOAD,
+                diameter: p.load_cv.diameter,
+                crack: p.load_cv.crack_pressure,
+                disc: x_load_disc,
+            }),
+        );
+        let lock_port = add(
+            sys,
+            Restriction::LockPort(LockPort {
+                from: self.back,
+                piston: x,
+                unlock_distance,
+                hole_diameter: d,
+                groove_width: w,
+                hole_count: n,
+                max_displacement: p.max_displacement,
+                area_at_stop: lock_port::lock_port_area(p.max_displacement - unlock_distance, d, w, n),
+                internal_cda: if p.lock_port_series {
+                    Some(p.discharge_coefficient * p.internal_port_area)
+                } else {
+                    None
+                },
+            }),
+        );
+        let back_gap = add(sys, Restriction::BackGap(BackGap { from: self.back, piston: x, geometry }));
+        if roles.piston.is_none() {
+            roles.back = Some(self.back_node);
+            roles.piston = Some(piston);
+            roles.lock_port = Some(lock_port);
+            roles.front_gap = Some(front_gap);
+            roles.back_gap = Some(back_gap);
+            roles.load_cv = Some((load_cv, load_disc));
+            roles.tank_cv = Some((tank_cv, tank_disc));
+        }
+    }
+}
+
+impl Circuit {
+    /// The circuit's system of components, built from the parameters (SI), and the roles its
+    /// instances play. The lists' order is the layout's and every sum's: the switched volume,
+    /// the soft switch's back volume; the locking piston, its discs, the passive piston; the
+    /// pump, the valve's load path and tank port, the soft switch's five restrictions, the relief
+    /// valve, the accumulator's inlet. The accumulator's node follows the back volume.
+    pub fn system(&self, p: &Params) -> (System, Roles) {
+        let comps = self.components();
+        let mut sys = System::empty();
+        let mut roles = Roles::default();
+        let oil = BulkModulus::new(p.bulk_modulus, p.gamma, p.atmospheric_pressure, p.air_switch, p.pressure_floor);
+        let switch = sys.add_node(Volume::oil("switched volume", "switch", p.switch_volume, oil));
+        let soft_switch = SwitchBuilder::node(&mut sys, p);
+        let p2 = p.switch2.over(p);
+        let second = comps.second_switch.then(|| SwitchBuilder::node(&mut sys, &p2));
+        let accumulator = comps.accumulator.then(|| {
+            let a = &p.accumulator;
+            sys.add_node(Volume {
+                name: "accumulator",
+                key: "accumulator",
+                base: a.port_volume,
+                bulk: oil,
+                law: Compliance::GasCharged(GasCharge::new(p.atmospheric_pressure + a.precharge, a.volume, a.exponent)),
+            })
+        });
+        let bodies = soft_switch.bodies(&mut sys, p, comps.lock_piston);
+        if comps.passive_piston.is_free() {
+            sys.add_body(passive::piston(switch, 0, &p.passive));
+            roles.passive = Some(sys.n_bodies - 1);
+        }
+        let second = second.map(|s| {
+            let b = s.bodies(&mut sys, &p2, Presence::Free);
+            (s, b)
+        });
+        sys.add(Restriction::Pump(Pump { to: switch, flow: p.pump_flow }));
+        roles.pump = sys.n_restrictions - 1;
+        sys.add(Restriction::LoadPath(LoadPathLaw {
+            from: switch,
+            route: comps.load_path,
+            port_height: p.load_port_height,
+            port_base: p.load_port_base,
+            check_cda: p.load_line_cda,
+            threshold: p.load_pressure + p.load_line_crack,
+        }));
+        roles.load_path = sys.n_restrictions - 1;
+        sys.add(Restriction::TankPort(TankPort::new(
+            switch,
+            tank_port::tank_port_start(p.load_port_height, p.port_overlap),
+            tank_port::tank_depth_per_travel(p.tank_port_radius, p.tank_port_angle, p.tank_port_height),
+            p.tank_port_radius,
+            p.spool_stroke(),
+        )));
+        roles.tank_port = sys.n_restrictions - 1;
+        soft_switch.restrictions(&mut sys, p, bodies, &mut roles);
+        if let Some((s, b)) = second {
+            s.restrictions(&mut sys, &p2, b, &mut roles);
+        }
+        if comps.relief_valve {
+            sys.add(Restriction::Relief(Relief { from: switch, gain: p.relief.gain, crack: p.relief.crack_pressure }));
+            roles.relief = Some(sys.n_restrictions - 1);
+        }
+        if let Some(to) = accumulator {
+            sys.add(Restriction::AccumulatorInlet(Inlet { from: switch, to, area: p.accumulator.inlet_area }));
+            roles.accumulator_inlet = Some(sys.n_restrictions - 1);
+            roles.accumulator = to.node_index();
+        }
+        (sys, roles)
     }
 }
 
@@ -109,11 +355,18 @@ pub enum Circuit {
     /// PWM without soft switch, a relief valve managing the switched volume's pressure spikes:
     /// the reference of the published energy-loss reductions (chapter 1).
     Relief,
+    /// Two locking soft switches on the switched volume, each with its own back volume and
+    /// check valves; the second sized by the `switch2_*` keys (the optimiser's finding of a
+    /// second switch for high flows, docs/optimize.md).
+    Twin,
+    /// PWM without soft switch, a gas-charged accumulator on the switched volume absorbing the
+    /// transition spikes (the rig's accumulator of Fig 3.13, moved from the load line).
+    Accumulator,
 }
 
 impl Circuit {
     /// Every simulated circuit, the locked one at displacement 0.
-    pub const ALL: [Circuit; 7] = [
+    pub const ALL: [Circuit; 9] = [
         Circuit::SoftSwitch,
         Circuit::Locked { displacement: 0.0 },
         Circuit::NoSoftSwitch,
@@ -121,6 +374,8 @@ impl Circuit {
         Circuit::Dual,
         Circuit::CheckValve,
         Circuit::Relief,
+        Circuit::Twin,
+        Circuit::Accumulator,
     ];
 
     /// The components of this circuit.
@@ -130,6 +385,8 @@ impl Circuit {
             passive_piston: Presence::Absent,
             load_path: LoadPath::Valve,
             relief_valve: false,
+            second_switch: false,
+            accumulator: false,
         };
         match *self {
             Circuit::SoftSwitch => Components { lock_piston: Presence::Free, ..base },
@@ -139,6 +396,8 @@ impl Circuit {
             Circuit::Dual => Components { lock_piston: Presence::Free, passive_piston: Presence::Free, ..base },
             Circuit::CheckValve => Components { load_path: LoadPath::CheckValve, ..base },
             Circuit::Relief => Components { relief_valve: true, ..base },
+            Circuit::Twin => Components { lock_piston: Presence::Free, second_switch: true, ..base },
+            Circuit::Accumulator => Components { accumulator: true, ..base },
         }
     }
 
@@ -165,6 +424,8 @@ impl Circuit {
             Circuit::Dual => Architecture::Dual,
             Circuit::CheckValve => Architecture::CheckValve,
             Circuit::Relief => Architecture::Relief,
+            Circuit::Twin => Architecture::Twin,
+            Circuit::Accumulator => Architecture::Accumulator,
         }
     }
 }
@@ -189,6 +450,10 @@ pub enum Architecture {
     CheckValve,
     /// [`Circuit::Relief`].
     Relief,
+    /// [`Circuit::Twin`].
+    Twin,
+    /// [`Circuit::Accumulator`].
+    Accumulator,
     /// Throttling control: a throttle passing the delivered fraction of the pump flow at load
     /// pressure, efficiency equal to that fraction (Fig 4.13); analytic, not simulated.
     Throttling,
@@ -208,7 +473,7 @@ pub struct ArchitectureSpec {
 }
 
 /// The table of every architecture, in the order tables and plots list them.
-pub static ARCHITECTURES: [ArchitectureSpec; 8] = [
+pub static ARCHITECTURES: [ArchitectureSpec; 10] = [
     ArchitectureSpec {
         architecture: Architecture::SoftSwitch,
         name: "soft-switch",
@@ -252,6 +517,18 @@ pub static ARCHITECTURES: [ArchitectureSpec; 8] = [
         description: "no soft switch, a relief valve on the switched volume (reference of chapter 1's reductions)",
     },
     ArchitectureSpec {
+        architecture: Architecture::Twin,
+        name: "twin",
+        label: "two soft switches",
+        description: "two locking soft switches on the switched volume, the second sized by the switch2_* keys",
+    },
+    ArchitectureSpec {
+        architecture: Architecture::Accumulator,
+        name: "accumulator",
+        label: "PWM with accumulator",
+        description: "no soft switch, a gas-charged accumulator on the switched volume (the rig's, Fig 3.13, moved off the load line)",
+    },
+    ArchitectureSpec {
         architecture: Architecture::Throttling,
         name: "throttling",
         label: "throttling control",
@@ -261,7 +538,7 @@ pub static ARCHITECTURES: [ArchitectureSpec; 8] = [
 
 impl Architecture {
     /// Every architecture, in [`ARCHITECTURES`] order.
-    pub const ALL: [Architecture; 8] = [
+    pub const ALL: [Architecture; 10] = [
         Architecture::SoftSwitch,
         Architecture::Locked,
         Architecture::None,
@@ -269,6 +546,8 @@ impl Architecture {
         Architecture::Dual,
         Architecture::CheckValve,
         Architecture::Relief,
+        Architecture::Twin,
+        Architecture::Accumulator,
         Architecture::Throttling,
     ];
 
@@ -309,6 +588,8 @@ impl Architecture {
             Architecture::Dual => Circuit::Dual,
             Architecture::CheckValve => Circuit::CheckValve,
             Architecture::Relief => Circuit::Relief,
+            Architecture::Twin => Circuit::Twin,
+            Architecture::Accumulator => Circuit::Accumulator,
             Architecture::Throttling => return None,
         })
     }
@@ -316,9 +597,9 @@ impl Architecture {
     /// The names of every architecture, for error messages: `"soft-switch", "locked", ...`.
     pub fn names_quoted(simulated_only: bool) -> &'static str {
         if simulated_only {
-            "\"soft-switch\", \"locked\", \"none\", \"passive\", \"dual\", \"check-valve\", \"relief\""
+            "\"soft-switch\", \"locked\", \"none\", \"passive\", \"dual\", \"check-valve\", \"relief\", \"twin\", \"accumulator\""
         } else {
-            "\"soft-switch\", \"locked\", \"none\", \"passive\", \"dual\", \"check-valve\", \"relief\", \"throttling\""
+            "\"soft-switch\", \"locked\", \"none\", \"passive\", \"dual\", \"check-valve\", \"relief\", \"twin\", \"accumulator\", \"throttling\""
         }
     }
 }
@@ -350,6 +631,14 @@ mod tests {
     fn components_differ_from_none_by_what_each_adds() {
         let none = Circuit::NoSoftSwitch.components();
         assert_eq!(Circuit::Relief.components(), Components { relief_valve: true, ..none });
+        assert_eq!(Circuit::Accumulator.components(), Components { accumulator: true, ..none });
+        // the accumulator's keys have no effect on a circuit without one
+        use crate::params::Group;
+        for c in Circuit::ALL {
+            let lacks = c.components().lacks(Group::Accumulator);
+            assert_eq!(lacks.is_none(), c == Circuit::Accumulator, "{}", c.name());
+        }
+        assert_eq!(none.lacks(Group::Accumulator), Some("accumulator"));
         assert_eq!(Circuit::CheckValve.components(), Components { load_path: LoadPath::CheckValve, ..none });
         assert_eq!(Circuit::Passive.components(), Components { passive_piston: Presence::Free, ..none });
         let dual = Circuit::Dual.components();

@@ -1,6 +1,6 @@
 //! Errors of the model layer.
 
-use crate::state::State;
+use crate::state::NamedState;
 
 /// Everything that can go wrong in the core.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -40,7 +40,7 @@ pub enum Error {
         /// Simulated time, s.
         t: f64,
         /// The state at that time.
-        state: State,
+        state: NamedState,
     },
     /// A pressure ran past the sane bound `pressure_limit_mpa`.
     #[error("numerical blow-up at t = {t:.6} s: pressure beyond {limit:.3e} Pa ({state})")]
@@ -50,7 +50,7 @@ pub enum Error {
         /// The bound that was crossed, Pa.
         limit: f64,
         /// The state at that time.
-        state: State,
+        state: NamedState,
     },
     /// The adaptive solver could not keep its step above the minimum.
     #[error("step size too small at t = {t:.6} s ({state})")]
@@ -58,7 +58,7 @@ pub enum Error {
         /// Simulated time, s.
         t: f64,
         /// The state at that time.
-        state: State,
+        state: NamedState,
     },
     /// The observer asked the run to stop ([`crate::simulate::Observer::stop_requested`], e.g.
     /// on Ctrl-C); no result.

@@ -8,9 +8,10 @@
 //! (Eqs 4.2, 4.3), read with the project's model notes. Each function that implements an
 //! equation names it in its first doc line, so `grep "Eq 2.16"` finds it.
 //!
-//! - Components are plain functions of state and parameters: [`valve`], [`orifice`], [`fluid`],
-//!   [`pressure`], [`leakage`], [`piston`], [`check_valve`].
-//! - [`model::Model`] assembles them into areas, flows and a right-hand side.
+//! - Components declare themselves, one file each ([`components`]): nodes, restrictions and
+//!   bodies with their ports, laws, Jacobian terms, events and ledger lines; a circuit
+//!   ([`circuit`]) is a list of their instances built from the parameters.
+//! - [`model::Model`] loops over the list for areas, flows, the right-hand side and its Jacobian.
 //! - [`solver::euler`] is the thesis' explicit Euler scheme; [`simulate`] runs it period after
 //!   period to cyclic steady state; [`metrics`] reports one period.
 //!
@@ -27,25 +28,19 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 
-pub mod check_valve;
 pub mod circuit;
+pub mod components;
 pub mod error;
 pub mod fluid;
 pub mod jacobian;
-pub mod layout;
-pub mod leakage;
 mod math;
 pub mod metrics;
 pub mod model;
 pub mod orifice;
 pub mod params;
-pub mod passive;
 pub mod periodic;
-pub mod piston;
 #[cfg(feature = "preset")]
 pub mod preset;
-pub mod pressure;
-pub mod relief;
 pub mod simulate;
 pub mod solver;
 pub mod state;

@@ -1,7 +1,8 @@
 //! Per-period metrics: efficiency (Eq 4.1), flow and valve duty, the energy ledger, peaks,
 //! unlock and reseat events, and the proper-operation verdict of thesis section 4.1.
 
-use crate::model::{Eval, Flows, Model};
+use crate::components::{LINES, Line, MAX_RESTRICTIONS, Port, node_slot};
+use crate::model::{Eval, Model, PerNode};
 use crate::state::State;
 use crate::steady::SteadyState;
 use crate::validity::Warnings;
@@ -34,6 +35,10 @@ pub struct Ledger {
     pub piston_stops_j: f64,
     /// Throttled in the relief valve (circuit `relief`).
     pub relief_valve_j: f64,
+    /// Throttled in the accumulator's inlet (circuit `accumulator`). Left out of the JSON when
+    /// exactly zero (every circuit without an accumulator), so their reports keep their bytes.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_zero"))]
+    pub accumulator_inlet_j: f64,
     /// Change over the period of the energy stored in fluid compression, the pistons' motion and
     /// springs.
     pub stored_change_j: f64,
@@ -41,6 +46,32 @@ pub struct Ledger {
     pub cavitation_j: f64,
     /// pump - (all the above): what the ledger fails to explain (discretisation).
     pub closure_error_j: f64,
+}
+
+impl Ledger {
+    /// The value of a component line, to add to.
+    pub fn line_mut(&mut self, line: Line) -> &mut f64 {
+        match line {
+            Line::Pump => &mut self.pump_j,
+            Line::Load => &mut self.load_j,
+            Line::LoadViaBackCv => &mut self.load_via_back_cv_j,
+            Line::ValveLoadPath => &mut self.valve_load_path_j,
+            Line::ValveTankPort => &mut self.valve_tank_port_j,
+            Line::BackCheckValves => &mut self.back_check_valves_j,
+            Line::LockPort => &mut self.lock_port_j,
+            Line::PistonLeakage => &mut self.piston_leakage_j,
+            Line::ViscousFriction => &mut self.viscous_friction_j,
+            Line::PistonStops => &mut self.piston_stops_j,
+            Line::ReliefValve => &mut self.relief_valve_j,
+            Line::AccumulatorInlet => &mut self.accumulator_inlet_j,
+        }
+    }
+}
+
+/// Whether a ledger line is exactly zero (then left out of the JSON).
+#[cfg(feature = "serde")]
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// Why the soft switch does not operate properly (thesis section 4.1).
@@ -195,6 +226,48 @@ pub struct CycleReport {
     pub period_steps: u64,
     /// Steps in the whole run.
     pub steps: u64,
+    /// The second locking soft switch's own criteria (circuit `twin`; `None` otherwise). The
+    /// fields above (unlock, reseat, stop, failures) are the first switch's, and `verdict` is
+    /// the circuit's ([`circuit_verdict`]). Not in the JSON report or the sweep rows (their
+    /// columns are the same for every circuit).
+    #[cfg_attr(feature = "serde", serde(skip))]
+    pub second_switch: Option<SwitchReport>,
+}
+
+/// One locking soft switch's criteria over a period (thesis section 4.1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwitchReport {
+    /// Its verdict.
+    pub verdict: Verdict,
+    /// Every criterion that failed.
+    pub failures: Failures,
+    /// Phase of its first unlock, s.
+    pub unlock_time_s: Option<f64>,
+    /// Unlock time relative to the start of the spool's move to tank, s.
+    pub unlock_relative_s: Option<f64>,
+    /// Phase at which it is seated again, s.
+    pub reseat_time_s: Option<f64>,
+    /// Whether it reached x_p,max.
+    pub hits_stop: bool,
+    /// Its largest displacement, m.
+    pub max_displacement_m: f64,
+}
+
+/// The circuit's verdict from its locking switches' (the first one first): a switch that never
+/// unlocks stays idle and is no failure; the circuit operates properly when at least one switch
+/// unlocks and every switch that unlocks does so properly; otherwise the first failure of a
+/// switch that unlocked, or (none unlocked) the first switch's late unlock. With one switch this
+/// is that switch's verdict.
+pub fn circuit_verdict(switches: &[SwitchReport]) -> Verdict {
+    let Some(first) = switches.first() else { return Verdict::NotApplicable };
+    if switches.len() == 1 {
+        return first.verdict;
+    }
+    let mut acting = switches.iter().filter(|s| s.unlock_time_s.is_some()).peekable();
+    if acting.peek().is_none() {
+        return first.verdict;
+    }
+    acting.map(|s| s.verdict).find(|v| *v != Verdict::Proper).unwrap_or(Verdict::Proper)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -204,9 +277,97 @@ struct Unlock {
     tank_port_open: bool,
 }
 
+/// What a period records of one locking piston: its travel, its stop, its unlock and reseat
+/// (the criteria of thesis section 4.1).
+/// Most locking soft switches a circuit has.
+pub const MAX_SWITCHES: usize = 2;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PistonTrack {
+    /// Slot of its position.
+    slot: usize,
+    /// Its unlock point, m.
+    unlock_distance: f64,
+    /// Its travel x_p,max, m.
+    travel: f64,
+    /// Whether it moves.
+    free: bool,
+    max_x: f64,
+    hit_stop: bool,
+    unlock: Option<Unlock>,
+    reseat_after_unlock: Option<f64>,
+    last_seat: Option<f64>,
+}
+
+impl SwitchReport {
+    /// A switch that is held (locked, or a circuit without one): the criteria do not apply.
+    pub const HELD: SwitchReport = SwitchReport {
+        verdict: Verdict::NotApplicable,
+        failures: Failures { early_unlock: false, late_unlock: false, hits_stop: false, no_reseat: false },
+        unlock_time_s: None,
+        unlock_relative_s: None,
+        reseat_time_s: None,
+        hits_stop: false,
+        max_displacement_m: 0.0,
+    };
+}
+
+impl PistonTrack {
+    /// Thesis section 4.1's criteria for this piston over the period.
+    fn judge(&self, schedule: &Schedule) -> SwitchReport {
+        if !self.free {
+            return SwitchReport { max_displacement_m: self.max_x, ..SwitchReport::HELD };
+        }
+        // a piston that never unlocks reports its last seat as its reseat time
+        let reseat = if self.unlock.is_some() { self.reseat_after_unlock } else { self.last_seat };
+        let mut failures = Failures::default();
+        match self.unlock {
+            Some(u) => {
+                failures.early_unlock = u.motion != SpoolMotion::TowardTank;
+                failures.late_unlock = !failures.early_unlock && u.tank_port_open;
+                failures.no_reseat = self.reseat_after_unlock.is_none();
+            }
+            None => failures.late_unlock = true,
+        }
+        failures.hits_stop = self.hit_stop;
+        let verdict = if failures.early_unlock {
+            Verdict::EarlyUnlock
+        } else if failures.late_unlock {
+            Verdict::LateUnlock
+        } else if failures.hits_stop {
+            Verdict::HitsStop
+        } else if failures.no_reseat {
+            Verdict::NoReseat
+        } else {
+            Verdict::Proper
+        };
+        SwitchReport {
+            verdict,
+            failures,
+            unlock_time_s: self.unlock.map(|u| u.phase),
+            unlock_relative_s: self.unlock.map(|u| unlock_relative(schedule, u.phase)),
+            reseat_time_s: reseat,
+            hits_stop: self.hit_stop,
+            max_displacement_m: self.max_x,
+        }
+    }
+}
+
+/// What a period records of the passive piston.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PassiveTrack {
+    slot: usize,
+    travel: f64,
+    max_x: f64,
+    hit_stop: bool,
+}
+
 /// Sums and events over one period, fed one step at a time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PeriodAccumulator {
+    /// The components' ledger lines so far ([`Line::ALL`] order).
+    lines: [f64; LINES],
+    /// The ledger's other terms so far (cavitation; the lines are copied in at the end).
     ledger: Ledger,
     pump_abs: f64,
     load_abs: f64,
@@ -217,17 +378,12 @@ pub struct PeriodAccumulator {
     mech_start: f64,
     duration: f64,
     load_open_time: f64,
-    peak_ps: f64,
-    peak_pb: f64,
-    max_x: f64,
-    hit_stop: bool,
-    max_passive: f64,
-    passive_hit_stop: bool,
+    peaks: PerNode,
+    /// The locking pistons, in the system's order (the first is the report's).
+    pistons: [Option<PistonTrack>; MAX_SWITCHES],
+    passive: Option<PassiveTrack>,
     cavitation: u64,
     steps: u64,
-    unlock: Option<Unlock>,
-    reseat_after_unlock: Option<f64>,
-    last_seat: Option<f64>,
     events: ValveEvents,
     lock_cubed: f64,
 }
@@ -247,10 +403,10 @@ pub struct StepRecord<'a> {
     pub eval: &'a Eval,
     /// Spool motion during the step.
     pub motion: SpoolMotion,
-    /// Chamber compliances V/beta_e used.
-    pub compliance: (f64, f64),
-    /// Unclamped pressure changes.
-    pub dp_unclamped: (f64, f64),
+    /// Each node's compliance V/beta_e used.
+    pub compliance: PerNode,
+    /// Each node's unclamped pressure change.
+    pub dp_unclamped: PerNode,
     /// Kinetic energy removed by stops.
     pub stop_energy: f64,
     /// Cavitation clamp acted.
@@ -278,31 +434,15 @@ struct Track<'a> {
 /// Pressures in the energies are measured from the tank line unless named `_abs_`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Integrals {
-    /// (P_switch - P_tank) Q_pump.
-    pub pump_j: f64,
-    /// (P_load - P_tank) Q_HSV,l (numerator of Eq 4.1).
-    pub load_j: f64,
-    /// (P_load - P_tank) Q_l through the back check valve.
-    pub load_via_back_cv_j: f64,
-    /// (P_switch - P_load) Q_HSV,l.
-    pub valve_load_path_j: f64,
-    /// (P_switch - P_tank) Q_HSV,t.
-    pub valve_tank_port_j: f64,
-    /// (P_back - P_load) Q_l - (P_back - P_tank) Q_t.
-    pub back_check_valves_j: f64,
-    /// (P_back - P_tank) Q_lock.
-    pub lock_port_j: f64,
-    /// (P_switch - P_back) Q_leak,f + (P_back - P_tank) Q_leak,b.
-    pub piston_leakage_j: f64,
-    /// c v_p^2 (viscous friction on the pistons).
-    pub viscous_friction_j: f64,
-    /// (P_switch - P_tank) Q_relief.
-    pub relief_valve_j: f64,
-    /// sum over chambers of (P - P_tank) V/beta_e dP/dt: the change of stored fluid energy.
+    /// The components' ledger lines ([`Line::ALL`] order): the pump's (P - P_tank) Q_pump, each
+    /// restriction's throttling (P_from - P_to) Q, the load line's delivered P_load Q, the
+    /// pistons' friction c v^2.
+    pub lines: [f64; LINES],
+    /// sum over nodes of (P - P_tank) V/beta_e dP/dt: the change of stored fluid energy.
     pub fluid_storage_j: f64,
-    /// sum over clamped chambers of (P - P_tank) Q_net: the energy the cavitation clamp removes.
+    /// sum over clamped nodes of (P - P_tank) Q_net: the energy the cavitation clamp removes.
     pub cavitation_j: f64,
-    /// P_switch Q_pump (absolute pressure).
+    /// P Q_pump (absolute pressure).
     pub pump_abs_j: f64,
     /// P_load Q_HSV,l (absolute pressure).
     pub load_abs_j: f64,
@@ -310,63 +450,107 @@ pub struct Integrals {
     pub volume_pump_m3: f64,
     /// Q_HSV,l.
     pub volume_load_m3: f64,
-    /// Q_l through the back check valve.
+    /// Q_l through the back check valves to load.
     pub volume_back_load_m3: f64,
-    /// |Q_lock|^3.
+    /// |Q_lock|^3, summed over lock ports.
     pub lock_flow_cubed: f64,
+}
+
+/// What the report reads of the restrictions besides the ledger lines, by the line each books
+/// to: volumes and absolute energies of the pump and of the load deliveries, and the lock
+/// port's cubed flow.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Extras {
+    pump_abs: f64,
+    load_abs: f64,
+    v_pump: f64,
+    v_load: f64,
+    v_back_load: f64,
+    lock_cubed: f64,
+}
+
+/// Each restriction's power at state `y` with flows `flows`, summed per line in list order: the
+/// pump's input (P_to - P_tank) Q, every other restriction's throttling (P_from - P_to) Q, and the
+/// load line's delivered (P_load - P_tank) Q; tank-referenced (model-notes). With them, the
+/// extras the report reads (volumes, absolute energies, the lock ports' cubed flow).
+#[inline(always)]
+fn restriction_powers(model: &Model, y: &[f64], flows: &[f64; MAX_RESTRICTIONS], lines: &mut [f64; LINES]) -> Extras {
+    let env = &model.c.env;
+    let p = &env.pressures(y, model.system().n_nodes);
+    let mut e = Extras::default();
+    for (m, &q) in model.system().meta().iter().zip(flows) {
+        let power = if m.line == Line::Pump {
+            e.pump_abs += p[m.to.ix()] * q;
+            e.v_pump += q;
+            env.gauge(m.to, p) * q
+        } else {
+            (env.gauge(m.from, p) - env.gauge(m.to, p)) * q
+        };
+        lines[m.line.index()] += power;
+        if m.line == Line::LockPort {
+            e.lock_cubed += libm::fabs(q * q * q);
+        }
+        if let Some(d) = m.delivers {
+            lines[d.index()] += env.gauge(Port::LOAD, p) * q;
+            if d == Line::Load {
+                e.load_abs += env.load_pressure * q;
+                e.v_load += q;
+            } else {
+                e.v_back_load += q;
+            }
+        }
+    }
+    e
 }
 
 impl Integrals {
     /// Eqs 4.1 and 2.12-2.25 as power terms: the integrands at one instant, from the state, its
-    /// flows, the chambers' net inflows and whether each pressure is held by the cavitation clamp.
+    /// flows, the nodes' net inflows and whether each pressure is held by the cavitation clamp.
     #[inline]
-    pub fn rates(model: &Model, y: &State, f: &Flows, net_inflow: (f64, f64), clamped: (bool, bool)) -> Self {
-        let c = &model.c;
-        let pt = c.tank_pressure;
-        let ps = y.p_switch - pt;
-        let pb = y.p_back - pt;
-        let pl = c.load_pressure - pt;
-        let (qs, qb) = net_inflow;
-        let store_s = if clamped.0 { 0.0 } else { ps * qs };
-        let store_b = if clamped.1 { 0.0 } else { pb * qb };
-        let cav_s = if clamped.0 { ps * qs } else { 0.0 };
-        let cav_b = if clamped.1 { pb * qb } else { 0.0 };
-        Integrals {
-            pump_j: ps * f.pump,
-            load_j: pl * f.valve_load,
-            load_via_back_cv_j: pl * f.load_cv,
-            valve_load_path_j: (ps - pl) * f.valve_load,
-            valve_tank_port_j: ps * f.valve_tank,
-            back_check_valves_j: (pb - pl) * f.load_cv - pb * f.tank_cv,
-            lock_port_j: pb * f.lock,
-            piston_leakage_j: (ps - pb) * f.leak_front + pb * f.leak_back,
-            viscous_friction_j: c.piston_friction * y.v_piston * y.v_piston
-                + c.passive_friction * y.v_passive * y.v_passive,
-            relief_valve_j: ps * f.relief,
-            fluid_storage_j: store_s + store_b,
-            cavitation_j: cav_s + cav_b,
-            pump_abs_j: y.p_switch * f.pump,
-            load_abs_j: c.load_pressure * f.valve_load,
-            volume_pump_m3: f.pump,
-            volume_load_m3: f.valve_load,
-            volume_back_load_m3: f.load_cv,
-            lock_flow_cubed: libm::fabs(f.lock * f.lock * f.lock),
+    pub fn rates(
+        model: &Model,
+        y: &State,
+        flows: &[f64; MAX_RESTRICTIONS],
+        net_inflow: &PerNode,
+        clamped: &[bool],
+    ) -> Self {
+        let sys = model.system();
+        let env = &model.c.env;
+        let mut out = Integrals::default();
+        let x = restriction_powers(model, &y.y, flows, &mut out.lines);
+        for (ix, b) in sys.bodies_with_slots() {
+            if let Some(e) = b.energy {
+                let v = y.y[ix + 1];
+                out.lines[Line::ViscousFriction.index()] += e.friction * v * v;
+            }
         }
+        let mut store = 0.0;
+        let mut cav = 0.0;
+        for n in 0..sys.n_nodes {
+            let pn = y.y[node_slot(n)] - env.tank_pressure;
+            if clamped[n] {
+                cav += pn * net_inflow[n];
+            } else {
+                store += pn * net_inflow[n];
+            }
+        }
+        out.fluid_storage_j = store;
+        out.cavitation_j = cav;
+        out.pump_abs_j = x.pump_abs;
+        out.load_abs_j = x.load_abs;
+        out.volume_pump_m3 = x.v_pump;
+        out.volume_load_m3 = x.v_load;
+        out.volume_back_load_m3 = x.v_back_load;
+        out.lock_flow_cubed = x.lock_cubed;
+        out
     }
 
     /// self += w * other, component by component.
     #[inline]
     pub fn add_scaled(&mut self, w: f64, o: &Integrals) {
-        self.pump_j += w * o.pump_j;
-        self.load_j += w * o.load_j;
-        self.load_via_back_cv_j += w * o.load_via_back_cv_j;
-        self.valve_load_path_j += w * o.valve_load_path_j;
-        self.valve_tank_port_j += w * o.valve_tank_port_j;
-        self.back_check_valves_j += w * o.back_check_valves_j;
-        self.lock_port_j += w * o.lock_port_j;
-        self.piston_leakage_j += w * o.piston_leakage_j;
-        self.viscous_friction_j += w * o.viscous_friction_j;
-        self.relief_valve_j += w * o.relief_valve_j;
+        for (a, b) in self.lines.iter_mut().zip(&o.lines) {
+            *a += w * b;
+        }
         self.fluid_storage_j += w * o.fluid_storage_j;
         self.cavitation_j += w * o.cavitation_j;
         self.pump_abs_j += w * o.pump_abs_j;
@@ -375,6 +559,16 @@ impl Integrals {
         self.volume_load_m3 += w * o.volume_load_m3;
         self.volume_back_load_m3 += w * o.volume_back_load_m3;
         self.lock_flow_cubed += w * o.lock_flow_cubed;
+    }
+
+    /// Energy from the pump, J.
+    pub fn pump_j(&self) -> f64 {
+        self.lines[Line::Pump.index()]
+    }
+
+    /// Energy delivered to load through the valve, J.
+    pub fn load_j(&self) -> f64 {
+        self.lines[Line::Load.index()]
     }
 }
 
@@ -407,25 +601,48 @@ pub struct SpanRecord<'a> {
     pub clamped: bool,
 }
 
-/// Kinetic plus spring energy of the pistons, J (the passive piston's only where it moves).
+/// Kinetic plus spring energy of the bodies in the ledger (the pistons), J.
 pub fn mechanical_energy(model: &Model, y: &State) -> f64 {
-    let c = &model.c;
-    let lock = 0.5 * c.piston_mass * y.v_piston * y.v_piston
-        + c.preload * y.x_piston
-        + 0.5 * c.spring_rate * y.x_piston * y.x_piston;
-    if c.components.passive_piston.is_free() {
-        lock + 0.5 * c.passive_mass * y.v_passive * y.v_passive
-            + c.passive_preload * y.x_passive
-            + 0.5 * c.passive_spring_rate * y.x_passive * y.x_passive
-    } else {
-        lock
+    let mut e = 0.0;
+    for (ix, b) in model.system().bodies_with_slots() {
+        if b.energy.is_some() {
+            e += b.mechanical_energy(y.y[ix], y.y[ix + 1]);
+        }
     }
+    e
 }
 
 impl PeriodAccumulator {
     /// Start a period at state `y`.
     pub fn new(model: &Model, y: &State) -> Self {
+        let sys = model.system();
+        let roles = &model.c.roles;
+        let mut peaks = [0.0; crate::components::MAX_NODES];
+        for (n, p) in peaks.iter_mut().enumerate().take(sys.n_nodes) {
+            *p = y.y[node_slot(n)];
+        }
+        let mut pistons = [None; MAX_SWITCHES];
+        let locking = sys.bodies_with_slots().filter(|(_, b)| b.kind == crate::components::body::Kind::LockingPiston);
+        for (t, (slot, b)) in pistons.iter_mut().zip(locking) {
+            *t = Some(PistonTrack {
+                slot,
+                unlock_distance: sys.edge_of(slot).unwrap_or(f64::INFINITY),
+                travel: b.travel,
+                free: b.is_free(),
+                max_x: y.y[slot],
+                hit_stop: false,
+                unlock: None,
+                reseat_after_unlock: None,
+                last_seat: None,
+            });
+        }
+        debug_assert!(roles.piston.is_none_or(|i| pistons[0].is_some_and(|t| t.slot == sys.body_slot(i))));
+        let passive = roles.passive.map(|i| {
+            let slot = sys.body_slot(i);
+            PassiveTrack { slot, travel: sys.bodies[i].travel, max_x: y.y[slot], hit_stop: false }
+        });
         PeriodAccumulator {
+            lines: [0.0; LINES],
             ledger: Ledger::default(),
             pump_abs: 0.0,
             load_abs: 0.0,
@@ -436,64 +653,56 @@ impl PeriodAccumulator {
             mech_start: mechanical_energy(model, y),
             duration: 0.0,
             load_open_time: 0.0,
-            peak_ps: y.p_switch,
-            peak_pb: y.p_back,
-            max_x: y.x_piston,
-            hit_stop: false,
-            max_passive: y.x_passive,
-            passive_hit_stop: false,
+            peaks,
+            pistons,
+            passive,
             cavitation: 0,
             steps: 0,
-            unlock: None,
-            reseat_after_unlock: None,
-            last_seat: None,
             events: ValveEvents::default(),
             lock_cubed: 0.0,
         }
     }
 
-    /// Add one step.
+    /// Add one step: each line sums its components' powers at the step's start, then scales by
+    /// the step.
     #[inline]
     pub fn add(&mut self, model: &Model, r: &StepRecord) {
-        let c = &model.c;
+        let sys = model.system();
+        let env = &model.c.env;
         let y = r.before;
-        let f = &r.eval.flows;
-        let a = &r.eval.areas;
+        let flows = &r.eval.flows;
         let dt = r.dt;
-        let pt = c.tank_pressure;
-        let ps = y.p_switch - pt;
-        let pb = y.p_back - pt;
-        let pl = c.load_pressure - pt;
+        let mut lines = [0.0; LINES];
+        let x = restriction_powers(model, &y.y, flows, &mut lines);
+        for (ix, b) in sys.bodies_with_slots() {
+            if let Some(e) = b.energy {
+                lines[Line::ViscousFriction.index()] += e.friction * y.y[ix + 1] * r.after.y[ix + 1];
+            }
+        }
+        for (l, p) in self.lines.iter_mut().zip(&lines) {
+            *l += p * dt;
+        }
+        self.lines[Line::PistonStops.index()] += r.stop_energy;
         let l = &mut self.ledger;
-        l.pump_j += ps * f.pump * dt;
-        l.load_j += pl * f.valve_load * dt;
-        l.load_via_back_cv_j += pl * f.load_cv * dt;
-        l.valve_load_path_j += (ps - pl) * f.valve_load * dt;
-        l.valve_tank_port_j += ps * f.valve_tank * dt;
-        l.back_check_valves_j += ((pb - pl) * f.load_cv - pb * f.tank_cv) * dt;
-        l.lock_port_j += pb * f.lock * dt;
-        l.piston_leakage_j += ((ps - pb) * f.leak_front + pb * f.leak_back) * dt;
-        l.viscous_friction_j += c.piston_friction * y.v_piston * r.after.v_piston * dt;
-        if c.components.passive_piston.is_free() {
-            l.viscous_friction_j += c.passive_friction * y.v_passive * r.after.v_passive * dt;
+        let mut store = 0.0;
+        let mut cav = 0.0;
+        for n in 0..sys.n_nodes {
+            let slot = node_slot(n);
+            let pn = y.y[slot] - env.tank_pressure;
+            let dp = r.after.y[slot] - y.y[slot];
+            store += pn * r.compliance[n] * dp;
+            cav += pn * r.compliance[n] * (r.dp_unclamped[n] - dp);
         }
-        if c.components.relief_valve {
-            l.relief_valve_j += ps * f.relief * dt;
-        }
-        l.piston_stops_j += r.stop_energy;
-        let dps = r.after.p_switch - y.p_switch;
-        let dpb = r.after.p_back - y.p_back;
-        self.fluid_storage += ps * r.compliance.0 * dps + pb * r.compliance.1 * dpb;
-        l.cavitation_j +=
-            ps * r.compliance.0 * (r.dp_unclamped.0 - dps) + pb * r.compliance.1 * (r.dp_unclamped.1 - dpb);
-        self.pump_abs += y.p_switch * f.pump * dt;
-        self.load_abs += c.load_pressure * f.valve_load * dt;
-        self.v_pump += f.pump * dt;
-        self.v_load += f.valve_load * dt;
-        self.v_back_load += f.load_cv * dt;
-        self.lock_cubed += libm::fabs(f.lock * f.lock * f.lock) * dt;
+        self.fluid_storage += store;
+        l.cavitation_j += cav;
+        self.pump_abs += x.pump_abs * dt;
+        self.load_abs += x.load_abs * dt;
+        self.v_pump += x.v_pump * dt;
+        self.v_load += x.v_load * dt;
+        self.v_back_load += x.v_back_load * dt;
+        self.lock_cubed += x.lock_cubed * dt;
+        let (load_open, tank_open) = model.ports_open(r.eval);
         self.track(
-            model,
             &Track {
                 phase_end: r.phase_end,
                 event_phase: r.phase_end,
@@ -501,11 +710,12 @@ impl PeriodAccumulator {
                 before: y,
                 after: r.after,
                 motion: r.motion,
-                load_open: a.load_port > 0.0,
-                tank_open: a.tank_port > 0.0,
+                load_open,
+                tank_open,
                 prev_open: r.prev_open,
                 clamped: r.clamped,
             },
+            sys.n_nodes,
         );
     }
 
@@ -514,19 +724,13 @@ impl PeriodAccumulator {
     /// the valve port events dated at the span's start (spans begin at port openings).
     pub fn add_span(&mut self, model: &Model, r: &SpanRecord) {
         let q = r.integrals;
-        let l = &mut self.ledger;
-        l.pump_j += q.pump_j;
-        l.load_j += q.load_j;
-        l.load_via_back_cv_j += q.load_via_back_cv_j;
-        l.valve_load_path_j += q.valve_load_path_j;
-        l.valve_tank_port_j += q.valve_tank_port_j;
-        l.back_check_valves_j += q.back_check_valves_j;
-        l.lock_port_j += q.lock_port_j;
-        l.piston_leakage_j += q.piston_leakage_j;
-        l.viscous_friction_j += q.viscous_friction_j;
-        l.relief_valve_j += q.relief_valve_j;
-        l.piston_stops_j += r.stop_energy;
-        l.cavitation_j += q.cavitation_j;
+        for line in Line::ALL {
+            if line != Line::PistonStops {
+                self.lines[line.index()] += q.lines[line.index()];
+            }
+        }
+        self.lines[Line::PistonStops.index()] += r.stop_energy;
+        self.ledger.cavitation_j += q.cavitation_j;
         self.fluid_storage += q.fluid_storage_j;
         self.pump_abs += q.pump_abs_j;
         self.load_abs += q.load_abs_j;
@@ -535,7 +739,6 @@ impl PeriodAccumulator {
         self.v_back_load += q.volume_back_load_m3;
         self.lock_cubed += q.lock_flow_cubed;
         self.track(
-            model,
             &Track {
                 phase_end: r.phase_end,
                 event_phase: r.phase_start,
@@ -548,13 +751,13 @@ impl PeriodAccumulator {
                 prev_open: r.prev_open,
                 clamped: r.clamped,
             },
+            model.system().n_nodes,
         );
     }
 
     /// Duties, valve events, peaks, stops, cavitation count, unlock and reseat of one step.
     #[inline]
-    fn track(&mut self, model: &Model, r: &Track) {
-        let c = &model.c;
+    fn track(&mut self, r: &Track, n_nodes: usize) {
         let y = r.before;
         let dt = r.dt;
         let load_open = r.load_open;
@@ -580,47 +783,53 @@ impl PeriodAccumulator {
             ev.tank_open_s = Some(eph);
         }
         let n = r.after;
-        if n.p_switch > self.peak_ps {
-            self.peak_ps = n.p_switch;
+        for (i, peak) in self.peaks.iter_mut().enumerate().take(n_nodes) {
+            let p = n.y[node_slot(i)];
+            if p > *peak {
+                *peak = p;
+            }
         }
-        if n.p_back > self.peak_pb {
-            self.peak_pb = n.p_back;
+        for t in self.pistons.iter_mut().flatten() {
+            let (x0, x1) = (y.y[t.slot], n.y[t.slot]);
+            if x1 > t.max_x {
+                t.max_x = x1;
+            }
+            if t.free && x1 >= t.travel {
+                t.hit_stop = true;
+            }
+            let xu = t.unlock_distance;
+            if t.unlock.is_none() && x0 < xu && x1 >= xu {
+                t.unlock = Some(Unlock { phase: ph, motion: r.motion, tank_port_open: tank_open });
+            }
+            if x0 > 0.0 && x1 <= 0.0 {
+                t.last_seat = Some(ph);
+                if t.unlock.is_some() && t.reseat_after_unlock.is_none() {
+                    t.reseat_after_unlock = Some(ph);
+                }
+            }
         }
-        if n.x_piston > self.max_x {
-            self.max_x = n.x_piston;
-        }
-        if c.piston_hold.is_none() && n.x_piston >= c.max_displacement {
-            self.hit_stop = true;
-        }
-        if n.x_passive > self.max_passive {
-            self.max_passive = n.x_passive;
-        }
-        if c.components.passive_piston.is_free() && n.x_passive >= c.passive_stroke {
-            self.passive_hit_stop = true;
+        if let Some(t) = &mut self.passive {
+            let x1 = n.y[t.slot];
+            if x1 > t.max_x {
+                t.max_x = x1;
+            }
+            if x1 >= t.travel {
+                t.hit_stop = true;
+            }
         }
         if r.clamped {
             self.cavitation += 1;
-        }
-        let xu = c.unlock_distance;
-        if self.unlock.is_none() && y.x_piston < xu && n.x_piston >= xu {
-            self.unlock = Some(Unlock { phase: ph, motion: r.motion, tank_port_open: tank_open });
-        }
-        if y.x_piston > 0.0 && n.x_piston <= 0.0 {
-            self.last_seat = Some(ph);
-            if self.unlock.is_some() && self.reseat_after_unlock.is_none() {
-                self.reseat_after_unlock = Some(ph);
-            }
         }
     }
 
     /// Note pressures seen between a solver's output points (dense output) for the peaks.
     #[inline]
-    pub fn note_pressures(&mut self, p_switch: f64, p_back: f64) {
-        if p_switch > self.peak_ps {
-            self.peak_ps = p_switch;
-        }
-        if p_back > self.peak_pb {
-            self.peak_pb = p_back;
+    pub fn note_pressures(&mut self, y: &[f64], n_nodes: usize) {
+        for (i, peak) in self.peaks.iter_mut().enumerate().take(n_nodes) {
+            let p = y[node_slot(i)];
+            if p > *peak {
+                *peak = p;
+            }
         }
     }
 
@@ -628,6 +837,9 @@ impl PeriodAccumulator {
     pub fn finish(&self, model: &Model, y: &State) -> CycleReport {
         let c = &model.c;
         let mut l = self.ledger;
+        for line in Line::ALL {
+            *l.line_mut(line) = self.lines[line.index()];
+        }
         l.stored_change_j = self.fluid_storage + mechanical_energy(model, y) - self.mech_start;
         l.closure_error_j = l.pump_j
             - (l.load_j
@@ -640,43 +852,21 @@ impl PeriodAccumulator {
                 + l.viscous_friction_j
                 + l.piston_stops_j
                 + l.relief_valve_j
+                + l.accumulator_inlet_j
                 + l.stored_change_j
                 + l.cavitation_j);
         let ratio = |a: f64, b: f64| if b != 0.0 { a / b } else { 0.0 };
-        let held = c.piston_hold.is_some();
-        // A held piston never leaves or regains its seat: no reseat time to report.
-        let reseat = if held {
-            None
-        } else if self.unlock.is_some() {
-            self.reseat_after_unlock
-        } else {
-            self.last_seat
-        };
-        let mut failures = Failures::default();
-        match self.unlock {
-            Some(u) => {
-                failures.early_unlock = u.motion != SpoolMotion::TowardTank;
-                failures.late_unlock = !failures.early_unlock && u.tank_port_open;
-                failures.no_reseat = self.reseat_after_unlock.is_none();
-            }
-            None => failures.late_unlock = true,
-        }
-        failures.hits_stop = self.hit_stop;
-        let verdict = if held {
-            failures = Failures::default();
-            Verdict::NotApplicable
-        } else if failures.early_unlock {
-            Verdict::EarlyUnlock
-        } else if failures.late_unlock {
-            Verdict::LateUnlock
-        } else if failures.hits_stop {
-            Verdict::HitsStop
-        } else if failures.no_reseat {
-            Verdict::NoReseat
-        } else {
-            Verdict::Proper
-        };
-        let unlock_relative_s = self.unlock.map(|u| unlock_relative(&c.schedule, u.phase));
+        let judged = self.pistons.map(|t| t.map(|t| t.judge(&c.schedule)));
+        // the pistons are tracked from the first slot on, so the judged ones come first
+        let n = judged.iter().flatten().count();
+        let list = judged.map(|s| s.unwrap_or(SwitchReport::HELD));
+        let first = list[0];
+        let verdict = circuit_verdict(&list[..n.max(1)]);
+        let failures = first.failures;
+        let unlock_relative_s = first.unlock_relative_s;
+        let reseat = first.reseat_time_s;
+        let hit_stop = first.hits_stop;
+        let back = c.roles.back.map_or(0.0, |b| self.peaks[b]);
         CycleReport {
             efficiency: ratio(l.load_j, l.pump_j),
             efficiency_absolute: ratio(self.load_abs, self.pump_abs),
@@ -691,15 +881,15 @@ impl PeriodAccumulator {
             volume_pump_m3: self.v_pump,
             volume_load_m3: self.v_load,
             volume_back_to_load_m3: self.v_back_load,
-            peak_switch_pressure_pa: self.peak_ps,
-            peak_back_pressure_pa: self.peak_pb,
-            max_piston_displacement_m: self.max_x,
-            max_passive_displacement_m: self.max_passive,
-            passive_hits_stop: self.passive_hit_stop,
-            unlock_time_s: self.unlock.map(|u| u.phase),
+            peak_switch_pressure_pa: self.peaks[0],
+            peak_back_pressure_pa: back,
+            max_piston_displacement_m: first.max_displacement_m,
+            max_passive_displacement_m: self.passive.map_or(0.0, |t| t.max_x),
+            passive_hits_stop: self.passive.is_some_and(|t| t.hit_stop),
+            unlock_time_s: first.unlock_time_s,
             unlock_relative_s,
             reseat_time_s: reseat,
-            hits_stop: self.hit_stop,
+            hits_stop: hit_stop,
             cavitation_steps: self.cavitation,
             verdict,
             failures,
@@ -713,6 +903,7 @@ impl PeriodAccumulator {
             euler_step_error: None,
             period_steps: self.steps,
             steps: 0,
+            second_switch: judged[1],
         }
     }
 }
@@ -738,4 +929,27 @@ pub fn internal_port_loss(report: &CycleReport, density: f64, cd: f64, area: f64
 /// has efficiency equal to that fraction (Fig 4.13).
 pub fn throttling_efficiency(flow_duty: f64) -> f64 {
     flow_duty
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn switch(verdict: Verdict, unlocked: bool) -> SwitchReport {
+        SwitchReport { verdict, unlock_time_s: unlocked.then_some(0.1), ..SwitchReport::HELD }
+    }
+
+    /// One switch: its own verdict. Two: an idle (never unlocking) switch is no failure, a
+    /// switch that unlocks must do so properly, and with neither unlocking the first's verdict.
+    #[test]
+    fn the_circuit_verdict_judges_every_switch_that_acts() {
+        use Verdict::*;
+        assert_eq!(circuit_verdict(&[switch(EarlyUnlock, true)]), EarlyUnlock);
+        assert_eq!(circuit_verdict(&[switch(Proper, true), switch(LateUnlock, false)]), Proper);
+        assert_eq!(circuit_verdict(&[switch(LateUnlock, false), switch(Proper, true)]), Proper);
+        assert_eq!(circuit_verdict(&[switch(Proper, true), switch(HitsStop, true)]), HitsStop);
+        assert_eq!(circuit_verdict(&[switch(EarlyUnlock, true), switch(Proper, true)]), EarlyUnlock);
+        assert_eq!(circuit_verdict(&[switch(LateUnlock, false), switch(LateUnlock, false)]), LateUnlock);
+        assert_eq!(circuit_verdict(&[]), NotApplicable);
+    }
 }

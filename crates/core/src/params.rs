@@ -28,7 +28,7 @@ pub struct CheckValveParams {
     pub max_lift: f64,
 }
 
-/// Parameters of the passive soft switch chamber ([`crate::passive`]), SI.
+/// Parameters of the passive soft switch chamber ([`crate::components::passive`]), SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PassiveParams {
@@ -54,7 +54,7 @@ impl PassiveParams {
     }
 }
 
-/// Parameters of the relief valve on the switched volume ([`crate::relief`]), SI.
+/// Parameters of the relief valve on the switched volume ([`crate::components::relief`]), SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ReliefParams {
@@ -62,6 +62,84 @@ pub struct ReliefParams {
     pub crack_pressure: f64,
     /// Pressure-flow gain past cracking, m^3/(s Pa).
     pub gain: f64,
+}
+
+/// What a second locking soft switch (circuit `twin`) sizes on its own, SI; the rest of it (bore,
+/// mass, lands, groove, sleeve hole count, internal port, check valves) is the first switch's
+/// part, and its back volume has the first's entrained air.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SwitchParams {
+    /// Spring preload F_s, N.
+    pub preload: f64,
+    /// Spring rate k_s, N/m.
+    pub spring_rate: f64,
+    /// Piston/sleeve radial clearance c_p, m.
+    pub piston_gap: f64,
+    /// Sleeve shim x_s, m.
+    pub sleeve_shim: f64,
+    /// Travel to the sleeve hole edge without shim l_pre,r, m.
+    pub lock_open_travel: f64,
+    /// Maximum piston displacement x_p,max, m.
+    pub max_displacement: f64,
+    /// Dead volume behind the piston V_dead, m^3.
+    pub dead_volume: f64,
+    /// Diameter of the sleeve tank-port holes, m.
+    pub sleeve_hole_diameter: f64,
+}
+
+impl SwitchParams {
+    /// The parameters of the first switch with this switch's own sizing: what builds it.
+    pub fn over(&self, first: &Params) -> Params {
+        Params {
+            preload: self.preload,
+            spring_rate: self.spring_rate,
+            piston_gap: self.piston_gap,
+            sleeve_shim: self.sleeve_shim,
+            lock_open_travel: self.lock_open_travel,
+            max_displacement: self.max_displacement,
+            dead_volume: self.dead_volume,
+            sleeve_hole_diameter: self.sleeve_hole_diameter,
+            ..*first
+        }
+    }
+}
+
+/// Default second switch: the design model's first switch (Tables 2.2-2.4), so a `twin` preset
+/// that sets no `switch2_*` key carries two design-model switches. Presets size it themselves
+/// (presets/twin.toml).
+pub const DEFAULT_SWITCH2: SwitchParams = SwitchParams {
+    preload: 22.2,
+    spring_rate: 5.0e3,
+    piston_gap: 12.7e-6,
+    sleeve_shim: 0.0,
+    lock_open_travel: 2.54e-3,
+    max_displacement: 12.7e-3,
+    dead_volume: 1.87e-6,
+    sleeve_hole_diameter: 5.08e-3,
+};
+
+#[cfg(feature = "serde")]
+fn default_switch2() -> SwitchParams {
+    DEFAULT_SWITCH2
+}
+
+/// Parameters of the gas-charged accumulator on the switched volume
+/// ([`crate::components::accumulator`]), SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct AccumulatorParams {
+    /// Gas precharge pressure P0 over atmospheric (as a charging gauge reads it), Pa.
+    pub precharge: f64,
+    /// Gas volume at the precharge V0, m^3.
+    pub volume: f64,
+    /// Polytropic exponent n of the gas.
+    pub exponent: f64,
+    /// Geometric area of the inlet from the switched volume (times the generic Cd), m^2.
+    pub inlet_area: f64,
+    /// Oil volume of the accumulator's port, between the inlet and the diaphragm: the node's
+    /// compliance below the precharge, m^3.
+    pub port_volume: f64,
 }
 
 /// Every physical parameter of the circuit model, SI units (Tables 2.1-2.4 and 4.4).
@@ -177,6 +255,12 @@ pub struct Params {
     /// The relief valve (circuit `relief`).
     #[cfg_attr(feature = "serde", serde(default = "default_relief"))]
     pub relief: ReliefParams,
+    /// The second locking soft switch (circuit `twin`).
+    #[cfg_attr(feature = "serde", serde(default = "default_switch2"))]
+    pub switch2: SwitchParams,
+    /// The gas-charged accumulator (circuit `accumulator`).
+    #[cfg_attr(feature = "serde", serde(default = "default_accumulator"))]
+    pub accumulator: AccumulatorParams,
 }
 
 /// Default pressure rating, Pa gauge (Table 3.2: 3-way valve SV08-30 and transducers, 20.7 MPa).
@@ -205,6 +289,19 @@ pub const DEFAULT_PASSIVE: PassiveParams = PassiveParams {
 /// 2.3), gain 4 L/min per MPa (a small direct-acting valve passes the design pump flow of 3.8
 /// L/min about 1 MPa past cracking). Our sizing, docs/model.md.
 pub const DEFAULT_RELIEF: ReliefParams = ReliefParams { crack_pressure: 8.9e6 - 101e3, gain: 4e-3 / 60.0 / 1e6 };
+
+/// Default accumulator: the rig's (section 3.3.1, Fig 3.13, Table 3.2: a 1.0 L diaphragm
+/// accumulator pre-charged to 4.27 MPa), with n = 1.4 (nitrogen compressed adiabatically: a
+/// transition spike lasts milliseconds, a litre of gas exchanges heat with its shell over
+/// seconds), an inlet of 5 mm^2 (a 2.5 mm bore: the whole baseline pump flow passes it at about
+/// 0.3 MPa) and 1 cm^3 of oil in its port. Our sizing beyond Fig 3.13, docs/model.md.
+pub const DEFAULT_ACCUMULATOR: AccumulatorParams =
+    AccumulatorParams { precharge: 4.27e6, volume: 1.0e-3, exponent: 1.4, inlet_area: 5.0e-6, port_volume: 1.0e-6 };
+
+#[cfg(feature = "serde")]
+fn default_accumulator() -> AccumulatorParams {
+    DEFAULT_ACCUMULATOR
+}
 
 #[cfg(feature = "serde")]
 fn default_passive() -> PassiveParams {
@@ -431,6 +528,8 @@ impl Params {
             pressure_rating: DEFAULT_PRESSURE_RATING,
             passive: DEFAULT_PASSIVE,
             relief: DEFAULT_RELIEF,
+            switch2: DEFAULT_SWITCH2,
+            accumulator: DEFAULT_ACCUMULATOR,
         }
     }
 
@@ -512,6 +611,10 @@ pub enum Group {
     Passive,
     /// The relief valve (circuit `relief`).
     Relief,
+    /// The second locking soft switch (circuit `twin`).
+    Switch2,
+    /// The gas-charged accumulator (circuit `accumulator`).
+    Accumulator,
     /// Numerical regularisation and guards.
     Numerics,
     /// Run settings (solver, step or tolerances, steady-state criterion).
@@ -723,4 +826,19 @@ specs! {
     "steady_energy_tolerance", "(fraction)", 1.0, 1e-9, 0.1, false, Real, Run, |c| c.settings.steady_energy_tolerance, "Change of stored energy over one period, fraction of the pump energy, that counts as steady (our choice, docs/simulate.md)";
     "rtol", "(fraction)", 1.0, 1e-8, 1e-3, false, Real, Run, |c| c.settings.rtol, "Relative tolerance of the adaptive solver (solver = \"adaptive\")";
     "atol", "(fraction of scale)", 1.0, 1e-9, 1e-4, false, Real, Run, |c| c.settings.atol, "Absolute tolerance of the adaptive solver, fraction of each component's nominal scale";
+    // appended after every earlier key so the FMU value references (PARAM_VR_BASE + index) of
+    // those keys stay where importers expect them
+    "switch2_preload_n", "N", 1.0, 0.0, 1e5, false, Real, Switch2, |c| c.params.switch2.preload, "Second soft switch: spring preload (our sizing; default the design model's, Table 2.4)";
+    "switch2_spring_rate_kn_m", "kN/m", 1e3, 0.0, 1e4, false, Real, Switch2, |c| c.params.switch2.spring_rate, "Second soft switch: spring rate (default Table 2.4)";
+    "switch2_gap_um", "um", 1e-6, 0.0, 1000.0, true, Real, Switch2, |c| c.params.switch2.piston_gap, "Second soft switch: piston/sleeve radial clearance (default Table 2.3)";
+    "switch2_sleeve_shim_mm", "mm", 1e-3, 0.0, 1000.0, false, Real, Switch2, |c| c.params.switch2.sleeve_shim, "Second soft switch: sleeve shim (default Table 2.3)";
+    "switch2_lock_open_travel_mm", "mm", 1e-3, 0.0, 1000.0, false, Real, Switch2, |c| c.params.switch2.lock_open_travel, "Second soft switch: travel to the sleeve hole edge without shim (default Table 2.3)";
+    "switch2_max_displacement_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Switch2, |c| c.params.switch2.max_displacement, "Second soft switch: maximum piston displacement (default Table 2.4)";
+    "switch2_dead_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, Switch2, |c| c.params.switch2.dead_volume, "Second soft switch: dead volume behind its piston (default Table 2.2)";
+    "switch2_sleeve_hole_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, Switch2, |c| c.params.switch2.sleeve_hole_diameter, "Second soft switch: sleeve tank-port hole diameter (default Table 2.1)";
+    "accumulator_precharge_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, Accumulator, |c| c.params.accumulator.precharge, "Accumulator gas precharge over atmospheric (Fig 3.13: 4.27 MPa; the preset sets it above the load-open level, docs/model.md)";
+    "accumulator_volume_l", "L", 1e-3, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.volume, "Accumulator gas volume at the precharge (Fig 3.13, Table 3.2: 1.0 L)";
+    "accumulator_exponent", "(-)", 1.0, 1.0, 2.0, false, Real, Accumulator, |c| c.params.accumulator.exponent, "Polytropic exponent of the gas, 1 isothermal to 1.4 adiabatic nitrogen (our choice: 1.4, millisecond spikes)";
+    "accumulator_inlet_mm2", "mm^2", 1e-6, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.inlet_area, "Accumulator inlet area from the switched volume, times the generic Cd (our sizing, docs/model.md)";
+    "accumulator_port_volume_cm3", "cm^3", 1e-6, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.port_volume, "Oil in the accumulator's port, its compliance below the precharge (our choice, docs/model.md)";
 }

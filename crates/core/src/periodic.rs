@@ -15,6 +15,8 @@ use crate::validity::{self, SolverEvidence};
 /// One step as seen by an [`Observer`].
 #[derive(Clone, Copy, Debug)]
 pub struct Sample<'a> {
+    /// The model being run (its system names what the state's slots and the eval's entries are).
+    pub model: &'a Model,
     /// Zero-based index of the period the step belongs to.
     pub period: u32,
     /// Time at the end of the step, s.

@@ -193,8 +193,8 @@ pub fn set_key(case: &mut Case, key: &str, v: &toml::Value) -> Result<(), String
     }
 }
 
-/// Refuse a key that sizes a component none of `circuits` has (a passive chamber's or a relief
-/// valve's key on a circuit without one), as `locked_displacement_mm` is refused on a circuit
+/// Refuse a key that sizes a component none of `circuits` has (a passive chamber's, a relief
+/// valve's or an accumulator's key on a circuit without one), as `locked_displacement_mm` is refused on a circuit
 /// that does not hold its piston: such a key would be accepted and have no effect. Checked on
 /// what a user changes (`--set`, a sweep's `set` and axes, an optimize window); a preset file may
 /// hold every key, as the resolved `case.toml` and `best.toml` that [`to_toml`] writes do.
@@ -578,9 +578,10 @@ pub fn key_table() -> BTreeMap<&'static str, String> {
              control case of section 4.1, Fig 4.1), none (PWM without soft switch, Fig 4.13), passive \
              (a passive soft switch chamber), dual (passive + locking soft switch, chapter 1), \
              check-valve (a check valve in place of the valve's load port, section 4.3), relief (a relief \
-             valve on the switched volume, chapter 1)",
+             valve on the switched volume, chapter 1), accumulator (a gas-charged accumulator on the \
+             switched volume, Fig 3.13's moved off the load line)",
             "circuit = \"soft-switch\" | \"locked\" | \"none\" | \"passive\" | \"dual\" | \"check-valve\" | \
-             \"relief\"; default \"soft-switch\"",
+             \"relief\" | \"accumulator\"; default \"soft-switch\"",
             "(name)",
         ),
         (

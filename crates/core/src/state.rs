@@ -1,135 +1,115 @@
-//! The state vector of the circuit.
+//! The state vector of a circuit and the names of its components.
 //!
-//! Its components are ordered so that a circuit's absent bodies come last: every circuit uses
-//! the first [`crate::model::Model::active_len`] of them, and solvers work on those alone.
+//! The layout comes from the circuit's component lists ([`crate::components::System`]): the
+//! spool, then each node's pressure, then each body's position and velocity. Solvers work on the
+//! first [`State::len`] components; nothing outside the components knows which slot is which.
 
-/// Dynamic state of the circuit: spool, two pressures, piston, two check valve discs and the
-/// passive soft switch piston. SI.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+use crate::components::MAX_STATES;
+
+/// Dynamic state of a circuit, SI: a vector laid out by its [`crate::components::System`].
+#[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct State {
-    /// Spool position s in [0, x_max]; 0 = load port fully open, x_max = tank port open, m.
-    pub spool: f64,
-    /// Switched-volume pressure P_switch, Pa absolute.
-    pub p_switch: f64,
-    /// Back-volume pressure P_back, Pa absolute.
-    pub p_back: f64,
-    /// Piston displacement x_p, m.
-    pub x_piston: f64,
-    /// Piston velocity, m/s.
-    pub v_piston: f64,
-    /// Load check valve disc lift, m.
-    pub x_load_cv: f64,
-    /// Load check valve disc velocity, m/s.
-    pub v_load_cv: f64,
-    /// Tank check valve disc lift, m.
-    pub x_tank_cv: f64,
-    /// Tank check valve disc velocity, m/s.
-    pub v_tank_cv: f64,
-    /// Passive soft switch piston displacement, m (0 where the circuit has none).
-    pub x_passive: f64,
-    /// Passive soft switch piston velocity, m/s.
-    pub v_passive: f64,
+    /// The components; those past `len` are zero.
+    pub y: [f64; MAX_STATES],
+    /// How many components the circuit has.
+    pub len: usize,
+}
+
+impl Default for State {
+    fn default() -> Self {
+        State { y: [0.0; MAX_STATES], len: 0 }
+    }
 }
 
 impl State {
-    /// Number of components.
-    pub const LEN: usize = 11;
-
-    /// The components in a fixed order (see [`State::from_array`]).
-    pub fn to_array(&self) -> [f64; Self::LEN] {
-        [
-            self.spool,
-            self.p_switch,
-            self.p_back,
-            self.x_piston,
-            self.v_piston,
-            self.x_load_cv,
-            self.v_load_cv,
-            self.x_tank_cv,
-            self.v_tank_cv,
-            self.x_passive,
-            self.v_passive,
-        ]
+    /// A state of `len` components, all zero.
+    pub fn zeros(len: usize) -> Self {
+        State { y: [0.0; MAX_STATES], len }
     }
 
-    /// Build from the order of [`State::to_array`].
-    pub fn from_array(a: [f64; Self::LEN]) -> Self {
-        State {
-            spool: a[0],
-            p_switch: a[1],
-            p_back: a[2],
-            x_piston: a[3],
-            v_piston: a[4],
-            x_load_cv: a[5],
-            v_load_cv: a[6],
-            x_tank_cv: a[7],
-            v_tank_cv: a[8],
-            x_passive: a[9],
-            v_passive: a[10],
-        }
+    /// The circuit's components.
+    #[inline(always)]
+    pub fn as_slice(&self) -> &[f64] {
+        &self.y[..self.len]
     }
 
     /// Whether every component is finite.
     pub fn is_finite(&self) -> bool {
-        self.to_array().iter().all(|v| v.is_finite())
+        self.as_slice().iter().all(|v| v.is_finite())
     }
 }
 
-/// A component of [`State`], named as in [`State::to_array`]'s order and the trace columns.
+/// What a state component is.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
-#[allow(missing_docs)]
-pub enum StateComponent {
+pub enum Quantity {
+    /// The spool position, m.
     #[default]
     Spool,
-    PSwitch,
-    PBack,
-    XPiston,
-    VPiston,
-    XLoadCv,
-    VLoadCv,
-    XTankCv,
-    VTankCv,
-    XPassive,
-    VPassive,
+    /// A node's pressure, Pa.
+    Pressure,
+    /// A body's position, m.
+    Position,
+    /// A body's velocity, m/s.
+    Velocity,
 }
 
-impl StateComponent {
-    /// Every component in [`State::to_array`] order.
-    pub const ALL: [StateComponent; State::LEN] = [
-        StateComponent::Spool,
-        StateComponent::PSwitch,
-        StateComponent::PBack,
-        StateComponent::XPiston,
-        StateComponent::VPiston,
-        StateComponent::XLoadCv,
-        StateComponent::VLoadCv,
-        StateComponent::XTankCv,
-        StateComponent::VTankCv,
-        StateComponent::XPassive,
-        StateComponent::VPassive,
-    ];
+impl Quantity {
+    /// The SI unit.
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Quantity::Spool | Quantity::Position => "m",
+            Quantity::Pressure => "Pa",
+            Quantity::Velocity => "m/s",
+        }
+    }
 }
 
-impl core::fmt::Display for State {
+/// A component of a [`State`], named by its quantity and its component's key: `p_switch`,
+/// `x_piston`, `v_load_cv` (as in JSON and the trace columns).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StateComponent {
+    /// What it is.
+    pub quantity: Quantity,
+    /// The key of its node or body ("switch", "piston", ...; empty for the spool).
+    pub key: &'static str,
+}
+
+impl core::fmt::Display for StateComponent {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "spool {:.4e} m, P_switch {:.4e} Pa, P_back {:.4e} Pa, x_p {:.4e} m, v_p {:.4e} m/s, \
-             load disc {:.3e} m / {:.3e} m/s, tank disc {:.3e} m / {:.3e} m/s, passive {:.3e} m / {:.3e} m/s",
-            self.spool,
-            self.p_switch,
-            self.p_back,
-            self.x_piston,
-            self.v_piston,
-            self.x_load_cv,
-            self.v_load_cv,
-            self.x_tank_cv,
-            self.v_tank_cv,
-            self.x_passive,
-            self.v_passive
-        )
+        match self.quantity {
+            Quantity::Spool => f.write_str("spool"),
+            Quantity::Pressure => write!(f, "p_{}", self.key),
+            Quantity::Position => write!(f, "x_{}", self.key),
+            Quantity::Velocity => write!(f, "v_{}", self.key),
+        }
+    }
+}
+
+#[cfg(feature = "serde")]
+impl serde::Serialize for StateComponent {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+/// A state with the names of its components, for error messages.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NamedState {
+    /// The state.
+    pub state: State,
+    /// The name of each component.
+    pub names: [StateComponent; MAX_STATES],
+}
+
+impl core::fmt::Display for NamedState {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        for (i, (v, n)) in self.state.as_slice().iter().zip(&self.names).enumerate() {
+            if i > 0 {
+                f.write_str(", ")?;
+            }
+            write!(f, "{n} {v:.4e} {}", n.quantity.unit())?;
+        }
+        Ok(())
     }
 }

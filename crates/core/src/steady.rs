@@ -61,9 +61,9 @@ pub fn judge(
     previous: Option<&CycleReport>,
 ) -> SteadyState {
     let scales = model.nominal_scales();
-    let (a, b) = (start.to_array(), end.to_array());
-    let mut worst = (0.0, StateComponent::Spool);
-    for ((k, (x0, x1)), s) in StateComponent::ALL.into_iter().zip(a.into_iter().zip(b)).zip(scales) {
+    let names = model.state_names();
+    let mut worst = (0.0, StateComponent::default());
+    for ((k, (x0, x1)), s) in names.into_iter().zip(start.as_slice().iter().zip(end.as_slice())).zip(scales) {
         let d = libm::fabs(x1 - x0) / s;
         // a NaN change is the worst there is
         if crate::validity::exceeds(d, worst.0) {

@@ -4,6 +4,7 @@ use std::collections::VecDeque;
 use std::vec::Vec;
 
 use crate::circuit::Components;
+use crate::components::{SPOOL, node_slot};
 use crate::simulate::{Observer, Sample};
 
 /// One trace row, SI units (columns listed in [`TraceRow::COLUMNS`]).
@@ -60,10 +61,14 @@ pub struct TraceRow {
     pub v_passive: f64,
     /// Relief valve flow, m^3/s.
     pub q_relief: f64,
+    /// Accumulator (oil side) pressure, Pa.
+    pub p_accumulator: f64,
+    /// Accumulator inlet flow (switched volume into the accumulator), m^3/s.
+    pub q_accumulator: f64,
 }
 
 /// Number of trace columns (every circuit's; [`TraceRow::columns_for`] picks a circuit's).
-pub const TRACE_COLUMNS: usize = 25;
+pub const TRACE_COLUMNS: usize = 27;
 
 /// Which component a trace column belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,6 +79,8 @@ enum ColumnOf {
     Passive,
     /// Only circuits with a relief valve.
     Relief,
+    /// Only circuits with an accumulator.
+    Accumulator,
 }
 
 const COLUMN_OF: [ColumnOf; TRACE_COLUMNS] = {
@@ -81,6 +88,8 @@ const COLUMN_OF: [ColumnOf; TRACE_COLUMNS] = {
     a[22] = ColumnOf::Passive;
     a[23] = ColumnOf::Passive;
     a[24] = ColumnOf::Relief;
+    a[25] = ColumnOf::Accumulator;
+    a[26] = ColumnOf::Accumulator;
     a
 };
 
@@ -112,6 +121,8 @@ impl TraceRow {
         "x_passive_m",
         "v_passive_ms",
         "q_relief_m3s",
+        "p_accumulator_pa",
+        "q_accumulator_m3s",
     ];
 
     /// What each column of [`TraceRow::COLUMNS`] holds, with its unit (for tables and bindings).
@@ -141,6 +152,8 @@ impl TraceRow {
         "Passive soft switch piston displacement, m",
         "Passive soft switch piston velocity, m/s",
         "Relief valve flow (switched volume to tank), m^3/s",
+        "Accumulator oil-side pressure (absolute), Pa",
+        "Accumulator inlet flow (switched volume into the accumulator), m^3/s",
     ];
 
     /// The indices into [`TraceRow::COLUMNS`] of the columns a circuit has: every column of a
@@ -151,6 +164,7 @@ impl TraceRow {
                 ColumnOf::Always => true,
                 ColumnOf::Passive => c.passive_piston.is_free(),
                 ColumnOf::Relief => c.relief_valve,
+                ColumnOf::Accumulator => c.accumulator,
             })
             .collect()
     }
@@ -188,38 +202,52 @@ impl TraceRow {
             self.x_passive,
             self.v_passive,
             self.q_relief,
+            self.p_accumulator,
+            self.q_accumulator,
         ]
     }
 
-    /// Build a row from an observed sample.
+    /// Build a row from an observed sample: the columns of the parts each role names
+    /// ([`crate::circuit::Roles`]: the valve, the pump and the first soft switch), 0 where the circuit lacks one.
     pub fn from_sample(s: &Sample) -> Self {
-        let (y, a, f) = (s.state, &s.eval.areas, &s.eval.flows);
+        let model = s.model;
+        let (y, a, f) = (&s.state.y, &s.eval.areas, &s.eval.flows);
+        let sys = model.system();
+        let r = &model.c.roles;
+        let area = |i: Option<usize>| i.map_or(0.0, |i| a[i]);
+        let flow = |i: Option<usize>| i.map_or(0.0, |i| f[i]);
+        let x = |b: Option<usize>| b.map_or(0.0, |b| y[sys.body_slot(b)]);
+        let v = |b: Option<usize>| b.map_or(0.0, |b| y[sys.body_slot(b) + 1]);
+        let (load_cv, load_disc) = (r.load_cv.map(|p| p.0), r.load_cv.map(|p| p.1));
+        let (tank_cv, tank_disc) = (r.tank_cv.map(|p| p.0), r.tank_cv.map(|p| p.1));
         TraceRow {
             t: s.t,
             phase: s.phase,
             period: s.period,
             command: if s.load_command { 1.0 } else { 0.0 },
-            spool: y.spool,
-            area_load: a.load_port,
-            area_tank: a.tank_port,
-            area_lock: a.lock_port,
-            p_switch: y.p_switch,
-            p_back: y.p_back,
-            q_pump: f.pump,
-            q_valve_load: f.valve_load,
-            q_valve_tank: f.valve_tank,
-            q_load_cv: f.load_cv,
-            q_tank_cv: f.tank_cv,
-            q_lock: f.lock,
-            q_leak_front: f.leak_front,
-            q_leak_back: f.leak_back,
-            x_piston: y.x_piston,
-            v_piston: y.v_piston,
-            x_load_cv: y.x_load_cv,
-            x_tank_cv: y.x_tank_cv,
-            x_passive: y.x_passive,
-            v_passive: y.v_passive,
-            q_relief: f.relief,
+            spool: y[SPOOL],
+            area_load: a[r.load_path],
+            area_tank: a[r.tank_port],
+            area_lock: area(r.lock_port),
+            p_switch: y[node_slot(0)],
+            p_back: r.back.map_or(0.0, |n| y[node_slot(n)]),
+            q_pump: f[r.pump],
+            q_valve_load: f[r.load_path],
+            q_valve_tank: f[r.tank_port],
+            q_load_cv: flow(load_cv),
+            q_tank_cv: flow(tank_cv),
+            q_lock: flow(r.lock_port),
+            q_leak_front: flow(r.front_gap),
+            q_leak_back: flow(r.back_gap),
+            x_piston: x(r.piston),
+            v_piston: v(r.piston),
+            x_load_cv: x(load_disc),
+            x_tank_cv: x(tank_disc),
+            x_passive: x(r.passive),
+            v_passive: v(r.passive),
+            q_relief: flow(r.relief),
+            p_accumulator: r.accumulator.map_or(0.0, |n| y[node_slot(n)]),
+            q_accumulator: flow(r.accumulator_inlet),
         }
     }
 }

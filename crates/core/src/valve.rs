@@ -1,4 +1,6 @@
-//! The high-speed 3-way valve: spool timing (Eqs 2.1-2.2, 4.3) and port areas (Eqs 2.4-2.6).
+//! The high-speed 3-way valve's spool: timing (Eqs 2.1-2.2, 4.3), motion, and the circular
+//! segment its tank port and the sleeve holes share (Eqs 2.6, 2.8). Its ports are components:
+//! [`crate::components::load_path`], [`crate::components::tank_port`].
 
 use crate::math;
 
@@ -88,24 +90,6 @@ pub fn spool_velocity(s: f64, motion: SpoolMotion, x_max: f64, v_load: f64, v_ta
     }
 }
 
-/// Eqs 2.4-2.5: load port area A_l = b_l * max(x_l - s, 0).
-pub fn load_port_area(s: f64, load_port_height: f64, load_port_base: f64) -> f64 {
-    let open = load_port_height - s;
-    if open > 0.0 { load_port_base * open } else { 0.0 }
-}
-
-/// Eq 2.4: effective opening depth of the tank port, scaled so the full stroke opens the
-/// circular port to depth r_t (1 - cos(theta/2)) (model-notes: theta/2, not theta).
-pub fn tank_port_depth(s: f64, tank_start: f64, depth_per_travel: f64) -> f64 {
-    let d = (s - tank_start) * depth_per_travel;
-    if d > 0.0 { d } else { 0.0 }
-}
-
-/// Eq 2.6: tank port area, a circle of radius r_t cut at depth h (see [`circular_segment`]).
-pub fn tank_port_area(depth: f64, radius: f64) -> f64 {
-    circular_segment(radius, depth)
-}
-
 /// Area of a circular segment of a circle of radius `r` cut at depth `h` from its edge:
 /// r^2 acos(1 - h/r) - (r - h) sqrt((2r - h) h); 0 for h <= 0, the full circle for h >= 2r.
 /// Used by Eq 2.6 (tank port) and Eq 2.8 (sleeve holes).
@@ -122,14 +106,4 @@ pub fn circular_segment(r: f64, h: f64) -> f64 {
 /// d/dh of [`circular_segment`]: the chord 2 sqrt(h (2r - h)) inside the circle, else 0.
 pub fn circular_segment_slope(r: f64, h: f64) -> f64 {
     if h <= 0.0 || h >= 2.0 * r { 0.0 } else { 2.0 * math::sqrt((2.0 * r - h) * h) }
-}
-
-/// The spool position at which the tank port starts to open: x_l + x_tt.
-pub fn tank_port_start(load_port_height: f64, port_overlap: f64) -> f64 {
-    load_port_height + port_overlap
-}
-
-/// Depth per unit spool travel: r_t (1 - cos(theta/2)) / x_t (Eq 2.4, model-notes reading).
-pub fn tank_depth_per_travel(radius: f64, angle: f64, tank_port_height: f64) -> f64 {
-    radius * (1.0 - math::cos(angle / 2.0)) / tank_port_height
 }

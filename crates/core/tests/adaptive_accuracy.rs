@@ -55,7 +55,8 @@ fn early_unlock_cases_within_bar() {
 }
 
 /// The architecture presets (circuit.rs): the passive chamber's events and modes (its stops),
-/// the relief valve's kink at cracking and the check valve alone on the load path.
+/// the relief valve's kink at cracking and the check valve alone on the load path (the
+/// accumulator's below).
 #[test]
 fn passive_and_dual_within_bar() {
     check("passive");
@@ -66,6 +67,12 @@ fn passive_and_dual_within_bar() {
 fn check_valve_and_relief_within_bar() {
     check("check-valve");
     check("relief");
+}
+
+/// The accumulator: its compliance's lift-off band and the stiff gas node behind the inlet.
+#[test]
+fn accumulator_within_bar() {
+    check("accumulator");
 }
 
 #[test]
@@ -132,7 +139,7 @@ struct Every {
 
 impl softswitch_core::simulate::Observer for Every {
     fn observe(&mut self, s: &softswitch_core::simulate::Sample) {
-        self.samples.push((s.t, s.state.x_piston));
+        self.samples.push((s.t, s.model.c.roles.piston.map_or(0.0, |i| s.model.position(i, s.state))));
     }
     fn sample_interval(&self) -> Option<f64> {
         Some(self.dt)

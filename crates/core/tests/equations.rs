@@ -1,9 +1,13 @@
 //! Unit tests per equation group, against values worked by hand from the thesis' tables.
 
+use softswitch_core::components::body::apply_stops;
+use softswitch_core::components::leakage::{LeakGeometry, annulus_conductance};
+use softswitch_core::components::load_path::load_port_area;
+use softswitch_core::components::lock_port::lock_port_area;
+use softswitch_core::components::tank_port::{tank_depth_per_travel, tank_port_depth, tank_port_start};
+use softswitch_core::components::{Port, SPOOL, node_slot};
 use softswitch_core::fluid::BulkModulus;
-use softswitch_core::leakage::{LeakGeometry, annulus_conductance};
 use softswitch_core::orifice;
-use softswitch_core::piston::{PistonDynamics, apply_stops, lock_port_area};
 use softswitch_core::valve::{self, Schedule, SpoolMotion, circular_segment};
 use softswitch_core::{Case, Model, Params};
 use std::f64::consts::PI;
@@ -18,25 +22,26 @@ fn tank_port_full_open_matches_table_2_1() {
     let p = Params::design();
     let model = Model::new(&Case::default()).unwrap();
     let mut y = model.initial_state();
-    y.spool = p.spool_stroke();
-    let a = model.areas(&y);
-    let cda_mm2 = p.discharge_coefficient * a.tank_port * 1e6;
+    y.y[SPOOL] = p.spool_stroke();
+    let a = model.eval(&y).areas;
+    let roles = &model.c.roles;
+    let cda_mm2 = p.discharge_coefficient * a[roles.tank_port] * 1e6;
     assert!((cda_mm2 - 5.98).abs() < 0.005, "Cd*A_t = {cda_mm2} mm^2");
-    assert_eq!(a.load_port, 0.0);
+    assert_eq!(a[roles.load_path], 0.0);
 }
 
 /// Eqs 2.4-2.5: the fully open load port gives Cd*A = 6.34 mm^2 (Table 2.1 prints 6.35).
 #[test]
 fn load_port_full_open_matches_table_2_1() {
     let p = Params::design();
-    let a = valve::load_port_area(0.0, p.load_port_height, p.load_port_base);
+    let a = load_port_area(0.0, p.load_port_height, p.load_port_base);
     assert!((p.discharge_coefficient * a * 1e6 - 6.336).abs() < 1e-9);
     // the load port closes exactly at s = x_l; the tank port opens after the overlap
-    assert_eq!(valve::load_port_area(p.load_port_height, p.load_port_height, p.load_port_base), 0.0);
-    let start = valve::tank_port_start(p.load_port_height, p.port_overlap);
-    let k = valve::tank_depth_per_travel(p.tank_port_radius, p.tank_port_angle, p.tank_port_height);
-    assert_eq!(valve::tank_port_depth(start, start, k), 0.0);
-    assert!(valve::tank_port_depth(start + 1e-6, start, k) > 0.0);
+    assert_eq!(load_port_area(p.load_port_height, p.load_port_height, p.load_port_base), 0.0);
+    let start = tank_port_start(p.load_port_height, p.port_overlap);
+    let k = tank_depth_per_travel(p.tank_port_radius, p.tank_port_angle, p.tank_port_height);
+    assert_eq!(tank_port_depth(start, start, k), 0.0);
+    assert!(tank_port_depth(start + 1e-6, start, k) > 0.0);
 }
 
 /// Eq 2.6 helper: a circular segment is half the circle at h = r and the whole circle at 2r.
@@ -175,16 +180,19 @@ fn leakage_lengths_and_flows() {
 /// Eqs 2.25, 2.28: a seated piston stays seated under its preload; stops zero inbound velocity.
 #[test]
 fn piston_dynamics_and_stops() {
-    let d = PistonDynamics {
-        area_over_mass: 127e-6 / 0.017,
-        rate_over_mass: 5e3 / 0.017,
-        preload_over_mass: 22.2 / 0.017,
-        friction_over_mass: 0.0,
-    };
+    let mut p = Params::design();
+    (p.piston_area, p.piston_mass, p.spring_rate, p.preload) = (127e-6, 0.017, 5e3, 22.2);
+    let model = Model::new(&Case { params: p, ..Case::default() }).unwrap();
+    let piston = model.c.roles.piston.unwrap();
+    let back = model.c.roles.back.unwrap();
     // pressure difference balancing the preload: F_s / A_p
     let dp = 22.2 / 127e-6;
-    assert!(d.acceleration(dp, 0.0, 0.0, 0.0).abs() < 1e-6);
-    assert!(d.acceleration(dp * 0.9, 0.0, 0.0, 0.0) < 0.0);
+    let mut y = model.initial_state();
+    y.y[node_slot(back)] = 1e6;
+    y.y[node_slot(0)] = 1e6 + dp;
+    assert!(model.acceleration(piston, &y).abs() < 1e-6);
+    y.y[node_slot(0)] = 1e6 + 0.9 * dp;
+    assert!(model.acceleration(piston, &y) < 0.0);
     assert_eq!(apply_stops(-1e-6, -0.5, 12.7e-3), (0.0, 0.0, true));
     assert_eq!(apply_stops(13e-3, 0.5, 12.7e-3), (12.7e-3, 0.0, true));
     assert_eq!(apply_stops(1e-3, -0.5, 12.7e-3), (1e-3, -0.5, false));
@@ -197,14 +205,23 @@ fn check_valve_cracks_at_its_pressure() {
     let model = Model::new(&Case::default()).unwrap();
     let p = Params::design();
     let mut y = model.initial_state();
-    y.p_back = p.load_pressure + p.load_cv.crack_pressure * 1.01;
-    assert!(model.load_disc_acceleration(&y) > 0.0);
-    y.p_back = p.load_pressure + p.load_cv.crack_pressure * 0.99;
-    assert!(model.load_disc_acceleration(&y) < 0.0);
-    y.p_back = p.tank_pressure - p.tank_cv.crack_pressure * 1.01;
-    assert!(model.tank_disc_acceleration(&y) > 0.0);
+    let roles = &model.c.roles;
+    let (load_disc, tank_disc) = (roles.load_cv.unwrap().1, roles.tank_cv.unwrap().1);
+    let back = node_slot(roles.back.unwrap());
+    assert_eq!(model.system().nodes[roles.back.unwrap()].key, "back");
+    y.y[back] = p.load_pressure + p.load_cv.crack_pressure * 1.01;
+    assert!(model.acceleration(load_disc, &y) > 0.0);
+    y.y[back] = p.load_pressure + p.load_cv.crack_pressure * 0.99;
+    assert!(model.acceleration(load_disc, &y) < 0.0);
+    y.y[back] = p.tank_pressure - p.tank_cv.crack_pressure * 1.01;
+    assert!(model.acceleration(tank_disc, &y) > 0.0);
+    assert_eq!(model.pressure(Port::TANK, &y), p.tank_pressure);
     // Eq 2.7 area
-    assert!(close(softswitch_core::check_valve::open_area(3.09e-3, 1.02e-3), PI * 3.09e-3 * 1.02e-3, 1e-15));
+    assert!(close(
+        softswitch_core::components::check_valve::open_area(3.09e-3, 1.02e-3),
+        PI * 3.09e-3 * 1.02e-3,
+        1e-15
+    ));
 }
 
 /// Eq 4.3 schedule: delays, hold, and the carry-over of the hold past the period end.

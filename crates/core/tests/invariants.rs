@@ -3,6 +3,7 @@
 #![cfg(feature = "preset")]
 
 use softswitch_core::circuit::Presence;
+use softswitch_core::components::{SPOOL, node_slot};
 use softswitch_core::params::{Kind, PARAM_SPECS};
 use softswitch_core::simulate::{Clock, Observer, Sample, simulate, simulate_with};
 use softswitch_core::solver::euler;
@@ -26,21 +27,22 @@ fn chamber_volume_balance_closes() {
     let clock = Clock::new(c.params.period, dt);
     let mut y = start;
     let (mut inflow, mut stored, mut scale) = ([0.0f64; 2], [0.0f64; 2], [0.0f64; 2]);
+    assert_eq!(model.system().n_nodes, 2);
     for n in 0..150_000u64 {
         let out = euler::step(&model, clock.phase(n), dt, &y);
         let next = out.next;
-        let at = softswitch_core::State { spool: next.spool, ..y };
+        let mut at = y;
+        at.y[SPOOL] = next.y[SPOOL];
         let flows = model.eval(&at).flows;
-        let (q_s, q_b) = model.net_inflows(&flows, next.v_piston, next.v_passive);
-        let (v_s, v_b) = model.volumes(next.x_piston, next.x_passive);
-        let (b_s, b_b) = model.bulk_moduli(&y);
-        assert!(!out.clamped.0 && !out.clamped.1, "baseline does not cavitate");
-        inflow[0] += q_s * dt;
-        inflow[1] += q_b * dt;
-        stored[0] += v_s / b_s * (next.p_switch - y.p_switch);
-        stored[1] += v_b / b_b * (next.p_back - y.p_back);
-        scale[0] += (q_s * dt).abs();
-        scale[1] += (q_b * dt).abs();
+        let q = model.net_inflows(&flows, &next);
+        let v = model.volumes(&next);
+        let b = model.bulk_moduli(&y);
+        assert!(!out.clamped, "baseline does not cavitate");
+        for i in 0..2 {
+            inflow[i] += q[i] * dt;
+            stored[i] += v[i] / b[i] * (next.y[node_slot(i)] - y.y[node_slot(i)]);
+            scale[i] += (q[i] * dt).abs();
+        }
         y = next;
     }
     for i in 0..2 {
@@ -90,9 +92,9 @@ fn blow_up_names_time_and_state() {
     match simulate(&c) {
         Err(Error::Runaway { t, state, .. }) => {
             assert!(t > 0.0 && t < c.params.period * 2.0, "t = {t}");
-            assert!(state.p_switch > c.params.pressure_limit);
+            assert!(state.state.y[node_slot(0)] > c.params.pressure_limit);
             let msg = simulate(&c).unwrap_err().to_string();
-            assert!(msg.contains("t = ") && msg.contains("P_switch"), "{msg}");
+            assert!(msg.contains("t = ") && msg.contains("p_switch") && msg.contains("x_piston"), "{msg}");
         }
         other => panic!("expected a runaway error, got {other:?}"),
     }
@@ -153,12 +155,14 @@ fn locked_and_none_hold_the_piston() {
 }
 
 /// The ledger closes within 0.1 % of pump energy for every simulated architecture, with both
-/// solvers: on the four architecture presets (passive, dual, check-valve, relief: the new terms
-/// relief_valve_j and the passive piston's friction, stops and stored energy active) and on
-/// the baseline with each circuit set as `--set circuit=...` would.
+/// solvers: on the five architecture presets (passive, dual, check-valve, relief, accumulator:
+/// the new terms relief_valve_j, accumulator_inlet_j, the passive piston's friction, stops and
+/// stored energy and the gas's stored energy active) and on the baseline with each circuit set
+/// as `--set circuit=...` would (the accumulator there at Fig 3.13's precharge, below the load
+/// pressure: it swallows the pump flow, efficiency about 0, tests/accumulator.rs).
 #[test]
 fn energy_ledger_closes_for_every_architecture_and_solver() {
-    let mut runs: Vec<(String, Case)> = ["passive", "dual", "check-valve", "relief"]
+    let mut runs: Vec<(String, Case)> = ["passive", "dual", "check-valve", "relief", "twin", "accumulator"]
         .into_iter()
         .map(|n| (n.to_string(), case(&format!("{n}.toml"))))
         .collect();
@@ -189,7 +193,14 @@ fn energy_ledger_closes_for_every_architecture_and_solver() {
                 "{name} {solver:?}: relief {}",
                 l.relief_valve_j
             );
-            assert!(r.efficiency > 0.0 && r.efficiency < 1.0, "{name} {solver:?}: {}", r.efficiency);
+            assert_eq!(
+                l.accumulator_inlet_j > 0.0,
+                c.circuit == softswitch_core::Circuit::Accumulator,
+                "{name} {solver:?}: accumulator inlet {}",
+                l.accumulator_inlet_j
+            );
+            let swallowed = name == "baseline circuit=accumulator";
+            assert!((r.efficiency > 0.0 || swallowed) && r.efficiency < 1.0, "{name} {solver:?}: {}", r.efficiency);
             assert!(r.steady_state_reached, "{name} {solver:?}");
         }
     }
@@ -200,28 +211,34 @@ struct PassiveSlots(f64);
 
 impl Observer for PassiveSlots {
     fn observe(&mut self, s: &Sample) {
-        self.0 = self.0.max(s.state.x_passive.abs()).max(s.state.v_passive.abs());
+        if let Some(i) = s.model.c.roles.passive {
+            let ix = s.model.system().body_slot(i);
+            self.0 = self.0.max(s.state.y[ix].abs()).max(s.state.y[ix + 1].abs());
+        }
     }
 }
 
-/// The Euler step's loop over the bodies (section 2.3 order, every body of the layout): where
-/// the passive chamber is absent its slots stay exactly 0 at every step; where it is present but
-/// its spring pressure is the 100 MPa maximum, it never leaves its seat (the stop clamps it
-/// back to 0 each step), and `dual` is then bit for bit `soft-switch`: the component adds
-/// nothing when inactive.
+/// The Euler step's loop over the bodies (section 2.3 order, every body of the system): where
+/// the passive chamber is absent it is not in the system (no slots: the state is two shorter);
+/// where it is present but its spring pressure is the 100 MPa maximum, it never leaves its seat
+/// (the stop clamps it back to 0 each step), and `dual` is then bit for bit `soft-switch`: the
+/// component adds nothing when inactive.
 #[test]
 fn an_inactive_passive_chamber_adds_nothing_to_the_euler_step() {
     for circuit in softswitch_core::Circuit::ALL {
         let mut c = case("baseline.toml");
         c.circuit = circuit;
         c.settings.max_periods = 2;
-        let mut obs = PassiveSlots(0.0);
-        let out = simulate_with(&c, &mut obs).unwrap();
-        if circuit.components().passive_piston == Presence::Absent {
-            assert_eq!(obs.0, 0.0, "{}: passive slots moved", circuit.name());
-            assert_eq!(out.final_state.x_passive.to_bits(), 0, "{}", circuit.name());
-            assert_eq!(out.final_state.v_passive.to_bits(), 0, "{}", circuit.name());
-        }
+        let out = simulate(&c).unwrap();
+        let model = Model::new(&c).unwrap();
+        let has = circuit.components().passive_piston != Presence::Absent;
+        assert_eq!(model.c.roles.passive.is_some(), has, "{}", circuit.name());
+        // the accumulator adds a node (one pressure) to the layout, a second switch a node and
+        // three bodies, the passive chamber one body
+        let comps = circuit.components();
+        let extra = comps.accumulator as usize + 7 * comps.second_switch as usize;
+        assert_eq!(out.final_state.len, if has { 11 } else { 9 } + extra, "{}", circuit.name());
+        assert_eq!(out.final_state.len, model.len(), "{}", circuit.name());
     }
     let mut soft = case("baseline.toml");
     soft.circuit = softswitch_core::Circuit::SoftSwitch;
@@ -245,12 +262,15 @@ fn an_inactive_passive_chamber_adds_nothing_to_the_euler_step() {
 /// port fully open (spool at the load end of its stroke, Eq 2.5): the level the switched volume
 /// holds while the load port is open, found by bisection on the model's own flows (Eq 2.16).
 fn load_open_plateau(model: &Model) -> f64 {
-    let y0 = softswitch_core::State { spool: 0.0, ..model.initial_state() };
-    let (mut lo, mut hi) = (model.c.tank_pressure, 10.0 * model.c.load_path_threshold);
+    let mut y = model.initial_state();
+    y.y[SPOOL] = 0.0;
+    let p = &model.case.params;
+    let (mut lo, mut hi) = (p.tank_pressure, 10.0 * (p.load_pressure + p.load_line_crack));
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        let q = model.eval(&softswitch_core::State { p_switch: mid, ..y0 }).flows.valve_load;
-        if q > model.c.pump_flow {
+        y.y[node_slot(0)] = mid;
+        let q = model.eval(&y).flows[model.c.roles.load_path];
+        if q > p.pump_flow {
             hi = mid;
         } else {
             lo = mid;
@@ -288,12 +308,45 @@ fn each_component_does_what_it_is_sized_for() {
         );
     }
     let (m, r) = run("relief.toml", None);
-    let bound = m.c.tank_pressure + m.c.relief_crack + m.c.pump_flow / m.c.relief_gain;
+    let p = &m.case.params;
+    let bound = p.tank_pressure + p.relief.crack_pressure + p.pump_flow / p.relief.gain;
     assert!(r.peak_switch_pressure_pa <= bound, "relief: peak {} above {bound}", r.peak_switch_pressure_pa);
-    assert!(load_open_plateau(&m) < m.c.tank_pressure + m.c.relief_crack, "relief open at the load-open level");
+    assert!(load_open_plateau(&m) < p.tank_pressure + p.relief.crack_pressure, "relief open at the load-open level");
     assert!(r.ledger.relief_valve_j > 0.0);
     let (m, r) = run("passive.toml", None);
-    let seat = m.c.tank_pressure + m.c.passive_preload / m.c.passive_area;
+    let seat = m.case.params.tank_pressure + m.case.params.passive.spring_pressure;
     assert!(load_open_plateau(&m) < seat, "passive: off its seat at the load-open level");
     assert!(r.max_passive_displacement_m > 0.0 && !r.passive_hits_stop, "passive: {}", r.max_passive_displacement_m);
+}
+
+/// The twin circuit is a second instance of the soft switch's components (no component of its
+/// own): three nodes (the switched volume and a back volume per switch), two locking pistons
+/// with two discs each, and the soft switch's five restrictions twice; its layout follows the
+/// lists. Its second switch is sized by its own keys, and the report judges both switches.
+#[test]
+fn twin_is_two_instances_of_the_soft_switch() {
+    use softswitch_core::components::body::Kind;
+    let c = case("twin.toml");
+    let model = Model::new(&c).unwrap();
+    let sys = model.system();
+    assert_eq!(sys.n_nodes, 3);
+    let kinds: Vec<Kind> = sys.bodies().iter().map(|b| b.kind).collect();
+    assert_eq!(kinds, [Kind::LockingPiston, Kind::Disc, Kind::Disc, Kind::LockingPiston, Kind::Disc, Kind::Disc]);
+    assert_eq!(sys.n_restrictions, 3 + 2 * 5);
+    assert_eq!(model.len(), 1 + 3 + 2 * 6);
+    // the second piston carries the switch2_* sizing, the first its own
+    let (first, second) = (&sys.bodies[0], &sys.bodies[3]);
+    assert_eq!(first.dynamics.preload_over_mass * first.mass, c.params.preload);
+    assert!((second.dynamics.preload_over_mass * second.mass - c.params.switch2.preload).abs() < 1e-12);
+    assert_ne!(c.params.preload, c.params.switch2.preload);
+    // each back volume is its own node, and each lock port edge its own piston's unlock point
+    assert_eq!(second.rear, softswitch_core::components::Port::node(2));
+    let x2 = sys.body_slot(3);
+    assert_eq!(sys.edge_of(x2), Some(c.params.switch2.over(&c.params).unlock_distance()));
+    let r = simulate(&c).unwrap().report;
+    let s2 = r.second_switch.expect("the twin reports its second switch");
+    assert!(r.closure_error_fraction.abs() < 1e-3);
+    assert!(s2.max_displacement_m > 0.0, "the second switch moves: {s2:?}");
+    // a circuit with one switch has no second report
+    assert!(simulate(&case("optimized.toml")).unwrap().report.second_switch.is_none());
 }

@@ -2,10 +2,13 @@
 //! side, at states along adaptive runs of presets that cover every flow path (free and held
 //! piston, lock port with and without the internal port in series, both check valves) and every
 //! circuit architecture (circuit.rs): the passive chamber mid-stroke and moving, the relief valve
-//! open, the check-valve load path open, each at many states.
+//! open, the check-valve load path open, the accumulator charged (its gas yielding), each at many
+//! states.
 #![cfg(feature = "preset")]
 
 use softswitch_core::circuit::LoadPath;
+use softswitch_core::components::accumulator::LIFT_BAND;
+use softswitch_core::components::{MAX_STATES, node_slot};
 use softswitch_core::model::Model;
 use softswitch_core::preset::{apply_overrides, load};
 use softswitch_core::simulate::{Observer, Sample};
@@ -23,23 +26,30 @@ struct Where {
     relief_open: bool,
     /// The check-valve circuit's load path (check valve alone) open.
     check_valve_open: bool,
+    /// The accumulator's gas yielding: its pressure above the precharge less two lift-off bands.
+    accumulator_charged: bool,
 }
 
 impl Where {
     fn of(model: &Model, y: &State) -> Self {
         let c = &model.c;
+        let p = &model.case.params;
+        let ps = y.y[node_slot(0)];
+        let passive = c.roles.passive.map(|i| (model.system().body_slot(i), model.system().bodies[i].travel));
         Where {
-            passive_moving: c.components.passive_piston.is_free()
-                && y.x_passive > 0.0
-                && y.x_passive < c.passive_stroke
-                && y.v_passive != 0.0,
-            relief_open: c.components.relief_valve && y.p_switch - c.tank_pressure > c.relief_crack,
-            check_valve_open: c.components.load_path == LoadPath::CheckValve && y.p_switch > c.load_path_threshold,
+            passive_moving: passive.is_some_and(|(ix, travel)| y.y[ix] > 0.0 && y.y[ix] < travel && y.y[ix + 1] != 0.0),
+            relief_open: c.components.relief_valve && ps - p.tank_pressure > p.relief.crack_pressure,
+            check_valve_open: c.components.load_path == LoadPath::CheckValve
+                && ps > p.load_pressure + p.load_line_crack,
+            accumulator_charged: c.roles.accumulator.is_some_and(|n| {
+                let p0 = p.atmospheric_pressure + p.accumulator.precharge;
+                y.y[node_slot(n)] > p0 * (1.0 - 2.0 * LIFT_BAND)
+            }),
         }
     }
 
     fn any(&self) -> bool {
-        self.passive_moving || self.relief_open || self.check_valve_open
+        self.passive_moving || self.relief_open || self.check_valve_open || self.accumulator_charged
     }
 }
 
@@ -69,14 +79,16 @@ struct Checked {
     passive_moving: usize,
     relief_open: usize,
     check_valve_open: usize,
+    accumulator_charged: usize,
     max_rel: f64,
     /// The same over the new components' entries alone: the passive piston's rows and columns,
-    /// and d(dP_switch/dt)/dP_switch where the relief valve or the check-valve load path is open.
+    /// d(dP_switch/dt)/dP_switch where the relief valve or the check-valve load path is open, and
+    /// the accumulator's row and column while it is charged.
     max_rel_new: f64,
+    /// The largest |entry| of the accumulator's row and column while charged, in nominal units
+    /// (so a test can see they were not all zero).
+    accumulator_max_entry: f64,
 }
-
-/// The passive piston's position slot (layout.rs), the first of its two.
-const PASSIVE_X: usize = softswitch_core::layout::Body::Passive.slots().0;
 
 fn preset(name: &str) -> Case {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets").join(format!("{name}.toml"));
@@ -90,8 +102,7 @@ fn check(name: &str) -> usize {
 fn check_case(name: &str, case: &Case) -> Checked {
     let opts = Options::from_case(case);
     let mut model = Model::new(case).unwrap();
-    model.c.laminar_pressure = opts.laminar_pressure;
-    model.c.sqrt_laminar_pressure = opts.laminar_pressure.sqrt();
+    model.set_laminar_pressure(opts.laminar_pressure);
     let states = {
         let mut obs = Collect { model: &model, states: Vec::new(), n: 0 };
         adaptive::simulate_with(case, &opts, &mut obs).unwrap();
@@ -104,33 +115,37 @@ fn check_case(name: &str, case: &Case) -> Checked {
         checked.passive_moving += at.passive_moving as usize;
         checked.relief_open += at.relief_open as usize;
         checked.check_valve_open += at.check_valve_open as usize;
+        checked.accumulator_charged += at.accumulator_charged as usize;
+        let accumulator = model.c.roles.accumulator.map_or(MAX_STATES, node_slot);
         let j = model.jacobian(y);
-        let y0 = y.to_array();
+        let y0 = y.y;
+        let len = y.len;
+        let passive_x = model.c.roles.passive.map_or(MAX_STATES, |i| model.system().body_slot(i));
         // central, forward and backward differences: at a kink (a stop, a leakage length's branch,
         // the lock port edge) the analytic derivative is the one of the branch the state is on,
         // which one of the one-sided differences sees
-        let mut diffs = [[[0.0; State::LEN]; State::LEN]; 3];
-        let f0 = model.rhs(*t, y).0.to_array();
-        for col in 1..State::LEN {
+        let mut diffs = [[[0.0; MAX_STATES]; MAX_STATES]; 3];
+        let f0 = model.rhs(*t, y).0.y;
+        for col in 1..len {
             let d = 1e-7 * nominal[col].max(y0[col].abs());
             let (mut up, mut down) = (y0, y0);
             up[col] += d;
             down[col] -= d;
-            let fu = model.rhs(*t, &State::from_array(up)).0.to_array();
-            let fdn = model.rhs(*t, &State::from_array(down)).0.to_array();
-            for row in 0..State::LEN {
+            let fu = model.rhs(*t, &State { y: up, len }).0.y;
+            let fdn = model.rhs(*t, &State { y: down, len }).0.y;
+            for row in 0..len {
                 diffs[0][row][col] = (fu[row] - fdn[row]) / (2.0 * d);
                 diffs[1][row][col] = (fu[row] - f0[row]) / d;
                 diffs[2][row][col] = (f0[row] - fdn[row]) / d;
             }
         }
         // compare in nominal units: entry (r, c) times nominal_c / nominal_r
-        for row in 0..State::LEN {
-            let scaled = |m: &[[f64; State::LEN]; State::LEN], col: usize| m[row][col] * nominal[col] / nominal[row];
-            let row_max = (0..State::LEN).map(|col| scaled(&diffs[0], col).abs()).fold(0.0, f64::max);
-            for col in 1..State::LEN {
+        for row in 0..len {
+            let scaled = |m: &[[f64; MAX_STATES]; MAX_STATES], col: usize| m[row][col] * nominal[col] / nominal[row];
+            let row_max = (0..len).map(|col| scaled(&diffs[0], col).abs()).fold(0.0, f64::max);
+            for col in 1..len {
                 let a = scaled(&j, col);
-                let close = |m: &[[f64; State::LEN]; State::LEN], rel: f64| {
+                let close = |m: &[[f64; MAX_STATES]; MAX_STATES], rel: f64| {
                     let f = scaled(m, col);
                     (a - f).abs() <= rel * f.abs() + 1e-9 * row_max + 1e-9
                 };
@@ -146,18 +161,23 @@ fn check_case(name: &str, case: &Case) -> Checked {
                     })
                     .fold(f64::INFINITY, f64::min);
                 checked.max_rel = checked.max_rel.max(rel);
-                let passive_entry = row >= PASSIVE_X || col >= PASSIVE_X;
+                let passive_entry = row >= passive_x || col >= passive_x;
                 let open_entry = row == 1 && col == 1 && (at.relief_open || at.check_valve_open);
-                if (passive_entry && at.passive_moving) || open_entry {
+                let accumulator_entry = at.accumulator_charged && (row == accumulator || col == accumulator);
+                if (passive_entry && at.passive_moving) || open_entry || accumulator_entry {
                     checked.max_rel_new = checked.max_rel_new.max(rel);
+                }
+                if accumulator_entry {
+                    checked.accumulator_max_entry = checked.accumulator_max_entry.max(a.abs());
                 }
                 assert!(
                     close(&diffs[0], 1e-4) || close(&diffs[1], 2e-4) || close(&diffs[2], 2e-4) || between,
-                    "{name} at t = {t}: d f[{row}] / d y[{col}]: analytic {} against differences {} / {} / {}\nstate {y}",
+                    "{name} at t = {t}: d f[{row}] / d y[{col}]: analytic {} against differences {} / {} / {}\nstate {}",
                     j[row][col],
                     diffs[0][row][col],
                     diffs[1][row][col],
-                    diffs[2][row][col]
+                    diffs[2][row][col],
+                    model.named(y)
                 );
             }
         }
@@ -197,10 +217,27 @@ fn analytic_jacobian_matches_differences_with_the_passive_chamber_moving() {
     }
 }
 
+/// The second soft switch of `twin`: its back volume, piston and discs are rows and columns of
+/// their own, checked at every collected state.
+#[test]
+fn analytic_jacobian_matches_differences_with_two_soft_switches() {
+    let c = check_case("twin", &preset("twin"));
+    assert!(c.states > 100, "{c:?}");
+}
+
 #[test]
 fn analytic_jacobian_matches_differences_with_the_relief_valve_open() {
     let c = check_case("relief", &preset("relief"));
     assert!(c.states > 100 && c.relief_open > 20, "the relief valve was rarely open: {c:?}");
+}
+
+/// The accumulator preset: the node's row and column (its compliance's slope on the diagonal,
+/// the inlet's partials off it) while the gas yields, over the spikes it absorbs.
+#[test]
+fn analytic_jacobian_matches_differences_with_the_accumulator_charged() {
+    let c = check_case("accumulator", &preset("accumulator"));
+    assert!(c.states > 100 && c.accumulator_charged > 50, "the accumulator was rarely charged: {c:?}");
+    assert!(c.accumulator_max_entry > 0.0, "{c:?}");
 }
 
 #[test]

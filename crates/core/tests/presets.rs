@@ -18,9 +18,9 @@ fn every_preset_loads() {
     }
     assert_eq!(
         files.len(),
-        22,
-        "design, updated 1-3, baseline, control, ten cases, four architectures and the optimised designs \
-         (nominal and robust)"
+        24,
+        "design, updated 1-3, baseline, control, ten cases, six architectures (passive, dual, check-valve, \
+         relief, twin, accumulator) and the optimised designs (nominal and robust)"
     );
 }
 
@@ -79,12 +79,18 @@ fn architecture_presets_set_their_circuit_at_the_baseline_point() {
         ("dual.toml", Circuit::Dual),
         ("check-valve.toml", Circuit::CheckValve),
         ("relief.toml", Circuit::Relief),
+        ("accumulator.toml", Circuit::Accumulator),
     ] {
         let c = load(&preset(name)).unwrap().case;
         assert_eq!(c.circuit, circuit, "{name}");
         // the operating point and every shared component are the baseline's: only the
         // component's own keys differ (circuit.rs: each architecture differs by what it adds)
-        let p = Params { passive: base.params.passive, relief: base.params.relief, ..c.params };
+        let p = Params {
+            passive: base.params.passive,
+            relief: base.params.relief,
+            accumulator: base.params.accumulator,
+            ..c.params
+        };
         assert_eq!(p, base.params, "{name}");
     }
     let dual = load(&preset("dual.toml")).unwrap().case.params.passive;

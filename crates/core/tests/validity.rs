@@ -25,13 +25,15 @@ fn drawable() -> Vec<&'static ParamSpec> {
 /// A value of `spec` from `u` in [0, 1]: log-uniform over the range where it spans more than two
 /// decades above a positive floor (a millionth of the maximum when the minimum is 0), else uniform.
 /// The drawable keys of the components a circuit adds to `none` (the passive chamber's, the
-/// relief valve's), empty for the others.
+/// relief valve's, the accumulator's), empty for the others.
 fn own_keys(circuit: Circuit) -> Vec<&'static ParamSpec> {
     let k = circuit.components();
     drawable()
         .into_iter()
         .filter(|s| {
-            (s.group == Group::Passive && k.passive_piston.is_free()) || (s.group == Group::Relief && k.relief_valve)
+            (s.group == Group::Passive && k.passive_piston.is_free())
+                || (s.group == Group::Relief && k.relief_valve)
+                || (s.group == Group::Accumulator && k.accumulator)
         })
         .collect()
 }
@@ -39,15 +41,19 @@ fn own_keys(circuit: Circuit) -> Vec<&'static ParamSpec> {
 #[test]
 fn the_new_components_keys_are_drawn() {
     let keys: Vec<&str> = drawable().iter().map(|s| s.key).collect();
-    let new: Vec<&str> =
-        PARAM_SPECS.iter().map(|s| s.key).filter(|k| k.starts_with("passive_") || k.starts_with("relief_")).collect();
-    assert_eq!(new.len(), 8, "{new:?}");
+    let new: Vec<&str> = PARAM_SPECS
+        .iter()
+        .map(|s| s.key)
+        .filter(|k| k.starts_with("passive_") || k.starts_with("relief_") || k.starts_with("accumulator_"))
+        .collect();
+    assert_eq!(new.len(), 13, "{new:?}");
     for k in &new {
         assert!(keys.contains(k), "{k} is not drawn");
     }
     assert_eq!(own_keys(Circuit::Passive).len(), 6);
     assert_eq!(own_keys(Circuit::Dual).len(), 6);
     assert_eq!(own_keys(Circuit::Relief).len(), 2);
+    assert_eq!(own_keys(Circuit::Accumulator).len(), 5);
     assert!(own_keys(Circuit::CheckValve).is_empty() && own_keys(Circuit::SoftSwitch).is_empty());
 }
 
@@ -65,8 +71,9 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: cases(), timeout: 60_000, ..ProptestConfig::default() })]
 
     /// One to three keys of the design model set anywhere in their ranges, either solver, any
-    /// circuit of [`Circuit::ALL`]; a circuit with a passive chamber or a relief valve also gets
-    /// one key of that component drawn (passive_*, relief_*), so its own keys meet it; a few
+    /// circuit of [`Circuit::ALL`]; a circuit with a passive chamber, a relief valve or an
+    /// accumulator also gets one key of that component drawn (passive_*, relief_*,
+    /// accumulator_*), so its own keys meet it; a few
     /// periods (runs cut at the cap must be flagged not steady).
     #[test]
     fn random_valid_inputs_are_valid_flagged_or_refused(
@@ -93,7 +100,7 @@ proptest! {
                 let text = e.to_string();
                 prop_assert!(!text.is_empty());
                 if matches!(e, Error::NonFinite { .. } | Error::Runaway { .. } | Error::StepTooSmall { .. }) {
-                    prop_assert!(text.contains("t = ") && text.contains("P_switch"), "{text}");
+                    prop_assert!(text.contains("t = ") && text.contains("p_switch"), "{text}");
                 }
             }
             Ok(o) => {

@@ -27,10 +27,10 @@
 //! rule on its end points for the Rosenbrock formulas, and with the pair's own weights for the
 //! explicit pairs (they do not feed back), see [`Integrals::rates`].
 
+use crate::components::{Law, MAX_BODIES, MAX_NODES, MAX_STATES, SPOOL, node_slot};
 use crate::error::Error;
-use crate::layout::{self, Body};
 use crate::metrics::{Integrals, PeriodAccumulator, SpanRecord};
-use crate::model::{Eval, Model};
+use crate::model::{Eval, Model, PerNode};
 use crate::params::Case;
 use crate::periodic::{Observer, Outcome, PeriodStepper, STOP_CHECK_STEPS, Sample, run_periods};
 use crate::solver::SolveStats;
@@ -41,7 +41,7 @@ use crate::valve::{self, Schedule, SpoolMotion};
 
 pub mod advance;
 
-const N: usize = State::LEN;
+const N: usize = MAX_STATES;
 type Vec9 = [f64; N];
 
 /// Event times are located to this, s.
@@ -224,27 +224,35 @@ enum Contact {
 /// The discrete part of the hybrid state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Modes {
-    /// Each body's contact, in [`Body::ALL`] order.
-    bodies: [Contact; N_BODIES],
-    clamp_switch: bool,
-    clamp_back: bool,
+    /// Each body's contact, in the system's body order.
+    bodies: [Contact; MAX_BODIES],
+    /// Whether each node's pressure is clamped at the cavitation floor.
+    clamps: [bool; MAX_NODES],
 }
 
-const N_BODIES: usize = Body::ALL.len();
-
 impl Modes {
+    /// Every body free, no pressure clamped.
+    const FREE: Modes = Modes { bodies: [Contact::Free; MAX_BODIES], clamps: [false; MAX_NODES] };
+
     /// The state components these modes hold fixed (a body on its stop: position and velocity;
     /// a clamped pressure): their derivatives and Jacobian rows are zero.
-    fn frozen(&self) -> [bool; N] {
+    fn frozen(&self, model: &Model) -> [bool; N] {
+        let sys = model.system();
         let mut f = [false; N];
-        f[layout::P_SWITCH] = self.clamp_switch;
-        f[layout::P_BACK] = self.clamp_back;
-        for (b, contact) in Body::ALL.iter().zip(self.bodies) {
-            let (ix, iv) = b.slots();
-            f[ix] = contact != Contact::Free;
-            f[iv] = contact != Contact::Free;
+        for n in 0..sys.n_nodes {
+            f[node_slot(n)] = self.clamps[n];
+        }
+        for i in 0..sys.n_bodies {
+            let ix = sys.body_slot(i);
+            f[ix] = self.bodies[i] != Contact::Free;
+            f[ix + 1] = self.bodies[i] != Contact::Free;
         }
         f
+    }
+
+    /// Whether any pressure is clamped.
+    fn any_clamped(&self) -> bool {
+        self.clamps.iter().any(|c| *c)
     }
 }
 
@@ -253,7 +261,7 @@ impl Modes {
 struct Point {
     d: Vec9,
     eval: Eval,
-    q: (f64, f64),
+    q: PerNode,
     rates: Integrals,
 }
 
@@ -266,9 +274,12 @@ struct Accepted {
     reached: bool,
     /// The state event it ends on.
     aim: Option<usize>,
-    /// Which side of the lock port edge the piston was on at its start.
-    unlock_right: bool,
+    /// Which side of each edge its body was on at the step's start.
+    sides: Sides,
 }
+
+/// For each edge event, whether its body was at or past the edge at a step's start.
+type Sides = [bool; MAX_EDGES];
 
 /// An attempted step.
 struct Attempt {
@@ -278,13 +289,31 @@ struct Attempt {
     integrals: Integrals,
 }
 
-/// Events: each body's two stops (2 i: low, 2 i + 1: high, i its index in [`Body::ALL`]), then
-/// the lock port edge and the two cavitation floors.
-const N_EVENTS: usize = 2 * N_BODIES + 3;
-const EV_UNLOCK: usize = 2 * N_BODIES;
-const EV_SWITCH: usize = 2 * N_BODIES + 1;
-const EV_BACK: usize = 2 * N_BODIES + 2;
+/// Most edge events (a lock port's unlock point per locking piston).
+const MAX_EDGES: usize = MAX_BODIES;
+/// Events: each body's two stops (2 i: low, 2 i + 1: high, i its index in the system's bodies),
+/// then the edges of the restrictions ([`Law::edge`]: the lock ports' unlock points), then each
+/// node's cavitation floor.
+const N_EVENTS: usize = 2 * MAX_BODIES + MAX_EDGES + MAX_NODES;
+const EV_EDGE: usize = 2 * MAX_BODIES;
+const EV_FLOOR: usize = EV_EDGE + MAX_EDGES;
 const INACTIVE: f64 = f64::MAX;
+
+/// The edges a model's moving bodies cross: (position slot, edge position), and how many.
+fn edges(model: &Model) -> ([(usize, f64); MAX_EDGES], usize) {
+    let sys = model.system();
+    let mut e = [(0, 0.0); MAX_EDGES];
+    let mut n = 0;
+    for r in sys.restrictions() {
+        if let Some((slot, x)) = r.edge() {
+            if sys.body_at(slot).is_some_and(|(_, b)| b.is_free()) {
+                e[n] = (slot, x);
+                n += 1;
+            }
+        }
+    }
+    (e, n)
+}
 
 /// Which time boundary ends the current segment.
 #[derive(Clone, Copy, Debug)]
@@ -319,6 +348,10 @@ struct Integrator<'m> {
     lu: Lu,
     /// ... for this h d and the current `jac` (None: to be built).
     lu_hg: Option<f64>,
+    /// The model's state length.
+    len: usize,
+    /// The edges its moving bodies cross, and how many.
+    edges: ([(usize, f64); MAX_EDGES], usize),
 }
 
 type Mat9 = [[f64; N]; N];
@@ -335,7 +368,7 @@ struct Lu {
     m: Mat9,
     perm: [usize; N],
     inv_diag: Vec9,
-    /// The block ends here ([`Model::active_len`]): the absent bodies' rows are the identity.
+    /// The block ends here ([`Model::len`]).
     end: usize,
 }
 
@@ -348,8 +381,8 @@ impl Lu {
     /// produces non-finite values and the step is rejected.
     fn factor(&mut self, jac: &Mat9, hg: f64, end: usize) {
         let m = &mut self.m;
-        for (i, (wr, jr)) in m.iter_mut().zip(jac).enumerate() {
-            for (wk, jk) in wr.iter_mut().zip(jr) {
+        for (i, (wr, jr)) in m.iter_mut().zip(jac).enumerate().take(end) {
+            for (wk, jk) in wr.iter_mut().zip(jr).take(end) {
                 *wk = -hg * jk;
             }
             wr[i] += 1.0;
@@ -421,17 +454,23 @@ impl Lu {
 /// Put every held body of the circuit exactly where it is held, at rest: the linear solve of an
 /// accepted step may leave rounding in its slots.
 fn pin_held_bodies(model: &Model, y: &mut Vec9) {
-    for b in Body::ALL {
-        if let Some(x) = model.presence(b).hold() {
-            let (ix, iv) = b.slots();
+    for (ix, b) in model.system().bodies_with_slots() {
+        if let Some(x) = b.hold() {
             y[ix] = x;
-            y[iv] = 0.0;
+            y[ix + 1] = 0.0;
         }
     }
 }
 
+/// The state of a model from its vector.
+#[inline(always)]
+fn state(model: &Model, y: &Vec9) -> State {
+    State { y: *y, len: model.len() }
+}
+
 #[inline]
-fn hermite(y0: &Vec9, f0: &Vec9, y1: &Vec9, f1: &Vec9, h: f64, th: f64) -> Vec9 {
+#[allow(clippy::too_many_arguments)]
+fn hermite(y0: &Vec9, f0: &Vec9, y1: &Vec9, f1: &Vec9, h: f64, th: f64, len: usize) -> Vec9 {
     let t2 = th * th;
     let t3 = t2 * th;
     let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
@@ -439,7 +478,7 @@ fn hermite(y0: &Vec9, f0: &Vec9, y1: &Vec9, f1: &Vec9, h: f64, th: f64) -> Vec9 
     let h01 = -2.0 * t3 + 3.0 * t2;
     let h11 = t3 - t2;
     let mut out = [0.0; N];
-    for i in 0..N {
+    for i in 0..len {
         out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
     }
     out
@@ -464,6 +503,8 @@ impl<'m> Integrator<'m> {
             jac_age: 0,
             lu: Lu { m: [[0.0; N]; N], perm: [0; N], inv_diag: [0.0; N], end: LU_START },
             lu_hg: None,
+            len: model.len(),
+            edges: edges(model),
         }
     }
 
@@ -480,10 +521,10 @@ impl<'m> Integrator<'m> {
     #[inline]
     fn point(&mut self, phase: f64, y: &Vec9, m: &Modes) -> Point {
         let model = self.model;
-        let s = State::from_array(*y);
+        let s = state(model, y);
         let (d, eval) = self.derivative(phase, y, m);
-        let q = model.net_inflows(&eval.flows, s.v_piston, s.v_passive);
-        let rates = Integrals::rates(model, &s, &eval.flows, q, (m.clamp_switch, m.clamp_back));
+        let q = model.net_inflows(&eval.flows, &s);
+        let rates = Integrals::rates(model, &s, &eval.flows, &q, &m.clamps);
         Point { d, eval, q, rates }
     }
 
@@ -491,9 +532,9 @@ impl<'m> Integrator<'m> {
     #[inline]
     fn derivative(&mut self, phase: f64, y: &Vec9, m: &Modes) -> (Vec9, Eval) {
         self.stats.rhs_evals += 1;
-        let (ds, eval) = self.model.rhs(phase, &State::from_array(*y));
-        let mut d = ds.to_array();
-        for (dn, held) in d.iter_mut().zip(m.frozen()) {
+        let (ds, eval) = self.model.rhs(phase, &state(self.model, y));
+        let mut d = ds.y;
+        for (dn, held) in d.iter_mut().zip(m.frozen(self.model)) {
             if held {
                 *dn = 0.0;
             }
@@ -514,7 +555,7 @@ impl<'m> Integrator<'m> {
     #[inline]
     fn norm(&self, e: &Vec9, y0: &Vec9, y1: &Vec9) -> f64 {
         let mut sum = 0.0;
-        let len = self.model.active_len();
+        let len = self.len;
         for n in 0..len {
             let mag = if libm::fabs(y0[n]) > libm::fabs(y1[n]) { libm::fabs(y0[n]) } else { libm::fabs(y1[n]) };
             let sc = self.opts.atol * self.nominal[n] + self.opts.rtol * mag;
@@ -531,8 +572,8 @@ impl<'m> Integrator<'m> {
             return self.jacobian_fd(phase, y0, p0, m);
         }
         self.stats.jacobians += 1;
-        let mut j = self.model.jacobian_with(&State::from_array(*y0), &p0.eval);
-        for (row, held) in j.iter_mut().zip(m.frozen()) {
+        let mut j = self.model.jacobian_with(&state(self.model, y0), &p0.eval);
+        for (row, held) in j.iter_mut().zip(m.frozen(self.model)) {
             if held {
                 *row = [0.0; N];
             }
@@ -546,7 +587,7 @@ impl<'m> Integrator<'m> {
     fn jacobian_fd(&mut self, phase: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Mat9 {
         self.stats.jacobians += 1;
         let mut j = [[0.0; N]; N];
-        for col in 1..self.model.active_len() {
+        for col in 1..self.len {
             let mut y = *y0;
             let mut d = 1e-7 * self.nominal[col];
             let rel = 1e-7 * libm::fabs(y0[col]);
@@ -554,7 +595,7 @@ impl<'m> Integrator<'m> {
                 d = rel;
             }
             // perturb away from the stops so the difference stays on one side of them
-            if Body::ALL.iter().any(|b| b.slots().0 == col) && y0[col] > 0.5 * self.nominal[col] {
+            if self.model.system().body_at(col).is_some() && y0[col] > 0.5 * self.nominal[col] {
                 d = -d;
             }
             y[col] += d;
@@ -580,13 +621,14 @@ impl<'m> Integrator<'m> {
             return;
         }
         self.stats.lu_factorizations += 1;
-        self.lu.factor(&self.jac, hg, self.model.active_len());
+        self.lu.factor(&self.jac, hg, self.len);
         self.lu_hg = Some(hg);
     }
 
     /// One step of a general Rosenbrock method in transformed form ([`rosenbrock::Tableau`]);
     /// the report's integrals by the trapezoidal rule on the step's end points.
     fn attempt_general_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+        let len = self.len;
         let Some(t) = self.ros else { unreachable!("a general Rosenbrock method has a tableau") };
         let hg = h * t.gamma;
         self.factor(phase, hg, y0, p0, m);
@@ -598,7 +640,7 @@ impl<'m> Integrator<'m> {
                 for (j, uj) in u.iter().enumerate().take(i) {
                     let a = t.a[i][j];
                     if a != 0.0 {
-                        for n in 0..N {
+                        for n in 0..len {
                             yi[n] += a * uj[n];
                         }
                     }
@@ -609,7 +651,7 @@ impl<'m> Integrator<'m> {
             for (j, uj) in u.iter().enumerate().take(i) {
                 let c = t.c[i][j] / h;
                 if c != 0.0 {
-                    for n in 0..N {
+                    for n in 0..len {
                         r[n] += c * uj[n];
                     }
                 }
@@ -623,7 +665,7 @@ impl<'m> Integrator<'m> {
         let mut y1 = *y0;
         let mut e = [0.0; N];
         for (i, ui) in u.iter().enumerate().take(t.stages) {
-            for n in 0..N {
+            for n in 0..len {
                 y1[n] += t.m[i] * ui[n];
                 e[n] += t.e[i] * ui[n];
             }
@@ -639,33 +681,34 @@ impl<'m> Integrator<'m> {
     /// One Rosenbrock 2(3) step (ode23s, autonomous within a segment so the time-derivative term
     /// vanishes); the report's integrals by the trapezoidal rule on the step's end points.
     fn attempt_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+        let len = self.len;
         const D: f64 = 1.0 / (2.0 + core::f64::consts::SQRT_2);
         const E32: f64 = 6.0 + core::f64::consts::SQRT_2;
         self.factor(phase, h * D, y0, p0, m);
         let f0 = &p0.d;
         let k1 = self.lu.solve(f0);
         let mut y_mid = *y0;
-        for n in 0..N {
+        for n in 0..len {
             y_mid[n] += 0.5 * h * k1[n];
         }
         let f1 = self.derivative(phase, &y_mid, m).0;
         let mut r = [0.0; N];
-        for n in 0..N {
+        for n in 0..len {
             r[n] = f1[n] - k1[n];
         }
         let mut k2 = self.lu.solve(&r);
         let mut y1 = *y0;
-        for n in 0..N {
+        for n in 0..len {
             k2[n] += k1[n];
             y1[n] += h * k2[n];
         }
         let end = self.point(phase, &y1, m);
-        for n in 0..N {
+        for n in 0..len {
             r[n] = end.d[n] - E32 * (k2[n] - f1[n]) - 2.0 * (k1[n] - f0[n]);
         }
         let k3 = self.lu.solve(&r);
         let mut e = [0.0; N];
-        for n in 0..N {
+        for n in 0..len {
             e[n] = h / 6.0 * (k1[n] - 2.0 * k2[n] + k3[n]);
         }
         let mut integrals = Integrals::default();
@@ -677,6 +720,7 @@ impl<'m> Integrator<'m> {
 
     /// One embedded explicit Runge-Kutta step; the integrals with the same weights.
     fn attempt_explicit(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+        let len = self.len;
         let tab = self.tab;
         let s = tab.stages;
         let mut k = [[0.0; N]; 7];
@@ -690,7 +734,7 @@ impl<'m> Integrator<'m> {
             for (j, kj) in k.iter().enumerate().take(i) {
                 let a = tab.a[i][j];
                 if a != 0.0 {
-                    for n in 0..N {
+                    for n in 0..len {
                         yi[n] += h * a * kj[n];
                     }
                 }
@@ -707,7 +751,7 @@ impl<'m> Integrator<'m> {
             }
         }
         let mut e = [0.0; N];
-        for (n, en) in e.iter_mut().enumerate() {
+        for (n, en) in e.iter_mut().enumerate().take(len) {
             let mut acc = 0.0;
             for (i, ki) in k.iter().enumerate().take(s) {
                 acc += tab.e[i] * ki[n];
@@ -720,10 +764,10 @@ impl<'m> Integrator<'m> {
 
     /// The event functions at state `y` (net inflows `q`) in modes `m`; an event fires where
     /// its function becomes negative. Functions are >= 0 in the modes they are built for.
-    fn events(&self, y: &Vec9, q: (f64, f64), m: &Modes, unlock_right: bool) -> [f64; N_EVENTS] {
+    fn events(&self, y: &Vec9, q: &PerNode, m: &Modes, sides: &Sides) -> [f64; N_EVENTS] {
         let model = self.model;
-        let c = &model.c;
-        let s = State::from_array(*y);
+        let sys = model.system();
+        let s = state(model, y);
         let mut g = [INACTIVE; N_EVENTS];
         let body = |contact: Contact, x: f64, max: f64, acc: &dyn Fn() -> f64| -> (f64, f64) {
             match contact {
@@ -732,20 +776,31 @@ impl<'m> Integrator<'m> {
                 Contact::AtHigh => (INACTIVE, acc()),
             }
         };
-        for (i, b) in Body::ALL.into_iter().enumerate() {
-            if model.presence(b).is_free() {
-                let x = y[b.slots().0];
-                (g[2 * i], g[2 * i + 1]) = body(m.bodies[i], x, model.travel(b), &|| model.acceleration(b, &s));
+        for (i, (ix, b)) in sys.bodies_with_slots().enumerate() {
+            if b.is_free() {
+                (g[2 * i], g[2 * i + 1]) = body(m.bodies[i], y[ix], b.travel, &|| model.acceleration(i, &s));
             }
         }
-        if c.piston_hold.is_none() {
-            let u = s.x_piston - c.unlock_distance;
-            g[EV_UNLOCK] = if unlock_right { u } else { -u };
+        let (edges, n_edges) = &self.edges;
+        for (e, &(slot, x_edge)) in edges.iter().enumerate().take(*n_edges) {
+            let u = y[slot] - x_edge;
+            g[EV_EDGE + e] = if sides[e] { u } else { -u };
         }
-        let floor = c.pressure_floor;
-        g[EV_SWITCH] = if m.clamp_switch { q.0 } else { s.p_switch - floor };
-        g[EV_BACK] = if m.clamp_back { q.1 } else { s.p_back - floor };
+        let floor = model.c.pressure_floor;
+        for n in 0..sys.n_nodes {
+            g[EV_FLOOR + n] = if m.clamps[n] { q[n] } else { y[node_slot(n)] - floor };
+        }
         g
+    }
+
+    /// Which side of each edge its body is on at `y`.
+    fn sides(&self, y: &Vec9) -> Sides {
+        let mut s = [false; MAX_EDGES];
+        let (edges, n_edges) = &self.edges;
+        for (side, &(slot, x_edge)) in s.iter_mut().zip(edges.iter()).take(*n_edges) {
+            *side = y[slot] >= x_edge;
+        }
+        s
     }
 
     /// One accepted step from `y` (derivative `p0`) in modes `m`, not past `bound`, shortened to
@@ -766,8 +821,8 @@ impl<'m> Integrator<'m> {
         t_now: f64,
         keep_h_at_bound: bool,
     ) -> Result<Accepted, Error> {
-        let unlock_right = y[Body::Piston.slots().0] >= self.model.c.unlock_distance;
-        let g0 = self.events(y, p0.q, modes, unlock_right);
+        let sides = self.sides(y);
+        let g0 = self.events(y, &p0.q, modes, &sides);
         let mut aim: Option<usize> = None;
         let mut forced_h: Option<f64> = None;
         let (att, h_used, reached) = loop {
@@ -784,7 +839,7 @@ impl<'m> Integrator<'m> {
             }
             *attempts += 1;
             if *attempts > MAX_ATTEMPTS_PER_PERIOD {
-                return Err(Error::StepTooSmall { t: t_now, state: State::from_array(*y) });
+                return Err(Error::StepTooSmall { t: t_now, state: self.model.named(&state(self.model, y)) });
             }
             let att = self.attempt(phase, hs, y, p0, modes);
             if att.err.is_nan() || att.err > 1.0 {
@@ -799,12 +854,12 @@ impl<'m> Integrator<'m> {
                 forced_h = None;
                 aim = None;
                 if *h < MIN_STEP {
-                    return Err(Error::StepTooSmall { t: t_now, state: State::from_array(*y) });
+                    return Err(Error::StepTooSmall { t: t_now, state: self.model.named(&state(self.model, y)) });
                 }
                 continue;
             }
             // events on [0, hs]
-            let g1 = self.events(&att.y1, att.end.q, modes, unlock_right);
+            let g1 = self.events(&att.y1, &att.end.q, modes, &sides);
             let mut first: Option<(usize, f64)> = None;
             for k in 0..N_EVENTS {
                 if g1[k] < 0.0 && g0[k] != INACTIVE {
@@ -818,9 +873,12 @@ impl<'m> Integrator<'m> {
                     } else if g0[k] >= 0.0 {
                         while (hi - lo) * hs > EVENT_TIME_TOL {
                             let mid = 0.5 * (lo + hi);
-                            let ym = hermite(y, &p0.d, &att.y1, &att.end.d, hs, mid);
-                            let qm = (p0.q.0 + mid * (att.end.q.0 - p0.q.0), p0.q.1 + mid * (att.end.q.1 - p0.q.1));
-                            let gm = self.events(&ym, qm, modes, unlock_right)[k];
+                            let ym = hermite(y, &p0.d, &att.y1, &att.end.d, hs, mid, self.len);
+                            let mut qm = [0.0; MAX_NODES];
+                            for (n, qn) in qm.iter_mut().enumerate() {
+                                *qn = p0.q[n] + mid * (att.end.q[n] - p0.q[n]);
+                            }
+                            let gm = self.events(&ym, &qm, modes, &sides)[k];
                             if gm < 0.0 {
                                 hi = mid;
                             } else {
@@ -867,7 +925,7 @@ impl<'m> Integrator<'m> {
             // a step cut short by the end of a co-simulation stretch keeps the size it had
             *h = if keep_h_at_bound && reached && h_used < *h && proposal < *h { *h } else { proposal };
         }
-        Ok(Accepted { att, h_used, reached, aim, unlock_right })
+        Ok(Accepted { att, h_used, reached, aim, sides })
     }
 
     /// The spool's next time boundary from `phase` and spool position `spool` in `motion`.
@@ -917,11 +975,12 @@ fn step_factor(err: f64, low_order: f64) -> f64 {
 
 /// Whether event `k` in modes `m` is a body leaving its stop or a pressure leaving the floor.
 fn is_release(k: usize, m: &Modes) -> bool {
-    match k {
-        k if k < EV_UNLOCK => m.bodies[k / 2] != Contact::Free,
-        EV_SWITCH => m.clamp_switch,
-        EV_BACK => m.clamp_back,
-        _ => false,
+    if k < EV_EDGE {
+        m.bodies[k / 2] != Contact::Free
+    } else if k >= EV_FLOOR {
+        m.clamps[k - EV_FLOOR]
+    } else {
+        false
     }
 }
 
@@ -938,20 +997,22 @@ fn next_breakpoint(s: &Schedule, phase: f64) -> f64 {
 
 /// Modes implied by a state: bodies on a stop and pressing into it are held there.
 fn settle(model: &Model, y: &mut Vec9, m: &mut Modes) {
-    for (i, b) in Body::ALL.into_iter().enumerate() {
-        if model.presence(b).is_free() {
-            settle_body(model, y, m, i, b);
+    for (i, b) in model.system().bodies().iter().enumerate() {
+        if b.is_free() {
+            settle_body(model, y, m, i);
         }
     }
 }
 
-/// Snap body `b` (index `i` of [`Body::ALL`]) onto a stop it has reached and choose its contact.
-fn settle_body(model: &Model, y: &mut Vec9, m: &mut Modes, i: usize, b: Body) {
-    let (ix, iv) = b.slots();
-    let max = model.travel(b);
+/// Snap body `i` onto a stop it has reached and choose its contact.
+fn settle_body(model: &Model, y: &mut Vec9, m: &mut Modes, i: usize) {
+    let sys = model.system();
+    let ix = sys.body_slot(i);
+    let iv = ix + 1;
+    let max = sys.bodies[i].travel;
     let mut at_rest = *y;
     at_rest[iv] = 0.0;
-    let a = model.acceleration(b, &State::from_array(at_rest));
+    let a = model.acceleration(i, &state(model, &at_rest));
     let contact = &mut m.bodies[i];
     if y[ix] <= 0.0 && y[iv] <= 0.0 {
         y[ix] = 0.0;
@@ -970,13 +1031,12 @@ fn settle_body(model: &Model, y: &mut Vec9, m: &mut Modes, i: usize, b: Body) {
 /// to `obs`. Same report as the thesis solver's [`crate::simulate::simulate_with`].
 pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> Result<Outcome, Error> {
     let mut model = Model::new(case)?;
-    model.c.laminar_pressure = opts.laminar_pressure;
-    model.c.sqrt_laminar_pressure = crate::math::sqrt(opts.laminar_pressure);
+    model.set_laminar_pressure(opts.laminar_pressure);
     let model = model;
     let mut run = AdaptiveRun::new(&model, opts, obs.sample_interval().filter(|d| *d > 0.0));
     let done = run_periods(&model, &mut run, obs)?;
     let evidence = SolverEvidence { adaptive_tolerances: Some((opts.rtol, opts.atol)), ..SolverEvidence::default() };
-    Ok(done.into_outcome(&model, &evidence, run.it.stats, State::from_array(run.y)))
+    Ok(done.into_outcome(&model, &evidence, run.it.stats, state(&model, &run.y)))
 }
 
 /// The adaptive solver's march through a periodic run: the integrator, the continuous and
@@ -999,17 +1059,17 @@ impl<'m> AdaptiveRun<'m> {
     /// A run at time 0 from the initial state, bodies settled on their stops; with
     /// `sample_dt`, the observer is shown the dense output at its multiples.
     fn new(model: &'m Model, opts: &Options, sample_dt: Option<f64>) -> Self {
-        let mut y = model.initial_state().to_array();
-        let mut modes = Modes { bodies: [Contact::Free; N_BODIES], clamp_switch: false, clamp_back: false };
+        let mut y = model.initial_state().y;
+        let mut modes = Modes::FREE;
         settle(model, &mut y, &mut modes);
-        let first = model.eval(&State::from_array(y)).areas;
+        let first = model.ports_open(&model.eval(&state(model, &y)));
         AdaptiveRun {
             model,
             it: Integrator::new(model, *opts),
             opts: *opts,
             y,
             modes,
-            prev_open: (first.load_port > 0.0, first.tank_port > 0.0),
+            prev_open: first,
             h: 1e-6_f64.min(opts.h_max),
             fsal: None,
             total_steps: 0,
@@ -1033,18 +1093,20 @@ impl PeriodStepper for AdaptiveRun<'_> {
         let mut it_count: u64 = 0;
         let sample_dt = self.sample_dt;
         let mut next_sample = self.next_sample;
-        let mut acc = PeriodAccumulator::new(model, &State::from_array(y));
+        let mut acc = PeriodAccumulator::new(model, &state(model, &y));
+        let n_nodes = model.system().n_nodes;
         loop {
             // --- the segment: constant spool motion up to the next time boundary
             let sched_next = next_breakpoint(&sched, phase);
             let seg_phase = 0.5 * (phase + sched_next);
             let motion = sched.motion(seg_phase);
-            let bound = it.bound(phase, y[0], motion, sched_next);
+            let bound = it.bound(phase, y[SPOOL], motion, sched_next);
             let s_mid = {
-                let v = valve::spool_velocity(y[0], motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
-                y[0] + 0.5 * bound.h * v
+                let v = valve::spool_velocity(y[SPOOL], motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
+                y[SPOOL] + 0.5 * bound.h * v
             };
-            let load_open = valve::load_port_area(s_mid, c.load_port_height, c.load_port_base) > 0.0;
+            let load_open =
+                crate::components::load_path::load_port_area(s_mid, c.load_port_height, c.load_port_base) > 0.0;
             let tank_open = s_mid > c.tank_start;
             let p0 = match fsal.take() {
                 Some(p) => p,
@@ -1052,7 +1114,7 @@ impl PeriodStepper for AdaptiveRun<'_> {
             };
             // --- one accepted step (possibly shortened to an event)
             let t_now = period as f64 * period_len + phase;
-            let Accepted { att, h_used, reached: reached_bound, aim, unlock_right } =
+            let Accepted { att, h_used, reached: reached_bound, aim, sides } =
                 it.accepted_step(seg_phase, &y, &p0, &modes, &bound, &mut h, &mut it_count, t_now, false)?;
             let y0 = y;
             let mut y1 = att.y1;
@@ -1062,29 +1124,29 @@ impl PeriodStepper for AdaptiveRun<'_> {
                 _ => phase + h_used,
             };
             if let (true, Some(sp)) = (reached_bound, bound.spool) {
-                y1[0] = sp;
+                y1[SPOOL] = sp;
             }
             pin_held_bodies(model, &mut y1);
-            model.check(period as f64 * period_len + phase, &State::from_array(y1))?;
+            model.check(period as f64 * period_len + phase, &state(model, &y1))?;
             // --- apply the event at the step's end
             let mut stop_energy = 0.0;
             let mut changed = reached_bound;
             if let Some(k) = aim {
                 it.stats.events += 1;
                 changed = true;
-                apply_event(model, k, &mut y1, &mut modes, &att.end, &mut stop_energy, unlock_right);
+                apply_event(model, &it.edges, k, &mut y1, &mut modes, &att.end, &mut stop_energy, &sides);
             }
             if reached_bound {
                 it.stats.events += 1;
             }
             it.stats.steps += 1;
             total_steps += 1;
-            let before = State::from_array(y0);
-            let after = State::from_array(y1);
+            let before = state(model, &y0);
+            let after = state(model, &y1);
             if opts.dense_peaks {
                 for th in [0.25, 0.5, 0.75] {
-                    let ym = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th);
-                    acc.note_pressures(ym[1], ym[2]);
+                    let ym = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th, it.len);
+                    acc.note_pressures(&ym, n_nodes);
                 }
             }
             acc.add_span(
@@ -1101,13 +1163,14 @@ impl PeriodStepper for AdaptiveRun<'_> {
                     tank_open,
                     prev_open,
                     stop_energy,
-                    clamped: modes.clamp_switch || modes.clamp_back,
+                    clamped: modes.any_clamped(),
                 },
             );
             prev_open = (load_open, tank_open);
             y = y1;
             match sample_dt {
                 None => obs.observe(&Sample {
+                    model,
                     period,
                     t: period as f64 * period_len + phase,
                     phase,
@@ -1127,14 +1190,22 @@ impl PeriodStepper for AdaptiveRun<'_> {
                         let ys = if th >= 1.0 {
                             after
                         } else {
-                            let mut v =
-                                hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, if th > 0.0 { th } else { 0.0 });
-                            v[0] = y0[0] + (y1[0] - y0[0]) * th;
-                            State::from_array(v)
+                            let mut v = hermite(
+                                &y0,
+                                &p0.d,
+                                &att.y1,
+                                &att.end.d,
+                                h_used,
+                                if th > 0.0 { th } else { 0.0 },
+                                it.len,
+                            );
+                            v[SPOOL] = y0[SPOOL] + (y1[SPOOL] - y0[SPOOL]) * th;
+                            state(model, &v)
                         };
                         let ph = phase0 + th * h_used;
                         let eval = model.eval(&ys);
                         obs.observe(&Sample {
+                            model,
                             period,
                             t: ts,
                             phase: ph,
@@ -1172,7 +1243,7 @@ impl PeriodStepper for AdaptiveRun<'_> {
     }
 
     fn state(&self) -> State {
-        State::from_array(self.y)
+        state(self.model, &self.y)
     }
 
     fn total_steps(&self) -> u64 {
@@ -1184,67 +1255,68 @@ impl PeriodStepper for AdaptiveRun<'_> {
     }
 }
 
-/// Apply state event `k` at the end state `y` of the step that reached it.
+/// Apply state event `k` at the end state `y` of the step that reached it (`edges`: the
+/// integrator's edges; `sides`: which side of each its body was on at the step's start).
+#[allow(clippy::too_many_arguments)]
 fn apply_event(
     model: &Model,
+    edges: &([(usize, f64); MAX_EDGES], usize),
     k: usize,
     y: &mut Vec9,
     m: &mut Modes,
     end: &Point,
     stop_energy: &mut f64,
-    unlock_right: bool,
+    sides: &Sides,
 ) {
-    let c = &model.c;
-    match k {
-        k if k < EV_UNLOCK => {
-            let (i, high) = (k / 2, k % 2 == 1);
-            let b = Body::ALL[i];
-            let (ix, iv) = b.slots();
-            let contact = &mut m.bodies[i];
-            if *contact == Contact::Free {
-                // impact: snap onto the stop; a piston's kinetic energy goes to the ledger
-                if b.in_ledger() {
-                    *stop_energy += 0.5 * model.mass(b) * y[iv] * y[iv];
-                }
-                y[ix] = if high { model.travel(b) } else { 0.0 };
-                y[iv] = 0.0;
-                let a = model.acceleration(b, &State::from_array(*y));
-                *contact = match (high, a) {
-                    (false, a) if a > 0.0 => Contact::Free,
-                    (false, _) => Contact::AtLow,
-                    (true, a) if a < 0.0 => Contact::Free,
-                    _ => Contact::AtHigh,
-                };
-            } else {
-                let a = model.acceleration(b, &State::from_array(*y));
-                let leaves = if *contact == Contact::AtLow { a > 0.0 } else { a < 0.0 };
-                if leaves {
-                    *contact = Contact::Free;
-                }
+    let sys = model.system();
+    if k < EV_EDGE {
+        let (i, high) = (k / 2, k % 2 == 1);
+        let b = &sys.bodies[i];
+        let ix = sys.body_slot(i);
+        let iv = ix + 1;
+        let contact = m.bodies[i];
+        if contact == Contact::Free {
+            // impact: snap onto the stop; a piston's kinetic energy goes to the ledger
+            if b.energy.is_some() {
+                *stop_energy += 0.5 * b.mass * y[iv] * y[iv];
+            }
+            y[ix] = if high { b.travel } else { 0.0 };
+            y[iv] = 0.0;
+            let a = model.acceleration(i, &state(model, y));
+            m.bodies[i] = match (high, a) {
+                (false, a) if a > 0.0 => Contact::Free,
+                (false, _) => Contact::AtLow,
+                (true, a) if a < 0.0 => Contact::Free,
+                _ => Contact::AtHigh,
+            };
+        } else {
+            let a = model.acceleration(i, &state(model, y));
+            let leaves = if contact == Contact::AtLow { a > 0.0 } else { a < 0.0 };
+            if leaves {
+                m.bodies[i] = Contact::Free;
             }
         }
-        EV_UNLOCK => {
-            // the lock port edge: land on the far side of it
-            let xu = c.unlock_distance;
-            if unlock_right {
-                if y[3] >= xu {
-                    y[3] = xu - 4.0 * f64::EPSILON * xu;
-                }
-            } else if y[3] < xu {
-                y[3] = xu;
+    } else if k < EV_FLOOR {
+        // an edge (the lock port's unlock point): land on the far side of it
+        let e = k - EV_EDGE;
+        let (slot, xu) = edges.0[e];
+        if sides[e] {
+            if y[slot] >= xu {
+                y[slot] = xu - 4.0 * f64::EPSILON * xu;
             }
+        } else if y[slot] < xu {
+            y[slot] = xu;
         }
-        _ => {
-            let (ip, clamp, q) =
-                if k == EV_SWITCH { (1, &mut m.clamp_switch, end.q.0) } else { (2, &mut m.clamp_back, end.q.1) };
-            if *clamp {
-                if q > 0.0 {
-                    *clamp = false;
-                }
-            } else {
-                y[ip] = c.pressure_floor;
-                *clamp = q < 0.0;
+    } else {
+        let n = k - EV_FLOOR;
+        let q = end.q[n];
+        if m.clamps[n] {
+            if q > 0.0 {
+                m.clamps[n] = false;
             }
+        } else {
+            y[node_slot(n)] = model.c.pressure_floor;
+            m.clamps[n] = q < 0.0;
         }
     }
 }

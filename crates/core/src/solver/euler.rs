@@ -3,19 +3,17 @@
 //! One step: spool position; port areas; flows from the pressures and positions at the start of
 //! the step; each body's acceleration, then v += a dt, x += v dt (new v), then the stops; then
 //! bulk moduli and pressures, whose volume terms use the new positions and velocities
-//! (model-notes). The bodies are the layout's ([`Body::ALL`]).
+//! (model-notes). The bodies and nodes are the system's ([`crate::components::System`]).
 
-use crate::circuit::Presence;
+use crate::components::volume;
+use crate::components::{MAX_NODES, SPOOL, node_slot};
 use crate::error::Error;
-use crate::layout::Body;
 use crate::metrics::{CycleReport, PeriodAccumulator, StepRecord};
-use crate::model::{Eval, Model};
+use crate::model::{Eval, Model, PerNode};
 use crate::params::Case;
 use crate::periodic::{
     NoObserver, Observer, Outcome, PeriodStepper, STOP_CHECK_STEPS, Sample, SolveStats, run_periods,
 };
-use crate::piston::apply_stops;
-use crate::pressure;
 use crate::state::State;
 use crate::validity::SolverEvidence;
 use crate::valve::{self, SpoolMotion};
@@ -29,74 +27,86 @@ pub struct StepOutcome {
     pub eval: Eval,
     /// Commanded spool motion during the step.
     pub motion: SpoolMotion,
-    /// Net inflows of the switched and back volumes used by the step, m^3/s.
-    pub net_inflow: (f64, f64),
+    /// Net inflow of each node used by the step, m^3/s.
+    pub net_inflow: PerNode,
     /// Pressure changes before the cavitation clamp, Pa.
-    pub dp_unclamped: (f64, f64),
-    /// Compliance V / beta_e of the two chambers used by the step, m^3/Pa.
-    pub compliance: (f64, f64),
-    /// Kinetic energy the piston brought into a stop in this step (from its velocity at the start
-    /// of the step; a piston resting on a stop brings none), J.
+    pub dp_unclamped: PerNode,
+    /// Compliance V / beta_e of each node used by the step, m^3/Pa.
+    pub compliance: PerNode,
+    /// Kinetic energy the pistons brought into a stop in this step (from their velocity at the
+    /// start of the step; a piston resting on a stop brings none), J.
     pub stop_energy: f64,
-    /// Whether the cavitation clamp acted on (switch, back).
-    pub clamped: (bool, bool),
+    /// Whether the cavitation clamp acted on any node.
+    pub clamped: bool,
+}
+
+impl StepOutcome {
+    /// An outcome to be filled by [`step_into`].
+    pub fn empty() -> Self {
+        StepOutcome {
+            next: State::default(),
+            eval: Eval::default(),
+            motion: SpoolMotion::Hold,
+            net_inflow: [0.0; MAX_NODES],
+            dp_unclamped: [0.0; MAX_NODES],
+            compliance: [0.0; MAX_NODES],
+            stop_energy: 0.0,
+            clamped: false,
+        }
+    }
 }
 
 /// One thesis Euler step from `y` at phase `phase` (t mod T) with step `dt`.
 #[inline]
 pub fn step(model: &Model, phase: f64, dt: f64, y: &State) -> StepOutcome {
+    let mut out = StepOutcome::empty();
+    step_into(model, phase, dt, y, &mut out);
+    out
+}
+
+/// [`step`] into `out` (the hot loop keeps one outcome instead of copying a new one each step).
+#[inline(always)]
+pub fn step_into(model: &Model, phase: f64, dt: f64, y: &State, out: &mut StepOutcome) {
     let c = &model.c;
+    let sys = model.system();
     // 1. spool position (Eq 4.3)
     let motion = model.c.schedule.motion(phase);
-    let spool = valve::spool_step(y.spool, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank, dt);
+    let spool = valve::spool_step(y.y[SPOOL], motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank, dt);
     // 2-3. areas and flows: new spool, old pressures and positions
-    let at = State { spool, ..*y };
-    let eval = model.eval(&at);
-    // 4. pistons and discs (Eqs 2.25-2.35): every body of the layout, from the old state
-    let old = y.to_array();
-    let mut new = at.to_array();
+    let next = &mut out.next;
+    *next = *y;
+    next.y[SPOOL] = spool;
+    model.eval_into(next, &mut out.eval);
+    // 4. pistons and discs (Eqs 2.25-2.35): every body of the system, from the old state
     let mut stop_energy = 0.0;
-    for body in Body::ALL {
-        let (ix, iv) = body.slots();
-        let (x, v) = match model.presence(body) {
-            Presence::Free => {
-                let v = old[iv] + model.acceleration(body, y) * dt;
-                let (x, v_after, stopped) = apply_stops(old[ix] + v * dt, v, model.travel(body));
-                if stopped && body.in_ledger() {
-                    stop_energy += 0.5 * model.mass(body) * old[iv] * old[iv];
-                }
-                (x, v_after)
-            }
-            p => (p.hold().unwrap_or(0.0), 0.0),
-        };
-        new[ix] = x;
-        new[iv] = v;
+    let p_old = model.pressures(y);
+    for (i, b) in sys.bodies().iter().enumerate() {
+        let ix = sys.body_slot(i);
+        let (x, v, stopped) = model.body_step(i, y, &p_old, dt);
+        if stopped && b.energy.is_some() {
+            stop_energy += 0.5 * b.mass * y.y[ix + 1] * y.y[ix + 1];
+        }
+        next.y[ix] = x;
+        next.y[ix + 1] = v;
     }
-    let bodies = State::from_array(new);
-    // 5. bulk moduli (old pressures) and pressures (new x_p, v_p)
-    let (b_s, b_b) = model.bulk_moduli(y);
-    let (vol_s, vol_b) = model.volumes(bodies.x_piston, bodies.x_passive);
-    let (q_s, q_b) = model.net_inflows(&eval.flows, bodies.v_piston, bodies.v_passive);
-    let dp_s = pressure::rate(b_s, vol_s, q_s) * dt;
-    let dp_b = pressure::rate(b_b, vol_b, q_b) * dt;
+    // 5. bulk moduli (old pressures) and pressures (new positions and velocities)
+    let b = model.bulk_moduli(y);
+    let vol = model.volumes(next);
+    let q = model.net_inflows(&out.eval.flows, next);
     let floor = c.pressure_floor;
-    let p_s = y.p_switch + dp_s;
-    let p_b = y.p_back + dp_b;
-    let next = State {
-        p_switch: if p_s < floor { floor } else { p_s },
-        p_back: if p_b < floor { floor } else { p_b },
-        ..bodies
-    };
-    StepOutcome {
-        next,
-        eval,
-        motion,
-        net_inflow: (q_s, q_b),
-        dp_unclamped: (dp_s, dp_b),
-        compliance: (vol_s / b_s, vol_b / b_b),
-        stop_energy,
-        clamped: (p_s < floor, p_b < floor),
+    let mut clamped = false;
+    for n in 0..sys.n_nodes {
+        let dp = volume::rate(b[n], vol[n], q[n]) * dt;
+        let p = y.y[node_slot(n)] + dp;
+        out.dp_unclamped[n] = dp;
+        out.compliance[n] = vol[n] / b[n];
+        clamped |= p < floor;
+        next.y[node_slot(n)] = if p < floor { floor } else { p };
     }
+    out.motion = motion;
+    out.net_inflow = q;
+    out.stop_energy = stop_energy;
+    out.clamped = clamped;
 }
 
 /// Simulate a case to cyclic steady state with the thesis solver (whatever the settings say);
@@ -130,15 +140,8 @@ pub struct EulerRun<'m> {
 impl<'m> EulerRun<'m> {
     /// A run of `model` at step `dt` from state `y`.
     pub fn new(model: &'m Model, dt: f64, y: &State) -> Self {
-        let first = model.eval(y).areas;
-        EulerRun {
-            model,
-            clock: Clock::new(model.c.schedule.period, dt),
-            dt,
-            n: 0,
-            y: *y,
-            prev_open: (first.load_port > 0.0, first.tank_port > 0.0),
-        }
+        let first = model.ports_open(&model.eval(y));
+        EulerRun { model, clock: Clock::new(model.c.schedule.period, dt), dt, n: 0, y: *y, prev_open: first }
     }
 }
 
@@ -150,8 +153,9 @@ impl PeriodStepper for EulerRun<'_> {
         let mut acc = PeriodAccumulator::new(model, &self.y);
         // the phase at the start of each step is the one the step before ended at
         let mut phase_start = self.clock.phase(self.n);
+        let mut out = StepOutcome::empty();
         loop {
-            let out = step(model, phase_start, dt, &self.y);
+            step_into(model, phase_start, dt, &self.y, &mut out);
             self.n += 1;
             let t_end = self.n as f64 * dt;
             model.check(t_end, &out.next)?;
@@ -169,13 +173,14 @@ impl PeriodStepper for EulerRun<'_> {
                     compliance: out.compliance,
                     dp_unclamped: out.dp_unclamped,
                     stop_energy: out.stop_energy,
-                    clamped: out.clamped.0 || out.clamped.1,
+                    clamped: out.clamped,
                     prev_open: self.prev_open,
                 },
             );
-            self.prev_open = (out.eval.areas.load_port > 0.0, out.eval.areas.tank_port > 0.0);
+            self.prev_open = model.ports_open(&out.eval);
             self.y = out.next;
             obs.observe(&Sample {
+                model,
                 period,
                 t: t_end,
                 phase: phase_in,

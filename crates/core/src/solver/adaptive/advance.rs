@@ -9,9 +9,8 @@
 //! command into spool motions (with the valve's delays) and splits its communication steps
 //! where the motion changes.
 
-use super::{
-    Accepted, Contact, Integrator, Modes, N_BODIES, Options, Point, Vec9, apply_event, hermite, pin_held_bodies, settle,
-};
+use super::{Accepted, Integrator, Modes, Options, Point, Vec9, apply_event, hermite, pin_held_bodies, settle, state};
+use crate::components::{MAX_NODES, SPOOL, node_slot};
 use crate::error::Error;
 use crate::metrics::Integrals;
 use crate::model::{Eval, Model};
@@ -38,8 +37,7 @@ fn constant_schedule(motion: SpoolMotion) -> Schedule {
 /// The model of `case` as the adaptive solver integrates it (its laminar orifice core).
 pub fn model(case: &Case, opts: &Options) -> Result<Model, Error> {
     let mut m = Model::new(case)?;
-    m.c.laminar_pressure = opts.laminar_pressure;
-    m.c.sqrt_laminar_pressure = crate::math::sqrt(opts.laminar_pressure);
+    m.set_laminar_pressure(opts.laminar_pressure);
     Ok(m)
 }
 
@@ -55,16 +53,25 @@ pub struct Stepper {
     opts: Options,
     integrals: Integrals,
     stats: SolveStats,
-    peaks: (f64, f64),
+    /// Each node's highest pressure since the last [`Stepper::take_peaks`].
+    peaks: [f64; MAX_NODES],
+    /// The state's length.
+    len: usize,
+    /// How many nodes the model has.
+    n_nodes: usize,
 }
 
 impl Stepper {
     /// A run at time 0 from the model's initial state (spool at tank, pressures at tank
     /// pressure, piston seated or held, discs closed), bodies settled on their stops.
     pub fn new(model: &Model, opts: &Options) -> Self {
-        let mut y = model.initial_state().to_array();
-        let mut modes = Modes { bodies: [Contact::Free; N_BODIES], clamp_switch: false, clamp_back: false };
+        let mut y = model.initial_state().y;
+        let mut modes = Modes::FREE;
         settle(model, &mut y, &mut modes);
+        let mut peaks = [0.0; MAX_NODES];
+        for (n, p) in peaks.iter_mut().enumerate().take(model.system().n_nodes) {
+            *p = y[node_slot(n)];
+        }
         Stepper {
             y,
             modes,
@@ -73,7 +80,9 @@ impl Stepper {
             opts: *opts,
             integrals: Integrals::default(),
             stats: SolveStats::default(),
-            peaks: (y[1], y[2]),
+            peaks,
+            len: model.len(),
+            n_nodes: model.system().n_nodes,
         }
     }
 
@@ -84,7 +93,7 @@ impl Stepper {
 
     /// The state now.
     pub fn state(&self) -> State {
-        State::from_array(self.y)
+        State { y: self.y, len: self.len }
     }
 
     /// Areas and flows at the state now (with the inputs of `model`).
@@ -102,12 +111,14 @@ impl Stepper {
         self.stats
     }
 
-    /// The highest switched- and back-volume pressures, Pa, since the last call (or the start),
-    /// from the step end points and each step's interpolant at its quarter points; restarts them
-    /// at the pressures now.
-    pub fn take_peaks(&mut self) -> (f64, f64) {
+    /// Each node's highest pressure, Pa, since the last call (or the start), from the step end
+    /// points and each step's interpolant at its quarter points; restarts them at the pressures
+    /// now.
+    pub fn take_peaks(&mut self) -> [f64; MAX_NODES] {
         let p = self.peaks;
-        self.peaks = (self.y[1], self.y[2]);
+        for (n, q) in self.peaks.iter_mut().enumerate().take(self.n_nodes) {
+            *q = self.y[node_slot(n)];
+        }
         p
     }
 
@@ -130,14 +141,14 @@ impl Stepper {
             if self.t >= t1 {
                 break Ok(());
             }
-            let bound = it.bound(0.0, y[0], motion, t1 - self.t);
+            let bound = it.bound(0.0, y[SPOOL], motion, t1 - self.t);
             let p0 = match fsal.take() {
                 Some(p) => p,
                 None => it.point(PHASE, &y, &modes),
             };
             // one accepted step, as in a periodic run; a step cut short by the end of the
             // stretch keeps the size it had
-            let Accepted { att, h_used, reached, aim, unlock_right } =
+            let Accepted { att, h_used, reached, aim, sides } =
                 match it.accepted_step(PHASE, &y, &p0, &modes, &bound, &mut h, &mut attempts, self.t, true) {
                     Ok(a) => a,
                     Err(e) => break Err(e),
@@ -149,10 +160,10 @@ impl Stepper {
                 _ => self.t + h_used,
             };
             if let (true, Some(sp)) = (reached, bound.spool) {
-                y1[0] = sp;
+                y1[SPOOL] = sp;
             }
             pin_held_bodies(&m, &mut y1);
-            if let Err(e) = m.check(t_new, &State::from_array(y1)) {
+            if let Err(e) = m.check(t_new, &state(&m, &y1)) {
                 break Err(e);
             }
             let mut stop_energy = 0.0;
@@ -160,26 +171,25 @@ impl Stepper {
             if let Some(k) = aim {
                 it.stats.events += 1;
                 changed = true;
-                apply_event(&m, k, &mut y1, &mut modes, &att.end, &mut stop_energy, unlock_right);
+                apply_event(&m, &it.edges, k, &mut y1, &mut modes, &att.end, &mut stop_energy, &sides);
             }
             if reached {
                 it.stats.events += 1;
             }
             it.stats.steps += 1;
             self.integrals.add_scaled(1.0, &att.integrals);
-            let mut note = |ps: f64, pb: f64| {
-                if ps > self.peaks.0 {
-                    self.peaks.0 = ps;
-                }
-                if pb > self.peaks.1 {
-                    self.peaks.1 = pb;
+            let n_nodes = m.system().n_nodes;
+            let mut note = |y: &Vec9| {
+                for (n, peak) in self.peaks.iter_mut().enumerate().take(n_nodes) {
+                    if y[node_slot(n)] > *peak {
+                        *peak = y[node_slot(n)];
+                    }
                 }
             };
             for th in [0.25, 0.5, 0.75] {
-                let ym = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th);
-                note(ym[1], ym[2]);
+                note(&hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th, it.len));
             }
-            note(y1[1], y1[2]);
+            note(&y1);
             y = y1;
             self.t = t_new;
             if !changed {
@@ -241,8 +251,9 @@ mod tests {
                     st.advance(&m, schedule_motion(&sched, w[0], w[1]), t0 + w[1]).unwrap();
                 }
             }
-            let i = st.integrals();
-            last = ((i.pump_j - start.pump_j, i.load_j - start.load_j), st.take_peaks());
+            let i = *st.integrals();
+            let pk = st.take_peaks();
+            last = ((i.pump_j() - start.pump_j(), i.load_j() - start.load_j()), (pk[0], pk[1]));
         }
         let (last, peaks) = last;
         let r = &periodic.report;
@@ -272,9 +283,11 @@ mod tests {
         }
         let (a, b) = (long.state(), short.state());
         assert_eq!(short.time(), 0.05);
-        assert!(((a.p_switch - b.p_switch) / a.p_switch).abs() < 1e-3, "{a} vs {b}");
-        assert!(((a.p_back - b.p_back) / a.p_back).abs() < 1e-3, "{a} vs {b}");
-        let (ea, eb) = (long.integrals().pump_j, short.integrals().pump_j);
+        for n in 0..2 {
+            let (pa, pb) = (a.y[node_slot(n)], b.y[node_slot(n)]);
+            assert!(((pa - pb) / pa).abs() < 1e-3, "{:?} vs {:?}", a.as_slice(), b.as_slice());
+        }
+        let (ea, eb) = (long.integrals().pump_j(), short.integrals().pump_j());
         assert!(((ea - eb) / ea).abs() < 1e-3, "{ea} vs {eb}");
     }
 }

@@ -111,3 +111,75 @@ impl LeakGeometry {
         }
     }
 }
+
+/// Eq 2.23: the leakage past the piston's front land, from the switched volume to its back
+/// volume.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrontGap {
+    /// The switched volume.
+    pub from: super::Port,
+    /// The back volume.
+    pub to: super::Port,
+    /// Slot of the piston's position.
+    pub piston: usize,
+    /// The gap's geometry.
+    pub geometry: LeakGeometry,
+}
+
+/// Eq 2.24: the leakage past the piston's rear land, from its back volume to tank.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BackGap {
+    /// The back volume.
+    pub from: super::Port,
+    /// Slot of the piston's position.
+    pub piston: usize,
+    /// The gap's geometry.
+    pub geometry: LeakGeometry,
+}
+
+impl super::Law for FrontGap {
+    fn ports(&self) -> (super::Port, super::Port) {
+        (self.from, self.to)
+    }
+
+    #[inline(always)]
+    fn flow(&self, _env: &super::Env, p: &super::Pressures, y: &[f64], _area: f64) -> f64 {
+        self.geometry.front_flow(y[self.piston], p[self.from.ix()], p[self.to.ix()])
+    }
+
+    fn partials(&self, _env: &super::Env, p: &super::Pressures, y: &[f64], _area: f64) -> super::Partials {
+        let (ps, pb, px) = self.geometry.front_flow_partials(y[self.piston], p[self.from.ix()], p[self.to.ix()]);
+        let mut d = super::Partials::default();
+        d.push(super::port_slot(self.from), ps);
+        d.push(super::port_slot(self.to), pb);
+        d.push(Some(self.piston), px);
+        d
+    }
+
+    fn line(&self) -> super::Line {
+        super::Line::PistonLeakage
+    }
+}
+
+impl super::Law for BackGap {
+    fn ports(&self) -> (super::Port, super::Port) {
+        (self.from, super::Port::TANK)
+    }
+
+    #[inline(always)]
+    fn flow(&self, env: &super::Env, p: &super::Pressures, y: &[f64], _area: f64) -> f64 {
+        self.geometry.back_flow(y[self.piston], p[self.from.ix()], env.tank_pressure)
+    }
+
+    fn partials(&self, env: &super::Env, p: &super::Pressures, y: &[f64], _area: f64) -> super::Partials {
+        let (pb, px) = self.geometry.back_flow_partials(y[self.piston], p[self.from.ix()], env.tank_pressure);
+        let mut d = super::Partials::default();
+        d.push(super::port_slot(self.from), pb);
+        d.push(Some(self.piston), px);
+        d
+    }
+
+    fn line(&self) -> super::Line {
+        super::Line::PistonLeakage
+    }
+}

@@ -1,0 +1,80 @@
+//! The valve's load path: the load port (Eqs 2.4-2.5) in series with the load-line check valve
+//! (Eqs 2.15-2.16), or the check valve alone in the check-valve control circuit (section 4.3).
+
+use super::{Env, Law, Line, Partials, Port, Pressures, SPOOL, port_slot};
+use crate::circuit::LoadPath as Route;
+use crate::math;
+use crate::orifice;
+
+/// The load path from the switched volume to the load line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoadPath {
+    /// The node it drains (the switched volume).
+    pub from: Port,
+    /// Through the valve's load port, or the check valve alone.
+    pub route: Route,
+    /// Load port height x_l, m.
+    pub port_height: f64,
+    /// Load port base b_l, m.
+    pub port_base: f64,
+    /// Cd*A of the load-line check valve, m^2.
+    pub check_cda: f64,
+    /// P_load + P_ll: no flow below it, Pa absolute.
+    pub threshold: f64,
+}
+
+/// Eqs 2.4-2.5: load port area A_l = b_l * max(x_l - s, 0).
+pub fn load_port_area(s: f64, load_port_height: f64, load_port_base: f64) -> f64 {
+    let open = load_port_height - s;
+    if open > 0.0 { load_port_base * open } else { 0.0 }
+}
+
+impl Law for LoadPath {
+    fn ports(&self) -> (Port, Port) {
+        (self.from, Port::LOAD)
+    }
+
+    /// The valve's load port area (also in the check-valve circuit, where the valve only opens
+    /// and closes the tank path but its load port still defines the control valve duty).
+    #[inline(always)]
+    fn area(&self, y: &[f64]) -> f64 {
+        load_port_area(y[SPOOL], self.port_height, self.port_base)
+    }
+
+    /// Eq 2.16 (with the laminar core of [`orifice::flow_laminar`]); the static check valve
+    /// alone passes no flow below its cracking pressure.
+    #[inline(always)]
+    fn flow(&self, env: &Env, p: &Pressures, _y: &[f64], area: f64) -> f64 {
+        let (pl, sp) = (env.laminar_pressure, env.sqrt_laminar_pressure);
+        let dp = p[self.from.ix()] - self.threshold;
+        match self.route {
+            Route::Valve => orifice::load_path_flow_laminar(env.cd * area, self.check_cda, env.sqrt_2_rho, dp, pl, sp),
+            Route::CheckValve if dp > 0.0 => orifice::flow_laminar(self.check_cda, env.sqrt_2_rho, dp, pl, sp),
+            Route::CheckValve => 0.0,
+        }
+    }
+
+    fn partials(&self, env: &Env, p: &Pressures, _y: &[f64], area: f64) -> Partials {
+        let (pl, sp) = (env.laminar_pressure, env.sqrt_laminar_pressure);
+        let k = env.sqrt_2_rho;
+        let dp = p[self.from.ix()] - self.threshold;
+        let slope = math::signed_sqrt_laminar_slope(dp, pl, sp);
+        let mut d = Partials::default();
+        match self.route {
+            Route::Valve if dp > 0.0 && area > 0.0 => {
+                d.push(port_slot(self.from), orifice::series(env.cd * area, self.check_cda) * k * slope)
+            }
+            Route::CheckValve if dp > 0.0 => d.push(port_slot(self.from), self.check_cda * k * slope),
+            _ => {}
+        }
+        d
+    }
+
+    fn line(&self) -> Line {
+        Line::ValveLoadPath
+    }
+
+    fn delivers(&self) -> Option<Line> {
+        Some(Line::Load)
+    }
+}

@@ -1,0 +1,439 @@
+//! The circuit's components, one file each, and the system they are assembled into.
+//!
+//! A lumped hydraulic circuit splits into three kinds of component (docs/architecture.md):
+//!
+//! - **nodes** ([`volume::Volume`]): chambers with a pressure state and a compliance (the
+//!   switched volume, the back volume behind each locking piston, an accumulator's oil side);
+//! - **restrictions** ([`Restriction`]): a flow between two ports from their pressures and an
+//!   opening (the pump as a flow source, the valve's load path and tank port, the check valves,
+//!   the lock port, the leakage gaps, the relief valve, an accumulator's inlet);
+//! - **bodies** ([`body::Body`]): a mass on a spring between two stops, pushed by the pressures
+//!   of two ports, whose motion displaces volume in its nodes (the locking and the passive
+//!   pistons, the check-valve discs).
+//!
+//! Each component's file declares its ports, its law (flow or force) with its Jacobian terms,
+//! its events (a body's stops, a port's opening edge), its ledger line and its state's nominal
+//! scale. A circuit ([`crate::circuit`]) is a [`System`]: lists of instances built from the
+//! parameters. The layout of the state vector follows the lists: the spool (slot
+//! [`SPOOL`]), then each node's pressure, then each body's position and velocity. Model, solvers,
+//! metrics, traces and the Jacobian loop over the lists; none of them knows a component's slots.
+//!
+//! The order of the lists is the order every sum runs in (net inflows, ledger lines, Jacobian
+//! entries), so results are bit-identical whatever the number of instances elsewhere.
+
+pub mod accumulator;
+pub mod body;
+pub mod check_valve;
+pub mod leakage;
+pub mod load_path;
+pub mod lock_port;
+pub mod locking_piston;
+pub mod passive;
+pub mod pump;
+pub mod relief;
+pub mod tank_port;
+pub mod volume;
+
+use body::Body;
+use volume::Volume;
+
+/// Slot of the spool position: the valve's prescribed motion (Eq 4.3) comes first in every layout.
+pub const SPOOL: usize = 0;
+/// Most nodes a circuit can have.
+pub const MAX_NODES: usize = 4;
+/// Most bodies a circuit can have.
+pub const MAX_BODIES: usize = 8;
+/// Most restrictions a circuit can have.
+pub const MAX_RESTRICTIONS: usize = 20;
+/// Most state components: the spool, every node's pressure, every body's position and velocity.
+pub const MAX_STATES: usize = 1 + MAX_NODES + 2 * MAX_BODIES;
+
+/// Where a component connects: a node of the circuit (its index in [`System::nodes`]) or one of
+/// the two lines held at a fixed pressure; an index into a [`Pressures`] array, so a law reads
+/// any port's pressure without a branch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Port(u8);
+
+impl Port {
+    /// The tank line, at P_tank.
+    pub const TANK: Port = Port(MAX_NODES as u8);
+    /// The load line, at P_load.
+    pub const LOAD: Port = Port(MAX_NODES as u8 + 1);
+
+    /// Node `i` of the circuit.
+    pub const fn node(i: usize) -> Port {
+        assert!(i < MAX_NODES);
+        Port(i as u8)
+    }
+
+    /// The node's index, or `None` for the tank and load lines.
+    #[inline(always)]
+    pub const fn node_index(self) -> Option<usize> {
+        if (self.0 as usize) < MAX_NODES { Some(self.0 as usize) } else { None }
+    }
+
+    /// Its index in a [`Pressures`] array (masked to the array's length, which is a power of
+    /// two, so indexing needs no bounds check in the hot loop).
+    #[inline(always)]
+    pub const fn ix(self) -> usize {
+        (self.0 as usize) & (PORTS - 1)
+    }
+}
+
+/// Length of a per-port array: every node, the tank and the load line, rounded up to a power of
+/// two (see [`Port::ix`]).
+pub const PORTS: usize = (MAX_NODES + 2).next_power_of_two();
+
+/// The pressure at every port, Pa absolute: the nodes' from the state, then P_tank and P_load.
+pub type Pressures = [f64; PORTS];
+
+/// What the laws need besides the state: the fixed pressures and the orifice constants.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Env {
+    /// P_tank, Pa absolute.
+    pub tank_pressure: f64,
+    /// P_load, Pa absolute.
+    pub load_pressure: f64,
+    /// Cd of every orifice (Table 2.1).
+    pub cd: f64,
+    /// sqrt(2 / rho).
+    pub sqrt_2_rho: f64,
+    /// Laminar transition pressure of the orifice laws, Pa: 0 (the thesis' square-root law, and
+    /// always for the Euler solver); the adaptive solver sets its regularisation here.
+    pub laminar_pressure: f64,
+    /// sqrt(laminar_pressure).
+    pub sqrt_laminar_pressure: f64,
+}
+
+impl Env {
+    /// The pressure at every port in state `y` of a circuit with `n_nodes` nodes.
+    #[inline(always)]
+    pub fn pressures(&self, y: &[f64], n_nodes: usize) -> Pressures {
+        let mut p = [0.0; PORTS];
+        p[..n_nodes].copy_from_slice(&y[node_slot(0)..node_slot(n_nodes)]);
+        p[Port::TANK.ix()] = self.tank_pressure;
+        p[Port::LOAD.ix()] = self.load_pressure;
+        p
+    }
+
+    /// The pressure at `port` measured from the tank line, as the energy ledger reads it
+    /// (model-notes: fluid returned to tank carries no energy; at the tank port exactly 0).
+    #[inline(always)]
+    pub fn gauge(&self, port: Port, p: &Pressures) -> f64 {
+        p[port.ix()] - self.tank_pressure
+    }
+}
+
+/// Slot of node `i`'s pressure.
+#[inline(always)]
+pub const fn node_slot(i: usize) -> usize {
+    SPOOL + 1 + i
+}
+
+/// The state slot of a port's pressure, if it is a node.
+#[inline(always)]
+pub fn port_slot(port: Port) -> Option<usize> {
+    port.node_index().map(node_slot)
+}
+
+/// An energy ledger line: where a component's dissipated (or delivered) energy is booked. The
+/// JSON names of [`crate::metrics::Ledger`] are these lines' names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Line {
+    /// Hydraulic energy from the pump (the ledger's input).
+    Pump,
+    /// Delivered to load through the valve load path (numerator of Eq 4.1).
+    Load,
+    /// Delivered to load from the back volume through the back check valve.
+    LoadViaBackCv,
+    /// Throttled in the valve load port and the load-line check valve.
+    ValveLoadPath,
+    /// Throttled in the valve tank port.
+    ValveTankPort,
+    /// Throttled in the check valves behind the piston.
+    BackCheckValves,
+    /// Throttled in the lock port (and internal piston port).
+    LockPort,
+    /// Dissipated by laminar leakage past the piston.
+    PistonLeakage,
+    /// Dissipated by viscous friction on the pistons.
+    ViscousFriction,
+    /// Kinetic energy removed by the piston stops.
+    PistonStops,
+    /// Throttled in the relief valve.
+    ReliefValve,
+    /// Throttled in the accumulator's inlet.
+    AccumulatorInlet,
+}
+
+/// Number of [`Line`]s.
+pub const LINES: usize = 12;
+
+impl Line {
+    /// Every line, in ledger order (the order of [`crate::metrics::Ledger`]'s fields).
+    pub const ALL: [Line; LINES] = [
+        Line::Pump,
+        Line::Load,
+        Line::LoadViaBackCv,
+        Line::ValveLoadPath,
+        Line::ValveTankPort,
+        Line::BackCheckValves,
+        Line::LockPort,
+        Line::PistonLeakage,
+        Line::ViscousFriction,
+        Line::PistonStops,
+        Line::ReliefValve,
+        Line::AccumulatorInlet,
+    ];
+
+    /// Index in [`Line::ALL`].
+    #[inline(always)]
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// Partial derivatives of one flow with respect to state slots, in the order the law writes
+/// them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Partials {
+    /// (slot, d flow / d slot) pairs.
+    pub terms: [(usize, f64); 4],
+    /// How many of `terms` are set.
+    pub len: usize,
+}
+
+impl Partials {
+    /// Add a term (a port that is not a node has no slot and is skipped).
+    #[inline(always)]
+    pub fn push(&mut self, slot: Option<usize>, d: f64) {
+        if let Some(s) = slot {
+            self.terms[self.len] = (s, d);
+            self.len += 1;
+        }
+    }
+
+    /// The terms set.
+    #[inline(always)]
+    pub fn iter(&self) -> impl Iterator<Item = &(usize, f64)> {
+        self.terms[..self.len].iter()
+    }
+}
+
+/// What a restriction declares: its ports, its law and its ledger line.
+pub trait Law {
+    /// The ports it connects; its flow is positive from the first to the second.
+    fn ports(&self) -> (Port, Port);
+    /// Geometric open area at state `y`, m^2 (not multiplied by Cd; 0 for a restriction without
+    /// an opening, such as a leakage gap or the pump).
+    fn area(&self, _y: &[f64]) -> f64 {
+        0.0
+    }
+    /// Its flow at port pressures `p` and state `y` with open area `area` (from [`Law::area`]),
+    /// m^3/s.
+    fn flow(&self, env: &Env, p: &Pressures, y: &[f64], area: f64) -> f64;
+    /// The partial derivatives of [`Law::flow`] (the adaptive solver's Jacobian; on a kink, the
+    /// branch the state is on).
+    fn partials(&self, env: &Env, p: &Pressures, y: &[f64], area: f64) -> Partials;
+    /// The ledger line its throttling loss goes to: (P_from - P_to) Q, tank-referenced.
+    fn line(&self) -> Line;
+    /// The line its delivered energy P_load Q goes to, when it delivers to the load line.
+    fn delivers(&self) -> Option<Line> {
+        None
+    }
+    /// The slot of a body whose position moves an edge of its opening (the lock port), with the
+    /// position of the edge: solvers locate the instant the body crosses it as a state event
+    /// while the body moves, and metrics date the crossing (the unlock).
+    fn edge(&self) -> Option<(usize, f64)> {
+        None
+    }
+}
+
+/// Defines [`Restriction`], the enum of every restriction type, and its dispatch: a new type is
+/// one file implementing [`Law`] plus one line here.
+macro_rules! restrictions {
+    ($($variant:ident($ty:ty) = $doc:literal,)*) => {
+        /// A restriction of the circuit: one of the types below (static dispatch in the hot loop).
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub enum Restriction {
+            $(#[doc = $doc] $variant($ty),)*
+        }
+
+        impl Law for Restriction {
+            #[inline(always)]
+            fn ports(&self) -> (Port, Port) {
+                match self { $(Restriction::$variant(r) => r.ports(),)* }
+            }
+            #[inline(always)]
+            fn area(&self, y: &[f64]) -> f64 {
+                match self { $(Restriction::$variant(r) => r.area(y),)* }
+            }
+            #[inline(always)]
+            fn flow(&self, env: &Env, p: &Pressures, y: &[f64], area: f64) -> f64 {
+                match self { $(Restriction::$variant(r) => r.flow(env, p, y, area),)* }
+            }
+            #[inline(always)]
+            fn partials(&self, env: &Env, p: &Pressures, y: &[f64], area: f64) -> Partials {
+                match self { $(Restriction::$variant(r) => r.partials(env, p, y, area),)* }
+            }
+            #[inline(always)]
+            fn line(&self) -> Line {
+                match self { $(Restriction::$variant(r) => r.line(),)* }
+            }
+            #[inline(always)]
+            fn delivers(&self) -> Option<Line> {
+                match self { $(Restriction::$variant(r) => r.delivers(),)* }
+            }
+            #[inline(always)]
+            fn edge(&self) -> Option<(usize, f64)> {
+                match self { $(Restriction::$variant(r) => r.edge(),)* }
+            }
+        }
+    };
+}
+
+restrictions! {
+    Pump(pump::Pump) = "The fixed-displacement pump: a flow source from tank.",
+    LoadPath(load_path::LoadPath) = "The valve's load port in series with the load-line check valve (Eq 2.16).",
+    TankPort(tank_port::TankPort) = "The valve's tank port (Eqs 2.6, 2.14).",
+    CheckValve(check_valve::CheckValve) = "A disc check valve (Eqs 2.7, 2.17-2.18).",
+    FrontGap(leakage::FrontGap) = "Leakage past the piston's front land (Eq 2.23).",
+    LockPort(lock_port::LockPort) = "The lock port through the sleeve holes (Eqs 2.8, 2.19, 4.2).",
+    BackGap(leakage::BackGap) = "Leakage past the piston's rear land (Eq 2.24).",
+    Relief(relief::Relief) = "A relief valve.",
+    AccumulatorInlet(accumulator::Inlet) = "The orifice from the switched volume into an accumulator (Eq 2.3).",
+}
+
+/// What the hot loop reads of a restriction without dispatching on its type: its ports and its
+/// ledger lines (the same values as [`Law::ports`], [`Law::line`], [`Law::delivers`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Meta {
+    /// Its first port (flow leaves it).
+    pub from: Port,
+    /// Its second port (flow enters it).
+    pub to: Port,
+    /// Its throttling line (the pump's: the ledger's input).
+    pub line: Line,
+    /// The line of the energy it delivers to the load line, if any.
+    pub delivers: Option<Line>,
+}
+
+/// What a circuit is made of: nodes, bodies and restrictions, each list in the order the
+/// layout and every sum follow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct System {
+    /// The nodes; node 0 is the switched volume, the node the pump and valve connect.
+    pub nodes: [Volume; MAX_NODES],
+    /// How many of `nodes` the circuit has.
+    pub n_nodes: usize,
+    /// The bodies (free or held; an absent body is not in the list).
+    pub bodies: [Body; MAX_BODIES],
+    /// How many of `bodies` the circuit has.
+    pub n_bodies: usize,
+    /// The restrictions.
+    pub restrictions: [Restriction; MAX_RESTRICTIONS],
+    /// How many of `restrictions` the circuit has.
+    pub n_restrictions: usize,
+    /// Each restriction's ports and lines.
+    pub meta: [Meta; MAX_RESTRICTIONS],
+}
+
+impl System {
+    /// An empty system (add components with [`System::add_node`] and the like).
+    pub const fn empty() -> Self {
+        System {
+            nodes: [Volume::PLACEHOLDER; MAX_NODES],
+            n_nodes: 0,
+            bodies: [Body::PLACEHOLDER; MAX_BODIES],
+            n_bodies: 0,
+            restrictions: [Restriction::Pump(pump::Pump { to: Port::TANK, flow: 0.0 }); MAX_RESTRICTIONS],
+            n_restrictions: 0,
+            meta: [Meta { from: Port::TANK, to: Port::TANK, line: Line::Pump, delivers: None }; MAX_RESTRICTIONS],
+        }
+    }
+
+    /// Add a node; its port.
+    pub fn add_node(&mut self, v: Volume) -> Port {
+        assert!(self.n_nodes < MAX_NODES, "a circuit has at most {MAX_NODES} nodes");
+        assert!(self.n_bodies == 0, "nodes are added before bodies (the layout puts them first)");
+        self.nodes[self.n_nodes] = v;
+        self.n_nodes += 1;
+        Port::node(self.n_nodes - 1)
+    }
+
+    /// Add a body; the slot of its position (its velocity is the next slot). Bodies are added
+    /// after every node, so the layout is the nodes' pressures then the bodies.
+    pub fn add_body(&mut self, b: Body) -> usize {
+        assert!(self.n_bodies < MAX_BODIES, "a circuit has at most {MAX_BODIES} bodies");
+        self.bodies[self.n_bodies] = b;
+        self.n_bodies += 1;
+        self.body_slot(self.n_bodies - 1)
+    }
+
+    /// Add a restriction.
+    pub fn add(&mut self, r: Restriction) {
+        assert!(self.n_restrictions < MAX_RESTRICTIONS, "a circuit has at most {MAX_RESTRICTIONS} restrictions");
+        self.restrictions[self.n_restrictions] = r;
+        let (from, to) = r.ports();
+        self.meta[self.n_restrictions] = Meta { from, to, line: r.line(), delivers: r.delivers() };
+        self.n_restrictions += 1;
+    }
+
+    /// The position slot of body `i` (velocity: the next slot).
+    #[inline(always)]
+    pub fn body_slot(&self, i: usize) -> usize {
+        SPOOL + 1 + self.n_nodes + 2 * i
+    }
+
+    /// The nodes.
+    #[inline(always)]
+    pub fn nodes(&self) -> &[Volume] {
+        &self.nodes[..self.n_nodes]
+    }
+
+    /// The bodies.
+    #[inline(always)]
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies[..self.n_bodies]
+    }
+
+    /// The restrictions.
+    #[inline(always)]
+    pub fn restrictions(&self) -> &[Restriction] {
+        &self.restrictions[..self.n_restrictions]
+    }
+
+    /// The restrictions' ports and lines, in list order.
+    #[inline(always)]
+    pub fn meta(&self) -> &[Meta] {
+        &self.meta[..self.n_restrictions]
+    }
+
+    /// Number of state components: the spool, the nodes' pressures, the bodies' positions and
+    /// velocities.
+    #[inline(always)]
+    pub fn len(&self) -> usize {
+        1 + self.n_nodes + 2 * self.n_bodies
+    }
+
+    /// Whether the system has no node (never, for a built circuit).
+    pub fn is_empty(&self) -> bool {
+        self.n_nodes == 0
+    }
+
+    /// The bodies with their position slots.
+    #[inline(always)]
+    pub fn bodies_with_slots(&self) -> impl Iterator<Item = (usize, &Body)> {
+        self.bodies().iter().enumerate().map(|(i, b)| (self.body_slot(i), b))
+    }
+
+    /// The body whose position slot is `slot`, with its index.
+    pub fn body_at(&self, slot: usize) -> Option<(usize, &Body)> {
+        self.bodies_with_slots().enumerate().find(|(_, (ix, _))| *ix == slot).map(|(i, (_, b))| (i, b))
+    }
+
+    /// The edge of a restriction that body slot `slot` moves (the lock port's unlock point).
+    pub fn edge_of(&self, slot: usize) -> Option<f64> {
+        self.restrictions().iter().find_map(|r| r.edge().filter(|(s, _)| *s == slot).map(|(_, x)| x))
+    }
+}

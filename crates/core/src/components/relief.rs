@@ -1,0 +1,51 @@
+//! The relief valve on the switched volume (the reference circuit of the energy-loss reductions
+//! quoted in thesis chapter 1): a linear pressure-flow characteristic above its cracking pressure.
+//!
+//! Our model: Q = K (P_from - P_tank - P_crack) for a positive argument, else 0, with the
+//! cracking pressure P_crack and the pressure-flow gain K as preset keys. The linear law is the
+//! usual catalogue characteristic of a direct-acting relief valve past cracking; the valve's own
+//! dynamics (a poppet far faster than the 3-way valve's 12-22 ms transitions) are neglected.
+
+use super::{Env, Law, Line, Partials, Port, Pressures, port_slot};
+
+/// A relief valve from a node to tank.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Relief {
+    /// The node it relieves.
+    pub from: Port,
+    /// Pressure-flow gain K, m^3/(s Pa).
+    pub gain: f64,
+    /// Cracking pressure over tank, Pa.
+    pub crack: f64,
+}
+
+/// Relief flow to tank at pressure `p`, m^3/s.
+#[inline]
+pub fn flow(gain: f64, p: f64, p_tank: f64, crack: f64) -> f64 {
+    let dp = p - p_tank - crack;
+    if dp > 0.0 { gain * dp } else { 0.0 }
+}
+
+/// d/dp of [`flow`] (the branch the state is on).
+#[inline]
+pub fn flow_slope(gain: f64, p: f64, p_tank: f64, crack: f64) -> f64 {
+    if p - p_tank - crack > 0.0 { gain } else { 0.0 }
+}
+
+impl Law for Relief {
+    fn ports(&self) -> (Port, Port) {
+        (self.from, Port::TANK)
+    }
+    #[inline(always)]
+    fn flow(&self, env: &Env, p: &Pressures, _y: &[f64], _area: f64) -> f64 {
+        flow(self.gain, p[self.from.ix()], env.tank_pressure, self.crack)
+    }
+    fn partials(&self, env: &Env, p: &Pressures, _y: &[f64], _area: f64) -> Partials {
+        let mut d = Partials::default();
+        d.push(port_slot(self.from), flow_slope(self.gain, p[self.from.ix()], env.tank_pressure, self.crack));
+        d
+    }
+    fn line(&self) -> Line {
+        Line::ReliefValve
+    }
+}
