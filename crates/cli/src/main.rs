@@ -1,6 +1,7 @@
 //! The `softswitch` binary.
 
 use clap::{Parser, Subcommand};
+use softswitch_cli::front::Terminal;
 
 #[derive(Parser)]
 #[command(
@@ -19,16 +20,16 @@ enum Command {
     /// solver: thesis Euler unless it or --solver says adaptive).
     Simulate(softswitch_cli::simulate_cmd::Args),
     /// Sweep parameters of a preset into efficiency maps (adaptive solver unless --solver euler).
-    Sweep(softswitch_cli::sweep::Args),
+    Sweep(softswitch_cli::sweep::SweepArgs),
     /// Merge the outputs of sweep shards, or of robust shards, into the files an unsharded run
     /// writes (the kind is read from the journals).
-    Merge(softswitch_cli::sweep::MergeArgs),
+    Merge(softswitch_cli::sweep::MergeFlags),
     /// Search the soft switch's design variables for proper operation over an operating window
     /// (the preset's `optimize` table; docs/optimize.md).
-    Optimize(softswitch_cli::optimize::Args),
+    Optimize(softswitch_cli::optimize::OptimizeArgs),
     /// The spread of a design's window coverage over builds drawn from its tolerances, and over
     /// wear (the preset's `tolerances` and `wear` tables; docs/robust.md).
-    Robust(softswitch_cli::robust::Args),
+    Robust(softswitch_cli::robust::RobustArgs),
     /// Reproduce the thesis' model figures and tables.
     Reproduce(softswitch_cli::reproduce::Args),
     /// List every preset key with its unit, range and source.
@@ -39,11 +40,13 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(a) => softswitch_cli::simulate_cmd::run(&a),
-        Command::Sweep(a) => softswitch_cli::sweep::run(&a),
-        Command::Merge(a) if softswitch_cli::robust::merges(&a.dirs) => softswitch_cli::robust::merge(&a),
-        Command::Merge(a) => softswitch_cli::sweep::merge(&a),
-        Command::Optimize(a) => softswitch_cli::optimize::run(&a),
-        Command::Robust(a) => softswitch_cli::robust::run(&a),
+        Command::Sweep(a) => softswitch_cli::sweep::run(&a.study(), &Terminal),
+        Command::Merge(a) if softswitch_cli::robust::merges(&a.dirs) => {
+            softswitch_cli::robust::merge(&a.study(), &Terminal)
+        }
+        Command::Merge(a) => softswitch_cli::sweep::merge(&a.study(), &Terminal),
+        Command::Optimize(a) => softswitch_cli::optimize::run(&a.study(), &Terminal),
+        Command::Robust(a) => softswitch_cli::robust::run(&a.study(), &Terminal),
         Command::Reproduce(a) => softswitch_cli::reproduce::run(&a),
         Command::Keys => {
             for (k, v) in softswitch_core::preset::key_table() {

@@ -10,18 +10,14 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use serde::Serialize;
 use softswitch_core::metrics::CycleReport;
-use softswitch_core::simulate::{NoObserver, Outcome, simulate_with};
-use softswitch_core::solver::SolveStats;
+use softswitch_core::simulate::{NoObserver, simulate_with};
 use softswitch_core::trace::{TraceRecorder, TraceRow};
 use softswitch_core::{Case, Circuit};
 
-use crate::plot::{Panel, Series, save_panels};
-use crate::{InvalidResult, UsageError};
-
-/// Most rows written to `trace.csv`; a finer sample interval is widened to fit (with a note).
-pub const MAX_TRACE_ROWS: f64 = 1_000_000.0;
+use softswitch_plot::{Panel, Series, save_panels};
+pub use softswitch_study::report::{JsonReport, MAX_TRACE_ROWS};
+use softswitch_study::{InvalidResult, UsageError};
 
 /// Arguments of `softswitch simulate`.
 #[derive(Debug, clap::Args)]
@@ -56,66 +52,9 @@ impl Args {
 
     /// Load the preset, apply `--set`, then the solver flags; an error names the flag it came from.
     pub fn load(&self) -> Result<(softswitch_core::preset::Preset, Case)> {
-        let (preset, mut case) = crate::load_case(&self.preset, &self.set)?;
+        let (preset, mut case) = softswitch_study::load_case(&self.preset, &self.set)?;
         self.solver.apply(&mut case)?;
         Ok((preset, case))
-    }
-}
-
-/// The JSON document of `--json` and `report.json`: the flattened [`CycleReport`] (SI units)
-/// plus what identifies the run and what it cost.
-#[derive(Clone, Debug, Serialize)]
-pub struct JsonReport {
-    /// Preset name (its `name` key or file stem).
-    pub preset: String,
-    /// Preset file as given on the command line.
-    pub preset_file: String,
-    /// `--set` overrides applied, in order (solver flags included).
-    pub overrides: Vec<String>,
-    /// Circuit variant: "soft-switch", "locked" or "none".
-    pub circuit: &'static str,
-    /// Locked piston displacement, m (locked circuit only, else null).
-    pub locked_displacement_m: Option<f64>,
-    /// The report of the last period.
-    #[serde(flatten)]
-    pub report: CycleReport,
-    /// The verdict in words.
-    pub verdict_text: &'static str,
-    /// Solver work counters of the whole run.
-    pub stats: SolveStats,
-    /// Wall-clock time of the simulation, s (not of writing files).
-    pub wall_time_s: f64,
-}
-
-impl JsonReport {
-    /// Assemble the document for a finished run.
-    pub fn new(
-        preset: &str,
-        preset_file: &Path,
-        overrides: &[String],
-        case: &Case,
-        outcome: &Outcome,
-        wall: f64,
-    ) -> Self {
-        JsonReport {
-            preset: preset.to_string(),
-            preset_file: preset_file.display().to_string(),
-            overrides: overrides.to_vec(),
-            circuit: case.circuit.name(),
-            locked_displacement_m: match case.circuit {
-                Circuit::Locked { displacement } => Some(displacement),
-                _ => None,
-            },
-            report: outcome.report,
-            verdict_text: outcome.report.verdict.describe(),
-            stats: outcome.stats,
-            wall_time_s: wall,
-        }
-    }
-
-    /// Pretty JSON; floats keep full round-trip precision (serde_json's default).
-    pub fn to_json(&self) -> Result<String> {
-        Ok(serde_json::to_string_pretty(self)?)
     }
 }
 
@@ -199,6 +138,9 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     lrow("piston leakage", l.piston_leakage_j);
     lrow("viscous friction", l.viscous_friction_j);
     lrow("piston stops", l.piston_stops_j);
+    if l.accumulator_inlet_j != 0.0 {
+        lrow("accumulator inlet (throttling)", l.accumulator_inlet_j);
+    }
     lrow("change of stored energy", l.stored_change_j);
     lrow("cavitation clamp", l.cavitation_j);
     lrow("closure error", l.closure_error_j);
@@ -471,6 +413,21 @@ pub fn piston_panels(
                 points: rows.iter().map(|r| (x(r), r.q_relief * 6e4)).collect(),
                 color: 5,
             }],
+            markers: markers.clone(),
+            y_range: None,
+        });
+    }
+    // the accumulator's inlet flow from the switched volume (circuit accumulator)
+    if components.accumulator {
+        panels.push(Panel {
+            title: "Accumulator".into(),
+            x_label: "time in period (ms)".into(),
+            y_label: "inlet flow (L/min)".into(),
+            series: vec![Series {
+                label: "Q_accumulator".into(),
+                points: rows.iter().map(|r| (x(r), r.q_accumulator * 6e4)).collect(),
+                color: 6,
+            }],
             markers,
             y_range: None,
         });
@@ -585,6 +542,7 @@ pub fn write_outputs(dir: &Path, doc: &JsonReport, case: &Case, rows: &[TraceRow
 mod tests {
     use super::*;
     use softswitch_core::Verdict;
+    use softswitch_core::simulate::Outcome;
     use std::sync::OnceLock;
 
     /// One short real run (design model, two periods), shared by the tests.

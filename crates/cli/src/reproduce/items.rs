@@ -86,10 +86,10 @@ impl SpikeRecorder {
 impl Observer for SpikeRecorder {
     fn observe(&mut self, s: &Sample) {
         self.trace.observe(s);
-        if s.eval.areas.load_port > 0.0 {
+        if s.model.ports_open(s.eval).0 {
             self.load_was_open = true;
         } else if self.load_was_open {
-            let p = s.state.p_switch;
+            let p = s.model.pressure(softswitch_core::components::Port::node(0), s.state);
             self.current = Some(self.current.map_or(p, |c| c.max(p)));
         }
     }

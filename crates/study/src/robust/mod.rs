@@ -33,40 +33,30 @@ use std::time::Instant;
 pub const JOURNAL_VERSION: u32 = 1;
 
 /// Arguments of `softswitch robust`.
-#[derive(Debug, clap::Args)]
+#[derive(Clone, Debug, Default)]
 pub struct Args {
     /// Preset file with `[tolerances]` (and optional `[wear]`, `[robust]`, `[optimize.window.NAME]`).
     pub preset: PathBuf,
     /// Builds to draw (default: the file's `[robust] draws`, else 64).
-    #[arg(long, value_name = "N")]
     pub draws: Option<usize>,
     /// Seed of the Sobol scramble (default: the file's `[robust] seed`, else 1).
-    #[arg(long, value_name = "S")]
     pub seed: Option<u32>,
     /// Output folder (default: `out/robust-<preset name>`).
-    #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads (default: every core; more are capped at the cores there are); the outputs do not depend on it.
-    #[arg(long, value_name = "N", value_parser = crate::runner::parse_threads, allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Keep the runs already in the output folder's journal, run the rest.
-    #[arg(long)]
     pub resume: bool,
     /// Run only the runs with index mod N = K (K = 0..N-1), e.g. `--shard 0/4`, writing only the
     /// journal; `softswitch merge` combines the shards into the outputs of an unsharded run.
-    #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
     /// No progress output.
-    #[arg(long, short)]
     pub quiet: bool,
     /// Take the windows `[optimize.window.NAME]` from this file instead (e.g. presets/optimize/window.toml).
-    #[arg(long, value_name = "FILE")]
     pub window: Option<PathBuf>,
     /// Override a preset key for every run, in the key's units (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Solver choice, as for `sweep` (adaptive unless said otherwise).
-    #[command(flatten)]
     pub solver: crate::SolverArgs,
 }
 
@@ -452,13 +442,13 @@ fn write_journal(out: &Path, header_line: &str, done: &BTreeMap<usize, WindowRow
 }
 
 /// Run `robust`.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    run_until(args, &crate::runner::never).map(|_| ())
+pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
+    run_until(args, &crate::runner::never, front).map(|_| ())
 }
 
 /// Run `robust` until `stop()` (the Python package's Ctrl-C): the output folder, or an
 /// [`Interrupted`] error once stopped, the runs finished by then kept in the journal.
-pub fn run_until(args: &Args, stop: Stop) -> anyhow::Result<PathBuf> {
+pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> anyhow::Result<PathBuf> {
     let started = Instant::now();
     let shard = args.shard.as_deref().map(crate::sweep::parse_shard).transpose().map_err(usage)?;
     let study = load(args)?;
@@ -499,7 +489,7 @@ pub fn run_until(args: &Args, stop: Stop) -> anyhow::Result<PathBuf> {
         );
     }
     let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
-    let progress = crate::sweep::progress::Progress::labelled(todo.len() as u64, args.quiet, "robust", "runs");
+    let progress = crate::sweep::progress::Progress::labelled(todo.len() as u64, args.quiet, "robust", "runs", front);
     let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
     let results: Vec<(usize, WindowRows)> = pool.install(|| {
         todo.par_iter()
@@ -549,7 +539,7 @@ pub fn run_until(args: &Args, stop: Stop) -> anyhow::Result<PathBuf> {
         }
         return Ok(out);
     }
-    let sims = write_outputs(&study, done, &out)?;
+    let sims = write_outputs(&study, done, &out, front)?;
     if !args.quiet {
         eprintln!(
             "wrote {} ({} runs, {sims} simulations, {:.1} s)",
@@ -562,9 +552,14 @@ pub fn run_until(args: &Args, stop: Stop) -> anyhow::Result<PathBuf> {
 }
 
 /// Write the outputs of a whole study from every run's rows; returns the simulations they used.
-fn write_outputs(study: &Study, mut done: BTreeMap<usize, WindowRows>, out: &Path) -> anyhow::Result<u64> {
+fn write_outputs(
+    study: &Study,
+    mut done: BTreeMap<usize, WindowRows>,
+    out: &Path,
+    front: &dyn crate::Front,
+) -> anyhow::Result<u64> {
     let rows: Vec<WindowRows> = (0..study.runs.len()).map(|i| done.remove(&i).unwrap_or_default()).collect();
-    report::write_all(study, &rows, out)
+    report::write_all(study, &rows, out, front)
 }
 
 /// What run `i` of `study` is, in words (for the merge's errors), e.g. `run 3 (build 2)`.
@@ -627,7 +622,7 @@ pub fn merges(dirs: &[PathBuf]) -> bool {
 /// `softswitch merge` of robust shards: check that the folders' journals are shards of one study
 /// that together hold every run once and none is cut, then write the files (and the journal) of
 /// an unsharded run, the same bytes.
-pub fn merge(args: &crate::sweep::MergeArgs) -> anyhow::Result<()> {
+pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow::Result<()> {
     crate::sweep::refuse_out_among(&args.dirs, &args.out)?;
     let refuse = |path: &Path, why: String| {
         usage(format!("merge: {}:1: {why}; expected the journal of a `softswitch robust` shard", path.display()))
@@ -710,7 +705,7 @@ pub fn merge(args: &crate::sweep::MergeArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.out.display()))?;
     let _lock = crate::sweep::lock::Lock::acquire(&args.out, "merge")?;
     write_journal(&args.out, &whole_line, &done)?;
-    let sims = write_outputs(&study, done, &args.out)?;
+    let sims = write_outputs(&study, done, &args.out, front)?;
     if !args.quiet {
         eprintln!(
             "merged {} shard folder(s) of robust {} into {} ({} runs, {sims} simulations)",
@@ -726,13 +721,6 @@ pub fn merge(args: &crate::sweep::MergeArgs) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::Parser;
-
-    #[derive(Parser)]
-    struct Cli {
-        #[command(flatten)]
-        args: Args,
-    }
 
     /// Every shipped study of presets/robust loads with the search's windows
     /// (`--window presets/optimize/window.toml`, as their headers say) and draws its builds.
@@ -742,10 +730,8 @@ mod tests {
         let window = root.join("presets/optimize/window.toml");
         let mut n = 0;
         for path in softswitch_core::preset::files_in(&root.join("presets/robust")).unwrap() {
-            let cli =
-                Cli::try_parse_from(["robust".as_ref(), path.as_os_str(), "--window".as_ref(), window.as_os_str()])
-                    .unwrap();
-            let s = load(&cli.args).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+            let args = Args { preset: path.clone(), window: Some(window.clone()), ..Args::default() };
+            let s = load(&args).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             assert_eq!(s.draws.len(), 64, "{}", path.display());
             assert_eq!(s.eval.windows.len(), 2, "{}", path.display());
             n += 1;
@@ -758,18 +744,14 @@ mod tests {
     #[test]
     fn a_study_rebuilt_from_its_header_is_the_loaded_study() {
         let tiny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/robust-tiny.toml");
-        let cli = Cli::try_parse_from([
-            "robust".as_ref(),
-            tiny.as_os_str(),
-            "--set".as_ref(),
-            "preload_n=29.1".as_ref(),
-            "--rtol".as_ref(),
-            "1e-5".as_ref(),
-            "--draws".as_ref(),
-            "3".as_ref(),
-        ])
-        .unwrap();
-        let s = load(&cli.args).unwrap();
+        let args = Args {
+            preset: tiny,
+            set: vec!["preload_n=29.1".into()],
+            solver: crate::SolverArgs { rtol: Some("1e-5".into()), ..Default::default() },
+            draws: Some(3),
+            ..Args::default()
+        };
+        let s = load(&args).unwrap();
         let h = header_of(&s, "tests/robust-tiny.toml", Some((1, 3)));
         let r = rebuild(&Header { shard: None, ..h.clone() }, Path::new("journal.jsonl")).unwrap();
         assert_eq!((&r.name, &r.draws, r.seed, r.base), (&s.name, &s.draws, s.seed, s.base));

@@ -3,7 +3,7 @@
 //! A sweep is read from the `[sweep]` table of a preset ([`spec`]), expanded into numbered
 //! points (the cartesian product of each named sweep's axes), run in parallel ([`exec`]) with
 //! every finished point appended to a journal ([`journal`]), and written out as CSV, JSON, a
-//! summary and plots ([`output`], [`plots`]). The outputs depend only on the journal's content,
+//! summary and, through the front end's hook, plots ([`output`], [`crate::Front::sweep_plots`]). The outputs depend only on the journal's content,
 //! so they are byte-identical whatever the thread count, after `--resume`, and after `merge`.
 //! See `docs/sweep.md`.
 
@@ -14,9 +14,9 @@ pub mod flat;
 pub mod journal;
 pub mod lock;
 pub mod output;
-pub mod plots;
 pub mod progress;
 pub mod spec;
+pub mod table;
 
 use crate::UsageError;
 use journal::{Header, Records};
@@ -32,9 +32,10 @@ use std::sync::Mutex;
 pub const JOURNAL_VERSION: u32 = 3;
 
 /// Which quantity the x axis of a one-axis duty sweep (Fig 4.13) shows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum XAxis {
     /// Fraction of the period the load port is open (Fig 4.13's axis).
+    #[default]
     ControlValveDuty,
     /// Volume delivered to load over pump volume.
     FlowDuty,
@@ -42,50 +43,38 @@ pub enum XAxis {
     CommandDuty,
 }
 
-/// Arguments of `softswitch sweep`.
-#[derive(Debug, clap::Args)]
+/// What `softswitch sweep` is asked to do (the command line's flags, in the same words).
+#[derive(Clone, Debug)]
 pub struct Args {
     /// Preset file with a `[sweep]` table (or a sweep file that `extends` a preset).
     pub preset: PathBuf,
     /// Output folder (default: `out/sweep-<preset name>`).
-    #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads (default: every core; more are capped at the cores there are).
-    #[arg(long, value_name = "N", value_parser = crate::runner::parse_threads, allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Run only the named sweep(s) of the file (repeatable).
-    #[arg(long = "only", value_name = "NAME")]
     pub only: Vec<String>,
     /// Override a preset key for every point, in the key's units (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// X axis of the one-axis duty charts (Fig 4.13).
-    #[arg(long, value_enum, default_value_t = XAxis::ControlValveDuty)]
     pub x_axis: XAxis,
     /// At each point, find the command duty that gives this flow duty (0..1) and report it.
-    #[arg(long, value_name = "X")]
     pub target_flow_duty: Option<f64>,
     /// Tolerance on the flow duty for `--target-flow-duty` (absolute).
-    #[arg(long, default_value_t = 1e-3, value_name = "TOL")]
     pub target_tol: f64,
     /// Skip points already in the output folder's journal.
-    #[arg(long)]
     pub resume: bool,
     /// Run the K-th of N deterministic shards (K = 0..N-1), e.g. `--shard 0/4`.
-    #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
     /// No progress output.
-    #[arg(long, short)]
     pub quiet: bool,
     /// Instead of the sweep's outputs, check every simulated row against the converged reference
     /// (the thesis Euler solver at 1e-7 s) and write reference-check.csv/.md; exit code 3 if a row
     /// is outside the accuracy bar (docs/solver.md).
-    #[arg(long)]
     pub check_reference: bool,
     /// Solver choice (`--solver`, `--dt`, `--rtol`, `--atol`). Sweeps run the adaptive solver
     /// unless `--solver`, `--set solver=...` or the preset's own `solver` key says otherwise;
     /// `euler` is exact thesis mode.
-    #[command(flatten)]
     pub solver: crate::SolverArgs,
 }
 
@@ -112,20 +101,16 @@ pub fn solver_label(case: &Case) -> String {
     }
 }
 
-/// Arguments of `softswitch merge`.
-#[derive(Debug, clap::Args)]
+/// What `softswitch merge` is asked to do.
+#[derive(Clone, Debug)]
 pub struct MergeArgs {
     /// Shard output folders to combine (all of one sweep, or all of one robust study).
-    #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
     /// Output folder.
-    #[arg(long)]
     pub out: PathBuf,
     /// X axis of the one-axis duty charts (Fig 4.13) of a sweep (a robust study has none).
-    #[arg(long, value_enum, default_value_t = XAxis::ControlValveDuty)]
     pub x_axis: XAxis,
     /// No messages.
-    #[arg(long, short)]
     pub quiet: bool,
 }
 
@@ -324,9 +309,9 @@ fn canonical(header: &Header) -> anyhow::Result<(Header, String)> {
 }
 
 /// Run `sweep`.
-pub fn run(args: &Args) -> anyhow::Result<()> {
+pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
     if args.check_reference {
-        return check::run(args);
+        return check::run(args, front);
     }
     let shard = args.shard.as_deref().map(parse_shard).transpose().map_err(usage)?;
     let (plan, base) = build_plan(args)?;
@@ -381,7 +366,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     let writer = Mutex::new(journal::Writer::create(&out, &header_line, &done)?);
-    let progress = progress::Progress::new(todo.len() as u64, args.quiet);
+    let progress = progress::Progress::new(todo.len() as u64, args.quiet, front);
     let results = Mutex::new(done);
     let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
     let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
@@ -407,7 +392,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let records = results.into_inner().map_err(|_| anyhow::anyhow!("a worker panicked"))?;
     journal::write_sorted(&out, &header_line, &records)?;
-    finish(plan, &records, &out, args.x_axis, shard.is_none(), args.quiet)
+    finish(plan, &records, &out, args.x_axis, shard.is_none(), args.quiet, front)
 }
 
 /// Compute `points` on `pool` without a journal (benchmarks, library use).
@@ -437,13 +422,22 @@ pub fn compute_until(
 
 /// Write the outputs of finished points, say how many rows are invalid (one line on stderr, also
 /// with `--quiet`; the exit code stays 0) and report failures (exit code 3).
-fn finish(plan: &Plan, records: &Records, out: &Path, x_axis: XAxis, full: bool, quiet: bool) -> anyhow::Result<()> {
+fn finish(
+    plan: &Plan,
+    records: &Records,
+    out: &Path,
+    x_axis: XAxis,
+    full: bool,
+    quiet: bool,
+    front: &dyn crate::Front,
+) -> anyhow::Result<()> {
     let table = output::Table::new(plan, records);
     output::write_csv(&table, &out.join("points.csv"))?;
     output::write_json(&table, &out.join("points.json"))?;
     if full {
         output::write_summary(&table, x_axis, &out.join("summary.md"))?;
-        plots::write_all(&table, x_axis, out)?;
+        breakdown::write_csvs(&table, out)?;
+        front.sweep_plots(&table, x_axis, out)?;
     }
     if !quiet {
         eprintln!("wrote {} rows to {}", table.rows.len(), out.display());
@@ -465,7 +459,7 @@ fn finish(plan: &Plan, records: &Records, out: &Path, x_axis: XAxis, full: bool,
 
 /// Refuse a merge `--out` that is one of the shard folders `dirs`: the merged journal would
 /// replace that shard's own (sweep and robust merges).
-pub(crate) fn refuse_out_among(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
+pub fn refuse_out_among(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
     let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
         (Ok(x), Ok(y)) => x == y,
         _ => a == b,
@@ -482,7 +476,7 @@ pub(crate) fn refuse_out_among(dirs: &[PathBuf], out: &Path) -> anyhow::Result<(
 }
 
 /// Run `merge`.
-pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
+pub fn merge(args: &MergeArgs, front: &dyn crate::Front) -> anyhow::Result<()> {
     refuse_out_among(&args.dirs, &args.out)?;
     let mut header_line: Option<String> = None;
     let mut plan: Option<Plan> = None;
@@ -544,5 +538,5 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.out.display()))?;
     let _lock = lock::Lock::acquire(&args.out, "merge")?;
     journal::write_sorted(&args.out, &header_line, &records)?;
-    finish(&plan, &records, &args.out, args.x_axis, true, args.quiet)
+    finish(&plan, &records, &args.out, args.x_axis, true, args.quiet, front)
 }

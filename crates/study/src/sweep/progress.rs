@@ -1,7 +1,8 @@
-//! Progress on stderr: an indicatif bar with rate and ETA on a terminal, a plain line every few
-//! seconds otherwise (logs, Slurm), nothing with `--quiet`.
+//! Progress on stderr: the front end's bar with rate and ETA on a terminal ([`crate::Front::bar`]),
+//! a plain line every few seconds otherwise (logs, Slurm, or a front end without bars), nothing
+//! with `--quiet`.
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use crate::{Bar, Front};
 use std::io::IsTerminal;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -11,7 +12,7 @@ const LINE_EVERY: Duration = Duration::from_secs(5);
 
 enum Mode {
     Quiet,
-    Bar(ProgressBar),
+    Bar(Box<dyn Bar>),
     Lines(Mutex<Lines>),
 }
 
@@ -31,22 +32,27 @@ pub struct Progress {
 
 impl Progress {
     /// Progress over `total` points.
-    pub fn new(total: u64, quiet: bool) -> Self {
-        Self::labelled(total, quiet, "sweep", "points")
+    pub fn new(total: u64, quiet: bool, front: &dyn Front) -> Self {
+        Self::labelled(total, quiet, "sweep", "points", front)
     }
 
     /// Progress over `total` items called `unit`, its lines starting with `command`.
-    pub fn labelled(total: u64, quiet: bool, command: &'static str, unit: &'static str) -> Self {
+    pub fn labelled(total: u64, quiet: bool, command: &'static str, unit: &'static str, front: &dyn Front) -> Self {
         let start = Instant::now();
         let mode = if quiet || total == 0 {
             Mode::Quiet
-        } else if std::io::stderr().is_terminal() {
-            let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-            let style = ProgressStyle::with_template(&format!(
-                "{{bar:40.cyan/blue}} {{pos}}/{{len}} {unit}  {{per_sec}}  elapsed {{elapsed}}  ETA {{eta}}"
-            ))
-            .unwrap_or_else(|_| ProgressStyle::default_bar());
-            bar.set_style(style);
+        } else if let Some(bar) = std::io::stderr()
+            .is_terminal()
+            .then(|| {
+                front.bar(
+                    total,
+                    &format!(
+                        "{{bar:40.cyan/blue}} {{pos}}/{{len}} {unit}  {{per_sec}}  elapsed {{elapsed}}  ETA {{eta}}"
+                    ),
+                )
+            })
+            .flatten()
+        {
             Mode::Bar(bar)
         } else {
             Mode::Lines(Mutex::new(Lines { done: 0, last: start }))
@@ -58,7 +64,7 @@ impl Progress {
     pub fn inc(&self) {
         match &self.mode {
             Mode::Quiet => {}
-            Mode::Bar(b) => b.inc(1),
+            Mode::Bar(b) => b.inc(),
             Mode::Lines(m) => {
                 if let Ok(mut l) = m.lock() {
                     l.done += 1;

@@ -13,7 +13,6 @@ pub mod spec;
 use crate::UsageError;
 use crate::runner::{Interrupted, Stop};
 use eval::{Score, design_case, evaluate_until};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
 use spec::Spec;
@@ -64,49 +63,40 @@ fn parse_entry_line(header_line: &str, line: &str) -> Result<Entry, String> {
 }
 
 /// Search method.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// CMA-ES (the `cmaes` crate), in the unit box of the bounds.
+    #[default]
     Cmaes,
     /// Deterministic compass (coordinate pattern) search, step halved when no move improves.
     Compass,
 }
 
 /// Arguments of `softswitch optimize`.
-#[derive(Debug, clap::Args)]
+#[derive(Clone, Debug, Default)]
 pub struct Args {
     /// Preset file with an `[optimize]` table.
     pub preset: PathBuf,
     /// Output folder (default: `out/optimize-<preset name>`).
-    #[arg(long)]
     pub out: Option<PathBuf>,
     /// Evaluations (designs) to run, the start design included (default: the file's `budget`).
-    #[arg(long, value_name = "N")]
     pub budget: Option<usize>,
     /// Seed of the search (default: the file's `seed`, else 1).
-    #[arg(long)]
     pub seed: Option<u64>,
     /// Search method.
-    #[arg(long, value_enum, default_value_t = Method::Cmaes)]
     pub method: Method,
     /// Worker threads (default: every core; more are capped at the cores there are); the outputs do not depend on it.
-    #[arg(long, value_name = "N", value_parser = crate::runner::parse_threads, allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Keep the evaluations already in the output folder's journal, run the rest.
-    #[arg(long)]
     pub resume: bool,
     /// Skip the recheck of the best design against the converged reference (Euler at 1e-7 s).
-    #[arg(long)]
     pub no_recheck: bool,
     /// Override a preset key for every design and point, in the key's units (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// No progress output.
-    #[arg(long, short)]
     pub quiet: bool,
     /// Solver choice, as for `sweep` (adaptive unless said otherwise).
-    #[command(flatten)]
     pub solver: crate::SolverArgs,
 }
 
@@ -367,7 +357,7 @@ pub fn read_journal(out: &Path, expected: &str) -> anyhow::Result<(Vec<Entry>, O
 /// Progress on stderr: a bar with the best so far on a terminal, a line every few seconds
 /// otherwise, nothing with `--quiet`.
 struct Progress {
-    bar: Option<ProgressBar>,
+    bar: Option<Box<dyn crate::Bar>>,
     lines: bool,
     last: Instant,
     start: Instant,
@@ -375,19 +365,18 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(total: usize, done: usize, quiet: bool) -> Self {
+    fn new(total: usize, done: usize, quiet: bool, front: &dyn crate::Front) -> Self {
         let start = Instant::now();
         let term = std::io::stderr().is_terminal();
-        let bar = (!quiet && term).then(|| {
-            let b = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
-            let style = ProgressStyle::with_template(
-                "{bar:30.cyan/blue} {pos}/{len} designs  elapsed {elapsed}  ETA {eta}  {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar());
-            b.set_style(style);
+        let bar = (!quiet && term)
+            .then(|| {
+                front.bar(total as u64, "{bar:30.cyan/blue} {pos}/{len} designs  elapsed {elapsed}  ETA {eta}  {msg}")
+            })
+            .flatten();
+        if let Some(b) = &bar {
             b.set_position(done as u64);
-            b
-        });
+        }
+        let term = bar.is_some();
         Progress { bar, lines: !quiet && !term, last: start, start, total }
     }
 
@@ -593,20 +582,20 @@ fn run_compass(ev: &mut Evaluator) -> String {
 
 /// Run `optimize`: the file's search, or each circuit's of a comparison (into `<out>/<circuit>/`)
 /// and then the comparison (`<out>/architectures.md`, `.csv`).
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    run_until(args, &crate::runner::never).map(|_| ())
+pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
+    run_until(args, &crate::runner::never, front).map(|_| ())
 }
 
 /// Run `optimize` until `until()` (the Python package's Ctrl-C): the output folder, or an
 /// [`Interrupted`] error once stopped, the evaluations finished by then kept in the journal. A
 /// file comparing circuits runs each one's search into `<out>/<circuit>/` and then writes the
 /// comparison (`<out>/architectures.md`, `.csv`).
-pub fn run_until(args: &Args, until: Stop) -> anyhow::Result<PathBuf> {
+pub fn run_until(args: &Args, until: Stop, front: &dyn crate::Front) -> anyhow::Result<PathBuf> {
     let problems = load_all(args)?;
     let name = problems.first().map(|p| p.name.clone()).unwrap_or_default();
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/optimize-{name}")));
     if problems.len() == 1 && problems[0].circuit_table.is_none() {
-        run_problem(args, &problems[0], &out, until)?;
+        run_problem(args, &problems[0], &out, until, front)?;
         return Ok(out);
     }
     std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
@@ -618,7 +607,7 @@ pub fn run_until(args: &Args, until: Stop) -> anyhow::Result<PathBuf> {
         if !args.quiet {
             eprintln!("optimize: circuit {} of {}: `{circuit}`", i + 1, problems.len());
         }
-        outcomes.push(run_problem(args, p, &out.join(circuit), until)?);
+        outcomes.push(run_problem(args, p, &out.join(circuit), until, front)?);
     }
     report::write_comparison(&problems, &outcomes, &args.preset.display().to_string(), &out)?;
     if !args.quiet {
@@ -628,7 +617,13 @@ pub fn run_until(args: &Args, until: Stop) -> anyhow::Result<PathBuf> {
 }
 
 /// Run one search into `out` until `until()`; its outcome feeds a comparison of circuits.
-fn run_problem(args: &Args, problem: &Problem, out: &Path, until: Stop) -> anyhow::Result<report::Outcome> {
+fn run_problem(
+    args: &Args,
+    problem: &Problem,
+    out: &Path,
+    until: Stop,
+    front: &dyn crate::Front,
+) -> anyhow::Result<report::Outcome> {
     let spec = &problem.spec;
     // no variables (a circuit of a comparison without keys of its own): the preset's values once
     let budget = if spec.variables.is_empty() { 1 } else { args.budget.unwrap_or(spec.budget) };
@@ -697,7 +692,7 @@ fn run_problem(args: &Args, problem: &Problem, out: &Path, until: Stop) -> anyho
         next: 0,
         journal,
         header_line: header_line.clone(),
-        progress: Progress::new(budget, done_before, args.quiet),
+        progress: Progress::new(budget, done_before, args.quiet, front),
         cache: HashMap::new(),
         best: None,
         error: None,
@@ -732,8 +727,9 @@ fn run_problem(args: &Args, problem: &Problem, out: &Path, until: Stop) -> anyho
         eprintln!("optimize: {} evaluations in {search_s:.1} s ({stop}); writing the outputs", entries.len());
     }
     let recheck = !args.no_recheck;
-    let outcome =
-        pool.install(|| report::write_all_until(problem, &header, &entries, &stop, recheck, &out, args.quiet, until))?;
+    let outcome = pool.install(|| {
+        report::write_all_until(problem, &header, &entries, &stop, recheck, &out, args.quiet, until, front)
+    })?;
     if !args.quiet {
         eprintln!("wrote {} (total {:.1} s)", out.display(), started.elapsed().as_secs_f64());
     }
@@ -743,12 +739,10 @@ fn run_problem(args: &Args, problem: &Problem, out: &Path, until: Stop) -> anyho
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::Parser;
 
-    #[derive(Parser)]
-    struct Cli {
-        #[command(flatten)]
-        args: Args,
+    /// The arguments of `softswitch optimize PATH`.
+    fn args(path: &Path) -> Args {
+        Args { preset: path.to_path_buf(), ..Args::default() }
     }
 
     /// Every shipped file of presets/optimize loads: the search files with their `[optimize]`
@@ -764,8 +758,7 @@ mod tests {
             }
             let text = std::fs::read_to_string(&path).unwrap();
             if text.lines().any(|l| l.trim() == "[optimize]") {
-                let cli = Cli::try_parse_from(["optimize".as_ref(), path.as_os_str()]).unwrap();
-                let all = load_all(&cli.args).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                let all = load_all(&args(&path)).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
                 for p in &all {
                     // a comparison's circuit may have no keys of its own; a file's single search may not
                     let searched = !p.spec.variables.is_empty() || p.circuit_table.is_some();
@@ -787,7 +780,7 @@ mod tests {
     #[test]
     fn builds_follow_each_designs_own_values() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../presets/optimize/window-robust.toml");
-        let p = load(&Cli::try_parse_from(["optimize".as_ref(), path.as_os_str()]).unwrap().args).unwrap();
+        let p = load(&args(&path)).unwrap();
         let gap = |c: &Case| c.params.piston_gap * 1e6;
         let vars = &p.spec.variables;
         let at = |g: f64| {
@@ -817,7 +810,7 @@ mod tests {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         let load_file = |name: &str| {
             let path = root.join("presets/optimize").join(name);
-            load(&Cli::try_parse_from(["optimize".as_ref(), path.as_os_str()]).unwrap().args).unwrap()
+            load(&args(&path)).unwrap()
         };
         let (robust, plain) = (load_file("window-robust.toml"), load_file("window.toml"));
         match &robust.spec.objective {
@@ -859,8 +852,7 @@ mod tests {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         for (search, optimum) in [("window.toml", "optimized.toml"), ("window-robust.toml", "optimized-robust.toml")] {
             let search = root.join("presets/optimize").join(search);
-            let cli = Cli::try_parse_from(["optimize".as_ref(), search.as_os_str()]).unwrap();
-            let problem = load(&cli.args).unwrap();
+            let problem = load(&args(&search)).unwrap();
             let best = softswitch_core::preset::load(&root.join("presets").join(optimum)).unwrap();
             // best.toml names a solver only when the search's preset did: a pinned thesis Euler
             // would make every study of the optimum about 50x slower than the search that found it

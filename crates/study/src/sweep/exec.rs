@@ -5,10 +5,12 @@ use super::flat::{flatten, fmt_f64};
 use super::spec::{Plan, SweepDef, Target, set_value, tidy};
 use crate::runner::{Stop, StopWhen};
 use softswitch_core::circuit::{Architecture, throttling_efficiency};
+use softswitch_core::components::SPOOL;
+use softswitch_core::components::load_path::load_port_area;
 use softswitch_core::metrics::PeriodAccumulator;
 use softswitch_core::params::spec;
 use softswitch_core::simulate::{Clock, simulate_with};
-use softswitch_core::valve::{load_port_area, spool_step};
+use softswitch_core::valve::spool_step;
 use softswitch_core::{Case, Circuit, CycleReport, Model};
 
 /// Columns that come before the report's own: identity, axis values, status.
@@ -63,13 +65,30 @@ impl Status {
     }
 }
 
+/// Ledger lines a report's JSON leaves out when exactly zero (circuits without the component):
+/// they are columns all the same, 0 in the rows of those circuits.
+const ZERO_OMITTED: [&str; 1] = ["ledger.accumulator_inlet_j"];
+
+/// A report flattened into cells, with the ledger lines its JSON leaves out when zero as 0.
+fn flatten_report(report: &CycleReport) -> Result<Vec<(String, String)>, String> {
+    let mut v = flatten(report).map_err(|e| e.to_string())?;
+    for col in ZERO_OMITTED {
+        if !v.iter().any(|(k, _)| k == col) {
+            v.push((col.to_string(), fmt_f64(0.0)));
+        }
+    }
+    Ok(v)
+}
+
 /// Names of the flattened `CycleReport` fields, in declaration order.
 pub fn report_columns() -> Vec<String> {
     let case = Case::default();
     match Model::new(&case) {
         Ok(model) => {
             let y = model.initial_state();
-            let rep = PeriodAccumulator::new(&model, &y).finish(&model, &y);
+            let mut rep = PeriodAccumulator::new(&model, &y).finish(&model, &y);
+            // every line in its place, those left out when zero included
+            rep.ledger.accumulator_inlet_j = 1.0;
             flatten(&rep).map(|f| f.into_iter().map(|(k, _)| k).collect()).unwrap_or_default()
         }
         Err(_) => Vec::new(),
@@ -137,7 +156,7 @@ pub fn kinematic_control_valve_duty(case: &Case) -> Result<f64, String> {
     let k = &model.c;
     let dt = c.settings.time_step;
     let clock = Clock::new(c.params.period, dt);
-    let mut s = model.initial_state().spool;
+    let mut s = model.initial_state().y[SPOOL];
     let (mut n, mut period, mut open, mut total) = (0u64, 0u32, 0u64, 0u64);
     loop {
         let motion = k.schedule.motion(clock.phase(n));
@@ -170,7 +189,7 @@ fn exact_control_valve_duty(case: &Case) -> Result<f64, String> {
     let k = &model.c;
     let sched = k.schedule;
     let x_l = k.load_port_height;
-    let mut s = model.initial_state().spool;
+    let mut s = model.initial_state().y[SPOOL];
     let mut open = 0.0;
     for period in 0..2 {
         let mut edges: Vec<f64> = sched.breakpoints().to_vec();
@@ -375,13 +394,13 @@ pub fn compute_point_until(plan: &Plan, base: &Case, point: usize, stop: Stop) -
                     (v, Status::Ok)
                 }),
                 (true, None) => simulate_with(&c, &mut StopWhen(stop)).map_err(|e| e.to_string()).and_then(|o| {
-                    let v = flatten(&o.report).map_err(|e| e.to_string())?;
+                    let v = flatten_report(&o.report)?;
                     Ok((v, Status::of_report(&o.report)))
                 }),
                 // the row is the report at the duty found, judged by that report's validity
                 (true, Some(t)) => find_duty(&c, t, stop).and_then(|f| {
                     duty_found = Some(f.duty);
-                    let mut v = flatten(&f.report).map_err(|e| e.to_string())?;
+                    let mut v = flatten_report(&f.report)?;
                     v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
                     v.push(("target_evaluations".into(), f.evaluations.to_string()));
                     v.push(("target_residual".into(), fmt_f64(f.report.flow_duty - t.flow_duty)));

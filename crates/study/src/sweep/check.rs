@@ -246,7 +246,7 @@ fn summary(plan: &Plan, rows: &[Row], path: &Path) -> anyhow::Result<String> {
 }
 
 /// Run `sweep --check-reference`.
-pub fn run(args: &Args) -> anyhow::Result<()> {
+pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
     if args.target_flow_duty.is_some() || args.shard.is_some() || args.resume {
         return Err(usage("--check-reference runs alone: without --target-flow-duty, --shard or --resume"));
     }
@@ -278,7 +278,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     file.write_record(header(&plan))?;
     file.flush()?;
     let file = Mutex::new(file);
-    let progress = progress::Progress::new(work.len() as u64, args.quiet);
+    let progress = progress::Progress::new(work.len() as u64, args.quiet, front);
     let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
     let mut rows: Vec<Row> = pool.install(|| {
         work.par_iter()

@@ -7,30 +7,29 @@
 //! heatmaps their cells carry a `!` and a red outline, and the colour scale is set by the `ok`
 //! cells. Legends and captions say so whenever such rows are present.
 
-use super::XAxis;
-use super::exec::Status;
-use super::output::{Row, Table, axis_display, x_label, x_of};
-use super::spec::SweepDef;
-use crate::plot::{init_fonts, palette};
+use crate::{init_fonts, palette};
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use softswitch_core::circuit::Architecture;
+use softswitch_study::sweep::XAxis;
+use softswitch_study::sweep::exec::Status;
+use softswitch_study::sweep::output::{Row, Table, axis_display, x_label, x_of};
+use softswitch_study::sweep::spec::SweepDef;
 use std::path::Path;
 
 const FONT: &str = "sans-serif";
 
 /// Write every plot of a sweep into `out`: `<sweep>.png/.svg` for one-axis sweeps,
 /// `<sweep>-<circuit>.png/.svg` for two-axis sweeps (simulated circuits only), and for a
-/// single-point sweep its energy breakdown, `<sweep>.png/.svg` and `<sweep>.csv`
-/// ([`super::breakdown`]).
+/// single-point sweep its energy breakdown, `<sweep>.png/.svg` ([`crate::breakdown`]; the
+/// study writes its `<sweep>.csv`).
 pub fn write_all(t: &Table, x_axis: XAxis, out: &Path) -> Result<()> {
     init_fonts();
     for (si, s) in t.plan.sweeps.iter().enumerate() {
-        if super::breakdown::is_breakdown(s.points) {
-            super::breakdown::write_csv(t, si, &out.join(super::breakdown::csv_name(&s.name)))?;
-            super::breakdown::write_plots(t, si, &out.join(&s.name))?;
+        if softswitch_study::sweep::breakdown::is_breakdown(s.points) {
+            crate::breakdown::write_plots(t, si, &out.join(&s.name))?;
             continue;
         }
         match s.axes.len() {
@@ -55,10 +54,10 @@ pub fn write_all(t: &Table, x_axis: XAxis, out: &Path) -> Result<()> {
 }
 
 /// How an architecture's line is drawn: colour, dash pattern (None: solid), width and point
-/// marker, so that the eight curves of an architecture comparison (Fig 4.13 style) stay apart
+/// marker, so that the nine curves of an architecture comparison (Fig 4.13 style) stay apart
 /// in colour and, printed in grey, in pattern.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct LineStyle {
+pub(crate) struct LineStyle {
     /// Line and marker colour.
     pub color: RGBColor,
     /// Dash length and gap, px; None for a solid line.
@@ -71,7 +70,7 @@ pub(super) struct LineStyle {
 
 /// A point marker of a line chart.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Marker {
+pub(crate) enum Marker {
     /// No marker.
     None,
     /// A filled square.
@@ -81,7 +80,7 @@ pub(super) enum Marker {
 }
 
 /// The line style of each architecture (the first four as before the architecture comparison).
-pub(super) fn line_style(c: Architecture) -> LineStyle {
+pub(crate) fn line_style(c: Architecture) -> LineStyle {
     let (color, dash, width, marker) = match c {
         Architecture::SoftSwitch => (palette(0), None, 3, Marker::None),
         Architecture::None => (palette(1), None, 3, Marker::None),
@@ -91,6 +90,8 @@ pub(super) fn line_style(c: Architecture) -> LineStyle {
         Architecture::Dual => (palette(5), None, 3, Marker::Square),
         Architecture::CheckValve => (palette(4), Some((3, 4)), 3, Marker::None),
         Architecture::Relief => (RGBColor(120, 72, 24), None, 2, Marker::Diamond),
+        Architecture::Twin => (palette(0), Some((2, 3)), 2, Marker::Diamond),
+        Architecture::Accumulator => (RGBColor(60, 110, 60), Some((6, 3)), 2, Marker::Square),
     };
     LineStyle { color, dash, width, marker }
 }
@@ -388,7 +389,7 @@ where
 }
 
 /// Viridis, by linear interpolation between 9 stops.
-pub(crate) fn viridis(f: f64) -> RGBColor {
+pub fn viridis(f: f64) -> RGBColor {
     const S: [(u8, u8, u8); 9] = [
         (68, 1, 84),
         (71, 44, 122),

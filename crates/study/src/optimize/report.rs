@@ -5,13 +5,10 @@
 use super::eval::{PointScore, Score, WindowRows, cell, design_case, ran, run_many, run_windows, score};
 use super::spec::Objective;
 use super::{Entry, Header, Problem};
-use crate::plot::{init_fonts, palette};
 use crate::runner::{Interrupted, Stop, StopWhen};
 use crate::sweep::exec::point_case;
 use crate::sweep::flat::fmt_f64;
 use anyhow::{Result, anyhow};
-use plotters::coord::Shift;
-use plotters::prelude::*;
 use rayon::prelude::*;
 use softswitch_core::Case;
 use softswitch_core::solver::reference::{REFERENCE_TIME_STEP, euler_fine_with};
@@ -91,77 +88,9 @@ fn history(p: &Problem, entries: &[Entry]) -> Result<Vec<u8>> {
     w.into_inner().map_err(|e| anyhow!("csv: {e}"))
 }
 
-fn convergence<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, p: &Problem, entries: &[Entry]) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {err:?}");
-    root.fill(&WHITE).map_err(e)?;
-    let n = entries.len().max(2) as f64;
-    let root = root.titled(&format!("{}: convergence", p.spec.title), ("sans-serif", 22)).map_err(e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "each evaluation's coverage (dots); coverage and mean efficiency of the best design so far (lines)",
-            ("sans-serif", 14),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..n, 0.0..100.0)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("evaluation")
-        .y_desc("%")
-        .label_style(("sans-serif", 14))
-        .axis_desc_style(("sans-serif", 16))
-        .light_line_style(BLACK.mix(0.04))
-        .draw()
-        .map_err(e)?;
-    let grey = RGBColor(150, 150, 150);
-    chart
-        .draw_series(
-            entries.iter().map(|en| Circle::new((en.eval as f64, 100.0 * en.score.coverage), 3, grey.filled())),
-        )
-        .map_err(e)?
-        .label("coverage of the evaluation")
-        .legend(move |(x, y)| Circle::new((x + 10, y), 3, grey.filled()));
-    let mut best = 0usize;
-    let mut cov = Vec::new();
-    let mut eff = Vec::new();
-    for (i, en) in entries.iter().enumerate() {
-        if en.score.objective < entries[best].score.objective {
-            best = i;
-        }
-        cov.push((i as f64, 100.0 * entries[best].score.coverage));
-        eff.push((i as f64, 100.0 * entries[best].score.efficiency_mean));
-    }
-    let (c0, c1) = (palette(0), palette(1));
-    chart
-        .draw_series(LineSeries::new(cov, c0.stroke_width(3)))
-        .map_err(e)?
-        .label("best so far: coverage")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c0.stroke_width(3)));
-    chart
-        .draw_series(LineSeries::new(eff, c1.stroke_width(2)))
-        .map_err(e)?
-        .label("best so far: mean efficiency")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c1.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK.mix(0.4))
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
-}
-
 /// How a window's results are shown, by its shape.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum MapKind {
+pub enum MapKind {
     /// Two axes: the sweep's heatmap, `<stem>-<window>.png/svg`.
     Heatmap,
     /// One axis: the sweep's line plot, `<stem>-<window>.png/svg`.
@@ -172,44 +101,14 @@ enum MapKind {
     None,
 }
 
-fn map_kind(w: &super::spec::Window) -> MapKind {
+/// How window `w`'s results are shown.
+pub fn map_kind(w: &super::spec::Window) -> MapKind {
     match (w.plan.total_points, w.plan.sweeps.first().map_or(0, |s| s.axes.len())) {
         (1, _) => MapKind::Table,
         (_, 1) => MapKind::Line,
         (_, 2) => MapKind::Heatmap,
         _ => MapKind::None,
     }
-}
-
-/// Window plots of one design through the sweep's plots: `<stem>-<window>.png/svg` for the
-/// windows of one or two axes ([`MapKind`]).
-fn window_maps(p: &Problem, rows: &WindowRows, stem: &str, what: &str, out: &Path) -> Result<()> {
-    for (w, win) in p.spec.windows.iter().enumerate() {
-        let kind = map_kind(win);
-        if !matches!(kind, MapKind::Heatmap | MapKind::Line) {
-            continue;
-        }
-        let mut plan = win.plan.clone();
-        let name = format!("{stem}-{}", win.name);
-        if let Some(s) = plan.sweeps.first_mut() {
-            s.name = name.clone();
-            s.title = format!("{what}, window {}", s.title);
-        }
-        let records: crate::sweep::journal::Records =
-            rows[w].iter().enumerate().map(|(i, r)| (i, vec![r.clone()])).collect();
-        let table = crate::sweep::output::Table::new(&plan, &records);
-        crate::sweep::plots::write_all(&table, crate::sweep::XAxis::ControlValveDuty, out)?;
-        if kind == MapKind::Heatmap {
-            // the sweep's heatmap is named after the window's one circuit
-            let circuit = plan.sweeps.first().and_then(|s| s.circuits.first()).map_or("soft-switch", |c| c.name());
-            for ext in ["png", "svg"] {
-                let from = out.join(format!("{name}-{circuit}.{ext}"));
-                std::fs::rename(&from, out.join(format!("{name}.{ext}")))
-                    .map_err(|e| anyhow!("cannot rename {}: {e}", from.display()))?;
-            }
-        }
-    }
-    Ok(())
 }
 
 /// The `summary.md` section that says where each window's results are shown, with the table
@@ -356,6 +255,7 @@ pub fn write_all_until(
     out: &Path,
     quiet: bool,
     until: Stop,
+    front: &dyn crate::Front,
 ) -> Result<Outcome> {
     if entries.is_empty() {
         return Err(anyhow!("no evaluation finished"));
@@ -364,10 +264,6 @@ pub fn write_all_until(
     let bi = best_index(entries);
     let best = &entries[bi];
     std::fs::write(out.join("history.csv"), history(p, entries)?)?;
-    init_fonts();
-    let size = (1000, 620);
-    convergence(&BitMapBackend::new(&out.join("convergence.png"), size).into_drawing_area(), p, entries)?;
-    convergence(&SVGBackend::new(&out.join("convergence.svg"), size).into_drawing_area(), p, entries)?;
 
     let start_design = design_case(&p.base, &spec.variables, &entries[0].x).map_err(|e| anyhow!(e))?;
     let best_design = design_case(&p.base, &spec.variables, &best.x).map_err(|e| anyhow!(e))?;
@@ -475,8 +371,7 @@ pub fn write_all_until(
     );
     std::fs::write(out.join("summary.md"), s)?;
     // the plots last: every other output is written whatever happens to them
-    window_maps(p, &start_rows, "window-start", "start design", out)?;
-    window_maps(p, &best_rows, "window-best", "best design", out)?;
+    front.optimize_plots(&PlotData { problem: p, entries, start_rows: &start_rows, best_rows: &best_rows }, out)?;
     Ok(Outcome {
         evaluations: entries.len(),
         best_eval: bi,
@@ -487,6 +382,19 @@ pub fn write_all_until(
         wear,
         simulations: entries.iter().map(|e| e.score.simulations).sum::<u64>() + rerun_sims,
     })
+}
+
+/// What the plots of a search are drawn from ([`crate::Front::optimize_plots`]): the
+/// convergence of its evaluations and the window maps of its start and best designs.
+pub struct PlotData<'a> {
+    /// The search.
+    pub problem: &'a Problem,
+    /// Its evaluations, in order.
+    pub entries: &'a [Entry],
+    /// The rows of the start design, per window.
+    pub start_rows: &'a WindowRows,
+    /// The rows of the best design, per window.
+    pub best_rows: &'a WindowRows,
 }
 
 /// What one search found, for a comparison of circuits ([`write_comparison`]).

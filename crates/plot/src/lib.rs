@@ -1,5 +1,45 @@
-//! Plot helpers shared by every command: fonts bundled in a crate, so plots render on a machine
-//! with no fonts installed.
+//! The plots of softswitch, PNG and SVG: the helpers every command shares (fonts bundled in a
+//! crate, so plots render on a machine with no fonts installed) and the plots of the studies'
+//! output folders ([`sweep`], [`breakdown`], [`robust`], [`optimize`]).
+//!
+//! [`Plots`] is the study engine's plot hook ([`softswitch_study::Front`]): the command line and
+//! the Python package pass it so their folders carry the same plots; no argument parser or
+//! terminal library is linked here.
+
+pub mod breakdown;
+pub mod optimize;
+pub mod robust;
+pub mod sweep;
+
+/// The plots of every study ([`softswitch_study::Front`] with no progress bar).
+pub struct Plots;
+
+impl softswitch_study::Front for Plots {
+    fn sweep_plots(
+        &self,
+        table: &softswitch_study::sweep::output::Table,
+        x_axis: softswitch_study::sweep::XAxis,
+        out: &std::path::Path,
+    ) -> anyhow::Result<()> {
+        sweep::write_all(table, x_axis, out)
+    }
+
+    fn robust_plots(
+        &self,
+        data: &softswitch_study::robust::report::PlotData,
+        out: &std::path::Path,
+    ) -> anyhow::Result<()> {
+        robust::write_all(data, out)
+    }
+
+    fn optimize_plots(
+        &self,
+        data: &softswitch_study::optimize::report::PlotData,
+        out: &std::path::Path,
+    ) -> anyhow::Result<()> {
+        optimize::write_all(data, out)
+    }
+}
 
 use std::sync::Once;
 

@@ -1,0 +1,165 @@
+//! The study engine of softswitch: sweeps, design searches (`optimize`), robustness studies
+//! (`robust`), the `simulate --json` document, and the runner they share.
+//!
+//! A study turns its input into a plan of points, evaluates the points in parallel (journaled,
+//! so a run resumes and shards merge), and writes its output folder. The command line, the
+//! Python package and the other front ends call this same engine, so they read the same
+//! presets, run the same points and write the same files; no study parses another's text
+//! output. What only a front end can add (progress bars on a terminal, the plots of an output
+//! folder) comes in through [`Front`]; this crate depends on no argument parser, terminal or
+//! plotting library.
+
+pub mod front;
+pub mod optimize;
+pub mod report;
+pub mod robust;
+pub mod runner;
+pub mod sweep;
+
+pub use front::{Bar, Front, NoFront};
+
+use std::fmt;
+
+/// A problem with what the user asked for (bad file, key, value or flag): exit code 2.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl fmt::Display for UsageError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+/// A run finished but its report failed a validity check (the report and files were still
+/// written): exit code 4.
+#[derive(Debug)]
+pub struct InvalidResult(pub String);
+
+impl fmt::Display for InvalidResult {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "the result is not valid (failed checks: {}); the report says why, docs/simulate.md explains", self.0)
+    }
+}
+
+impl std::error::Error for InvalidResult {}
+
+/// What kind of failure an error of the engine is: the command line's exit code and the Python
+/// package's exception class come from it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ErrorKind {
+    /// Bad input: a file, key, value or flag ([`UsageError`], a preset error).
+    BadInput,
+    /// A run finished but its result failed a validity check ([`InvalidResult`]).
+    InvalidResult,
+    /// A sweep finished with failed points ([`sweep::PointsFailed`]), or a reference check with
+    /// rows outside the accuracy bar ([`sweep::check::OutsideBar`]).
+    PointsFailed,
+    /// The caller stopped the run ([`runner::Interrupted`]).
+    Interrupted,
+    /// Anything else (I/O, a failed simulation).
+    Other,
+}
+
+impl ErrorKind {
+    /// The kind of an error the engine returned.
+    pub fn of(e: &anyhow::Error) -> Self {
+        if e.downcast_ref::<sweep::PointsFailed>().is_some() || e.downcast_ref::<sweep::check::OutsideBar>().is_some() {
+            ErrorKind::PointsFailed
+        } else if e.downcast_ref::<InvalidResult>().is_some() {
+            ErrorKind::InvalidResult
+        } else if e.downcast_ref::<UsageError>().is_some()
+            || e.downcast_ref::<softswitch_core::preset::PresetError>().is_some()
+        {
+            ErrorKind::BadInput
+        } else if e.downcast_ref::<runner::Interrupted>().is_some() {
+            ErrorKind::Interrupted
+        } else {
+            ErrorKind::Other
+        }
+    }
+}
+
+/// An error of the engine with its [`ErrorKind`]; it displays as the whole chain of causes.
+#[derive(Debug, thiserror::Error)]
+#[error("{source:#}")]
+pub struct StudyError {
+    kind: ErrorKind,
+    source: anyhow::Error,
+}
+
+impl StudyError {
+    /// What kind of failure this is.
+    pub fn kind(&self) -> ErrorKind {
+        self.kind
+    }
+
+    /// The error with its causes, for a caller that reports or downcasts it.
+    pub fn into_inner(self) -> anyhow::Error {
+        self.source
+    }
+}
+
+impl From<anyhow::Error> for StudyError {
+    fn from(source: anyhow::Error) -> Self {
+        StudyError { kind: ErrorKind::of(&source), source }
+    }
+}
+
+/// Whether the override `KEY=VALUE` assigns `key` (spaces around the key allowed, as `--set`
+/// reads it).
+pub fn assigns(assignment: &str, key: &str) -> bool {
+    assignment.split_once('=').is_some_and(|(k, _)| k.trim() == key)
+}
+
+/// The solver choice of a study (the command line's `--solver`, `--dt`, `--rtol`, `--atol`):
+/// shorthands for `--set` assignments, as text.
+#[derive(Clone, Debug, Default)]
+pub struct SolverArgs {
+    /// Solver (same as --set solver=NAME).
+    pub solver: Option<String>,
+    /// Euler time step in seconds (same as --set time_step_s=S).
+    pub dt: Option<String>,
+    /// Relative tolerance of the adaptive solver (same as --set rtol=X).
+    pub rtol: Option<String>,
+    /// Absolute tolerance of the adaptive solver (same as --set atol=X).
+    pub atol: Option<String>,
+}
+
+impl SolverArgs {
+    /// The assignments the given flags stand for, with the flag each came from.
+    pub fn assignments(&self) -> Vec<(&'static str, String)> {
+        let flags = [
+            ("--solver", "solver", &self.solver),
+            ("--dt", "time_step_s", &self.dt),
+            ("--rtol", "rtol", &self.rtol),
+            ("--atol", "atol", &self.atol),
+        ];
+        flags.into_iter().filter_map(|(flag, key, v)| v.as_ref().map(|v| (flag, format!("{key}={v}")))).collect()
+    }
+
+    /// Apply the flags' assignments to `case`; an error names the flag it came from.
+    pub fn apply(&self, case: &mut softswitch_core::Case) -> Result<(), softswitch_core::preset::PresetError> {
+        for (flag, assignment) in self.assignments() {
+            softswitch_core::preset::apply_overrides(case, std::slice::from_ref(&assignment)).map_err(|mut e| {
+                e.file = format!("{flag} (--set {assignment})");
+                e
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// Load a preset and apply `--set` overrides; errors are usage errors (exit code 2).
+pub fn load_case(
+    path: &std::path::Path,
+    sets: &[String],
+) -> anyhow::Result<(softswitch_core::preset::Preset, softswitch_core::Case)> {
+    let preset = softswitch_core::preset::load(path)?;
+    let mut case = preset.case;
+    softswitch_core::preset::apply_overrides(&mut case, sets)?;
+    softswitch_core::preset::check_overrides_apply(sets, &[case.circuit])?;
+    Ok((preset, case))
+}
