@@ -24,7 +24,7 @@ if ! "$VENV/bin/python" -c "import maturin, pytest, numpy" 2>/dev/null; then
 fi
 
 # reinstall when a source the extension is built from changed since the last install
-if [ ! -f "$STAMP" ] || [ -n "$(find Cargo.toml Cargo.lock crates/core crates/cli crates/python \
+if [ ! -f "$STAMP" ] || [ -n "$(find Cargo.toml Cargo.lock crates/core crates/study crates/plot crates/python \
       -path crates/python/tests -prune -o -path crates/python/.venv -prune -o -type f -newer "$STAMP" -print -quit)" ]; then
   echo "building and installing the softswitch Python package"
   PATH="$VENV/bin:$PATH" "$VENV/bin/pip" install -q --no-build-isolation --no-deps --force-reinstall \

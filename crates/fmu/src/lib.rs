@@ -11,7 +11,8 @@
 //!   spool position, the passive chamber's displacement and the relief flow (0 without them), the cumulative pump and load energies, and the pressure peaks of the last
 //!   step ([`variables::OUTPUTS`]).
 //! - **Parameters**: the preset keys in their units ([`variables`]), `circuit` (the index in
-//!   `Circuit::ALL`: 0 soft-switch, 1 locked, 2 none, 3 passive, 4 dual, 5 check-valve, 6 relief;
+//!   `Circuit::ALL`: 0 soft-switch, 1 locked, 2 none, 3 passive, 4 dual, 5 check-valve, 6 relief,
+//!   7 accumulator;
 //!   any other value is refused with that list), `locked_displacement_mm` (circuit 1 only: on
 //!   any other circuit a value other than its start value fails fmi2ExitInitializationMode, as
 //!   the command line refuses the key there), and `internal_pwm` (run the preset's own PWM
@@ -35,8 +36,10 @@ use std::path::PathBuf;
 
 use softswitch_core::model::Model;
 use softswitch_core::params::{Kind, spec};
+use softswitch_core::simulate::Sample;
 use softswitch_core::solver::adaptive::Options;
 use softswitch_core::solver::adaptive::advance::{self, Stepper};
+use softswitch_core::trace::TraceRow;
 use softswitch_core::valve::{Schedule, SpoolMotion};
 use softswitch_core::{Case, Circuit, Solver};
 use valve_command::Command;
@@ -96,7 +99,16 @@ struct Run {
     command: Command,
     /// Inputs the model was built with (pump flow, load pressure; key units).
     inputs: (f64, f64),
-    peaks: (f64, f64),
+    /// Each node's pressure peak over the last communication step, Pa.
+    peaks: [f64; softswitch_core::components::MAX_NODES],
+}
+
+/// Each node's pressure in state `s`, Pa (the peaks' starting values).
+fn node_pressures(model: &Model, s: &softswitch_core::State) -> [f64; softswitch_core::components::MAX_NODES] {
+    let n = model.system().n_nodes;
+    let mut p = [0.0; softswitch_core::components::MAX_NODES];
+    p[..n].copy_from_slice(&model.pressures(s)[..n]);
+    p
 }
 
 /// One FMU instance.
@@ -205,7 +217,7 @@ impl Instance {
             stepper,
             command: Command::new(p.load_delay, p.tank_delay),
             inputs: (input_value(&case, 0), input_value(&case, 1)),
-            peaks: (s.p_switch, s.p_back),
+            peaks: node_pressures(&model, &s),
         });
         Ok(())
     }
@@ -272,30 +284,41 @@ impl Instance {
     /// Current value of output `vr`.
     fn output(&self, vr: u32) -> Option<f64> {
         let o = OUTPUTS.iter().find(|o| o.vr == vr)?;
-        let (s, eval, integrals, peaks) = match &self.run {
-            Some(r) => (r.stepper.state(), r.stepper.eval(&r.model), *r.stepper.integrals(), r.peaks),
+        let fresh;
+        let (model, s, eval, integrals, peaks) = match &self.run {
+            Some(r) => (&r.model, r.stepper.state(), r.stepper.eval(&r.model), *r.stepper.integrals(), r.peaks),
             None => {
-                let model = Model::new(&self.case).ok()?;
-                let s = model.initial_state();
-                (s, model.eval(&s), Default::default(), (s.p_switch, s.p_back))
+                fresh = Model::new(&self.case).ok()?;
+                let s = fresh.initial_state();
+                (&fresh, s, fresh.eval(&s), Default::default(), node_pressures(&fresh, &s))
             }
         };
-        let f = &eval.flows;
+        // the trace's columns: the same parts (the first soft switch's) by the same names
+        let row = TraceRow::from_sample(&Sample {
+            model,
+            period: 0,
+            t: 0.0,
+            phase: 0.0,
+            load_command: false,
+            state: &s,
+            eval: &eval,
+        });
+        let back_peak = model.c.roles.back.map_or(0.0, |b| peaks[b]);
         Some(match o.name {
-            "p_switch_pa" => s.p_switch,
-            "p_back_pa" => s.p_back,
-            "q_valve_load_m3s" => f.valve_load,
-            "q_load_cv_m3s" => f.load_cv,
-            "q_valve_tank_m3s" => f.valve_tank,
-            "q_lock_m3s" => f.lock,
-            "x_piston_m" => s.x_piston,
-            "spool_m" => s.spool,
-            "energy_pump_j" => integrals.pump_j,
-            "energy_load_j" => integrals.load_j,
-            "p_switch_peak_pa" => peaks.0,
-            "p_back_peak_pa" => peaks.1,
-            "x_passive_m" => s.x_passive,
-            "q_relief_m3s" => f.relief,
+            "p_switch_pa" => row.p_switch,
+            "p_back_pa" => row.p_back,
+            "q_valve_load_m3s" => row.q_valve_load,
+            "q_load_cv_m3s" => row.q_load_cv,
+            "q_valve_tank_m3s" => row.q_valve_tank,
+            "q_lock_m3s" => row.q_lock,
+            "x_piston_m" => row.x_piston,
+            "spool_m" => row.spool,
+            "energy_pump_j" => integrals.pump_j(),
+            "energy_load_j" => integrals.load_j(),
+            "p_switch_peak_pa" => peaks[0],
+            "p_back_peak_pa" => back_peak,
+            "x_passive_m" => row.x_passive,
+            "q_relief_m3s" => row.q_relief,
             _ => return None,
         })
     }

@@ -89,7 +89,7 @@ fn circuit_and_locked_displacement_in_either_order() {
     assert_eq!(inst.case.circuit, Circuit::Locked { displacement: 1.5e-3 });
     inst.set_real(VR_LOCKED_DISPLACEMENT, 0.5).unwrap();
     assert_eq!(inst.get_real(VR_LOCKED_DISPLACEMENT), Some(0.5));
-    assert!(inst.set_integer(VR_CIRCUIT, 7).is_err());
+    assert!(inst.set_integer(VR_CIRCUIT, Circuit::ALL.len() as i32).is_err());
     inst.set_integer(VR_CIRCUIT, 2).unwrap();
     assert_eq!(inst.get_integer(VR_CIRCUIT), Some(2));
 }
@@ -144,11 +144,16 @@ fn preset_case(file: &str) -> Case {
 
 /// The circuits added after the thesis' three, chosen by their `circuit` index on an instance
 /// that starts as the soft switch: the index selects the circuit, and stepping it reproduces the
-/// core's periodic run of the same circuit (so its passive chamber or relief valve is simulated,
-/// not dropped).
+/// core's periodic run of the same circuit (so its passive chamber, relief valve or accumulator
+/// is simulated, not dropped).
 #[test]
-fn dual_and_relief_are_selected_by_index_and_simulated() {
-    for (index, file, want_circuit) in [(4, "dual.toml", Circuit::Dual), (6, "relief.toml", Circuit::Relief)] {
+fn dual_relief_twin_and_accumulator_are_selected_by_index_and_simulated() {
+    for (index, file, want_circuit) in [
+        (4, "dual.toml", Circuit::Dual),
+        (6, "relief.toml", Circuit::Relief),
+        (7, "twin.toml", Circuit::Twin),
+        (8, "accumulator.toml", Circuit::Accumulator),
+    ] {
         let case = preset_case(file);
         assert_eq!(case.circuit, want_circuit, "{file}");
         let mut start = case;
@@ -174,7 +179,7 @@ fn dual_and_relief_are_selected_by_index_and_simulated() {
 #[test]
 fn a_circuit_index_past_the_last_is_refused_naming_every_allowed_value() {
     let mut inst = Instance::new("test", baseline_like());
-    for bad in [7, -1] {
+    for bad in [Circuit::ALL.len() as i32, -1] {
         let e = inst.set_integer(VR_CIRCUIT, bad).unwrap_err();
         assert!(e.starts_with(&format!("circuit = {bad}: allowed ")), "{e}");
         for (i, c) in Circuit::ALL.iter().enumerate() {
@@ -185,15 +190,15 @@ fn a_circuit_index_past_the_last_is_refused_naming_every_allowed_value() {
 }
 
 #[test]
-fn the_model_description_lists_all_seven_circuits() {
+fn the_model_description_lists_every_circuit() {
     let (xml, _) = variables::model_description(&preset_case("relief.toml"));
     let line = xml.lines().find(|l| l.contains("name=\"circuit\"")).expect("a circuit variable");
-    assert_eq!(Circuit::ALL.len(), 7);
+    assert_eq!(Circuit::ALL.len(), 9);
     for (i, c) in Circuit::ALL.iter().enumerate() {
         assert!(line.contains(&format!("{i} = {}", c.name())), "{line} lacks {i} = {}", c.name());
     }
-    // its range is exactly the seven, and the start value is the relief preset's index
-    assert!(xml.contains("<Integer start=\"6\" min=\"0\" max=\"6\"/>"), "{xml}");
+    // its range is exactly the nine, and the start value is the relief preset's index
+    assert!(xml.contains("<Integer start=\"6\" min=\"0\" max=\"8\"/>"), "{xml}");
 }
 
 /// Outputs 22 and 23 follow the components they name: the passive chamber's displacement stays
@@ -229,7 +234,7 @@ fn passive_displacement_and_relief_flow_are_outputs() {
     let r = relief.params.relief;
     let rows = run(&relief);
     for &(p, _, q) in &rows {
-        let law = softswitch_core::relief::flow(r.gain, p, relief.params.tank_pressure, r.crack_pressure);
+        let law = softswitch_core::components::relief::flow(r.gain, p, relief.params.tank_pressure, r.crack_pressure);
         assert!((q - law).abs() <= 1e-12 * law.abs().max(1e-12), "relief flow {q} at {p} Pa, law {law}");
     }
     assert!(rows.iter().any(|r| r.2 > 0.0), "the relief valve never opened");

@@ -15,7 +15,7 @@ pub const MODEL_IDENTIFIER: &str = "softswitch";
 /// Value reference of the valve command input (Boolean: true = load).
 pub const VR_VALVE_COMMAND: u32 = 1;
 /// Value reference of the `circuit` parameter (Integer: the index in [`Circuit::ALL`]: 0
-/// soft-switch, 1 locked, 2 none, 3 passive, 4 dual, 5 check-valve, 6 relief).
+/// soft-switch, 1 locked, 2 none, 3 passive, 4 dual, 5 check-valve, 6 relief, 7 accumulator).
 pub const VR_CIRCUIT: u32 = 90;
 /// Value reference of the `locked_displacement_mm` parameter.
 pub const VR_LOCKED_DISPLACEMENT: u32 = 91;

@@ -1,12 +1,13 @@
 //! `softswitch._softswitch`: the native half of the `softswitch` Python package.
 //!
-//! Everything here reuses the command line's library: presets are loaded and overridden by
-//! `softswitch_cli::load_case` (the `--set` rules), reports are the `softswitch simulate --json`
-//! document (`softswitch_cli::simulate_cmd::JsonReport`), traces come from the core's
-//! `TraceRecorder`, and sweeps are planned by `softswitch_cli::sweep::prepare` and run by
-//! `softswitch_cli::sweep::compute_until`, whose rows are the `points.json` rows; robustness
-//! studies and design searches are `softswitch_cli::robust::run_until` and
-//! `softswitch_cli::optimize::run_until`, writing the command line's folder. The pure-Python
+//! Everything here reuses the study engine the command line runs: presets are loaded and
+//! overridden by `softswitch_study::load_case` (the `--set` rules), reports are the
+//! `softswitch simulate --json` document (`softswitch_study::report::JsonReport`), traces come
+//! from the core's `TraceRecorder`, and sweeps are planned by `softswitch_study::sweep::prepare`
+//! and run by `softswitch_study::sweep::compute_until`, whose rows are the `points.json` rows;
+//! robustness studies and design searches are `softswitch_study::robust::run_until` and
+//! `softswitch_study::optimize::run_until`, writing the command line's folder (its plots drawn by
+//! `softswitch-plot`, as the command line draws them). The pure-Python
 //! half (`python/softswitch/__init__.py`) holds the documented API, keyword overrides and the
 //! optional pandas conversion. Long computations run with the GIL released.
 
@@ -20,14 +21,14 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use softswitch_cli::simulate_cmd::{JsonReport, MAX_TRACE_ROWS};
-use softswitch_cli::sweep::{self, Request, output};
 use softswitch_core::metrics::CycleReport;
 use softswitch_core::params::{Kind, PARAM_SPECS, spec};
 use softswitch_core::preset::{Preset, apply_overrides};
 use softswitch_core::simulate::{NoObserver, Observer, Outcome, Sample, simulate_with};
 use softswitch_core::trace::{TraceRecorder, TraceRow};
-use softswitch_core::{Case, Error, State};
+use softswitch_core::{Case, Error};
+use softswitch_study::report::{JsonReport, MAX_TRACE_ROWS};
+use softswitch_study::sweep::{self, Request, output};
 
 create_exception!(
     _softswitch,
@@ -49,10 +50,15 @@ fn input_error(e: impl std::fmt::Display) -> PyErr {
     InputError::new_err(e.to_string())
 }
 
-/// Map an error of the CLI library by its exit code: 2 is bad input, anything else a failed run.
+/// Map an error of the study engine by its kind: bad input is an `InputError`, anything else a
+/// failed run.
 fn cli_error(e: anyhow::Error) -> PyErr {
     let msg = format!("{e:#}");
-    if softswitch_cli::exit_code(&e) == 2 { InputError::new_err(msg) } else { SimulationError::new_err(msg) }
+    if softswitch_study::ErrorKind::of(&e) == softswitch_study::ErrorKind::BadInput {
+        InputError::new_err(msg)
+    } else {
+        SimulationError::new_err(msg)
+    }
 }
 
 /// How often the interpreter's signal handlers run while a computation is under way: a Ctrl-C
@@ -112,21 +118,6 @@ impl<O: Observer> Observer for Stoppable<'_, O> {
     }
 }
 
-/// Names of the [`State`] fields in the order of [`State::to_array`].
-const STATE_FIELDS: [&str; State::LEN] = [
-    "spool",
-    "p_switch",
-    "p_back",
-    "x_piston",
-    "v_piston",
-    "x_load_cv",
-    "v_load_cv",
-    "x_tank_cv",
-    "v_tank_cv",
-    "x_passive",
-    "v_passive",
-];
-
 /// A `SimulationError` with the command line's message and, when the error has them, the time
 /// and the state of the failure as attributes.
 fn simulation_error(py: Python<'_>, file: &str, e: &Error) -> PyErr {
@@ -142,8 +133,9 @@ fn simulation_error(py: Python<'_>, file: &str, e: &Error) -> PyErr {
         match where_ {
             Some((t, state)) => {
                 let d = PyDict::new(py);
-                for (k, x) in STATE_FIELDS.iter().zip(state.to_array()) {
-                    d.set_item(k, x)?;
+                // the circuit's state components by their names (`p_switch`, `x_piston`, ...)
+                for (k, x) in state.names.iter().zip(state.state.as_slice()) {
+                    d.set_item(k.to_string(), *x)?;
                 }
                 v.setattr("t", t)?;
                 v.setattr("state", d)?;
@@ -191,7 +183,7 @@ impl NativeCase {
     }
 
     /// Circuit variant: a simulated circuit's name ("soft-switch", "locked", "none", "passive",
-    /// "dual", "check-valve" or "relief").
+    /// "dual", "check-valve", "relief" or "accumulator").
     #[getter]
     fn circuit(&self) -> &'static str {
         self.case.circuit.name()
@@ -340,7 +332,7 @@ impl NativeCase {
         .map_err(cli_error)?;
         let stop = AtomicBool::new(false);
         let run = || -> anyhow::Result<String> {
-            let pool = softswitch_cli::runner::pool(threads)?;
+            let pool = softswitch_study::runner::pool(threads)?;
             let points: Vec<usize> = (0..plan.total_points).collect();
             let records = sweep::compute_until(&plan, &base, &points, &pool, &|| stop.load(Ordering::Relaxed));
             Ok(output::json_text(&output::Table::new(&plan, &records)))
@@ -398,7 +390,8 @@ fn sweep_table(
 
 /// The trace rows as a dict of numpy arrays, one per column the case's circuit has
 /// (`TraceRow::columns_for`: the passive piston's columns only with a passive soft switch, the
-/// relief flow only with a relief valve, as the command line's trace CSV), in
+/// relief flow only with a relief valve, the accumulator's pressure and inlet flow only with an
+/// accumulator, as the command line's trace CSV), in
 /// `TraceRow::COLUMNS` order (SI units; `period` as whole numbers).
 fn trace_dict<'py>(py: Python<'py>, case: &Case, rows: &[TraceRow]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -419,7 +412,7 @@ fn trace_dict<'py>(py: Python<'py>, case: &Case, rows: &[TraceRow]) -> PyResult<
 /// `softswitch simulate PATH --set KEY=VALUE ...` does.
 #[pyfunction]
 fn load(path: &str, overrides: Vec<String>) -> PyResult<NativeCase> {
-    let (preset, case) = softswitch_cli::load_case(Path::new(path), &overrides).map_err(cli_error)?;
+    let (preset, case) = softswitch_study::load_case(Path::new(path), &overrides).map_err(cli_error)?;
     Ok(NativeCase { preset, file: path.to_string(), overrides, case })
 }
 
@@ -490,7 +483,7 @@ fn available_parallelism() -> usize {
 /// `InputError` for bad input).
 fn run_study(
     py: Python<'_>,
-    run: impl FnOnce(softswitch_cli::runner::Stop) -> anyhow::Result<std::path::PathBuf> + Send,
+    run: impl FnOnce(softswitch_study::runner::Stop) -> anyhow::Result<std::path::PathBuf> + Send,
 ) -> PyResult<(String, Option<Py<pyo3::exceptions::PyBaseException>>)> {
     let stop = AtomicBool::new(false);
     let (result, raised) = interruptible(py, &stop, || run(&|| stop.load(Ordering::Relaxed)));
@@ -504,7 +497,7 @@ fn run_study(
             v.setattr("total", py.None())?;
             Some(out.clone())
         }
-        Err(err) => match err.downcast_ref::<softswitch_cli::runner::Interrupted>() {
+        Err(err) => match err.downcast_ref::<softswitch_study::runner::Interrupted>() {
             Some(i) => {
                 v.setattr("finished", i.finished)?;
                 v.setattr("total", i.total)?;
@@ -542,7 +535,7 @@ fn robust(
     overrides: Vec<String>,
     progress: bool,
 ) -> PyResult<(String, bool, Option<Py<pyo3::exceptions::PyBaseException>>)> {
-    let args = softswitch_cli::robust::Args {
+    let args = softswitch_study::robust::Args {
         preset: path.into(),
         draws,
         seed,
@@ -552,13 +545,14 @@ fn robust(
         quiet: !progress,
         window: window.map(Into::into),
         set: overrides,
-        solver: softswitch_cli::SolverArgs::default(),
+        solver: softswitch_study::SolverArgs::default(),
         // shards are for a cluster's job array (`softswitch robust --shard`, then `merge`)
         shard: None,
     };
     // the study as the run loads it (cheap): bad input is raised before any work starts
-    let wear = softswitch_cli::robust::load(&args).map_err(cli_error)?.spec.wear.is_some();
-    let (folder, raised) = run_study(py, |stop| softswitch_cli::robust::run_until(&args, stop))?;
+    let wear = softswitch_study::robust::load(&args).map_err(cli_error)?.spec.wear.is_some();
+    let (folder, raised) =
+        run_study(py, |stop| softswitch_study::robust::run_until(&args, stop, &softswitch_plot::Plots))?;
     Ok((folder, wear, raised))
 }
 
@@ -580,13 +574,13 @@ fn optimize(
     overrides: Vec<String>,
     progress: bool,
 ) -> PyResult<(String, Option<Py<pyo3::exceptions::PyBaseException>>)> {
-    use softswitch_cli::optimize::Method;
+    use softswitch_study::optimize::Method;
     let method = match method {
         "cmaes" => Method::Cmaes,
         "compass" => Method::Compass,
         m => return Err(InputError::new_err(format!("method={m:?}: allowed \"cmaes\" or \"compass\""))),
     };
-    let args = softswitch_cli::optimize::Args {
+    let args = softswitch_study::optimize::Args {
         preset: path.into(),
         out: out.map(Into::into),
         budget,
@@ -597,13 +591,13 @@ fn optimize(
         no_recheck: !recheck,
         set: overrides,
         quiet: !progress,
-        solver: softswitch_cli::SolverArgs::default(),
+        solver: softswitch_study::SolverArgs::default(),
     };
     // a comparison of circuits writes architectures.md and a folder per circuit, not one search's files
     // (a file that cannot be read or parsed is left to the run, which says so as the command line does)
     let circuits = std::fs::read_to_string(path)
         .ok()
-        .and_then(|text| softswitch_cli::optimize::spec::circuit_tables(path, &text).ok())
+        .and_then(|text| softswitch_study::optimize::spec::circuit_tables(path, &text).ok())
         .unwrap_or_default();
     if !circuits.is_empty() {
         return Err(InputError::new_err(format!(
@@ -612,7 +606,7 @@ fn optimize(
             circuits.join(", ")
         )));
     }
-    run_study(py, |stop| softswitch_cli::optimize::run_until(&args, stop))
+    run_study(py, |stop| softswitch_study::optimize::run_until(&args, stop, &softswitch_plot::Plots))
 }
 
 /// The native module.

@@ -237,10 +237,10 @@ try {
     await p4.goto(base + '#preset=baseline');
     await settled4(1);
     const radios = await p4.$$eval('input[name=circuit]', (rs) => rs.map((r) => r.value));
-    const expected = ['soft-switch', 'locked', 'none', 'passive', 'dual', 'check-valve', 'relief'];
+    const expected = ['soft-switch', 'locked', 'none', 'passive', 'dual', 'check-valve', 'relief', 'twin', 'accumulator'];
     check(JSON.stringify(radios) === JSON.stringify(expected), `the circuit control offers every simulated circuit: ${radios.join(', ')}`);
     const labels = await p4.$$eval('#circuit-choices label', (ls) => ls.map((l) => l.textContent.trim()));
-    check(labels.length === 7 && labels[4].startsWith('PWM with passive + locking soft switch'), `circuit labels are the core's: "${labels[4]}"`);
+    check(labels.length === expected.length && labels[4].startsWith('PWM with passive + locking soft switch'), `circuit labels are the core's: "${labels[4]}"`);
     check(await p4.locator('#ro-passive-box').isHidden() && await p4.locator('#plot-relief').isHidden(), 'the soft switch shows no passive or relief readout or plot');
     await p4.check('input[name=circuit][value=dual]');
     await settled4(2);

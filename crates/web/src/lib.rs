@@ -148,7 +148,8 @@ pub fn case_values(case: &Case) -> Value {
     })
 }
 
-/// A circuit's components as JSON: `{lock_piston, passive_piston, load_path, relief_valve}`, a
+/// A circuit's components as JSON: `{lock_piston, passive_piston, load_path, relief_valve, second_switch,
+/// accumulator}`, a
 /// piston being `"free"`, `"held"` or `"absent"` and the load path `"valve"` or `"check-valve"`,
 /// so the page shows the plots and readouts of the components the circuit has.
 pub fn components_json(c: &Components) -> Value {
@@ -166,6 +167,8 @@ pub fn components_json(c: &Components) -> Value {
         "passive_piston": body(c.passive_piston),
         "load_path": load_path,
         "relief_valve": c.relief_valve,
+        "second_switch": c.second_switch,
+        "accumulator": c.accumulator,
     })
 }
 
@@ -289,6 +292,8 @@ fn group_name(g: Group) -> &'static str {
         Group::CheckValve => "check-valve",
         Group::Passive => "passive",
         Group::Relief => "relief",
+        Group::Switch2 => "switch2",
+        Group::Accumulator => "accumulator",
         Group::Numerics => "numerics",
         Group::Run => "run",
     }
@@ -546,7 +551,10 @@ mod tests {
     fn every_simulated_circuit_is_listed_from_the_core_table() {
         let list = circuits_json();
         let names: Vec<&str> = list.as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
-        assert_eq!(names, ["soft-switch", "locked", "none", "passive", "dual", "check-valve", "relief"]);
+        assert_eq!(
+            names,
+            ["soft-switch", "locked", "none", "passive", "dual", "check-valve", "relief", "twin", "accumulator"]
+        );
         for (c, entry) in Circuit::ALL.iter().zip(list.as_array().unwrap()) {
             assert_eq!(entry["label"], c.architecture().label());
             assert!(entry["description"].as_str().is_some_and(|d| !d.is_empty()));
@@ -561,6 +569,9 @@ mod tests {
         assert_eq!(dual["components"]["passive_piston"], "free");
         assert_eq!(list[5]["components"]["load_path"], "check-valve");
         assert_eq!(list[6]["components"]["relief_valve"], true);
+        assert_eq!(list[7]["components"]["second_switch"], true);
+        assert_eq!(list[8]["components"]["accumulator"], true);
+        assert_eq!(list[6]["components"]["accumulator"], false);
         assert_eq!(list[2]["components"]["lock_piston"], "held");
     }
 
@@ -573,7 +584,7 @@ mod tests {
             .iter()
             .map(|p| p["stem"].to_string())
             .collect();
-        for stem in ["passive", "dual", "check-valve", "relief"] {
+        for stem in ["passive", "dual", "check-valve", "relief", "accumulator"] {
             assert!(stems.contains(&format!("\"{stem}\"")), "{stem} not in {stems:?}");
         }
         let mut case = case_from("relief", &Map::new()).unwrap();

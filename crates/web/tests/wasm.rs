@@ -22,7 +22,7 @@ fn presets_and_specs_are_listed() {
     let list = parse(&presets());
     let stems: Vec<&str> = list.as_array().unwrap().iter().map(|p| p["stem"].as_str().unwrap()).collect();
     assert!(stems.contains(&"baseline") && stems.contains(&"design") && stems.contains(&"control"), "{stems:?}");
-    for stem in ["passive", "dual", "check-valve", "relief"] {
+    for stem in ["passive", "dual", "check-valve", "relief", "accumulator"] {
         assert!(stems.contains(&stem), "{stem} not in {stems:?}");
     }
     let specs = parse(&param_specs());
@@ -107,7 +107,10 @@ fn toml_download_holds_the_overrides() {
 fn every_circuit_is_listed_and_dual_gives_a_checked_result() {
     let list = parse(&circuits());
     let names: Vec<&str> = list.as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["soft-switch", "locked", "none", "passive", "dual", "check-valve", "relief"]);
+    assert_eq!(
+        names,
+        ["soft-switch", "locked", "none", "passive", "dual", "check-valve", "relief", "twin", "accumulator"]
+    );
     assert!(list.as_array().unwrap().iter().all(|c| c["label"].as_str().is_some_and(|l| !l.is_empty())));
     let r = parse(&summary("baseline", r#"{"circuit": "dual"}"#).unwrap_or_else(|e| panic!("{}", message(e))));
     assert_eq!(r["circuit"], "dual");

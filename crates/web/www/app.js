@@ -269,6 +269,11 @@ function render() {
   const relief = r.ledger.relief_valve_j;
   $('ro-relief').textContent = relief.toPrecision(4) + ' J';
   $('ro-relief-frac').textContent = `${pct(relief / r.energy_pump_j)} of the pump's energy per period`;
+  // the accumulator's inlet loss (its ledger line is left out of the JSON when zero)
+  $('ro-acc-box').hidden = !parts.accumulator;
+  const inlet = r.ledger.accumulator_inlet_j || 0;
+  $('ro-acc').textContent = inlet.toPrecision(4) + ' J';
+  $('ro-acc-frac').textContent = `${pct(inlet / r.energy_pump_j)} of the pump's energy per period`;
   const v = $('ro-verdict');
   v.textContent = report.verdict_text; v.dataset.verdict = r.verdict;
   $('ro-failing').textContent = report.failing.length > 1 ? 'also failing: ' + report.failing.slice(1).join('; ') : '';
@@ -313,7 +318,7 @@ function column(trace, name, scale) {
 
 function redraw(message) {
   if (!app.last) {
-    for (const id of ['plot-piston', 'plot-pressure', 'plot-spool', 'plot-areas', 'plot-relief']) drawPlot($(id), { title: '', series: [], message: message || 'simulating…' });
+    for (const id of ['plot-piston', 'plot-pressure', 'plot-spool', 'plot-areas', 'plot-relief', 'plot-accumulator']) drawPlot($(id), { title: '', series: [], message: message || 'simulating…' });
     return;
   }
   const { report, trace } = app.last;
@@ -349,7 +354,7 @@ function redraw(message) {
     series: [
       { x: t, y: column(trace, 'p_switch_pa', 1e-6), color: '#c0392b', label: 'P_switch' },
       { x: t, y: column(trace, 'p_back_pa', 1e-6), color: '#16a085', label: 'P_back' },
-    ],
+    ].concat(has('p_accumulator_pa') ? [{ x: t, y: column(trace, 'p_accumulator_pa', 1e-6), color: '#3c6e3c', label: 'P_accumulator' }] : []),
     hlines: [{ y: report.load_pressure_pa / 1e6, label: 'P_load', color: '#888' }]
       .concat(has('q_relief_m3s') ? [{ y: report.relief_crack_pressure_pa / 1e6, label: 'relief cracking', color: '#8e44ad' }] : []),
     markers: markers.concat(unlockMk),
@@ -373,6 +378,15 @@ function redraw(message) {
     drawPlot(relief, {
       title: 'Relief valve flow', xlabel, ylabel: 'flow (L/min)', xrange, message: msg,
       series: [{ x: t, y: column(trace, 'q_relief_m3s', 6e4), color: '#8e44ad', label: 'Q_relief' }],
+      markers,
+    });
+  }
+  const acc = $('plot-accumulator');
+  acc.hidden = !has('q_accumulator_m3s');
+  if (!acc.hidden) {
+    drawPlot(acc, {
+      title: 'Accumulator inlet flow', xlabel, ylabel: 'flow (L/min)', xrange, message: msg,
+      series: [{ x: t, y: column(trace, 'q_accumulator_m3s', 6e4), color: '#3c6e3c', label: 'Q_accumulator' }],
       markers,
     });
   }

@@ -119,7 +119,7 @@ class Trace(dict):
     """The trace of a run: column name -> numpy array, SI units (``period`` as integers).
 
     The columns are those of :func:`trace_columns` that the run's circuit has (no passive piston
-    or relief flow columns for a circuit without them). ``docs`` maps each column to what it
+    relief flow or accumulator columns for a circuit without them). ``docs`` maps each column to what it
     holds, with its unit. Rows cover the last periods of
     the run at the sample interval asked for.
     """
@@ -182,7 +182,7 @@ class Case:
     @property
     def circuit(self) -> str:
         """Circuit variant: ``"soft-switch"``, ``"locked"``, ``"none"``, ``"passive"``, ``"dual"``,
-        ``"check-valve"`` or ``"relief"``."""
+        ``"check-valve"``, ``"relief"``, ``"twin"`` or ``"accumulator"``."""
         return self._native.circuit
 
     @property
@@ -283,7 +283,8 @@ def keys() -> List[Dict[str, Any]]:
 def trace_columns() -> Dict[str, str]:
     """Every trace column and what each holds (with its SI unit), in order. A circuit's trace has
     the ones its components give: ``x_passive_m`` and ``v_passive_ms`` only with a passive soft
-    switch (``passive``, ``dual``), ``q_relief_m3s`` only with a relief valve (``relief``)."""
+    switch (``passive``, ``dual``), ``q_relief_m3s`` only with a relief valve (``relief``),
+    ``p_accumulator_pa`` and ``q_accumulator_m3s`` only with an accumulator (``accumulator``)."""
     return dict(_native.trace_columns())
 
 
@@ -308,7 +309,8 @@ def sweep(
     (``{"duty": numpy.linspace(0.05, 0.95, 91)}``); without ``axes`` the preset's own
     ``[sweep]`` tables run (``only`` picks some by name). ``circuits`` lists the circuits
     compared at each point: the simulated circuits (``"soft-switch"``, ``"locked"``, ``"none"``,
-    ``"passive"``, ``"dual"``, ``"check-valve"``, ``"relief"``) and ``"throttling"``; a single
+    ``"passive"``, ``"dual"``, ``"check-valve"``, ``"relief"``, ``"twin"``, ``"accumulator"``) and
+    ``"throttling"``; a single
     string is one circuit (and a single string ``only`` one sweep name).
     ``target_flow_duty`` finds at each point the command duty giving that flow duty (to within
     ``target_tol``). ``threads=None`` (the default) uses every core; 0, negatives and
