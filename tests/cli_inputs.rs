@@ -60,7 +60,16 @@ fn committed_files_name_no_machine_paths() {
     // Files are named by their path in the repository and the thesis by section, table and
     // figure; an absolute path of a development machine means nothing anywhere else.
     let mut files = vec![root().join("README.md")];
-    for d in ["data", "presets", "docs", "crates/core/src", "crates/cli/src", "crates/web/src"] {
+    for d in [
+        "data",
+        "presets",
+        "docs",
+        "crates/core/src",
+        "crates/study/src",
+        "crates/plot/src",
+        "crates/cli/src",
+        "crates/web/src",
+    ] {
         files_under(&root().join(d), &mut files);
     }
     let machine = ["/work/", "/home/", "/root/", "/Users/"];

@@ -148,7 +148,7 @@ fn blow_up_names_time_and_state_exit_1() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    for n in ["presets/baseline.toml", "t = ", "P_switch", "P_back", "x_p"] {
+    for n in ["presets/baseline.toml", "t = ", "p_switch", "p_back", "x_piston", "Pa"] {
         assert!(err.contains(n), "stderr should contain {n:?}: {err}");
     }
 }

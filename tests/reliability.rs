@@ -214,7 +214,7 @@ fn a_value_is_one_toml_value() {
 #[test]
 fn keys_of_a_component_the_circuit_lacks_are_refused() {
     // item 10: as locked_displacement_mm already was
-    for set in ["passive_diameter_mm=40", "relief_crack_pressure_mpa=5"] {
+    for set in ["passive_diameter_mm=40", "relief_crack_pressure_mpa=5", "accumulator_precharge_mpa=7"] {
         let o = run(&["simulate", "presets/baseline.toml", "--set", set]);
         let key = set.split('=').next().unwrap();
         refused(&o, &[key, "has no effect", "soft-switch"]);

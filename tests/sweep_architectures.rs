@@ -12,7 +12,8 @@ use std::process::Command;
 const BIN: &str = env!("CARGO_BIN_EXE_softswitch");
 
 /// The architectures in the order tests/sweep-architectures.toml lists them.
-const ALL: [&str; 8] = ["soft-switch", "locked", "none", "passive", "dual", "check-valve", "relief", "throttling"];
+const ALL: [&str; 10] =
+    ["soft-switch", "locked", "none", "passive", "dual", "check-valve", "relief", "twin", "accumulator", "throttling"];
 
 fn sweep_file() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/sweep-architectures.toml")
@@ -51,7 +52,7 @@ fn every_architecture_runs_and_its_name_round_trips() {
         assert_eq!(r[c], ALL[i % ALL.len()], "row {i}: circuits in file order");
     }
     let breakdown: Vec<&str> = rows.iter().filter(|r| r[sw] == "breakdown").map(|r| r[c].as_str()).collect();
-    assert_eq!(breakdown, &ALL[..7]);
+    assert_eq!(breakdown, &ALL[..9]);
     for r in &rows {
         match r[status].as_str() {
             "ok" => {}
@@ -108,7 +109,7 @@ fn the_breakdown_accounts_for_the_pump_energy_with_the_same_bytes_on_any_thread_
     assert_same_files(&one, &merged);
     let (h, rows) = read_csv(&one.join("breakdown.csv"));
     let (ph, prow) = csv_rows(&one);
-    assert_eq!(rows.len(), 7);
+    assert_eq!(rows.len(), 9);
     let num = |r: &Vec<String>, name: &str| -> f64 { r[col(&h, name)].parse().unwrap() };
     let losses = [
         "back_to_load",
@@ -116,6 +117,7 @@ fn the_breakdown_accounts_for_the_pump_energy_with_the_same_bytes_on_any_thread_
         "valve_tank_port",
         "lock_port",
         "relief_valve",
+        "accumulator_inlet",
         "piston_leakage",
         "back_check_valves",
         "friction_stops",
@@ -140,5 +142,9 @@ fn the_breakdown_accounts_for_the_pump_energy_with_the_same_bytes_on_any_thread_
         if circuit != "relief" {
             assert_eq!(num(r, "relief_valve_j"), 0.0, "{circuit}");
         }
+        // and only the accumulator circuit an accumulator inlet (0 in points.csv for the others)
+        let inlet = p[col(&ph, "ledger.accumulator_inlet_j")].parse::<f64>().unwrap();
+        assert_eq!(inlet == 0.0, circuit != "accumulator", "{circuit}: inlet {inlet}");
+        assert_eq!(num(r, "accumulator_inlet_j"), inlet, "{circuit}");
     }
 }
