@@ -98,6 +98,14 @@ fn bad_optimize_tables_name_file_line_and_key() {
             "outside the bounds",
         ),
         (
+            "bad-duty-memory",
+            format!(
+                "{head}\n[optimize]\nduty_memory = \"yes\"\nvariables = [{{ key = \"preload_n\", bounds = [10.0, 40.0] }}]\n{window}"
+            ),
+            ":4: key `optimize.duty_memory`",
+            "expected true or false",
+        ),
+        (
             "unknown-field",
             format!(
                 "{head}\n[optimize]\nbudgett = 3\nvariables = [{{ key = \"preload_n\", bounds = [10.0, 40.0] }}]\n{window}"
@@ -173,6 +181,43 @@ fn same_bytes_with_one_and_two_threads() {
     ok(&optimize(&tiny(), &pinned, &["--budget", "1", "--solver", "adaptive"]));
     let best = std::fs::read_to_string(pinned.join("best.toml")).unwrap();
     assert!(best.contains("\nsolver = \"adaptive\"\n"), "{best}");
+}
+
+fn tiny_memory() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/optimize-tiny-memory.toml")
+}
+
+/// The simulations column of a history.csv, evaluation by evaluation.
+fn simulations(dir: &Path) -> Vec<u64> {
+    let text = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let i = head.iter().position(|c| *c == "simulations").unwrap();
+    lines.map(|l| l.split(',').nth(i).unwrap().parse().unwrap()).collect()
+}
+
+/// With `duty_memory`, each point's duty search starts where the nearest earlier evaluation found
+/// it: the same bytes on 1 and 2 threads and after a resume (the memory is in the journal), fewer
+/// simulations than the same search without memory once an earlier evaluation is there, and the
+/// start design (no memory yet) exactly as without.
+#[test]
+fn duty_memory_is_deterministic_and_saves_simulations() {
+    let (a, summary) = same_bytes_on_one_and_two_threads(&tiny_memory(), "memory");
+    assert!(summary.contains("Work: "), "{summary}");
+    let d = a.parent().unwrap().to_path_buf();
+    let r = d.join("resumed");
+    ok(&optimize(&tiny_memory(), &r, &["--budget", "2"]));
+    ok(&optimize(&tiny_memory(), &r, &["--budget", "4", "--resume"]));
+    same_files(&a, &r);
+    let plain = d.join("plain");
+    ok(&optimize(&tiny(), &plain, &[]));
+    let (with, without) = (simulations(&a), simulations(&plain));
+    assert_eq!(with[0], without[0], "the start design has no memory: {with:?} vs {without:?}");
+    let later = |v: &[u64]| v[1..].iter().sum::<u64>();
+    assert!(later(&with) < later(&without), "{with:?} vs {without:?}");
+    // the journal keeps every point's duty and slope
+    let journal = std::fs::read_to_string(a.join("journal.jsonl")).unwrap();
+    assert!(journal.lines().skip(1).all(|l| l.contains("\"duties\":[[")), "{journal}");
 }
 
 #[test]

@@ -15,6 +15,7 @@ pub mod report;
 pub mod robust;
 pub mod runner;
 pub mod sweep;
+pub mod work;
 
 pub use front::{Bar, Front, NoFront};
 

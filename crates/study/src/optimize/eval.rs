@@ -4,8 +4,9 @@
 
 use super::spec::{Objective, Spec, Variable};
 use crate::runner::{Stop, never};
-use crate::sweep::exec::{Status, compute_point_until, point_case};
+use crate::sweep::exec::{DutyGuess, SLOPE_COLUMN, Status, compute_point_until, point_case};
 use crate::sweep::flat::fmt_f64;
+use crate::work::Work;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softswitch_core::metrics::unlock_relative;
@@ -34,6 +35,11 @@ pub struct PointScore {
     pub violation: f64,
     /// Simulations the point used.
     pub simulations: u64,
+    /// The command duty found for the target flow duty and the slope there (None without a
+    /// target, or when the run failed): where the next evaluation's search starts.
+    pub duty: Option<Memory>,
+    /// The work of the point's runs.
+    pub work: Work,
 }
 
 /// The figures of one design over all windows.
@@ -78,6 +84,23 @@ pub struct Score {
     /// For the robust objectives, each run's `efficiency_operable`, in run order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub per_run_efficiency: Vec<f64>,
+    /// The command duty found at each point, in run, window and point order (None where the
+    /// point failed or its window has no target flow duty): the memory a later evaluation's
+    /// duty search starts from ([`guesses`]). Empty when no window has a target.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub duties: Vec<Option<Memory>>,
+    /// The work of every point's runs.
+    #[serde(default)]
+    pub work: Work,
+}
+
+/// What a point's duty search found, as the journal keeps it: the command duty and the slope of
+/// flow duty over it (`None`: one run landed with no slope of its own), `[duty, slope]` in JSON.
+pub type Memory = (f64, Option<f64>);
+
+/// The guess a search starts from, from a memory.
+fn guess_of(m: Memory) -> DutyGuess {
+    DutyGuess { duty: m.0, slope: m.1 }
 }
 
 /// Cap on a point's margin in the objective: beyond it, deeper inside earns nothing more.
@@ -100,19 +123,26 @@ pub fn run_windows(spec: &Spec, design: &Case) -> WindowRows {
 
 /// [`run_windows`] that stops once `stop()` is true: `None` then (some points did not run).
 pub fn run_windows_until(spec: &Spec, design: &Case, stop: Stop) -> Option<WindowRows> {
-    run_many_until(spec, std::slice::from_ref(design), stop).map(|mut r| r.pop().unwrap_or_default())
+    run_many_until(spec, std::slice::from_ref(design), stop, &[]).map(|mut r| r.pop().unwrap_or_default())
 }
 
 /// Run every window point of each design (the builds or scenarios of one evaluation) on the
 /// current rayon pool, all design x point jobs at once, reduced in design, window and point
 /// order (the same rows whatever the thread count).
-pub fn run_many(spec: &Spec, designs: &[Case]) -> Vec<WindowRows> {
-    run_many_until(spec, designs, &never).unwrap_or_default()
+/// `guesses` as [`run_many_until`]'s.
+pub fn run_many(spec: &Spec, designs: &[Case], guesses: &[Option<Memory>]) -> Vec<WindowRows> {
+    run_many_until(spec, designs, &never, guesses).unwrap_or_default()
 }
 
 /// [`run_many`] that starts no more points and stops those under way once `stop()` is true:
-/// `None` then, since the designs' rows are incomplete.
-pub fn run_many_until(spec: &Spec, designs: &[Case], stop: Stop) -> Option<Vec<WindowRows>> {
+/// `None` then, since the designs' rows are incomplete. `guesses` (in design, window and point
+/// order; shorter or empty: no guess) are where each point's duty search starts.
+pub fn run_many_until(
+    spec: &Spec,
+    designs: &[Case],
+    stop: Stop,
+    guesses: &[Option<Memory>],
+) -> Option<Vec<WindowRows>> {
     let jobs: Vec<(usize, usize, usize)> = (0..designs.len())
         .flat_map(|d| {
             spec.windows.iter().enumerate().flat_map(move |(w, win)| (0..win.plan.total_points).map(move |p| (d, w, p)))
@@ -120,11 +150,12 @@ pub fn run_many_until(spec: &Spec, designs: &[Case], stop: Stop) -> Option<Vec<W
         .collect();
     let flat: Option<Vec<Vec<String>>> = jobs
         .par_iter()
-        .map(|&(d, w, p)| {
+        .enumerate()
+        .map(|(j, &(d, w, p))| {
             if stop() {
                 return None;
             }
-            compute_point_until(&spec.windows[w].plan, &designs[d], p, stop)
+            compute_point_until(&spec.windows[w].plan, &designs[d], p, stop, guesses.get(j).copied().flatten().map(guess_of))
                 .map(|r| r.into_iter().next().unwrap_or_default())
         })
         .collect();
@@ -170,10 +201,17 @@ pub fn runs_of(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Vec<Case> {
 
 /// Score one design under the spec's objective: its runs ([`runs_of`]) over every window,
 /// reduced by [`aggregate`] (or [`score`] for the nominal objective); `None` once `stop()` is
-/// true (the design's runs are incomplete).
-pub fn evaluate_until(spec: &Spec, units: &[Vec<f64>], design: &Case, stop: Stop) -> Option<Score> {
+/// true (the design's runs are incomplete). Each point's duty search starts from `memory`
+/// (an earlier evaluation's [`Score::duties`], see [`guesses`]; empty: from the target).
+pub fn evaluate_until(
+    spec: &Spec,
+    units: &[Vec<f64>],
+    design: &Case,
+    stop: Stop,
+    memory: &[Option<Memory>],
+) -> Option<Score> {
     let cases = runs_of(spec, units, design);
-    let rows = run_many_until(spec, &cases, stop)?;
+    let rows = run_many_until(spec, &cases, stop, memory)?;
     if spec.objective == Objective::Nominal {
         return Some(score(spec, design, &rows[0]).0);
     }
@@ -255,7 +293,35 @@ pub fn aggregate(spec: &Spec, runs: &[(Score, Vec<Vec<PointScore>>)]) -> Score {
     s.objective = objective_of(spec, coverage, margin, eff_all, efficiency_operable, penalty);
     s.per_run = per_run;
     s.per_run_efficiency = per_run_efficiency;
+    s.duties = duties_of(runs.iter().flat_map(|(_, pts)| pts.iter().flatten()));
     s
+}
+
+/// The found duties of points in order, or nothing when none has one (no target flow duty).
+fn duties_of<'a>(pts: impl Iterator<Item = &'a PointScore>) -> Vec<Option<Memory>> {
+    let v: Vec<Option<Memory>> = pts.map(|p| p.duty).collect();
+    if v.iter().all(Option::is_none) { Vec::new() } else { v }
+}
+
+/// The memory the next evaluation's duty searches start from: the found duties of the earlier
+/// evaluation (`(unit-box design, duties)`) nearest to `z` in the unit box, the latest of equals;
+/// empty when none has duties. A function of the journal alone, so a resumed run and any thread
+/// count start every search at the same duty.
+pub fn guesses<'a>(
+    z: &[f64],
+    earlier: impl Iterator<Item = (Vec<f64>, &'a [Option<Memory>])>,
+) -> Vec<Option<Memory>> {
+    let mut best: Option<(f64, &[Option<Memory>])> = None;
+    for (zi, duties) in earlier {
+        if duties.is_empty() {
+            continue;
+        }
+        let d2: f64 = zi.iter().zip(z).map(|(a, b)| (a - b) * (a - b)).sum();
+        if best.is_none_or(|(b, _)| d2 <= b) {
+            best = Some((d2, duties));
+        }
+    }
+    best.map(|(_, d)| d.to_vec()).unwrap_or_default()
 }
 /// The cell of column `col` of a row of window `w`.
 pub fn cell<'a>(spec: &Spec, w: usize, row: &'a [String], col: &str) -> &'a str {
@@ -297,6 +363,8 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
             margin: -2.0,
             violation: 0.0,
             simulations,
+            duty: None,
+            work: Work::from_cells(|c| Some(cell(spec, w, row, c))),
         };
     }
     let valid = Status::parse(cell(spec, w, row, "status")) == Status::Ok && cell(spec, w, row, "valid") == "true";
@@ -352,6 +420,8 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
         margin,
         violation,
         simulations,
+        duty: plan.target.as_ref().and(num(spec, w, row, "duty")).map(|d| (d, num(spec, w, row, SLOPE_COLUMN))),
+        work: Work::from_cells(|c| Some(cell(spec, w, row, c))),
     }
 }
 
@@ -398,6 +468,8 @@ fn reduce(spec: &Spec, pts: &[Vec<PointScore>]) -> Score {
         per_run: Vec::new(),
         efficiency_operable,
         per_run_efficiency: Vec::new(),
+        duties: duties_of(all.iter().copied()),
+        work: Work::sum(all.iter().map(|p| p.work)),
     }
 }
 

@@ -23,8 +23,10 @@ use std::time::{Duration, Instant};
 
 /// Version of the journal format (2: each evaluation line carries the SHA-256 of the header and
 /// itself, so an edited or foreign line is refused instead of copied into the outputs; 3: a
-/// score holds its operable efficiency, which a version 2 line lacks).
-pub const JOURNAL_VERSION: u32 = 3;
+/// score holds its operable efficiency, which a version 2 line lacks; 4: a score holds the duty
+/// found at each point, where later evaluations' searches start, so a resumed run starts them
+/// where an unbroken one would).
+pub const JOURNAL_VERSION: u32 = 4;
 
 /// The journal line of an evaluation: `{"sha256":"<hex>","entry":<entry>}`, the digest taken
 /// over the header line, a newline and the entry's JSON text. Not a secret: it catches edits and
@@ -481,7 +483,9 @@ impl Evaluator<'_> {
                             return None;
                         }
                     };
-                    match evaluate_until(&p.spec, &p.units, &d, self.stop) {
+                    // each point's duty search starts where the nearest earlier design found it
+                    let memory = memory_for(&p.spec, &x, &self.entries);
+                    match evaluate_until(&p.spec, &p.units, &d, self.stop, &memory) {
                         Some(s) => s,
                         None => {
                             self.interrupted = true;
@@ -516,6 +520,26 @@ impl Evaluator<'_> {
         }
         Some(o)
     }
+}
+
+/// Where the duty searches of design `x` start when it runs after `earlier` (the journal's
+/// evaluations before it): the found duties of the nearest of them ([`eval::guesses`]).
+pub fn memory_for(spec: &Spec, x: &[f64], earlier: &[Entry]) -> Vec<Option<eval::Memory>> {
+    if !spec.duty_memory {
+        return Vec::new();
+    }
+    let unit = |x: &[f64]| -> Vec<f64> {
+        spec.variables.iter().zip(x).map(|(v, &xi)| (xi - v.lo) / (v.hi - v.lo)).collect()
+    };
+    eval::guesses(&unit(x), earlier.iter().map(|e| (unit(&e.x), e.score.duties.as_slice())))
+}
+
+/// The memory evaluation `i` of the journal ran with: that of the first evaluation of its
+/// design (a repeated design is not run again, its score is copied).
+pub fn memory_of(spec: &Spec, entries: &[Entry], i: usize) -> Vec<Option<eval::Memory>> {
+    let x = &entries[i].x;
+    let first = entries.iter().position(|e| &e.x == x).unwrap_or(i);
+    memory_for(spec, x, &entries[..first])
 }
 
 /// Unit-box coordinates of the start design.

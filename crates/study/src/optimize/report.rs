@@ -271,7 +271,16 @@ pub fn write_all_until(
         eprintln!("optimize: rerunning the start and best designs for the window maps");
     }
     let start_rows = run_windows(spec, &start_design);
-    let best_rows = if bi == 0 { start_rows.clone() } else { run_windows(spec, &best_design) };
+    // the best design's searches start where its evaluation's did (its journaled memory)
+    let best_rows = if bi == 0 {
+        start_rows.clone()
+    } else if spec.objective == Objective::Nominal {
+        super::eval::run_many(spec, std::slice::from_ref(&best_design), &super::memory_of(spec, entries, bi))
+            .pop()
+            .unwrap_or_default()
+    } else {
+        run_windows(spec, &best_design)
+    };
     let (start_score, start_pts) = score(spec, &start_design, &start_rows);
     let (best_score, best_pts) = score(spec, &best_design, &best_rows);
     // a nominal run's reruns are its evaluations; a robust objective's evaluations ran the
@@ -298,7 +307,13 @@ pub fn write_all_until(
                     c
                 })
                 .collect();
-            let rows = run_many(spec, &cases);
+            // each wear value's searches start at the duties found for the best design itself
+            let memory: Vec<Option<super::eval::Memory>> = if spec.duty_memory {
+                cases.iter().flat_map(|_| best_score.duties.iter().copied()).collect()
+            } else {
+                Vec::new()
+            };
+            let rows = run_many(spec, &cases, &memory);
             w.values.iter().zip(cases.iter().zip(&rows)).map(|(v, (c, r))| (*v, score(spec, c, r).0)).collect()
         }
     };
@@ -684,6 +699,9 @@ fn summary(
         p.base.circuit.name(),
         spec.windows.first().map(|w| w.plan.solver.clone()).unwrap_or_default()
     );
+    // the search's work over every point of every evaluation (builds included)
+    let work = crate::work::Work::sum(entries.iter().map(|e| e.score.work));
+    let _ = writeln!(s, "{}\n", work.sentence(entries.iter().map(|e| e.score.points).sum()));
     let _ = writeln!(s, "## Windows\n");
     for w in &spec.windows {
         let sw = &w.plan.sweeps[0];

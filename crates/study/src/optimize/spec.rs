@@ -134,6 +134,10 @@ pub struct Spec {
     pub max_piston_travel_mm: Option<f64>,
     /// Initial CMA-ES step, fraction of each variable's bounds.
     pub initial_step: f64,
+    /// Start each point's duty search where the nearest earlier evaluation found it (faster;
+    /// off by default: where flow duty has plateaus and jumps over command duty, the duty found
+    /// then depends on the search's history, docs/optimize.md).
+    pub duty_memory: bool,
     /// The `[optimize]` table as TOML text (recorded in the journal).
     pub text: String,
     /// What each design is scored on.
@@ -480,6 +484,7 @@ pub fn parse_for(
                 | "max_peak_switch_pressure_mpa"
                 | "max_piston_travel_mm"
                 | "initial_step"
+                | "duty_memory"
                 | "objective"
                 | "quantile"
                 | "draws"
@@ -491,8 +496,8 @@ pub fn parse_for(
                 k,
                 format!("optimize.{k}"),
                 "unknown field: allowed title, budget, seed, variables, window, efficiency_weight, margin_weight, \
-                 max_peak_switch_pressure_mpa, max_piston_travel_mm, initial_step, objective, quantile, draws, \
-                 scenarios, circuit"
+                 max_peak_switch_pressure_mpa, max_piston_travel_mm, initial_step, duty_memory, objective, quantile, \
+                 draws, scenarios, circuit"
                     .into(),
             )
             .into());
@@ -601,6 +606,12 @@ pub fn parse_for(
     let efficiency_weight = real("efficiency_weight", 0.5, 0.0, 100.0)?;
     let margin_weight = real("margin_weight", 0.5, 0.0, 100.0)?;
     let initial_step = real("initial_step", 0.3, 1e-6, 1.0)?;
+    let duty_memory = match opt.get("duty_memory") {
+        None => false,
+        Some(v) => v.as_bool().ok_or_else(|| {
+            err(sec, "duty_memory", "optimize.duty_memory".into(), format!("expected true or false, found {v}"))
+        })?,
+    };
     let max_peak_switch_pressure_mpa = opt_real("max_peak_switch_pressure_mpa")?;
     let max_piston_travel_mm = opt_real("max_piston_travel_mm")?;
 
@@ -761,6 +772,7 @@ pub fn parse_for(
         max_peak_switch_pressure_mpa,
         max_piston_travel_mm,
         initial_step,
+        duty_memory,
         text: toml::to_string(opt).unwrap_or_default(),
         objective,
         wear,

@@ -217,6 +217,7 @@ fn eval_spec(spec: &RobustSpec, windows: Vec<Window>, name: &str) -> EvalSpec {
         max_peak_switch_pressure_mpa: spec.max_peak_switch_pressure_mpa,
         max_piston_travel_mm: spec.max_piston_travel_mm,
         initial_step: 0.3,
+        duty_memory: false,
         text: String::new(),
         objective: crate::optimize::spec::Objective::Nominal,
         wear: None,

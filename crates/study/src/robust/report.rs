@@ -422,6 +422,8 @@ fn summary(
         sc.scores.first().map_or(0, |x| x.points),
         fmt_f64((sims as f64 / points.max(1) as f64 * 100.0).round() / 100.0)
     );
+    let work = crate::work::Work::sum(sc.scores.iter().map(|x| x.work));
+    let _ = writeln!(s, "{}", work.sentence(points));
     let _ = writeln!(
         s,
         "\nFiles: `draws.csv` (each build's values and coverage), `points.csv` (each build x point), \

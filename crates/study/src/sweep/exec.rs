@@ -4,6 +4,7 @@
 use super::flat::{flatten, fmt_f64};
 use super::spec::{Plan, SweepDef, Target, set_value, tidy};
 use crate::runner::{Stop, StopWhen};
+use crate::work::Work;
 use softswitch_core::circuit::{Architecture, throttling_efficiency};
 use softswitch_core::components::SPOOL;
 use softswitch_core::components::load_path::load_port_area;
@@ -19,6 +20,9 @@ pub const STATUS_COLUMN: &str = "status";
 pub const ERROR_COLUMN: &str = "error";
 /// The derived unlock-distance column (sleeve shim + lock-open travel), mm.
 pub const UNLOCK_COLUMN: &str = "unlock_distance_mm";
+/// With a target flow duty: the slope of flow duty over command duty between the search's last
+/// two runs (empty when one run landed), where a later search of the point starts.
+pub const SLOPE_COLUMN: &str = "target_slope";
 /// Column holding the failed validity checks of a simulated row (the report's `warnings`).
 pub const WARNINGS_COLUMN: &str = "warnings";
 
@@ -108,8 +112,9 @@ pub fn columns(axis_keys: &[String], target: bool) -> Vec<String> {
     c.push(STATUS_COLUMN.into());
     c.push(ERROR_COLUMN.into());
     if target {
-        c.extend(["target_flow_duty", "target_evaluations", "target_residual"].iter().map(|s| s.to_string()));
+        c.extend(["target_flow_duty", "target_evaluations", "target_residual", SLOPE_COLUMN].iter().map(|s| s.to_string()));
     }
+    c.extend(crate::work::COLUMNS.iter().map(|s| s.to_string()));
     c.extend(report_columns());
     c
 }
@@ -228,39 +233,175 @@ struct Found {
     report: CycleReport,
     duty: f64,
     evaluations: u32,
+    /// The work of every run of the search.
+    work: Work,
+    /// Slope of flow duty over command duty between the search's last two runs (within
+    /// [`SLOPE_RANGE`]), or `None` when it made one run.
+    slope: Option<f64>,
 }
 
-/// Brent's method on duty -> flow duty - target, bracketed by `target.duty_range`.
-fn find_duty(case: &Case, target: &Target, stop: Stop) -> Result<Found, String> {
+/// Where a duty search starts: a command duty and the local slope of flow duty over it, as an
+/// earlier search of the same point found them ([`find_duty`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DutyGuess {
+    /// Command duty.
+    pub duty: f64,
+    /// d(flow duty)/d(duty) there; `None`: 1.
+    pub slope: Option<f64>,
+}
+
+/// Steps from the starting guess before the search widens to Brent's method over the whole
+/// duty range: enough to double its way across the range from any start (the doubling steps of
+/// [`find_duty`]); a search that brackets the target in fewer runs Brent inside that bracket.
+const BRACKET_STEPS: u32 = 10;
+
+/// The range a slope estimate is held to: flow duty follows command duty with a slope of order 1
+/// (0.8-0.9 where the soft switch operates, measured over the windows of
+/// presets/optimize/window.toml); across a change of verdict two runs can give any slope, and a
+/// slope out of this range would send the next step too far or nowhere.
+pub const SLOPE_RANGE: (f64, f64) = (0.25, 4.0);
+
+/// The command duty whose run gives the target flow duty, within `target.tolerance`.
+///
+/// Without a `guess`: Brent's method over the whole `target.duty_range`, from its two ends (a
+/// function of the case alone). With one (what is known of this point: the duty and slope found
+/// for it by an earlier evaluation of a nearby design), the search starts there and takes
+/// secant steps, each clamped to the range and to 4 times the step before; a step that did not
+/// halve the residual is followed by one twice as long (across a plateau or a kink the secant
+/// slope says nothing). It stops at the first run within tolerance. Once two runs straddle the
+/// target, Brent's method runs inside that narrow bracket. A search that neither lands nor
+/// brackets in [`BRACKET_STEPS`] steps widens to the whole range. Where flow duty is monotone
+/// in duty both find the same duty to within the tolerance; where it has plateaus or several
+/// crossings they may find different ones (docs/optimize.md, `duty_memory`).
+fn find_duty(case: &Case, target: &Target, stop: Stop, guess: Option<DutyGuess>) -> Result<Found, String> {
     let count = std::cell::Cell::new(0u32);
+    let work = std::cell::Cell::new(Work::default());
+    // the last two runs, (duty, residual), for the slope a later search starts with
+    let last = std::cell::Cell::new([(f64::NAN, f64::NAN); 2]);
     let eval = |d: f64| -> Result<(f64, CycleReport), String> {
         count.set(count.get() + 1);
         let mut c = *case;
         c.params.duty = d;
         let o = simulate_with(&c, &mut StopWhen(stop)).map_err(|e| format!("at duty {}: {e}", fmt_f64(d)))?;
-        Ok((o.report.flow_duty - target.flow_duty, o.report))
+        let mut w = work.get();
+        w.add(Work::of_run(&o));
+        work.set(w);
+        let f = o.report.flow_duty - target.flow_duty;
+        last.set([last.get()[1], (d, f)]);
+        Ok((f, o.report))
     };
-    let (mut a, mut b) = target.duty_range;
-    let (mut fa, ra) = eval(a)?;
-    let (mut fb, rb) = eval(b)?;
+    let found = |report: CycleReport, duty: f64| {
+        let [(d0, f0), (d1, f1)] = last.get();
+        let s = (f1 - f0) / (d1 - d0);
+        // one run: the slope it started with
+        let slope = s.is_finite().then(|| s.clamp(SLOPE_RANGE.0, SLOPE_RANGE.1)).or(guess.and_then(|g| g.slope));
+        Found { report, duty, evaluations: count.get(), work: work.get(), slope }
+    };
+    let (lo, hi) = target.duty_range;
     let tol = target.tolerance;
-    if fa.abs() <= tol {
-        return Ok(Found { report: ra, duty: a, evaluations: count.get() });
+    let (a, b) = (lo, hi);
+    let Some(g) = guess.filter(|g| g.duty.is_finite()) else {
+        // no memory: Brent's method from the two ends of the range
+        let (fa, ra) = eval(a)?;
+        let (fb, rb) = eval(b)?;
+        if fa.abs() <= tol {
+            return Ok(found(ra, a));
+        }
+        if fb.abs() <= tol {
+            return Ok(found(rb, b));
+        }
+        if fa.signum() == fb.signum() {
+            return Err(not_bracketed(target, (a, fa), (b, fb)));
+        }
+        let best = if fa.abs() < fb.abs() { (a, fa, ra) } else { (b, fb, rb) };
+        return brent(&eval, (a, fa), (b, fb), best, target, &count).map(|(r, d)| found(r, d));
+    };
+    let start = g.duty.clamp(lo, hi);
+    let clamp_slope = |s: f64| s.clamp(SLOPE_RANGE.0, SLOPE_RANGE.1);
+    let mut slope = clamp_slope(g.slope.filter(|s| s.is_finite()).unwrap_or(1.0));
+    let (mut x0, (mut f0, r0)) = (start, eval(start)?);
+    if f0.abs() <= tol {
+        return Ok(found(r0, x0));
     }
+    let mut best = (x0, f0, r0);
+    let mut last_step: Option<(f64, bool)> = None; // (step, whether it halved the residual)
+    for _ in 0..BRACKET_STEPS {
+        let mut step = -f0 / slope;
+        if let Some((ls, halved)) = last_step {
+            if !halved {
+                step = 2.0 * ls;
+            }
+            step = step.clamp(-4.0 * ls.abs(), 4.0 * ls.abs());
+        }
+        let x1 = (x0 + step).clamp(lo, hi);
+        if x1 == x0 {
+            break; // pinned at an end of the range: only the whole range can tell
+        }
+        let (f1, r1) = eval(x1)?;
+        if f1.abs() <= tol {
+            return Ok(found(r1, x1));
+        }
+        if f1.abs() < best.1.abs() {
+            best = (x1, f1, r1);
+        }
+        if f1.signum() != f0.signum() {
+            return brent(&eval, (x0, f0), (x1, f1), best, target, &count).map(|(r, d)| found(r, d));
+        }
+        let s = (f1 - f0) / (x1 - x0);
+        if s.is_finite() && s > 0.0 {
+            slope = clamp_slope(s);
+        }
+        last_step = Some((x1 - x0, f1.abs() <= 0.5 * f0.abs()));
+        (x0, f0) = (x1, f1);
+    }
+    // no bracket near the guess: the whole range
+    let (fa, ra) = eval(a)?;
+    if fa.abs() <= tol {
+        return Ok(found(ra, a));
+    }
+    let (fb, rb) = eval(b)?;
     if fb.abs() <= tol {
-        return Ok(Found { report: rb, duty: b, evaluations: count.get() });
+        return Ok(found(rb, b));
     }
     if fa.signum() == fb.signum() {
-        return Err(format!(
-            "flow duty {} is not bracketed: flow duty {} at duty {}, {} at duty {}",
-            fmt_f64(target.flow_duty),
-            fmt_f64(fa + target.flow_duty),
-            fmt_f64(a),
-            fmt_f64(fb + target.flow_duty),
-            fmt_f64(b)
-        ));
+        return Err(not_bracketed(target, (a, fa), (b, fb)));
     }
-    let mut best = if fa.abs() < fb.abs() { (a, ra) } else { (b, rb) };
+    if fa.abs() < best.1.abs() {
+        best = (a, fa, ra);
+    }
+    if fb.abs() < best.1.abs() {
+        best = (b, fb, rb);
+    }
+    brent(&eval, (a, fa), (b, fb), best, target, &count).map(|(r, d)| found(r, d))
+}
+
+/// The error of a search whose range ends give flow duties on the same side of the target.
+fn not_bracketed(target: &Target, (a, fa): (f64, f64), (b, fb): (f64, f64)) -> String {
+    format!(
+        "flow duty {} is not bracketed: flow duty {} at duty {}, {} at duty {}",
+        fmt_f64(target.flow_duty),
+        fmt_f64(fa + target.flow_duty),
+        fmt_f64(a),
+        fmt_f64(fb + target.flow_duty),
+        fmt_f64(b)
+    )
+}
+
+/// The best run so far of a search: duty, flow duty minus target, report.
+type Best = (f64, f64, CycleReport);
+
+/// Brent's method on duty -> flow duty - target inside the bracket `a`..`b` (duty, residual;
+/// residuals of opposite signs, both already run), until a run lands within tolerance or the
+/// search has used `target.max_evaluations` runs; the report and duty of that run.
+fn brent(
+    eval: &dyn Fn(f64) -> Result<(f64, CycleReport), String>,
+    (mut a, mut fa): (f64, f64),
+    (mut b, mut fb): (f64, f64),
+    mut best: Best,
+    target: &Target,
+    count: &std::cell::Cell<u32>,
+) -> Result<(CycleReport, f64), String> {
+    let tol = target.tolerance;
     let (mut c, mut fc) = (a, fa);
     let mut d = b - a;
     let mut e = d;
@@ -317,23 +458,21 @@ fn find_duty(case: &Case, target: &Target, stop: Stop) -> Result<Found, String> 
         b += if d.abs() > xtol { d } else { xtol.copysign(m) };
         let (f, r) = eval(b)?;
         fb = f;
-        if fb.abs() < (best.1.flow_duty - target.flow_duty).abs() {
-            best = (b, r);
-        }
         if fb.abs() <= tol {
-            return Ok(Found { report: r, duty: b, evaluations: count.get() });
+            return Ok((r, b));
+        }
+        if fb.abs() < best.1.abs() {
+            best = (b, fb, r);
         }
     }
-    let resid = best.1.flow_duty - target.flow_duty;
     Err(format!(
         "no duty within tolerance {} after {} evaluations (best: duty {}, flow duty off by {})",
         fmt_f64(tol),
         count.get(),
         fmt_f64(best.0),
-        fmt_f64(resid)
+        fmt_f64(best.1)
     ))
 }
-
 /// The reference row of a throttling circuit delivering flow fraction `f`, at the core's
 /// analytic efficiency ([`throttling_efficiency`], Fig 4.13).
 fn throttling_cells(case: &Case, f: f64) -> Vec<(String, String)> {
@@ -359,12 +498,20 @@ fn throttling_cells(case: &Case, f: f64) -> Vec<(String, String)> {
 
 /// Compute every row of one point: one per circuit, cells in `plan.columns` order.
 pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>> {
-    compute_point_until(plan, base, point, &crate::runner::never).unwrap_or_default()
+    compute_point_until(plan, base, point, &crate::runner::never, None).unwrap_or_default()
 }
 
 /// [`compute_point`] whose runs stop once `stop()` is true: `None` when it was asked (the point
 /// may be cut short, so it is dropped, to be run again), else the rows `compute_point` gives.
-pub fn compute_point_until(plan: &Plan, base: &Case, point: usize, stop: Stop) -> Option<Vec<Vec<String>>> {
+/// With a target flow duty, `guess` is where the duty search starts ([`find_duty`]; `None`: at
+/// the target flow duty).
+pub fn compute_point_until(
+    plan: &Plan,
+    base: &Case,
+    point: usize,
+    stop: Stop,
+    guess: Option<DutyGuess>,
+) -> Option<Vec<Vec<String>>> {
     let Some((sweep, local)) = plan.locate(point) else {
         return Some(Vec::new());
     };
@@ -394,16 +541,19 @@ pub fn compute_point_until(plan: &Plan, base: &Case, point: usize, stop: Stop) -
                     (v, Status::Ok)
                 }),
                 (true, None) => simulate_with(&c, &mut StopWhen(stop)).map_err(|e| e.to_string()).and_then(|o| {
-                    let v = flatten_report(&o.report)?;
+                    let mut v = flatten_report(&o.report)?;
+                    v.extend(Work::of_run(&o).cells());
                     Ok((v, Status::of_report(&o.report)))
                 }),
                 // the row is the report at the duty found, judged by that report's validity
-                (true, Some(t)) => find_duty(&c, t, stop).and_then(|f| {
+                (true, Some(t)) => find_duty(&c, t, stop, guess).and_then(|f| {
                     duty_found = Some(f.duty);
                     let mut v = flatten_report(&f.report)?;
                     v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
                     v.push(("target_evaluations".into(), f.evaluations.to_string()));
                     v.push(("target_residual".into(), fmt_f64(f.report.flow_duty - t.flow_duty)));
+                    v.push((SLOPE_COLUMN.into(), f.slope.map(fmt_f64).unwrap_or_default()));
+                    v.extend(f.work.cells());
                     Ok((v, Status::of_report(&f.report)))
                 }),
             };
@@ -451,4 +601,49 @@ pub fn compute_point_until(plan: &Plan, base: &Case, point: usize, stop: Stop) -
         rows.push(row);
     }
     (!stop()).then_some(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The baseline preset at flow duty 0.30's neighbourhood, adaptive solver (the search's).
+    fn case() -> Case {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../presets/baseline.toml");
+        let mut c = softswitch_core::preset::load(&path).unwrap().case;
+        c.settings.solver = softswitch_core::Solver::Adaptive;
+        c.params.load_pressure = 5.5e6;
+        c
+    }
+
+    fn target() -> Target {
+        Target { flow_duty: 0.30, tolerance: 1e-3, duty_range: (0.05, 0.95), max_evaluations: 40 }
+    }
+
+    /// A search from memory (the duty and slope a cold search found, or a guess off by 0.02)
+    /// lands within tolerance of the target, at the cold search's duty to within what the
+    /// tolerance allows, in fewer runs; a guess at an end of the range still lands.
+    #[test]
+    fn a_search_from_memory_lands_where_a_cold_one_does() {
+        let (c, t) = (case(), target());
+        let cold = find_duty(&c, &t, &crate::runner::never, None).unwrap();
+        assert!((cold.report.flow_duty - t.flow_duty).abs() <= t.tolerance);
+        let slope = cold.slope.expect("a cold search makes more than one run");
+        assert!((SLOPE_RANGE.0..=SLOPE_RANGE.1).contains(&slope), "{slope}");
+        let same = find_duty(&c, &t, &crate::runner::never, Some(DutyGuess { duty: cold.duty, slope: Some(slope) }))
+            .unwrap();
+        assert_eq!(same.evaluations, 1, "memory at the answer: one run");
+        assert_eq!(same.duty, cold.duty);
+        for off in [0.02, -0.02] {
+            let g = DutyGuess { duty: cold.duty + off, slope: Some(slope) };
+            let f = find_duty(&c, &t, &crate::runner::never, Some(g)).unwrap();
+            assert!((f.report.flow_duty - t.flow_duty).abs() <= t.tolerance, "off {off}: {}", f.report.flow_duty);
+            // two duties within tolerance of the same flow duty differ by at most 2 tol / slope
+            assert!((f.duty - cold.duty).abs() <= 2.0 * t.tolerance / SLOPE_RANGE.0, "off {off}: {} vs {}", f.duty, cold.duty);
+            assert!(f.evaluations <= cold.evaluations, "off {off}: {} runs vs cold {}", f.evaluations, cold.evaluations);
+            assert_eq!(f.work.simulations, u64::from(f.evaluations));
+        }
+        let end = find_duty(&c, &t, &crate::runner::never, Some(DutyGuess { duty: 0.95, slope: None })).unwrap();
+        assert!((end.report.flow_duty - t.flow_duty).abs() <= t.tolerance);
+    }
 }

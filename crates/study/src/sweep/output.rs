@@ -240,12 +240,18 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
     if !plan.overrides.is_empty() {
         let _ = writeln!(s, "Overrides: `{}`.", plan.overrides.join("`, `"));
     }
+    // the work of the simulated rows (throttling rows are analytic)
+    let work = crate::work::Work::sum(
+        t.rows.iter().map(|r| crate::work::Work::from_cells(|c| t.col(c).and_then(|i| r.cells.get(i)).map(String::as_str))),
+    );
+    let _ = writeln!(s, "{}", work.sentence(t.rows.iter().map(|r| r.point).collect::<std::collections::BTreeSet<_>>().len()));
     if let Some(tg) = &plan.target {
         let _ = writeln!(
             s,
             "\nTarget flow duty {}: at each point the command duty was found by Brent's method on the model, \
              bracket duty {}..{}, stopping when |flow duty - target| <= {} (at most {} simulations per circuit). \
-             The `duty` column holds the duty found; `target_residual` the flow duty error left.",
+             The `duty` column holds the duty found; `target_residual` the flow duty error left; `target_slope` \
+             the slope of flow duty over duty between the last two runs.",
             fmt_f64(tg.flow_duty),
             fmt_f64(tg.duty_range.0),
             fmt_f64(tg.duty_range.1),
