@@ -155,8 +155,14 @@ pub fn run_many_until(
             if stop() {
                 return None;
             }
-            compute_point_until(&spec.windows[w].plan, &designs[d], p, stop, guesses.get(j).copied().flatten().map(guess_of))
-                .map(|r| r.into_iter().next().unwrap_or_default())
+            compute_point_until(
+                &spec.windows[w].plan,
+                &designs[d],
+                p,
+                stop,
+                guesses.get(j).copied().flatten().map(guess_of),
+            )
+            .map(|r| r.into_iter().next().unwrap_or_default())
         })
         .collect();
     let flat = flat?;
@@ -307,10 +313,7 @@ fn duties_of<'a>(pts: impl Iterator<Item = &'a PointScore>) -> Vec<Option<Memory
 /// evaluation (`(unit-box design, duties)`) nearest to `z` in the unit box, the latest of equals;
 /// empty when none has duties. A function of the journal alone, so a resumed run and any thread
 /// count start every search at the same duty.
-pub fn guesses<'a>(
-    z: &[f64],
-    earlier: impl Iterator<Item = (Vec<f64>, &'a [Option<Memory>])>,
-) -> Vec<Option<Memory>> {
+pub fn guesses<'a>(z: &[f64], earlier: impl Iterator<Item = (Vec<f64>, &'a [Option<Memory>])>) -> Vec<Option<Memory>> {
     let mut best: Option<(f64, &[Option<Memory>])> = None;
     for (zi, duties) in earlier {
         if duties.is_empty() {

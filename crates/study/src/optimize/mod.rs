@@ -528,9 +528,8 @@ pub fn memory_for(spec: &Spec, x: &[f64], earlier: &[Entry]) -> Vec<Option<eval:
     if !spec.duty_memory {
         return Vec::new();
     }
-    let unit = |x: &[f64]| -> Vec<f64> {
-        spec.variables.iter().zip(x).map(|(v, &xi)| (xi - v.lo) / (v.hi - v.lo)).collect()
-    };
+    let unit =
+        |x: &[f64]| -> Vec<f64> { spec.variables.iter().zip(x).map(|(v, &xi)| (xi - v.lo) / (v.hi - v.lo)).collect() };
     eval::guesses(&unit(x), earlier.iter().map(|e| (unit(&e.x), e.score.duties.as_slice())))
 }
 

@@ -112,7 +112,9 @@ pub fn columns(axis_keys: &[String], target: bool) -> Vec<String> {
     c.push(STATUS_COLUMN.into());
     c.push(ERROR_COLUMN.into());
     if target {
-        c.extend(["target_flow_duty", "target_evaluations", "target_residual", SLOPE_COLUMN].iter().map(|s| s.to_string()));
+        c.extend(
+            ["target_flow_duty", "target_evaluations", "target_residual", SLOPE_COLUMN].iter().map(|s| s.to_string()),
+        );
     }
     c.extend(crate::work::COLUMNS.iter().map(|s| s.to_string()));
     c.extend(report_columns());
@@ -630,8 +632,8 @@ mod tests {
         assert!((cold.report.flow_duty - t.flow_duty).abs() <= t.tolerance);
         let slope = cold.slope.expect("a cold search makes more than one run");
         assert!((SLOPE_RANGE.0..=SLOPE_RANGE.1).contains(&slope), "{slope}");
-        let same = find_duty(&c, &t, &crate::runner::never, Some(DutyGuess { duty: cold.duty, slope: Some(slope) }))
-            .unwrap();
+        let same =
+            find_duty(&c, &t, &crate::runner::never, Some(DutyGuess { duty: cold.duty, slope: Some(slope) })).unwrap();
         assert_eq!(same.evaluations, 1, "memory at the answer: one run");
         assert_eq!(same.duty, cold.duty);
         for off in [0.02, -0.02] {
@@ -639,8 +641,18 @@ mod tests {
             let f = find_duty(&c, &t, &crate::runner::never, Some(g)).unwrap();
             assert!((f.report.flow_duty - t.flow_duty).abs() <= t.tolerance, "off {off}: {}", f.report.flow_duty);
             // two duties within tolerance of the same flow duty differ by at most 2 tol / slope
-            assert!((f.duty - cold.duty).abs() <= 2.0 * t.tolerance / SLOPE_RANGE.0, "off {off}: {} vs {}", f.duty, cold.duty);
-            assert!(f.evaluations <= cold.evaluations, "off {off}: {} runs vs cold {}", f.evaluations, cold.evaluations);
+            assert!(
+                (f.duty - cold.duty).abs() <= 2.0 * t.tolerance / SLOPE_RANGE.0,
+                "off {off}: {} vs {}",
+                f.duty,
+                cold.duty
+            );
+            assert!(
+                f.evaluations <= cold.evaluations,
+                "off {off}: {} runs vs cold {}",
+                f.evaluations,
+                cold.evaluations
+            );
             assert_eq!(f.work.simulations, u64::from(f.evaluations));
         }
         let end = find_duty(&c, &t, &crate::runner::never, Some(DutyGuess { duty: 0.95, slope: None })).unwrap();

@@ -413,7 +413,9 @@ pub fn compute_until(
     pool.install(|| {
         points
             .par_iter()
-            .filter_map(|&p| if stop() { None } else { exec::compute_point_until(plan, base, p, stop, None).map(|r| (p, r)) })
+            .filter_map(|&p| {
+                if stop() { None } else { exec::compute_point_until(plan, base, p, stop, None).map(|r| (p, r)) }
+            })
             .collect::<Vec<_>>()
     })
     .into_iter()

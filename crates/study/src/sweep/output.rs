@@ -242,9 +242,15 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
     }
     // the work of the simulated rows (throttling rows are analytic)
     let work = crate::work::Work::sum(
-        t.rows.iter().map(|r| crate::work::Work::from_cells(|c| t.col(c).and_then(|i| r.cells.get(i)).map(String::as_str))),
+        t.rows
+            .iter()
+            .map(|r| crate::work::Work::from_cells(|c| t.col(c).and_then(|i| r.cells.get(i)).map(String::as_str))),
     );
-    let _ = writeln!(s, "{}", work.sentence(t.rows.iter().map(|r| r.point).collect::<std::collections::BTreeSet<_>>().len()));
+    let _ = writeln!(
+        s,
+        "{}",
+        work.sentence(t.rows.iter().map(|r| r.point).collect::<std::collections::BTreeSet<_>>().len())
+    );
     if let Some(tg) = &plan.target {
         let _ = writeln!(
             s,
