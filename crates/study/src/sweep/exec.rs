@@ -243,7 +243,7 @@ struct Found {
 }
 
 /// Where a duty search starts: a command duty and the local slope of flow duty over it, as an
-/// earlier search of the same point found them ([`find_duty`]).
+/// earlier search of the same point found them (the search is `find_duty`: secant steps from it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DutyGuess {
     /// Command duty.
@@ -505,8 +505,8 @@ pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>>
 
 /// [`compute_point`] whose runs stop once `stop()` is true: `None` when it was asked (the point
 /// may be cut short, so it is dropped, to be run again), else the rows `compute_point` gives.
-/// With a target flow duty, `guess` is where the duty search starts ([`find_duty`]; `None`: at
-/// the target flow duty).
+/// With a target flow duty, `guess` is where the duty search starts (secant steps from it; `None`:
+/// Brent's method from the ends of the duty range, a function of the case alone).
 pub fn compute_point_until(
     plan: &Plan,
     base: &Case,
