@@ -304,3 +304,18 @@ fn sample_interval_controls_the_trace_rows() {
     // because only two periods were run.
     assert!((300..=301).contains(&rows), "two periods of 150 ms every 1 ms: {rows} rows");
 }
+
+/// A twin's JSON report names its second switch's own criteria beside the circuit's verdict; a
+/// circuit with one locking switch has no such field (its JSON keeps the fields it had).
+#[test]
+fn the_twin_reports_its_second_switch() {
+    let twin = json_of(&["simulate", "presets/twin.toml", "--json", "--solver", "adaptive"]);
+    let s2 = &twin["second_switch"];
+    assert!(s2.is_object(), "{twin}");
+    for key in ["verdict", "failures", "unlock_time_s", "unlock_relative_s", "reseat_time_s", "max_displacement_m"] {
+        assert!(s2.get(key).is_some(), "second_switch lacks {key}: {s2}");
+    }
+    assert!(s2["max_displacement_m"].as_f64().is_some_and(|x| x > 0.0), "{s2}");
+    let one = json_of(&["simulate", "presets/baseline.toml", "--json", "--solver", "adaptive"]);
+    assert!(one.get("second_switch").is_none(), "{one}");
+}

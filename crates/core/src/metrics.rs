@@ -228,14 +228,16 @@ pub struct CycleReport {
     pub steps: u64,
     /// The second locking soft switch's own criteria (circuit `twin`; `None` otherwise). The
     /// fields above (unlock, reseat, stop, failures) are the first switch's, and `verdict` is
-    /// the circuit's ([`circuit_verdict`]). Not in the JSON report or the sweep rows (their
-    /// columns are the same for every circuit).
-    #[cfg_attr(feature = "serde", serde(skip))]
+    /// the circuit's ([`circuit_verdict`]). In the JSON report of a twin only (left out when
+    /// `None`, so every other circuit's JSON keeps its fields); not in the sweep rows, whose
+    /// columns are the same for every circuit.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub second_switch: Option<SwitchReport>,
 }
 
 /// One locking soft switch's criteria over a period (thesis section 4.1).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct SwitchReport {
     /// Its verdict.
     pub verdict: Verdict,
