@@ -352,7 +352,10 @@ fn num(spec: &Spec, w: usize, row: &[String], col: &str) -> Option<f64> {
 pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String]) -> PointScore {
     let plan = &spec.windows[w].plan;
     let ok = ran(spec, w, row);
+    let work = Work::from_cells(|c| Some(cell(spec, w, row, c)));
+    // a failed row's runs count too (its `work_*` cells; older rows: the evaluations cell)
     let simulations = match num(spec, w, row, "target_evaluations") {
+        _ if work.simulations > 0 => work.simulations,
         Some(n) => n as u64,
         None => u64::from(ok || plan.target.is_none()),
     };
@@ -367,7 +370,7 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
             violation: 0.0,
             simulations,
             duty: None,
-            work: Work::from_cells(|c| Some(cell(spec, w, row, c))),
+            work,
         };
     }
     let valid = Status::parse(cell(spec, w, row, "status")) == Status::Ok && cell(spec, w, row, "valid") == "true";
@@ -424,7 +427,7 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
         violation,
         simulations,
         duty: plan.target.as_ref().and(num(spec, w, row, "duty")).map(|d| (d, num(spec, w, row, SLOPE_COLUMN))),
-        work: Work::from_cells(|c| Some(cell(spec, w, row, c))),
+        work,
     }
 }
 

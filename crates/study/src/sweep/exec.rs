@@ -275,19 +275,28 @@ pub const SLOPE_RANGE: (f64, f64) = (0.25, 4.0);
 /// brackets in [`BRACKET_STEPS`] steps widens to the whole range. Where flow duty is monotone
 /// in duty both find the same duty to within the tolerance; where it has plateaus or several
 /// crossings they may find different ones (docs/optimize.md, `duty_memory`).
-fn find_duty(case: &Case, target: &Target, stop: Stop, guess: Option<DutyGuess>) -> Result<Found, String> {
+///
+/// `work` counts every run of the search, also when the search fails (a run that errored counts
+/// as a simulation with no periods).
+fn find_duty(
+    case: &Case,
+    target: &Target,
+    stop: Stop,
+    guess: Option<DutyGuess>,
+    work: &std::cell::Cell<Work>,
+) -> Result<Found, String> {
     let count = std::cell::Cell::new(0u32);
-    let work = std::cell::Cell::new(Work::default());
     // the last two runs, (duty, residual), for the slope a later search starts with
     let last = std::cell::Cell::new([(f64::NAN, f64::NAN); 2]);
     let eval = |d: f64| -> Result<(f64, CycleReport), String> {
         count.set(count.get() + 1);
         let mut c = *case;
         c.params.duty = d;
-        let o = simulate_with(&c, &mut StopWhen(stop)).map_err(|e| format!("at duty {}: {e}", fmt_f64(d)))?;
+        let run = simulate_with(&c, &mut StopWhen(stop));
         let mut w = work.get();
-        w.add(Work::of_run(&o));
+        w.add(run.as_ref().map_or(Work { simulations: 1, ..Work::default() }, Work::of_run));
         work.set(w);
+        let o = run.map_err(|e| format!("at duty {}: {e}", fmt_f64(d)))?;
         let f = o.report.flow_duty - target.flow_duty;
         last.set([last.get()[1], (d, f)]);
         Ok((f, o.report))
@@ -528,6 +537,8 @@ pub fn compute_point_until(
         // the report's cells and the row's status (ok or invalid), or why the row failed
         let mut result: Result<(Vec<(String, String)>, Status), String> = Err(String::new());
         let mut duty_found = None;
+        // the runs the row made, kept when it fails
+        let work = std::cell::Cell::new(Work::default());
         if let Ok(case) = &case {
             let c = with_circuit(case, base, kind);
             result = match (kind.simulated(), &plan.target) {
@@ -543,12 +554,13 @@ pub fn compute_point_until(
                     (v, Status::Ok)
                 }),
                 (true, None) => simulate_with(&c, &mut StopWhen(stop)).map_err(|e| e.to_string()).and_then(|o| {
+                    work.set(Work::of_run(&o));
                     let mut v = flatten_report(&o.report)?;
                     v.extend(Work::of_run(&o).cells());
                     Ok((v, Status::of_report(&o.report)))
                 }),
                 // the row is the report at the duty found, judged by that report's validity
-                (true, Some(t)) => find_duty(&c, t, stop, guess).and_then(|f| {
+                (true, Some(t)) => find_duty(&c, t, stop, guess, &work).and_then(|f| {
                     duty_found = Some(f.duty);
                     let mut v = flatten_report(&f.report)?;
                     v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
@@ -592,8 +604,14 @@ pub fn compute_point_until(
         }
         cells.push((STATUS_COLUMN.into(), status.name().into()));
         cells.push((ERROR_COLUMN.into(), error));
-        if let Ok((v, _)) = result {
-            cells.extend(v);
+        match result {
+            Ok((v, _)) => cells.extend(v),
+            // a failed row still counts the runs it made
+            Err(_) if kind.simulated() && case.is_ok() => {
+                let w = work.get();
+                cells.extend(if w.simulations > 0 { w } else { Work { simulations: 1, ..w } }.cells());
+            }
+            Err(_) => {}
         }
         let row = plan
             .columns
@@ -622,23 +640,39 @@ mod tests {
         Target { flow_duty: 0.30, tolerance: 1e-3, duty_range: (0.05, 0.95), max_evaluations: 40 }
     }
 
+    fn search(c: &Case, t: &Target, guess: Option<DutyGuess>) -> Result<Found, String> {
+        find_duty(c, t, &crate::runner::never, guess, &std::cell::Cell::new(Work::default()))
+    }
+
+    /// A search that fails still counts its runs: a flow duty no duty reaches is refused after
+    /// the two runs at the ends of the range, and both are counted with their periods.
+    #[test]
+    fn a_failed_search_counts_its_runs() {
+        let (c, mut t) = (case(), target());
+        t.flow_duty = 0.99;
+        let work = std::cell::Cell::new(Work::default());
+        let e = find_duty(&c, &t, &crate::runner::never, None, &work).err().expect("0.99 is out of reach");
+        assert!(e.contains("not bracketed"), "{e}");
+        assert_eq!(work.get().simulations, 2, "{:?}", work.get());
+        assert!(work.get().periods >= 4, "{:?}", work.get());
+    }
+
     /// A search from memory (the duty and slope a cold search found, or a guess off by 0.02)
     /// lands within tolerance of the target, at the cold search's duty to within what the
     /// tolerance allows, in fewer runs; a guess at an end of the range still lands.
     #[test]
     fn a_search_from_memory_lands_where_a_cold_one_does() {
         let (c, t) = (case(), target());
-        let cold = find_duty(&c, &t, &crate::runner::never, None).unwrap();
+        let cold = search(&c, &t, None).unwrap();
         assert!((cold.report.flow_duty - t.flow_duty).abs() <= t.tolerance);
         let slope = cold.slope.expect("a cold search makes more than one run");
         assert!((SLOPE_RANGE.0..=SLOPE_RANGE.1).contains(&slope), "{slope}");
-        let same =
-            find_duty(&c, &t, &crate::runner::never, Some(DutyGuess { duty: cold.duty, slope: Some(slope) })).unwrap();
+        let same = search(&c, &t, Some(DutyGuess { duty: cold.duty, slope: Some(slope) })).unwrap();
         assert_eq!(same.evaluations, 1, "memory at the answer: one run");
         assert_eq!(same.duty, cold.duty);
         for off in [0.02, -0.02] {
             let g = DutyGuess { duty: cold.duty + off, slope: Some(slope) };
-            let f = find_duty(&c, &t, &crate::runner::never, Some(g)).unwrap();
+            let f = search(&c, &t, Some(g)).unwrap();
             assert!((f.report.flow_duty - t.flow_duty).abs() <= t.tolerance, "off {off}: {}", f.report.flow_duty);
             // two duties within tolerance of the same flow duty differ by at most 2 tol / slope
             assert!(
@@ -655,7 +689,7 @@ mod tests {
             );
             assert_eq!(f.work.simulations, u64::from(f.evaluations));
         }
-        let end = find_duty(&c, &t, &crate::runner::never, Some(DutyGuess { duty: 0.95, slope: None })).unwrap();
+        let end = search(&c, &t, Some(DutyGuess { duty: 0.95, slope: None })).unwrap();
         assert!((end.report.flow_duty - t.flow_duty).abs() <= t.tolerance);
     }
 }
