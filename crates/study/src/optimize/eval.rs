@@ -116,9 +116,10 @@ pub fn design_case(base: &Case, vars: &[Variable], x: &[f64]) -> Result<Case, St
     Ok(c)
 }
 
-/// Run every window point of a design on the current rayon pool.
-pub fn run_windows(spec: &Spec, design: &Case) -> WindowRows {
-    run_windows_until(spec, design, &never).unwrap_or_default()
+/// Run every window point of a design on the current rayon pool, each point's duty search from
+/// `guesses` (as [`run_many_until`]'s; empty: none).
+pub fn run_windows(spec: &Spec, design: &Case, guesses: &[Option<Memory>]) -> WindowRows {
+    run_many(spec, std::slice::from_ref(design), guesses).pop().unwrap_or_default()
 }
 
 /// [`run_windows`] that stops once `stop()` is true: `None` then (some points did not run).

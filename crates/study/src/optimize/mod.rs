@@ -528,9 +528,7 @@ pub fn memory_for(spec: &Spec, x: &[f64], earlier: &[Entry]) -> Vec<Option<eval:
     if !spec.duty_memory {
         return Vec::new();
     }
-    let unit =
-        |x: &[f64]| -> Vec<f64> { spec.variables.iter().zip(x).map(|(v, &xi)| (xi - v.lo) / (v.hi - v.lo)).collect() };
-    eval::guesses(&unit(x), earlier.iter().map(|e| (unit(&e.x), e.score.duties.as_slice())))
+    eval::guesses(&unit(spec, x), earlier.iter().map(|e| (unit(spec, &e.x), e.score.duties.as_slice())))
 }
 
 /// The memory evaluation `i` of the journal ran with: that of the first evaluation of its
@@ -541,9 +539,14 @@ pub fn memory_of(spec: &Spec, entries: &[Entry], i: usize) -> Vec<Option<eval::M
     memory_for(spec, x, &entries[..first])
 }
 
+/// Unit-box coordinates of variable values `x` (key units).
+fn unit(spec: &Spec, x: &[f64]) -> Vec<f64> {
+    spec.variables.iter().zip(x).map(|(v, &xi)| (xi - v.lo) / (v.hi - v.lo)).collect()
+}
+
 /// Unit-box coordinates of the start design.
 fn start_z(spec: &Spec) -> Vec<f64> {
-    spec.variables.iter().map(|v| (v.start - v.lo) / (v.hi - v.lo)).collect()
+    unit(spec, &spec.variables.iter().map(|v| v.start).collect::<Vec<_>>())
 }
 
 /// CMA-ES in the unit box, from the start design with step `initial_step`.

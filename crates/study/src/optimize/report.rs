@@ -270,16 +270,14 @@ pub fn write_all_until(
     if !quiet {
         eprintln!("optimize: rerunning the start and best designs for the window maps");
     }
-    let start_rows = run_windows(spec, &start_design);
-    // the best design's searches start where its evaluation's did (its journaled memory)
+    let start_rows = run_windows(spec, &start_design, &[]);
+    // a nominal best design's searches start where its evaluation's did (its journaled memory;
+    // a robust objective's memory is its builds', not the nominal design's)
     let best_rows = if bi == 0 {
         start_rows.clone()
-    } else if spec.objective == Objective::Nominal {
-        super::eval::run_many(spec, std::slice::from_ref(&best_design), &super::memory_of(spec, entries, bi))
-            .pop()
-            .unwrap_or_default()
     } else {
-        run_windows(spec, &best_design)
+        let nominal = spec.objective == Objective::Nominal;
+        run_windows(spec, &best_design, &if nominal { super::memory_of(spec, entries, bi) } else { Vec::new() })
     };
     let (start_score, start_pts) = score(spec, &start_design, &start_rows);
     let (best_score, best_pts) = score(spec, &best_design, &best_rows);

@@ -235,8 +235,6 @@ struct Found {
     report: CycleReport,
     duty: f64,
     evaluations: u32,
-    /// The work of every run of the search.
-    work: Work,
     /// Slope of flow duty over command duty between the search's last two runs (within
     /// [`SLOPE_RANGE`]), or `None` when it made one run.
     slope: Option<f64>,
@@ -306,7 +304,7 @@ fn find_duty(
         let s = (f1 - f0) / (d1 - d0);
         // one run: the slope it started with
         let slope = s.is_finite().then(|| s.clamp(SLOPE_RANGE.0, SLOPE_RANGE.1)).or(guess.and_then(|g| g.slope));
-        Found { report, duty, evaluations: count.get(), work: work.get(), slope }
+        Found { report, duty, evaluations: count.get(), slope }
     };
     let (lo, hi) = target.duty_range;
     let tol = target.tolerance;
@@ -555,8 +553,7 @@ pub fn compute_point_until(
                 }),
                 (true, None) => simulate_with(&c, &mut StopWhen(stop)).map_err(|e| e.to_string()).and_then(|o| {
                     work.set(Work::of_run(&o));
-                    let mut v = flatten_report(&o.report)?;
-                    v.extend(Work::of_run(&o).cells());
+                    let v = flatten_report(&o.report)?;
                     Ok((v, Status::of_report(&o.report)))
                 }),
                 // the row is the report at the duty found, judged by that report's validity
@@ -567,7 +564,6 @@ pub fn compute_point_until(
                     v.push(("target_evaluations".into(), f.evaluations.to_string()));
                     v.push(("target_residual".into(), fmt_f64(f.report.flow_duty - t.flow_duty)));
                     v.push((SLOPE_COLUMN.into(), f.slope.map(fmt_f64).unwrap_or_default()));
-                    v.extend(f.work.cells());
                     Ok((v, Status::of_report(&f.report)))
                 }),
             };
@@ -604,14 +600,14 @@ pub fn compute_point_until(
         }
         cells.push((STATUS_COLUMN.into(), status.name().into()));
         cells.push((ERROR_COLUMN.into(), error));
-        match result {
-            Ok((v, _)) => cells.extend(v),
-            // a failed row still counts the runs it made
-            Err(_) if kind.simulated() && case.is_ok() => {
-                let w = work.get();
-                cells.extend(if w.simulations > 0 { w } else { Work { simulations: 1, ..w } }.cells());
-            }
-            Err(_) => {}
+        // every simulated row counts the runs it made, a failed one too (a run that errored
+        // before any count: one simulation)
+        if kind.simulated() && case.is_ok() {
+            let w = work.get();
+            cells.extend(if w.simulations > 0 { w } else { Work { simulations: 1, ..w } }.cells());
+        }
+        if let Ok((v, _)) = result {
+            cells.extend(v);
         }
         let row = plan
             .columns
@@ -640,8 +636,11 @@ mod tests {
         Target { flow_duty: 0.30, tolerance: 1e-3, duty_range: (0.05, 0.95), max_evaluations: 40 }
     }
 
-    fn search(c: &Case, t: &Target, guess: Option<DutyGuess>) -> Result<Found, String> {
-        find_duty(c, t, &crate::runner::never, guess, &std::cell::Cell::new(Work::default()))
+    /// A search and the work it counted.
+    fn search(c: &Case, t: &Target, guess: Option<DutyGuess>) -> (Found, Work) {
+        let work = std::cell::Cell::new(Work::default());
+        let found = find_duty(c, t, &crate::runner::never, guess, &work).unwrap();
+        (found, work.get())
     }
 
     /// A search that fails still counts its runs: a flow duty no duty reaches is refused after
@@ -663,16 +662,16 @@ mod tests {
     #[test]
     fn a_search_from_memory_lands_where_a_cold_one_does() {
         let (c, t) = (case(), target());
-        let cold = search(&c, &t, None).unwrap();
+        let (cold, _) = search(&c, &t, None);
         assert!((cold.report.flow_duty - t.flow_duty).abs() <= t.tolerance);
         let slope = cold.slope.expect("a cold search makes more than one run");
         assert!((SLOPE_RANGE.0..=SLOPE_RANGE.1).contains(&slope), "{slope}");
-        let same = search(&c, &t, Some(DutyGuess { duty: cold.duty, slope: Some(slope) })).unwrap();
+        let (same, _) = search(&c, &t, Some(DutyGuess { duty: cold.duty, slope: Some(slope) }));
         assert_eq!(same.evaluations, 1, "memory at the answer: one run");
         assert_eq!(same.duty, cold.duty);
         for off in [0.02, -0.02] {
             let g = DutyGuess { duty: cold.duty + off, slope: Some(slope) };
-            let f = search(&c, &t, Some(g)).unwrap();
+            let (f, work) = search(&c, &t, Some(g));
             assert!((f.report.flow_duty - t.flow_duty).abs() <= t.tolerance, "off {off}: {}", f.report.flow_duty);
             // two duties within tolerance of the same flow duty differ by at most 2 tol / slope
             assert!(
@@ -687,9 +686,9 @@ mod tests {
                 f.evaluations,
                 cold.evaluations
             );
-            assert_eq!(f.work.simulations, u64::from(f.evaluations));
+            assert_eq!(work.simulations, u64::from(f.evaluations));
         }
-        let end = search(&c, &t, Some(DutyGuess { duty: 0.95, slope: None })).unwrap();
+        let (end, _) = search(&c, &t, Some(DutyGuess { duty: 0.95, slope: None }));
         assert!((end.report.flow_duty - t.flow_duty).abs() <= t.tolerance);
     }
 }

@@ -241,11 +241,7 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
         let _ = writeln!(s, "Overrides: `{}`.", plan.overrides.join("`, `"));
     }
     // the work of the simulated rows (throttling rows are analytic)
-    let work = crate::work::Work::sum(
-        t.rows
-            .iter()
-            .map(|r| crate::work::Work::from_cells(|c| t.col(c).and_then(|i| r.cells.get(i)).map(String::as_str))),
-    );
+    let work = crate::work::Work::sum(t.rows.iter().map(|r| crate::work::Work::from_cells(|c| Some(t.text(r, c)))));
     let _ = writeln!(
         s,
         "{}",
