@@ -24,10 +24,22 @@ impl Model {
 
     /// [`Model::jacobian`] given the areas and flows `e` at `y` (from [`Model::eval`]).
     pub fn jacobian_with(&self, y: &State, e: &Eval) -> Matrix {
+        let mut j = [[0.0; MAX_STATES]; MAX_STATES];
+        self.jacobian_into(y, e, &mut j);
+        j
+    }
+
+    /// [`Model::jacobian_with`] into the leading `y.len` x `y.len` block of `j`, a matrix of any
+    /// size `N` at least `y.len` (the rest is left as it is: the solver keeps one matrix and never
+    /// reads outside the block).
+    pub fn jacobian_into<const N: usize>(&self, y: &State, e: &Eval, j: &mut [[f64; N]; N]) {
         let sys = self.system();
         let env = &self.c.env;
         let len = y.len;
-        let mut j = [[0.0; MAX_STATES]; MAX_STATES];
+        assert!(len <= N, "a Jacobian of {len} components does not fit a {N} x {N} matrix");
+        for row in j.iter_mut().take(len) {
+            row[..len].fill(0.0);
+        }
 
         // partial derivatives of each node's net inflow (Eqs 2.12-2.13): the restrictions' ...
         // one row per port: the tank's and the load's collect what leaves the circuit, unused
@@ -89,6 +101,5 @@ impl Model {
             j[ix + 1][ix] = -d.rate_over_mass;
             j[ix + 1][ix + 1] = -d.friction_over_mass;
         }
-        j
     }
 }

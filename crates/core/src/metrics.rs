@@ -1,7 +1,7 @@
 //! Per-period metrics: efficiency (Eq 4.1), flow and valve duty, the energy ledger, peaks,
 //! unlock and reseat events, and the proper-operation verdict of thesis section 4.1.
 
-use crate::components::{LINES, Line, MAX_RESTRICTIONS, Port, node_slot};
+use crate::components::{LINES, Line, MAX_RESTRICTIONS, Port, Pressures, node_slot};
 use crate::model::{Eval, Model, PerNode};
 use crate::state::State;
 use crate::steady::SteadyState;
@@ -415,6 +415,10 @@ pub struct StepRecord<'a> {
     pub clamped: bool,
     /// Whether the load and tank ports were open in the previous step.
     pub prev_open: (bool, bool),
+    /// Whether they are open in this step ([`Model::ports_open`] of `eval`).
+    pub open: (bool, bool),
+    /// The pressure at every port at the start of the step ([`Model::pressures`] of `before`).
+    pub pressures: &'a Pressures,
 }
 
 /// What [`PeriodAccumulator::track`] needs of one step.
@@ -476,9 +480,13 @@ struct Extras {
 /// load line's delivered (P_load - P_tank) Q; tank-referenced (model-notes). With them, the
 /// extras the report reads (volumes, absolute energies, the lock ports' cubed flow).
 #[inline(always)]
-fn restriction_powers(model: &Model, y: &[f64], flows: &[f64; MAX_RESTRICTIONS], lines: &mut [f64; LINES]) -> Extras {
+fn restriction_powers(
+    model: &Model,
+    p: &Pressures,
+    flows: &[f64; MAX_RESTRICTIONS],
+    lines: &mut [f64; LINES],
+) -> Extras {
     let env = &model.c.env;
-    let p = &env.pressures(y, model.system().n_nodes);
     let mut e = Extras::default();
     for (m, &q) in model.system().meta().iter().zip(flows) {
         let power = if m.line == Line::Pump {
@@ -519,7 +527,7 @@ impl Integrals {
         let sys = model.system();
         let env = &model.c.env;
         let mut out = Integrals::default();
-        let x = restriction_powers(model, &y.y, flows, &mut out.lines);
+        let x = restriction_powers(model, &model.pressures(y), flows, &mut out.lines);
         for (ix, b) in sys.bodies_with_slots() {
             if let Some(e) = b.energy {
                 let v = y.y[ix + 1];
@@ -675,7 +683,7 @@ impl PeriodAccumulator {
         let flows = &r.eval.flows;
         let dt = r.dt;
         let mut lines = [0.0; LINES];
-        let x = restriction_powers(model, &y.y, flows, &mut lines);
+        let x = restriction_powers(model, r.pressures, flows, &mut lines);
         for (ix, b) in sys.bodies_with_slots() {
             if let Some(e) = b.energy {
                 lines[Line::ViscousFriction.index()] += e.friction * y.y[ix + 1] * r.after.y[ix + 1];
@@ -703,7 +711,7 @@ impl PeriodAccumulator {
         self.v_load += x.v_load * dt;
         self.v_back_load += x.v_back_load * dt;
         self.lock_cubed += x.lock_cubed * dt;
-        let (load_open, tank_open) = model.ports_open(r.eval);
+        let (load_open, tank_open) = r.open;
         self.track(
             &Track {
                 phase_end: r.phase_end,

@@ -231,12 +231,17 @@ impl Model {
     /// one `Eval` instead of copying a new one out each step).
     #[inline(always)]
     pub fn eval_into(&self, y: &State, e: &mut Eval) {
+        self.eval_at(y, &self.pressures(y), e);
+    }
+
+    /// [`Model::eval_into`] with the port pressures `p` of `y` already known (the Euler step
+    /// builds them once and shares them with the bodies and the ledger).
+    #[inline(always)]
+    pub fn eval_at(&self, y: &State, p: &Pressures, e: &mut Eval) {
         let sys = &self.c.system;
         let env = &self.c.env;
-        let p = self.pressures(y);
         for ((r, a), f) in sys.restrictions().iter().zip(e.areas.iter_mut()).zip(e.flows.iter_mut()) {
-            *a = r.area(&y.y);
-            *f = r.flow(env, &p, &y.y, *a);
+            (*a, *f) = r.area_and_flow(env, p, &y.y);
         }
     }
 
@@ -299,25 +304,34 @@ impl Model {
     /// The continuous-time right-hand side dy/dt at time `t`, for solvers other than the thesis
     /// Euler scheme. Stops are not applied here: a solver handles them as events.
     pub fn rhs(&self, t: f64, y: &State) -> (State, Eval) {
+        let mut d = State::zeros(y.len);
+        let mut e = Eval::default();
+        self.rhs_into(t, y, &mut d.y, &mut e);
+        (d, e)
+    }
+
+    /// [`Model::rhs`] into `d` (its first [`Model::len`] components, every one written) and
+    /// `e`; returns the nodes' net inflows, which the report's rates reuse.
+    #[inline]
+    pub fn rhs_into(&self, t: f64, y: &State, d: &mut [f64], e: &mut Eval) -> PerNode {
         let c = &self.c;
         let sys = &c.system;
-        let e = self.eval(y);
+        let p = self.pressures(y);
+        self.eval_at(y, &p, e);
         let q = self.net_inflows(&e.flows, y);
         let b = self.bulk_moduli(y);
         let v = self.volumes(y);
-        let mut d = State::zeros(y.len);
-        d.y[SPOOL] =
+        d[SPOOL] =
             valve::spool_velocity(y.y[SPOOL], self.motion(t), c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
         for i in 0..sys.n_nodes {
-            d.y[node_slot(i)] = volume::rate(b[i], v[i], q[i]);
+            d[node_slot(i)] = volume::rate(b[i], v[i], q[i]);
         }
-        let p = self.pressures(y);
         for (ix, body) in sys.bodies_with_slots() {
             let (x, vel) = (y.y[ix], y.y[ix + 1]);
-            d.y[ix] = if body.is_free() { vel } else { 0.0 };
-            d.y[ix + 1] = body.acceleration(&p, x, vel);
+            d[ix] = if body.is_free() { vel } else { 0.0 };
+            d[ix + 1] = body.acceleration(&p, x, vel);
         }
-        (d, e)
+        q
     }
 
     /// The position of body `i` in state `y`, m.
@@ -362,15 +376,19 @@ impl Model {
     /// Check a state for NaN or a runaway pressure; the error names the time and the state.
     #[inline]
     pub fn check(&self, t: f64, y: &State) -> Result<(), Error> {
+        let limit = self.c.pressure_limit;
+        let n = self.c.system.n_nodes;
+        // one pass without early exits (the hot loop calls this every step); the error path
+        // then says which fault it is, a non-finite state first
+        let nodes = &y.y[node_slot(0)..node_slot(n)];
+        let bad = y.as_slice().iter().fold(false, |b, v| b | !v.is_finite())
+            | nodes.iter().fold(false, |b, &p| b | (p > limit));
+        if !bad {
+            return Ok(());
+        }
         if !y.is_finite() {
             return Err(Error::NonFinite { t, state: self.named(y) });
         }
-        let limit = self.c.pressure_limit;
-        for i in 0..self.c.system.n_nodes {
-            if y.y[node_slot(i)] > limit {
-                return Err(Error::Runaway { t, limit, state: self.named(y) });
-            }
-        }
-        Ok(())
+        Err(Error::Runaway { t, limit, state: self.named(y) })
     }
 }

@@ -235,6 +235,12 @@ pub trait Law {
     /// The partial derivatives of [`Law::flow`] (the adaptive solver's Jacobian; on a kink, the
     /// branch the state is on).
     fn partials(&self, env: &Env, p: &Pressures, y: &[f64], area: f64) -> Partials;
+    /// [`Law::area`] and then [`Law::flow`] at that area (one dispatch in the hot loop).
+    #[inline(always)]
+    fn area_and_flow(&self, env: &Env, p: &Pressures, y: &[f64]) -> (f64, f64) {
+        let a = self.area(y);
+        (a, self.flow(env, p, y, a))
+    }
     /// The ledger line its throttling loss goes to: (P_from - P_to) Q, tank-referenced.
     fn line(&self) -> Line;
     /// The line its delivered energy P_load Q goes to, when it delivers to the load line.
@@ -271,6 +277,10 @@ macro_rules! restrictions {
             #[inline(always)]
             fn flow(&self, env: &Env, p: &Pressures, y: &[f64], area: f64) -> f64 {
                 match self { $(Restriction::$variant(r) => r.flow(env, p, y, area),)* }
+            }
+            #[inline(always)]
+            fn area_and_flow(&self, env: &Env, p: &Pressures, y: &[f64]) -> (f64, f64) {
+                match self { $(Restriction::$variant(r) => r.area_and_flow(env, p, y),)* }
             }
             #[inline(always)]
             fn partials(&self, env: &Env, p: &Pressures, y: &[f64], area: f64) -> Partials {

@@ -41,8 +41,10 @@ use crate::valve::{self, Schedule, SpoolMotion};
 
 pub mod advance;
 
-const N: usize = MAX_STATES;
-type Vec9 = [f64; N];
+/// A vector over the first `N` state components: the integrator is compiled for a few sizes
+/// (see [`simulate_with`]), so a small circuit does not carry the largest circuit's arrays
+/// through every step. Components from the model's length up to `N` stay zero.
+type Vector<const N: usize> = [f64; N];
 
 /// Event times are located to this, s.
 pub const EVENT_TIME_TOL: f64 = 1e-10;
@@ -236,7 +238,7 @@ impl Modes {
 
     /// The state components these modes hold fixed (a body on its stop: position and velocity;
     /// a clamped pressure): their derivatives and Jacobian rows are zero.
-    fn frozen(&self, model: &Model) -> [bool; N] {
+    fn frozen<const N: usize>(&self, model: &Model) -> [bool; N] {
         let sys = model.system();
         let mut f = [false; N];
         for n in 0..sys.n_nodes {
@@ -258,16 +260,16 @@ impl Modes {
 
 /// A right-hand-side evaluation with what the report needs at that point.
 #[derive(Clone, Copy, Debug)]
-struct Point {
-    d: Vec9,
+struct Point<const N: usize> {
+    d: Vector<N>,
     eval: Eval,
     q: PerNode,
     rates: Integrals,
 }
 
 /// A step the error test and the event search accepted ([`Integrator::accepted_step`]).
-struct Accepted {
-    att: Attempt,
+struct Accepted<const N: usize> {
+    att: Attempt<N>,
     /// Its length, s.
     h_used: f64,
     /// Whether it reached the time boundary.
@@ -282,9 +284,9 @@ struct Accepted {
 type Sides = [bool; MAX_EDGES];
 
 /// An attempted step.
-struct Attempt {
-    y1: Vec9,
-    end: Point,
+struct Attempt<const N: usize> {
+    y1: Vector<N>,
+    end: Point<N>,
     err: f64,
     integrals: Integrals,
 }
@@ -327,7 +329,7 @@ struct Bound {
 }
 
 /// The adaptive integrator of one model.
-struct Integrator<'m> {
+struct Integrator<'m, const N: usize> {
     model: &'m Model,
     tab: &'static Tableau,
     /// The general Rosenbrock tableau, if the method is one.
@@ -335,17 +337,17 @@ struct Integrator<'m> {
     /// Accepted steps after which the Jacobian is re-evaluated.
     jac_max_age: u32,
     opts: Options,
-    nominal: Vec9,
+    nominal: Vector<N>,
     stats: SolveStats,
     /// Jacobian of the hybrid right-hand side (Rosenbrock only), row-major; valid when
     /// `jac_valid`.
-    jac: Mat9,
+    jac: Matrix<N>,
     /// `jac` is the current Jacobian (false: evaluate one before the next factorisation).
     jac_valid: bool,
     /// Accepted steps since the Jacobian was evaluated.
     jac_age: u32,
     /// LU factors of W = I - h d J, kept in place (no copy per step) ...
-    lu: Lu,
+    lu: Lu<N>,
     /// ... for this h d and the current `jac` (None: to be built).
     lu_hg: Option<f64>,
     /// The model's state length.
@@ -354,7 +356,8 @@ struct Integrator<'m> {
     edges: ([(usize, f64); MAX_EDGES], usize),
 }
 
-type Mat9 = [[f64; N]; N];
+/// A square matrix over the first `N` state components, row-major.
+type Matrix<const N: usize> = [[f64; N]; N];
 
 /// Accepted steps after which the Rosenbrock solver re-evaluates its Jacobian.
 const JAC_MAX_AGE: u32 = 20;
@@ -364,10 +367,10 @@ const JAC_MAX_AGE: u32 = 20;
 /// The spool's row and column of J are zero (its motion is prescribed), so W is block diagonal
 /// with a 1 for the spool: only the 8x8 block of the other components is factored.
 #[derive(Clone, Copy, Debug)]
-struct Lu {
-    m: Mat9,
+struct Lu<const N: usize> {
+    m: Matrix<N>,
     perm: [usize; N],
-    inv_diag: Vec9,
+    inv_diag: Vector<N>,
     /// The block ends here ([`Model::len`]).
     end: usize,
 }
@@ -375,11 +378,11 @@ struct Lu {
 /// First index of the factored block (index 0, the spool, is the identity).
 const LU_START: usize = 1;
 
-impl Lu {
+impl<const N: usize> Lu<N> {
     /// Factor W = I - hg `jac` in place (Gaussian elimination with partial pivoting) on the
     /// block past the spool, up to `end`. A zero pivot leaves a zero there; [`Lu::solve`] then
     /// produces non-finite values and the step is rejected.
-    fn factor(&mut self, jac: &Mat9, hg: f64, end: usize) {
+    fn factor(&mut self, jac: &Matrix<N>, hg: f64, end: usize) {
         let m = &mut self.m;
         for (i, (wr, jr)) in m.iter_mut().zip(jac).enumerate().take(end) {
             for (wk, jk) in wr.iter_mut().zip(jr).take(end) {
@@ -409,8 +412,9 @@ impl Lu {
             if d == 0.0 {
                 continue;
             }
-            let pivot_row = m[k];
-            for row in m.iter_mut().take(end).skip(k + 1) {
+            let (top, below) = m.split_at_mut(k + 1);
+            let pivot_row = &top[k];
+            for row in below.iter_mut().take(end - (k + 1)) {
                 let f = row[k] / d;
                 row[k] = f;
                 if f != 0.0 {
@@ -429,7 +433,7 @@ impl Lu {
     }
 
     /// Solve W x = b.
-    fn solve(&self, b: &Vec9) -> Vec9 {
+    fn solve(&self, b: &Vector<N>) -> Vector<N> {
         // outside the block W is the identity; inside, each x[i] is written before it is read
         let mut x = *b;
         let end = self.end;
@@ -453,7 +457,7 @@ impl Lu {
 
 /// Put every held body of the circuit exactly where it is held, at rest: the linear solve of an
 /// accepted step may leave rounding in its slots.
-fn pin_held_bodies(model: &Model, y: &mut Vec9) {
+fn pin_held_bodies<const N: usize>(model: &Model, y: &mut Vector<N>) {
     for (ix, b) in model.system().bodies_with_slots() {
         if let Some(x) = b.hold() {
             y[ix] = x;
@@ -464,13 +468,31 @@ fn pin_held_bodies(model: &Model, y: &mut Vec9) {
 
 /// The state of a model from its vector.
 #[inline(always)]
-fn state(model: &Model, y: &Vec9) -> State {
-    State { y: *y, len: model.len() }
+fn state<const N: usize>(model: &Model, y: &Vector<N>) -> State {
+    let mut s = State::zeros(model.len());
+    s.y[..N].copy_from_slice(y);
+    s
+}
+
+/// The first `N` components of a full-length array (the rest are zero for a model that fits).
+#[inline(always)]
+fn leading<const N: usize>(y: &[f64; MAX_STATES]) -> Vector<N> {
+    let mut v = [0.0; N];
+    v.copy_from_slice(&y[..N]);
+    v
 }
 
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn hermite(y0: &Vec9, f0: &Vec9, y1: &Vec9, f1: &Vec9, h: f64, th: f64, len: usize) -> Vec9 {
+fn hermite<const N: usize>(
+    y0: &Vector<N>,
+    f0: &Vector<N>,
+    y1: &Vector<N>,
+    f1: &Vector<N>,
+    h: f64,
+    th: f64,
+    len: usize,
+) -> Vector<N> {
     let t2 = th * th;
     let t3 = t2 * th;
     let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
@@ -484,7 +506,7 @@ fn hermite(y0: &Vec9, f0: &Vec9, y1: &Vec9, f1: &Vec9, h: f64, th: f64, len: usi
     out
 }
 
-impl<'m> Integrator<'m> {
+impl<'m, const N: usize> Integrator<'m, N> {
     fn new(model: &'m Model, opts: Options) -> Self {
         let ros = opts.method.rosenbrock();
         Integrator {
@@ -496,7 +518,7 @@ impl<'m> Integrator<'m> {
                 _ => JAC_MAX_AGE,
             },
             opts,
-            nominal: model.nominal_scales(),
+            nominal: leading(&model.nominal_scales()),
             stats: SolveStats::default(),
             jac: [[0.0; N]; N],
             jac_valid: false,
@@ -519,31 +541,38 @@ impl<'m> Integrator<'m> {
     /// The hybrid right-hand side: [`Model::rhs`] with held components frozen, and the report's
     /// integrands at that point.
     #[inline]
-    fn point(&mut self, phase: f64, y: &Vec9, m: &Modes) -> Point {
+    fn point(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> Point<N> {
         let model = self.model;
         let s = state(model, y);
-        let (d, eval) = self.derivative(phase, y, m);
-        let q = model.net_inflows(&eval.flows, &s);
+        let (d, eval, q) = self.derivative_at(phase, &s, m);
         let rates = Integrals::rates(model, &s, &eval.flows, &q, &m.clamps);
         Point { d, eval, q, rates }
     }
 
     /// The hybrid right-hand side alone (interior stages, which the report does not sample).
     #[inline]
-    fn derivative(&mut self, phase: f64, y: &Vec9, m: &Modes) -> (Vec9, Eval) {
+    fn derivative(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> (Vector<N>, Eval) {
+        let (d, eval, _) = self.derivative_at(phase, &state(self.model, y), m);
+        (d, eval)
+    }
+
+    /// [`Integrator::derivative`] at the state `s`, with the nodes' net inflows.
+    #[inline]
+    fn derivative_at(&mut self, phase: f64, s: &State, m: &Modes) -> (Vector<N>, Eval, PerNode) {
         self.stats.rhs_evals += 1;
-        let (ds, eval) = self.model.rhs(phase, &state(self.model, y));
-        let mut d = ds.y;
-        for (dn, held) in d.iter_mut().zip(m.frozen(self.model)) {
+        let mut d = [0.0; N];
+        let mut eval = Eval::default();
+        let q = self.model.rhs_into(phase, s, &mut d, &mut eval);
+        for (dn, held) in d.iter_mut().zip(m.frozen::<N>(self.model)) {
             if held {
                 *dn = 0.0;
             }
         }
-        (d, eval)
+        (d, eval, q)
     }
 
     /// One step of length `h` from `y0` with derivative `p0`, with its error estimate.
-    fn attempt(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+    fn attempt(&mut self, phase: f64, h: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) -> Attempt<N> {
         match self.opts.method {
             Method::Rosenbrock23 => self.attempt_rosenbrock(phase, h, y0, p0, m),
             Method::BogackiShampine32 | Method::DormandPrince54 => self.attempt_explicit(phase, h, y0, p0, m),
@@ -553,7 +582,7 @@ impl<'m> Integrator<'m> {
 
     /// Weighted RMS norm of an error vector between states `y0` and `y1`.
     #[inline]
-    fn norm(&self, e: &Vec9, y0: &Vec9, y1: &Vec9) -> f64 {
+    fn norm(&self, e: &Vector<N>, y0: &Vector<N>, y1: &Vector<N>) -> f64 {
         let mut sum = 0.0;
         let len = self.len;
         for n in 0..len {
@@ -565,26 +594,28 @@ impl<'m> Integrator<'m> {
         crate::math::sqrt(sum / len as f64)
     }
 
-    /// Jacobian of the hybrid right-hand side at `y0` (whose derivative is `p0`): the analytic
-    /// [`Model::jacobian`] with the rows of held components zeroed, or forward differences.
-    fn jacobian(&mut self, phase: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Mat9 {
+    /// Jacobian of the hybrid right-hand side at `y0` (whose derivative is `p0`), into
+    /// `self.jac`: the analytic [`Model::jacobian`] with the rows of held components zeroed, or
+    /// forward differences.
+    fn jacobian(&mut self, phase: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) {
         if !self.opts.analytic_jacobian {
-            return self.jacobian_fd(phase, y0, p0, m);
+            self.jac = self.jacobian_fd(phase, y0, p0, m);
+            return;
         }
         self.stats.jacobians += 1;
-        let mut j = self.model.jacobian_with(&state(self.model, y0), &p0.eval);
-        for (row, held) in j.iter_mut().zip(m.frozen(self.model)) {
+        let len = self.len;
+        self.model.jacobian_into(&state(self.model, y0), &p0.eval, &mut self.jac);
+        for (row, held) in self.jac.iter_mut().zip(m.frozen::<N>(self.model)).take(len) {
             if held {
-                *row = [0.0; N];
+                row[..len].fill(0.0);
             }
         }
-        j
     }
 
     /// Forward-difference Jacobian of the hybrid right-hand side at `y0` (whose derivative is
     /// `p0`); every column costs a right-hand side. The spool column is left out (its motion is
     /// prescribed).
-    fn jacobian_fd(&mut self, phase: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Mat9 {
+    fn jacobian_fd(&mut self, phase: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) -> Matrix<N> {
         self.stats.jacobians += 1;
         let mut j = [[0.0; N]; N];
         for col in 1..self.len {
@@ -610,9 +641,9 @@ impl<'m> Integrator<'m> {
 
     /// LU factors of W = I - hg J, with J the (possibly reused) Jacobian at or before `y0`; the
     /// factors are kept while hg and the Jacobian are unchanged.
-    fn factor(&mut self, phase: f64, hg: f64, y0: &Vec9, p0: &Point, m: &Modes) {
+    fn factor(&mut self, phase: f64, hg: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) {
         if !self.jac_valid {
-            self.jac = self.jacobian(phase, y0, p0, m);
+            self.jacobian(phase, y0, p0, m);
             self.jac_valid = true;
             self.jac_age = 0;
             self.lu_hg = None;
@@ -627,7 +658,14 @@ impl<'m> Integrator<'m> {
 
     /// One step of a general Rosenbrock method in transformed form ([`rosenbrock::Tableau`]);
     /// the report's integrals by the trapezoidal rule on the step's end points.
-    fn attempt_general_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+    fn attempt_general_rosenbrock(
+        &mut self,
+        phase: f64,
+        h: f64,
+        y0: &Vector<N>,
+        p0: &Point<N>,
+        m: &Modes,
+    ) -> Attempt<N> {
         let len = self.len;
         let Some(t) = self.ros else { unreachable!("a general Rosenbrock method has a tableau") };
         let hg = h * t.gamma;
@@ -680,7 +718,7 @@ impl<'m> Integrator<'m> {
 
     /// One Rosenbrock 2(3) step (ode23s, autonomous within a segment so the time-derivative term
     /// vanishes); the report's integrals by the trapezoidal rule on the step's end points.
-    fn attempt_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+    fn attempt_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) -> Attempt<N> {
         let len = self.len;
         const D: f64 = 1.0 / (2.0 + core::f64::consts::SQRT_2);
         const E32: f64 = 6.0 + core::f64::consts::SQRT_2;
@@ -719,7 +757,7 @@ impl<'m> Integrator<'m> {
     }
 
     /// One embedded explicit Runge-Kutta step; the integrals with the same weights.
-    fn attempt_explicit(&mut self, phase: f64, h: f64, y0: &Vec9, p0: &Point, m: &Modes) -> Attempt {
+    fn attempt_explicit(&mut self, phase: f64, h: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) -> Attempt<N> {
         let len = self.len;
         let tab = self.tab;
         let s = tab.stages;
@@ -764,7 +802,7 @@ impl<'m> Integrator<'m> {
 
     /// The event functions at state `y` (net inflows `q`) in modes `m`; an event fires where
     /// its function becomes negative. Functions are >= 0 in the modes they are built for.
-    fn events(&self, y: &Vec9, q: &PerNode, m: &Modes, sides: &Sides) -> [f64; N_EVENTS] {
+    fn events(&self, y: &Vector<N>, q: &PerNode, m: &Modes, sides: &Sides) -> [f64; N_EVENTS] {
         let model = self.model;
         let sys = model.system();
         let s = state(model, y);
@@ -794,7 +832,7 @@ impl<'m> Integrator<'m> {
     }
 
     /// Which side of each edge its body is on at `y`.
-    fn sides(&self, y: &Vec9) -> Sides {
+    fn sides(&self, y: &Vector<N>) -> Sides {
         let mut s = [false; MAX_EDGES];
         let (edges, n_edges) = &self.edges;
         for (side, &(slot, x_edge)) in s.iter_mut().zip(edges.iter()).take(*n_edges) {
@@ -812,15 +850,15 @@ impl<'m> Integrator<'m> {
     fn accepted_step(
         &mut self,
         phase: f64,
-        y: &Vec9,
-        p0: &Point,
+        y: &Vector<N>,
+        p0: &Point<N>,
         modes: &Modes,
         bound: &Bound,
         h: &mut f64,
         attempts: &mut u64,
         t_now: f64,
         keep_h_at_bound: bool,
-    ) -> Result<Accepted, Error> {
+    ) -> Result<Accepted<N>, Error> {
         let sides = self.sides(y);
         let g0 = self.events(y, &p0.q, modes, &sides);
         let mut aim: Option<usize> = None;
@@ -996,7 +1034,7 @@ fn next_breakpoint(s: &Schedule, phase: f64) -> f64 {
 }
 
 /// Modes implied by a state: bodies on a stop and pressing into it are held there.
-fn settle(model: &Model, y: &mut Vec9, m: &mut Modes) {
+fn settle<const N: usize>(model: &Model, y: &mut Vector<N>, m: &mut Modes) {
     for (i, b) in model.system().bodies().iter().enumerate() {
         if b.is_free() {
             settle_body(model, y, m, i);
@@ -1005,7 +1043,7 @@ fn settle(model: &Model, y: &mut Vec9, m: &mut Modes) {
 }
 
 /// Snap body `i` onto a stop it has reached and choose its contact.
-fn settle_body(model: &Model, y: &mut Vec9, m: &mut Modes, i: usize) {
+fn settle_body<const N: usize>(model: &Model, y: &mut Vector<N>, m: &mut Modes, i: usize) {
     let sys = model.system();
     let ix = sys.body_slot(i);
     let iv = ix + 1;
@@ -1033,33 +1071,45 @@ pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> R
     let mut model = Model::new(case)?;
     model.set_laminar_pressure(opts.laminar_pressure);
     let model = model;
-    let mut run = AdaptiveRun::new(&model, opts, obs.sample_interval().filter(|d| *d > 0.0));
-    let done = run_periods(&model, &mut run, obs)?;
+    // compiled for three sizes: the single soft switch circuits (9 components at most), the
+    // twin and accumulator circuits (16), and the largest the component lists allow
+    match model.len() {
+        0..=9 => run_sized::<9, O>(&model, opts, obs),
+        10..=16 => run_sized::<16, O>(&model, opts, obs),
+        _ => run_sized::<MAX_STATES, O>(&model, opts, obs),
+    }
+}
+
+/// [`simulate_with`] with vectors of `N` components (`N` at least the model's length).
+fn run_sized<const N: usize, O: Observer>(model: &Model, opts: &Options, obs: &mut O) -> Result<Outcome, Error> {
+    assert!(model.len() <= N, "a model of {} components does not fit vectors of {N}", model.len());
+    let mut run = AdaptiveRun::<N>::new(model, opts, obs.sample_interval().filter(|d| *d > 0.0));
+    let done = run_periods(model, &mut run, obs)?;
     let evidence = SolverEvidence { adaptive_tolerances: Some((opts.rtol, opts.atol)), ..SolverEvidence::default() };
-    Ok(done.into_outcome(&model, &evidence, run.it.stats, state(&model, &run.y)))
+    Ok(done.into_outcome(model, &evidence, run.it.stats, state(model, &run.y)))
 }
 
 /// The adaptive solver's march through a periodic run: the integrator, the continuous and
 /// discrete state, and what carries over from step to step.
-struct AdaptiveRun<'m> {
+struct AdaptiveRun<'m, const N: usize> {
     model: &'m Model,
-    it: Integrator<'m>,
+    it: Integrator<'m, N>,
     opts: Options,
-    y: Vec9,
+    y: Vector<N>,
     modes: Modes,
     prev_open: (bool, bool),
     h: f64,
-    fsal: Option<Point>,
+    fsal: Option<Point<N>>,
     total_steps: u64,
     sample_dt: Option<f64>,
     next_sample: u64,
 }
 
-impl<'m> AdaptiveRun<'m> {
+impl<'m, const N: usize> AdaptiveRun<'m, N> {
     /// A run at time 0 from the initial state, bodies settled on their stops; with
     /// `sample_dt`, the observer is shown the dense output at its multiples.
     fn new(model: &'m Model, opts: &Options, sample_dt: Option<f64>) -> Self {
-        let mut y = model.initial_state().y;
+        let mut y = leading::<N>(&model.initial_state().y);
         let mut modes = Modes::FREE;
         settle(model, &mut y, &mut modes);
         let first = model.ports_open(&model.eval(&state(model, &y)));
@@ -1079,7 +1129,7 @@ impl<'m> AdaptiveRun<'m> {
     }
 }
 
-impl PeriodStepper for AdaptiveRun<'_> {
+impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
     fn period<O: Observer>(&mut self, period: u32, obs: &mut O) -> Result<PeriodAccumulator, Error> {
         let model = self.model;
         let c = &model.c;
@@ -1258,13 +1308,13 @@ impl PeriodStepper for AdaptiveRun<'_> {
 /// Apply state event `k` at the end state `y` of the step that reached it (`edges`: the
 /// integrator's edges; `sides`: which side of each its body was on at the step's start).
 #[allow(clippy::too_many_arguments)]
-fn apply_event(
+fn apply_event<const N: usize>(
     model: &Model,
     edges: &([(usize, f64); MAX_EDGES], usize),
     k: usize,
-    y: &mut Vec9,
+    y: &mut Vector<N>,
     m: &mut Modes,
-    end: &Point,
+    end: &Point<N>,
     stop_energy: &mut f64,
     sides: &Sides,
 ) {

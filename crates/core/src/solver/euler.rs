@@ -6,7 +6,7 @@
 //! (model-notes). The bodies and nodes are the system's ([`crate::components::System`]).
 
 use crate::components::volume;
-use crate::components::{MAX_NODES, SPOOL, node_slot};
+use crate::components::{MAX_NODES, PORTS, Pressures, SPOOL, node_slot};
 use crate::error::Error;
 use crate::metrics::{CycleReport, PeriodAccumulator, StepRecord};
 use crate::model::{Eval, Model, PerNode};
@@ -38,6 +38,9 @@ pub struct StepOutcome {
     pub stop_energy: f64,
     /// Whether the cavitation clamp acted on any node.
     pub clamped: bool,
+    /// The pressure at every port at the start of the step (the flows', the bodies' and the
+    /// ledger's; built once per step).
+    pub pressures: Pressures,
 }
 
 impl StepOutcome {
@@ -52,6 +55,7 @@ impl StepOutcome {
             compliance: [0.0; MAX_NODES],
             stop_energy: 0.0,
             clamped: false,
+            pressures: [0.0; PORTS],
         }
     }
 }
@@ -76,13 +80,14 @@ pub fn step_into(model: &Model, phase: f64, dt: f64, y: &State, out: &mut StepOu
     let next = &mut out.next;
     *next = *y;
     next.y[SPOOL] = spool;
-    model.eval_into(next, &mut out.eval);
+    let p_old = &mut out.pressures;
+    *p_old = model.pressures(y);
+    model.eval_at(next, p_old, &mut out.eval);
     // 4. pistons and discs (Eqs 2.25-2.35): every body of the system, from the old state
     let mut stop_energy = 0.0;
-    let p_old = model.pressures(y);
     for (i, b) in sys.bodies().iter().enumerate() {
         let ix = sys.body_slot(i);
-        let (x, v, stopped) = model.body_step(i, y, &p_old, dt);
+        let (x, v, stopped) = model.body_step(i, y, p_old, dt);
         if stopped && b.energy.is_some() {
             stop_energy += 0.5 * b.mass * y.y[ix + 1] * y.y[ix + 1];
         }
@@ -153,14 +158,16 @@ impl PeriodStepper for EulerRun<'_> {
         let mut acc = PeriodAccumulator::new(model, &self.y);
         // the phase at the start of each step is the one the step before ended at
         let mut phase_start = self.clock.phase(self.n);
+        let mut ticks = self.clock.ticks(self.n);
         let mut out = StepOutcome::empty();
         loop {
             step_into(model, phase_start, dt, &self.y, &mut out);
             self.n += 1;
             let t_end = self.n as f64 * dt;
             model.check(t_end, &out.next)?;
-            let wrapped = self.clock.period_ends(self.n);
-            let phase_in = if wrapped { period_len } else { self.clock.phase(self.n) };
+            let (wrapped, phase_next) = self.clock.advance(self.n, &mut ticks);
+            let phase_in = if wrapped { period_len } else { phase_next };
+            let open = model.ports_open(&out.eval);
             acc.add(
                 model,
                 &StepRecord {
@@ -175,9 +182,11 @@ impl PeriodStepper for EulerRun<'_> {
                     stop_energy: out.stop_energy,
                     clamped: out.clamped,
                     prev_open: self.prev_open,
+                    open,
+                    pressures: &out.pressures,
                 },
             );
-            self.prev_open = model.ports_open(&out.eval);
+            self.prev_open = open;
             self.y = out.next;
             obs.observe(&Sample {
                 model,
@@ -255,6 +264,32 @@ impl Clock {
         match self.steps_per_period {
             Some(m) => (n % m) as f64 * self.dt,
             None => libm::fmod(n as f64 * self.dt, self.period),
+        }
+    }
+
+    /// The step count within the period at step `n` (n mod N) when a period is a whole number N
+    /// of steps; [`Clock::advance`] keeps it, so the hot loop divides once per period.
+    #[inline]
+    pub fn ticks(&self, n: u64) -> u64 {
+        match self.steps_per_period {
+            Some(m) => n % m,
+            None => 0,
+        }
+    }
+
+    /// After step `n - 1`, with `ticks` = (n - 1) mod N: whether time n dt is a period boundary
+    /// and the phase there; the same values as [`Clock::period_ends`] and [`Clock::phase`].
+    #[inline(always)]
+    pub fn advance(&self, n: u64, ticks: &mut u64) -> (bool, f64) {
+        match self.steps_per_period {
+            Some(m) => {
+                *ticks += 1;
+                if *ticks == m {
+                    *ticks = 0;
+                }
+                (*ticks == 0, *ticks as f64 * self.dt)
+            }
+            None => (self.period_ends(n), self.phase(n)),
         }
     }
 

@@ -9,8 +9,10 @@
 //! command into spool motions (with the valve's delays) and splits its communication steps
 //! where the motion changes.
 
-use super::{Accepted, Integrator, Modes, Options, Point, Vec9, apply_event, hermite, pin_held_bodies, settle, state};
-use crate::components::{MAX_NODES, SPOOL, node_slot};
+use super::{
+    Accepted, Integrator, Modes, Options, Point, Vector, apply_event, hermite, pin_held_bodies, settle, state,
+};
+use crate::components::{MAX_NODES, MAX_STATES, SPOOL, node_slot};
 use crate::error::Error;
 use crate::metrics::Integrals;
 use crate::model::{Eval, Model};
@@ -46,7 +48,7 @@ pub fn model(case: &Case, opts: &Options) -> Result<Model, Error> {
 /// the start.
 #[derive(Clone, Copy, Debug)]
 pub struct Stepper {
-    y: Vec9,
+    y: Vector<MAX_STATES>,
     modes: Modes,
     t: f64,
     h: f64,
@@ -131,8 +133,8 @@ impl Stepper {
         m.c.schedule = constant_schedule(motion);
         let m = m;
         let opts = self.opts;
-        let mut it = Integrator::new(&m, opts);
-        let mut fsal: Option<Point> = None;
+        let mut it = Integrator::<'_, MAX_STATES>::new(&m, opts);
+        let mut fsal: Option<Point<MAX_STATES>> = None;
         let mut attempts: u64 = 0;
         let mut y = self.y;
         let mut modes = self.modes;
@@ -179,7 +181,7 @@ impl Stepper {
             it.stats.steps += 1;
             self.integrals.add_scaled(1.0, &att.integrals);
             let n_nodes = m.system().n_nodes;
-            let mut note = |y: &Vec9| {
+            let mut note = |y: &Vector<MAX_STATES>| {
                 for (n, peak) in self.peaks.iter_mut().enumerate().take(n_nodes) {
                     if y[node_slot(n)] > *peak {
                         *peak = y[node_slot(n)];
