@@ -230,14 +230,18 @@ fn exact_control_valve_duty(case: &Case) -> Result<f64, String> {
     Ok(open / sched.period)
 }
 
-/// Result of a target-flow-duty search for one circuit.
-struct Found {
-    report: CycleReport,
-    duty: f64,
-    evaluations: u32,
+/// Result of a target-flow-duty search for one circuit ([`find_duty`]).
+#[derive(Clone, Debug)]
+pub struct Found {
+    /// The report of the run at the duty found (its flow duty is within the target's tolerance).
+    pub report: CycleReport,
+    /// The command duty found.
+    pub duty: f64,
+    /// Runs the search made.
+    pub evaluations: u32,
     /// Slope of flow duty over command duty between the search's last two runs (within
     /// [`SLOPE_RANGE`]), or `None` when it made one run.
-    slope: Option<f64>,
+    pub slope: Option<f64>,
 }
 
 /// Where a duty search starts: a command duty and the local slope of flow duty over it, as an
@@ -253,7 +257,7 @@ pub struct DutyGuess {
 /// Steps from the starting guess before the search widens to Brent's method over the whole
 /// duty range: enough to double its way across the range from any start (the doubling steps of
 /// [`find_duty`]); a search that brackets the target in fewer runs Brent inside that bracket.
-const BRACKET_STEPS: u32 = 10;
+pub const BRACKET_STEPS: u32 = 10;
 
 /// The range a slope estimate is held to: flow duty follows command duty with a slope of order 1
 /// (0.8-0.9 where the soft switch operates, measured over the windows of
@@ -275,8 +279,9 @@ pub const SLOPE_RANGE: (f64, f64) = (0.25, 4.0);
 /// crossings they may find different ones (docs/optimize.md, `duty_memory`).
 ///
 /// `work` counts every run of the search, also when the search fails (a run that errored counts
-/// as a simulation with no periods).
-fn find_duty(
+/// as a simulation with no periods). The error says why a search failed: the target is not
+/// bracketed by the range's ends, no run landed in `target.max_evaluations`, or a run errored.
+pub fn find_duty(
     case: &Case,
     target: &Target,
     stop: Stop,
@@ -650,7 +655,7 @@ mod tests {
         let (c, mut t) = (case(), target());
         t.flow_duty = 0.99;
         let work = std::cell::Cell::new(Work::default());
-        let e = find_duty(&c, &t, &crate::runner::never, None, &work).err().expect("0.99 is out of reach");
+        let e = find_duty(&c, &t, &crate::runner::never, None, &work).expect_err("0.99 is out of reach");
         assert!(e.contains("not bracketed"), "{e}");
         assert_eq!(work.get().simulations, 2, "{:?}", work.get());
         assert!(work.get().periods >= 4, "{:?}", work.get());
