@@ -244,15 +244,92 @@ fn a_failing_item_is_reported_and_fails_the_command() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// One run of `--only table-4.5` (the twelve cases at their command duties, and the flow-duty
+/// protocol for the few cases given a measured flow duty) checks both tables.
+///
+/// The data file is the real one with its flow duties cut to three, so that only three searches
+/// run: control's real 30.3 % (the piston is locked: cheap runs), flow-high's real 30.2 % (its
+/// run is NOT VALID under both protocols) and, for the baseline, 99 % (no duty reaches it, so its
+/// search fails and must be flagged, not printed).
 #[test]
-fn a_flagged_model_figure_is_marked_not_valid_in_its_table() {
-    // flow-high's model peak (21.3 MPa gauge) is above the 20.7 MPa rating of Table 3.2
+fn table_4_5_flags_invalid_figures_and_compares_both_protocols() {
     let out = tmp("table-4.5");
-    ok(&reproduce(&out, &["--only", "table-4.5"]));
-    let (header, rows) = read_csv(&out.join("table-4.5/table.csv"));
+    let text = std::fs::read_to_string(repo().join("data/thesis-measured.toml")).unwrap();
+    let cut = text.find("# --- Tables 4.1 and 4.2").expect("data file has the flow duties last");
+    let mut data = text[..cut].to_string();
+    for (case, pct) in [("control", "30.3"), ("flow-high", "30.2"), ("baseline", "99.0")] {
+        data.push_str(&format!("[[flow_duty]]\ncase = \"{case}\"\nvalue_pct = {pct}\nsource = \"test\"\n\n"));
+    }
+    let data_path = out.join("measured.toml");
+    std::fs::write(&data_path, data).unwrap();
+    let run = out.join("run");
+    ok(&reproduce(&run, &["--only", "table-4.5", "--measured", data_path.to_str().unwrap()]));
+
+    // flow-high's model peak (21.3 MPa gauge) is above the 20.7 MPa rating of Table 3.2
+    let (header, rows) = read_csv(&run.join("table-4.5/table.csv"));
     let col = |n: &str| header.iter().position(|h| h == n).unwrap();
     let row = |case: &str| rows.iter().find(|r| r[col("case")] == case).unwrap().clone();
     let verdict = col("model verdict");
     assert!(row("flow-high")[verdict].contains("NOT VALID (pressure-rating)"), "{:?}", row("flow-high"));
     assert!(!row("baseline")[verdict].contains("NOT VALID"), "{:?}", row("baseline"));
+
+    // Both protocols side by side, in the report and equal to their CSV files.
+    let md = std::fs::read_to_string(run.join("report.md")).unwrap();
+    let tables = report_tables(&md);
+    for want in ["table-4.5/table.csv", "table-4.5/protocols.csv", "table-4.5/rms.csv"] {
+        let t = tables.iter().find(|t| t.0 == want).unwrap_or_else(|| panic!("report has no table from {want}"));
+        compare(&t.1, &t.2, &read_csv(&run.join(want))).unwrap_or_else(|e| panic!("{want}: {e}"));
+    }
+    let (header, rows) = read_csv(&run.join("table-4.5/protocols.csv"));
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap_or_else(|| panic!("no column {n}: {header:?}"));
+    let row = |case: &str| rows.iter().find(|r| r[col("case")] == case).unwrap().clone();
+    let num = |r: &[String], c: &str| -> f64 { r[col(c)].parse().unwrap_or_else(|_| panic!("{c}: {:?}", r[col(c)])) };
+    assert_eq!(rows.len(), 12);
+
+    // control: the re-solved run delivers the measured flow duty within the search's tolerance
+    // (0.05 points, the cell printed to 0.001), at a command duty other than the preset's
+    let c = row("control");
+    let flow = num(&c, "at measured flow duty: model flow duty (%)");
+    assert!((flow - 30.3).abs() <= 0.05 + 5e-4, "control re-solved to flow duty {flow} %: {c:?}");
+    assert!((num(&c, "at command duty: model flow duty (%)") - 30.3).abs() > 0.05, "{c:?}");
+    assert!(num(&c, "re-solved command duty (%)") > num(&c, "command duty (%)"), "{c:?}");
+    let residual = num(&c, "at measured flow duty: model - measured (points)");
+    let eff = num(&c, "at measured flow duty: model efficiency (%)");
+    assert!((eff - 62.1 - residual).abs() <= 0.011, "{c:?}");
+    assert!(c[col("search")].ends_with("runs"), "{c:?}");
+
+    // flow-high: a figure, flagged NOT VALID in its verdict
+    let fh = row("flow-high");
+    assert!(fh[col("at measured flow duty: model verdict")].contains("NOT VALID"), "{fh:?}");
+    // baseline: the search fails; no figure, the reason instead
+    let b = row("baseline");
+    assert!(b[col("search")].starts_with("FAILED") && b[col("search")].contains("not bracketed"), "{b:?}");
+    for c in [
+        "re-solved command duty (%)",
+        "at measured flow duty: model efficiency (%)",
+        "at measured flow duty: model verdict",
+    ] {
+        assert_eq!(b[col(c)], "-", "{c}: {b:?}");
+    }
+    assert!(row("period-high")[col("search")].starts_with("not searched"));
+
+    // RMS per protocol: at the command duty over the 11 valid rows; at the measured flow duty
+    // over control alone (its RMS is its |residual|), every other case named as left out.
+    let (header, rows) = read_csv(&run.join("table-4.5/rms.csv"));
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let find = |p: &str, r: &str| {
+        rows.iter().find(|x| x[col("protocol")].starts_with(p) && x[col("rows")].starts_with(r)).unwrap().clone()
+    };
+    assert_eq!(find("at the command duty", "valid")[col("cases compared")], "11");
+    assert_eq!(find("at the command duty", "every")[col("cases compared")], "12");
+    let at_flow = find("at the measured flow duty", "valid");
+    assert_eq!(at_flow[col("cases compared")], "1", "{at_flow:?}");
+    let rms: f64 = at_flow[col("RMS of model - measured (points)")].parse().unwrap();
+    assert!((rms - residual.abs()).abs() <= 0.011, "RMS {rms} vs control's residual {residual}");
+    let left = &at_flow[col("left out")];
+    for want in ["baseline (search failed)", "flow-high (not valid)", "period-high (no measured flow duty)"] {
+        assert!(left.contains(want), "left out: {left}");
+    }
+    assert_eq!(find("at the measured flow duty", "every")[col("cases compared")], "2");
+    let _ = std::fs::remove_dir_all(&out);
 }

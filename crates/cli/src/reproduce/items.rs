@@ -14,7 +14,7 @@ use softswitch_core::{Case, Circuit, CycleReport};
 
 use super::bars::{Bars, save_bars};
 use super::table::{Table, fixed, fixed_opt, sig_digits, write_numeric_csv};
-use super::{Ctx, ItemDoc, TableRef};
+use super::{Ctx, ItemDoc, TableRef, protocol};
 use crate::plot::{Panel, Series, save_panels};
 
 /// Trace sampling interval, s (10 us: 15,000 rows per baseline period).
@@ -902,11 +902,20 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     }
     t.write_csv(&dir.join("table.csv"))?;
     doc.tables.push(TableRef { caption: "Table 4.5: efficiency".into(), csv: rel(id, "table.csv") });
+    let (resolved, verdict_note) = protocols(ctx, &mut doc, id, &names, &cases, &outs)?;
+    let at_flow_v = resolved
+        .iter()
+        .map(|r| r.as_ref().and_then(|r| r.found.as_ref().ok()).map(|f| f.report.efficiency * PCT))
+        .collect();
     let bars = Bars {
-        title: "Table 4.5: efficiency (Eq 4.1, tank-referenced), model and measured".into(),
+        title: "Table 4.5: efficiency (Eq 4.1, tank-referenced), model at both protocols and measured".into(),
         y_label: "efficiency (%)".into(),
         categories: names.iter().map(|s| s.to_string()).collect(),
-        series: vec![("model".into(), model_v), ("measured (Table 4.5)".into(), meas_v)],
+        series: vec![
+            ("model at the command duty".into(), model_v),
+            ("model at the measured flow duty".into(), at_flow_v),
+            ("measured (Table 4.5)".into(), meas_v),
+        ],
         reference: None,
     };
     save_bars(&stem(&dir, id), &bars, WIDTH + 300, 520)?;
@@ -917,9 +926,27 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
          is withheld. The same ratio with absolute pressures and the efficiency that also counts the back \
          volume's flow to load are listed for reference, labelled; the thesis leaves that flow out. Flow duty \
          differs between model and rig because the presets keep Table 4.2's command duty rather than re-tuning \
-         it to the measured flow duty."
+         it to the measured flow duty; the second table re-tunes it (below)."
             .into(),
     );
+    doc.text.push(format!(
+        "Two protocols, side by side. At the command duty: each preset as it is, at Table 4.2's command duty \
+         (the first table). At the measured flow duty, section 4.1's own protocol: the rig's command duty was \
+         adjusted until the flow duty held near 30 %, so each case's command duty is re-solved on the model \
+         until its flow duty equals the flow duty measured for that case (Tables 4.1 and 4.2), within {} \
+         percentage points (half the last printed digit). The search is the one of `sweep \
+         --target-flow-duty` (docs/sweep.md), started at the preset's command duty, over command duties \
+         {:.0}-{:.0} % with at most {} runs, with the preset's own solver. A case whose search fails (the \
+         measured flow duty is not bracketed, or no run lands) shows no model figure and says why; a case \
+         whose run fails a validity check keeps its figures with NOT VALID in its verdict. Neither enters \
+         the RMS of the valid rows; the RMS over every row with a figure is listed too, labelled. Nothing is \
+         fitted: only the command duty moves, and only to match the measured flow duty.",
+        fixed(protocol::TOLERANCE * PCT, 2),
+        protocol::DUTY_RANGE.0 * PCT,
+        protocol::DUTY_RANGE.1 * PCT,
+        protocol::MAX_EVALUATIONS
+    ));
+    doc.text.push(verdict_note);
     let sources: Vec<String> = m
         .efficiency
         .iter()
@@ -928,6 +955,177 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         .collect();
     doc.text.push(format!("Sources of the measured values: {}.", sources.join("; ")));
     Ok(doc)
+}
+
+/// Thesis section 4.1: Table 4.5 under both protocols (at the command duty; at the measured flow
+/// duty, the command duty re-solved), with the verdicts and each protocol's RMS residual. Writes
+/// `protocols.csv` and `rms.csv`; returns each case's re-solved run (`None`: no measured flow duty)
+/// and a sentence naming the cases whose verdict changes between the protocols.
+fn protocols(
+    ctx: &Ctx,
+    doc: &mut ItemDoc,
+    id: &str,
+    names: &[&str],
+    cases: &[Case],
+    outs: &[Outcome],
+) -> Result<(Vec<Option<protocol::Resolved>>, String)> {
+    let dir = ctx.item_dir(id)?;
+    let m = &ctx.measured;
+    let resolved: Vec<Option<protocol::Resolved>> = names
+        .par_iter()
+        .zip(cases)
+        .map(|(n, c)| m.flow_duty(n).map(|f| protocol::at_flow_duty(c, f.value_pct / PCT)))
+        .collect();
+    let mut t = Table::new(&[
+        "case",
+        "thesis row (Table 4.3)",
+        "measured flow duty (%)",
+        "measured efficiency (%)",
+        "command duty (%)",
+        "at command duty: model flow duty (%)",
+        "at command duty: model efficiency (%)",
+        "at command duty: model - measured (points)",
+        "at command duty: model verdict",
+        "re-solved command duty (%)",
+        "at measured flow duty: model flow duty (%)",
+        "at measured flow duty: model efficiency (%)",
+        "at measured flow duty: model - measured (points)",
+        "at measured flow duty: model verdict",
+        "search",
+    ]);
+    // residuals of the valid rows and of every row with a figure, per protocol
+    let mut valid: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    let mut every: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    let mut left_out: [Vec<String>; 2] = [Vec::new(), Vec::new()];
+    let mut proper = [0usize; 2];
+    let mut changed = Vec::new();
+    for (i, n) in names.iter().enumerate() {
+        let r = &outs[i].report;
+        let e = m.efficiency(n).map(|e| e.value_pct);
+        let dash = || "-".to_string();
+        let mut row = vec![
+            n.to_string(),
+            m.spike(n).map_or_else(dash, |s| s.thesis_row.clone()),
+            m.flow_duty(n).map_or_else(dash, |f| fixed(f.value_pct, 1)),
+            e.map_or_else(dash, |e| fixed(e, 1)),
+            fixed(cases[i].params.duty * PCT, 1),
+            fixed(r.flow_duty * PCT, 2),
+            fixed(r.efficiency * PCT, 2),
+            e.map_or_else(dash, |e| fixed(r.efficiency * PCT - e, 2)),
+            verdict(r),
+        ];
+        if let Some(e) = e {
+            let d = r.efficiency * PCT - e;
+            every[0].push(d);
+            if r.valid {
+                valid[0].push(d);
+            } else {
+                left_out[0].push(format!("{n} (not valid)"));
+            }
+        }
+        if r.valid && r.verdict == softswitch_core::metrics::Verdict::Proper {
+            proper[0] += 1;
+        }
+        match &resolved[i] {
+            None => {
+                row.extend([dash(), dash(), dash(), dash(), dash()]);
+                row.push("not searched: no measured flow duty".into());
+                if e.is_some() {
+                    left_out[1].push(format!("{n} (no measured flow duty)"));
+                }
+            }
+            Some(res) => match &res.found {
+                Err(err) => {
+                    row.extend([dash(), dash(), dash(), dash(), dash()]);
+                    row.push(format!("FAILED after {} runs: {}", res.work.simulations, err.replace(['\n', '\r'], " ")));
+                    if e.is_some() {
+                        left_out[1].push(format!("{n} (search failed)"));
+                    }
+                }
+                Ok(f) => {
+                    let rr = &f.report;
+                    row.extend([
+                        fixed(f.duty * PCT, 3),
+                        fixed(rr.flow_duty * PCT, 3),
+                        fixed(rr.efficiency * PCT, 2),
+                        e.map_or_else(dash, |e| fixed(rr.efficiency * PCT - e, 2)),
+                        verdict(rr),
+                        format!("{} runs", f.evaluations),
+                    ]);
+                    if let Some(e) = e {
+                        let d = rr.efficiency * PCT - e;
+                        every[1].push(d);
+                        if rr.valid {
+                            valid[1].push(d);
+                        } else {
+                            left_out[1].push(format!("{n} (not valid)"));
+                        }
+                    }
+                    if rr.valid && rr.verdict == softswitch_core::metrics::Verdict::Proper {
+                        proper[1] += 1;
+                    }
+                    if rr.verdict != r.verdict {
+                        changed.push(format!("{n} ({} -> {})", r.verdict.name(), rr.verdict.name()));
+                    }
+                }
+            },
+        }
+        t.push(row);
+    }
+    t.write_csv(&dir.join("protocols.csv"))?;
+    doc.tables.push(TableRef {
+        caption: "Table 4.5 under both protocols: at the command duty and at the measured flow duty".into(),
+        csv: rel(id, "protocols.csv"),
+    });
+
+    let mut s = Table::new(&[
+        "protocol",
+        "rows",
+        "cases compared",
+        "RMS of model - measured (points)",
+        "mean of model - measured (points)",
+        "largest |model - measured| (points)",
+        "valid rows with proper operation",
+        "left out",
+    ]);
+    let label = ["at the command duty", "at the measured flow duty (command duty re-solved)"];
+    // the valid rows, then every row with a figure (the NOT VALID ones are then not left out)
+    for (rows, set, only_valid) in
+        [("valid rows only", &valid, true), ("every row with a figure (NOT VALID ones included)", &every, false)]
+    {
+        for k in 0..2 {
+            let st = protocol::stats(&set[k]);
+            s.push(vec![
+                label[k].into(),
+                rows.into(),
+                st.map_or("0".into(), |x| x.n.to_string()),
+                st.map_or("-".into(), |x| fixed(x.rms, 2)),
+                st.map_or("-".into(), |x| fixed(x.mean, 2)),
+                st.map_or("-".into(), |x| fixed(x.max_abs, 2)),
+                if only_valid { proper[k].to_string() } else { "-".into() },
+                {
+                    let l: Vec<&String> =
+                        left_out[k].iter().filter(|x| only_valid || !x.ends_with("(not valid)")).collect();
+                    if l.is_empty() {
+                        "none".into()
+                    } else {
+                        l.iter().map(|x| x.as_str()).collect::<Vec<_>>().join("; ")
+                    }
+                },
+            ]);
+        }
+    }
+    s.write_csv(&dir.join("rms.csv"))?;
+    doc.tables.push(TableRef {
+        caption: "Residuals against Table 4.5's measured efficiencies, per protocol".into(),
+        csv: rel(id, "rms.csv"),
+    });
+    let note = if changed.is_empty() {
+        "No case changes verdict between the two protocols.".into()
+    } else {
+        format!("Cases whose verdict changes between the protocols: {}.", changed.join("; "))
+    };
+    Ok((resolved, note))
 }
 
 /// Fig 4.13: efficiency against control valve duty: throttling, PWM without and with soft switch.

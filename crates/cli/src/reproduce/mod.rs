@@ -9,6 +9,7 @@
 mod bars;
 mod items;
 pub mod measured;
+mod protocol;
 mod provenance;
 mod report;
 pub mod table;
