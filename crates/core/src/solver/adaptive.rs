@@ -1370,3 +1370,44 @@ fn apply_event<const N: usize>(
         }
     }
 }
+
+#[cfg(all(test, feature = "preset"))]
+mod tests {
+    use super::*;
+    use crate::periodic::NoObserver;
+
+    fn model(name: &str) -> Model {
+        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets").join(name);
+        let case = crate::preset::load(&p).unwrap_or_else(|e| panic!("{e}")).case;
+        let mut m = Model::new(&case).unwrap_or_else(|e| panic!("{e}"));
+        m.set_laminar_pressure(Options::from_case(&case).laminar_pressure);
+        m
+    }
+
+    /// Two periods at vector length `N` (the run's outcome as text, so NaNs compare too).
+    fn outcome<const N: usize>(m: &Model) -> String {
+        let mut opts = Options::from_case(&m.case);
+        opts.rtol = 1e-4;
+        let mut run = AdaptiveRun::<N>::new(m, &opts, None);
+        let mut obs = NoObserver;
+        let mut text = String::new();
+        for period in 0..2 {
+            let acc = run.period(period, &mut obs).unwrap_or_else(|e| panic!("{e}"));
+            let y = state(m, &run.y);
+            text += &format!("{:?} {y:?}\n", acc.finish(m, &y));
+        }
+        text + &format!("{:?}", run.it.stats)
+    }
+
+    /// The size `simulate_with` picks changes nothing: the baseline (a 9-component circuit) and
+    /// the twin (16) give the same bits at their own size as at the largest.
+    #[test]
+    fn every_compiled_size_gives_the_same_bits() {
+        let base = model("baseline.toml");
+        assert!(base.len() <= 9, "the baseline has {} components", base.len());
+        assert_eq!(outcome::<9>(&base), outcome::<MAX_STATES>(&base));
+        let twin = model("twin.toml");
+        assert!((10..=16).contains(&twin.len()), "the twin has {} components", twin.len());
+        assert_eq!(outcome::<16>(&twin), outcome::<MAX_STATES>(&twin));
+    }
+}
