@@ -29,21 +29,21 @@ impl Model {
         j
     }
 
-    /// [`Model::jacobian_with`] into the leading `y.len` x `y.len` block of `j`, a matrix of any
-    /// size `N` at least `y.len` (the rest is left as it is: the solver keeps one matrix and never
-    /// reads outside the block).
+    /// [`Model::jacobian_with`] into the first `y.len` rows of `j`, a matrix of any size `N` at
+    /// least `y.len` (later rows are left as they are: the solver keeps one matrix and never
+    /// reads outside the leading block; columns past `y.len` are zero).
     pub fn jacobian_into<const N: usize>(&self, y: &State, e: &Eval, j: &mut [[f64; N]; N]) {
         let sys = self.system();
         let env = &self.c.env;
         let len = y.len;
         assert!(len <= N, "a Jacobian of {len} components does not fit a {N} x {N} matrix");
         for row in j.iter_mut().take(len) {
-            row[..len].fill(0.0);
+            *row = [0.0; N];
         }
 
         // partial derivatives of each node's net inflow (Eqs 2.12-2.13): the restrictions' ...
         // one row per port: the tank's and the load's collect what leaves the circuit, unused
-        let mut dq = [[0.0; MAX_STATES]; PORTS];
+        let mut dq = [[0.0; N]; PORTS];
         let p = self.pressures(y);
         for (i, (r, m)) in sys.restrictions().iter().zip(sys.meta()).enumerate() {
             for &(slot, d) in r.partials(env, &p, &y.y, e.areas[i]).iter() {

@@ -607,7 +607,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
         self.model.jacobian_into(&state(self.model, y0), &p0.eval, &mut self.jac);
         for (row, held) in self.jac.iter_mut().zip(m.frozen::<N>(self.model)).take(len) {
             if held {
-                row[..len].fill(0.0);
+                *row = [0.0; N];
             }
         }
     }
