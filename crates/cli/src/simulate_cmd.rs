@@ -141,6 +141,9 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     if l.accumulator_inlet_j != 0.0 {
         lrow("accumulator inlet (throttling)", l.accumulator_inlet_j);
     }
+    if l.pump_leakage_j != 0.0 {
+        lrow("pump leakage (rig option)", l.pump_leakage_j);
+    }
     lrow("change of stored energy", l.stored_change_j);
     lrow("cavitation clamp", l.cavitation_j);
     lrow("closure error", l.closure_error_j);

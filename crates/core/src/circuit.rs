@@ -27,6 +27,7 @@ use crate::components::leakage::{BackGap, FrontGap, LeakGeometry, annulus_conduc
 use crate::components::load_path::LoadPath as LoadPathLaw;
 use crate::components::lock_port::{self, LockPort};
 use crate::components::pump::Pump;
+use crate::components::pump_leakage::PumpLeakage;
 use crate::components::relief::Relief;
 use crate::components::tank_port::{self, TankPort};
 use crate::components::volume::{Compliance, Volume};
@@ -261,18 +262,30 @@ impl SwitchBuilder {
     }
 }
 
+/// The switched volume (Eqs 2.9-2.12): V_switch plus the rig options' hose and pump-outlet oil
+/// (docs/model.md "Rig options"), with the hoses' wall compliance when it is set. With every
+/// option off (0) this is Table 2.2's oil chamber bit for bit (V_switch + 0 + 0 is V_switch).
+fn switched_volume(p: &Params, oil: BulkModulus) -> Volume {
+    let r = &p.rig;
+    let base = p.switch_volume + r.hose_volume + r.pump_outlet_volume;
+    let c_wall = r.wall_compliance();
+    let law = if c_wall > 0.0 { Compliance::Walled(c_wall) } else { Compliance::Oil };
+    Volume { name: "switched volume", key: "switch", base, bulk: oil, law }
+}
+
 impl Circuit {
     /// The circuit's system of components, built from the parameters (SI), and the roles its
     /// instances play. The lists' order is the layout's and every sum's: the switched volume,
     /// the soft switch's back volume; the locking piston, its discs, the passive piston; the
     /// pump, the valve's load path and tank port, the soft switch's five restrictions, the relief
-    /// valve, the accumulator's inlet. The accumulator's node follows the back volume.
+    /// valve, the accumulator's inlet, the pump's leakage (a rig option). The accumulator's node
+    /// follows the back volume.
     pub fn system(&self, p: &Params) -> (System, Roles) {
         let comps = self.components();
         let mut sys = System::empty();
         let mut roles = Roles::default();
         let oil = BulkModulus::new(p.bulk_modulus, p.gamma, p.atmospheric_pressure, p.air_switch, p.pressure_floor);
-        let switch = sys.add_node(Volume::oil("switched volume", "switch", p.switch_volume, oil));
+        let switch = sys.add_node(switched_volume(p, oil));
         let soft_switch = SwitchBuilder::node(&mut sys, p);
         let p2 = p.switch2.over(p);
         let second = comps.second_switch.then(|| SwitchBuilder::node(&mut sys, &p2));
@@ -326,6 +339,9 @@ impl Circuit {
             sys.add(Restriction::AccumulatorInlet(Inlet { from: switch, to, area: p.accumulator.inlet_area }));
             roles.accumulator_inlet = Some(sys.n_restrictions - 1);
             roles.accumulator = to.node_index();
+        }
+        if p.rig.pump_leakage > 0.0 {
+            sys.add(Restriction::PumpLeakage(PumpLeakage { from: switch, coefficient: p.rig.pump_leakage }));
         }
         (sys, roles)
     }

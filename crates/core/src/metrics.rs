@@ -39,6 +39,10 @@ pub struct Ledger {
     /// exactly zero (every circuit without an accumulator), so their reports keep their bytes.
     #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_zero"))]
     pub accumulator_inlet_j: f64,
+    /// Dissipated by the pump's leakage to tank (rig option `pump_leakage_lpm_mpa`); left out
+    /// of the JSON when exactly zero, as above.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_zero"))]
+    pub pump_leakage_j: f64,
     /// Change over the period of the energy stored in fluid compression, the pistons' motion and
     /// springs.
     pub stored_change_j: f64,
@@ -64,6 +68,7 @@ impl Ledger {
             Line::PistonStops => &mut self.piston_stops_j,
             Line::ReliefValve => &mut self.relief_valve_j,
             Line::AccumulatorInlet => &mut self.accumulator_inlet_j,
+            Line::PumpLeakage => &mut self.pump_leakage_j,
         }
     }
 }
@@ -855,6 +860,7 @@ impl PeriodAccumulator {
                 + l.piston_stops_j
                 + l.relief_valve_j
                 + l.accumulator_inlet_j
+                + l.pump_leakage_j
                 + l.stored_change_j
                 + l.cavitation_j);
         let ratio = |a: f64, b: f64| if b != 0.0 { a / b } else { 0.0 };

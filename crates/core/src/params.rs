@@ -142,6 +142,36 @@ pub struct AccumulatorParams {
     pub port_volume: f64,
 }
 
+/// Optional rig physics the thesis model leaves out (issue 24, docs/model.md "Rig options"), SI.
+/// Every field 0 (the default) is off: the model is then exactly the thesis', bit for bit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RigParams {
+    /// Oil volume of the hoses and fittings on the switched volume, added to V_switch, m^3.
+    pub hose_volume: f64,
+    /// Effective bulk modulus of the hose walls, Pa (their compliance V_hose / beta_wall adds to
+    /// the oil's); 0: rigid walls.
+    pub hose_wall_modulus: f64,
+    /// Oil volume of the pump's outlet (valve plate kidneys, outlet passage), added to V_switch,
+    /// m^3.
+    pub pump_outlet_volume: f64,
+    /// Laminar leakage coefficient of the pump, from its outlet to tank (case drain), m^3/(s Pa);
+    /// 0: no leakage.
+    pub pump_leakage: f64,
+}
+
+impl RigParams {
+    /// Whether every option is off (the thesis model; its JSON then leaves the table out).
+    pub fn is_off(&self) -> bool {
+        *self == RigParams::default()
+    }
+
+    /// The compliance of the hose walls V_hose / beta_wall, m^3/Pa (0 with rigid walls).
+    pub fn wall_compliance(&self) -> f64 {
+        if self.hose_wall_modulus > 0.0 { self.hose_volume / self.hose_wall_modulus } else { 0.0 }
+    }
+}
+
 /// Every physical parameter of the circuit model, SI units (Tables 2.1-2.4 and 4.4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -261,6 +291,9 @@ pub struct Params {
     /// The gas-charged accumulator (circuit `accumulator`).
     #[cfg_attr(feature = "serde", serde(default = "default_accumulator"))]
     pub accumulator: AccumulatorParams,
+    /// Optional rig physics: hose compliance, pump outlet volume and leakage (all off by default).
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "RigParams::is_off"))]
+    pub rig: RigParams,
 }
 
 /// Default pressure rating, Pa gauge (Table 3.2: 3-way valve SV08-30 and transducers, 20.7 MPa).
@@ -530,6 +563,7 @@ impl Params {
             relief: DEFAULT_RELIEF,
             switch2: DEFAULT_SWITCH2,
             accumulator: DEFAULT_ACCUMULATOR,
+            rig: RigParams { hose_volume: 0.0, hose_wall_modulus: 0.0, pump_outlet_volume: 0.0, pump_leakage: 0.0 },
         }
     }
 
@@ -841,4 +875,8 @@ specs! {
     "accumulator_exponent", "(-)", 1.0, 1.0, 2.0, false, Real, Accumulator, |c| c.params.accumulator.exponent, "Polytropic exponent of the gas, 1 isothermal to 1.4 adiabatic nitrogen (our choice: 1.4, millisecond spikes)";
     "accumulator_inlet_mm2", "mm^2", 1e-6, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.inlet_area, "Accumulator inlet area from the switched volume, times the generic Cd (our sizing, docs/model.md)";
     "accumulator_port_volume_cm3", "cm^3", 1e-6, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.port_volume, "Oil in the accumulator's port, its compliance below the precharge (our choice, docs/model.md)";
+    "hose_volume_cm3", "cm^3", 1e-6, 0.0, 1000.0, false, Real, Fluid, |c| c.params.rig.hose_volume, "Rig option: oil in hoses and fittings on the switched volume, added to V_switch; 0 off (our choice, docs/model.md: a hose of the rig's size)";
+    "hose_wall_modulus_gpa", "GPa", 1e9, 0.0, 1000.0, false, Real, Fluid, |c| c.params.rig.hose_wall_modulus, "Rig option: effective bulk modulus of the hose walls, compliance V_hose / beta_wall; 0 rigid (our choice, docs/model.md: catalogue range of braided hose)";
+    "pump_outlet_volume_cm3", "cm^3", 1e-6, 0.0, 1000.0, false, Real, Operating, |c| c.params.rig.pump_outlet_volume, "Rig option: oil in the pump's outlet, added to V_switch; 0 off (our choice, docs/model.md; the rig's pump: Fig 3.13, Table 3.2)";
+    "pump_leakage_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 100.0, false, Real, Operating, |c| c.params.rig.pump_leakage, "Rig option: laminar pump leakage to tank, Q = k (P_switch - P_tank); 0 off (our choice, docs/model.md: a volumetric efficiency of 90-95 %)";
 }

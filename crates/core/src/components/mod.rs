@@ -30,6 +30,7 @@ pub mod lock_port;
 pub mod locking_piston;
 pub mod passive;
 pub mod pump;
+pub mod pump_leakage;
 pub mod relief;
 pub mod tank_port;
 pub mod volume;
@@ -164,10 +165,12 @@ pub enum Line {
     ReliefValve,
     /// Throttled in the accumulator's inlet.
     AccumulatorInlet,
+    /// Dissipated by the pump's leakage to tank (a rig option).
+    PumpLeakage,
 }
 
 /// Number of [`Line`]s.
-pub const LINES: usize = 12;
+pub const LINES: usize = 13;
 
 impl Line {
     /// Every line, in ledger order (the order of [`crate::metrics::Ledger`]'s fields).
@@ -184,6 +187,7 @@ impl Line {
         Line::PistonStops,
         Line::ReliefValve,
         Line::AccumulatorInlet,
+        Line::PumpLeakage,
     ];
 
     /// Index in [`Line::ALL`].
@@ -302,6 +306,7 @@ restrictions! {
     BackGap(leakage::BackGap) = "Leakage past the piston's rear land (Eq 2.24).",
     Relief(relief::Relief) = "A relief valve.",
     AccumulatorInlet(accumulator::Inlet) = "The orifice from the switched volume into an accumulator (Eq 2.3).",
+    PumpLeakage(pump_leakage::PumpLeakage) = "The pump's laminar leakage to tank (a rig option).",
 }
 
 /// What the hot loop reads of a restriction without dispatching on its type: its ports and its

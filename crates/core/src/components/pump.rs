@@ -1,5 +1,5 @@
 //! The fixed-displacement pump: a constant flow source from tank into its node (Table 2.1's
-//! Q_pump; the rig's pump leakage is not modelled, thesis section 5.3).
+//! Q_pump). The rig's pump leakage is an option, off by default: [`super::pump_leakage`].
 
 use super::{Env, Law, Line, Partials, Port, Pressures};
 

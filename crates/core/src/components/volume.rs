@@ -22,6 +22,10 @@ pub enum Compliance {
     /// The oil in an accumulator's port (compliance V / beta_e) plus the oil side of its gas
     /// charge, dV_f/dP ([`GasCharge`]).
     GasCharged(GasCharge),
+    /// Oil (compliance V / beta_e) plus a constant compliance C_w of its walls, m^3/Pa: the
+    /// switched volume's hoses and fittings (docs/model.md "Rig options"). Our extension, not
+    /// the thesis'.
+    Walled(f64),
 }
 
 /// A pressure node: its volume with every body at x = 0 and its oil's bulk modulus.
@@ -71,6 +75,7 @@ impl Volume {
         match self.law {
             Compliance::Oil => self.bulk.at(p),
             Compliance::GasCharged(g) => g.modulus(self.base, self.bulk.at_and_slope(p), p).0,
+            Compliance::Walled(c_wall) => walled(self.base, self.bulk.at_and_slope(p), c_wall).0,
         }
     }
 
@@ -80,8 +85,23 @@ impl Volume {
         match self.law {
             Compliance::Oil => self.bulk.at_and_slope(p),
             Compliance::GasCharged(g) => g.modulus(self.base, self.bulk.at_and_slope(p), p),
+            Compliance::Walled(c_wall) => walled(self.base, self.bulk.at_and_slope(p), c_wall),
         }
     }
+}
+
+/// Eq 2.10 with a wall compliance added (compliances add, as for the accumulator's gas): the
+/// modulus M = V / C of a chamber of volume `base` whose oil has modulus `beta` (slope `dbeta`)
+/// and whose walls yield by `c_wall` m^3/Pa, C = V / beta_e + C_w; with its slope dM/dP.
+///
+/// Referred to the base volume: a body displacing volume in the node scales C_w by V / V_base
+/// (docs/model.md "Rig options" bounds this; 0 with the piston locked at 0).
+#[inline]
+pub fn walled(base: f64, (beta, dbeta): (f64, f64), c_wall: f64) -> (f64, f64) {
+    let c = base / beta + c_wall;
+    let dc = -base * dbeta / (beta * beta);
+    let m = base / c;
+    (m, -m * dc / c)
 }
 
 /// Eqs 2.9 and 2.11 combined: dP/dt = beta_e / V * Q_net.
