@@ -350,3 +350,75 @@ fn twin_is_two_instances_of_the_soft_switch() {
     // a circuit with one switch has no second report
     assert!(simulate(&case("optimized.toml")).unwrap().report.second_switch.is_none());
 }
+
+/// The rig options (docs/model.md "Rig options") at the values of its table, each alone and all
+/// together, on the baseline and the piston-locked control case, with both solvers: the ledger
+/// still closes within 0.1 % of pump energy (the hose walls' compliance is in each node's V / M,
+/// the stored-energy term), and the pump leakage's line is booked exactly when it is on.
+#[test]
+fn energy_ledger_closes_with_the_rig_options_on() {
+    let hose = ["hose_volume_cm3=40", "hose_wall_modulus_gpa=0.5"];
+    let pump = ["pump_outlet_volume_cm3=10", "pump_leakage_lpm_mpa=0.05"];
+    let all = [hose[0], hose[1], pump[0], pump[1]];
+    let options: [&[&str]; 3] = [&hose, &pump, &all];
+    for name in ["baseline.toml", "control.toml"] {
+        for set in options {
+            for solver in [Solver::Euler, Solver::Adaptive] {
+                let mut c = case(name);
+                preset::apply_overrides(&mut c, &set.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
+                if solver == Solver::Adaptive {
+                    c.settings = softswitch_core::Settings::fast();
+                }
+                let r = simulate(&c).unwrap().report;
+                let l = r.ledger;
+                let what = format!("{name} {set:?} {solver:?}");
+                eprintln!("{what}: closure {:+.3e} of pump energy", r.closure_error_fraction);
+                assert!(r.closure_error_fraction.abs() < 1e-3, "{what}: closure {:e}", r.closure_error_fraction);
+                assert_eq!(l.pump_leakage_j > 0.0, c.params.rig.pump_leakage > 0.0, "{what}: {l:?}");
+                assert!(r.efficiency > 0.0 && r.efficiency < 1.0, "{what}: {}", r.efficiency);
+                assert!(r.steady_state_reached, "{what}");
+            }
+        }
+    }
+}
+
+/// Every rig option at 0 (absent or set so) is the thesis model: the same system of components,
+/// so every preset's arithmetic is unchanged (the goldens check the bits); and each option, on,
+/// changes what it says it does and nothing else.
+#[test]
+fn rig_options_off_are_the_thesis_model() {
+    use softswitch_core::components::volume::Compliance;
+    use softswitch_core::components::{Law, Line};
+    let base = case("baseline.toml");
+    let mut zero = base;
+    let off = ["hose_volume_cm3=0", "hose_wall_modulus_gpa=0", "pump_outlet_volume_cm3=0", "pump_leakage_lpm_mpa=0"];
+    preset::apply_overrides(&mut zero, &off.map(String::from)).unwrap();
+    let (a, b) = (Model::new(&base).unwrap(), Model::new(&zero).unwrap());
+    assert_eq!(a.c.system, b.c.system);
+    let mut on = base;
+    let set =
+        ["hose_volume_cm3=40", "hose_wall_modulus_gpa=0.5", "pump_outlet_volume_cm3=10", "pump_leakage_lpm_mpa=0.05"];
+    preset::apply_overrides(&mut on, &set.map(String::from)).unwrap();
+    let m = Model::new(&on).unwrap();
+    let (s0, s1) = (&a.c.system, &m.c.system);
+    let node = s1.nodes()[0];
+    assert_eq!(node.base, s0.nodes()[0].base + 40e-6 + 10e-6);
+    match node.law {
+        Compliance::Walled(c) => assert!((c - 40e-6 / 0.5e9).abs() <= 1e-12 * c, "{c}"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(s1.n_restrictions, s0.n_restrictions + 1);
+    assert_eq!(s1.restrictions()[s1.n_restrictions - 1].line(), Line::PumpLeakage);
+    assert_eq!(&s1.nodes()[1..], &s0.nodes()[1..]);
+    // the walls' compliance adds to the oil's: C = V / beta_e + C_w at any pressure
+    for p in [0.2e6, 2e6, 10e6] {
+        let oil = node.bulk.at(p);
+        let c = node.base / node.modulus(p);
+        let expected = node.base / oil + 40e-6 / 0.5e9;
+        assert!((c - expected).abs() <= 1e-12 * expected, "{p}: {c} against {expected}");
+    }
+    // an out-of-range key names itself and its range
+    let mut bad = base;
+    let err = preset::apply_overrides(&mut bad, &["pump_leakage_lpm_mpa=-1".to_string()]).unwrap_err().to_string();
+    assert!(err.contains("pump_leakage_lpm_mpa") && err.contains("100"), "{err}");
+}

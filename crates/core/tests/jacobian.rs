@@ -260,3 +260,18 @@ fn analytic_jacobian_matches_differences_for_every_circuit_on_the_baseline() {
         assert!(c.states > 50, "{}: {c:?}", circuit.name());
     }
 }
+
+/// The rig options (docs/model.md "Rig options") on the baseline and the locked control case:
+/// the hose walls' compliance in the switched volume's modulus and its slope (the switched row
+/// and its diagonal) and the pump leakage's partial on that diagonal, checked at every state.
+#[test]
+fn analytic_jacobian_matches_differences_with_the_rig_options_on() {
+    let set =
+        ["hose_volume_cm3=40", "hose_wall_modulus_gpa=0.5", "pump_outlet_volume_cm3=10", "pump_leakage_lpm_mpa=0.05"];
+    for name in ["baseline", "control"] {
+        let mut case = preset(name);
+        apply_overrides(&mut case, &set.map(String::from)).unwrap();
+        let c = check_case(&format!("{name} with the rig options"), &case);
+        assert!(c.states > 50, "{name}: {c:?}");
+    }
+}
