@@ -71,7 +71,7 @@ impl Status {
 
 /// Ledger lines a report's JSON leaves out when exactly zero (circuits without the component):
 /// they are columns all the same, 0 in the rows of those circuits.
-const ZERO_OMITTED: [&str; 1] = ["ledger.accumulator_inlet_j"];
+const ZERO_OMITTED: [&str; 2] = ["ledger.accumulator_inlet_j", "ledger.pump_leakage_j"];
 
 /// A report flattened into cells, with the ledger lines its JSON leaves out when zero as 0.
 fn flatten_report(report: &CycleReport) -> Result<Vec<(String, String)>, String> {
@@ -93,6 +93,7 @@ pub fn report_columns() -> Vec<String> {
             let mut rep = PeriodAccumulator::new(&model, &y).finish(&model, &y);
             // every line in its place, those left out when zero included
             rep.ledger.accumulator_inlet_j = 1.0;
+            rep.ledger.pump_leakage_j = 1.0;
             flatten(&rep).map(|f| f.into_iter().map(|(k, _)| k).collect()).unwrap_or_default()
         }
         Err(_) => Vec::new(),
@@ -646,6 +647,29 @@ mod tests {
         let work = std::cell::Cell::new(Work::default());
         let found = find_duty(c, t, &crate::runner::never, guess, &work).unwrap();
         (found, work.get())
+    }
+
+    /// Every ledger line has its column, those a report's JSON leaves out when zero too: a row
+    /// with the pump's leakage on (a rig option) books it, a row without gives 0, and both fill
+    /// the same columns.
+    #[test]
+    fn a_ledger_line_left_out_when_zero_still_has_its_column() {
+        let cols = report_columns();
+        for line in ZERO_OMITTED {
+            assert!(cols.iter().any(|c| c == line), "{line} is not among {cols:?}");
+        }
+        let mut c = case();
+        c.settings.max_periods = 3;
+        let off = flatten_report(&softswitch_core::simulate::simulate(&c).unwrap().report).unwrap();
+        c.params.rig.pump_leakage = 1e-12;
+        let on = flatten_report(&softswitch_core::simulate::simulate(&c).unwrap().report).unwrap();
+        let cell =
+            |v: &[(String, String)]| v.iter().find(|(k, _)| k == "ledger.pump_leakage_j").map(|(_, x)| x.clone());
+        assert_eq!(cell(&off).as_deref(), Some(fmt_f64(0.0).as_str()));
+        let j: f64 = cell(&on).unwrap().parse().unwrap();
+        assert!(j > 0.0, "leakage booked {j} J");
+        let keys = |v: &[(String, String)]| v.iter().map(|(k, _)| k.clone()).collect::<std::collections::BTreeSet<_>>();
+        assert_eq!(keys(&off), keys(&on));
     }
 
     /// A search that fails still counts its runs: a flow duty no duty reaches is refused after
