@@ -13,7 +13,7 @@ use std::path::Path;
 
 /// Fill colour of each part, in [`PARTS`] order.
 fn part_color(i: usize) -> RGBColor {
-    const C: [RGBColor; 11] = [
+    const C: [RGBColor; 12] = [
         RGBColor(90, 90, 90),
         RGBColor(165, 165, 165),
         RGBColor(0, 114, 178),
@@ -21,6 +21,8 @@ fn part_color(i: usize) -> RGBColor {
         RGBColor(0, 158, 115),
         RGBColor(240, 228, 66),
         RGBColor(60, 110, 60),
+        // pump leakage (a rig option): brown, apart from the losses of the circuit itself
+        RGBColor(140, 86, 75),
         RGBColor(204, 121, 167),
         RGBColor(86, 180, 233),
         RGBColor(230, 159, 0),

@@ -29,7 +29,7 @@ pub struct Part {
 /// The parts, in stacking order: what reaches the load, then each loss mechanism, then the
 /// change of stored energy and the cavitation clamp's loss. The closure error is apart
 /// ([`CLOSURE`]).
-pub const PARTS: [Part; 11] = [
+pub const PARTS: [Part; 12] = [
     Part { name: "load", label: "delivered through the valve (efficiency)", columns: &["ledger.load_j"] },
     Part { name: "back_to_load", label: "delivered from the back volume", columns: &["ledger.load_via_back_cv_j"] },
     Part { name: "valve_load_path", label: "valve load path", columns: &["ledger.valve_load_path_j"] },
@@ -37,6 +37,7 @@ pub const PARTS: [Part; 11] = [
     Part { name: "lock_port", label: "lock port", columns: &["ledger.lock_port_j"] },
     Part { name: "relief_valve", label: "relief valve", columns: &["ledger.relief_valve_j"] },
     Part { name: "accumulator_inlet", label: "accumulator inlet", columns: &["ledger.accumulator_inlet_j"] },
+    Part { name: "pump_leakage", label: "pump leakage", columns: &["ledger.pump_leakage_j"] },
     Part { name: "piston_leakage", label: "piston leakage", columns: &["ledger.piston_leakage_j"] },
     Part { name: "back_check_valves", label: "back check valves", columns: &["ledger.back_check_valves_j"] },
     Part {
