@@ -957,6 +957,35 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     Ok(doc)
 }
 
+/// One protocol's comparison with Table 4.5: the residuals (model minus measured, points) of
+/// the valid rows and of every row with a figure, the rows left out and why, and how many valid
+/// rows operate properly.
+#[derive(Default)]
+struct Tally {
+    valid: Vec<f64>,
+    every: Vec<f64>,
+    left_out: Vec<String>,
+    proper: usize,
+}
+
+impl Tally {
+    /// Count case `name`'s run `r` against its measured efficiency `measured` (%, if any).
+    fn count(&mut self, r: &CycleReport, measured: Option<f64>, name: &str) {
+        if let Some(e) = measured {
+            let d = r.efficiency * PCT - e;
+            self.every.push(d);
+            if r.valid {
+                self.valid.push(d);
+            } else {
+                self.left_out.push(format!("{name} (not valid)"));
+            }
+        }
+        if r.valid && r.verdict == softswitch_core::metrics::Verdict::Proper {
+            self.proper += 1;
+        }
+    }
+}
+
 /// Thesis section 4.1: Table 4.5 under both protocols (at the command duty; at the measured flow
 /// duty, the command duty re-solved), with the verdicts and each protocol's RMS residual. Writes
 /// `protocols.csv` and `rms.csv`; returns each case's re-solved run (`None`: no measured flow duty)
@@ -993,11 +1022,8 @@ fn protocols(
         "at measured flow duty: model verdict",
         "search",
     ]);
-    // residuals of the valid rows and of every row with a figure, per protocol
-    let mut valid: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
-    let mut every: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
-    let mut left_out: [Vec<String>; 2] = [Vec::new(), Vec::new()];
-    let mut proper = [0usize; 2];
+    // per protocol: at the command duty, at the measured flow duty
+    let mut tally = [Tally::default(), Tally::default()];
     let mut changed = Vec::new();
     for (i, n) in names.iter().enumerate() {
         let r = &outs[i].report;
@@ -1014,24 +1040,13 @@ fn protocols(
             e.map_or_else(dash, |e| fixed(r.efficiency * PCT - e, 2)),
             verdict(r),
         ];
-        if let Some(e) = e {
-            let d = r.efficiency * PCT - e;
-            every[0].push(d);
-            if r.valid {
-                valid[0].push(d);
-            } else {
-                left_out[0].push(format!("{n} (not valid)"));
-            }
-        }
-        if r.valid && r.verdict == softswitch_core::metrics::Verdict::Proper {
-            proper[0] += 1;
-        }
+        tally[0].count(r, e, n);
         match &resolved[i] {
             None => {
                 row.extend([dash(), dash(), dash(), dash(), dash()]);
                 row.push("not searched: no measured flow duty".into());
                 if e.is_some() {
-                    left_out[1].push(format!("{n} (no measured flow duty)"));
+                    tally[1].left_out.push(format!("{n} (no measured flow duty)"));
                 }
             }
             Some(res) => match &res.found {
@@ -1039,7 +1054,7 @@ fn protocols(
                     row.extend([dash(), dash(), dash(), dash(), dash()]);
                     row.push(format!("FAILED after {} runs: {}", res.work.simulations, err.replace(['\n', '\r'], " ")));
                     if e.is_some() {
-                        left_out[1].push(format!("{n} (search failed)"));
+                        tally[1].left_out.push(format!("{n} (search failed)"));
                     }
                 }
                 Ok(f) => {
@@ -1052,18 +1067,7 @@ fn protocols(
                         verdict(rr),
                         format!("{} runs", f.evaluations),
                     ]);
-                    if let Some(e) = e {
-                        let d = rr.efficiency * PCT - e;
-                        every[1].push(d);
-                        if rr.valid {
-                            valid[1].push(d);
-                        } else {
-                            left_out[1].push(format!("{n} (not valid)"));
-                        }
-                    }
-                    if rr.valid && rr.verdict == softswitch_core::metrics::Verdict::Proper {
-                        proper[1] += 1;
-                    }
+                    tally[1].count(rr, e, n);
                     if rr.verdict != r.verdict {
                         changed.push(format!("{n} ({} -> {})", r.verdict.name(), rr.verdict.name()));
                     }
@@ -1090,11 +1094,10 @@ fn protocols(
     ]);
     let label = ["at the command duty", "at the measured flow duty (command duty re-solved)"];
     // the valid rows, then every row with a figure (the NOT VALID ones are then not left out)
-    for (rows, set, only_valid) in
-        [("valid rows only", &valid, true), ("every row with a figure (NOT VALID ones included)", &every, false)]
+    for (rows, only_valid) in [("valid rows only", true), ("every row with a figure (NOT VALID ones included)", false)]
     {
-        for k in 0..2 {
-            let st = protocol::stats(&set[k]);
+        for (k, tk) in tally.iter().enumerate() {
+            let st = protocol::stats(if only_valid { &tk.valid } else { &tk.every });
             s.push(vec![
                 label[k].into(),
                 rows.into(),
@@ -1102,10 +1105,10 @@ fn protocols(
                 st.map_or("-".into(), |x| fixed(x.rms, 2)),
                 st.map_or("-".into(), |x| fixed(x.mean, 2)),
                 st.map_or("-".into(), |x| fixed(x.max_abs, 2)),
-                if only_valid { proper[k].to_string() } else { "-".into() },
+                if only_valid { tk.proper.to_string() } else { "-".into() },
                 {
                     let l: Vec<&String> =
-                        left_out[k].iter().filter(|x| only_valid || !x.ends_with("(not valid)")).collect();
+                        tk.left_out.iter().filter(|x| only_valid || !x.ends_with("(not valid)")).collect();
                     if l.is_empty() {
                         "none".into()
                     } else {
