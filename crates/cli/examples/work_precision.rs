@@ -32,6 +32,10 @@ struct Point {
     rhs: f64,
     wall_ms: f64,
     steps: f64,
+    /// Jacobian evaluations per period (0 for Euler).
+    jacobians: f64,
+    /// LU factorisations per period (0 for Euler).
+    lus: f64,
     efficiency: f64,
     d: Deviation,
     default: bool,
@@ -62,6 +66,8 @@ fn measure(case: &Case, name: &str, repeat: usize, reference: &Figures) -> Resul
             rhs: o.stats.rhs_evals as f64 / periods,
             wall_ms: 1e3 * wall / periods,
             steps: o.stats.steps as f64 / periods,
+            jacobians: o.stats.jacobians as f64 / periods,
+            lus: o.stats.lu_factorizations as f64 / periods,
             efficiency: f.efficiency,
             d: Deviation::of(&f, reference),
             default,
@@ -98,13 +104,14 @@ fn measure(case: &Case, name: &str, repeat: usize, reference: &Figures) -> Resul
 
 fn csv(points: &[Point]) -> String {
     let mut s = String::from(
-        "case,solver,setting,default,rhs_evals_per_period,wall_ms_per_period,steps_per_period,efficiency,\
+        "case,solver,setting,default,rhs_evals_per_period,wall_ms_per_period,steps_per_period,\
+         jacobians_per_period,lu_factorizations_per_period,efficiency,\
          efficiency_error_pp,flow_duty_error_pp,peak_error_pct,times_error_ms,same_verdict,within_bar\n",
     );
     for p in points {
         let _ = writeln!(
             s,
-            "{},{},{},{},{:.0},{:.4},{:.0},{:.6},{:.5},{:.5},{:.4},{:.5},{},{}",
+            "{},{},{},{},{:.0},{:.4},{:.0},{:.0},{:.0},{:.6},{:.5},{:.5},{:.4},{:.5},{},{}",
             p.case,
             p.solver,
             p.setting,
@@ -112,6 +119,8 @@ fn csv(points: &[Point]) -> String {
             p.rhs,
             p.wall_ms,
             p.steps,
+            p.jacobians,
+            p.lus,
             p.efficiency,
             p.d.efficiency_pp,
             p.d.flow_duty_pp,
