@@ -16,6 +16,7 @@ use super::bars::{Bars, save_bars};
 use super::table::{Table, fixed, fixed_opt, sig_digits, write_numeric_csv};
 use super::{Ctx, ItemDoc, TableRef, protocol};
 use crate::plot::{Panel, Series, save_panels};
+use softswitch_study::sweep::spec::Target;
 
 /// Trace sampling interval, s (10 us: 15,000 rows per baseline period).
 const TRACE_INTERVAL: f64 = 1e-5;
@@ -942,9 +943,9 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
          the RMS of the valid rows; the RMS over every row with a figure is listed too, labelled. Nothing is \
          fitted: only the command duty moves, and only to match the measured flow duty.",
         fixed(protocol::TOLERANCE * PCT, 2),
-        protocol::DUTY_RANGE.0 * PCT,
-        protocol::DUTY_RANGE.1 * PCT,
-        protocol::MAX_EVALUATIONS
+        Target::DUTY_RANGE.0 * PCT,
+        Target::DUTY_RANGE.1 * PCT,
+        Target::MAX_EVALUATIONS
     ));
     doc.text.push(verdict_note);
     let sources: Vec<String> = m

@@ -15,12 +15,6 @@ use softswitch_study::work::Work;
 /// last digit of the measured flow duties, which Tables 4.1 and 4.2 print to 0.1 %.
 pub const TOLERANCE: f64 = 5e-4;
 
-/// Range of command duty searched (fraction), as `sweep --target-flow-duty` searches.
-pub const DUTY_RANGE: (f64, f64) = (0.05, 0.95);
-
-/// Most runs per search, as `sweep --target-flow-duty` allows.
-pub const MAX_EVALUATIONS: u32 = 40;
-
 /// One case re-solved to a measured flow duty: the run found, or why the search failed, and the
 /// runs it made either way.
 #[derive(Clone, Debug)]
@@ -38,7 +32,7 @@ pub struct Resolved {
 /// the setting in use until the flow duty matched. Where flow duty is not monotone in duty the
 /// search finds the crossing it reaches first from there (docs/reproduce.md).
 pub fn at_flow_duty(case: &Case, flow_duty: f64) -> Resolved {
-    let target = Target { flow_duty, tolerance: TOLERANCE, duty_range: DUTY_RANGE, max_evaluations: MAX_EVALUATIONS };
+    let target = Target::new(flow_duty, TOLERANCE);
     let work = std::cell::Cell::new(Work::default());
     let guess = DutyGuess { duty: case.params.duty, slope: None };
     let found = find_duty(case, &target, &softswitch_study::runner::never, Some(guess), &work);

@@ -253,7 +253,7 @@ pub fn prepare(req: &Request) -> anyhow::Result<Plan> {
                     s.name
                 )));
             }
-            Some(Target { flow_duty: x, tolerance: req.target_tol, duty_range: (0.05, 0.95), max_evaluations: 40 })
+            Some(Target::new(x, req.target_tol))
         }
         None => None,
     };

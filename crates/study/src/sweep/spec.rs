@@ -82,6 +82,20 @@ pub struct Target {
     pub max_evaluations: u32,
 }
 
+impl Target {
+    /// Command duties searched: the range of Fig 4.13's command duties, 5-95 %.
+    pub const DUTY_RANGE: (f64, f64) = (0.05, 0.95);
+    /// Most runs per search (our choice, docs/sweep.md): a search that needs more is reported as
+    /// failed rather than left to run on.
+    pub const MAX_EVALUATIONS: u32 = 40;
+
+    /// A search for `flow_duty` within `tolerance` over [`Target::DUTY_RANGE`], at most
+    /// [`Target::MAX_EVALUATIONS`] runs (what `--target-flow-duty` and `reproduce` search).
+    pub fn new(flow_duty: f64, tolerance: f64) -> Self {
+        Target { flow_duty, tolerance, duty_range: Self::DUTY_RANGE, max_evaluations: Self::MAX_EVALUATIONS }
+    }
+}
+
 /// Everything needed to run a sweep and to write its outputs: stored in the journal's first line,
 /// so `merge` needs nothing but the shard folders.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
