@@ -563,7 +563,7 @@ impl Params {
             relief: DEFAULT_RELIEF,
             switch2: DEFAULT_SWITCH2,
             accumulator: DEFAULT_ACCUMULATOR,
-            rig: RigParams { hose_volume: 0.0, hose_wall_modulus: 0.0, pump_outlet_volume: 0.0, pump_leakage: 0.0 },
+            rig: RigParams::default(),
         }
     }
 

@@ -312,9 +312,8 @@ pub fn find_duty(
         let slope = s.is_finite().then(|| s.clamp(SLOPE_RANGE.0, SLOPE_RANGE.1)).or(guess.and_then(|g| g.slope));
         Found { report, duty, evaluations: count.get(), slope }
     };
-    let (lo, hi) = target.duty_range;
+    let (a, b) = target.duty_range;
     let tol = target.tolerance;
-    let (a, b) = (lo, hi);
     let Some(g) = guess.filter(|g| g.duty.is_finite()) else {
         // no memory: Brent's method from the two ends of the range
         let (fa, ra) = eval(a)?;
@@ -331,7 +330,7 @@ pub fn find_duty(
         let best = if fa.abs() < fb.abs() { (a, fa, ra) } else { (b, fb, rb) };
         return brent(&eval, (a, fa), (b, fb), best, target, &count).map(|(r, d)| found(r, d));
     };
-    let start = g.duty.clamp(lo, hi);
+    let start = g.duty.clamp(a, b);
     let clamp_slope = |s: f64| s.clamp(SLOPE_RANGE.0, SLOPE_RANGE.1);
     let mut slope = clamp_slope(g.slope.filter(|s| s.is_finite()).unwrap_or(1.0));
     let (mut x0, (mut f0, r0)) = (start, eval(start)?);
@@ -348,7 +347,7 @@ pub fn find_duty(
             }
             step = step.clamp(-4.0 * ls.abs(), 4.0 * ls.abs());
         }
-        let x1 = (x0 + step).clamp(lo, hi);
+        let x1 = (x0 + step).clamp(a, b);
         if x1 == x0 {
             break; // pinned at an end of the range: only the whole range can tell
         }
