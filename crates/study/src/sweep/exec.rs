@@ -84,7 +84,8 @@ fn flatten_report(report: &CycleReport) -> Result<Vec<(String, String)>, String>
     Ok(v)
 }
 
-/// Names of the flattened `CycleReport` fields, in declaration order.
+/// Names of the flattened `CycleReport` fields, in declaration order, without the
+/// instrument model's `as_measured.*` (see [`as_measured_columns`]).
 pub fn report_columns() -> Vec<String> {
     let case = Case::default();
     match Model::new(&case) {
@@ -100,8 +101,26 @@ pub fn report_columns() -> Vec<String> {
     }
 }
 
-/// Every output column of a plan with these axis keys.
-pub fn columns(axis_keys: &[String], target: bool) -> Vec<String> {
+/// Names of the instrument model's figures as columns (`as_measured.efficiency`, ...), in
+/// declaration order: a sweep has them when the instrument model is on in its base case or a
+/// sweep or axis turns it on (they are empty in rows with it off).
+pub fn as_measured_columns() -> Vec<String> {
+    let zero = softswitch_core::instrument::AsMeasured {
+        efficiency: 0.0,
+        flow_duty: 0.0,
+        pressure_spike_pa: 0.0,
+        model_pressure_spike_pa: 0.0,
+        peak_switch_pressure_pa: 0.0,
+        volume_load_m3: 0.0,
+        volume_pump_m3: 0.0,
+        samples: 0,
+    };
+    flatten(&zero).map(|f| f.into_iter().map(|(k, _)| format!("as_measured.{k}")).collect()).unwrap_or_default()
+}
+
+/// Every output column of a plan with these axis keys (with the instrument model's
+/// `as_measured.*` columns when `as_measured`).
+pub fn columns(axis_keys: &[String], target: bool, as_measured: bool) -> Vec<String> {
     let mut c: Vec<String> = ["sweep", "point", "circuit"].iter().map(|s| s.to_string()).collect();
     c.extend(axis_keys.iter().cloned());
     if target && !axis_keys.iter().any(|k| k == "duty") {
@@ -119,6 +138,9 @@ pub fn columns(axis_keys: &[String], target: bool) -> Vec<String> {
     }
     c.extend(crate::work::COLUMNS.iter().map(|s| s.to_string()));
     c.extend(report_columns());
+    if as_measured {
+        c.extend(as_measured_columns());
+    }
     c
 }
 
@@ -669,6 +691,28 @@ mod tests {
         assert!(j > 0.0, "leakage booked {j} J");
         let keys = |v: &[(String, String)]| v.iter().map(|(k, _)| k.clone()).collect::<std::collections::BTreeSet<_>>();
         assert_eq!(keys(&off), keys(&on));
+    }
+
+    /// The instrument model's figures are columns when asked for, and a row with the model on
+    /// fills every one of them with the report's figures; without it the columns are absent.
+    #[test]
+    fn as_measured_figures_have_columns_when_the_instrument_is_on() {
+        let plain = columns(&[], false, false);
+        assert!(!plain.iter().any(|c| c.starts_with("as_measured.")), "{plain:?}");
+        let cols = columns(&[], false, true);
+        let am = as_measured_columns();
+        assert!(am.iter().any(|c| c == "as_measured.efficiency") && am.len() == 8, "{am:?}");
+        assert!(am.iter().all(|c| cols.contains(c)));
+        let mut c = case();
+        c.settings.max_periods = 3;
+        c.params.rig.instrument.enabled = true;
+        let report = softswitch_core::simulate::simulate(&c).unwrap().report;
+        let cells = flatten_report(&report).unwrap();
+        let cell = |k: &str| cells.iter().find(|(n, _)| n == k).map(|(_, v)| v.parse::<f64>().unwrap());
+        let m = report.as_measured.unwrap();
+        assert_eq!(cell("as_measured.efficiency"), Some(m.efficiency));
+        assert_eq!(cell("as_measured.pressure_spike_pa"), Some(m.pressure_spike_pa));
+        assert!(am.iter().all(|k| cell(k).is_some()), "a column without its cell: {cells:?}");
     }
 
     /// A search that fails still counts its runs: a flow duty no duty reaches is refused after

@@ -282,7 +282,11 @@ pub fn prepare(req: &Request) -> anyhow::Result<Plan> {
             plan.base.push(BaseValue { key: k.to_string(), value: spec::tidy((s.get)(base) / s.scale) });
         }
     }
-    plan.columns = exec::columns(&keys, plan.target.is_some());
+    // the instrument model's columns when any point can have it on
+    let instrument = base.params.rig.instrument.enabled
+        || plan.sweeps.iter().any(|s| s.set.iter().any(|(k, _)| k == "instrument"))
+        || keys.iter().any(|k| k == "instrument");
+    plan.columns = exec::columns(&keys, plan.target.is_some(), instrument);
     Ok(plan)
 }
 
