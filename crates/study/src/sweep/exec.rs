@@ -288,7 +288,15 @@ pub const BRACKET_STEPS: u32 = 10;
 /// slope out of this range would send the next step too far or nowhere.
 pub const SLOPE_RANGE: (f64, f64) = (0.25, 4.0);
 
-/// The command duty whose run gives the target flow duty, within `target.tolerance`.
+/// The flow duty a search aims at: the model's, or with the instrument model on the rig's
+/// reading of it (gear meter over Coriolis volume, [`softswitch_core::instrument`]), since
+/// section 4.1's measured flow duty is that reading.
+pub fn flow_duty_read(report: &CycleReport) -> f64 {
+    report.as_measured.map_or(report.flow_duty, |m| m.flow_duty)
+}
+
+/// The command duty whose run gives the target flow duty (as [`flow_duty_read`] reads it),
+/// within `target.tolerance`.
 ///
 /// Without a `guess`: Brent's method over the whole `target.duty_range`, from its two ends (a
 /// function of the case alone). With one (what is known of this point: the duty and slope found
@@ -323,7 +331,7 @@ pub fn find_duty(
         w.add(run.as_ref().map_or(Work { simulations: 1, ..Work::default() }, Work::of_run));
         work.set(w);
         let o = run.map_err(|e| format!("at duty {}: {e}", fmt_f64(d)))?;
-        let f = o.report.flow_duty - target.flow_duty;
+        let f = flow_duty_read(&o.report) - target.flow_duty;
         last.set([last.get()[1], (d, f)]);
         Ok((f, o.report))
     };
@@ -589,7 +597,7 @@ pub fn compute_point_until(
                     let mut v = flatten_report(&f.report)?;
                     v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
                     v.push(("target_evaluations".into(), f.evaluations.to_string()));
-                    v.push(("target_residual".into(), fmt_f64(f.report.flow_duty - t.flow_duty)));
+                    v.push(("target_residual".into(), fmt_f64(flow_duty_read(&f.report) - t.flow_duty)));
                     v.push((SLOPE_COLUMN.into(), f.slope.map(fmt_f64).unwrap_or_default()));
                     Ok((v, Status::of_report(&f.report)))
                 }),
@@ -713,6 +721,19 @@ mod tests {
         assert_eq!(cell("as_measured.efficiency"), Some(m.efficiency));
         assert_eq!(cell("as_measured.pressure_spike_pa"), Some(m.pressure_spike_pa));
         assert!(am.iter().all(|k| cell(k).is_some()), "a column without its cell: {cells:?}");
+    }
+
+    /// With the instrument model on, a search lands the rig's reading of the flow duty (section
+    /// 4.1's measured figure), not the model's own, which the meters read differently.
+    #[test]
+    fn a_search_with_the_instrument_on_lands_the_reading() {
+        let mut c = case();
+        c.params.rig.instrument.enabled = true;
+        let t = Target { tolerance: 2e-5, ..target() };
+        let (f, _) = search(&c, &t, None);
+        let m = f.report.as_measured.unwrap();
+        assert!((m.flow_duty - 0.30).abs() <= t.tolerance, "read {} model {}", m.flow_duty, f.report.flow_duty);
+        assert!((f.report.flow_duty - 0.30).abs() > t.tolerance, "the meters read the model's {}", f.report.flow_duty);
     }
 
     /// A search that fails still counts its runs: a flow duty no duty reaches is refused after
