@@ -14,12 +14,9 @@ pub struct CalibrateArgs {
     /// Output folder (default: `out/calibrate-<file stem>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Worker threads (default: every core; more are capped at the cores there are); the outputs do not depend on it.
-    #[arg(long, value_name = "N", value_parser = softswitch_study::runner::parse_threads, allow_negative_numbers = true)]
-    pub threads: Option<usize>,
-    /// Replay the runs already in the output folder's journal, run the rest.
-    #[arg(long)]
-    pub resume: bool,
+    /// Worker threads and resuming from the journal.
+    #[command(flatten)]
+    pub journal: crate::JournalArgs,
     /// Leave out only this case (repeatable): fit without it and report its prediction
     /// (default: every case with a measured efficiency in turn).
     #[arg(long, value_name = "CASE")]
@@ -48,8 +45,8 @@ impl CalibrateArgs {
         Args {
             file: self.file.clone(),
             out: self.out.clone(),
-            threads: self.threads,
-            resume: self.resume,
+            threads: self.journal.threads,
+            resume: self.journal.resume,
             leave_out: self.leave_out.clone(),
             no_leave_one_out: self.no_leave_one_out,
             quiet: self.quiet,

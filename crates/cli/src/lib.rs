@@ -32,6 +32,20 @@ pub fn exit_code(e: &anyhow::Error) -> i32 {
     }
 }
 
+/// The flags every journaled study shares (`sweep`, `optimize`, `robust`, `calibrate`): its
+/// worker threads and whether to resume from its journal.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct JournalArgs {
+    /// Worker threads (default: every core; more are capped at the cores there are); the outputs
+    /// do not depend on it.
+    #[arg(long, value_name = "N", value_parser = softswitch_study::runner::parse_threads, allow_negative_numbers = true)]
+    pub threads: Option<usize>,
+    /// Keep what the output folder's journal already holds (points, evaluations, runs) and run the
+    /// rest.
+    #[arg(long)]
+    pub resume: bool,
+}
+
 /// The solver flags of `simulate` and `sweep`: shorthands for `--set` assignments.
 #[derive(Clone, Debug, Default, clap::Args)]
 pub struct SolverArgs {

@@ -40,12 +40,9 @@ pub struct OptimizeArgs {
     /// Search method.
     #[arg(long, value_enum, default_value_t = MethodArg::Cmaes)]
     pub method: MethodArg,
-    /// Worker threads (default: every core; more are capped at the cores there are); the outputs do not depend on it.
-    #[arg(long, value_name = "N", value_parser = softswitch_study::runner::parse_threads, allow_negative_numbers = true)]
-    pub threads: Option<usize>,
-    /// Keep the evaluations already in the output folder's journal, run the rest.
-    #[arg(long)]
-    pub resume: bool,
+    /// Worker threads and resuming from the journal.
+    #[command(flatten)]
+    pub journal: crate::JournalArgs,
     /// Skip the recheck of the best design against the converged reference (Euler at 1e-7 s).
     #[arg(long)]
     pub no_recheck: bool,
@@ -69,8 +66,8 @@ impl OptimizeArgs {
             budget: self.budget,
             seed: self.seed,
             method: self.method.into(),
-            threads: self.threads,
-            resume: self.resume,
+            threads: self.journal.threads,
+            resume: self.journal.resume,
             no_recheck: self.no_recheck,
             set: self.set.clone(),
             quiet: self.quiet,

@@ -19,12 +19,9 @@ pub struct RobustArgs {
     /// Output folder (default: `out/robust-<preset name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Worker threads (default: every core; more are capped at the cores there are); the outputs do not depend on it.
-    #[arg(long, value_name = "N", value_parser = softswitch_study::runner::parse_threads, allow_negative_numbers = true)]
-    pub threads: Option<usize>,
-    /// Keep the runs already in the output folder's journal, run the rest.
-    #[arg(long)]
-    pub resume: bool,
+    /// Worker threads and resuming from the journal.
+    #[command(flatten)]
+    pub journal: crate::JournalArgs,
     /// Run only the runs with index mod N = K (K = 0..N-1), e.g. `--shard 0/4`, writing only the
     /// journal; `softswitch merge` combines the shards into the outputs of an unsharded run.
     #[arg(long, value_name = "K/N")]
@@ -51,8 +48,8 @@ impl RobustArgs {
             draws: self.draws,
             seed: self.seed,
             out: self.out.clone(),
-            threads: self.threads,
-            resume: self.resume,
+            threads: self.journal.threads,
+            resume: self.journal.resume,
             shard: self.shard.clone(),
             quiet: self.quiet,
             window: self.window.clone(),

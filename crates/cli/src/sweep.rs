@@ -34,9 +34,6 @@ pub struct SweepArgs {
     /// Output folder (default: `out/sweep-<preset name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Worker threads (default: every core; more are capped at the cores there are).
-    #[arg(long, value_name = "N", value_parser = softswitch_study::runner::parse_threads, allow_negative_numbers = true)]
-    pub threads: Option<usize>,
     /// Run only the named sweep(s) of the file (repeatable).
     #[arg(long = "only", value_name = "NAME")]
     pub only: Vec<String>,
@@ -52,9 +49,9 @@ pub struct SweepArgs {
     /// Tolerance on the flow duty for `--target-flow-duty` (absolute).
     #[arg(long, default_value_t = 1e-3, value_name = "TOL")]
     pub target_tol: f64,
-    /// Skip points already in the output folder's journal.
-    #[arg(long)]
-    pub resume: bool,
+    /// Worker threads and resuming from the journal.
+    #[command(flatten)]
+    pub journal: crate::JournalArgs,
     /// Run the K-th of N deterministic shards (K = 0..N-1), e.g. `--shard 0/4`.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
@@ -79,13 +76,13 @@ impl SweepArgs {
         Args {
             preset: self.preset.clone(),
             out: self.out.clone(),
-            threads: self.threads,
+            threads: self.journal.threads,
             only: self.only.clone(),
             set: self.set.clone(),
             x_axis: self.x_axis.into(),
             target_flow_duty: self.target_flow_duty,
             target_tol: self.target_tol,
-            resume: self.resume,
+            resume: self.journal.resume,
             shard: self.shard.clone(),
             quiet: self.quiet,
             check_reference: self.check_reference,
