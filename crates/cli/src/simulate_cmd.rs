@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 use softswitch_core::metrics::CycleReport;
 use softswitch_core::simulate::{NoObserver, simulate_with};
 use softswitch_core::trace::{TraceRecorder, TraceRow};
-use softswitch_core::{Case, Circuit};
+use softswitch_core::Case;
 
 use softswitch_plot::{Panel, Series, save_panels};
 pub use softswitch_study::report::{JsonReport, MAX_TRACE_ROWS};
@@ -120,6 +120,20 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     out.push_str(&s);
     s.clear();
 
+    if let Some(ll) = &r.load_line {
+        out.push_str("\nLoad line (rig option load_line: accumulator and relief valve)\n");
+        let mpa = |p: f64| format!("{:.4} MPa", p * 1e-6);
+        let mut row = |k: &str, v: String| {
+            let _ = writeln!(s, "  {k:<38} {v}");
+        };
+        row("mean load-line pressure (absolute)", mpa(ll.mean_pressure_pa));
+        row("min / max load-line pressure", format!("{} / {}", mpa(ll.min_pressure_pa), mpa(ll.max_pressure_pa)));
+        row("load-line ripple (max - min)", format!("{:.2} kPa", ll.ripple_pa * 1e-3));
+        row("volume through the load relief valve", format!("{:.4} cm^3", ll.volume_relief_m3 * 1e6));
+        out.push_str(&s);
+        s.clear();
+    }
+
     if let Some(m) = &r.as_measured {
         out.push_str("\nAs measured (instrument model, beside the model's)\n");
         let mut row = |k: &str, measured: String, model: String| {
@@ -154,7 +168,8 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
         let _ = writeln!(s, "  {k:<38} {v:>12.6} J {}", share(v));
     };
     lrow("from pump", l.pump_j);
-    lrow("to load via valve", l.load_j);
+    // with the load line (rig option) the load relief valve delivers what the valve fed the line
+    lrow(if r.load_line.is_some() { "to load via load relief valve" } else { "to load via valve" }, l.load_j);
     lrow("to load via back check valve", l.load_via_back_cv_j);
     lrow("valve load path (throttling)", l.valve_load_path_j);
     lrow("valve tank port (throttling)", l.valve_tank_port_j);
@@ -267,12 +282,13 @@ pub fn fmt_f64(v: f64) -> String {
     format!("{v:?}")
 }
 
-/// Write trace rows as CSV with the columns of [`TraceRow::COLUMNS`] the circuit has
-/// ([`TraceRow::columns_for`]); floats in full precision.
-pub fn write_trace_csv(path: &Path, rows: &[TraceRow], circuit: &Circuit) -> Result<()> {
+/// Write trace rows as CSV with the columns of [`TraceRow::COLUMNS`] the case has
+/// ([`TraceRow::columns_for_case`]: its circuit's, and the load line's with that rig option);
+/// floats in full precision.
+pub fn write_trace_csv(path: &Path, rows: &[TraceRow], case: &Case) -> Result<()> {
     let f = std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
     let mut w = std::io::BufWriter::new(f);
-    let cols = TraceRow::columns_for(&circuit.components());
+    let cols = TraceRow::columns_for_case(case);
     let names: Vec<&str> = cols.iter().map(|&i| TraceRow::COLUMNS[i]).collect();
     writeln!(w, "{}", names.join(","))?;
     let mut line = String::new();
@@ -546,7 +562,7 @@ pub fn write_outputs(dir: &Path, doc: &JsonReport, case: &Case, rows: &[TraceRow
     write("case.toml", &softswitch_core::preset::to_toml(case, &header))?;
     let last = doc.report.periods_simulated.saturating_sub(1);
     let two = last_periods(rows, last, 2);
-    write_trace_csv(&dir.join("trace.csv"), &two, &case.circuit)?;
+    write_trace_csv(&dir.join("trace.csv"), &two, case)?;
     let title = format!("{}: valve over two periods", doc.preset);
     save_panels(&dir.join("valve"), &title, &valve_panels(&two, case.params.period), 1000, 220)?;
     let one = last_periods(rows, last, 1);
@@ -713,7 +729,7 @@ mod tests {
     fn trace_csv_has_header_and_exact_values() {
         let rows = [TraceRow { t: 0.1, p_switch: 5.62e6 + 1.0 / 3.0, period: 4, command: 1.0, ..Default::default() }];
         let p = std::env::temp_dir().join(format!("softswitch-trace-test-{}.csv", std::process::id()));
-        write_trace_csv(&p, &rows, &Circuit::SoftSwitch).unwrap();
+        write_trace_csv(&p, &rows, &Case::default()).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         let _ = std::fs::remove_file(&p);
         let mut lines = text.lines();

@@ -24,6 +24,7 @@
 use crate::components::accumulator::{GasCharge, Inlet};
 use crate::components::check_valve::{self, CheckValve};
 use crate::components::leakage::{BackGap, FrontGap, LeakGeometry, annulus_conductance};
+use crate::components::load_line::{self, LoadRelief};
 use crate::components::load_path::LoadPath as LoadPathLaw;
 use crate::components::lock_port::{self, LockPort};
 use crate::components::pump::Pump;
@@ -143,6 +144,10 @@ pub struct Roles {
     pub accumulator: Option<usize>,
     /// The accumulator's inlet.
     pub accumulator_inlet: Option<usize>,
+    /// The load-line node (rig option `load_line`; a node index).
+    pub load_line: Option<usize>,
+    /// The load relief valve from the load-line node to tank.
+    pub load_relief: Option<usize>,
 }
 
 /// Adds a locking soft switch to a system under construction: its back volume first (nodes come
@@ -150,6 +155,8 @@ pub struct Roles {
 struct SwitchBuilder {
     back: Port,
     back_node: usize,
+    /// Where its load check valve delivers: [`Port::LOAD`] or the load-line node.
+    load: Port,
 }
 
 impl SwitchBuilder {
@@ -161,7 +168,7 @@ impl SwitchBuilder {
             p.dead_volume,
             BulkModulus::new(p.bulk_modulus, p.gamma, p.atmospheric_pressure, p.air_back, p.pressure_floor),
         ));
-        SwitchBuilder { back, back_node: sys.n_nodes - 1 }
+        SwitchBuilder { back, back_node: sys.n_nodes - 1, load: Port::LOAD }
     }
 
     /// The piston and its two check-valve discs; their body indices.
@@ -174,7 +181,7 @@ impl SwitchBuilder {
             "load check valve disc",
             "load_cv",
             self.back,
-            Port::LOAD,
+            self.load,
             &p.load_cv,
             p.viscosity,
             flow_force,
@@ -222,6 +229,7 @@ impl SwitchBuilder {
                 diameter: p.tank_cv.diameter,
                 crack: p.tank_cv.crack_pressure,
                 disc: x_tank_disc,
+                to_load: false,
             }),
         );
         let front_gap = add(sys, Restriction::FrontGap(FrontGap { from: switch, to: self.back, piston: x, geometry }));
@@ -229,10 +237,11 @@ impl SwitchBuilder {
             sys,
             Restriction::CheckValve(CheckValve {
                 from: self.back,
-                to: Port::LOAD,
+                to: self.load,
                 diameter: p.load_cv.diameter,
                 crack: p.load_cv.crack_pressure,
                 disc: x_load_disc,
+                to_load: true,
             }),
         );
         let lock_port = add(
@@ -282,17 +291,19 @@ impl Circuit {
     /// instances play. The lists' order is the layout's and every sum's: the switched volume,
     /// the soft switch's back volume; the locking piston, its discs, the passive piston; the
     /// pump, the valve's load path and tank port, the soft switch's five restrictions, the relief
-    /// valve, the accumulator's inlet, the pump's leakage (a rig option). The accumulator's node
-    /// follows the back volume.
+    /// valve, the accumulator's inlet, the pump's leakage and the load relief valve (rig options).
+    /// The accumulator's node follows the back volumes, and the load-line node (rig option
+    /// `load_line`) comes last; with it, every restriction that ends at the load (the valve's
+    /// load path, each back-to-load check valve) ends at that node instead of the fixed port.
     pub fn system(&self, p: &Params) -> (System, Roles) {
         let comps = self.components();
         let mut sys = System::empty();
         let mut roles = Roles::default();
         let oil = BulkModulus::new(p.bulk_modulus, p.gamma, p.atmospheric_pressure, p.air_switch, p.pressure_floor);
         let switch = sys.add_node(switched_volume(p, oil));
-        let soft_switch = SwitchBuilder::node(&mut sys, p);
+        let mut soft_switch = SwitchBuilder::node(&mut sys, p);
         let p2 = p.switch2.over(p);
-        let second = comps.second_switch.then(|| SwitchBuilder::node(&mut sys, &p2));
+        let mut second = comps.second_switch.then(|| SwitchBuilder::node(&mut sys, &p2));
         let accumulator = comps.accumulator.then(|| {
             let a = &p.accumulator;
             sys.add_node(Volume {
@@ -303,6 +314,13 @@ impl Circuit {
                 law: Compliance::GasCharged(GasCharge::new(p.atmospheric_pressure + a.precharge, a.volume, a.exponent)),
             })
         });
+        let ll = &p.rig.load_line;
+        let load_line = ll.enabled.then(|| sys.add_node(load_line::node(ll, p.atmospheric_pressure, oil)));
+        let load = load_line.unwrap_or(Port::LOAD);
+        soft_switch.load = load;
+        if let Some(s) = second.as_mut() {
+            s.load = load;
+        }
         let bodies = soft_switch.bodies(&mut sys, p, comps.lock_piston);
         if comps.passive_piston.is_free() {
             sys.add_body(passive::piston(switch, 0, &p.passive));
@@ -316,11 +334,12 @@ impl Circuit {
         roles.pump = sys.n_restrictions - 1;
         sys.add(Restriction::LoadPath(LoadPathLaw {
             from: switch,
+            to: load,
             route: comps.load_path,
             port_height: p.load_port_height,
             port_base: p.load_port_base,
             check_cda: p.load_line_cda,
-            threshold: p.load_pressure + p.load_line_crack,
+            crack: p.load_line_crack,
         }));
         roles.load_path = sys.n_restrictions - 1;
         sys.add(Restriction::TankPort(TankPort::new(
@@ -346,6 +365,13 @@ impl Circuit {
         }
         if p.rig.pump_leakage > 0.0 {
             sys.add(Restriction::PumpLeakage(PumpLeakage { from: switch, coefficient: p.rig.pump_leakage }));
+        }
+        if let Some(from) = load_line {
+            // cracking at the case's load pressure, so `load_pressure_mpa` keeps its meaning
+            let crack = p.load_pressure - p.tank_pressure;
+            sys.add(Restriction::LoadRelief(LoadRelief { from, gain: ll.relief_gain, crack }));
+            roles.load_relief = Some(sys.n_restrictions - 1);
+            roles.load_line = from.node_index();
         }
         (sys, roles)
     }

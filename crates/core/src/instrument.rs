@@ -106,9 +106,11 @@ pub struct AsMeasured {
 pub struct Signals {
     /// Switched-volume pressure, Pa absolute.
     pub p_switch: f64,
-    /// Load pressure, Pa absolute.
+    /// Load pressure, Pa absolute (the load-line node's with rig option `load_line`).
     pub p_load: f64,
-    /// Flow through the valve's load path Q_HSV,l, m^3/s.
+    /// Flow the gear meter sees: through the valve's load path Q_HSV,l, or with rig option
+    /// `load_line` through the load relief valve (the meter is downstream of the accumulator,
+    /// Fig 3.13), m^3/s.
     pub q_load: f64,
     /// Flow the Coriolis meter sees: the pump's, less its leakage (the rig's case drain returns
     /// between the meter and the pump, section 3.3.1), m^3/s.
@@ -125,12 +127,13 @@ impl Signals {
                 q_pump -= q;
             }
         }
-        Signals {
-            p_switch: y.y[node_slot(0)],
-            p_load: model.pressure(Port::LOAD, y),
-            q_load: flows[r.load_path],
-            q_pump,
-        }
+        // with the load line (rig option `load_line`) the load transducer reads the line and the
+        // gear meter, downstream of the accumulator (Fig 3.13), the relief valve's flow
+        let (p_load, q_load) = match (r.load_line, r.load_relief) {
+            (Some(n), Some(relief)) => (y.y[node_slot(n)], flows[relief]),
+            _ => (model.pressure(Port::LOAD, y), flows[r.load_path]),
+        };
+        Signals { p_switch: y.y[node_slot(0)], p_load, q_load, q_pump }
     }
 
     fn lerp(&self, o: &Signals, th: f64) -> Signals {

@@ -16,9 +16,12 @@ use crate::valve::{Schedule, SpoolMotion};
 pub struct Ledger {
     /// Hydraulic energy from the pump, integral (P_switch - P_tank) Q_pump dt.
     pub pump_j: f64,
-    /// Delivered to load through the valve load path (numerator of Eq 4.1).
+    /// Delivered to load through the valve load path (numerator of Eq 4.1); with rig option
+    /// `load_line`, what the load relief valve takes from the load line, (P_L - P_tank) Q_relief
+    /// (the rig's Eq 4.1 numerator: the gear meter sits downstream of the accumulator).
     pub load_j: f64,
-    /// Delivered to load from the back volume through the back check valve.
+    /// Delivered to load from the back volume through the back check valve (0 with rig option
+    /// `load_line`: that flow enters the load line, whose relief valve delivers).
     pub load_via_back_cv_j: f64,
     /// Throttled in the valve load port and load-line check valve.
     pub valve_load_path_j: f64,
@@ -243,6 +246,49 @@ pub struct CycleReport {
     /// [`crate::instrument`]; `None`, and left out of the JSON, when off).
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub as_measured: Option<AsMeasured>,
+    /// The load line over the period (rig option `load_line`; `None`, and left out of the JSON,
+    /// when off).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub load_line: Option<LoadLineReport>,
+}
+
+/// The load line over one period (rig option `load_line`, docs/model.md "Rig load line"):
+/// its pressure, which sits above the load pressure by the relief valve's override, and the
+/// volume its relief valve passed (what the rig's gear meter reads).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct LoadLineReport {
+    /// Time mean of the load-line pressure, Pa absolute.
+    pub mean_pressure_pa: f64,
+    /// Lowest load-line pressure, Pa absolute.
+    pub min_pressure_pa: f64,
+    /// Highest load-line pressure, Pa absolute.
+    pub max_pressure_pa: f64,
+    /// Highest less lowest: the ripple, Pa.
+    pub ripple_pa: f64,
+    /// Volume through the load relief valve per period, m^3.
+    pub volume_relief_m3: f64,
+}
+
+/// What a period records of the load line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct LoadLineTrack {
+    slot: usize,
+    pressure_integral: f64,
+    min: f64,
+    max: f64,
+    v_relief: f64,
+}
+
+impl LoadLineTrack {
+    fn note(&mut self, p: f64) {
+        if p < self.min {
+            self.min = p;
+        }
+        if p > self.max {
+            self.max = p;
+        }
+    }
 }
 
 /// One locking soft switch's criteria over a period (thesis section 4.1).
@@ -400,6 +446,8 @@ pub struct PeriodAccumulator {
     lock_cubed: f64,
     /// The instruments over the period (rig option `instrument`; `None` when off).
     instrument: Option<InstrumentTrack>,
+    /// The load line over the period (rig option `load_line`; `None` when off).
+    load_line: Option<LoadLineTrack>,
 }
 
 /// What one step contributes: the state before and after, and the step's own quantities.
@@ -472,6 +520,10 @@ pub struct Integrals {
     pub volume_back_load_m3: f64,
     /// |Q_lock|^3, summed over lock ports.
     pub lock_flow_cubed: f64,
+    /// The load-line pressure P_L, Pa absolute (rig option `load_line`; 0 without it).
+    pub load_line_pressure: f64,
+    /// Q through the load relief valve (rig option `load_line`).
+    pub volume_relief_m3: f64,
 }
 
 /// What the report reads of the restrictions besides the ledger lines, by the line each books
@@ -484,6 +536,7 @@ struct Extras {
     v_pump: f64,
     v_load: f64,
     v_back_load: f64,
+    v_relief: f64,
     lock_cubed: f64,
 }
 
@@ -513,13 +566,24 @@ fn restriction_powers(
             e.lock_cubed += libm::fabs(q * q * q);
         }
         if let Some(d) = m.delivers {
-            lines[d.index()] += env.gauge(Port::LOAD, p) * q;
+            // delivered energy at the fixed load; into the load-line node (rig option
+            // `load_line`) only the throttling above, the load relief valve delivering
+            if m.to == Port::LOAD {
+                lines[d.index()] += env.gauge(Port::LOAD, p) * q;
+                if d == Line::Load {
+                    e.load_abs += env.load_pressure * q;
+                }
+            }
             if d == Line::Load {
-                e.load_abs += env.load_pressure * q;
                 e.v_load += q;
             } else {
                 e.v_back_load += q;
             }
+        }
+        if m.line == Line::Load {
+            // the load relief valve: its throttling is the delivered energy (above)
+            e.load_abs += p[m.from.ix()] * q;
+            e.v_relief += q;
         }
     }
     e
@@ -564,6 +628,8 @@ impl Integrals {
         out.volume_load_m3 = x.v_load;
         out.volume_back_load_m3 = x.v_back_load;
         out.lock_flow_cubed = x.lock_cubed;
+        out.load_line_pressure = model.c.roles.load_line.map_or(0.0, |n| y.y[node_slot(n)]);
+        out.volume_relief_m3 = x.v_relief;
         out
     }
 
@@ -581,6 +647,8 @@ impl Integrals {
         self.volume_load_m3 += w * o.volume_load_m3;
         self.volume_back_load_m3 += w * o.volume_back_load_m3;
         self.lock_flow_cubed += w * o.lock_flow_cubed;
+        self.load_line_pressure += w * o.load_line_pressure;
+        self.volume_relief_m3 += w * o.volume_relief_m3;
     }
 
     /// Energy from the pump, J.
@@ -683,6 +751,11 @@ impl PeriodAccumulator {
             events: ValveEvents::default(),
             lock_cubed: 0.0,
             instrument: None,
+            load_line: roles.load_line.map(|n| {
+                let slot = node_slot(n);
+                let p = y.y[slot];
+                LoadLineTrack { slot, pressure_integral: 0.0, min: p, max: p, v_relief: 0.0 }
+            }),
         }
     }
 
@@ -735,6 +808,12 @@ impl PeriodAccumulator {
         self.v_load += x.v_load * dt;
         self.v_back_load += x.v_back_load * dt;
         self.lock_cubed += x.lock_cubed * dt;
+        if let Some(t) = &mut self.load_line {
+            // at the step's start, as every other integral of the step
+            t.pressure_integral += y.y[t.slot] * dt;
+            t.v_relief += x.v_relief * dt;
+            t.note(r.after.y[t.slot]);
+        }
         let (load_open, tank_open) = r.open;
         if let Some(inst) = &mut self.instrument {
             // the thesis solver's flows hold over the step; pressures move linearly
@@ -778,6 +857,11 @@ impl PeriodAccumulator {
         self.v_load += q.volume_load_m3;
         self.v_back_load += q.volume_back_load_m3;
         self.lock_cubed += q.lock_flow_cubed;
+        if let Some(t) = &mut self.load_line {
+            t.pressure_integral += q.load_line_pressure;
+            t.v_relief += q.volume_relief_m3;
+            t.note(r.after.y[t.slot]);
+        }
         if let Some(inst) = &mut self.instrument {
             // linear between the accepted points, flows from the states there (docs/model.md)
             let u0 = Signals::at(model, r.before, &model.eval(r.before).flows);
@@ -877,6 +961,9 @@ impl PeriodAccumulator {
                 *peak = p;
             }
         }
+        if let Some(t) = &mut self.load_line {
+            t.note(y[t.slot]);
+        }
     }
 
     /// Close the period at state `y` and build its report (run-level fields left at zero).
@@ -952,6 +1039,13 @@ impl PeriodAccumulator {
             steps: 0,
             second_switch: judged[1],
             as_measured: self.instrument.map(|t| t.figures()),
+            load_line: self.load_line.map(|t| LoadLineReport {
+                mean_pressure_pa: ratio(t.pressure_integral, self.duration),
+                min_pressure_pa: t.min,
+                max_pressure_pa: t.max,
+                ripple_pa: t.max - t.min,
+                volume_relief_m3: t.v_relief,
+            }),
         }
     }
 }

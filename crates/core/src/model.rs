@@ -140,14 +140,20 @@ impl Model {
         self.len() == 0
     }
 
-    /// Initial state (model-notes): spool at tank, every pressure at tank pressure, bodies seated
-    /// (or at their held displacement), at rest.
+    /// Initial state (model-notes): spool at tank, every pressure at tank pressure (the load
+    /// line's, rig option `load_line`, at the load pressure), bodies seated (or at their held
+    /// displacement), at rest.
     pub fn initial_state(&self) -> State {
         let sys = &self.c.system;
         let mut s = State::zeros(sys.len());
         s.y[SPOOL] = self.c.spool_stroke;
         for i in 0..sys.n_nodes {
             s.y[node_slot(i)] = self.c.env.tank_pressure;
+        }
+        // the load line (rig option) starts at the load pressure, its relief valve's setting,
+        // so its slow charge (time constant C / K, docs/model.md) costs few periods
+        if let Some(n) = self.c.roles.load_line {
+            s.y[node_slot(n)] = self.c.env.load_pressure;
         }
         for (ix, b) in sys.bodies_with_slots() {
             s.y[ix] = b.hold().unwrap_or(0.0);

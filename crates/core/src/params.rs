@@ -169,6 +169,61 @@ pub struct RigParams {
     /// that adds the as-measured figures to the report; off by default.
     #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "InstrumentParams::is_default"))]
     pub instrument: InstrumentParams,
+    /// The rig's load line ([`crate::components::load_line`]): a node with the load-line
+    /// accumulator's gas, drained by the load relief valve; off by default (the load is then
+    /// the thesis' fixed-pressure port).
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "LoadLineParams::is_default"))]
+    pub load_line: LoadLineParams,
+}
+
+/// The rig's load line (thesis section 3.3.1, Fig 3.13; docs/model.md "Rig load line"), SI: the
+/// line oil and the 1.0 L diaphragm accumulator (F) after the check valve (E), drained through
+/// the gear meter (R) by the proportional relief valve (G) that makes the load.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LoadLineParams {
+    /// Whether the load is the load line (a node) instead of the fixed-pressure port.
+    pub enabled: bool,
+    /// Oil volume of the line from the valve's load port to the relief valve, m^3.
+    pub volume: f64,
+    /// Gas precharge of the load-line accumulator over atmospheric, Pa.
+    pub precharge: f64,
+    /// Gas volume of the accumulator at its precharge, m^3 (0: no gas, the line's oil alone).
+    pub gas_volume: f64,
+    /// Polytropic exponent n of the gas.
+    pub exponent: f64,
+    /// Pressure-flow gain K of the load relief valve past its cracking pressure (the case's load
+    /// pressure), m^3/(s Pa).
+    pub relief_gain: f64,
+}
+
+/// Default load line, off: Fig 3.13 / Table 3.2's accumulator (1.0 L at 4.27 MPa); the rest our
+/// choice (docs/model.md "Rig load line"): 100 cm^3 of line oil (about 1.3 m of 10 mm bore hose
+/// from the valve manifold through the check valve and the gear meter to the relief valve; the
+/// thesis gives no length, and next to the gas its compliance is 0.1 %), adiabatic gas (n = 1.4,
+/// as `accumulator_exponent`: the pulses last milliseconds), and a relief gain of 50 L/min/MPa
+/// (a pilot-operated proportional relief's small override: the 3.8 L/min pump flow 0.08 MPa past
+/// its setting).
+pub const DEFAULT_LOAD_LINE: LoadLineParams = LoadLineParams {
+    enabled: false,
+    volume: 100e-6,
+    precharge: 4.27e6,
+    gas_volume: 1.0e-3,
+    exponent: 1.4,
+    relief_gain: 50.0e-3 / 60.0 / 1e6,
+};
+
+impl Default for LoadLineParams {
+    fn default() -> Self {
+        DEFAULT_LOAD_LINE
+    }
+}
+
+impl LoadLineParams {
+    /// Whether every value is its default (then the JSON of the parameters leaves the table out).
+    pub fn is_default(&self) -> bool {
+        *self == DEFAULT_LOAD_LINE
+    }
 }
 
 impl RigParams {
@@ -662,6 +717,8 @@ pub enum Group {
     Accumulator,
     /// The instrument model (rig option `instrument`): a post-processor, not the dynamics.
     Instrument,
+    /// The rig's load line (rig option `load_line`): every circuit can have it.
+    LoadLine,
     /// Numerical regularisation and guards.
     Numerics,
     /// Run settings (solver, step or tolerances, steady-state criterion).
@@ -902,4 +959,10 @@ specs! {
     "gear_meter_min_flow_lpm", "L/min", 1e-3 / 60.0, 0.0, 100.0, false, Real, Instrument, |c| c.params.rig.instrument.gear_meter_min_flow, "Instrument model: flow below which the gear meter reads 0 (our choice, 0.0757: 1 % of its 7.57 L/min range, Table 3.2)";
     "coriolis_time_constant_ms", "ms", 1e-3, 0.0, 10000.0, false, Real, Instrument, |c| c.params.rig.instrument.coriolis_time_constant, "Instrument model: Coriolis meter damping time constant (our choice, 100: no rig value; Eq 4.1 uses its mean)";
     "check_valve_flow_force_coefficient", "(-)", 1.0, 0.0, 2.0, false, Real, CheckValve, |c| c.params.rig.check_valve_flow_force, "Rig option: flow (Bernoulli) force coefficient K_f = 2 cos(theta) of both check-valve discs, closing force K_f Cd A(x) (dP - P_crack); 0 off (our choice, docs/model.md: 0.72, theta = 69 deg for a sharp-edged seat, von Mises' jet angle as Merritt gives it)";
+    "load_line", "(bool)", 1.0, 0.0, 1.0, false, Bool, LoadLine, |c| c.params.rig.load_line.enabled, "Rig option: the rig's load line (section 3.3.1, Fig 3.13): check valve, accumulator and relief valve as a node in place of the fixed load pressure; false off (docs/model.md)";
+    "load_line_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, LoadLine, |c| c.params.rig.load_line.volume, "Load line: oil from the valve's load port to the relief valve (our choice, 100: about 1.3 m of 10 mm bore hose; no rig value)";
+    "load_accumulator_precharge_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, LoadLine, |c| c.params.rig.load_line.precharge, "Load line: accumulator gas precharge over atmospheric (Fig 3.13: 4.27 MPa)";
+    "load_accumulator_volume_l", "L", 1e-3, 0.0, 1000.0, false, Real, LoadLine, |c| c.params.rig.load_line.gas_volume, "Load line: accumulator gas volume at the precharge, 0 no gas (Fig 3.13, Table 3.2: 1.0 L)";
+    "load_accumulator_exponent", "(-)", 1.0, 1.0, 2.0, false, Real, LoadLine, |c| c.params.rig.load_line.exponent, "Load line: polytropic exponent of the accumulator's gas (our choice: 1.4 adiabatic nitrogen, as accumulator_exponent)";
+    "load_relief_gain_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 100000.0, true, Real, LoadLine, |c| c.params.rig.load_line.relief_gain, "Load line: relief valve gain past its setting, the load pressure (our choice, 50: a pilot-operated proportional relief's override, 0.08 MPa at the pump's 3.8 L/min)";
 }

@@ -65,10 +65,14 @@ pub struct TraceRow {
     pub p_accumulator: f64,
     /// Accumulator inlet flow (switched volume into the accumulator), m^3/s.
     pub q_accumulator: f64,
+    /// Load-line pressure, Pa (rig option `load_line`).
+    pub p_load_line: f64,
+    /// Load relief valve flow (load line to tank), m^3/s (rig option `load_line`).
+    pub q_load_relief: f64,
 }
 
 /// Number of trace columns (every circuit's; [`TraceRow::columns_for`] picks a circuit's).
-pub const TRACE_COLUMNS: usize = 27;
+pub const TRACE_COLUMNS: usize = 29;
 
 /// Which component a trace column belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -81,6 +85,8 @@ enum ColumnOf {
     Relief,
     /// Only circuits with an accumulator.
     Accumulator,
+    /// Only runs with the rig's load line (rig option `load_line`).
+    LoadLine,
 }
 
 const COLUMN_OF: [ColumnOf; TRACE_COLUMNS] = {
@@ -90,6 +96,8 @@ const COLUMN_OF: [ColumnOf; TRACE_COLUMNS] = {
     a[24] = ColumnOf::Relief;
     a[25] = ColumnOf::Accumulator;
     a[26] = ColumnOf::Accumulator;
+    a[27] = ColumnOf::LoadLine;
+    a[28] = ColumnOf::LoadLine;
     a
 };
 
@@ -123,6 +131,8 @@ impl TraceRow {
         "q_relief_m3s",
         "p_accumulator_pa",
         "q_accumulator_m3s",
+        "p_load_line_pa",
+        "q_load_relief_m3s",
     ];
 
     /// What each column of [`TraceRow::COLUMNS`] holds, with its unit (for tables and bindings).
@@ -154,17 +164,31 @@ impl TraceRow {
         "Relief valve flow (switched volume to tank), m^3/s",
         "Accumulator oil-side pressure (absolute), Pa",
         "Accumulator inlet flow (switched volume into the accumulator), m^3/s",
+        "Load-line pressure (absolute; rig option load_line), Pa",
+        "Load relief valve flow (load line to tank; rig option load_line), m^3/s",
     ];
 
     /// The indices into [`TraceRow::COLUMNS`] of the columns a circuit has: every column of a
-    /// component the circuit lacks is left out (the thesis circuits keep their 22 columns).
+    /// component the circuit lacks is left out (the thesis circuits keep their 22 columns), and
+    /// so are the load line's (see [`TraceRow::columns_for_case`]).
     pub fn columns_for(c: &Components) -> Vec<usize> {
+        Self::columns_with(c, false)
+    }
+
+    /// [`TraceRow::columns_for`] of a case's circuit, with the load line's columns when its rig
+    /// option `load_line` is on.
+    pub fn columns_for_case(case: &crate::params::Case) -> Vec<usize> {
+        Self::columns_with(&case.circuit.components(), case.params.rig.load_line.enabled)
+    }
+
+    fn columns_with(c: &Components, load_line: bool) -> Vec<usize> {
         (0..TRACE_COLUMNS)
             .filter(|&i| match COLUMN_OF[i] {
                 ColumnOf::Always => true,
                 ColumnOf::Passive => c.passive_piston.is_free(),
                 ColumnOf::Relief => c.relief_valve,
                 ColumnOf::Accumulator => c.accumulator,
+                ColumnOf::LoadLine => load_line,
             })
             .collect()
     }
@@ -204,6 +228,8 @@ impl TraceRow {
             self.q_relief,
             self.p_accumulator,
             self.q_accumulator,
+            self.p_load_line,
+            self.q_load_relief,
         ]
     }
 
@@ -248,6 +274,8 @@ impl TraceRow {
             q_relief: flow(r.relief),
             p_accumulator: r.accumulator.map_or(0.0, |n| y[node_slot(n)]),
             q_accumulator: flow(r.accumulator_inlet),
+            p_load_line: r.load_line.map_or(0.0, |n| y[node_slot(n)]),
+            q_load_relief: flow(r.load_relief),
         }
     }
 }

@@ -395,7 +395,7 @@ fn sweep_table(
 /// `TraceRow::COLUMNS` order (SI units; `period` as whole numbers).
 fn trace_dict<'py>(py: Python<'py>, case: &Case, rows: &[TraceRow]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for i in TraceRow::columns_for(&case.circuit.components()) {
+    for i in TraceRow::columns_for_case(case) {
         let name = TraceRow::COLUMNS[i];
         if name == "period" {
             let v: Vec<i64> = rows.iter().map(|r| r.period as i64).collect();

@@ -295,6 +295,7 @@ fn group_name(g: Group) -> &'static str {
         Group::Switch2 => "switch2",
         Group::Accumulator => "accumulator",
         Group::Instrument => "instrument",
+        Group::LoadLine => "load-line",
         Group::Numerics => "numerics",
         Group::Run => "run",
     }

@@ -24,6 +24,9 @@ pub struct CheckValve {
     pub crack: f64,
     /// Slot of its disc's lift.
     pub disc: usize,
+    /// Whether `to` is the load (the fixed-pressure port, or the load-line node of rig option
+    /// `load_line`): its flow is then the back volume's flow to load.
+    pub to_load: bool,
 }
 
 /// Eq 2.7: open area of a disc check valve, pi * d * x.
@@ -121,6 +124,6 @@ impl Law for CheckValve {
     }
 
     fn delivers(&self) -> Option<Line> {
-        (self.to == Port::LOAD).then_some(Line::LoadViaBackCv)
+        self.to_load.then_some(Line::LoadViaBackCv)
     }
 }

@@ -1,5 +1,7 @@
 //! The valve's load path: the load port (Eqs 2.4-2.5) in series with the load-line check valve
 //! (Eqs 2.15-2.16), or the check valve alone in the check-valve control circuit (section 4.3).
+//! It ends at the fixed-pressure load port, or at the load-line node when rig option `load_line`
+//! is on ([`super::load_line`]).
 
 use super::{Env, Law, Line, Partials, Port, Pressures, SPOOL, port_slot};
 use crate::circuit::LoadPath as Route;
@@ -11,6 +13,8 @@ use crate::orifice;
 pub struct LoadPath {
     /// The node it drains (the switched volume).
     pub from: Port,
+    /// Where it delivers: [`Port::LOAD`] (the fixed load pressure), or the load-line node.
+    pub to: Port,
     /// Through the valve's load port, or the check valve alone.
     pub route: Route,
     /// Load port height x_l, m.
@@ -19,8 +23,8 @@ pub struct LoadPath {
     pub port_base: f64,
     /// Cd*A of the load-line check valve, m^2.
     pub check_cda: f64,
-    /// P_load + P_ll: no flow below it, Pa absolute.
-    pub threshold: f64,
+    /// The load-line check valve's cracking pressure P_ll, Pa: no flow below P_to + P_ll.
+    pub crack: f64,
 }
 
 /// Eqs 2.4-2.5: load port area A_l = b_l * max(x_l - s, 0).
@@ -31,7 +35,7 @@ pub fn load_port_area(s: f64, load_port_height: f64, load_port_base: f64) -> f64
 
 impl Law for LoadPath {
     fn ports(&self) -> (Port, Port) {
-        (self.from, Port::LOAD)
+        (self.from, self.to)
     }
 
     /// The valve's load port area (also in the check-valve circuit, where the valve only opens
@@ -42,11 +46,13 @@ impl Law for LoadPath {
     }
 
     /// Eq 2.16 (with the laminar core of [`orifice::flow_laminar`]); the static check valve
-    /// alone passes no flow below its cracking pressure.
+    /// alone passes no flow below its cracking pressure. The drop over cracking is
+    /// P_from - (P_to + P_ll): with the fixed load port that is the thesis' P_switch - (P_load +
+    /// P_ll), the same operations bit for bit.
     #[inline(always)]
     fn flow(&self, env: &Env, p: &Pressures, _y: &[f64], area: f64) -> f64 {
         let (pl, sp) = (env.laminar_pressure, env.sqrt_laminar_pressure);
-        let dp = p[self.from.ix()] - self.threshold;
+        let dp = p[self.from.ix()] - (p[self.to.ix()] + self.crack);
         match self.route {
             Route::Valve => orifice::load_path_flow_laminar(env.cd * area, self.check_cda, env.sqrt_2_rho, dp, pl, sp),
             Route::CheckValve if dp > 0.0 => orifice::flow_laminar(self.check_cda, env.sqrt_2_rho, dp, pl, sp),
@@ -57,16 +63,17 @@ impl Law for LoadPath {
     fn partials(&self, env: &Env, p: &Pressures, _y: &[f64], area: f64) -> Partials {
         let (pl, sp) = (env.laminar_pressure, env.sqrt_laminar_pressure);
         let k = env.sqrt_2_rho;
-        let dp = p[self.from.ix()] - self.threshold;
+        let dp = p[self.from.ix()] - (p[self.to.ix()] + self.crack);
         let slope = math::signed_sqrt_laminar_slope(dp, pl, sp);
+        let dq = match self.route {
+            Route::Valve if dp > 0.0 && area > 0.0 => orifice::series(env.cd * area, self.check_cda) * k * slope,
+            Route::CheckValve if dp > 0.0 => self.check_cda * k * slope,
+            _ => return Partials::default(),
+        };
         let mut d = Partials::default();
-        match self.route {
-            Route::Valve if dp > 0.0 && area > 0.0 => {
-                d.push(port_slot(self.from), orifice::series(env.cd * area, self.check_cda) * k * slope)
-            }
-            Route::CheckValve if dp > 0.0 => d.push(port_slot(self.from), self.check_cda * k * slope),
-            _ => {}
-        }
+        d.push(port_slot(self.from), dq);
+        // the load-line node (a fixed load port has no slot and is skipped)
+        d.push(port_slot(self.to), -dq);
         d
     }
 
@@ -74,6 +81,7 @@ impl Law for LoadPath {
         Line::ValveLoadPath
     }
 
+    /// Its flow is the valve's load flow Q_HSV,l (the flow duty's), wherever it ends.
     fn delivers(&self) -> Option<Line> {
         Some(Line::Load)
     }

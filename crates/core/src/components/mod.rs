@@ -25,6 +25,7 @@ pub mod accumulator;
 pub mod body;
 pub mod check_valve;
 pub mod leakage;
+pub mod load_line;
 pub mod load_path;
 pub mod lock_port;
 pub mod locking_piston;
@@ -58,7 +59,8 @@ pub struct Port(u8);
 impl Port {
     /// The tank line, at P_tank.
     pub const TANK: Port = Port(MAX_NODES as u8);
-    /// The load line, at P_load.
+    /// The load line, at P_load (the thesis' fixed load; with rig option `load_line` the load
+    /// is a node and nothing connects here).
     pub const LOAD: Port = Port(MAX_NODES as u8 + 1);
 
     /// Node `i` of the circuit.
@@ -143,7 +145,8 @@ pub fn port_slot(port: Port) -> Option<usize> {
 pub enum Line {
     /// Hydraulic energy from the pump (the ledger's input).
     Pump,
-    /// Delivered to load through the valve load path (numerator of Eq 4.1).
+    /// Delivered to load through the valve load path (numerator of Eq 4.1); with rig option
+    /// `load_line`, what the load relief valve takes from the load line.
     Load,
     /// Delivered to load from the back volume through the back check valve.
     LoadViaBackCv,
@@ -247,7 +250,11 @@ pub trait Law {
     }
     /// The ledger line its throttling loss goes to: (P_from - P_to) Q, tank-referenced.
     fn line(&self) -> Line;
-    /// The line its delivered energy P_load Q goes to, when it delivers to the load line.
+    /// The line of the load flow it carries, when it ends at the load: the fixed load port, or
+    /// the load-line node (rig option `load_line`). Its flow is counted in that line's volume;
+    /// its delivered energy (P_load - P_tank) Q is booked to the line only when it ends at the
+    /// fixed port, since with the load line the load relief valve delivers
+    /// ([`load_line::LoadRelief`]).
     fn delivers(&self) -> Option<Line> {
         None
     }
@@ -317,6 +324,7 @@ restrictions! {
     Relief(relief::Relief) = "A relief valve.",
     AccumulatorInlet(accumulator::Inlet) = "The orifice from the switched volume into an accumulator (Eq 2.3).",
     PumpLeakage(pump_leakage::PumpLeakage) = "The pump's laminar leakage to tank (a rig option).",
+    LoadRelief(load_line::LoadRelief) = "The load relief valve from the load-line node to tank (rig option `load_line`).",
 }
 
 /// What the hot loop reads of a restriction without dispatching on its type: its ports and its
@@ -329,7 +337,7 @@ pub struct Meta {
     pub to: Port,
     /// Its throttling line (the pump's: the ledger's input).
     pub line: Line,
-    /// The line of the energy it delivers to the load line, if any.
+    /// The line of the load flow it carries, if any ([`Law::delivers`]).
     pub delivers: Option<Line>,
 }
 
