@@ -254,7 +254,7 @@ fn compute(run: &Run) -> Fresh {
     }
 
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("golden-{}-{}.csv", run.stem, std::process::id()));
-    write_trace_csv(&tmp, &rows, &case.circuit)
+    write_trace_csv(&tmp, &rows, &case)
         .unwrap_or_else(|e| panic!("{}: cannot write the trace to {}: {e:#}", run.label(), tmp.display()));
     let trace_csv = std::fs::read_to_string(&tmp)
         .unwrap_or_else(|e| panic!("{}: cannot read the trace back from {}: {e}", run.label(), tmp.display()));

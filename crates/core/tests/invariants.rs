@@ -397,10 +397,13 @@ fn rig_options_off_are_the_thesis_model() {
         "pump_outlet_volume_cm3=0",
         "pump_leakage_lpm_mpa=0",
         "check_valve_flow_force_coefficient=0",
+        "load_line=false",
     ];
     preset::apply_overrides(&mut zero, &off.map(String::from)).unwrap();
     let (a, b) = (Model::new(&base).unwrap(), Model::new(&zero).unwrap());
     assert_eq!(a.c.system, b.c.system);
+    assert_eq!(a.c.roles, b.c.roles);
+    assert_eq!(a.initial_state(), b.initial_state());
     let mut on = base;
     let set =
         ["hose_volume_cm3=40", "hose_wall_modulus_gpa=0.5", "pump_outlet_volume_cm3=10", "pump_leakage_lpm_mpa=0.05"];
@@ -572,4 +575,189 @@ fn energy_ledger_closes_with_the_disc_flow_force_on() {
             }
         }
     }
+}
+
+/// Rig option `load_line` (docs/model.md "Rig load line"): off (the default, or its keys set to
+/// other values while it is off) the system is the thesis' fixed load port, bit for bit; on, it
+/// adds one node (line oil plus the accumulator's gas) after every other, moves every
+/// restriction and disc that ended at the load port onto it, and adds the load relief valve to
+/// tank, whose line is the delivered `Load` line; out-of-range keys name themselves.
+#[test]
+fn the_load_line_is_one_node_and_one_relief_valve_and_off_is_the_thesis_model() {
+    use softswitch_core::components::volume::Compliance;
+    use softswitch_core::components::{Law, Line, Port, Restriction};
+    for name in ["baseline.toml", "control.toml", "twin.toml", "check-valve.toml", "accumulator.toml"] {
+        let base = case(name);
+        let mut sized = base;
+        // its sizing keys alone change nothing while it is off
+        let sizing = [
+            "load_line_volume_cm3=250",
+            "load_accumulator_precharge_mpa=3",
+            "load_accumulator_volume_l=2",
+            "load_accumulator_exponent=1",
+            "load_relief_gain_lpm_mpa=5",
+        ];
+        preset::apply_overrides(&mut sized, &sizing.map(String::from)).unwrap();
+        let (a, b) = (Model::new(&base).unwrap(), Model::new(&sized).unwrap());
+        assert_eq!(a.c.system, b.c.system, "{name}");
+        assert_eq!(a.c.roles.load_line, None);
+        let mut on = base;
+        preset::apply_overrides(&mut on, &["load_line=true".to_string()]).unwrap();
+        let m = Model::new(&on).unwrap();
+        let (s0, s1) = (&a.c.system, &m.c.system);
+        assert_eq!(s1.n_nodes, s0.n_nodes + 1, "{name}");
+        assert_eq!(&s1.nodes()[..s0.n_nodes], s0.nodes(), "{name}: the other nodes are unchanged");
+        let n = m.c.roles.load_line.expect("a load-line node");
+        assert_eq!(n, s0.n_nodes, "{name}: the load line is the last node");
+        let node = s1.nodes()[n];
+        assert_eq!((node.key, node.base), ("load_line", 100e-6));
+        let p = &on.params;
+        match node.law {
+            Compliance::GasCharged(g) => {
+                assert_eq!(g.precharge, p.atmospheric_pressure + 4.27e6);
+                assert_eq!(g.volume, 1.0e-3);
+            }
+            other => panic!("{name}: {other:?}"),
+        }
+        assert_eq!(m.initial_state().y[node_slot(n)], p.load_pressure, "{name}: starts at the load pressure");
+        let ll = Port::node(n);
+        // nothing ends at the fixed load port any more; what did ends at the node
+        assert_eq!(s1.n_restrictions, s0.n_restrictions + 1, "{name}");
+        for (r0, r1) in s0.restrictions().iter().zip(s1.restrictions()) {
+            let ((f0, t0), (f1, t1)) = (r0.ports(), r1.ports());
+            assert_eq!(f0, f1, "{name}");
+            assert_eq!(t1, if t0 == Port::LOAD { ll } else { t0 }, "{name}");
+            assert_eq!(r0.delivers(), r1.delivers(), "{name}: the same load volumes are counted");
+        }
+        for (b0, b1) in s0.bodies().iter().zip(s1.bodies()) {
+            assert_eq!(b1.rear, if b0.rear == Port::LOAD { ll } else { b0.rear }, "{name}: {}", b0.name);
+        }
+        let relief = s1.restrictions()[m.c.roles.load_relief.expect("a load relief valve")];
+        assert_eq!(relief.ports(), (ll, Port::TANK));
+        assert_eq!(relief.line(), Line::Load);
+        match relief {
+            Restriction::LoadRelief(r) => {
+                assert_eq!(r.crack, p.load_pressure - p.tank_pressure, "{name}: cracks at the load pressure");
+                assert!((r.gain - 50e-3 / 60.0 / 1e6).abs() < 1e-9 * r.gain);
+            }
+            other => panic!("{name}: {other:?}"),
+        }
+        // no gas: the line's oil alone
+        let mut oil = on;
+        preset::apply_overrides(&mut oil, &["load_accumulator_volume_l=0".to_string()]).unwrap();
+        assert_eq!(Model::new(&oil).unwrap().c.system.nodes()[n].law, Compliance::Oil);
+    }
+    // out-of-range values name the key and its range; a bool takes only true or false
+    for (set, key, range) in [
+        ("load_relief_gain_lpm_mpa=0", "load_relief_gain_lpm_mpa", "100000"),
+        ("load_relief_gain_lpm_mpa=-5", "load_relief_gain_lpm_mpa", "100000"),
+        ("load_line_volume_cm3=0", "load_line_volume_cm3", "100000"),
+        ("load_accumulator_precharge_mpa=101", "load_accumulator_precharge_mpa", "100"),
+        ("load_accumulator_volume_l=-1", "load_accumulator_volume_l", "1000"),
+        ("load_accumulator_exponent=3", "load_accumulator_exponent", "2"),
+        ("load_line=1", "load_line", "true"),
+    ] {
+        let mut c = case("baseline.toml");
+        let err = preset::apply_overrides(&mut c, &[set.to_string()]).unwrap_err().to_string();
+        assert!(err.contains(key) && err.contains(range), "{set}: {err}");
+    }
+}
+
+/// The ledger with the load line on closes within 0.1 % of the pump energy on both solvers and
+/// every kind of circuit that ends at the load (the valve path with a free, locked or second
+/// soft switch, the check-valve circuit, the accumulator circuit with four nodes): the relief
+/// valve's (P_L - P_tank) Q is the delivered line, the restrictions into the line book only
+/// their throttling (the back check valve's delivered line is 0), and the line's stored energy
+/// is in `stored_change_j`.
+#[test]
+fn energy_ledger_closes_with_the_load_line_on() {
+    for name in ["baseline.toml", "control.toml", "twin.toml", "check-valve.toml", "accumulator.toml"] {
+        for solver in [Solver::Euler, Solver::Adaptive] {
+            let mut c = case(name);
+            if solver == Solver::Adaptive {
+                c.settings = softswitch_core::Settings::fast();
+            }
+            let off = simulate(&c).unwrap().report;
+            preset::apply_overrides(&mut c, &["load_line=true".to_string()]).unwrap();
+            let r = simulate(&c).unwrap().report;
+            let l = r.ledger;
+            let what = format!("{name} {solver:?}");
+            let ll = r.load_line.expect("the load line's figures");
+            eprintln!(
+                "{what}: closure {:+.3e}, efficiency {:.5} (off {:.5}), mean P_L {:.5} MPa, ripple {:.2} kPa, periods {} (off {})",
+                r.closure_error_fraction,
+                r.efficiency,
+                off.efficiency,
+                ll.mean_pressure_pa * 1e-6,
+                ll.ripple_pa * 1e-3,
+                r.periods_simulated,
+                off.periods_simulated
+            );
+            assert!(r.closure_error_fraction.abs() < 1e-3, "{what}: closure {:e}", r.closure_error_fraction);
+            assert_eq!(l.load_via_back_cv_j, 0.0, "{what}");
+            assert!(l.load_j > 0.0 && l.valve_load_path_j > 0.0, "{what}: {l:?}");
+            assert_eq!(r.efficiency, l.load_j / l.pump_j, "{what}");
+            assert!(r.efficiency > 0.0 && r.efficiency < 1.0, "{what}: {}", r.efficiency);
+            assert!(r.steady_state_reached, "{what}");
+            assert!(off.load_line.is_none(), "{what}");
+        }
+    }
+}
+
+/// The load line's physics on the baseline: the relief valve's law is linear and it stays open
+/// all period, so the line's mean pressure is the load pressure plus the mean relief flow over
+/// K (the override); the relief valve passes, over a steady period, what the valve and the back
+/// check valve fed the line; and the accumulator's gas holds the ripple well below what the
+/// line's oil alone lets through. With the instruments on and ideal, the gear meter reads the
+/// relief valve's volume.
+#[test]
+fn the_load_line_sits_at_the_load_pressure_plus_the_override_and_the_gas_smooths_it() {
+    let mut c = case("baseline.toml");
+    preset::apply_overrides(&mut c, &["load_line=true".to_string()]).unwrap();
+    let r = simulate(&c).unwrap().report;
+    let ll = r.load_line.unwrap();
+    let p = &c.params;
+    let k = p.rig.load_line.relief_gain;
+    let mean_q = ll.volume_relief_m3 / p.period;
+    let override_pa = mean_q / k;
+    assert!(ll.min_pressure_pa > p.load_pressure, "the relief valve stays open: {ll:?}");
+    let expected = p.load_pressure + override_pa;
+    assert!(
+        (ll.mean_pressure_pa - expected).abs() < 1e-3 * override_pa,
+        "mean P_L {} against P_load + Q/K = {expected} (override {override_pa} Pa)",
+        ll.mean_pressure_pa
+    );
+    // the override is the few tens of kPa of a stiff relief valve
+    assert!(override_pa > 5e3 && override_pa < 100e3, "{override_pa}");
+    // mass balance over the steady period: in through the valve and the back check valve, out
+    // through the relief valve (the line's stored volume returns to where it was)
+    let fed = r.volume_load_m3 + r.volume_back_to_load_m3;
+    assert!((ll.volume_relief_m3 - fed).abs() < 1e-3 * fed, "relief {} against fed {fed}", ll.volume_relief_m3);
+    // no gas: the line's oil alone follows each pulse
+    let mut oil = c;
+    preset::apply_overrides(&mut oil, &["load_accumulator_volume_l=0".to_string()]).unwrap();
+    let ro = simulate(&oil).unwrap().report.load_line.unwrap();
+    eprintln!("ripple with 1 L of gas {:.2} kPa, oil alone {:.2} kPa", ll.ripple_pa * 1e-3, ro.ripple_pa * 1e-3);
+    assert!(ll.ripple_pa < 0.5 * ro.ripple_pa, "gas {} against oil alone {}", ll.ripple_pa, ro.ripple_pa);
+    // the gear meter (ideal) reads the relief valve's volume, downstream of the accumulator
+    let mut inst = c;
+    let ideal = [
+        "instrument=true",
+        "gear_meter_time_constant_ms=0",
+        "gear_meter_min_flow_lpm=0",
+        "transducer_resolution_mpa=0",
+        "transducer_bandwidth_hz=1e7",
+        "coriolis_time_constant_ms=0",
+    ];
+    preset::apply_overrides(&mut inst, &ideal.map(String::from)).unwrap();
+    let ri = simulate(&inst).unwrap().report;
+    let m = ri.as_measured.unwrap();
+    let lli = ri.load_line.unwrap();
+    assert!(
+        (m.volume_load_m3 - lli.volume_relief_m3).abs() < 1e-2 * lli.volume_relief_m3,
+        "gear meter {} against the relief valve's {}",
+        m.volume_load_m3,
+        lli.volume_relief_m3
+    );
+    assert!((m.efficiency - ri.efficiency).abs() < 5e-3, "as measured {} against {}", m.efficiency, ri.efficiency);
 }

@@ -30,6 +30,8 @@ struct Where {
     accumulator_charged: bool,
     /// A check-valve disc off its seat with a flow force on it (that rig option on).
     disc_flow_force: bool,
+    /// The load relief valve past cracking (rig option `load_line`).
+    load_relief_open: bool,
 }
 
 impl Where {
@@ -48,11 +50,12 @@ impl Where {
                 y.y[node_slot(n)] > p0 * (1.0 - 2.0 * LIFT_BAND)
             }),
             disc_flow_force: model.system().bodies_with_slots().any(|(ix, b)| b.flow_force.is_some() && y.y[ix] > 0.0),
+            load_relief_open: c.roles.load_line.is_some_and(|n| y.y[node_slot(n)] > p.load_pressure),
         }
     }
 
     fn any(&self) -> bool {
-        self.passive_moving || self.relief_open || self.check_valve_open || self.accumulator_charged
+        self.passive_moving || self.relief_open || self.check_valve_open || self.accumulator_charged || self.load_relief_open
     }
 }
 
@@ -93,6 +96,10 @@ struct Checked {
     /// The largest |entry| of the accumulator's row and column while charged, in nominal units
     /// (so a test can see they were not all zero).
     accumulator_max_entry: f64,
+    /// States with the load relief valve open (rig option `load_line`).
+    load_relief_open: usize,
+    /// The largest |entry| of the load-line node's row and column, in nominal units.
+    load_line_max_entry: f64,
 }
 
 fn preset(name: &str) -> Case {
@@ -122,7 +129,9 @@ fn check_case(name: &str, case: &Case) -> Checked {
         checked.check_valve_open += at.check_valve_open as usize;
         checked.accumulator_charged += at.accumulator_charged as usize;
         checked.disc_flow_force += at.disc_flow_force as usize;
+        checked.load_relief_open += at.load_relief_open as usize;
         let accumulator = model.c.roles.accumulator.map_or(MAX_STATES, node_slot);
+        let load_line = model.c.roles.load_line.map_or(MAX_STATES, node_slot);
         let j = model.jacobian(y);
         let y0 = y.y;
         let len = y.len;
@@ -174,11 +183,16 @@ fn check_case(name: &str, case: &Case) -> Checked {
                 let open_entry = row == 1 && col == 1 && (at.relief_open || at.check_valve_open);
                 let accumulator_entry = at.accumulator_charged && (row == accumulator || col == accumulator);
                 let disc_entry = at.disc_flow_force && disc_rows.contains(&row);
-                if (passive_entry && at.passive_moving) || open_entry || accumulator_entry || disc_entry {
+                let load_line_entry = row == load_line || col == load_line;
+                if (passive_entry && at.passive_moving) || open_entry || accumulator_entry || disc_entry || load_line_entry
+                {
                     checked.max_rel_new = checked.max_rel_new.max(rel);
                 }
                 if accumulator_entry {
                     checked.accumulator_max_entry = checked.accumulator_max_entry.max(a.abs());
+                }
+                if load_line_entry {
+                    checked.load_line_max_entry = checked.load_line_max_entry.max(a.abs());
                 }
                 assert!(
                     close(&diffs[0], 1e-4) || close(&diffs[1], 2e-4) || close(&diffs[2], 2e-4) || between,
@@ -300,5 +314,22 @@ fn analytic_jacobian_matches_differences_with_the_disc_flow_force_on() {
             let c = check_case(&format!("{name} with K_f = {k_f}"), &case);
             assert!(c.states > 50 && c.disc_flow_force > 20, "{name} K_f = {k_f}: discs rarely open: {c:?}");
         }
+    }
+}
+
+/// The rig's load line (docs/model.md "Rig load line") on the baseline, the locked control case,
+/// `twin` (its four nodes, the most a circuit has) and the check-valve circuit: the node's row
+/// (its gas-charged compliance's slope on the diagonal, the load relief valve's gain) and its
+/// column in the switched volume's and the back volumes' rows (the load path's and the back
+/// check valves' partials with respect to the line's pressure, the discs' rear pressure),
+/// checked at every state, nearly all with the relief valve open.
+#[test]
+fn analytic_jacobian_matches_differences_with_the_load_line_on() {
+    for name in ["baseline", "control", "twin", "check-valve"] {
+        let mut case = preset(name);
+        apply_overrides(&mut case, &["load_line=true".to_string()]).unwrap();
+        let c = check_case(&format!("{name} with the load line"), &case);
+        assert!(c.states > 50 && c.load_relief_open > 50, "{name}: the load relief valve rarely open: {c:?}");
+        assert!(c.load_line_max_entry > 0.0, "{name}: {c:?}");
     }
 }
