@@ -10,10 +10,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use softswitch_core::Case;
 use softswitch_core::metrics::CycleReport;
 use softswitch_core::simulate::{NoObserver, simulate_with};
 use softswitch_core::trace::{TraceRecorder, TraceRow};
-use softswitch_core::Case;
 
 use softswitch_plot::{Panel, Series, save_panels};
 pub use softswitch_study::report::{JsonReport, MAX_TRACE_ROWS};

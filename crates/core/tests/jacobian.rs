@@ -55,7 +55,11 @@ impl Where {
     }
 
     fn any(&self) -> bool {
-        self.passive_moving || self.relief_open || self.check_valve_open || self.accumulator_charged || self.load_relief_open
+        self.passive_moving
+            || self.relief_open
+            || self.check_valve_open
+            || self.accumulator_charged
+            || self.load_relief_open
     }
 }
 
@@ -184,7 +188,11 @@ fn check_case(name: &str, case: &Case) -> Checked {
                 let accumulator_entry = at.accumulator_charged && (row == accumulator || col == accumulator);
                 let disc_entry = at.disc_flow_force && disc_rows.contains(&row);
                 let load_line_entry = row == load_line || col == load_line;
-                if (passive_entry && at.passive_moving) || open_entry || accumulator_entry || disc_entry || load_line_entry
+                if (passive_entry && at.passive_moving)
+                    || open_entry
+                    || accumulator_entry
+                    || disc_entry
+                    || load_line_entry
                 {
                     checked.max_rel_new = checked.max_rel_new.max(rel);
                 }
