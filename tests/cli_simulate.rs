@@ -233,6 +233,33 @@ fn instrument_adds_the_as_measured_figures() {
     assert!(stdout(&o).contains("As measured (instrument model"), "{}", stdout(&o));
 }
 
+/// `--set load_line=true` (docs/model.md "Rig load line") adds `load_line` to the JSON, a
+/// "Load line" block to the table and the line's two columns to trace.csv; off, none of them.
+/// Its mean pressure sits above the load pressure (the relief valve's override).
+#[test]
+fn load_line_adds_its_figures_and_trace_columns() {
+    let off = json_of(&["simulate", "presets/baseline.toml", "--json"]);
+    assert!(off.get("load_line").is_none(), "{off}");
+    let on = json_of(&["simulate", "presets/baseline.toml", "--json", "--set", "load_line=true"]);
+    let ll = &on["load_line"];
+    for k in ["mean_pressure_pa", "min_pressure_pa", "max_pressure_pa", "ripple_pa", "volume_relief_m3"] {
+        assert!(ll[k].is_number(), "missing load_line.{k}: {ll}");
+    }
+    let mean = ll["mean_pressure_pa"].as_f64().unwrap();
+    assert!(mean > 5.62e6 && mean < 5.62e6 + 0.1e6, "{mean}");
+    assert_eq!(on["ledger"]["load_via_back_cv_j"].as_f64(), Some(0.0), "the relief valve delivers");
+    assert_ne!(on["efficiency"], off["efficiency"]);
+    let d = scratch("load-line");
+    let o = softswitch(&["simulate", "presets/baseline.toml", "--set", "load_line=true", "--out", d.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("Load line (rig option load_line"), "{}", stdout(&o));
+    assert!(stdout(&o).contains("to load via load relief valve"), "{}", stdout(&o));
+    let trace = std::fs::read_to_string(d.join("trace.csv")).unwrap();
+    let header = trace.lines().next().unwrap();
+    assert!(header.ends_with(",p_load_line_pa,q_load_relief_m3s"), "{header}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 #[test]
 fn dt_flag_maps_to_time_step() {
     // two periods are not enough for steady state on the design model: the report says so
