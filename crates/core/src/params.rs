@@ -202,7 +202,8 @@ pub struct LoadLineParams {
 /// from the valve manifold through the check valve and the gear meter to the relief valve; the
 /// thesis gives no length, and next to the gas its compliance is 0.1 %), adiabatic gas (n = 1.4,
 /// as `accumulator_exponent`: the pulses last milliseconds), and a relief gain of 50 L/min/MPa
-/// (a pilot-operated proportional relief's small override: the 3.8 L/min pump flow 0.08 MPa past
+/// (Table 3.2 gives the rig's proportional relief valve, 8 L/min and 12 MPa, but no
+/// characteristic; a proportional relief's small override: the 3.8 L/min pump flow 0.08 MPa past
 /// its setting).
 pub const DEFAULT_LOAD_LINE: LoadLineParams = LoadLineParams {
     enabled: false,
@@ -964,5 +965,5 @@ specs! {
     "load_accumulator_precharge_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, LoadLine, |c| c.params.rig.load_line.precharge, "Load line: accumulator gas precharge over atmospheric (Fig 3.13: 4.27 MPa)";
     "load_accumulator_volume_l", "L", 1e-3, 0.0, 1000.0, false, Real, LoadLine, |c| c.params.rig.load_line.gas_volume, "Load line: accumulator gas volume at the precharge, 0 no gas (Fig 3.13, Table 3.2: 1.0 L)";
     "load_accumulator_exponent", "(-)", 1.0, 1.0, 2.0, false, Real, LoadLine, |c| c.params.rig.load_line.exponent, "Load line: polytropic exponent of the accumulator's gas (our choice: 1.4 adiabatic nitrogen, as accumulator_exponent)";
-    "load_relief_gain_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 100000.0, true, Real, LoadLine, |c| c.params.rig.load_line.relief_gain, "Load line: relief valve gain past its setting, the load pressure (our choice, 50: a pilot-operated proportional relief's override, 0.08 MPa at the pump's 3.8 L/min)";
+    "load_relief_gain_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 100000.0, true, Real, LoadLine, |c| c.params.rig.load_line.relief_gain, "Load line: relief valve gain past its setting, the load pressure (our choice, 50: a proportional relief's small override, 0.08 MPa at the pump's 3.8 L/min; Table 3.2 gives the valve, not its characteristic)";
 }
