@@ -1,7 +1,7 @@
 //! Running one point: build its case, simulate each circuit (or root-find the duty for a target
 //! flow duty), and turn the results into output cells.
 
-use super::flat::{flatten, fmt_f64};
+use super::flat::{FlatError, flatten, fmt_f64};
 use super::spec::{Plan, SweepDef, Target, set_value, tidy};
 use crate::runner::{Stop, StopWhen};
 use crate::work::Work;
@@ -85,7 +85,7 @@ fn flatten_report(report: &CycleReport) -> Result<Vec<(String, String)>, String>
 }
 
 /// Names of the flattened `CycleReport` fields, in declaration order, without the
-/// instrument model's `as_measured.*` (see [`as_measured_columns`]).
+/// optional figure groups (see [`optional_columns`]).
 pub fn report_columns() -> Vec<String> {
     let case = Case::default();
     match Model::new(&case) {
@@ -101,26 +101,51 @@ pub fn report_columns() -> Vec<String> {
     }
 }
 
-/// Names of the instrument model's figures as columns (`as_measured.efficiency`, ...), in
-/// declaration order: a sweep has them when the instrument model is on in its base case or a
-/// sweep or axis turns it on (they are empty in rows with it off).
-pub fn as_measured_columns() -> Vec<String> {
-    let zero = softswitch_core::instrument::AsMeasured {
-        efficiency: 0.0,
-        flow_duty: 0.0,
-        pressure_spike_pa: 0.0,
-        model_pressure_spike_pa: 0.0,
-        peak_switch_pressure_pa: 0.0,
-        volume_load_m3: 0.0,
-        volume_pump_m3: 0.0,
-        samples: 0,
-    };
-    flatten(&zero).map(|f| f.into_iter().map(|(k, _)| format!("as_measured.{k}")).collect()).unwrap_or_default()
+/// Which of a report's optional figure groups a sweep has columns for: each when its rig option
+/// is on in the base case or a sweep or axis turns it on (empty in rows with it off).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Optional {
+    /// The instrument model's `as_measured.*` (rig option `instrument`).
+    pub as_measured: bool,
+    /// The load line's `load_line.*` (rig option `load_line`).
+    pub load_line: bool,
 }
 
-/// Every output column of a plan with these axis keys (with the instrument model's
-/// `as_measured.*` columns when `as_measured`).
-pub fn columns(axis_keys: &[String], target: bool, as_measured: bool) -> Vec<String> {
+/// Names of the optional figure groups' columns (`as_measured.efficiency`,
+/// `load_line.mean_pressure_pa`, ...), in declaration order.
+pub fn optional_columns(optional: Optional) -> Vec<String> {
+    let names = |v: Result<Vec<(String, String)>, FlatError>, group: &str| -> Vec<String> {
+        v.map(|f| f.into_iter().map(|(k, _)| format!("{group}.{k}")).collect()).unwrap_or_default()
+    };
+    let mut c = Vec::new();
+    if optional.as_measured {
+        let zero = softswitch_core::instrument::AsMeasured {
+            efficiency: 0.0,
+            flow_duty: 0.0,
+            pressure_spike_pa: 0.0,
+            model_pressure_spike_pa: 0.0,
+            peak_switch_pressure_pa: 0.0,
+            volume_load_m3: 0.0,
+            volume_pump_m3: 0.0,
+            samples: 0,
+        };
+        c.extend(names(flatten(&zero), "as_measured"));
+    }
+    if optional.load_line {
+        let zero = softswitch_core::metrics::LoadLineReport {
+            mean_pressure_pa: 0.0,
+            min_pressure_pa: 0.0,
+            max_pressure_pa: 0.0,
+            ripple_pa: 0.0,
+            volume_relief_m3: 0.0,
+        };
+        c.extend(names(flatten(&zero), "load_line"));
+    }
+    c
+}
+
+/// Every output column of a plan with these axis keys (with the `optional` figure groups).
+pub fn columns(axis_keys: &[String], target: bool, optional: Optional) -> Vec<String> {
     let mut c: Vec<String> = ["sweep", "point", "circuit"].iter().map(|s| s.to_string()).collect();
     c.extend(axis_keys.iter().cloned());
     if target && !axis_keys.iter().any(|k| k == "duty") {
@@ -138,9 +163,7 @@ pub fn columns(axis_keys: &[String], target: bool, as_measured: bool) -> Vec<Str
     }
     c.extend(crate::work::COLUMNS.iter().map(|s| s.to_string()));
     c.extend(report_columns());
-    if as_measured {
-        c.extend(as_measured_columns());
-    }
+    c.extend(optional_columns(optional));
     c
 }
 
@@ -701,14 +724,15 @@ mod tests {
         assert_eq!(keys(&off), keys(&on));
     }
 
-    /// The instrument model's figures are columns when asked for, and a row with the model on
-    /// fills every one of them with the report's figures; without it the columns are absent.
+    /// The instrument model's and the load line's figures are columns when asked for, and a row
+    /// with the option on fills every one of them with the report's figures; without it the
+    /// columns are absent.
     #[test]
-    fn as_measured_figures_have_columns_when_the_instrument_is_on() {
-        let plain = columns(&[], false, false);
-        assert!(!plain.iter().any(|c| c.starts_with("as_measured.")), "{plain:?}");
-        let cols = columns(&[], false, true);
-        let am = as_measured_columns();
+    fn optional_figures_have_columns_when_their_option_is_on() {
+        let plain = columns(&[], false, Optional::default());
+        assert!(!plain.iter().any(|c| c.starts_with("as_measured.") || c.starts_with("load_line.")), "{plain:?}");
+        let cols = columns(&[], false, Optional { as_measured: true, load_line: false });
+        let am = optional_columns(Optional { as_measured: true, load_line: false });
         assert!(am.iter().any(|c| c == "as_measured.efficiency") && am.len() == 8, "{am:?}");
         assert!(am.iter().all(|c| cols.contains(c)));
         let mut c = case();
@@ -721,6 +745,16 @@ mod tests {
         assert_eq!(cell("as_measured.efficiency"), Some(m.efficiency));
         assert_eq!(cell("as_measured.pressure_spike_pa"), Some(m.pressure_spike_pa));
         assert!(am.iter().all(|k| cell(k).is_some()), "a column without its cell: {cells:?}");
+        let ll = optional_columns(Optional { as_measured: false, load_line: true });
+        assert!(ll.iter().any(|c| c == "load_line.mean_pressure_pa") && ll.len() == 5, "{ll:?}");
+        c.params.rig.instrument.enabled = false;
+        c.params.rig.load_line.enabled = true;
+        let report = softswitch_core::simulate::simulate(&c).unwrap().report;
+        let cells = flatten_report(&report).unwrap();
+        let cell = |k: &str| cells.iter().find(|(n, _)| n == k).map(|(_, v)| v.parse::<f64>().unwrap());
+        assert_eq!(cell("load_line.mean_pressure_pa"), Some(report.load_line.unwrap().mean_pressure_pa));
+        assert!(ll.iter().all(|k| cell(k).is_some()), "a column without its cell: {cells:?}");
+        assert!(cell("as_measured.efficiency").is_none());
     }
 
     /// With the instrument model on, a search lands the rig's reading of the flow duty (section

@@ -282,11 +282,14 @@ pub fn prepare(req: &Request) -> anyhow::Result<Plan> {
             plan.base.push(BaseValue { key: k.to_string(), value: spec::tidy((s.get)(base) / s.scale) });
         }
     }
-    // the instrument model's columns when any point can have it on
-    let instrument = base.params.rig.instrument.enabled
-        || plan.sweeps.iter().any(|s| s.set.iter().any(|(k, _)| k == "instrument"))
-        || keys.iter().any(|k| k == "instrument");
-    plan.columns = exec::columns(&keys, plan.target.is_some(), instrument);
+    // an optional figure group's columns when any point can have its option on
+    let turned_on =
+        |key: &str| plan.sweeps.iter().any(|s| s.set.iter().any(|(k, _)| k == key)) || keys.iter().any(|k| k == key);
+    let optional = exec::Optional {
+        as_measured: base.params.rig.instrument.enabled || turned_on("instrument"),
+        load_line: base.params.rig.load_line.enabled || turned_on("load_line"),
+    };
+    plan.columns = exec::columns(&keys, plan.target.is_some(), optional);
     Ok(plan)
 }
 
