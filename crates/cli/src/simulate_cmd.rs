@@ -145,6 +145,21 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
         s.clear();
     }
 
+    if let Some(sp) = &r.spool {
+        out.push_str("\nDriven spool flow forces (rig option spool_flow_force_coefficient)\n");
+        let mut row = |k: &str, v: f64, drive: Option<f64>| {
+            let against = drive.map_or(String::new(), |d| format!("   drive {d:.1} N"));
+            let _ = writeln!(s, "  {k:<38} {v:>10.3} N{against}");
+        };
+        row("peak tank port force (toward load)", sp.peak_tank_port_force_n, None);
+        row("peak load port force (toward tank)", sp.peak_load_port_force_n, None);
+        row("peak opposing a move toward tank", sp.peak_opposing_toward_tank_n, Some(sp.drive_force_tank_n));
+        row("peak opposing a move toward load", sp.peak_opposing_toward_load_n, Some(sp.drive_force_load_n));
+        let _ = writeln!(s, "  {:<38} {:>10.3} ms", "stalled while commanded to move", sp.stall_time_s * 1e3);
+        out.push_str(&s);
+        s.clear();
+    }
+
     out.push_str("\nEnergy ledger per period (tank-referenced)\n");
     let pump = l.pump_j;
     let share = |x: f64| if pump != 0.0 { format!("{:>8.3} %", 100.0 * x / pump) } else { String::new() };

@@ -243,6 +243,60 @@ pub struct CycleReport {
     /// [`crate::instrument`]; `None`, and left out of the JSON, when off).
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub as_measured: Option<AsMeasured>,
+    /// The driven spool's flow forces over the period (rig option
+    /// `spool_flow_force_coefficient` > 0; `None`, and left out of the JSON, when off).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub spool: Option<SpoolReport>,
+}
+
+/// The driven spool's flow forces over one period, N (thesis solver: at the start of each step,
+/// the forces the step used), to compare with the drive forces `spool_drive_force_tank_n` and
+/// `spool_drive_force_load_n`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct SpoolReport {
+    /// The drive force toward tank the run used (`spool_drive_force_tank_n`), N.
+    pub drive_force_tank_n: f64,
+    /// The drive force toward load the run used (`spool_drive_force_load_n`), N.
+    pub drive_force_load_n: f64,
+    /// Largest flow force on the tank port (pushing toward load), N.
+    pub peak_tank_port_force_n: f64,
+    /// Largest flow force on the load port (pushing toward tank), N.
+    pub peak_load_port_force_n: f64,
+    /// Largest net flow force against a move toward tank (while it moves or stalls off its
+    /// limits), N: the spool stalls where it reaches `spool_drive_force_tank_n`.
+    pub peak_opposing_toward_tank_n: f64,
+    /// Largest net flow force against a move toward load, N (against `spool_drive_force_load_n`).
+    pub peak_opposing_toward_load_n: f64,
+    /// Time the spool was commanded to move, off its travel limits, but stalled, s.
+    pub stall_time_s: f64,
+}
+
+impl SpoolReport {
+    /// Add one step of `dt` from state `y` with port pressures `p` under `motion`.
+    fn add(&mut self, model: &Model, y: &State, p: &Pressures, motion: SpoolMotion, dt: f64) {
+        let Some(d) = &model.c.spool_drive else { return };
+        let c = &model.c;
+        let s = y.y[crate::components::SPOOL];
+        let f = d.forces(&c.env, p, s);
+        self.peak_tank_port_force_n = self.peak_tank_port_force_n.max(f.tank_port);
+        self.peak_load_port_force_n = self.peak_load_port_force_n.max(f.load_port);
+        let net = f.toward_tank();
+        let moving = match motion {
+            SpoolMotion::TowardTank if s < c.spool_stroke => {
+                self.peak_opposing_toward_tank_n = self.peak_opposing_toward_tank_n.max(-net);
+                true
+            }
+            SpoolMotion::TowardLoad if s > 0.0 => {
+                self.peak_opposing_toward_load_n = self.peak_opposing_toward_load_n.max(net);
+                true
+            }
+            _ => false,
+        };
+        if moving && d.velocity(s, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank, net) == 0.0 {
+            self.stall_time_s += dt;
+        }
+    }
 }
 
 /// One locking soft switch's criteria over a period (thesis section 4.1).
@@ -400,6 +454,8 @@ pub struct PeriodAccumulator {
     lock_cubed: f64,
     /// The instruments over the period (rig option `instrument`; `None` when off).
     instrument: Option<InstrumentTrack>,
+    /// The driven spool's forces (rig option `spool_flow_force_coefficient`; `None` when off).
+    spool: Option<SpoolReport>,
 }
 
 /// What one step contributes: the state before and after, and the step's own quantities.
@@ -683,6 +739,11 @@ impl PeriodAccumulator {
             events: ValveEvents::default(),
             lock_cubed: 0.0,
             instrument: None,
+            spool: model.c.spool_drive.map(|d| SpoolReport {
+                drive_force_tank_n: d.drive_tank,
+                drive_force_load_n: d.drive_load,
+                ..SpoolReport::default()
+            }),
         }
     }
 
@@ -736,6 +797,9 @@ impl PeriodAccumulator {
         self.v_back_load += x.v_back_load * dt;
         self.lock_cubed += x.lock_cubed * dt;
         let (load_open, tank_open) = r.open;
+        if let Some(sp) = &mut self.spool {
+            sp.add(model, y, r.pressures, r.motion, dt);
+        }
         if let Some(inst) = &mut self.instrument {
             // the thesis solver's flows hold over the step; pressures move linearly
             let u0 = Signals::at(model, y, flows);
@@ -952,6 +1016,7 @@ impl PeriodAccumulator {
             steps: 0,
             second_switch: judged[1],
             as_measured: self.instrument.map(|t| t.figures()),
+            spool: self.spool,
         }
     }
 }

@@ -5,7 +5,7 @@ use crate::circuit::{Components, Roles};
 use crate::components::body::apply_stops;
 use crate::components::volume;
 use crate::components::{
-    Env, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Port, Pressures, SPOOL, System, node_slot,
+    Env, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Port, Pressures, Restriction, SPOOL, System, node_slot,
 };
 use crate::error::Error;
 use crate::math;
@@ -50,6 +50,9 @@ pub struct Coeffs {
     pub load_port_base: f64,
     /// x_l + x_tt: the spool position where the tank port starts to open.
     pub tank_start: f64,
+    /// The driven spool (rig option `spool_flow_force_coefficient` > 0); `None`: the
+    /// prescribed spool of Eq 4.3.
+    pub spool_drive: Option<valve::SpoolDrive>,
     /// Fixed pressures and orifice constants.
     pub env: Env,
     /// Pressure floor (cavitation clamp), Pa.
@@ -71,6 +74,23 @@ impl Coeffs {
         let p = &case.params;
         let x_max = p.spool_stroke();
         let (system, roles) = case.circuit.system(p);
+        let spool_drive = (p.rig.spool_flow_force > 0.0).then(|| {
+            let load_path = match system.restrictions[roles.load_path] {
+                Restriction::LoadPath(l) => l,
+                _ => unreachable!("roles.load_path names the valve's load path"),
+            };
+            let tank_port = match system.restrictions[roles.tank_port] {
+                Restriction::TankPort(t) => t,
+                _ => unreachable!("roles.tank_port names the valve's tank port"),
+            };
+            valve::SpoolDrive {
+                gain: p.rig.spool_flow_force * p.discharge_coefficient,
+                drive_tank: p.rig.spool_drive_force_tank,
+                drive_load: p.rig.spool_drive_force_load,
+                load_path,
+                tank_port,
+            }
+        });
         Ok(Coeffs {
             schedule: Schedule {
                 period: p.period,
@@ -84,6 +104,7 @@ impl Coeffs {
             load_port_height: p.load_port_height,
             load_port_base: p.load_port_base,
             tank_start: crate::components::tank_port::tank_port_start(p.load_port_height, p.port_overlap),
+            spool_drive,
             env: Env {
                 tank_pressure: p.tank_pressure,
                 load_pressure: p.load_pressure,
@@ -321,8 +342,7 @@ impl Model {
         let q = self.net_inflows(&e.flows, y);
         let b = self.bulk_moduli(y);
         let v = self.volumes(y);
-        d[SPOOL] =
-            valve::spool_velocity(y.y[SPOOL], self.motion(t), c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
+        d[SPOOL] = self.spool_velocity(y.y[SPOOL], self.motion(t), &p);
         for i in 0..sys.n_nodes {
             d[node_slot(i)] = volume::rate(b[i], v[i], q[i]);
         }
@@ -332,6 +352,20 @@ impl Model {
             d[ix + 1] = body.acceleration(&p, x, vel);
         }
         q
+    }
+
+    /// The spool velocity at position `s` under `motion` with port pressures `p`: Eq 2.2's
+    /// prescribed one, or the driven spool's ([`valve::SpoolDrive::velocity`]) when it is on.
+    #[inline(always)]
+    pub fn spool_velocity(&self, s: f64, motion: SpoolMotion, p: &Pressures) -> f64 {
+        let c = &self.c;
+        match &c.spool_drive {
+            None => valve::spool_velocity(s, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank),
+            Some(d) => {
+                let f = d.forces(&c.env, p, s).toward_tank();
+                d.velocity(s, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank, f)
+            }
+        }
     }
 
     /// The position of body `i` in state `y`, m.

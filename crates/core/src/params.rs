@@ -146,7 +146,7 @@ pub struct AccumulatorParams {
 /// Optional rig physics the thesis model leaves out (issue 24, docs/model.md "Rig options"), SI.
 /// Every field 0 (the default) is off, and so is the instrument model unless `instrument.enabled`:
 /// the model is then exactly the thesis', bit for bit.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RigParams {
     /// Oil volume of the hoses and fittings on the switched volume, added to V_switch, m^3.
@@ -165,10 +165,48 @@ pub struct RigParams {
     /// ([`crate::components::body::FlowForce`]); 0: no flow force.
     #[cfg_attr(feature = "serde", serde(default))]
     pub check_valve_flow_force: f64,
+    /// Flow (Bernoulli) force coefficient K_f = 2 cos(theta) of the 3-way valve's ports,
+    /// dimensionless: with K_f > 0 the spool is driven, not prescribed ([`crate::valve::SpoolDrive`],
+    /// docs/model.md "Driven spool and spool flow forces"); 0: the prescribed spool of Eq 4.3.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub spool_flow_force: f64,
+    /// Drive force of the driven spool toward tank (the solenoid), N.
+    #[cfg_attr(feature = "serde", serde(default = "default_spool_drive_force"))]
+    pub spool_drive_force_tank: f64,
+    /// Drive force of the driven spool toward load (the return spring), N.
+    #[cfg_attr(feature = "serde", serde(default = "default_spool_drive_force"))]
+    pub spool_drive_force_load: f64,
     /// The rig's instruments ([`crate::instrument`]): a post-processor of each period's signals
     /// that adds the as-measured figures to the report; off by default.
     #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "InstrumentParams::is_default"))]
     pub instrument: InstrumentParams,
+}
+
+/// Default drive force of the driven spool in either direction, N: our choice, the thesis
+/// gives none (section 3.3.1 names a solenoid valve that springs to load; section 4.2 gives
+/// only its delays and travel times). 50 N is the order of a small direct-acting solenoid's
+/// force (tens of N); one value for both directions, since nothing measured separates them.
+pub const DEFAULT_SPOOL_DRIVE_FORCE: f64 = 50.0;
+
+#[cfg(feature = "serde")]
+fn default_spool_drive_force() -> f64 {
+    DEFAULT_SPOOL_DRIVE_FORCE
+}
+
+impl Default for RigParams {
+    fn default() -> Self {
+        RigParams {
+            hose_volume: 0.0,
+            hose_wall_modulus: 0.0,
+            pump_outlet_volume: 0.0,
+            pump_leakage: 0.0,
+            check_valve_flow_force: 0.0,
+            spool_flow_force: 0.0,
+            spool_drive_force_tank: DEFAULT_SPOOL_DRIVE_FORCE,
+            spool_drive_force_load: DEFAULT_SPOOL_DRIVE_FORCE,
+            instrument: InstrumentParams::default(),
+        }
+    }
 }
 
 impl RigParams {
@@ -902,4 +940,7 @@ specs! {
     "gear_meter_min_flow_lpm", "L/min", 1e-3 / 60.0, 0.0, 100.0, false, Real, Instrument, |c| c.params.rig.instrument.gear_meter_min_flow, "Instrument model: flow below which the gear meter reads 0 (our choice, 0.0757: 1 % of its 7.57 L/min range, Table 3.2)";
     "coriolis_time_constant_ms", "ms", 1e-3, 0.0, 10000.0, false, Real, Instrument, |c| c.params.rig.instrument.coriolis_time_constant, "Instrument model: Coriolis meter damping time constant (our choice, 100: no rig value; Eq 4.1 uses its mean)";
     "check_valve_flow_force_coefficient", "(-)", 1.0, 0.0, 2.0, false, Real, CheckValve, |c| c.params.rig.check_valve_flow_force, "Rig option: flow (Bernoulli) force coefficient K_f = 2 cos(theta) of both check-valve discs, closing force K_f Cd A(x) (dP - P_crack); 0 off (our choice, docs/model.md: 0.72, theta = 69 deg for a sharp-edged seat, von Mises' jet angle as Merritt gives it)";
+    "spool_flow_force_coefficient", "(-)", 1.0, 0.0, 2.0, false, Real, Valve, |c| c.params.rig.spool_flow_force, "Rig option: flow (Bernoulli) force coefficient K_f = 2 cos(theta) of the 3-way valve's ports, closing force K_f Cd A dP on each port; > 0 makes the spool driven instead of prescribed (thesis solver only); 0 off (our choice, docs/model.md: 0.72, theta = 69 deg, as for the check valves)";
+    "spool_drive_force_tank_n", "N", 1.0, 1.0, 1e4, false, Real, Valve, |c| c.params.rig.spool_drive_force_tank, "Driven spool: solenoid force toward tank F_d,t, the damping set so it alone gives the Eq 2.2 speed (our choice, 50: a small solenoid's tens of N, no rig value; up to 1e4 to approach the prescribed spool, docs/model.md)";
+    "spool_drive_force_load_n", "N", 1.0, 1.0, 1e4, false, Real, Valve, |c| c.params.rig.spool_drive_force_load, "Driven spool: return-spring force toward load F_d,l, the damping set so it alone gives the Eq 2.2 speed (our choice, 50, as above)";
 }

@@ -2,6 +2,10 @@
 //! segment its tank port and the sleeve holes share (Eqs 2.6, 2.8). Its ports are components:
 //! [`crate::components::load_path`], [`crate::components::tank_port`].
 
+use crate::circuit::LoadPath as Route;
+use crate::components::load_path::{LoadPath, load_port_area};
+use crate::components::tank_port::{TankPort, tank_port_area, tank_port_depth};
+use crate::components::{Env, Pressures};
 use crate::math;
 
 /// Which way the spool is commanded to move at a given instant.
@@ -87,6 +91,111 @@ pub fn spool_velocity(s: f64, motion: SpoolMotion, x_max: f64, v_load: f64, v_ta
         SpoolMotion::TowardLoad if s > 0.0 => -v_load,
         SpoolMotion::TowardTank if s < x_max => v_tank,
         _ => 0.0,
+    }
+}
+
+/// The driven spool (rig option `spool_flow_force_coefficient` > 0, docs/model.md "Driven spool
+/// and spool flow forces"): between the schedule's phases (Eq 4.3, kept) the spool is pushed by a
+/// drive force F_d (toward tank the solenoid, toward load the return spring) against viscous
+/// damping c and the ports' flow forces, its mass neglected (overdamped). c = F_d / v_nominal per
+/// direction, so with no flow force it moves at exactly the Eq 2.2 speed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpoolDrive {
+    /// K_f Cd: flow force per unit geometric port area and unit pressure drop (K_f = 2 cos(theta)).
+    pub gain: f64,
+    /// Drive force toward tank F_d,t (the solenoid), N.
+    pub drive_tank: f64,
+    /// Drive force toward load F_d,l (the return spring), N.
+    pub drive_load: f64,
+    /// The valve's load path (its load port's area and the series check valve, Eq 2.16).
+    pub load_path: LoadPath,
+    /// The valve's tank port (Eqs 2.4, 2.6).
+    pub tank_port: TankPort,
+}
+
+/// The flow forces on the spool's two ports at one instant, N: each the magnitude of the force
+/// that acts to close its port (negative only with reverse flow through the tank port).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SpoolForces {
+    /// Load port: K_f Cd A_l dP_l, pushing toward tank (s increasing closes the load port).
+    pub load_port: f64,
+    /// Tank port: K_f Cd A_t (P_switch - P_tank), pushing toward load (s decreasing closes it).
+    pub tank_port: f64,
+}
+
+impl SpoolForces {
+    /// The net flow force along s (toward tank positive), N: F_load - F_tank.
+    #[inline]
+    pub fn toward_tank(&self) -> f64 {
+        self.load_port - self.tank_port
+    }
+}
+
+impl SpoolDrive {
+    /// Merritt's steady flow force (docs/model.md) on both ports at spool position `s` with port
+    /// pressures `p`: F = K_f Cd A(s) dP_port. The load port's drop is its share of the series
+    /// path's (Eq 2.16): with a = Cd A_l and b the check valve's Cd*A, the same flow through both
+    /// gives dP_l = dP b^2 / (a^2 + b^2), dP = P_switch - P_load - P_ll; 0 with the port closed,
+    /// no flow (dP <= 0, the check valve shut) or the check-valve circuit (no flow through the
+    /// valve's load port).
+    #[inline]
+    pub fn forces(&self, env: &Env, p: &Pressures, s: f64) -> SpoolForces {
+        let lp = &self.load_path;
+        let a_l = load_port_area(s, lp.port_height, lp.port_base);
+        let dp = p[lp.from.ix()] - lp.threshold;
+        let load_port = if lp.route == Route::Valve && a_l > 0.0 && dp > 0.0 {
+            let (a, b) = (env.cd * a_l, lp.check_cda);
+            self.gain * a_l * dp * (b * b / (a * a + b * b))
+        } else {
+            0.0
+        };
+        let tp = &self.tank_port;
+        let a_t = tank_port_area(tank_port_depth(s, tp.start, tp.depth_per_travel), tp.radius);
+        let tank_port = self.gain * a_t * (p[tp.from.ix()] - env.tank_pressure);
+        SpoolForces { load_port, tank_port }
+    }
+
+    /// Eq 2.2 / 4.3 driven (our extension): the spool velocity with the net flow force `f` toward
+    /// tank. Overdamped, c v = F_d + F_flow along the commanded motion, with c = F_d / v_nominal:
+    /// toward tank v = v_t (1 + f / F_d,t), toward load v = -v_l (1 - f / F_d,l); a move whose
+    /// opposing force exceeds its drive stalls at 0 (never reverses: that would need the spool's
+    /// mass and spring rate, which the data do not give); held on hold and at the travel limits.
+    #[inline]
+    pub fn velocity(&self, s: f64, motion: SpoolMotion, x_max: f64, v_load: f64, v_tank: f64, f: f64) -> f64 {
+        match motion {
+            SpoolMotion::TowardLoad if s > 0.0 => {
+                let v = v_load * (1.0 - f / self.drive_load);
+                if v > 0.0 { -v } else { 0.0 }
+            }
+            SpoolMotion::TowardTank if s < x_max => {
+                let v = v_tank * (1.0 + f / self.drive_tank);
+                if v > 0.0 { v } else { 0.0 }
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// [`Self::velocity`] over one thesis Euler step from `s` with the start-of-step pressures
+    /// `p` (section 2.3: the spool first), then the travel limits, as [`spool_step`].
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &self,
+        env: &Env,
+        p: &Pressures,
+        s: f64,
+        motion: SpoolMotion,
+        x_max: f64,
+        v_load: f64,
+        v_tank: f64,
+        dt: f64,
+    ) -> f64 {
+        if motion == SpoolMotion::Hold {
+            return s;
+        }
+        let f = self.forces(env, p, s).toward_tank();
+        let n = s + self.velocity(s, motion, x_max, v_load, v_tank, f) * dt;
+        n.clamp(0.0, x_max)
     }
 }
 

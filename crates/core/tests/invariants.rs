@@ -397,6 +397,7 @@ fn rig_options_off_are_the_thesis_model() {
         "pump_outlet_volume_cm3=0",
         "pump_leakage_lpm_mpa=0",
         "check_valve_flow_force_coefficient=0",
+        "spool_flow_force_coefficient=0",
     ];
     preset::apply_overrides(&mut zero, &off.map(String::from)).unwrap();
     let (a, b) = (Model::new(&base).unwrap(), Model::new(&zero).unwrap());
@@ -571,5 +572,34 @@ fn energy_ledger_closes_with_the_disc_flow_force_on() {
                 }
             }
         }
+    }
+}
+
+/// The driven spool (docs/model.md "Driven spool and spool flow forces") is massless and its
+/// motion is imposed by its actuator, so the flow force's work goes to the actuator, not the
+/// fluid: the hydraulic ledger keeps its lines and still closes against the pump, on the
+/// soft switch, the locked control case and `twin`, at a drive of tens of newtons and at one the
+/// flow force overwhelms for part of the period (5 N on the control case).
+#[test]
+fn energy_ledger_closes_with_the_driven_spool() {
+    for (name, drive) in [("baseline.toml", "20"), ("control.toml", "20"), ("control.toml", "5"), ("twin.toml", "50")] {
+        let off = case(name);
+        let r0 = simulate(&off).unwrap().report;
+        let mut c = off;
+        let sets = [
+            "spool_flow_force_coefficient=0.72".to_string(),
+            format!("spool_drive_force_tank_n={drive}"),
+            format!("spool_drive_force_load_n={drive}"),
+        ];
+        preset::apply_overrides(&mut c, &sets).unwrap();
+        let r = simulate(&c).unwrap().report;
+        let what = format!("{name} at {drive} N");
+        eprintln!(
+            "{what}: closure {:+.3e} (off {:+.3e}), efficiency {:.5} (off {:.5})",
+            r.closure_error_fraction, r0.closure_error_fraction, r.efficiency, r0.efficiency
+        );
+        assert!(r.closure_error_fraction.abs() < 1e-3, "{what}: closure {:e}", r.closure_error_fraction);
+        assert!(r.spool.is_some(), "{what}");
+        assert_ne!(r.efficiency.to_bits(), r0.efficiency.to_bits(), "{what}: the option changed nothing");
     }
 }

@@ -1065,9 +1065,24 @@ fn settle_body<const N: usize>(model: &Model, y: &mut Vector<N>, m: &mut Modes, 
     }
 }
 
+/// Refuse what this solver does not implement: the driven spool (`spool_flow_force_coefficient`
+/// > 0), whose velocity depends on the state, while this solver steps the spool as piecewise
+/// linear between its port edges (`bound`); docs/model.md "Driven spool and spool flow forces".
+pub fn supports(case: &Case) -> Result<(), Error> {
+    if case.params.rig.spool_flow_force > 0.0 {
+        return Err(Error::Unsupported {
+            key: "spool_flow_force_coefficient",
+            solver: "adaptive",
+            hint: "the driven spool runs with the thesis solver only; use solver = \"euler\" (or set the key to 0)",
+        });
+    }
+    Ok(())
+}
+
 /// Simulate a case to cyclic steady state with the adaptive solver, showing each accepted step
 /// to `obs`. Same report as the thesis solver's [`crate::simulate::simulate_with`].
 pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> Result<Outcome, Error> {
+    supports(case)?;
     let mut model = Model::new(case)?;
     model.set_laminar_pressure(opts.laminar_pressure);
     let model = model;

@@ -74,15 +74,19 @@ pub fn step(model: &Model, phase: f64, dt: f64, y: &State) -> StepOutcome {
 pub fn step_into(model: &Model, phase: f64, dt: f64, y: &State, out: &mut StepOutcome) {
     let c = &model.c;
     let sys = model.system();
-    // 1. spool position (Eq 4.3)
+    // 1. spool position (Eq 4.3; the driven spool from the start-of-step pressures and position)
     let motion = model.c.schedule.motion(phase);
-    let spool = valve::spool_step(y.y[SPOOL], motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank, dt);
+    let p_old = &mut out.pressures;
+    *p_old = model.pressures(y);
+    let (s, x_max, v_l, v_t) = (y.y[SPOOL], c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
+    let spool = match &c.spool_drive {
+        None => valve::spool_step(s, motion, x_max, v_l, v_t, dt),
+        Some(d) => d.step(&c.env, p_old, s, motion, x_max, v_l, v_t, dt),
+    };
     // 2-3. areas and flows: new spool, old pressures and positions
     let next = &mut out.next;
     *next = *y;
     next.y[SPOOL] = spool;
-    let p_old = &mut out.pressures;
-    *p_old = model.pressures(y);
     model.eval_at(next, p_old, &mut out.eval);
     // 4. pistons and discs (Eqs 2.25-2.35): every body of the system, from the old state
     let mut stop_energy = 0.0;
