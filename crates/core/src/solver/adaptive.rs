@@ -1066,8 +1066,9 @@ fn settle_body<const N: usize>(model: &Model, y: &mut Vector<N>, m: &mut Modes, 
 }
 
 /// Refuse what this solver does not implement: the driven spool (`spool_flow_force_coefficient`
-/// > 0), whose velocity depends on the state, while this solver steps the spool as piecewise
-/// linear between its port edges (`bound`); docs/model.md "Driven spool and spool flow forces".
+/// above 0), whose velocity depends on the state, while this solver steps the spool as
+/// piecewise linear between its port edges (`bound`); docs/model.md "Driven spool and spool flow
+/// forces".
 pub fn supports(case: &Case) -> Result<(), Error> {
     if case.params.rig.spool_flow_force > 0.0 {
         return Err(Error::Unsupported {
