@@ -338,3 +338,16 @@ fn the_twin_reports_its_second_switch() {
     let one = json_of(&["simulate", "presets/baseline.toml", "--json", "--solver", "adaptive"]);
     assert!(one.get("second_switch").is_none(), "{one}");
 }
+
+/// The driven spool with the adaptive solver is bad input (exit code 2, one line naming the key
+/// and the way out); with the thesis solver it runs and prints its flow forces.
+#[test]
+fn driven_spool_needs_the_thesis_solver() {
+    let set = ["--set", "spool_flow_force_coefficient=0.72"];
+    let o = softswitch(&[&["simulate", "presets/baseline.toml", "--solver", "adaptive"][..], &set[..]].concat());
+    assert_usage_error(&o, &["spool_flow_force_coefficient", "solver = \"euler\""]);
+    let o = softswitch(&[&["simulate", "presets/baseline.toml"][..], &set[..]].concat());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("Driven spool flow forces") && out.contains("peak tank port force"), "{out}");
+}

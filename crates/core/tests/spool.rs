@@ -259,3 +259,26 @@ fn presets_carry_the_keys() {
     let _ = std::fs::remove_file(&file);
     assert_eq!(back.params, c.params);
 }
+
+/// Sweeps and the explorer prefer the adaptive solver where a preset leaves it open, but a
+/// preset that turns the driven spool on stays on the thesis solver, the only one that runs it.
+#[test]
+fn a_preset_with_the_driven_spool_stays_on_the_thesis_solver() {
+    let dir = std::env::temp_dir().join(format!("softswitch-spool-prefer-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets/baseline.toml");
+    let file = |name: &str, extra: &str| {
+        let f = dir.join(name);
+        std::fs::write(&f, format!("extends = \"{}\"\n{extra}", base.display())).unwrap();
+        preset::load(&f).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let plain = file("plain.toml", "");
+    let on = file("on.toml", "spool_flow_force_coefficient = 0.72\n");
+    let chosen = file("chosen.toml", "spool_flow_force_coefficient = 0.72\nsolver = \"adaptive\"\n");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(plain.case_preferring(Solver::Adaptive).settings.solver, Solver::Adaptive);
+    assert_eq!(on.case_preferring(Solver::Adaptive).settings.solver, Solver::Euler);
+    let c = chosen.case_preferring(Solver::Euler);
+    assert_eq!(c.settings.solver, Solver::Adaptive, "a chosen solver is kept, and then refused");
+    assert!(matches!(simulate(&c), Err(Error::Unsupported { .. })));
+}
