@@ -354,8 +354,8 @@ impl Model {
         q
     }
 
-    /// The spool velocity at position `s` under `motion` with port pressures `p`: Eq 2.2's
-    /// prescribed one, or the driven spool's ([`valve::SpoolDrive::velocity`]) when it is on.
+    /// Eq 2.2 / 4.3: the spool velocity at position `s` under `motion` with port pressures `p`,
+    /// the prescribed one, or the driven spool's ([`valve::SpoolDrive::velocity`]) when it is on.
     #[inline(always)]
     pub fn spool_velocity(&self, s: f64, motion: SpoolMotion, p: &Pressures) -> f64 {
         let c = &self.c;

@@ -132,7 +132,8 @@ impl SpoolForces {
 }
 
 impl SpoolDrive {
-    /// Merritt's steady flow force (docs/model.md) on both ports at spool position `s` with port
+    /// The ports' flow forces with the drops of Eqs 2.14 and 2.16: Merritt's steady jet force
+    /// (docs/model.md) on both ports at spool position `s` with port
     /// pressures `p`: F = K_f Cd A(s) dP_port. The load port's drop is its share of the series
     /// path's (Eq 2.16): with a = Cd A_l and b the check valve's Cd*A, the same flow through both
     /// gives dP_l = dP b^2 / (a^2 + b^2), dP = P_switch - P_load - P_ll; 0 with the port closed,
@@ -175,8 +176,9 @@ impl SpoolDrive {
         }
     }
 
-    /// [`Self::velocity`] over one thesis Euler step from `s` with the start-of-step pressures
-    /// `p` (section 2.3: the spool first), then the travel limits, as [`spool_step`].
+    /// Eq 2.2 / 4.3 driven, one thesis Euler step: [`Self::velocity`] from `s` with the
+    /// start-of-step pressures `p` (section 2.3: the spool first), then the travel limits, as
+    /// [`spool_step`].
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn step(
