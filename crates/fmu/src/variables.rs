@@ -30,6 +30,11 @@ pub const INPUT_KEYS: [&str; 2] = ["pump_flow_lpm", "load_pressure_mpa"];
 /// The run settings ([`Group::Run`]) the FMU uses: the adaptive solver's tolerances. The group's
 /// other keys (Euler step, period cap, steady-state tests) only concern periodic runs.
 pub const SOLVER_KEYS: [&str; 2] = ["rtol", "atol"];
+/// The keys of the driven spool (docs/model.md "Driven spool and spool flow forces"), which runs
+/// with the thesis solver only: the FMU steps with the adaptive solver, which refuses it, so they
+/// are not exposed (their value references stay reserved, like every unused key's).
+pub const THESIS_SOLVER_KEYS: [&str; 3] =
+    ["spool_flow_force_coefficient", "spool_drive_force_tank_n", "spool_drive_force_load_n"];
 
 /// One output, SI units.
 #[derive(Clone, Copy, Debug)]
@@ -127,7 +132,7 @@ pub enum Role {
 pub fn role(s: &ParamSpec) -> Role {
     if INPUT_KEYS.contains(&s.key) {
         Role::Input
-    } else if s.group == Group::Run && !SOLVER_KEYS.contains(&s.key) {
+    } else if (s.group == Group::Run && !SOLVER_KEYS.contains(&s.key)) || THESIS_SOLVER_KEYS.contains(&s.key) {
         Role::Unused
     } else {
         Role::Parameter
