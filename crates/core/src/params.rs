@@ -146,7 +146,7 @@ pub struct AccumulatorParams {
 /// Optional rig physics the thesis model leaves out (issue 24, docs/model.md "Rig options"), SI.
 /// Every field 0 (the default) is off, and so is the instrument model unless `instrument.enabled`:
 /// the model is then exactly the thesis', bit for bit.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RigParams {
     /// Oil volume of the hoses and fittings on the switched volume, added to V_switch, m^3.
@@ -165,6 +165,17 @@ pub struct RigParams {
     /// ([`crate::components::body::FlowForce`]); 0: no flow force.
     #[cfg_attr(feature = "serde", serde(default))]
     pub check_valve_flow_force: f64,
+    /// Flow (Bernoulli) force coefficient K_f = 2 cos(theta) of the 3-way valve's ports,
+    /// dimensionless: with K_f > 0 the spool is driven, not prescribed ([`crate::valve::SpoolDrive`],
+    /// docs/model.md "Driven spool and spool flow forces"); 0: the prescribed spool of Eq 4.3.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub spool_flow_force: f64,
+    /// Drive force of the driven spool toward tank (the solenoid), N.
+    #[cfg_attr(feature = "serde", serde(default = "default_spool_drive_force"))]
+    pub spool_drive_force_tank: f64,
+    /// Drive force of the driven spool toward load (the return spring), N.
+    #[cfg_attr(feature = "serde", serde(default = "default_spool_drive_force"))]
+    pub spool_drive_force_load: f64,
     /// The rig's instruments ([`crate::instrument`]): a post-processor of each period's signals
     /// that adds the as-measured figures to the report; off by default.
     #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "InstrumentParams::is_default"))]
@@ -224,6 +235,34 @@ impl LoadLineParams {
     /// Whether every value is its default (then the JSON of the parameters leaves the table out).
     pub fn is_default(&self) -> bool {
         *self == DEFAULT_LOAD_LINE
+    }
+}
+
+/// Default drive force of the driven spool in either direction, N: our choice, the thesis
+/// gives none (section 3.3.1 names a solenoid valve that springs to load; section 4.2 gives
+/// only its delays and travel times). 50 N is the order of a small direct-acting solenoid's
+/// force (tens of N); one value for both directions, since nothing measured separates them.
+pub const DEFAULT_SPOOL_DRIVE_FORCE: f64 = 50.0;
+
+#[cfg(feature = "serde")]
+fn default_spool_drive_force() -> f64 {
+    DEFAULT_SPOOL_DRIVE_FORCE
+}
+
+impl Default for RigParams {
+    fn default() -> Self {
+        RigParams {
+            hose_volume: 0.0,
+            hose_wall_modulus: 0.0,
+            pump_outlet_volume: 0.0,
+            pump_leakage: 0.0,
+            check_valve_flow_force: 0.0,
+            spool_flow_force: 0.0,
+            spool_drive_force_tank: DEFAULT_SPOOL_DRIVE_FORCE,
+            spool_drive_force_load: DEFAULT_SPOOL_DRIVE_FORCE,
+            instrument: InstrumentParams::default(),
+            load_line: LoadLineParams::default(),
+        }
     }
 }
 
@@ -966,4 +1005,7 @@ specs! {
     "load_accumulator_volume_l", "L", 1e-3, 0.0, 1000.0, false, Real, LoadLine, |c| c.params.rig.load_line.gas_volume, "Load line: accumulator gas volume at the precharge, 0 no gas (Fig 3.13, Table 3.2: 1.0 L)";
     "load_accumulator_exponent", "(-)", 1.0, 1.0, 2.0, false, Real, LoadLine, |c| c.params.rig.load_line.exponent, "Load line: polytropic exponent of the accumulator's gas (our choice: 1.4 adiabatic nitrogen, as accumulator_exponent)";
     "load_relief_gain_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 100000.0, true, Real, LoadLine, |c| c.params.rig.load_line.relief_gain, "Load line: relief valve gain past its setting, the load pressure (our choice, 50: a proportional relief's small override, 0.08 MPa at the pump's 3.8 L/min; Table 3.2 gives the valve, not its characteristic)";
+    "spool_flow_force_coefficient", "(-)", 1.0, 0.0, 2.0, false, Real, Valve, |c| c.params.rig.spool_flow_force, "Rig option: flow (Bernoulli) force coefficient K_f = 2 cos(theta) of the 3-way valve's ports, closing force K_f Cd A dP on each port; > 0 makes the spool driven instead of prescribed (thesis solver only); 0 off (our choice, docs/model.md: 0.72, theta = 69 deg, as for the check valves)";
+    "spool_drive_force_tank_n", "N", 1.0, 1.0, 1e4, false, Real, Valve, |c| c.params.rig.spool_drive_force_tank, "Driven spool: solenoid force toward tank F_d,t, the damping set so it alone gives the Eq 2.2 speed (our choice, 50: a small solenoid's tens of N, no rig value; up to 1e4 to approach the prescribed spool, docs/model.md)";
+    "spool_drive_force_load_n", "N", 1.0, 1.0, 1e4, false, Real, Valve, |c| c.params.rig.spool_drive_force_load, "Driven spool: return-spring force toward load F_d,l, the damping set so it alone gives the Eq 2.2 speed (our choice, 50, as above)";
 }
