@@ -2,14 +2,17 @@
 //! rule), for the adaptive solver's linearly implicit steps, assembled from the components'
 //! own partial derivatives ([`crate::components::Law::partials`]).
 //!
-//! Rows and columns follow the state layout. The spool column is zero: the spool's motion is
-//! prescribed (Eq 4.3) and port areas are smooth inside a step. Where an orifice law has a kink
+//! Rows and columns follow the state layout. The spool column is zero: port areas are smooth
+//! inside a step, which ends at every port edge. The spool's row is zero for the prescribed
+//! spool (Eq 4.3); for the driven spool (rig option `spool_flow_force_coefficient`) it is its
+//! velocity's partials ([`crate::valve::SpoolDrive::velocity_partials`]) under the motion
+//! commanded at the time the Jacobian is taken. Where an orifice law has a kink
 //! (a check valve's threshold, a leakage length's branch) the one-sided derivative of the branch
 //! the state is on is used; stops and clamps are applied by the solver. Each entry sums its
 //! terms in the order the net inflows sum their flows: the restrictions, then the bodies'
 //! displacement flows.
 
-use crate::components::{Law, MAX_STATES, PORTS, node_slot};
+use crate::components::{Law, MAX_STATES, PORTS, SPOOL, node_slot, port_slot};
 use crate::model::{Eval, Model};
 use crate::state::State;
 
@@ -17,22 +20,23 @@ use crate::state::State;
 pub type Matrix = [[f64; MAX_STATES]; MAX_STATES];
 
 impl Model {
-    /// d f / d y of Eqs 2.9-2.35 (the right-hand side [`Model::rhs`]) at state `y`.
-    pub fn jacobian(&self, y: &State) -> Matrix {
-        self.jacobian_with(y, &self.eval(y))
+    /// d f / d y of Eqs 2.9-2.35 (the right-hand side [`Model::rhs`]) at time `t` (the spool
+    /// motion it commands) and state `y`.
+    pub fn jacobian(&self, t: f64, y: &State) -> Matrix {
+        self.jacobian_with(t, y, &self.eval(y))
     }
 
     /// [`Model::jacobian`] given the areas and flows `e` at `y` (from [`Model::eval`]).
-    pub fn jacobian_with(&self, y: &State, e: &Eval) -> Matrix {
+    pub fn jacobian_with(&self, t: f64, y: &State, e: &Eval) -> Matrix {
         let mut j = [[0.0; MAX_STATES]; MAX_STATES];
-        self.jacobian_into(y, e, &mut j);
+        self.jacobian_into(t, y, e, &mut j);
         j
     }
 
     /// [`Model::jacobian_with`] into the first `y.len` rows of `j`, a matrix of any size `N` at
     /// least `y.len` (later rows are left as they are: the solver keeps one matrix and never
     /// reads outside the leading block; columns past `y.len` are zero).
-    pub fn jacobian_into<const N: usize>(&self, y: &State, e: &Eval, j: &mut [[f64; N]; N]) {
+    pub fn jacobian_into<const N: usize>(&self, t: f64, y: &State, e: &Eval, j: &mut [[f64; N]; N]) {
         let sys = self.system();
         let env = &self.c.env;
         let len = y.len;
@@ -114,6 +118,27 @@ impl Model {
                 }
                 j[ix + 1][ix] -= ff.gain_over_mass * (dp - ff.crack);
             }
+        }
+
+        // Eq 2.2 / 4.3 driven: the spool's row (zero for the prescribed spool)
+        if let Some(d) = &self.c.spool_drive {
+            let c = &self.c;
+            let dv = d.velocity_partials(
+                env,
+                &p,
+                y.y[SPOOL],
+                self.motion(t),
+                c.spool_stroke,
+                c.spool_speed_load,
+                c.spool_speed_tank,
+            );
+            let (lp, tp) = (&d.load_path, &d.tank_port);
+            for (port, v) in [(lp.from, dv.load_from), (lp.to, dv.load_to), (tp.from, dv.tank_from)] {
+                if let Some(slot) = port_slot(port) {
+                    j[SPOOL][slot] += v;
+                }
+            }
+            j[SPOOL][SPOOL] = dv.position;
         }
     }
 }

@@ -926,6 +926,12 @@ impl PeriodAccumulator {
             t.v_relief += q.volume_relief_m3;
             t.note(r.after.y[t.slot]);
         }
+        if let Some(sp) = &mut self.spool {
+            // the driven spool's forces at the span's two ends (the peaks), its stall time
+            // from the start's state over the span, as the thesis solver's steps
+            sp.add(model, r.before, &model.pressures(r.before), r.motion, r.dt);
+            sp.add(model, r.after, &model.pressures(r.after), r.motion, 0.0);
+        }
         if let Some(inst) = &mut self.instrument {
             // linear between the accepted points, flows from the states there (docs/model.md)
             let u0 = Signals::at(model, r.before, &model.eval(r.before).flows);

@@ -39,13 +39,10 @@ pub struct Preset {
 impl Preset {
     /// The preset's case run with `solver` unless the file chain chooses one with its `solver`
     /// key: sweeps and the browser explorer prefer the adaptive solver, while a preset on its own
-    /// (and `simulate`) stays on the thesis Euler solver. A preset with the driven spool on
-    /// (`spool_flow_force_coefficient` > 0) stays on the thesis solver too, the only one that
-    /// runs it (docs/model.md "Driven spool and spool flow forces").
+    /// (and `simulate`) stays on the thesis Euler solver.
     pub fn case_preferring(&self, solver: Solver) -> Case {
         let mut case = self.case;
-        let driven_spool = case.params.rig.spool_flow_force > 0.0;
-        if !self.keys.iter().any(|k| k == "solver") && !driven_spool {
+        if !self.keys.iter().any(|k| k == "solver") {
             case.settings.solver = solver;
         }
         case

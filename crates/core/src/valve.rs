@@ -131,6 +131,21 @@ impl SpoolForces {
     }
 }
 
+/// The partial derivatives of the driven spool's velocity ([`SpoolDrive::velocity_partials`]),
+/// 1/s for the position and m/(s Pa) for the pressures.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SpoolPartials {
+    /// With respect to the pressure the load path drains (the switched volume).
+    pub load_from: f64,
+    /// With respect to the pressure the load path delivers to (the load line's node, or the fixed
+    /// load port, which has no state slot).
+    pub load_to: f64,
+    /// With respect to the pressure the tank port drains (the switched volume).
+    pub tank_from: f64,
+    /// With respect to the spool position itself.
+    pub position: f64,
+}
+
 impl SpoolDrive {
     /// The ports' flow forces with the drops of Eqs 2.14 and 2.16: Merritt's steady jet force
     /// (docs/model.md) on both ports at spool position `s` with port
@@ -174,6 +189,61 @@ impl SpoolDrive {
             }
             _ => 0.0,
         }
+    }
+
+    /// Eq 2.2 / 4.3 driven, differentiated: the partial derivatives of [`Self::velocity`] at
+    /// position `s` with port pressures `p`, on the branch the state is on (zero when held, at a
+    /// travel limit or stalled). v is linear in the net flow force f along a move (dv/df = v_t /
+    /// F_d,t toward tank, v_l / F_d,l toward load), and f = F_load - F_tank of [`Self::forces`]:
+    /// dF_l/dP_from = -dF_l/dP_to = K_f Cd A_l S with the series share S = b^2 / (a^2 + b^2),
+    /// dF_l/ds = K_f Cd dP (dA_l/ds) S (b^2 - a^2) / (a^2 + b^2) (a = Cd A_l varies with s),
+    /// dF_t/dP_from = K_f Cd A_t, dF_t/ds = K_f Cd (P_from - P_tank) dA_t/ds (Eq 2.6's chord
+    /// times the depth per travel).
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn velocity_partials(
+        &self,
+        env: &Env,
+        p: &Pressures,
+        s: f64,
+        motion: SpoolMotion,
+        x_max: f64,
+        v_load: f64,
+        v_tank: f64,
+    ) -> SpoolPartials {
+        let f = self.forces(env, p, s).toward_tank();
+        if self.velocity(s, motion, x_max, v_load, v_tank, f) == 0.0 {
+            return SpoolPartials::default();
+        }
+        // dv/df on the moving branch (the motion is a move: a hold's velocity is 0 above)
+        let k = match motion {
+            SpoolMotion::TowardTank => v_tank / self.drive_tank,
+            _ => v_load / self.drive_load,
+        };
+        let mut d = SpoolPartials::default();
+        let lp = &self.load_path;
+        let a_l = load_port_area(s, lp.port_height, lp.port_base);
+        let dp = p[lp.from.ix()] - (p[lp.to.ix()] + lp.crack);
+        if lp.route == Route::Valve && a_l > 0.0 && dp > 0.0 {
+            let (a, b) = (env.cd * a_l, lp.check_cda);
+            let share = b * b / (a * a + b * b);
+            let dp_gain = self.gain * a_l * share;
+            d.load_from = k * dp_gain;
+            d.load_to = -k * dp_gain;
+            // dA_l/ds = -b_l while the port is open (Eqs 2.4-2.5)
+            let da_l = -lp.port_base;
+            d.position += k * self.gain * dp * da_l * share * (b * b - a * a) / (a * a + b * b);
+        }
+        let tp = &self.tank_port;
+        let depth = tank_port_depth(s, tp.start, tp.depth_per_travel);
+        let a_t = tank_port_area(depth, tp.radius);
+        let dp_t = p[tp.from.ix()] - env.tank_pressure;
+        d.tank_from = -k * self.gain * a_t;
+        if depth > 0.0 {
+            let da_t = crate::valve::circular_segment_slope(tp.radius, depth) * tp.depth_per_travel;
+            d.position -= k * self.gain * dp_t * da_t;
+        }
+        d
     }
 
     /// Eq 2.2 / 4.3 driven, one thesis Euler step: [`Self::velocity`] from `s` with the

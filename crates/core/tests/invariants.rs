@@ -767,27 +767,35 @@ fn the_load_line_sits_at_the_load_pressure_plus_the_override_and_the_gas_smooths
 /// motion is imposed by its actuator, so the flow force's work goes to the actuator, not the
 /// fluid: the hydraulic ledger keeps its lines and still closes against the pump, on the
 /// soft switch, the locked control case and `twin`, at a drive of tens of newtons and at one the
-/// flow force overwhelms for part of the period (5 N on the control case).
+/// flow force overwhelms for part of the period (5 N on the control case), with the thesis Euler
+/// solver and with the adaptive solver (which steps the spool as a state).
 #[test]
 fn energy_ledger_closes_with_the_driven_spool() {
     for (name, drive) in [("baseline.toml", "20"), ("control.toml", "20"), ("control.toml", "5"), ("twin.toml", "50")] {
-        let off = case(name);
-        let r0 = simulate(&off).unwrap().report;
-        let mut c = off;
-        let sets = [
-            "spool_flow_force_coefficient=0.72".to_string(),
-            format!("spool_drive_force_tank_n={drive}"),
-            format!("spool_drive_force_load_n={drive}"),
-        ];
-        preset::apply_overrides(&mut c, &sets).unwrap();
-        let r = simulate(&c).unwrap().report;
-        let what = format!("{name} at {drive} N");
-        eprintln!(
-            "{what}: closure {:+.3e} (off {:+.3e}), efficiency {:.5} (off {:.5})",
-            r.closure_error_fraction, r0.closure_error_fraction, r.efficiency, r0.efficiency
-        );
-        assert!(r.closure_error_fraction.abs() < 1e-3, "{what}: closure {:e}", r.closure_error_fraction);
-        assert!(r.spool.is_some(), "{what}");
-        assert_ne!(r.efficiency.to_bits(), r0.efficiency.to_bits(), "{what}: the option changed nothing");
+        for solver in [Solver::Euler, Solver::Adaptive] {
+            let mut off = case(name);
+            off.settings.solver = solver;
+            let r0 = simulate(&off).unwrap().report;
+            let mut c = off;
+            let sets = [
+                "spool_flow_force_coefficient=0.72".to_string(),
+                format!("spool_drive_force_tank_n={drive}"),
+                format!("spool_drive_force_load_n={drive}"),
+            ];
+            preset::apply_overrides(&mut c, &sets).unwrap();
+            let r = simulate(&c).unwrap_or_else(|e| panic!("{name} {solver:?}: {e}")).report;
+            let what = format!("{name} at {drive} N, {solver:?}");
+            eprintln!(
+                "{what}: closure {:+.3e} (off {:+.3e}), efficiency {:.5} (off {:.5}), stall {:e} s",
+                r.closure_error_fraction,
+                r0.closure_error_fraction,
+                r.efficiency,
+                r0.efficiency,
+                r.spool.map_or(0.0, |s| s.stall_time_s)
+            );
+            assert!(r.closure_error_fraction.abs() < 1e-3, "{what}: closure {:e}", r.closure_error_fraction);
+            assert!(r.spool.is_some(), "{what}");
+            assert_ne!(r.efficiency.to_bits(), r0.efficiency.to_bits(), "{what}: the option changed nothing");
+        }
     }
 }

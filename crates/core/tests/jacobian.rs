@@ -8,7 +8,7 @@
 
 use softswitch_core::circuit::LoadPath;
 use softswitch_core::components::accumulator::LIFT_BAND;
-use softswitch_core::components::{MAX_STATES, node_slot};
+use softswitch_core::components::{MAX_STATES, SPOOL, node_slot};
 use softswitch_core::model::Model;
 use softswitch_core::preset::{apply_overrides, load};
 use softswitch_core::simulate::{Observer, Sample};
@@ -32,6 +32,9 @@ struct Where {
     disc_flow_force: bool,
     /// The load relief valve past cracking (rig option `load_line`).
     load_relief_open: bool,
+    /// The driven spool moving (rig option `spool_flow_force_coefficient`): off its travel
+    /// limits with a non-zero velocity.
+    spool_moving: bool,
 }
 
 impl Where {
@@ -51,7 +54,15 @@ impl Where {
             }),
             disc_flow_force: model.system().bodies_with_slots().any(|(ix, b)| b.flow_force.is_some() && y.y[ix] > 0.0),
             load_relief_open: c.roles.load_line.is_some_and(|n| y.y[node_slot(n)] > p.load_pressure),
+            spool_moving: false,
         }
+    }
+
+    /// [`Where::of`] at time `t`, with the driven spool's motion (it needs the commanded motion).
+    fn at(model: &Model, t: f64, y: &State) -> Self {
+        let mut w = Self::of(model, y);
+        w.spool_moving = model.c.spool_drive.is_some() && model.rhs(t, y).0.y[SPOOL] != 0.0;
+        w
     }
 
     fn any(&self) -> bool {
@@ -60,6 +71,7 @@ impl Where {
             || self.check_valve_open
             || self.accumulator_charged
             || self.load_relief_open
+            || self.spool_moving
     }
 }
 
@@ -73,7 +85,7 @@ struct Collect<'m> {
 impl Observer for Collect<'_> {
     fn observe(&mut self, s: &Sample) {
         self.n += 1;
-        if self.n % 7 == 0 || Where::of(self.model, s.state).any() {
+        if self.n % 7 == 0 || Where::at(self.model, s.t, s.state).any() {
             self.states.push((s.t, *s.state));
         }
     }
@@ -104,6 +116,13 @@ struct Checked {
     load_relief_open: usize,
     /// The largest |entry| of the load-line node's row and column, in nominal units.
     load_line_max_entry: f64,
+    /// States with the driven spool moving.
+    spool_moving: usize,
+    /// The largest |entry| of the driven spool's row (its own column included) while it
+    /// moves, in nominal units, and the largest relative error there.
+    spool_row_max_entry: f64,
+    /// The largest |entry| of the spool row's load-line column (rig option `load_line`).
+    spool_load_line_entry: f64,
 }
 
 fn preset(name: &str) -> Case {
@@ -127,16 +146,17 @@ fn check_case(name: &str, case: &Case) -> Checked {
     let nominal = model.nominal_scales();
     let mut checked = Checked::default();
     for (t, y) in &states {
-        let at = Where::of(&model, y);
+        let at = Where::at(&model, *t, y);
         checked.passive_moving += at.passive_moving as usize;
         checked.relief_open += at.relief_open as usize;
         checked.check_valve_open += at.check_valve_open as usize;
         checked.accumulator_charged += at.accumulator_charged as usize;
         checked.disc_flow_force += at.disc_flow_force as usize;
         checked.load_relief_open += at.load_relief_open as usize;
+        checked.spool_moving += at.spool_moving as usize;
         let accumulator = model.c.roles.accumulator.map_or(MAX_STATES, node_slot);
         let load_line = model.c.roles.load_line.map_or(MAX_STATES, node_slot);
-        let j = model.jacobian(y);
+        let j = model.jacobian(*t, y);
         let y0 = y.y;
         let len = y.len;
         let passive_x = model.c.roles.passive.map_or(MAX_STATES, |i| model.system().body_slot(i));
@@ -148,7 +168,10 @@ fn check_case(name: &str, case: &Case) -> Checked {
         // which one of the one-sided differences sees
         let mut diffs = [[[0.0; MAX_STATES]; MAX_STATES]; 3];
         let f0 = model.rhs(*t, y).0.y;
-        for col in 1..len {
+        // the driven spool's own column (its row alone: the nodes' spool column is left out,
+        // docs/solver.md, and is not compared)
+        let first = if model.c.spool_drive.is_some() { SPOOL } else { 1 };
+        for col in first..len {
             let d = 1e-7 * nominal[col].max(y0[col].abs());
             let (mut up, mut down) = (y0, y0);
             up[col] += d;
@@ -165,11 +188,16 @@ fn check_case(name: &str, case: &Case) -> Checked {
         for row in 0..len {
             let scaled = |m: &[[f64; MAX_STATES]; MAX_STATES], col: usize| m[row][col] * nominal[col] / nominal[row];
             let row_max = (0..len).map(|col| scaled(&diffs[0], col).abs()).fold(0.0, f64::max);
-            for col in 1..len {
+            for col in (if row == SPOOL { first } else { 1 })..len {
                 let a = scaled(&j, col);
+                // the differences' own rounding: a few ulps of the row's value over the step (an
+                // entry below it, such as the spool row's tank-port terms a hair past the port's
+                // start, differences to 0)
+                let step = 1e-7 * nominal[col].max(y0[col].abs());
+                let rounding = 4.0 * f64::EPSILON * f0[row].abs() / step * nominal[col] / nominal[row];
                 let close = |m: &[[f64; MAX_STATES]; MAX_STATES], rel: f64| {
                     let f = scaled(m, col);
-                    (a - f).abs() <= rel * f.abs() + 1e-9 * row_max + 1e-9
+                    (a - f).abs() <= rel * f.abs() + 1e-9 * row_max + 1e-9 + rounding
                 };
                 // a strongly curved entry (the lock port just open): the derivative lies between the
                 // one-sided differences
@@ -201,6 +229,13 @@ fn check_case(name: &str, case: &Case) -> Checked {
                 }
                 if load_line_entry {
                     checked.load_line_max_entry = checked.load_line_max_entry.max(a.abs());
+                }
+                if row == SPOOL && at.spool_moving {
+                    checked.spool_row_max_entry = checked.spool_row_max_entry.max(a.abs());
+                    checked.max_rel_new = checked.max_rel_new.max(rel);
+                    if col == load_line {
+                        checked.spool_load_line_entry = checked.spool_load_line_entry.max(a.abs());
+                    }
                 }
                 assert!(
                     close(&diffs[0], 1e-4) || close(&diffs[1], 2e-4) || close(&diffs[2], 2e-4) || between,
@@ -339,5 +374,35 @@ fn analytic_jacobian_matches_differences_with_the_load_line_on() {
         let c = check_case(&format!("{name} with the load line"), &case);
         assert!(c.states > 50 && c.load_relief_open > 50, "{name}: the load relief valve rarely open: {c:?}");
         assert!(c.load_line_max_entry > 0.0, "{name}: {c:?}");
+    }
+}
+
+/// The driven spool (docs/model.md "Driven spool and spool flow forces") on the baseline and the
+/// locked control case at K_f = 0.72 with drives of 20 N and 50 N, with and without the load
+/// line: its row (the switched volume's pressure, the load port's downstream pressure where it
+/// is a node, and its own position through A_t(s), A_l(s) and the load port's series share) on
+/// the branch the state is on, checked at every state the spool moves through (and the rest).
+#[test]
+fn analytic_jacobian_matches_differences_with_the_driven_spool() {
+    for name in ["baseline", "control"] {
+        for drive in ["20", "50"] {
+            for load_line in [false, true] {
+                let mut case = preset(name);
+                let sets = [
+                    "spool_flow_force_coefficient=0.72".to_string(),
+                    format!("spool_drive_force_tank_n={drive}"),
+                    format!("spool_drive_force_load_n={drive}"),
+                    format!("load_line={load_line}"),
+                ];
+                apply_overrides(&mut case, &sets).unwrap();
+                let what = format!("{name} at {drive} N, load line {load_line}");
+                let c = check_case(&what, &case);
+                assert!(c.states > 50 && c.spool_moving > 20, "{what}: the spool rarely moved: {c:?}");
+                assert!(c.spool_row_max_entry > 0.0, "{what}: {c:?}");
+                if load_line {
+                    assert!(c.spool_load_line_entry > 0.0, "{what}: no load-line column: {c:?}");
+                }
+            }
+        }
     }
 }

@@ -1,15 +1,15 @@
 //! The driven spool and the 3-way valve's flow forces (rig option `spool_flow_force_coefficient`,
 //! docs/model.md "Driven spool and spool flow forces"): off is the prescribed spool bit for bit,
 //! a huge drive force approaches the prescribed motion, the forces have the signs and sizes of
-//! the orifice flows they come from, an overwhelmed drive stalls, and the adaptive solver refuses
-//! the option.
+//! the orifice flows they come from, an overwhelmed drive stalls, and the adaptive solver (which
+//! steps the spool as a state) agrees with the thesis Euler solver.
 #![cfg(feature = "preset")]
 
 use softswitch_core::components::{SPOOL, node_slot};
 use softswitch_core::simulate::{Clock, simulate};
 use softswitch_core::solver::{adaptive, euler};
 use softswitch_core::valve::SpoolMotion;
-use softswitch_core::{Case, Error, Model, Solver, preset};
+use softswitch_core::{Case, Model, Solver, preset};
 use std::path::PathBuf;
 
 fn case(name: &str) -> Case {
@@ -213,10 +213,10 @@ fn the_report_carries_the_peak_spool_forces() {
     assert_eq!(sp.stall_time_s, 0.0, "50 N is never overwhelmed here: {sp:?}");
 }
 
-/// The keys' ranges, and the adaptive solver's refusal (it steps the spool as piecewise linear
-/// between port edges, which a state-dependent velocity breaks), naming the key and the way out.
+/// The keys' ranges are refused, naming the key and its bound; the adaptive solver (periodic
+/// and co-simulation stepping) accepts the option.
 #[test]
-fn bad_values_and_the_adaptive_solver_are_refused() {
+fn bad_values_are_refused_and_the_adaptive_solver_runs_the_option() {
     let base = case("baseline.toml");
     for (set, key, bound) in [
         ("spool_flow_force_coefficient=2.5", "spool_flow_force_coefficient", "2"),
@@ -230,17 +230,57 @@ fn bad_values_and_the_adaptive_solver_are_refused() {
     }
     let mut c = driven(&base, 0.72, 50.0);
     c.settings.solver = Solver::Adaptive;
-    for err in [
-        simulate(&c).map(|_| ()).unwrap_err(),
-        adaptive::advance::model(&c, &adaptive::Options::from_case(&c)).map(|_| ()).unwrap_err(),
-    ] {
-        assert!(matches!(err, Error::Unsupported { key: "spool_flow_force_coefficient", .. }), "{err:?}");
-        let text = err.to_string();
-        assert!(text.contains("spool_flow_force_coefficient") && text.contains("solver = \"euler\""), "{text}");
+    assert!(adaptive::supports(&c).is_ok());
+    assert!(adaptive::advance::model(&c, &adaptive::Options::from_case(&c)).is_ok());
+    let r = simulate(&c).unwrap_or_else(|e| panic!("{e}"));
+    assert!(r.report.spool.is_some());
+}
+
+/// The adaptive solver steps the driven spool as a state (its port edges and travel limits state
+/// events): on the baseline and the locked control case at K_f = 0.72 and 20 N it agrees with
+/// the thesis Euler solver within docs/solver.md's accuracy bar (0.1 pp of efficiency), the peak
+/// switched pressure within 2 % (the Euler step's own sampling of a sharp spike), the same
+/// verdict and, within a few per cent, the same peak flow forces.
+#[test]
+fn the_adaptive_solver_agrees_with_euler_on_the_driven_spool() {
+    for name in ["baseline.toml", "control.toml"] {
+        let mut c = driven(&case(name), 0.72, 20.0);
+        c.settings.solver = Solver::Euler;
+        let e = simulate(&c).unwrap_or_else(|e| panic!("{name}: {e}"));
+        c.settings.solver = Solver::Adaptive;
+        let a = simulate(&c).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let (re, ra) = (&e.report, &a.report);
+        let (se, sa) = (re.spool.unwrap(), ra.spool.unwrap());
+        eprintln!(
+            "{name}: efficiency euler {:.5} adaptive {:.5} ({:+.3} pp); peak {:.4} / {:.4} MPa; \
+             verdicts {:?} / {:?}; tank force {:.3} / {:.3} N, load force {:.3} / {:.3} N; \
+             stall {:e} / {:e} s; closure {:+.2e} / {:+.2e}; steps {} / {}",
+            re.efficiency,
+            ra.efficiency,
+            100.0 * (ra.efficiency - re.efficiency),
+            re.peak_switch_pressure_pa / 1e6,
+            ra.peak_switch_pressure_pa / 1e6,
+            re.verdict,
+            ra.verdict,
+            se.peak_tank_port_force_n,
+            sa.peak_tank_port_force_n,
+            se.peak_load_port_force_n,
+            sa.peak_load_port_force_n,
+            se.stall_time_s,
+            sa.stall_time_s,
+            re.closure_error_fraction,
+            ra.closure_error_fraction,
+            e.stats.steps,
+            a.stats.steps,
+        );
+        assert!((ra.efficiency - re.efficiency).abs() < 1e-3, "{name}: {} against {}", ra.efficiency, re.efficiency);
+        let peak = (ra.peak_switch_pressure_pa - re.peak_switch_pressure_pa).abs() / re.peak_switch_pressure_pa;
+        assert!(peak < 0.02, "{name}: peak {} against {}", ra.peak_switch_pressure_pa, re.peak_switch_pressure_pa);
+        assert_eq!(ra.verdict, re.verdict, "{name}");
+        let close = |x: f64, y: f64| (x - y).abs() <= 0.05 * y.abs().max(1e-3);
+        assert!(close(sa.peak_tank_port_force_n, se.peak_tank_port_force_n), "{name}: {sa:?} against {se:?}");
+        assert!(close(sa.peak_load_port_force_n, se.peak_load_port_force_n), "{name}: {sa:?} against {se:?}");
     }
-    // off, the adaptive solver runs as before
-    c.params.rig.spool_flow_force = 0.0;
-    assert!(simulate(&c).is_ok());
 }
 
 /// A written preset carries the keys and loads back to the same case.
@@ -260,10 +300,10 @@ fn presets_carry_the_keys() {
     assert_eq!(back.params, c.params);
 }
 
-/// Sweeps and the explorer prefer the adaptive solver where a preset leaves it open, but a
-/// preset that turns the driven spool on stays on the thesis solver, the only one that runs it.
+/// Sweeps and the explorer prefer the adaptive solver where a preset leaves it open, with the
+/// driven spool on too (the adaptive solver runs it); a chosen solver is kept.
 #[test]
-fn a_preset_with_the_driven_spool_stays_on_the_thesis_solver() {
+fn a_preset_with_the_driven_spool_follows_the_preferred_solver() {
     let dir = std::env::temp_dir().join(format!("softswitch-spool-prefer-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let base = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets/baseline.toml");
@@ -274,11 +314,10 @@ fn a_preset_with_the_driven_spool_stays_on_the_thesis_solver() {
     };
     let plain = file("plain.toml", "");
     let on = file("on.toml", "spool_flow_force_coefficient = 0.72\n");
-    let chosen = file("chosen.toml", "spool_flow_force_coefficient = 0.72\nsolver = \"adaptive\"\n");
+    let chosen = file("chosen.toml", "spool_flow_force_coefficient = 0.72\nsolver = \"euler\"\n");
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(plain.case_preferring(Solver::Adaptive).settings.solver, Solver::Adaptive);
-    assert_eq!(on.case_preferring(Solver::Adaptive).settings.solver, Solver::Euler);
-    let c = chosen.case_preferring(Solver::Euler);
-    assert_eq!(c.settings.solver, Solver::Adaptive, "a chosen solver is kept, and then refused");
-    assert!(matches!(simulate(&c), Err(Error::Unsupported { .. })));
+    assert_eq!(on.case_preferring(Solver::Adaptive).settings.solver, Solver::Adaptive);
+    assert_eq!(chosen.case_preferring(Solver::Adaptive).settings.solver, Solver::Euler, "a chosen solver is kept");
+    assert!(simulate(&on.case_preferring(Solver::Adaptive)).is_ok());
 }

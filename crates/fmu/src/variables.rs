@@ -30,11 +30,6 @@ pub const INPUT_KEYS: [&str; 2] = ["pump_flow_lpm", "load_pressure_mpa"];
 /// The run settings ([`Group::Run`]) the FMU uses: the adaptive solver's tolerances. The group's
 /// other keys (Euler step, period cap, steady-state tests) only concern periodic runs.
 pub const SOLVER_KEYS: [&str; 2] = ["rtol", "atol"];
-/// The keys of the driven spool (docs/model.md "Driven spool and spool flow forces"), which runs
-/// with the thesis solver only: the FMU steps with the adaptive solver, which refuses it, so they
-/// are not exposed (their value references stay reserved, like every unused key's).
-pub const THESIS_SOLVER_KEYS: [&str; 3] =
-    ["spool_flow_force_coefficient", "spool_drive_force_tank_n", "spool_drive_force_load_n"];
 
 /// One output, SI units.
 #[derive(Clone, Copy, Debug)]
@@ -132,7 +127,7 @@ pub enum Role {
 pub fn role(s: &ParamSpec) -> Role {
     if INPUT_KEYS.contains(&s.key) {
         Role::Input
-    } else if (s.group == Group::Run && !SOLVER_KEYS.contains(&s.key)) || THESIS_SOLVER_KEYS.contains(&s.key) {
+    } else if s.group == Group::Run && !SOLVER_KEYS.contains(&s.key) {
         Role::Unused
     } else {
         Role::Parameter
@@ -393,6 +388,13 @@ mod tests {
         assert!(xml.contains(&escape(&duty.allowed())), "the range is in the description");
         assert!(!xml.contains("name=\"time_step_s\"") && !xml.contains("name=\"max_periods\""));
         assert!(xml.contains("name=\"rtol\"") && xml.contains("name=\"atol\""));
+        // the driven spool's keys are parameters (the adaptive solver steps the option), at the
+        // value references their place in the key table gives them
+        for key in ["spool_flow_force_coefficient", "spool_drive_force_tank_n", "spool_drive_force_load_n"] {
+            let i = PARAM_SPECS.iter().position(|s| s.key == key).unwrap();
+            assert_eq!(role(&PARAM_SPECS[i]), Role::Parameter, "{key}");
+            assert!(xml.contains(&format!("name=\"{key}\" valueReference=\"{}\"", PARAM_VR_BASE + i as u32)), "{key}");
+        }
         assert_eq!(xml.matches("<ScalarVariable").count(), xml.matches("</ScalarVariable>").count());
         // the same case gives the same GUID; another start value another GUID
         assert_eq!(model_description(&case).1, guid);

@@ -291,17 +291,20 @@ struct Attempt<const N: usize> {
     integrals: Integrals,
 }
 
-/// Most edge events (a lock port's unlock point per locking piston).
-const MAX_EDGES: usize = MAX_BODIES;
+/// Most edge events: a lock port's unlock point per locking piston, and the driven spool's two
+/// port edges (the load port's x_l, the tank port's x_l + x_tt).
+const MAX_EDGES: usize = MAX_BODIES + 2;
 /// Events: each body's two stops (2 i: low, 2 i + 1: high, i its index in the system's bodies),
-/// then the edges of the restrictions ([`Law::edge`]: the lock ports' unlock points), then each
-/// node's cavitation floor.
-const N_EVENTS: usize = 2 * MAX_BODIES + MAX_EDGES + MAX_NODES;
+/// then the edges ([`Law::edge`]: the lock ports' unlock points; the driven spool's port edges),
+/// then each node's cavitation floor, then the driven spool's travel limits (0, then x_max).
+const N_EVENTS: usize = 2 * MAX_BODIES + MAX_EDGES + MAX_NODES + 2;
 const EV_EDGE: usize = 2 * MAX_BODIES;
 const EV_FLOOR: usize = EV_EDGE + MAX_EDGES;
+const EV_SPOOL: usize = EV_FLOOR + MAX_NODES;
 const INACTIVE: f64 = f64::MAX;
 
-/// The edges a model's moving bodies cross: (position slot, edge position), and how many.
+/// The edges a model's moving bodies cross: (position slot, edge position), and how many; the
+/// driven spool's port edges last (the prescribed spool's are time boundaries, [`Integrator::bound`]).
 fn edges(model: &Model) -> ([(usize, f64); MAX_EDGES], usize) {
     let sys = model.system();
     let mut e = [(0, 0.0); MAX_EDGES];
@@ -312,6 +315,12 @@ fn edges(model: &Model) -> ([(usize, f64); MAX_EDGES], usize) {
                 e[n] = (slot, x);
                 n += 1;
             }
+        }
+    }
+    if model.c.spool_drive.is_some() {
+        for x in [model.c.load_port_height, model.c.tank_start] {
+            e[n] = (SPOOL, x);
+            n += 1;
         }
     }
     (e, n)
@@ -364,25 +373,32 @@ const JAC_MAX_AGE: u32 = 20;
 
 /// LU factors of W = I - hg J with partial pivoting (in place, row permutation `perm`).
 ///
-/// The spool's row and column of J are zero (its motion is prescribed), so W is block diagonal
-/// with a 1 for the spool: only the 8x8 block of the other components is factored.
+/// With the prescribed spool its row and column of J are zero, so W is block diagonal with a 1
+/// for the spool: only the block of the other components is factored. The driven spool's row is
+/// not zero ([`Model::jacobian_into`]): then the whole matrix is.
 #[derive(Clone, Copy, Debug)]
 struct Lu<const N: usize> {
     m: Matrix<N>,
     perm: [usize; N],
     inv_diag: Vector<N>,
-    /// The block ends here ([`Model::len`]).
+    /// The block starts here ([`lu_start`]) ...
+    start: usize,
+    /// ... and ends here ([`Model::len`]).
     end: usize,
 }
 
-/// First index of the factored block (index 0, the spool, is the identity).
-const LU_START: usize = 1;
+/// First index of the factored block: 1 with the prescribed spool (index 0, the spool, is the
+/// identity), 0 with the driven spool.
+fn lu_start(model: &Model) -> usize {
+    if model.c.spool_drive.is_some() { 0 } else { 1 }
+}
 
 impl<const N: usize> Lu<N> {
     /// Factor W = I - hg `jac` in place (Gaussian elimination with partial pivoting) on the
     /// block past the spool, up to `end`. A zero pivot leaves a zero there; [`Lu::solve`] then
     /// produces non-finite values and the step is rejected.
     fn factor(&mut self, jac: &Matrix<N>, hg: f64, end: usize) {
+        let start = self.start;
         let m = &mut self.m;
         for (i, (wr, jr)) in m.iter_mut().zip(jac).enumerate().take(end) {
             for (wk, jk) in wr.iter_mut().zip(jr).take(end) {
@@ -394,7 +410,7 @@ impl<const N: usize> Lu<N> {
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
-        for k in LU_START..end {
+        for k in start..end {
             let mut piv = k;
             let mut best = libm::fabs(m[k][k]);
             for (i, row) in m.iter().enumerate().take(end).skip(k + 1) {
@@ -426,7 +442,7 @@ impl<const N: usize> Lu<N> {
         }
         let inv_diag = &mut self.inv_diag;
         *inv_diag = [0.0; N];
-        for (i, v) in inv_diag.iter_mut().enumerate().take(end).skip(LU_START) {
+        for (i, v) in inv_diag.iter_mut().enumerate().take(end).skip(start) {
             *v = 1.0 / m[i][i];
         }
         self.end = end;
@@ -436,15 +452,15 @@ impl<const N: usize> Lu<N> {
     fn solve(&self, b: &Vector<N>) -> Vector<N> {
         // outside the block W is the identity; inside, each x[i] is written before it is read
         let mut x = *b;
-        let end = self.end;
-        for i in LU_START..end {
+        let (start, end) = (self.start, self.end);
+        for i in start..end {
             let mut s = b[self.perm[i]];
-            for (mij, xj) in self.m[i][LU_START..i].iter().zip(&x[LU_START..i]) {
+            for (mij, xj) in self.m[i][start..i].iter().zip(&x[start..i]) {
                 s -= mij * xj;
             }
             x[i] = s;
         }
-        for i in (LU_START..end).rev() {
+        for i in (start..end).rev() {
             let mut s = x[i];
             for (mij, xj) in self.m[i][i + 1..end].iter().zip(&x[i + 1..end]) {
                 s -= mij * xj;
@@ -523,7 +539,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
             jac: [[0.0; N]; N],
             jac_valid: false,
             jac_age: 0,
-            lu: Lu { m: [[0.0; N]; N], perm: [0; N], inv_diag: [0.0; N], end: LU_START },
+            lu: Lu { m: [[0.0; N]; N], perm: [0; N], inv_diag: [0.0; N], start: lu_start(model), end: lu_start(model) },
             lu_hg: None,
             len: model.len(),
             edges: edges(model),
@@ -604,7 +620,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
         }
         self.stats.jacobians += 1;
         let len = self.len;
-        self.model.jacobian_into(&state(self.model, y0), &p0.eval, &mut self.jac);
+        self.model.jacobian_into(phase, &state(self.model, y0), &p0.eval, &mut self.jac);
         for (row, held) in self.jac.iter_mut().zip(m.frozen::<N>(self.model)).take(len) {
             if held {
                 *row = [0.0; N];
@@ -613,12 +629,12 @@ impl<'m, const N: usize> Integrator<'m, N> {
     }
 
     /// Forward-difference Jacobian of the hybrid right-hand side at `y0` (whose derivative is
-    /// `p0`); every column costs a right-hand side. The spool column is left out (its motion is
-    /// prescribed).
+    /// `p0`); every column costs a right-hand side. The spool column is left out unless the spool
+    /// is driven (the prescribed spool's motion depends on time alone).
     fn jacobian_fd(&mut self, phase: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) -> Matrix<N> {
         self.stats.jacobians += 1;
         let mut j = [[0.0; N]; N];
-        for col in 1..self.len {
+        for col in self.lu.start..self.len {
             let mut y = *y0;
             let mut d = 1e-7 * self.nominal[col];
             let rel = 1e-7 * libm::fabs(y0[col]);
@@ -626,7 +642,8 @@ impl<'m, const N: usize> Integrator<'m, N> {
                 d = rel;
             }
             // perturb away from the stops so the difference stays on one side of them
-            if self.model.system().body_at(col).is_some() && y0[col] > 0.5 * self.nominal[col] {
+            let stops = self.model.system().body_at(col).is_some() || col == SPOOL;
+            if stops && y0[col] > 0.5 * self.nominal[col] {
                 d = -d;
             }
             y[col] += d;
@@ -828,6 +845,13 @@ impl<'m, const N: usize> Integrator<'m, N> {
         for n in 0..sys.n_nodes {
             g[EV_FLOOR + n] = if m.clamps[n] { q[n] } else { y[node_slot(n)] - floor };
         }
+        // the driven spool's travel limits: it moves inside [0, x_max] and is held at either end
+        // (its velocity is 0 there, [`crate::valve::SpoolDrive::velocity`]), so each function
+        // stays >= 0 and fires only when a step runs past the limit
+        if model.c.spool_drive.is_some() {
+            g[EV_SPOOL] = y[SPOOL];
+            g[EV_SPOOL + 1] = model.c.spool_stroke - y[SPOOL];
+        }
         g
     }
 
@@ -966,10 +990,16 @@ impl<'m, const N: usize> Integrator<'m, N> {
         Ok(Accepted { att, h_used, reached, aim, sides })
     }
 
-    /// The spool's next time boundary from `phase` and spool position `spool` in `motion`.
+    /// The spool's next time boundary from `phase` and spool position `spool` in `motion`: the
+    /// next schedule breakpoint, or the instant the prescribed spool reaches a port edge or a
+    /// travel limit first. The driven spool's edges and limits are state events instead
+    /// ([`Integrator::events`]): its velocity depends on the state.
     fn bound(&self, phase: f64, spool: f64, motion: SpoolMotion, sched_next: f64) -> Bound {
         let c = &self.model.c;
         let mut b = Bound { h: sched_next - phase, phase: Some(sched_next), spool: None };
+        if c.spool_drive.is_some() {
+            return b;
+        }
         let v = valve::spool_velocity(spool, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
         let edges = [0.0, c.load_port_height, c.tank_start, c.spool_stroke];
         let mut best: Option<(f64, f64)> = None;
@@ -1015,7 +1045,7 @@ fn step_factor(err: f64, low_order: f64) -> f64 {
 fn is_release(k: usize, m: &Modes) -> bool {
     if k < EV_EDGE {
         m.bodies[k / 2] != Contact::Free
-    } else if k >= EV_FLOOR {
+    } else if (EV_FLOOR..EV_SPOOL).contains(&k) {
         m.clamps[k - EV_FLOOR]
     } else {
         false
@@ -1065,18 +1095,11 @@ fn settle_body<const N: usize>(model: &Model, y: &mut Vector<N>, m: &mut Modes, 
     }
 }
 
-/// Refuse what this solver does not implement: the driven spool (`spool_flow_force_coefficient`
-/// above 0), whose velocity depends on the state, while this solver steps the spool as
-/// piecewise linear between its port edges (`bound`); docs/model.md "Driven spool and spool flow
-/// forces".
-pub fn supports(case: &Case) -> Result<(), Error> {
-    if case.params.rig.spool_flow_force > 0.0 {
-        return Err(Error::Unsupported {
-            key: "spool_flow_force_coefficient",
-            solver: "adaptive",
-            hint: "the driven spool runs with the thesis solver only; use solver = \"euler\" (or set the key to 0)",
-        });
-    }
+/// Refuse what this solver does not implement ([`Error::Unsupported`]): at present nothing. It
+/// once refused the driven spool (`spool_flow_force_coefficient` above 0), which it now steps as
+/// a state with its port edges and travel limits as state events (docs/model.md "Driven spool
+/// and spool flow forces"); callers keep asking here, so a future limit has one place to live.
+pub fn supports(_case: &Case) -> Result<(), Error> {
     Ok(())
 }
 
@@ -1171,13 +1194,6 @@ impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
             let seg_phase = 0.5 * (phase + sched_next);
             let motion = sched.motion(seg_phase);
             let bound = it.bound(phase, y[SPOOL], motion, sched_next);
-            let s_mid = {
-                let v = valve::spool_velocity(y[SPOOL], motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
-                y[SPOOL] + 0.5 * bound.h * v
-            };
-            let load_open =
-                crate::components::load_path::load_port_area(s_mid, c.load_port_height, c.load_port_base) > 0.0;
-            let tank_open = s_mid > c.tank_start;
             let p0 = match fsal.take() {
                 Some(p) => p,
                 None => it.point(seg_phase, &y, &modes),
@@ -1186,6 +1202,17 @@ impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
             let t_now = period as f64 * period_len + phase;
             let Accepted { att, h_used, reached: reached_bound, aim, sides } =
                 it.accepted_step(seg_phase, &y, &p0, &modes, &bound, &mut h, &mut it_count, t_now, false)?;
+            // where the spool is over the step: the prescribed spool mid-segment, the driven one
+            // mid-step (its edges end steps, so a step is on one side of each)
+            let s_mid = if c.spool_drive.is_some() {
+                0.5 * (y[SPOOL] + att.y1[SPOOL])
+            } else {
+                let v = valve::spool_velocity(y[SPOOL], motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
+                y[SPOOL] + 0.5 * bound.h * v
+            };
+            let load_open =
+                crate::components::load_path::load_port_area(s_mid, c.load_port_height, c.load_port_base) > 0.0;
+            let tank_open = s_mid > c.tank_start;
             let y0 = y;
             let mut y1 = att.y1;
             let phase0 = phase;
@@ -1269,7 +1296,11 @@ impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
                                 if th > 0.0 { th } else { 0.0 },
                                 it.len,
                             );
-                            v[SPOOL] = y0[SPOOL] + (y1[SPOOL] - y0[SPOOL]) * th;
+                            // the prescribed spool moves linearly over a step; the driven
+                            // spool keeps the interpolant's value
+                            if c.spool_drive.is_none() {
+                                v[SPOOL] = y0[SPOOL] + (y1[SPOOL] - y0[SPOOL]) * th;
+                            }
                             state(model, &v)
                         };
                         let ph = phase0 + th * h_used;
@@ -1378,6 +1409,9 @@ fn apply_event<const N: usize>(
         } else if y[slot] < xu {
             y[slot] = xu;
         }
+    } else if k >= EV_SPOOL {
+        // the driven spool at a travel limit: land on it, where its velocity is 0
+        y[SPOOL] = if k == EV_SPOOL { 0.0 } else { model.c.spool_stroke };
     } else {
         let n = k - EV_FLOOR;
         let q = end.q[n];
