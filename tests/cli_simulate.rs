@@ -366,15 +366,14 @@ fn the_twin_reports_its_second_switch() {
     assert!(one.get("second_switch").is_none(), "{one}");
 }
 
-/// The driven spool with the adaptive solver is bad input (exit code 2, one line naming the key
-/// and the way out); with the thesis solver it runs and prints its flow forces.
+/// The driven spool runs with either solver and prints its flow forces.
 #[test]
-fn driven_spool_needs_the_thesis_solver() {
+fn driven_spool_runs_with_either_solver() {
     let set = ["--set", "spool_flow_force_coefficient=0.72"];
-    let o = softswitch(&[&["simulate", "presets/baseline.toml", "--solver", "adaptive"][..], &set[..]].concat());
-    assert_usage_error(&o, &["spool_flow_force_coefficient", "solver = \"euler\""]);
-    let o = softswitch(&[&["simulate", "presets/baseline.toml"][..], &set[..]].concat());
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let out = stdout(&o);
-    assert!(out.contains("Driven spool flow forces") && out.contains("peak tank port force"), "{out}");
+    for solver in ["euler", "adaptive"] {
+        let o = softswitch(&[&["simulate", "presets/baseline.toml", "--solver", solver][..], &set[..]].concat());
+        assert_eq!(o.status.code(), Some(0), "{solver}: {}", stderr(&o));
+        let out = stdout(&o);
+        assert!(out.contains("Driven spool flow forces") && out.contains("peak tank port force"), "{solver}: {out}");
+    }
 }

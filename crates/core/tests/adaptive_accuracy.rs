@@ -162,3 +162,29 @@ fn dense_output_samples_at_the_requested_interval() {
     // the piston moved and came back in the trace
     assert!(obs.samples.iter().any(|s| s.1 > case.params.unlock_distance()));
 }
+
+/// The driven spool (docs/model.md "Driven spool and spool flow forces", K_f = 0.72, 20 N) on
+/// the baseline and the locked control case: the adaptive solver, which steps the spool as a
+/// state with its port edges and travel limits as state events, inside the accuracy bar of the
+/// converged reference, whose Euler steps move the driven spool as section 2.3's do.
+#[test]
+fn driven_spool_within_bar() {
+    for name in ["baseline", "control"] {
+        let mut case = preset(name);
+        let sets = ["spool_flow_force_coefficient=0.72", "spool_drive_force_tank_n=20", "spool_drive_force_load_n=20"];
+        apply_overrides(&mut case, &sets.map(String::from)).unwrap();
+        let reference = euler_fine(&case, REFERENCE_TIME_STEP).unwrap();
+        let fast = Case { settings: Settings::fast(), ..case };
+        let out = simulate(&fast).unwrap();
+        assert!(out.report.steady_state_reached, "{name}: no cyclic steady state");
+        assert!(out.report.spool.is_some(), "{name}: the option was off");
+        let f = Figures::of(&out.report);
+        let d = Deviation::of(&f, &reference);
+        eprintln!(
+            "{name} with the driven spool: {d:?}, efficiency {} against {}, {} steps",
+            f.efficiency, reference.efficiency, out.stats.steps
+        );
+        assert!(d.within_bar(), "{name}: outside the accuracy bar: {d:?}\nadaptive {f:?}\nreference {reference:?}");
+        assert!(f.closure.abs() < 1e-4, "{name}: ledger closure {}", f.closure);
+    }
+}

@@ -8,16 +8,19 @@
 //!
 //! - **Time boundaries** (never stepped over): the breakpoints of Eq 4.3 ([`Schedule::breakpoints`]:
 //!   load delay end, t_off, t_off + t_d, the period boundary) and the instants the spool reaches
-//!   a port edge or a travel limit (0, x_l, x_l + x_tt, x_max). The spool moves at constant
-//!   speed between them, so these instants are computed, not searched for; the spool is snapped
-//!   onto the edge there. Port areas are therefore smooth inside every step, and the control
-//!   valve duty and the valve events t1-t4 are exact.
+//!   a port edge or a travel limit (0, x_l, x_l + x_tt, x_max). The prescribed spool moves at
+//!   constant speed between them, so these instants are computed, not searched for; the spool is
+//!   snapped onto the edge there. Port areas are therefore smooth inside every step, and the
+//!   control valve duty and the valve events t1-t4 are exact. The driven spool (rig option
+//!   `spool_flow_force_coefficient`) has a state-dependent velocity: it is stepped as a state,
+//!   with its Jacobian row, and its edges and limits are state events (below).
 //! - **State events** located on the step's cubic Hermite interpolant to [`EVENT_TIME_TOL`] and
 //!   then stepped to exactly: the piston reaching 0 or x_p,max and leaving a stop (Eq 2.28), the
 //!   two check-valve discs reaching their seat or their maximum lift and leaving them (Eq 2.35:
 //!   check-valve opening and closing), the lock port opening and closing (x_p = x_unlock, where
-//!   Eq 2.24's leakage changes branch and Eq 2.8's area starts), and a pressure reaching the
-//!   cavitation floor or leaving it.
+//!   Eq 2.24's leakage changes branch and Eq 2.8's area starts), a pressure reaching the
+//!   cavitation floor or leaving it, and the driven spool crossing a port edge (x_l, x_l + x_tt)
+//!   or reaching a travel limit (0, x_max, where it is held: its velocity is 0 there).
 //! - **Modes**: a body at a stop is held there (x and v frozen) while its acceleration pushes
 //!   into the stop, exactly what the thesis' clamp does step after step; a clamped pressure is
 //!   held at the floor while its net inflow is negative. The kinetic energy a piston stop

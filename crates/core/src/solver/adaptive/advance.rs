@@ -231,7 +231,21 @@ mod tests {
     /// periodic run's energies and peaks to well within the solver's tolerance.
     #[test]
     fn schedule_driven_stepper_matches_the_periodic_run() {
+        stepper_matches_the_periodic_run(Case::default());
+    }
+
+    /// The same with the driven spool (rig option `spool_flow_force_coefficient`, K_f = 0.72,
+    /// 20 N): its port edges and travel limits are state events here as in the periodic run.
+    #[test]
+    fn schedule_driven_stepper_matches_the_periodic_run_with_the_driven_spool() {
         let mut case = Case::default();
+        case.params.rig.spool_flow_force = 0.72;
+        case.params.rig.spool_drive_force_tank = 20.0;
+        case.params.rig.spool_drive_force_load = 20.0;
+        stepper_matches_the_periodic_run(case);
+    }
+
+    fn stepper_matches_the_periodic_run(mut case: Case) {
         case.settings.max_periods = 3;
         case.settings.solver = crate::Solver::Adaptive;
         let opts = Options::from_case(&case);
