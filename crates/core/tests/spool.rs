@@ -238,9 +238,9 @@ fn bad_values_are_refused_and_the_adaptive_solver_runs_the_option() {
 
 /// The adaptive solver steps the driven spool as a state (its port edges and travel limits state
 /// events): on the baseline and the locked control case at K_f = 0.72 and 20 N it agrees with
-/// the thesis Euler solver within docs/solver.md's accuracy bar (0.1 pp of efficiency), the peak
-/// switched pressure within 2 % (the Euler step's own sampling of a sharp spike), the same
-/// verdict and, within a few per cent, the same peak flow forces.
+/// the thesis Euler solver within docs/solver.md's accuracy bar (0.1 pp of efficiency, peaks
+/// within 1 %, the same verdict) and, within 5 %, the same peak flow forces (sampled at step ends
+/// by the adaptive solver, every 1 us by Euler).
 #[test]
 fn the_adaptive_solver_agrees_with_euler_on_the_driven_spool() {
     for name in ["baseline.toml", "control.toml"] {
@@ -275,7 +275,7 @@ fn the_adaptive_solver_agrees_with_euler_on_the_driven_spool() {
         );
         assert!((ra.efficiency - re.efficiency).abs() < 1e-3, "{name}: {} against {}", ra.efficiency, re.efficiency);
         let peak = (ra.peak_switch_pressure_pa - re.peak_switch_pressure_pa).abs() / re.peak_switch_pressure_pa;
-        assert!(peak < 0.02, "{name}: peak {} against {}", ra.peak_switch_pressure_pa, re.peak_switch_pressure_pa);
+        assert!(peak < 0.01, "{name}: peak {} against {}", ra.peak_switch_pressure_pa, re.peak_switch_pressure_pa);
         assert_eq!(ra.verdict, re.verdict, "{name}");
         let close = |x: f64, y: f64| (x - y).abs() <= 0.05 * y.abs().max(1e-3);
         assert!(close(sa.peak_tank_port_force_n, se.peak_tank_port_force_n), "{name}: {sa:?} against {se:?}");
