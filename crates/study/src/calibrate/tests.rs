@@ -250,7 +250,9 @@ fn verdicts_agree_with_the_rows_they_should() {
 /// fitted key the same in every case (or the file would be refused).
 #[test]
 fn the_shipped_calibrations_load() {
-    for (name, keys) in [("thesis", 4), ("hose", 5), ("leakage", 5), ("rig", 6), ("instrument", 6)] {
+    for (name, keys) in
+        [("thesis", 4), ("hose", 5), ("leakage", 5), ("rig", 6), ("instrument", 6), ("load-line", 5), ("spool", 6)]
+    {
         let s = spec::load(&repo().join(format!("presets/calibrate/{name}.toml"))).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(s.cases.len(), 12, "{name}");
         assert_eq!(s.parameters.len(), keys, "{name}");
