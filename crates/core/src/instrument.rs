@@ -75,7 +75,7 @@ impl InstrumentParams {
 
 /// A period's figures as the rig's instruments report them (thesis section 4.1 computes its
 /// Table 4.3 and 4.5 values from these readings). Pressures absolute, like the model's.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct AsMeasured {
     /// Eq 4.1 from the readings, pressures from the tank line: mean load-pressure reading times

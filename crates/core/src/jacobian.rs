@@ -123,15 +123,7 @@ impl Model {
         // Eq 2.2 / 4.3 driven: the spool's row (zero for the prescribed spool)
         if let Some(d) = &self.c.spool_drive {
             let c = &self.c;
-            let dv = d.velocity_partials(
-                env,
-                &p,
-                y.y[SPOOL],
-                self.motion(t),
-                c.spool_stroke,
-                c.spool_speed_load,
-                c.spool_speed_tank,
-            );
+            let dv = d.velocity_partials(env, &p, y.y[SPOOL], self.motion(t));
             let (lp, tp) = (&d.load_path, &d.tank_port);
             for (port, v) in [(lp.from, dv.load_from), (lp.to, dv.load_to), (tp.from, dv.tank_from)] {
                 if let Some(slot) = port_slot(port) {

@@ -259,7 +259,7 @@ pub struct CycleReport {
 /// The load line over one period (rig option `load_line`, docs/model.md "Rig load line"):
 /// its pressure, which sits above the load pressure by the relief valve's override, and the
 /// volume its relief valve passed (what the rig's gear meter reads).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct LoadLineReport {
     /// Time mean of the load-line pressure, Pa absolute.
@@ -339,7 +339,7 @@ impl SpoolReport {
             }
             _ => false,
         };
-        if moving && d.velocity(s, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank, net) == 0.0 {
+        if moving && d.velocity(s, motion, net) == 0.0 {
             self.stall_time_s += dt;
         }
     }

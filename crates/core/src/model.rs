@@ -89,6 +89,9 @@ impl Coeffs {
                 drive_load: p.rig.spool_drive_force_load,
                 load_path,
                 tank_port,
+                stroke: x_max,
+                speed_load: x_max / p.load_transition,
+                speed_tank: x_max / p.tank_transition,
             }
         });
         Ok(Coeffs {
@@ -369,7 +372,7 @@ impl Model {
             None => valve::spool_velocity(s, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank),
             Some(d) => {
                 let f = d.forces(&c.env, p, s).toward_tank();
-                d.velocity(s, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank, f)
+                d.velocity(s, motion, f)
             }
         }
     }

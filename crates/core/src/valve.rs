@@ -111,6 +111,12 @@ pub struct SpoolDrive {
     pub load_path: LoadPath,
     /// The valve's tank port (Eqs 2.4, 2.6).
     pub tank_port: TankPort,
+    /// Spool stroke x_max (its travel limits are 0 and this), m.
+    pub stroke: f64,
+    /// Eq 2.2's speed toward load with no flow force, v_l, m/s.
+    pub speed_load: f64,
+    /// Eq 2.2's speed toward tank with no flow force, v_t, m/s.
+    pub speed_tank: f64,
 }
 
 /// The flow forces on the spool's two ports at one instant, N: each the magnitude of the force
@@ -151,9 +157,9 @@ impl SpoolDrive {
     /// (docs/model.md) on both ports at spool position `s` with port
     /// pressures `p`: F = K_f Cd A(s) dP_port. The load port's drop is its share of the series
     /// path's (Eq 2.16): with a = Cd A_l and b the check valve's Cd*A, the same flow through both
-    /// gives dP_l = dP b^2 / (a^2 + b^2), dP = P_switch - P_to - P_ll (P_to the load, or the load line's node); 0 with the port closed,
-    /// no flow (dP <= 0, the check valve shut) or the check-valve circuit (no flow through the
-    /// valve's load port).
+    /// gives dP_l = dP b^2 / (a^2 + b^2), dP = P_switch - P_to - P_ll (P_to the load, or the
+    /// load line's node); 0 with the port closed, no flow (dP <= 0, the check valve shut) or the
+    /// check-valve circuit (no flow through the valve's load port).
     #[inline]
     pub fn forces(&self, env: &Env, p: &Pressures, s: f64) -> SpoolForces {
         let lp = &self.load_path;
@@ -177,14 +183,14 @@ impl SpoolDrive {
     /// opposing force exceeds its drive stalls at 0 (never reverses: that would need the spool's
     /// mass and spring rate, which the data do not give); held on hold and at the travel limits.
     #[inline]
-    pub fn velocity(&self, s: f64, motion: SpoolMotion, x_max: f64, v_load: f64, v_tank: f64, f: f64) -> f64 {
+    pub fn velocity(&self, s: f64, motion: SpoolMotion, f: f64) -> f64 {
         match motion {
             SpoolMotion::TowardLoad if s > 0.0 => {
-                let v = v_load * (1.0 - f / self.drive_load);
+                let v = self.speed_load * (1.0 - f / self.drive_load);
                 if v > 0.0 { -v } else { 0.0 }
             }
-            SpoolMotion::TowardTank if s < x_max => {
-                let v = v_tank * (1.0 + f / self.drive_tank);
+            SpoolMotion::TowardTank if s < self.stroke => {
+                let v = self.speed_tank * (1.0 + f / self.drive_tank);
                 if v > 0.0 { v } else { 0.0 }
             }
             _ => 0.0,
@@ -200,25 +206,15 @@ impl SpoolDrive {
     /// dF_t/dP_from = K_f Cd A_t, dF_t/ds = K_f Cd (P_from - P_tank) dA_t/ds (Eq 2.6's chord
     /// times the depth per travel).
     #[inline]
-    #[allow(clippy::too_many_arguments)]
-    pub fn velocity_partials(
-        &self,
-        env: &Env,
-        p: &Pressures,
-        s: f64,
-        motion: SpoolMotion,
-        x_max: f64,
-        v_load: f64,
-        v_tank: f64,
-    ) -> SpoolPartials {
+    pub fn velocity_partials(&self, env: &Env, p: &Pressures, s: f64, motion: SpoolMotion) -> SpoolPartials {
         let f = self.forces(env, p, s).toward_tank();
-        if self.velocity(s, motion, x_max, v_load, v_tank, f) == 0.0 {
+        if self.velocity(s, motion, f) == 0.0 {
             return SpoolPartials::default();
         }
         // dv/df on the moving branch (the motion is a move: a hold's velocity is 0 above)
         let k = match motion {
-            SpoolMotion::TowardTank => v_tank / self.drive_tank,
-            _ => v_load / self.drive_load,
+            SpoolMotion::TowardTank => self.speed_tank / self.drive_tank,
+            _ => self.speed_load / self.drive_load,
         };
         let mut d = SpoolPartials::default();
         let lp = &self.load_path;
@@ -250,24 +246,13 @@ impl SpoolDrive {
     /// start-of-step pressures `p` (section 2.3: the spool first), then the travel limits, as
     /// [`spool_step`].
     #[inline]
-    #[allow(clippy::too_many_arguments)]
-    pub fn step(
-        &self,
-        env: &Env,
-        p: &Pressures,
-        s: f64,
-        motion: SpoolMotion,
-        x_max: f64,
-        v_load: f64,
-        v_tank: f64,
-        dt: f64,
-    ) -> f64 {
+    pub fn step(&self, env: &Env, p: &Pressures, s: f64, motion: SpoolMotion, dt: f64) -> f64 {
         if motion == SpoolMotion::Hold {
             return s;
         }
         let f = self.forces(env, p, s).toward_tank();
-        let n = s + self.velocity(s, motion, x_max, v_load, v_tank, f) * dt;
-        n.clamp(0.0, x_max)
+        let n = s + self.velocity(s, motion, f) * dt;
+        n.clamp(0.0, self.stroke)
     }
 }
 

@@ -81,7 +81,7 @@ pub fn step_into(model: &Model, phase: f64, dt: f64, y: &State, out: &mut StepOu
     let (s, x_max, v_l, v_t) = (y.y[SPOOL], c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
     let spool = match &c.spool_drive {
         None => valve::spool_step(s, motion, x_max, v_l, v_t, dt),
-        Some(d) => d.step(&c.env, p_old, s, motion, x_max, v_l, v_t, dt),
+        Some(d) => d.step(&c.env, p_old, s, motion, dt),
     };
     // 2-3. areas and flows: new spool, old pressures and positions
     let next = &mut out.next;

@@ -119,27 +119,10 @@ pub fn optional_columns(optional: Optional) -> Vec<String> {
     };
     let mut c = Vec::new();
     if optional.as_measured {
-        let zero = softswitch_core::instrument::AsMeasured {
-            efficiency: 0.0,
-            flow_duty: 0.0,
-            pressure_spike_pa: 0.0,
-            model_pressure_spike_pa: 0.0,
-            peak_switch_pressure_pa: 0.0,
-            volume_load_m3: 0.0,
-            volume_pump_m3: 0.0,
-            samples: 0,
-        };
-        c.extend(names(flatten(&zero), "as_measured"));
+        c.extend(names(flatten(&softswitch_core::instrument::AsMeasured::default()), "as_measured"));
     }
     if optional.load_line {
-        let zero = softswitch_core::metrics::LoadLineReport {
-            mean_pressure_pa: 0.0,
-            min_pressure_pa: 0.0,
-            max_pressure_pa: 0.0,
-            ripple_pa: 0.0,
-            volume_relief_m3: 0.0,
-        };
-        c.extend(names(flatten(&zero), "load_line"));
+        c.extend(names(flatten(&softswitch_core::metrics::LoadLineReport::default()), "load_line"));
     }
     c
 }
