@@ -122,7 +122,6 @@ impl Model {
 
         // Eq 2.2 / 4.3 driven: the spool's row (zero for the prescribed spool)
         if let Some(d) = &self.c.spool_drive {
-            let c = &self.c;
             let dv = d.velocity_partials(env, &p, y.y[SPOOL], self.motion(t));
             let (lp, tp) = (&d.load_path, &d.tank_port);
             for (port, v) in [(lp.from, dv.load_from), (lp.to, dv.load_to), (tp.from, dv.tank_from)] {
