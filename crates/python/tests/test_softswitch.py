@@ -98,15 +98,8 @@ def test_report_equals_the_cli_json_to_the_last_bit(preset, kwargs, sets, solver
 
 # The trace columns of components only some circuits have.
 # columns a run has only with the component (a circuit's, or a rig option's: the load line)
-COMPONENT_COLUMNS = {
-    "x_passive_m",
-    "v_passive_ms",
-    "q_relief_m3s",
-    "p_accumulator_pa",
-    "q_accumulator_m3s",
-    "p_load_line_pa",
-    "q_load_relief_m3s",
-}
+COMPONENT_COLUMNS = {"x_passive_m", "v_passive_ms", "q_relief_m3s", "p_accumulator_pa", "q_accumulator_m3s"}
+COMPONENT_COLUMNS |= {"p_load_line_pa", "q_load_relief_m3s"}
 
 
 def test_trace_columns_are_si_arrays_with_docs():
