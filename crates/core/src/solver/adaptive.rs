@@ -453,9 +453,18 @@ impl<const N: usize> Lu<N> {
 
     /// Solve W x = b.
     fn solve(&self, b: &Vector<N>) -> Vector<N> {
+        // the block's start as a constant, so each loop compiles as it did before the driven
+        // spool made it a choice (a run-time start cost the prescribed spool 8 % more
+        // instructions per adaptive run)
+        if self.start == 0 { self.solve_from::<0>(b) } else { self.solve_from::<1>(b) }
+    }
+
+    /// [`Lu::solve`] with the block starting at `START`.
+    #[inline(always)]
+    fn solve_from<const START: usize>(&self, b: &Vector<N>) -> Vector<N> {
         // outside the block W is the identity; inside, each x[i] is written before it is read
         let mut x = *b;
-        let (start, end) = (self.start, self.end);
+        let (start, end) = (START, self.end);
         for i in start..end {
             let mut s = b[self.perm[i]];
             for (mij, xj) in self.m[i][start..i].iter().zip(&x[start..i]) {
