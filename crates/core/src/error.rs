@@ -34,17 +34,6 @@ pub enum Error {
         /// What relation is broken.
         what: &'static str,
     },
-    /// An option the chosen solver does not implement (the driven spool with the adaptive
-    /// solver, docs/model.md "Driven spool and spool flow forces").
-    #[error("{key} > 0 is not supported by the {solver} solver: {hint}")]
-    Unsupported {
-        /// Preset key of the option.
-        key: &'static str,
-        /// The solver that refuses it.
-        solver: &'static str,
-        /// What to do instead.
-        hint: &'static str,
-    },
     /// The state became NaN or infinite.
     #[error("numerical blow-up at t = {t:.6} s: state is not finite ({state})")]
     NonFinite {

@@ -230,7 +230,6 @@ fn bad_values_are_refused_and_the_adaptive_solver_runs_the_option() {
     }
     let mut c = driven(&base, 0.72, 50.0);
     c.settings.solver = Solver::Adaptive;
-    assert!(adaptive::supports(&c).is_ok());
     assert!(adaptive::advance::model(&c, &adaptive::Options::from_case(&c)).is_ok());
     let r = simulate(&c).unwrap_or_else(|e| panic!("{e}"));
     assert!(r.report.spool.is_some());

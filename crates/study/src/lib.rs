@@ -77,7 +77,6 @@ impl ErrorKind {
             ErrorKind::InvalidResult
         } else if e.downcast_ref::<UsageError>().is_some()
             || e.downcast_ref::<softswitch_core::preset::PresetError>().is_some()
-            || matches!(e.downcast_ref::<softswitch_core::Error>(), Some(softswitch_core::Error::Unsupported { .. }))
         {
             ErrorKind::BadInput
         } else if e.downcast_ref::<runner::Interrupted>().is_some() {

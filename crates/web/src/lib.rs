@@ -60,7 +60,7 @@ impl From<PresetError> for Problem {
 /// The key a validation error is about: the one it names, or the first known key in its text.
 fn key_of(e: &Error, overrides: &Map<String, Value>) -> Option<String> {
     match e {
-        Error::InvalidParam { key, .. } | Error::Unsupported { key, .. } => Some((*key).to_string()),
+        Error::InvalidParam { key, .. } => Some((*key).to_string()),
         Error::Inconsistent { what } => {
             let named: Vec<&str> = PARAM_SPECS.iter().map(|s| s.key).filter(|k| what.contains(k)).collect();
             named.iter().find(|k| overrides.contains_key(**k)).or(named.first()).map(|k| k.to_string())

@@ -1107,18 +1107,9 @@ fn settle_body<const N: usize>(model: &Model, y: &mut Vector<N>, m: &mut Modes, 
     }
 }
 
-/// Refuse what this solver does not implement ([`Error::Unsupported`]): at present nothing. It
-/// once refused the driven spool (`spool_flow_force_coefficient` above 0), which it now steps as
-/// a state with its port edges and travel limits as state events (docs/model.md "Driven spool
-/// and spool flow forces"); callers keep asking here, so a future limit has one place to live.
-pub fn supports(_case: &Case) -> Result<(), Error> {
-    Ok(())
-}
-
 /// Simulate a case to cyclic steady state with the adaptive solver, showing each accepted step
 /// to `obs`. Same report as the thesis solver's [`crate::simulate::simulate_with`].
 pub fn simulate_with<O: Observer>(case: &Case, opts: &Options, obs: &mut O) -> Result<Outcome, Error> {
-    supports(case)?;
     let mut model = Model::new(case)?;
     model.set_laminar_pressure(opts.laminar_pressure);
     let model = model;

@@ -38,7 +38,6 @@ fn constant_schedule(motion: SpoolMotion) -> Schedule {
 
 /// The model of `case` as the adaptive solver integrates it (its laminar orifice core).
 pub fn model(case: &Case, opts: &Options) -> Result<Model, Error> {
-    super::supports(case)?;
     let mut m = Model::new(case)?;
     m.set_laminar_pressure(opts.laminar_pressure);
     Ok(m)
