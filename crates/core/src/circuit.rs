@@ -24,7 +24,7 @@
 use crate::components::accumulator::{GasCharge, Inlet};
 use crate::components::check_valve::{self, CheckValve};
 use crate::components::leakage::{BackGap, FrontGap, LeakGeometry, annulus_conductance};
-use crate::components::load_line::{self, LoadRelief};
+use crate::components::load_line;
 use crate::components::load_path::LoadPath as LoadPathLaw;
 use crate::components::lock_port::{self, LockPort};
 use crate::components::pump::Pump;
@@ -32,7 +32,7 @@ use crate::components::pump_leakage::PumpLeakage;
 use crate::components::relief::Relief;
 use crate::components::tank_port::{self, TankPort};
 use crate::components::volume::{Compliance, Volume};
-use crate::components::{Port, Restriction, System, locking_piston, passive};
+use crate::components::{Line, Port, Restriction, System, locking_piston, passive};
 use crate::fluid::BulkModulus;
 use crate::params::Params;
 
@@ -355,7 +355,12 @@ impl Circuit {
             s.restrictions(&mut sys, &p2, b, &mut roles);
         }
         if comps.relief_valve {
-            sys.add(Restriction::Relief(Relief { from: switch, gain: p.relief.gain, crack: p.relief.crack_pressure }));
+            sys.add(Restriction::Relief(Relief {
+                from: switch,
+                gain: p.relief.gain,
+                crack: p.relief.crack_pressure,
+                line: Line::ReliefValve,
+            }));
             roles.relief = Some(sys.n_restrictions - 1);
         }
         if let Some(to) = accumulator {
@@ -369,7 +374,7 @@ impl Circuit {
         if let Some(from) = load_line {
             // cracking at the case's load pressure, so `load_pressure_mpa` keeps its meaning
             let crack = p.load_pressure - p.tank_pressure;
-            sys.add(Restriction::LoadRelief(LoadRelief { from, gain: ll.relief_gain, crack }));
+            sys.add(Restriction::Relief(Relief { from, gain: ll.relief_gain, crack, line: Line::Load }));
             roles.load_relief = Some(sys.n_restrictions - 1);
             roles.load_line = from.node_index();
         }

@@ -637,7 +637,7 @@ fn the_load_line_is_one_node_and_one_relief_valve_and_off_is_the_thesis_model() 
         assert_eq!(relief.ports(), (ll, Port::TANK));
         assert_eq!(relief.line(), Line::Load);
         match relief {
-            Restriction::LoadRelief(r) => {
+            Restriction::Relief(r) => {
                 assert_eq!(r.crack, p.load_pressure - p.tank_pressure, "{name}: cracks at the load pressure");
                 assert!((r.gain - 50e-3 / 60.0 / 1e6).abs() < 1e-9 * r.gain);
             }

@@ -10,20 +10,18 @@
 //!   P_L. No orifice between the line and the accumulator: on the rig the accumulator sits on a
 //!   tee of the load line, whose bore passes the line's few L/min at a negligible drop, so the
 //!   gas and the line share one pressure (our reading of Fig 3.13);
-//! - a **restriction** ([`LoadRelief`]): the relief valve from the node to tank, the linear law
-//!   of [`super::relief`], Q = K (P_L - P_tank - P_crack) past cracking, cracking at the case's
+//! - a **restriction**: the relief valve from the node to tank, a [`super::relief::Relief`] (its
+//!   linear law Q = K (P_L - P_tank - P_crack) past cracking) booked on [`super::Line::Load`], cracking at the case's
 //!   load pressure, so the line sits at that pressure plus the override Q / K. The gear meter and
 //!   the cooling coil are in series with it and take nothing the model needs: the meter reads its
 //!   flow, the coil returns it to tank.
 //!
 //! The energy the relief valve takes from the line, (P_L - P_tank) Q_relief, is what the load
 //! receives (Eq 4.1's numerator as the rig measures it: load pressure times the gear meter's
-//! flow, downstream of the accumulator): its ledger line is [`Line::Load`].
+//! flow, downstream of the accumulator): its ledger line is [`super::Line::Load`].
 
 use super::accumulator::GasCharge;
-use super::relief;
 use super::volume::{Compliance, Volume};
-use super::{Env, Law, Line, Partials, Port, Pressures, port_slot};
 use crate::fluid::BulkModulus;
 use crate::params::LoadLineParams;
 
@@ -37,39 +35,4 @@ pub fn node(l: &LoadLineParams, atmospheric: f64, oil: BulkModulus) -> Volume {
         Compliance::Oil
     };
     Volume { name: "load line", key: "load_line", base: l.volume, bulk: oil, law }
-}
-
-/// The load relief valve: from the load-line node to tank.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LoadRelief {
-    /// The load-line node.
-    pub from: Port,
-    /// Pressure-flow gain K, m^3/(s Pa).
-    pub gain: f64,
-    /// Cracking pressure over tank, Pa: the case's load pressure less the tank's.
-    pub crack: f64,
-}
-
-impl Law for LoadRelief {
-    fn ports(&self) -> (Port, Port) {
-        (self.from, Port::TANK)
-    }
-
-    /// The relief valve's linear law past cracking ([`relief::flow`]; our model, as the
-    /// `relief` circuit's).
-    #[inline(always)]
-    fn flow(&self, env: &Env, p: &Pressures, _y: &[f64], _area: f64) -> f64 {
-        relief::flow(self.gain, p[self.from.ix()], env.tank_pressure, self.crack)
-    }
-
-    fn partials(&self, env: &Env, p: &Pressures, _y: &[f64], _area: f64) -> Partials {
-        let mut d = Partials::default();
-        d.push(port_slot(self.from), relief::flow_slope(self.gain, p[self.from.ix()], env.tank_pressure, self.crack));
-        d
-    }
-
-    /// Its throttling (P_L - P_tank) Q is the energy the load takes: the delivered line.
-    fn line(&self) -> Line {
-        Line::Load
-    }
 }

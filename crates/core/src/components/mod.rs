@@ -254,7 +254,7 @@ pub trait Law {
     /// the load-line node (rig option `load_line`). Its flow is counted in that line's volume;
     /// its delivered energy (P_load - P_tank) Q is booked to the line only when it ends at the
     /// fixed port, since with the load line the load relief valve delivers
-    /// ([`load_line::LoadRelief`]).
+    /// ([`load_line`]: a [`relief::Relief`] booked on [`Line::Load`]).
     fn delivers(&self) -> Option<Line> {
         None
     }
@@ -321,10 +321,9 @@ restrictions! {
     FrontGap(leakage::FrontGap) = "Leakage past the piston's front land (Eq 2.23).",
     LockPort(lock_port::LockPort) = "The lock port through the sleeve holes (Eqs 2.8, 2.19, 4.2).",
     BackGap(leakage::BackGap) = "Leakage past the piston's rear land (Eq 2.24).",
-    Relief(relief::Relief) = "A relief valve.",
+    Relief(relief::Relief) = "A relief valve (on the switched volume, or the rig's load relief valve).",
     AccumulatorInlet(accumulator::Inlet) = "The orifice from the switched volume into an accumulator (Eq 2.3).",
     PumpLeakage(pump_leakage::PumpLeakage) = "The pump's laminar leakage to tank (a rig option).",
-    LoadRelief(load_line::LoadRelief) = "The load relief valve from the load-line node to tank (rig option `load_line`).",
 }
 
 /// What the hot loop reads of a restriction without dispatching on its type: its ports and its

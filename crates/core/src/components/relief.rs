@@ -17,6 +17,10 @@ pub struct Relief {
     pub gain: f64,
     /// Cracking pressure over tank, Pa.
     pub crack: f64,
+    /// The ledger line its throttling (P_from - P_tank) Q goes to: [`Line::ReliefValve`] on the
+    /// switched volume; [`Line::Load`] as the rig's load relief valve (rig option `load_line`,
+    /// [`super::load_line`]), whose throttling is the energy the load takes.
+    pub line: Line,
 }
 
 /// Relief flow to tank at pressure `p`, m^3/s.
@@ -46,6 +50,6 @@ impl Law for Relief {
         d
     }
     fn line(&self) -> Line {
-        Line::ReliefValve
+        self.line
     }
 }
