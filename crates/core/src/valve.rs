@@ -137,6 +137,25 @@ impl SpoolForces {
     }
 }
 
+/// The ports' open areas and pressure drops at one spool position (the driven spool's flow
+/// forces and their partials are made of them).
+#[derive(Clone, Copy, Debug)]
+struct PortDrops {
+    /// Load port area A_l, m^2.
+    a_l: f64,
+    /// Drop over the load path's cracking, P_from - (P_to + P_ll), Pa.
+    dp_l: f64,
+    /// (Cd A_l, the check valve's Cd*A) while the valve's load port passes flow; `None` when it
+    /// is closed, the drop is not positive or the circuit has no valve load port.
+    load_cda: Option<(f64, f64)>,
+    /// Tank port depth, m.
+    depth: f64,
+    /// Tank port area A_t, m^2.
+    a_t: f64,
+    /// P_switch - P_tank, Pa.
+    dp_t: f64,
+}
+
 /// The partial derivatives of the driven spool's velocity ([`SpoolDrive::velocity_partials`]),
 /// 1/s for the position and m/(s Pa) for the pressures.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -162,19 +181,37 @@ impl SpoolDrive {
     /// check-valve circuit (no flow through the valve's load port).
     #[inline]
     pub fn forces(&self, env: &Env, p: &Pressures, s: f64) -> SpoolForces {
+        self.forces_of(&self.drops(env, p, s))
+    }
+
+    /// The ports' open areas and pressure drops at spool position `s` with port pressures `p`,
+    /// which [`Self::forces`] and [`Self::velocity_partials`] are made of.
+    #[inline]
+    fn drops(&self, env: &Env, p: &Pressures, s: f64) -> PortDrops {
         let lp = &self.load_path;
         let a_l = load_port_area(s, lp.port_height, lp.port_base);
-        let dp = p[lp.from.ix()] - (p[lp.to.ix()] + lp.crack);
-        let load_port = if lp.route == Route::Valve && a_l > 0.0 && dp > 0.0 {
-            let (a, b) = (env.cd * a_l, lp.check_cda);
-            self.gain * a_l * dp * (b * b / (a * a + b * b))
-        } else {
-            0.0
-        };
+        let dp_l = p[lp.from.ix()] - (p[lp.to.ix()] + lp.crack);
+        let load_cda = (lp.route == Route::Valve && a_l > 0.0 && dp_l > 0.0).then_some((env.cd * a_l, lp.check_cda));
         let tp = &self.tank_port;
-        let a_t = tank_port_area(tank_port_depth(s, tp.start, tp.depth_per_travel), tp.radius);
-        let tank_port = self.gain * a_t * (p[tp.from.ix()] - env.tank_pressure);
-        SpoolForces { load_port, tank_port }
+        let depth = tank_port_depth(s, tp.start, tp.depth_per_travel);
+        PortDrops {
+            a_l,
+            dp_l,
+            load_cda,
+            depth,
+            a_t: tank_port_area(depth, tp.radius),
+            dp_t: p[tp.from.ix()] - env.tank_pressure,
+        }
+    }
+
+    /// [`Self::forces`] from the ports' drops `d`.
+    #[inline]
+    fn forces_of(&self, d: &PortDrops) -> SpoolForces {
+        let load_port = match d.load_cda {
+            Some((a, b)) => self.gain * d.a_l * d.dp_l * (b * b / (a * a + b * b)),
+            None => 0.0,
+        };
+        SpoolForces { load_port, tank_port: self.gain * d.a_t * d.dp_t }
     }
 
     /// Eq 2.2 / 4.3 driven (our extension): the spool velocity with the net flow force `f` toward
@@ -207,8 +244,8 @@ impl SpoolDrive {
     /// times the depth per travel).
     #[inline]
     pub fn velocity_partials(&self, env: &Env, p: &Pressures, s: f64, motion: SpoolMotion) -> SpoolPartials {
-        let f = self.forces(env, p, s).toward_tank();
-        if self.velocity(s, motion, f) == 0.0 {
+        let ports = self.drops(env, p, s);
+        if self.velocity(s, motion, self.forces_of(&ports).toward_tank()) == 0.0 {
             return SpoolPartials::default();
         }
         // dv/df on the moving branch (the motion is a move: a hold's velocity is 0 above)
@@ -217,27 +254,20 @@ impl SpoolDrive {
             _ => self.speed_load / self.drive_load,
         };
         let mut d = SpoolPartials::default();
-        let lp = &self.load_path;
-        let a_l = load_port_area(s, lp.port_height, lp.port_base);
-        let dp = p[lp.from.ix()] - (p[lp.to.ix()] + lp.crack);
-        if lp.route == Route::Valve && a_l > 0.0 && dp > 0.0 {
-            let (a, b) = (env.cd * a_l, lp.check_cda);
+        if let Some((a, b)) = ports.load_cda {
             let share = b * b / (a * a + b * b);
-            let dp_gain = self.gain * a_l * share;
+            let dp_gain = self.gain * ports.a_l * share;
             d.load_from = k * dp_gain;
             d.load_to = -k * dp_gain;
             // dA_l/ds = -b_l while the port is open (Eqs 2.4-2.5)
-            let da_l = -lp.port_base;
-            d.position += k * self.gain * dp * da_l * share * (b * b - a * a) / (a * a + b * b);
+            let da_l = -self.load_path.port_base;
+            d.position += k * self.gain * ports.dp_l * da_l * share * (b * b - a * a) / (a * a + b * b);
         }
-        let tp = &self.tank_port;
-        let depth = tank_port_depth(s, tp.start, tp.depth_per_travel);
-        let a_t = tank_port_area(depth, tp.radius);
-        let dp_t = p[tp.from.ix()] - env.tank_pressure;
-        d.tank_from = -k * self.gain * a_t;
-        if depth > 0.0 {
-            let da_t = crate::valve::circular_segment_slope(tp.radius, depth) * tp.depth_per_travel;
-            d.position -= k * self.gain * dp_t * da_t;
+        d.tank_from = -k * self.gain * ports.a_t;
+        if ports.depth > 0.0 {
+            let tp = &self.tank_port;
+            let da_t = circular_segment_slope(tp.radius, ports.depth) * tp.depth_per_travel;
+            d.position -= k * self.gain * ports.dp_t * da_t;
         }
         d
     }
