@@ -78,9 +78,9 @@ pub fn step_into(model: &Model, phase: f64, dt: f64, y: &State, out: &mut StepOu
     let motion = model.c.schedule.motion(phase);
     let p_old = &mut out.pressures;
     *p_old = model.pressures(y);
-    let (s, x_max, v_l, v_t) = (y.y[SPOOL], c.spool_stroke, c.spool_speed_load, c.spool_speed_tank);
+    let s = y.y[SPOOL];
     let spool = match &c.spool_drive {
-        None => valve::spool_step(s, motion, x_max, v_l, v_t, dt),
+        None => valve::spool_step(s, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank, dt),
         Some(d) => d.step(&c.env, p_old, s, motion, dt),
     };
     // 2-3. areas and flows: new spool, old pressures and positions
