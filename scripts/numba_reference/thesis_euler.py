@@ -528,16 +528,18 @@ pump load load_via_back_cv valve_load_path valve_tank_port back_check_valves loc
 piston_leakage viscous_friction piston_stops fluid_storage cavitation
 pump_abs load_abs v_pump v_load v_back_load lock_cubed duration load_open_time
 peak_s peak_b max_x hit_stop unlock_phase reseat_phase last_seat cavitation_steps steps error
+tank_close load_open load_close tank_open open_load open_tank
 """.split()
 A = {name: i for i, name in enumerate(_A_NAMES)}
 N_ACC = len(_A_NAMES)
 
 
 @njit(cache=False)
-def run_period(y, c, dt, n_steps):
+def run_period(y, c, dt, n_steps, prev_load_open, prev_tank_open):
     """Step state `y` through one period of `n_steps` steps of `dt` from phase 0, as the Rust's
-    EulerRun::period does; returns the end state and the period's sums (`A`). A non-finite
-    state or a runaway pressure stops the period with acc[error] = 1 (model.rs `check`)."""
+    EulerRun::period does, the valve's ports open or not in the step before as given; returns
+    the end state and the period's sums (`A`). A non-finite state or a runaway pressure stops
+    the period with acc[error] = 1 (model.rs `check`)."""
     # coefficients into locals (registers), once per period
     t_off = c[1]; t_off_td = c[2]; load_delay = c[3]; carry = c[4]
     stroke = c[5]; v_load = c[6]; v_tank = c[7]
@@ -572,6 +574,8 @@ def run_period(y, c, dt, n_steps):
     peak_s = ps; peak_b = pb; max_x = xp; hit_stop = 0.0
     unlocked = False; unlock_phase = -1.0; reseat_phase = -1.0; last_seat = -1.0
     cav_steps = 0; error = 0.0
+    # the valve events t1-t4 of Fig 4.1 (phases; -1: not seen)
+    ev_tank_close = -1.0; ev_load_open = -1.0; ev_load_close = -1.0; ev_tank_open = -1.0
     gT = PT - PT  # the tank line's gauge pressure (Env::gauge): exactly 0
     gL = PL - PT
     steps = 0
@@ -720,9 +724,21 @@ def run_period(y, c, dt, n_steps):
         # duties, peaks, the piston's travel, unlock and reseat (metrics.rs `track`)
         duration += dt
         steps += 1
-        if a_load > 0.0:
+        load_open = a_load > 0.0
+        tank_open = a_tank > 0.0
+        if load_open:
             load_open_time += dt
         ph = float(i + 1) * dt if i + 1 < n_steps else period
+        if prev_tank_open and not tank_open and ev_tank_close < 0.0:
+            ev_tank_close = ph
+        if not prev_load_open and load_open and ev_load_open < 0.0:
+            ev_load_open = ph
+        if prev_load_open and not load_open and ev_load_close < 0.0:
+            ev_load_close = ph
+        if not prev_tank_open and tank_open and ev_tank_open < 0.0:
+            ev_tank_open = ph
+        prev_load_open = load_open
+        prev_tank_open = tank_open
         if p1s > peak_s:
             peak_s = p1s
         if p1b > peak_b:
@@ -755,6 +771,8 @@ def run_period(y, c, dt, n_steps):
     acc[18] = duration; acc[19] = load_open_time; acc[20] = peak_s; acc[21] = peak_b
     acc[22] = max_x; acc[23] = hit_stop; acc[24] = unlock_phase; acc[25] = reseat_phase
     acc[26] = last_seat; acc[27] = cav_steps; acc[28] = steps; acc[29] = error
+    acc[30] = ev_tank_close; acc[31] = ev_load_open; acc[32] = ev_load_close; acc[33] = ev_tank_open
+    acc[34] = 1.0 if prev_load_open else 0.0; acc[35] = 1.0 if prev_tank_open else 0.0
     return out, acc
 
 
@@ -803,6 +821,9 @@ def finish(c: np.ndarray, y_start: np.ndarray, y_end: np.ndarray, acc: np.ndarra
         "cavitation_steps": int(g["cavitation_steps"]),
         "period_steps": int(g["steps"]),
         "error": g["error"] != 0.0,
+        "valve_events": {k + "_s": (g[k] if g[k] >= 0.0 else None)
+                         for k in ("tank_close", "load_open", "load_close", "tank_open")},
+        "open": (g["open_load"] != 0.0, g["open_tank"] != 0.0),
     }
 
 
@@ -855,6 +876,19 @@ def initial_state(c: np.ndarray) -> np.ndarray:
     return y
 
 
+def ports_open(c: np.ndarray, y: np.ndarray) -> tuple[bool, bool]:
+    """model.rs `ports_open` of the state's areas: whether the valve's load and tank ports are
+    open (a run starts with these as the step before its first)."""
+    s = y[0]
+    open_l = c[C["lp_height"]] - s
+    a_load = c[C["lp_base"]] * open_l if open_l > 0.0 else 0.0
+    if s == c[C["stroke"]]:
+        a_tank = c[C["tp_area_stroke"]]
+    else:
+        a_tank = circular_segment(c[C["tp_radius"]], tank_port_depth_py(s, c[C["tp_start"]], c[C["tp_dpt"]]))
+    return a_load > 0.0, a_tank > 0.0
+
+
 def simulate(p: dict, c: np.ndarray, check: bool = True, on_period=None) -> dict:
     """periodic.rs `run_periods` with the Euler stepper, then (with `check`) euler.rs
     `euler_step_error`. Returns the last period's report with the run's counts and walls."""
@@ -862,12 +896,14 @@ def simulate(p: dict, c: np.ndarray, check: bool = True, on_period=None) -> dict
     n = steps_per_period(p["period_s"], dt)
     max_periods = int(p["max_periods"])
     y = initial_state(c)
+    open_ = ports_open(c, y)
     prev = None
     t0 = time.perf_counter()
     for k in range(max_periods):
         start = y
-        y, acc = run_period(start, c, dt, n)
+        y, acc = run_period(start, c, dt, n, open_[0], open_[1])
         rep = finish(c, start, y, acc)
+        open_ = rep["open"]
         if rep["error"]:
             sys.exit(f"period {k + 1}: non-finite state or runaway pressure")
         done = steady(c, p, start, y, rep, prev)
@@ -885,7 +921,9 @@ def simulate(p: dict, c: np.ndarray, check: bool = True, on_period=None) -> dict
     if check:
         t1 = time.perf_counter()
         n2 = steps_per_period(p["period_s"], 0.5 * dt)
-        y2, acc2 = run_period(start, c, 0.5 * dt, n2)
+        # a new run (euler.rs EulerRun::new): the ports' state before it from its start state
+        o = ports_open(c, start)
+        y2, acc2 = run_period(start, c, 0.5 * dt, n2, o[0], o[1])
         fine = finish(c, start, y2, acc2)
         if fine["error"]:
             rep["euler_step_error"] = math.inf
@@ -901,7 +939,7 @@ def simulate(p: dict, c: np.ndarray, check: bool = True, on_period=None) -> dict
 def warm_up(c: np.ndarray) -> float:
     """Compile the jitted period (one tiny call); its wall, s."""
     t0 = time.perf_counter()
-    run_period(initial_state(c), c, 1e-6, 2)
+    run_period(initial_state(c), c, 1e-6, 2, False, True)
     return time.perf_counter() - t0
 
 
@@ -910,11 +948,18 @@ def warm_up(c: np.ndarray) -> float:
 # ---------------------------------------------------------------------------------------------
 
 
-def rust_case(binary: str, preset: str, workdir: str) -> str:
-    """Resolve a preset with the Rust binary (it writes every key to DIR/case.toml)."""
-    subprocess.run([binary, "simulate", preset, "--out", workdir, "--sample-interval-us", "1000"],
-                   check=True, stdout=subprocess.DEVNULL)
-    return os.path.join(workdir, "case.toml")
+def rust_case(binary: str, preset: str, workdir: str, sets=()) -> str:
+    """Resolve a preset (with `--set` overrides) with the Rust binary: it writes every key to
+    DIR/case.toml."""
+    cmd = [binary, "simulate", preset, "--out", workdir, "--sample-interval-us", "1000"]
+    for s in sets:
+        cmd += ["--set", s]
+    # a run that ends invalid (e.g. not steady at the cap) exits nonzero but writes its case
+    subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    path = os.path.join(workdir, "case.toml")
+    if not os.path.exists(path):
+        sys.exit(f"{' '.join(cmd)} wrote no case.toml")
+    return path
 
 
 def rust_json(binary: str, preset: str, *sets: str) -> dict:
@@ -930,7 +975,7 @@ def rust_json(binary: str, preset: str, *sets: str) -> dict:
         sys.exit(f"{' '.join(cmd)} failed ({out.returncode}): {out.stderr.strip()}")
 
 
-def compare(binary: str, preset: str, p: dict, c: np.ndarray) -> float:
+def compare(binary: str, preset: str, p: dict, c: np.ndarray, sets=()) -> float:
     """Per period, efficiency and flow duty (percent) next to the Rust binary's. The CLI reports
     the last period only, so period N is the run capped at `max_periods = N` (N >= 2, the key's
     minimum); period 1 is checked through period 2's steady-state test, which reports
@@ -945,14 +990,14 @@ def compare(binary: str, preset: str, p: dict, c: np.ndarray) -> float:
     for k in range(1, last + 1):
         ours = reps[k]
         if k == 1:
-            r2 = rust_json(binary, preset, "max_periods=2")
+            r2 = rust_json(binary, preset, *sets, "max_periods=2")
             de = abs(abs(reps[2]["efficiency"] - ours["efficiency"]) - r2["steady_state"]["efficiency"]["value"])
             df = abs(abs(reps[2]["flow_duty"] - ours["flow_duty"]) - r2["steady_state"]["flow_duty"]["value"])
             worst = max(worst, 100 * de, 100 * df)
             print(f"{1:>6} {100 * ours['efficiency']:>20.15f} {'(via period 2)':>20} {100 * de:>10.2e} "
                   f"{100 * ours['flow_duty']:>20.15f} {'(via period 2)':>20} {100 * df:>10.2e}")
             continue
-        r = rust_json(binary, preset, f"max_periods={k}")
+        r = rust_json(binary, preset, *sets, f"max_periods={k}")
         assert r["periods_simulated"] == k, (k, r["periods_simulated"])
         # the reported period's check, from its start state (as the Rust does for run k)
         start_rep = simulate(dict(p, max_periods=float(k)), c, check=True)
@@ -967,12 +1012,12 @@ def compare(binary: str, preset: str, p: dict, c: np.ndarray) -> float:
             a, b = ours["steady_state"][crit], r["steady_state"][crit]["value"]
             if a != b:
                 print(f"       steady-state criterion {crit}: numba {a!r}, rust {b!r}")
-    final = rust_json(binary, preset)
+    final = rust_json(binary, preset, *sets)
     print(f"steady state: numba after {last} periods, Rust after {final['periods_simulated']} "
           f"(reached: {reps[last].get('steady_state_reached', 'n/a')} / {final['steady_state_reached']})")
     for key in ("efficiency_absolute", "control_valve_duty", "peak_switch_pressure_pa", "peak_back_pressure_pa",
                 "max_piston_displacement_m", "unlock_time_s", "reseat_time_s", "energy_pump_j", "energy_load_j",
-                "cavitation_steps"):
+                "cavitation_steps", "valve_events"):
         a, b = reps[last][key], final[key]
         same = "same bits" if a == b else f"diff {abs(a - b):.3e}"
         print(f"  {key:<28} numba {a!r:<24} rust {b!r:<24} {same}")
@@ -987,18 +1032,22 @@ def main(argv=None) -> int:
     ap.add_argument("--case", help="a resolved case.toml (default: resolve --preset with --binary)")
     ap.add_argument("--preset", default="presets/baseline.toml")
     ap.add_argument("--binary", default="target/release/softswitch", help="the Rust CLI")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a preset key, as the Rust CLI's --set (repeatable)")
     ap.add_argument("--no-check", action="store_true", help="leave out the step-halving check")
     ap.add_argument("--compare", action="store_true",
                     help="print every period's efficiency and flow duty next to the Rust binary's")
     a = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        case = a.case or rust_case(a.binary, a.preset, tmp)
+        case = a.case or rust_case(a.binary, a.preset, tmp, a.set)
         p = load_case(case)
     c = coefficients(p)
     jit = warm_up(c)
     print(f"JIT warm-up (compile): {jit:.2f} s")
     if a.compare:
-        compare(a.binary, a.preset, p, c)
+        if a.case:
+            sys.exit("--compare resolves the case itself: give --preset (and --set), not --case")
+        compare(a.binary, a.preset, p, c, a.set)
         return 0
     rep = simulate(p, c, check=not a.no_check)
     k = rep["periods_simulated"]
