@@ -1027,6 +1027,12 @@ def compare(binary: str, preset: str, p: dict, c: np.ndarray, sets=()) -> float:
     return worst
 
 
+def numba_version() -> str:
+    import numba
+
+    return numba.__version__
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--case", help="a resolved case.toml (default: resolve --preset with --binary)")
