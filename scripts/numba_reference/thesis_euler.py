@@ -374,7 +374,8 @@ def coefficients(p: dict) -> np.ndarray:
     r_t = p["tank_port_radius_mm"]
     c["tp_dpt"] = r_t * (1.0 - fd_cos(p["tank_port_angle_rad"] / 2.0)) / p["tank_port_height_um"]
     c["tp_radius"] = r_t
-    c["tp_area_stroke"] = circular_segment_py(r_t, tank_port_depth_py(stroke, c["tp_start"], c["tp_dpt"]))
+    # tank_port.rs TankPort::new: the area at the tank stop, computed once (the same bits)
+    c["tp_area_stroke"] = circular_segment(r_t, tank_port_depth_py(stroke, c["tp_start"], c["tp_dpt"]))
     # locking piston (locking_piston.rs, Eq 2.25)
     m_p = p["piston_mass_g"]
     friction = p["viscosity_pa_s"] * p["piston_surface_mm2"] / p["gap_um"]
@@ -443,15 +444,13 @@ def coefficients(p: dict) -> np.ndarray:
 
 
 def tank_port_depth_py(s, start, dpt):
+    """Eq 2.4: the tank port's opening depth at spool position s (tank_port.rs)."""
     d = (s - start) * dpt
     return d if d > 0.0 else 0.0
 
 
-def circular_segment_py(r, h):
-    return circular_segment(r, h)
-
-
 def lock_port_area_py(u, d, w, n):
+    """Eq 2.8 from the hole diameter (lock_port.rs `lock_port_area` halves it itself)."""
     return lock_port_area(u, 0.5 * d, d, w, n)
 
 
@@ -713,7 +712,7 @@ def run_period(y, c, dt, n_steps, prev_load_open, prev_tank_open):
         e_lock += (((pb - PT) - gT) * f6) * dt
         lock_cubed += abs(f6 * f6 * f6) * dt
         e_vf += (friction_p * vp * v1p) * dt
-        e_stops += 0.0 * dt
+        # (the Rust adds this line's per-step power, 0, times dt first: no bit changes)
         e_stops += stop_energy
         pn_s = ps - PT
         pn_b = pb - PT
