@@ -95,14 +95,21 @@ def main(argv=None) -> int:
     if len(set(eff.values())) != 1:
         print(f"warning: the efficiencies differ: {eff}", file=sys.stderr)
 
-    def per_period(runs, pro_rata_no_check=False):
+    def per_period_all(runs, pro_rata_no_check=False):
         ms = []
         for r in runs:
             w = r["wall"]
             if pro_rata_no_check:
                 w = w * r["steps"] / (r["steps"] + r["check_steps"])
             ms.append(1e3 * w / r["periods"])
-        return statistics.median(ms)
+        return ms
+
+    def per_period(runs, pro_rata_no_check=False):
+        return statistics.median(per_period_all(runs, pro_rata_no_check))
+
+    def spread(runs, pro_rata_no_check=False):
+        ms = per_period_all(runs, pro_rata_no_check)
+        return f"{min(ms):.2f}-{max(ms):.2f}"
 
     def ns_per_step(runs, pro_rata_no_check=False):
         return statistics.median(
@@ -123,14 +130,16 @@ def main(argv=None) -> int:
     print(f"periods simulated: Rust {r0['periods']}, numba {n0['periods']}; steps {r0['steps']} + "
           f"{r0['check_steps']} check steps (numba {n0['steps']} + {n0['check_steps']})")
     print()
-    print("| what | ms per period | ns per step | ratio Rust/numba |")
-    print("|---|---:|---:|---:|")
-    print(f"| numba, with the step-halving check | {nb:.2f} | {ns_per_step(rows['numba']):.0f} | |")
-    print(f"| Rust `simulate --json`, with the check (the CLI's default) | {rust:.2f} | "
+    print("| what | ms per period (median) | range | ns per step | ratio Rust/numba |")
+    print("|---|---:|---:|---:|---:|")
+    print(f"| numba, with the step-halving check | {nb:.2f} | {spread(rows['numba'])} | "
+          f"{ns_per_step(rows['numba']):.0f} | |")
+    print(f"| Rust `simulate --json`, with the check (the CLI's default) | {rust:.2f} | {spread(rows['rust'])} | "
           f"{ns_per_step(rows['rust']):.0f} | {rust / nb:.2f} |")
-    print(f"| numba, without the check | {nb_nc:.2f} | {ns_per_step(rows['numba_nocheck']):.0f} | |")
+    print(f"| numba, without the check | {nb_nc:.2f} | {spread(rows['numba_nocheck'])} | "
+          f"{ns_per_step(rows['numba_nocheck']):.0f} | |")
     print(f"| Rust without the check (estimate: pro rata by steps; the CLI always checks) | "
-          f"{rust_nc:.2f} | (as above) | {rust_nc / nb_nc:.2f} |")
+          f"{rust_nc:.2f} | {spread(rows['rust'], True)} | (as above) | {rust_nc / nb_nc:.2f} |")
     print()
     print("ms per period: the simulation's wall (check included where it runs) over the periods "
           "simulated; ns per step: the same wall over every step it took (check steps included). "
