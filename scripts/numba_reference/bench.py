@@ -25,7 +25,6 @@ import argparse
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -111,7 +110,7 @@ def main(argv=None) -> int:
         ms = per_period_all(runs, pro_rata_no_check)
         return f"{min(ms):.2f}-{max(ms):.2f}"
 
-    def ns_per_step(runs, pro_rata_no_check=False):
+    def ns_per_step(runs):
         return statistics.median(
             1e9 * r["wall"] / (r["steps"] + r["check_steps"]) for r in runs
         )

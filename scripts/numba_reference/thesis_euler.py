@@ -20,11 +20,12 @@ The same equations, in the same order, in IEEE doubles, as the Rust core runs th
 The transcendental functions are the ones the core calls, not the platform's: `exp` and `ln`
 are fdlibm's algorithms as `crates/core/src/math.rs` inlines them, `acos` and `cos` are ported
 from the `libm` crate (FreeBSD msun, fdlibm) the core calls; `sqrt` is correctly rounded on
-both sides. So the figures agree with the Rust binary's bit for bit, or nearly.
+both sides, and numba does not contract to FMA. So the figures agree with the Rust binary's
+bit for bit (README.md: with the platform's exp and log they drift by 0.03 points).
 
 Usage:
-    thesis_euler.py [--case DIR/case.toml | --preset presets/baseline.toml --binary BIN]
-                    [--no-check] [--compare]
+    thesis_euler.py [--case DIR/case.toml | --preset presets/baseline.toml [--set KEY=VALUE]]
+                    [--binary BIN] [--no-check] [--compare]
 
 Parameters are read from the resolved `case.toml` a Rust run writes (`softswitch simulate
 PRESET --out DIR`), every key in its preset unit, and converted to SI as
