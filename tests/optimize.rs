@@ -183,35 +183,45 @@ fn same_bytes_with_one_and_two_threads() {
     assert!(best.contains("\nsolver = \"adaptive\"\n"), "{best}");
 }
 
-fn tiny_memory() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/optimize-tiny-memory.toml")
+fn tiny_cold() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/optimize-tiny-cold.toml")
+}
+
+/// A column of a history.csv, evaluation by evaluation.
+fn column(dir: &Path, name: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let i = head.iter().position(|c| *c == name).unwrap();
+    lines.map(|l| l.split(',').nth(i).unwrap().to_string()).collect()
 }
 
 /// The simulations column of a history.csv, evaluation by evaluation.
 fn simulations(dir: &Path) -> Vec<u64> {
-    let text = std::fs::read_to_string(dir.join("history.csv")).unwrap();
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let i = head.iter().position(|c| *c == "simulations").unwrap();
-    lines.map(|l| l.split(',').nth(i).unwrap().parse().unwrap()).collect()
+    column(dir, "simulations").iter().map(|c| c.parse().unwrap()).collect()
 }
 
-/// With `duty_memory`, each point's duty search starts where the nearest earlier evaluation found
-/// it: the same bytes on 1 and 2 threads and after a resume (the memory is in the journal), fewer
-/// simulations than the same search without memory once an earlier evaluation is there, and the
-/// start design (no memory yet) exactly as without.
+/// With `duty_memory` (the default), each point's duty search starts where the nearest earlier
+/// evaluation found it: the same bytes on 1 and 2 threads and after a resume (the memory is in
+/// the journal); the same scores, bit for bit, as the searches without memory, since both find
+/// the same grid crossing (flow duty is monotone near the target on this window); fewer
+/// simulations once an earlier evaluation is there, and the start design (no memory yet)
+/// exactly as without.
 #[test]
 fn duty_memory_is_deterministic_and_saves_simulations() {
-    let (a, summary) = same_bytes_on_one_and_two_threads(&tiny_memory(), "memory");
+    let (a, summary) = same_bytes_on_one_and_two_threads(&tiny(), "memory");
     assert!(summary.contains("Work: "), "{summary}");
     let d = a.parent().unwrap().to_path_buf();
     let r = d.join("resumed");
-    ok(&optimize(&tiny_memory(), &r, &["--budget", "2"]));
-    ok(&optimize(&tiny_memory(), &r, &["--budget", "4", "--resume"]));
+    ok(&optimize(&tiny(), &r, &["--budget", "2"]));
+    ok(&optimize(&tiny(), &r, &["--budget", "4", "--resume"]));
     same_files(&a, &r);
-    let plain = d.join("plain");
-    ok(&optimize(&tiny(), &plain, &[]));
-    let (with, without) = (simulations(&a), simulations(&plain));
+    let cold = d.join("cold");
+    ok(&optimize(&tiny_cold(), &cold, &[]));
+    for c in ["objective", "coverage", "margin", "efficiency_mean", "efficiency_worst", "preload_n", "sleeve_shim_mm"] {
+        assert_eq!(column(&a, c), column(&cold, c), "{c}");
+    }
+    let (with, without) = (simulations(&a), simulations(&cold));
     assert_eq!(with[0], without[0], "the start design has no memory: {with:?} vs {without:?}");
     let later = |v: &[u64]| v[1..].iter().sum::<u64>();
     assert!(later(&with) < later(&without), "{with:?} vs {without:?}");

@@ -209,7 +209,7 @@ pub fn runs_of(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Vec<Case> {
 /// Score one design under the spec's objective: its runs ([`runs_of`]) over every window,
 /// reduced by [`aggregate`] (or [`score`] for the nominal objective); `None` once `stop()` is
 /// true (the design's runs are incomplete). Each point's duty search starts from `memory`
-/// (an earlier evaluation's [`Score::duties`], see [`guesses`]; empty: Brent from the range ends).
+/// (an earlier evaluation's [`Score::duties`], see [`guesses`]; empty: the kinematic start).
 pub fn evaluate_until(
     spec: &Spec,
     units: &[Vec<f64>],

@@ -134,9 +134,10 @@ pub struct Spec {
     pub max_piston_travel_mm: Option<f64>,
     /// Initial CMA-ES step, fraction of each variable's bounds.
     pub initial_step: f64,
-    /// Start each point's duty search where the nearest earlier evaluation found it (faster;
-    /// off by default: where flow duty has plateaus and jumps over command duty, the duty found
-    /// then depends on the search's history, docs/optimize.md).
+    /// Start each point's duty search where the nearest earlier evaluation found it (on by
+    /// default: the search's answer is the same grid crossing from any start wherever flow duty
+    /// is monotone near the target, so memory saves runs without changing scores there;
+    /// docs/optimize.md, "Duty memory").
     pub duty_memory: bool,
     /// The `[optimize]` table as TOML text (recorded in the journal).
     pub text: String,
@@ -607,7 +608,7 @@ pub fn parse_for(
     let margin_weight = real("margin_weight", 0.5, 0.0, 100.0)?;
     let initial_step = real("initial_step", 0.3, 1e-6, 1.0)?;
     let duty_memory = match opt.get("duty_memory") {
-        None => false,
+        None => true,
         Some(v) => v.as_bool().ok_or_else(|| {
             err(sec, "duty_memory", "optimize.duty_memory".into(), format!("expected true or false, found {v}"))
         })?,

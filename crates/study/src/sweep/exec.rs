@@ -283,11 +283,6 @@ pub struct DutyGuess {
     pub slope: Option<f64>,
 }
 
-/// Steps from the starting guess before the search widens to Brent's method over the whole
-/// duty range: enough to double its way across the range from any start (the doubling steps of
-/// [`find_duty`]); a search that brackets the target in fewer runs Brent inside that bracket.
-pub const BRACKET_STEPS: u32 = 10;
-
 /// The range a slope estimate is held to: flow duty follows command duty with a slope of order 1
 /// (0.8-0.9 where the soft switch operates, measured over the windows of
 /// presets/optimize/window.toml); across a change of verdict two runs can give any slope, and a
@@ -302,22 +297,37 @@ pub fn flow_duty_read(report: &CycleReport) -> f64 {
 }
 
 /// The command duty whose run gives the target flow duty (as [`flow_duty_read`] reads it),
-/// within `target.tolerance`.
+/// within `target.tolerance`: the **duty of the search grid at which the flow duty crosses the
+/// target less half the tolerance** (the search's crossing level: it reaches the level and its
+/// grid neighbour below falls short), refined by halving its grid cell where the flow duty jumps
+/// across the whole band inside it.
 ///
-/// Without a `guess`: Brent's method over the whole `target.duty_range`, from its two ends (a
-/// function of the case alone). With one (what is known of this point: the duty and slope found
-/// for it by an earlier evaluation of a nearby design), the search starts there and takes
-/// secant steps, each clamped to the range and to 4 times the step before; a step that did not
-/// halve the residual is followed by one twice as long (across a plateau or a kink the secant
-/// slope says nothing). It stops at the first run within tolerance. Once two runs straddle the
-/// target, Brent's method runs inside that narrow bracket. A search that neither lands nor
-/// brackets in [`BRACKET_STEPS`] steps widens to the whole range. Where flow duty is monotone
-/// in duty both find the same duty to within the tolerance; where it has plateaus or several
-/// crossings they may find different ones (docs/optimize.md, `duty_memory`).
+/// The answer is a function of the case alone, wherever the search starts: flow duty rises with
+/// command duty (slope 0.8-0.9 where the soft switch operates), so on a grid there is one cell
+/// whose low end falls short of the crossing level and whose high end reaches it, and every
+/// search that finds that cell runs the same duty last (bit for bit the same report). A search
+/// that accepted the first run within tolerance could not promise that: flow duty has plateaus
+/// and jumps where a verdict changes (docs/optimize.md, "Duty memory"), so several duties lie
+/// inside the band. The level sits below the target, not at it, because the steep rise into a
+/// plateau crosses it cleanly where a plateau at the target would be crossed back and forth by
+/// the solver's noise. Where flow duty is not monotone near the target, searches from different
+/// starts may still find different crossings.
+///
+/// The grid ([`DutyGrid`]) spans `target.duty_range` with steps of at most the tolerance, so
+/// the answer's flow duty is within the band unless the slope exceeds 1.5 there. The search
+/// starts at `guess` (what an earlier evaluation of a nearby design found for this point), or
+/// without one at the duty whose kinematic control valve duty equals the target
+/// ([`exact_control_valve_duty`]; no simulation). It steps over the grid by secant steps
+/// (each at least one grid step, at most 4 times the step before, doubled when a step did not
+/// halve the residual, across a plateau or a kink) until two runs straddle the level,
+/// then narrows that bracket by interpolation (bisection when interpolation does not halve it)
+/// to one grid cell. With memory a search typically takes two runs: the remembered duty and
+/// its grid neighbour below.
 ///
 /// `work` counts every run of the search, also when the search fails (a run that errored counts
-/// as a simulation with no periods). The error says why a search failed: the target is not
-/// bracketed by the range's ends, no run landed in `target.max_evaluations`, or a run errored.
+/// as a simulation with no periods). The error says why a search failed: the target lies
+/// outside what the range's ends reach, no duty landed in `target.max_evaluations` runs, or a
+/// run errored.
 pub fn find_duty(
     case: &Case,
     target: &Target,
@@ -325,204 +335,244 @@ pub fn find_duty(
     guess: Option<DutyGuess>,
     work: &std::cell::Cell<Work>,
 ) -> Result<Found, String> {
+    let grid = DutyGrid::new(target);
+    let tol = target.tolerance;
+    // the crossing level: half way down the band, so the answer's residual (edge up to edge +
+    // slope x cell) sits inside the band for slopes up to 1.5, centred on the target at slope 1
+    let edge = -0.5 * tol;
     let count = std::cell::Cell::new(0u32);
-    // the last two runs, (duty, residual), for the slope a later search starts with
-    let last = std::cell::Cell::new([(f64::NAN, f64::NAN); 2]);
-    let eval = |d: f64| -> Result<(f64, CycleReport), String> {
+    let eval = |i: u64| -> Result<Run, String> {
         count.set(count.get() + 1);
         let mut c = *case;
+        let d = grid.duty(i);
         c.params.duty = d;
         let run = simulate_with(&c, &mut StopWhen(stop));
         let mut w = work.get();
         w.add(run.as_ref().map_or(Work { simulations: 1, ..Work::default() }, Work::of_run));
         work.set(w);
         let o = run.map_err(|e| format!("at duty {}: {e}", fmt_f64(d)))?;
-        let f = flow_duty_read(&o.report) - target.flow_duty;
-        last.set([last.get()[1], (d, f)]);
-        Ok((f, o.report))
+        Ok(Run { at: i, residual: flow_duty_read(&o.report) - target.flow_duty, report: o.report })
     };
-    let found = |report: CycleReport, duty: f64| {
-        let [(d0, f0), (d1, f1)] = last.get();
-        let s = (f1 - f0) / (d1 - d0);
-        // one run: the slope it started with
-        let slope = s.is_finite().then(|| s.clamp(SLOPE_RANGE.0, SLOPE_RANGE.1)).or(guess.and_then(|g| g.slope));
-        Found { report, duty, evaluations: count.get(), slope }
-    };
-    let (a, b) = target.duty_range;
-    let tol = target.tolerance;
-    let Some(g) = guess.filter(|g| g.duty.is_finite()) else {
-        // no memory: Brent's method from the two ends of the range
-        let (fa, ra) = eval(a)?;
-        let (fb, rb) = eval(b)?;
-        if fa.abs() <= tol {
-            return Ok(found(ra, a));
+    let guessed = guess.filter(|g| g.duty.is_finite());
+    let start = guessed.map_or_else(|| kinematic_start(case, target), |g| g.duty);
+    let mut slope = guessed.and_then(|g| g.slope).filter(|s| s.is_finite()).unwrap_or(1.0);
+    slope = slope.clamp(SLOPE_RANGE.0, SLOPE_RANGE.1);
+    // the highest run short of the crossing level and the lowest run reaching it
+    let (mut short, mut reach): (Option<Run>, Option<Run>) = (None, None);
+    let mut at = grid.nearest(start);
+    let mut last_step: Option<(i64, bool)> = None; // (grid steps, whether it halved the residual)
+    // the last two runs (position, residual) and the bracket's width before the last two
+    let mut recent = [(f64::NAN, f64::NAN); 2];
+    let mut widths: [Option<u64>; 2] = [None, None];
+    loop {
+        if count.get() >= target.max_evaluations {
+            return Err(no_landing(&grid, target, count.get(), &short, &reach));
         }
-        if fb.abs() <= tol {
-            return Ok(found(rb, b));
-        }
-        if fa.signum() == fb.signum() {
-            return Err(not_bracketed(target, (a, fa), (b, fb)));
-        }
-        let best = if fa.abs() < fb.abs() { (a, fa, ra) } else { (b, fb, rb) };
-        return brent(&eval, (a, fa), (b, fb), best, target, &count).map(|(r, d)| found(r, d));
-    };
-    let start = g.duty.clamp(a, b);
-    let clamp_slope = |s: f64| s.clamp(SLOPE_RANGE.0, SLOPE_RANGE.1);
-    let mut slope = clamp_slope(g.slope.filter(|s| s.is_finite()).unwrap_or(1.0));
-    let (mut x0, (mut f0, r0)) = (start, eval(start)?);
-    if f0.abs() <= tol {
-        return Ok(found(r0, x0));
-    }
-    let mut best = (x0, f0, r0);
-    let mut last_step: Option<(f64, bool)> = None; // (step, whether it halved the residual)
-    for _ in 0..BRACKET_STEPS {
-        let mut step = -f0 / slope;
-        if let Some((ls, halved)) = last_step {
-            if !halved {
-                step = 2.0 * ls;
+        let width = short.as_ref().zip(reach.as_ref()).map(|(s, r)| r.at - s.at);
+        let run = eval(at)?;
+        recent = [recent[1], (run.at as f64, run.residual)];
+        let from = if run.reached(edge) { reach.replace(run) } else { short.replace(run) };
+        match (&short, &reach) {
+            (Some(s), Some(r)) if r.at - s.at <= grid.cell() => break,
+            (None, Some(r)) if r.at == 0 => break, // reached at the low end of the range
+            (Some(s), None) if s.at == grid.last() => {
+                return Err(format!(
+                    "flow duty {} is not bracketed by duty {}..{}: at duty {} the flow duty is only {}",
+                    fmt_f64(target.flow_duty),
+                    fmt_f64(target.duty_range.0),
+                    fmt_f64(target.duty_range.1),
+                    fmt_f64(target.duty_range.1),
+                    fmt_f64(s.residual + target.flow_duty)
+                ));
             }
-            step = step.clamp(-4.0 * ls.abs(), 4.0 * ls.abs());
+            _ => {}
         }
-        let x1 = (x0 + step).clamp(a, b);
-        if x1 == x0 {
-            break; // pinned at an end of the range: only the whole range can tell
+        at = match (&short, &reach) {
+            (Some(s), Some(r)) => {
+                // inside the bracket: the secant of the last two runs, on the grid point beyond
+                // its crossing of the level (so a good prediction closes the bracket from
+                // the other side); a halving when two steps have not halved the bracket
+                let cells = (r.at - s.at) / grid.cell();
+                let narrowing = (r.at - s.at) as f64;
+                let bisect = widths[0].is_some_and(|w| narrowing > 0.5 * w as f64);
+                widths = [widths[1], width];
+                let [(x0, f0), (x1, f1)] = recent;
+                let cross = x1 + (edge - f1) * (x1 - x0) / (f1 - f0);
+                let k = (cross - s.at as f64) / grid.cell() as f64;
+                let k = if f1 >= edge { libm::floor(k) } else { libm::ceil(k) };
+                let k = if bisect || !k.is_finite() { (cells / 2) as f64 } else { k };
+                s.at + (k.clamp(1.0, (cells - 1) as f64) as u64) * grid.cell()
+            }
+            _ => {
+                // one side only: a secant step from the run nearest the band's edge toward it
+                let run = reach.as_ref().or(short.as_ref()).ok_or("no run")?;
+                if let Some(prev) = &from {
+                    let s = (run.residual - prev.residual) / (grid.duty(run.at) - grid.duty(prev.at));
+                    if s.is_finite() && s > 0.0 {
+                        slope = s.clamp(SLOPE_RANGE.0, SLOPE_RANGE.1);
+                    }
+                    if let Some((ls, _)) = last_step {
+                        last_step = Some((ls, (run.residual - edge).abs() <= 0.5 * (prev.residual - edge).abs()));
+                    }
+                }
+                let toward: i64 = if run.reached(edge) { -1 } else { 1 };
+                let mut steps = libm::round((edge - run.residual) / slope / grid.step()) as i64;
+                if steps.signum() != toward {
+                    steps = toward;
+                }
+                if let Some((ls, halved)) = last_step {
+                    if !halved {
+                        steps = 2 * ls;
+                    }
+                    steps = steps.clamp(-4 * ls.abs(), 4 * ls.abs());
+                }
+                last_step = Some((steps, false));
+                let cell = grid.cell() as i64;
+                (run.at as i64 + steps * cell).clamp(0, grid.last() as i64) as u64
+            }
+        };
+    }
+    // the cell's high end, refined by halving while the flow duty jumps across the band in it
+    loop {
+        let r = reach.as_ref().ok_or("no run reached")?;
+        if r.residual <= tol {
+            let slope = short.as_ref().map(|s| {
+                let s = (r.residual - s.residual) / (grid.duty(r.at) - grid.duty(s.at));
+                s.clamp(SLOPE_RANGE.0, SLOPE_RANGE.1)
+            });
+            let slope = slope.filter(|s| s.is_finite()).or(guessed.and_then(|g| g.slope));
+            let reach = reach.take().ok_or("no run reached")?;
+            return Ok(Found { duty: grid.duty(reach.at), report: reach.report, evaluations: count.get(), slope });
         }
-        let (f1, r1) = eval(x1)?;
-        if f1.abs() <= tol {
-            return Ok(found(r1, x1));
+        let Some(s) = short.as_ref() else {
+            return Err(format!(
+                "flow duty {} is not bracketed by duty {}..{}: at duty {} the flow duty is already {}",
+                fmt_f64(target.flow_duty),
+                fmt_f64(target.duty_range.0),
+                fmt_f64(target.duty_range.1),
+                fmt_f64(target.duty_range.0),
+                fmt_f64(r.residual + target.flow_duty)
+            ));
+        };
+        if r.at - s.at <= 1 || count.get() >= target.max_evaluations {
+            return Err(no_landing(&grid, target, count.get(), &short, &reach));
         }
-        if f1.abs() < best.1.abs() {
-            best = (x1, f1, r1);
+        let run = eval(s.at + (r.at - s.at) / 2)?;
+        if run.reached(edge) {
+            reach = Some(run);
+        } else {
+            short = Some(run);
         }
-        if f1.signum() != f0.signum() {
-            return brent(&eval, (x0, f0), (x1, f1), best, target, &count).map(|(r, d)| found(r, d));
-        }
-        let s = (f1 - f0) / (x1 - x0);
-        if s.is_finite() && s > 0.0 {
-            slope = clamp_slope(s);
-        }
-        last_step = Some((x1 - x0, f1.abs() <= 0.5 * f0.abs()));
-        (x0, f0) = (x1, f1);
     }
-    // no bracket near the guess: the whole range
-    let (fa, ra) = eval(a)?;
-    if fa.abs() <= tol {
-        return Ok(found(ra, a));
-    }
-    let (fb, rb) = eval(b)?;
-    if fb.abs() <= tol {
-        return Ok(found(rb, b));
-    }
-    if fa.signum() == fb.signum() {
-        return Err(not_bracketed(target, (a, fa), (b, fb)));
-    }
-    if fa.abs() < best.1.abs() {
-        best = (a, fa, ra);
-    }
-    if fb.abs() < best.1.abs() {
-        best = (b, fb, rb);
-    }
-    brent(&eval, (a, fa), (b, fb), best, target, &count).map(|(r, d)| found(r, d))
 }
 
-/// The error of a search whose range ends give flow duties on the same side of the target.
-fn not_bracketed(target: &Target, (a, fa): (f64, f64), (b, fb): (f64, f64)) -> String {
+/// One run of a duty search: where on the grid, flow duty minus target, the report.
+struct Run {
+    at: u64,
+    residual: f64,
+    report: CycleReport,
+}
+
+impl Run {
+    /// Whether the run's flow duty reaches `edge` (residual), the search's crossing level.
+    fn reached(&self, edge: f64) -> bool {
+        self.residual >= edge
+    }
+}
+
+/// Halvings of a grid cell a search may make below its grid where the flow duty jumps across
+/// the tolerance band: down to about 1e-9 of the range (the old Brent search's floor).
+const REFINE_LEVELS: u32 = 30;
+
+/// The duties a search runs at: `a + (b - a) i / 2^(level + REFINE_LEVELS)` over the target's
+/// range `a..b`; the search grid proper is every `2^REFINE_LEVELS`-th of them, with
+/// `2^level` cells of at most the tolerance. Integer positions make the grid exact: the same
+/// position is the same duty bit for bit, from whatever side a search comes.
+#[derive(Clone, Copy, Debug)]
+pub struct DutyGrid {
+    a: f64,
+    b: f64,
+    level: u32,
+}
+
+impl DutyGrid {
+    /// The grid of `target`: the fewest halvings of its duty range (at most 22) that make a cell
+    /// no wider than the tolerance, so that at a slope up to 1.5 the high end of the crossing
+    /// cell is inside the band.
+    pub fn new(target: &Target) -> Self {
+        let (a, b) = target.duty_range;
+        let mut level = 0;
+        while level < 22 && (b - a) / (1u64 << level) as f64 > target.tolerance {
+            level += 1;
+        }
+        DutyGrid { a, b, level }
+    }
+
+    /// Fine positions per grid cell.
+    fn cell(&self) -> u64 {
+        1 << REFINE_LEVELS
+    }
+
+    /// The position of the range's high end.
+    fn last(&self) -> u64 {
+        1 << (self.level + REFINE_LEVELS)
+    }
+
+    /// The width of a grid cell in duty.
+    pub fn step(&self) -> f64 {
+        (self.b - self.a) / (1u64 << self.level) as f64
+    }
+
+    /// The duty at position `i` (the range's ends exactly at 0 and [`DutyGrid::last`]).
+    pub fn duty(&self, i: u64) -> f64 {
+        if i >= self.last() { self.b } else { self.a + (self.b - self.a) * (i as f64 / self.last() as f64) }
+    }
+
+    /// The grid point nearest duty `d` (clamped to the range), as a position.
+    fn nearest(&self, d: f64) -> u64 {
+        let cells = (1u64 << self.level) as f64;
+        let k = libm::round((d - self.a) / (self.b - self.a) * cells).clamp(0.0, cells);
+        (k as u64) << REFINE_LEVELS
+    }
+}
+
+/// Where a search without memory starts: the duty whose kinematic control valve duty (the
+/// flow a throttling valve open as long would pass) equals the target, by bisection of the
+/// closed-form duty ([`exact_control_valve_duty`], no simulation); the middle of the range if
+/// that cannot be computed. Flow duty runs below it (the soft switch stores and returns flow),
+/// which the first secant step corrects.
+fn kinematic_start(case: &Case, target: &Target) -> f64 {
+    let (mut a, mut b) = target.duty_range;
+    let cvd = |d: f64| {
+        let mut c = *case;
+        c.params.duty = d;
+        exact_control_valve_duty(&c)
+    };
+    // 20 halvings: well inside one grid cell of the default tolerance
+    for _ in 0..20 {
+        let m = 0.5 * (a + b);
+        match cvd(m) {
+            Ok(f) if f < target.flow_duty => a = m,
+            Ok(_) => b = m,
+            Err(_) => return 0.5 * (target.duty_range.0 + target.duty_range.1),
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// The error of a search that found no duty within tolerance: its runs and the nearest one.
+fn no_landing(grid: &DutyGrid, target: &Target, count: u32, short: &Option<Run>, reach: &Option<Run>) -> String {
+    let best = [short, reach].into_iter().flatten().min_by(|x, y| x.residual.abs().total_cmp(&y.residual.abs()));
+    let (d, off) = best.map_or((f64::NAN, f64::NAN), |r| (grid.duty(r.at), r.residual));
     format!(
-        "flow duty {} is not bracketed: flow duty {} at duty {}, {} at duty {}",
-        fmt_f64(target.flow_duty),
-        fmt_f64(fa + target.flow_duty),
-        fmt_f64(a),
-        fmt_f64(fb + target.flow_duty),
-        fmt_f64(b)
+        "no duty within tolerance {} after {} evaluations (best: duty {}, flow duty off by {})",
+        fmt_f64(target.tolerance),
+        count,
+        fmt_f64(d),
+        fmt_f64(off)
     )
 }
 
-/// The best run so far of a search: duty, flow duty minus target, report.
-type Best = (f64, f64, CycleReport);
-
-/// Brent's method on duty -> flow duty - target inside the bracket `a`..`b` (duty, residual;
-/// residuals of opposite signs, both already run), until a run lands within tolerance or the
-/// search has used `target.max_evaluations` runs; the report and duty of that run.
-fn brent(
-    eval: &dyn Fn(f64) -> Result<(f64, CycleReport), String>,
-    (mut a, mut fa): (f64, f64),
-    (mut b, mut fb): (f64, f64),
-    mut best: Best,
-    target: &Target,
-    count: &std::cell::Cell<u32>,
-) -> Result<(CycleReport, f64), String> {
-    let tol = target.tolerance;
-    let (mut c, mut fc) = (a, fa);
-    let mut d = b - a;
-    let mut e = d;
-    while count.get() < target.max_evaluations {
-        if fb.signum() == fc.signum() {
-            c = a;
-            fc = fa;
-            d = b - a;
-            e = d;
-        }
-        if fc.abs() < fb.abs() {
-            a = b;
-            b = c;
-            c = a;
-            fa = fb;
-            fb = fc;
-            fc = fa;
-        }
-        let xtol = 1e-9;
-        let m = 0.5 * (c - b);
-        if m.abs() <= xtol {
-            break;
-        }
-        if e.abs() >= xtol && fa.abs() > fb.abs() {
-            let s = fb / fa;
-            let (mut p, mut q);
-            if a == c {
-                p = 2.0 * m * s;
-                q = 1.0 - s;
-            } else {
-                let qq = fa / fc;
-                let r = fb / fc;
-                p = s * (2.0 * m * qq * (qq - r) - (b - a) * (r - 1.0));
-                q = (qq - 1.0) * (r - 1.0) * (s - 1.0);
-            }
-            if p > 0.0 {
-                q = -q;
-            } else {
-                p = -p;
-            }
-            if 2.0 * p < (3.0 * m * q - (xtol * q).abs()).min((e * q).abs()) {
-                e = d;
-                d = p / q;
-            } else {
-                d = m;
-                e = m;
-            }
-        } else {
-            d = m;
-            e = m;
-        }
-        a = b;
-        fa = fb;
-        b += if d.abs() > xtol { d } else { xtol.copysign(m) };
-        let (f, r) = eval(b)?;
-        fb = f;
-        if fb.abs() <= tol {
-            return Ok((r, b));
-        }
-        if fb.abs() < best.1.abs() {
-            best = (b, fb, r);
-        }
-    }
-    Err(format!(
-        "no duty within tolerance {} after {} evaluations (best: duty {}, flow duty off by {})",
-        fmt_f64(tol),
-        count.get(),
-        fmt_f64(best.0),
-        fmt_f64(best.1)
-    ))
-}
 /// The reference row of a throttling circuit delivering flow fraction `f`, at the core's
 /// analytic efficiency ([`throttling_efficiency`], Fig 4.13).
 fn throttling_cells(case: &Case, f: f64) -> Vec<(String, String)> {
@@ -753,52 +803,46 @@ mod tests {
         assert!((f.report.flow_duty - 0.30).abs() > t.tolerance, "the meters read the model's {}", f.report.flow_duty);
     }
 
-    /// A search that fails still counts its runs: a flow duty no duty reaches is refused after
-    /// the two runs at the ends of the range, and both are counted with their periods.
+    /// A search that fails still counts its runs: a flow duty no duty reaches is refused once
+    /// the search has run the range's high end, and every run is counted with its periods.
     #[test]
     fn a_failed_search_counts_its_runs() {
         let (c, mut t) = (case(), target());
         t.flow_duty = 0.99;
         let work = std::cell::Cell::new(Work::default());
         let e = find_duty(&c, &t, &crate::runner::never, None, &work).expect_err("0.99 is out of reach");
-        assert!(e.contains("not bracketed"), "{e}");
-        assert_eq!(work.get().simulations, 2, "{:?}", work.get());
-        assert!(work.get().periods >= 4, "{:?}", work.get());
+        assert!(e.contains("not bracketed") && e.contains("at duty 0.95"), "{e}");
+        let w = work.get();
+        assert!(w.simulations >= 1, "{w:?}");
+        assert!(w.periods >= 2 * w.simulations, "{w:?}");
     }
 
-    /// A search from memory (the duty and slope a cold search found, or a guess off by 0.02)
-    /// lands within tolerance of the target, at the cold search's duty to within what the
-    /// tolerance allows, in fewer runs; a guess at an end of the range still lands.
+    /// The answer is a function of the case alone: searches from memory at the answer, off it
+    /// by 0.02 and 0.1 either way, at either end of the range and with no memory all land on the
+    /// same grid duty with the same report, bit for bit; memory at the answer takes at most two
+    /// runs. The case (baseline at 5.5 MPa) has the plateau at flow duty 0.2917 below the target
+    /// that made the old first-within-tolerance search depend on its start.
     #[test]
-    fn a_search_from_memory_lands_where_a_cold_one_does() {
+    fn every_start_lands_on_the_same_duty() {
         let (c, t) = (case(), target());
         let (cold, _) = search(&c, &t, None);
         assert!((cold.report.flow_duty - t.flow_duty).abs() <= t.tolerance);
+        assert!(cold.report.flow_duty >= t.flow_duty - 0.5 * t.tolerance, "{}", cold.report.flow_duty);
         let slope = cold.slope.expect("a cold search makes more than one run");
         assert!((SLOPE_RANGE.0..=SLOPE_RANGE.1).contains(&slope), "{slope}");
+        let json = |f: &Found| serde_json::to_string(&f.report).unwrap();
         let (same, _) = search(&c, &t, Some(DutyGuess { duty: cold.duty, slope: Some(slope) }));
-        assert_eq!(same.evaluations, 1, "memory at the answer: one run");
-        assert_eq!(same.duty, cold.duty);
-        for off in [0.02, -0.02] {
-            let g = DutyGuess { duty: cold.duty + off, slope: Some(slope) };
-            let (f, work) = search(&c, &t, Some(g));
-            assert!((f.report.flow_duty - t.flow_duty).abs() <= t.tolerance, "off {off}: {}", f.report.flow_duty);
-            // two duties within tolerance of the same flow duty differ by at most 2 tol / slope
-            assert!(
-                (f.duty - cold.duty).abs() <= 2.0 * t.tolerance / SLOPE_RANGE.0,
-                "off {off}: {} vs {}",
-                f.duty,
-                cold.duty
-            );
-            assert!(
-                f.evaluations <= cold.evaluations,
-                "off {off}: {} runs vs cold {}",
-                f.evaluations,
-                cold.evaluations
-            );
+        assert!(same.evaluations <= 2, "memory at the answer: {} runs", same.evaluations);
+        for d in [cold.duty - 0.1, cold.duty - 0.02, cold.duty + 0.02, cold.duty + 0.1, 0.05, 0.95] {
+            let (f, work) = search(&c, &t, Some(DutyGuess { duty: d, slope: Some(slope) }));
+            assert_eq!(f.duty.to_bits(), cold.duty.to_bits(), "from {d}: {} vs {}", f.duty, cold.duty);
+            assert_eq!(json(&f), json(&cold), "from {d}");
             assert_eq!(work.simulations, u64::from(f.evaluations));
         }
-        let (end, _) = search(&c, &t, Some(DutyGuess { duty: 0.95, slope: None }));
-        assert!((end.report.flow_duty - t.flow_duty).abs() <= t.tolerance);
+        // one grid step below the answer the flow duty falls short of the crossing level
+        let mut below = c;
+        below.params.duty = cold.duty - DutyGrid::new(&t).step();
+        let r = softswitch_core::simulate::simulate(&below).unwrap().report;
+        assert!(r.flow_duty < t.flow_duty - 0.5 * t.tolerance, "{} at {}", r.flow_duty, below.params.duty);
     }
 }

@@ -250,8 +250,9 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
     if let Some(tg) = &plan.target {
         let _ = writeln!(
             s,
-            "\nTarget flow duty {}: at each point the command duty was found by Brent's method on the model, \
-             bracket duty {}..{}, stopping when |flow duty - target| <= {} (at most {} simulations per circuit). \
+            "\nTarget flow duty {}: at each point the command duty is the duty of a grid over {}..{} \
+             (cells of at most the tolerance) at which the model's flow duty crosses the target less half \
+             the tolerance, |flow duty - target| <= {} (at most {} simulations per circuit; docs/sweep.md). \
              The `duty` column holds the duty found; `target_residual` the flow duty error left; `target_slope` \
              the slope of flow duty over duty between the last two runs.",
             fmt_f64(tg.flow_duty),
