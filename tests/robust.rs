@@ -236,6 +236,41 @@ fn a_single_scenario_gives_the_rows_of_a_plain_sweep() {
     assert!(line.contains("(1 per point;"), "{line}");
 }
 
+/// At a target flow duty, a build's duty searches start where the nominal design's found them,
+/// and still land on the duty a plain sweep of that build finds from its own (kinematic) start:
+/// the same duty, efficiency and flow duty in every row.
+#[test]
+fn a_build_searching_from_the_nominal_duties_finds_the_plain_sweeps_duties() {
+    let d = tmp("target");
+    let window = "\n[optimize.window.tiny]\ntarget_flow_duty = 0.3\naxes = [\n  { key = \"load_pressure_mpa\", values = [5.0, 6.0] },\n]\n";
+    let f = d.join("target.toml");
+    let body = "[tolerances]\nsleeve_shim_mm = { values = [2.4] }\n[robust]\ndraws = 1\n";
+    std::fs::write(&f, format!("extends = {:?}\nmax_periods = 4\n{body}{window}", baseline())).unwrap();
+    let out = d.join("robust");
+    ok(&robust(&f, &out, &[]));
+    let sweep_file = d.join("sweep.toml");
+    let axes = "\n[sweep.tiny]\naxes = [\n  { key = \"load_pressure_mpa\", values = [5.0, 6.0] },\n]\n";
+    std::fs::write(&sweep_file, format!("extends = {:?}\nmax_periods = 4\n{axes}", baseline())).unwrap();
+    let sweep_out = d.join("sweep");
+    let o = Command::new(BIN)
+        .args(["sweep", sweep_file.to_str().unwrap(), "--quiet", "--set", "sleeve_shim_mm=2.4"])
+        .args(["--target-flow-duty", "0.3", "--out"])
+        .arg(&sweep_out)
+        .output()
+        .unwrap();
+    ok(&o);
+    let (rh, rrows) = csv(&out.join("points.csv"));
+    let (sh, srows) = csv(&sweep_out.join("points.csv"));
+    // the build's rows
+    let build: Vec<&Vec<String>> = rrows.iter().filter(|r| r[0] == "0").collect();
+    assert_eq!(build.len(), srows.len(), "{rh:?}");
+    for (r, s) in build.iter().zip(&srows) {
+        for c in ["load_pressure_mpa", "status", "duty", "efficiency", "flow_duty"] {
+            assert_eq!(r[col(&rh, c)], s[col(&sh, c)], "column {c}");
+        }
+    }
+}
+
 #[test]
 fn same_bytes_with_one_and_two_threads() {
     let d = tmp("threads");

@@ -15,7 +15,7 @@ pub mod sample;
 pub mod spec;
 
 use crate::UsageError;
-use crate::optimize::eval::{WindowRows, run_windows_until};
+use crate::optimize::eval::{Memory, WindowRows, run_many_until, score};
 use crate::optimize::spec::{Spec as EvalSpec, Window};
 use crate::runner::{Interrupted, Stop};
 use rayon::prelude::*;
@@ -29,8 +29,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// Version of the robust journal format.
-pub const JOURNAL_VERSION: u32 = 1;
+/// Version of the robust journal format (2: every run but the nominal design's starts its duty
+/// searches from the nominal's found duties, so a version-1 journal's rows were found otherwise).
+pub const JOURNAL_VERSION: u32 = 2;
 
 /// Arguments of `softswitch robust`.
 #[derive(Clone, Debug, Default)]
@@ -492,28 +493,42 @@ pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> anyhow::R
     let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
     let progress = crate::sweep::progress::Progress::labelled(todo.len() as u64, args.quiet, "robust", "runs", front);
     let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
-    let results: Vec<(usize, WindowRows)> = pool.install(|| {
-        todo.par_iter()
-            .filter_map(|&i| {
-                if stop() {
-                    return None;
+    // one run: simulated, journaled, read back (canonical: what the outputs use is what the
+    // journal reads back), or None once stopped
+    let run = |i: usize, memory: &[Option<Memory>]| -> Option<WindowRows> {
+        if stop() {
+            return None;
+        }
+        let rows = run_many_until(&study.eval, std::slice::from_ref(&study.runs[i].case), stop, memory)?.pop()?;
+        let line = entry_line(&header_line, &Entry { run: i, rows });
+        let back = parse_entry_line(&header_line, &line).map(|e| e.rows).unwrap_or_default();
+        if let Ok(mut j) = journal.lock() {
+            if let Err(e) = writeln!(j, "{line}").and_then(|_| j.flush()) {
+                if let Ok(mut slot) = io_error.lock() {
+                    slot.get_or_insert(e);
                 }
-                let rows = run_windows_until(&study.eval, &study.runs[i].case, stop)?;
-                let line = entry_line(&header_line, &Entry { run: i, rows });
-                // canonical: what the outputs use is what the journal reads back
-                let back = parse_entry_line(&header_line, &line).map(|e| e.rows).unwrap_or_default();
-                if let Ok(mut j) = journal.lock() {
-                    if let Err(e) = writeln!(j, "{line}").and_then(|_| j.flush()) {
-                        if let Ok(mut slot) = io_error.lock() {
-                            slot.get_or_insert(e);
-                        }
-                    }
-                }
-                progress.inc();
-                Some((i, back))
-            })
-            .collect()
+            }
+        }
+        progress.inc();
+        Some(back)
+    };
+    // every other run's duty searches start where the nominal design's found them (the answers
+    // are the same grid crossings as from the kinematic start wherever flow duty is monotone,
+    // docs/robust.md); a shard without the nominal run computes it for its memory alone
+    let mut results: Vec<(usize, WindowRows)> = Vec::new();
+    let nominal = match done.get(&0) {
+        Some(rows) => Some(rows.clone()),
+        None if todo.first() == Some(&0) => pool.install(|| run(0, &[])).inspect(|r| results.push((0, r.clone()))),
+        None if stop() => None,
+        None => pool
+            .install(|| run_many_until(&study.eval, std::slice::from_ref(&study.runs[0].case), stop, &[]))
+            .and_then(|mut r| r.pop()),
+    };
+    let memory = nominal.map(|rows| score(&study.eval, &study.runs[0].case, &rows).0.duties).unwrap_or_default();
+    let rest: Vec<(usize, WindowRows)> = pool.install(|| {
+        todo.par_iter().filter(|&&i| i != 0).filter_map(|&i| run(i, &memory).map(|rows| (i, rows))).collect()
     });
+    results.extend(rest);
     progress.finish();
     if let Some(e) = io_error.into_inner().ok().flatten() {
         anyhow::bail!("cannot write the journal in {}: {e}", out.display());
