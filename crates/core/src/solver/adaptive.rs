@@ -366,6 +366,8 @@ struct Integrator<'m, const N: usize> {
     len: usize,
     /// The edges its moving bodies cross, and how many.
     edges: ([(usize, f64); MAX_EDGES], usize),
+    /// Areas and flows of the interior stages, which nothing reads (kept, not copied out).
+    scratch: Eval,
 }
 
 /// A square matrix over the first `N` state components, row-major.
@@ -502,6 +504,26 @@ fn state<const N: usize>(model: &Model, y: &Vector<N>) -> State {
     s
 }
 
+/// The hybrid right-hand side of `model` at the state `s` in modes `m` into `d` (zero on entry)
+/// and `eval`: [`Model::rhs_into`] with held components frozen; returns the nodes' net inflows.
+#[inline(always)]
+fn hybrid_rhs<const N: usize>(
+    model: &Model,
+    phase: f64,
+    s: &State,
+    m: &Modes,
+    d: &mut Vector<N>,
+    eval: &mut Eval,
+) -> PerNode {
+    let q = model.rhs_into(phase, s, d, eval);
+    for (dn, held) in d.iter_mut().zip(m.frozen::<N>(model)) {
+        if held {
+            *dn = 0.0;
+        }
+    }
+    q
+}
+
 /// The first `N` components of a full-length array (the rest are zero for a model that fits).
 #[inline(always)]
 fn leading<const N: usize>(y: &[f64; MAX_STATES]) -> Vector<N> {
@@ -555,6 +577,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
             lu_hg: None,
             len: model.len(),
             edges: edges(model),
+            scratch: Eval::default(),
         }
     }
 
@@ -567,36 +590,28 @@ impl<'m, const N: usize> Integrator<'m, N> {
     }
 
     /// The hybrid right-hand side: [`Model::rhs`] with held components frozen, and the report's
-    /// integrands at that point.
+    /// integrands at that point (built in place: no tuple of the derivative, the areas and flows
+    /// and the inflows copied into it).
     #[inline]
     fn point(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> Point<N> {
         let model = self.model;
         let s = state(model, y);
-        let (d, eval, q) = self.derivative_at(phase, &s, m);
-        let rates = Integrals::rates(model, &s, &eval.flows, &q, &m.clamps);
-        Point { d, eval, q, rates }
-    }
-
-    /// The hybrid right-hand side alone (interior stages, which the report does not sample).
-    #[inline]
-    fn derivative(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> (Vector<N>, Eval) {
-        let (d, eval, _) = self.derivative_at(phase, &state(self.model, y), m);
-        (d, eval)
-    }
-
-    /// [`Integrator::derivative`] at the state `s`, with the nodes' net inflows.
-    #[inline]
-    fn derivative_at(&mut self, phase: f64, s: &State, m: &Modes) -> (Vector<N>, Eval, PerNode) {
+        let mut p = Point { d: [0.0; N], eval: Eval::default(), q: [0.0; MAX_NODES], rates: Integrals::default() };
         self.stats.rhs_evals += 1;
+        p.q = hybrid_rhs(model, phase, &s, m, &mut p.d, &mut p.eval);
+        p.rates = Integrals::rates(model, &s, &p.eval.flows, &p.q, &m.clamps);
+        p
+    }
+
+    /// The hybrid right-hand side alone (interior stages, which the report does not sample);
+    /// their areas and flows go to the kept scratch `Eval`, not copied out.
+    #[inline]
+    fn derivative(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> Vector<N> {
+        let model = self.model;
         let mut d = [0.0; N];
-        let mut eval = Eval::default();
-        let q = self.model.rhs_into(phase, s, &mut d, &mut eval);
-        for (dn, held) in d.iter_mut().zip(m.frozen::<N>(self.model)) {
-            if held {
-                *dn = 0.0;
-            }
-        }
-        (d, eval, q)
+        self.stats.rhs_evals += 1;
+        hybrid_rhs(model, phase, &state(model, y), m, &mut d, &mut self.scratch);
+        d
     }
 
     /// One step of length `h` from `y0` with derivative `p0`, with its error estimate.
@@ -660,7 +675,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
             }
             y[col] += d;
             let d = y[col] - y0[col];
-            let f = self.derivative(phase, &y, m).0;
+            let f = self.derivative(phase, &y, m);
             for (row, jr) in j.iter_mut().enumerate() {
                 jr[col] = (f[row] - p0.d[row]) / d;
             }
@@ -712,7 +727,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
                         }
                     }
                 }
-                f = self.derivative(phase, &yi, m).0;
+                f = self.derivative(phase, &yi, m);
             }
             let mut r = f;
             for (j, uj) in u.iter().enumerate().take(i) {
@@ -758,7 +773,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
         for n in 0..len {
             y_mid[n] += 0.5 * h * k1[n];
         }
-        let f1 = self.derivative(phase, &y_mid, m).0;
+        let f1 = self.derivative(phase, &y_mid, m);
         let mut r = [0.0; N];
         for n in 0..len {
             r[n] = f1[n] - k1[n];
