@@ -188,3 +188,29 @@ fn driven_spool_within_bar() {
         assert!(f.closure.abs() < 1e-4, "{name}: ledger closure {}", f.closure);
     }
 }
+
+/// The kept LU of a W-method (`Options::kept_lu`, issue 23 item 3; not the default): on the
+/// baseline it stays inside the bar with at least 3 times fewer Jacobians and fewer LU
+/// factorisations per period than the default Ros4, and its counters say so. (It is not the
+/// default: docs/solver.md "A kept LU, measured" has the presets where it leaves the bar.)
+#[test]
+fn kept_lu_evaluates_fewer_jacobians_and_factors_less() {
+    use softswitch_core::solver::adaptive::{self, KeptLu, Method, Options};
+    let mut case = preset("baseline");
+    case.settings = Settings::fast();
+    let reference = euler_fine(&case, REFERENCE_TIME_STEP).unwrap();
+    let default = Options::from_case(&case);
+    assert_eq!(default.kept_lu, None);
+    let run = |o: &Options| adaptive::simulate_with(&case, o, &mut softswitch_core::simulate::NoObserver).unwrap();
+    let base = run(&default);
+    let kept = run(&Options { method: Method::Ros34Pw2, kept_lu: Some(KeptLu::DEFAULT), ..default });
+    let d = Deviation::of(&Figures::of(&kept.report), &reference);
+    assert!(d.within_bar(), "kept LU: outside the bar: {d:?}");
+    let per = |o: &softswitch_core::simulate::Outcome, n: u64| n as f64 / o.report.periods_simulated as f64;
+    let (jb, jk) = (per(&base, base.stats.jacobians), per(&kept, kept.stats.jacobians));
+    let (lb, lk) = (per(&base, base.stats.lu_factorizations), per(&kept, kept.stats.lu_factorizations));
+    assert!(3.0 * jk <= jb, "Jacobians per period: kept {jk} against {jb}");
+    assert!(2.0 * lk <= lb, "LU per period: kept {lk} against {lb}");
+    // the factors are used over steps of other sizes: fewer factorisations than steps
+    assert!(kept.stats.lu_factorizations < kept.stats.steps);
+}

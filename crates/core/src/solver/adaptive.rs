@@ -194,6 +194,31 @@ pub struct Options {
     pub laminar_pressure: f64,
     /// Use the analytic Jacobian ([`Model::jacobian`]); false: forward differences.
     pub analytic_jacobian: bool,
+    /// Keep the LU factors of W over steps of other sizes (W-methods only; None: refactor
+    /// whenever h changes, the default). See [`KeptLu`].
+    pub kept_lu: Option<KeptLu>,
+}
+
+/// The kept LU of a W-method (CVODE's idea, made exact for a W-method): the factors of
+/// W = I - h_f gamma J built for the step h_f are used for a step h as they are, which is the
+/// W-method's formula with the approximate Jacobian A = (h_f / h) J (`u = h gamma W^-1 r`);
+/// a W-method keeps its order with any A, and the error estimate sees what the approximation
+/// costs. The factors are rebuilt when h / h_f leaves `[1 / max_ratio, max_ratio]`, when the
+/// Jacobian is renewed (every `jac_max_age` accepted steps, at every mode change or time
+/// boundary, and after a rejected step on a Jacobian or factors older than that step).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeptLu {
+    /// Largest ratio between the step and the step the factors were built for.
+    pub max_ratio: f64,
+    /// Accepted steps after which the Jacobian is re-evaluated.
+    pub jac_max_age: u32,
+    /// Renew the Jacobian after a rejected step (when it is not fresh).
+    pub refresh_on_reject: bool,
+}
+
+impl KeptLu {
+    /// The measured setting (docs/solver.md "A kept LU, measured").
+    pub const DEFAULT: KeptLu = KeptLu { max_ratio: 1.5, jac_max_age: 20, refresh_on_reject: true };
 }
 
 /// Default laminar transition pressure of the adaptive solver's orifice laws, Pa.
@@ -214,6 +239,7 @@ impl Options {
             dense_peaks: true,
             laminar_pressure: DEFAULT_LAMINAR_PRESSURE,
             analytic_jacobian: true,
+            kept_lu: None,
         }
     }
 }
@@ -348,6 +374,8 @@ struct Integrator<'m, const N: usize> {
     ros: Option<rosenbrock::Tableau>,
     /// Accepted steps after which the Jacobian is re-evaluated.
     jac_max_age: u32,
+    /// With a kept LU ([`KeptLu`]), its largest step ratio.
+    kept_ratio: Option<f64>,
     opts: Options,
     nominal: Vector<N>,
     stats: SolveStats,
@@ -563,9 +591,14 @@ impl<'m, const N: usize> Integrator<'m, N> {
             model,
             tab: opts.method.tableau(),
             ros,
-            jac_max_age: match ros {
-                Some(t) if !t.w_method => 1,
+            jac_max_age: match (ros, opts.kept_lu) {
+                (Some(t), _) if !t.w_method => 1,
+                (Some(_), Some(k)) => k.jac_max_age,
                 _ => JAC_MAX_AGE,
+            },
+            kept_ratio: match (ros, opts.kept_lu) {
+                (Some(t), Some(k)) if t.w_method => Some(k.max_ratio),
+                _ => None,
             },
             opts,
             nominal: leading(&model.nominal_scales()),
@@ -692,8 +725,10 @@ impl<'m, const N: usize> Integrator<'m, N> {
             self.jac_age = 0;
             self.lu_hg = None;
         }
-        if self.lu_hg == Some(hg) {
-            return;
+        match (self.lu_hg, self.kept_ratio) {
+            (Some(f), _) if f == hg => return,
+            (Some(f), Some(r)) if hg <= r * f && f <= r * hg => return,
+            _ => {}
         }
         self.stats.lu_factorizations += 1;
         self.lu.factor(&self.jac, hg, self.len);
@@ -933,6 +968,15 @@ impl<'m, const N: usize> Integrator<'m, N> {
             let att = self.attempt(phase, hs, y, p0, modes);
             if att.err.is_nan() || att.err > 1.0 {
                 self.stats.rejected += 1;
+                if self.kept_ratio.is_some() {
+                    // a kept LU: renew what the rejected step may have suffered from, the
+                    // Jacobian when it is not fresh, else the factors (for the next h)
+                    if self.jac_age > 0 && self.opts.kept_lu.is_some_and(|k| k.refresh_on_reject) {
+                        self.jac_valid = false;
+                    } else {
+                        self.lu_hg = None;
+                    }
+                }
                 let fac = if att.err.is_finite() {
                     let f = 0.9 * step_factor(att.err, self.low_order());
                     if f < 0.2 { 0.2 } else { f }
