@@ -17,7 +17,7 @@ use plotters::prelude::*;
 use softswitch_core::params::{DEFAULT_ATOL, DEFAULT_RTOL};
 use softswitch_core::preset::load;
 use softswitch_core::simulate::{NoObserver, Outcome};
-use softswitch_core::solver::adaptive::{self, DEFAULT_METHOD, Method, Options};
+use softswitch_core::solver::adaptive::{self, DEFAULT_METHOD, KeptLu, Method, Options};
 use softswitch_core::solver::reference::{Deviation, Figures, euler_fine};
 use softswitch_core::{Case, Solver};
 use std::fmt::Write as _;
@@ -54,7 +54,27 @@ fn timed(repeat: usize, mut f: impl FnMut() -> Result<Outcome>) -> Result<(Outco
     Ok((out.context("no run")?, times[times.len() / 2]))
 }
 
-fn measure(case: &Case, name: &str, repeat: usize, reference: &Figures) -> Result<Vec<Point>> {
+/// The adaptive variants measured: a name, the formula and the kept LU (issue 23).
+fn variants() -> Vec<(&'static str, Method, Option<KeptLu>)> {
+    vec![
+        ("ros4", Method::Ros4, None),
+        ("ros34pw2", Method::Ros34Pw2, None),
+        ("ros34pw2+lu", Method::Ros34Pw2, Some(KeptLu::DEFAULT)),
+        ("ros34pw3+lu", Method::Ros34Pw3, Some(KeptLu::DEFAULT)),
+        ("ros23", Method::Rosenbrock23, None),
+    ]
+}
+
+/// The tolerances (rtol, atol) measured; `quick`: three of them.
+fn tolerances(quick: bool) -> Vec<(f64, f64)> {
+    if quick {
+        vec![(1e-4, 1e-5), (3e-5, 3e-6), (3e-6, 3e-7)]
+    } else {
+        vec![(1e-4, 1e-5), (3e-5, 3e-6), (1e-5, 1e-6), (3e-6, 3e-7), (1e-6, 1e-7), (3e-7, 3e-8)]
+    }
+}
+
+fn measure(case: &Case, name: &str, repeat: usize, reference: &Figures, cfg: &Config) -> Result<Vec<Point>> {
     let mut points = Vec::new();
     let mut push = |solver: &str, setting: String, o: &Outcome, wall: f64, default: bool| {
         let periods = o.report.periods_simulated as f64;
@@ -73,33 +93,71 @@ fn measure(case: &Case, name: &str, repeat: usize, reference: &Figures) -> Resul
             default,
         });
     };
-    for dt in [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7] {
-        let mut c = *case;
-        c.settings.solver = Solver::Euler;
-        c.settings.time_step = dt;
-        let (o, wall) = timed(repeat, || Ok(softswitch_core::simulate::simulate(&c)?))?;
-        push("euler", format!("dt={dt:e}"), &o, wall, false);
+    if cfg.euler {
+        for dt in [4e-6, 2e-6, 1e-6, 5e-7, 2.5e-7] {
+            let mut c = *case;
+            c.settings.solver = Solver::Euler;
+            c.settings.time_step = dt;
+            let (o, wall) = timed(repeat, || Ok(softswitch_core::simulate::simulate(&c)?))?;
+            push("euler", format!("dt={dt:e}"), &o, wall, false);
+        }
     }
-    for method in [Method::Ros4, Method::Ros34Pw2, Method::Rosenbrock23] {
-        for (rtol, atol) in [(1e-4, 1e-5), (3e-5, 3e-6), (1e-5, 1e-6), (3e-6, 3e-7), (1e-6, 1e-7), (3e-7, 3e-8)] {
+    let mut all: Vec<(String, Method, Option<KeptLu>)> =
+        variants().into_iter().map(|(n, m, k)| (n.to_string(), m, k)).collect();
+    for k in &cfg.kept {
+        all.push((
+            format!("ros34pw2+lu({};{};{})", k.max_ratio, k.jac_max_age, k.refresh_on_reject),
+            Method::Ros34Pw2,
+            Some(*k),
+        ));
+    }
+    let chosen: Vec<_> = all
+        .iter()
+        .filter(|v| v.0.contains('(') || cfg.methods.as_ref().is_none_or(|m| m.iter().any(|n| *n == v.0)))
+        .collect();
+    for (rtol, atol) in tolerances(cfg.quick) {
+        // the variants side by side at each tolerance, alternating, so that the shared
+        // machine's drift falls on all of them alike
+        let mut runs = Vec::new();
+        for &(label, method, kept_lu) in &chosen {
+            let label = label.as_str();
             let mut c = *case;
             c.settings.solver = Solver::Adaptive;
             c.settings.rtol = rtol;
             c.settings.atol = atol;
             let mut opts = Options::from_case(&c);
-            opts.method = method;
-            let run = || Ok(adaptive::simulate_with(&c, &opts, &mut NoObserver)?);
-            match run() {
-                Ok(_) => {
-                    let (o, wall) = timed(repeat, run)?;
-                    let default = method == DEFAULT_METHOD && rtol == DEFAULT_RTOL && atol == DEFAULT_ATOL;
-                    push(method.name(), format!("rtol={rtol:e};atol={atol:e}"), &o, wall, default);
-                }
-                Err(e) => eprintln!("{name} {} rtol {rtol:e}: {e}", method.name()),
+            opts.method = *method;
+            opts.kept_lu = *kept_lu;
+            match adaptive::simulate_with(&c, &opts, &mut NoObserver) {
+                Ok(o) => runs.push((label, *method, *kept_lu, c, opts, o, Vec::new())),
+                Err(e) => eprintln!("{name} {label} rtol {rtol:e}: {e}"),
             }
+        }
+        for _ in 0..repeat {
+            for r in runs.iter_mut() {
+                let t0 = Instant::now();
+                let o = adaptive::simulate_with(&r.3, &r.4, &mut NoObserver)?;
+                r.6.push(t0.elapsed().as_secs_f64());
+                r.5 = o;
+            }
+        }
+        for (label, method, kept_lu, _, _, o, mut times) in runs {
+            times.sort_by(f64::total_cmp);
+            let wall = times[times.len() / 2];
+            let default = method == DEFAULT_METHOD && kept_lu.is_none() && rtol == DEFAULT_RTOL && atol == DEFAULT_ATOL;
+            push(label, format!("rtol={rtol:e};atol={atol:e}"), &o, wall, default);
         }
     }
     Ok(points)
+}
+
+/// What to measure.
+struct Config {
+    euler: bool,
+    quick: bool,
+    methods: Option<Vec<String>>,
+    /// Further kept-LU settings of ros34pw2 to measure (`--kept RATIO,AGE,true|false`).
+    kept: Vec<KeptLu>,
 }
 
 fn csv(points: &[Point]) -> String {
@@ -149,7 +207,12 @@ where
     let root =
         root.titled("Work-precision: efficiency error against work per period", ("sans-serif", 22)).map_err(e)?;
     let rows = root.split_evenly((cases.len(), 2));
-    let solvers = ["euler", "ros4", "ros34pw2", "ros23"];
+    let mut solvers: Vec<&str> = Vec::new();
+    for p in points {
+        if !solvers.contains(&p.solver.as_str()) {
+            solvers.push(&p.solver);
+        }
+    }
     for (ci, case) in cases.iter().enumerate() {
         for (k, area) in rows[2 * ci..2 * ci + 2].iter().enumerate() {
             let pts: Vec<&Point> = points.iter().filter(|p| &p.case == case).collect();
@@ -216,6 +279,9 @@ fn main() -> Result<()> {
     let mut out = PathBuf::from("out/work-precision");
     let mut repeat = 5;
     let mut cases = vec!["baseline".to_string(), "unlock-low".to_string()];
+    let mut cfg = Config { euler: true, quick: false, methods: None, kept: Vec::new() };
+    let mut reference_dt = 5e-8;
+    let mut plot_cases: Option<Vec<String>> = None;
     let mut i = 0;
     while i < args.len() {
         let value = |i: usize| args.get(i + 1).cloned().with_context(|| format!("{} needs a value", args[i]));
@@ -223,19 +289,52 @@ fn main() -> Result<()> {
             "--out" => out = PathBuf::from(value(i)?),
             "--repeat" => repeat = value(i)?.parse().context("--repeat: a whole number")?,
             "--cases" => cases = value(i)?.split(',').map(String::from).collect(),
-            other => anyhow::bail!("unknown argument {other} (--out DIR, --repeat N, --cases a,b)"),
+            "--plot-cases" => plot_cases = Some(value(i)?.split(',').map(String::from).collect()),
+            "--methods" => cfg.methods = Some(value(i)?.split(',').map(String::from).collect()),
+            "--kept" => {
+                let v = value(i)?;
+                let f: Vec<&str> = v.split(',').collect();
+                anyhow::ensure!(f.len() == 3, "--kept RATIO,AGE,true|false");
+                cfg.kept.push(KeptLu {
+                    max_ratio: f[0].parse().context("--kept: ratio")?,
+                    jac_max_age: f[1].parse().context("--kept: age")?,
+                    refresh_on_reject: f[2].parse().context("--kept: true or false")?,
+                });
+            }
+            "--reference-dt" => reference_dt = value(i)?.parse().context("--reference-dt: seconds")?,
+            "--no-euler" => {
+                cfg.euler = false;
+                i += 1;
+                continue;
+            }
+            "--quick" => {
+                cfg.quick = true;
+                i += 1;
+                continue;
+            }
+            other => anyhow::bail!(
+                "unknown argument {other} (--out DIR, --repeat N, --cases a,b|all, --plot-cases a,b, \
+                 --methods a,b, --reference-dt S, --no-euler, --quick)"
+            ),
         }
         i += 2;
     }
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../presets");
+    if cases == ["all"] {
+        cases = std::fs::read_dir(&dir)?
+            .filter_map(|e| e.ok()?.file_name().to_str()?.strip_suffix(".toml").map(String::from))
+            .collect();
+        cases.sort();
+    }
     let mut points = Vec::new();
     for name in &cases {
         let case = load(&dir.join(format!("{name}.toml")))?.case;
-        eprintln!("{name}: reference (Euler at 5e-8 s) ...");
-        let reference = euler_fine(&case, 5e-8)?;
-        points.extend(measure(&case, name, repeat, &reference)?);
+        eprintln!("{name}: reference (Euler at {reference_dt:e} s) ...");
+        let reference = euler_fine(&case, reference_dt)?;
+        points.extend(measure(&case, name, repeat, &reference, &cfg)?);
     }
+    let cases = plot_cases.unwrap_or(cases);
     std::fs::write(out.join("work_precision.csv"), csv(&points))?;
     softswitch_cli::plot::init_fonts();
     let size = (1200, 450 * cases.len() as u32 + 40);
