@@ -486,15 +486,22 @@ impl<const N: usize> Lu<N> {
         // the block's start as a constant, so each loop compiles as it did before the driven
         // spool made it a choice (a run-time start cost the prescribed spool 8 % more
         // instructions per adaptive run)
-        if self.start == 0 { self.solve_from::<0>(b) } else { self.solve_from::<1>(b) }
+        // and the block's end as the constant N where the model fills the vectors (the baseline
+        // and every single soft switch circuit at N = 9), so the loops have known trip counts
+        match (self.start == 0, self.end == N) {
+            (true, true) => self.solve_from::<0, true>(b),
+            (true, false) => self.solve_from::<0, false>(b),
+            (false, true) => self.solve_from::<1, true>(b),
+            (false, false) => self.solve_from::<1, false>(b),
+        }
     }
 
-    /// [`Lu::solve`] with the block starting at `START`.
+    /// [`Lu::solve`] with the block starting at `START` (and ending at `N` when `FULL`).
     #[inline(always)]
-    fn solve_from<const START: usize>(&self, b: &Vector<N>) -> Vector<N> {
+    fn solve_from<const START: usize, const FULL: bool>(&self, b: &Vector<N>) -> Vector<N> {
         // outside the block W is the identity; inside, each x[i] is written before it is read
         let mut x = *b;
-        let (start, end) = (START, self.end);
+        let (start, end) = (START, if FULL { N } else { self.end });
         for i in start..end {
             let mut s = b[self.perm[i]];
             for (mij, xj) in self.m[i][start..i].iter().zip(&x[start..i]) {
