@@ -431,6 +431,15 @@ impl<const N: usize> Lu<N> {
     /// block past the spool, up to `end`. A zero pivot leaves a zero there; [`Lu::solve`] then
     /// produces non-finite values and the step is rejected.
     fn factor(&mut self, jac: &Matrix<N>, hg: f64, end: usize) {
+        // the block's end as the constant N where the model fills the vectors (as in
+        // [`Lu::solve`]): the loops get known trip counts, the arithmetic is the same
+        if end == N { self.factor_to::<true>(jac, hg, end) } else { self.factor_to::<false>(jac, hg, end) }
+    }
+
+    /// [`Lu::factor`], up to `N` when `FULL` (then `end` is `N`).
+    #[inline(always)]
+    fn factor_to<const FULL: bool>(&mut self, jac: &Matrix<N>, hg: f64, end: usize) {
+        let end = if FULL { N } else { end };
         let start = self.start;
         let m = &mut self.m;
         for (i, (wr, jr)) in m.iter_mut().zip(jac).enumerate().take(end) {
