@@ -5,6 +5,12 @@
 //!
 //! `cargo run --release -p softswitch-cli --example work_precision -- --out out/work-precision`
 //!
+//! The adaptive variants include the kept LU of the W-methods (`ros34pw2+lu`, `ros34pw3+lu`,
+//! `Options::kept_lu`; more settings with `--kept RATIO,AGE,true|false`). `--cases a,b` (or
+//! `all`: every preset), `--plot-cases a,b`, `--methods a,b`, `--no-euler`, `--quick` (three
+//! tolerances), `--reference-dt S`. docs/work-precision.svg is
+//! `-- --cases baseline,design,accumulator` (39 s); docs/solver.md has the tables.
+//!
 //! Writes `work_precision.csv` and the log-log plot `work_precision.png` / `.svg` (efficiency
 //! error against right-hand sides and against wall time, one row of panels per case), and prints
 //! the adaptive default against Euler at 1e-6 s. The reference is Euler at 5e-8 s (half the
@@ -245,13 +251,14 @@ where
                 .label("accuracy bar 0.1 pp")
                 .legend(|(a, b)| PathElement::new([(a, b), (a + 16, b)], BLACK.mix(0.4)));
             for (si, solver) in solvers.iter().enumerate() {
-                let color = softswitch_cli::plot::palette(si);
-                let mut line: Vec<(f64, f64)> = pts
+                // Euler in grey; each line joins its settings in order of tolerance (or step)
+                let color =
+                    if *solver == "euler" { RGBColor(110, 110, 110) } else { softswitch_cli::plot::palette(si) };
+                let line: Vec<(f64, f64)> = pts
                     .iter()
                     .filter(|p| p.solver == *solver)
                     .map(|p| (x(p), p.d.efficiency_pp.max(ERROR_FLOOR)))
                     .collect();
-                line.sort_by(|a, b| a.0.total_cmp(&b.0));
                 chart
                     .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
                     .map_err(e)?
