@@ -117,10 +117,8 @@ fn measure(case: &Case, name: &str, repeat: usize, reference: &Figures, cfg: &Co
             Some(*k),
         ));
     }
-    let chosen: Vec<_> = all
-        .iter()
-        .filter(|v| v.0.contains('(') || cfg.methods.as_ref().is_none_or(|m| m.iter().any(|n| *n == v.0)))
-        .collect();
+    let chosen: Vec<_> =
+        all.iter().filter(|v| v.0.contains('(') || cfg.methods.as_ref().is_none_or(|m| m.contains(&v.0))).collect();
     for (rtol, atol) in tolerances(cfg.quick) {
         // the variants side by side at each tolerance, alternating, so that the shared
         // machine's drift falls on all of them alike
