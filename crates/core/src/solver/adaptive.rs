@@ -194,6 +194,31 @@ pub struct Options {
     pub laminar_pressure: f64,
     /// Use the analytic Jacobian ([`Model::jacobian`]); false: forward differences.
     pub analytic_jacobian: bool,
+    /// Keep the LU factors of W over steps of other sizes (W-methods only; None: refactor
+    /// whenever h changes, the default). See [`KeptLu`].
+    pub kept_lu: Option<KeptLu>,
+}
+
+/// The kept LU of a W-method (CVODE's idea, made exact for a W-method): the factors of
+/// W = I - h_f gamma J built for the step h_f are used for a step h as they are, which is the
+/// W-method's formula with the approximate Jacobian A = (h_f / h) J (`u = h gamma W^-1 r`);
+/// a W-method keeps its order with any A, and the error estimate sees what the approximation
+/// costs. The factors are rebuilt when h / h_f leaves `[1 / max_ratio, max_ratio]`, when the
+/// Jacobian is renewed (every `jac_max_age` accepted steps, at every mode change or time
+/// boundary, and after a rejected step on a Jacobian or factors older than that step).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeptLu {
+    /// Largest ratio between the step and the step the factors were built for.
+    pub max_ratio: f64,
+    /// Accepted steps after which the Jacobian is re-evaluated.
+    pub jac_max_age: u32,
+    /// Renew the Jacobian after a rejected step (when it is not fresh).
+    pub refresh_on_reject: bool,
+}
+
+impl KeptLu {
+    /// The measured setting (docs/solver.md "A kept LU, measured").
+    pub const DEFAULT: KeptLu = KeptLu { max_ratio: 1.5, jac_max_age: 20, refresh_on_reject: true };
 }
 
 /// Default laminar transition pressure of the adaptive solver's orifice laws, Pa.
@@ -214,6 +239,7 @@ impl Options {
             dense_peaks: true,
             laminar_pressure: DEFAULT_LAMINAR_PRESSURE,
             analytic_jacobian: true,
+            kept_lu: None,
         }
     }
 }
@@ -348,6 +374,8 @@ struct Integrator<'m, const N: usize> {
     ros: Option<rosenbrock::Tableau>,
     /// Accepted steps after which the Jacobian is re-evaluated.
     jac_max_age: u32,
+    /// With a kept LU ([`KeptLu`]), its largest step ratio.
+    kept_ratio: Option<f64>,
     opts: Options,
     nominal: Vector<N>,
     stats: SolveStats,
@@ -366,6 +394,8 @@ struct Integrator<'m, const N: usize> {
     len: usize,
     /// The edges its moving bodies cross, and how many.
     edges: ([(usize, f64); MAX_EDGES], usize),
+    /// Areas and flows of the interior stages, which nothing reads (kept, not copied out).
+    scratch: Eval,
 }
 
 /// A square matrix over the first `N` state components, row-major.
@@ -401,6 +431,15 @@ impl<const N: usize> Lu<N> {
     /// block past the spool, up to `end`. A zero pivot leaves a zero there; [`Lu::solve`] then
     /// produces non-finite values and the step is rejected.
     fn factor(&mut self, jac: &Matrix<N>, hg: f64, end: usize) {
+        // the block's end as the constant N where the model fills the vectors (as in
+        // [`Lu::solve`]): the loops get known trip counts, the arithmetic is the same
+        if end == N { self.factor_to::<true>(jac, hg, end) } else { self.factor_to::<false>(jac, hg, end) }
+    }
+
+    /// [`Lu::factor`], up to `N` when `FULL` (then `end` is `N`).
+    #[inline(always)]
+    fn factor_to<const FULL: bool>(&mut self, jac: &Matrix<N>, hg: f64, end: usize) {
+        let end = if FULL { N } else { end };
         let start = self.start;
         let m = &mut self.m;
         for (i, (wr, jr)) in m.iter_mut().zip(jac).enumerate().take(end) {
@@ -456,15 +495,22 @@ impl<const N: usize> Lu<N> {
         // the block's start as a constant, so each loop compiles as it did before the driven
         // spool made it a choice (a run-time start cost the prescribed spool 8 % more
         // instructions per adaptive run)
-        if self.start == 0 { self.solve_from::<0>(b) } else { self.solve_from::<1>(b) }
+        // and the block's end as the constant N where the model fills the vectors (the baseline
+        // and every single soft switch circuit at N = 9), so the loops have known trip counts
+        match (self.start == 0, self.end == N) {
+            (true, true) => self.solve_from::<0, true>(b),
+            (true, false) => self.solve_from::<0, false>(b),
+            (false, true) => self.solve_from::<1, true>(b),
+            (false, false) => self.solve_from::<1, false>(b),
+        }
     }
 
-    /// [`Lu::solve`] with the block starting at `START`.
+    /// [`Lu::solve`] with the block starting at `START` (and ending at `N` when `FULL`).
     #[inline(always)]
-    fn solve_from<const START: usize>(&self, b: &Vector<N>) -> Vector<N> {
+    fn solve_from<const START: usize, const FULL: bool>(&self, b: &Vector<N>) -> Vector<N> {
         // outside the block W is the identity; inside, each x[i] is written before it is read
         let mut x = *b;
-        let (start, end) = (START, self.end);
+        let (start, end) = (START, if FULL { N } else { self.end });
         for i in start..end {
             let mut s = b[self.perm[i]];
             for (mij, xj) in self.m[i][start..i].iter().zip(&x[start..i]) {
@@ -500,6 +546,26 @@ fn state<const N: usize>(model: &Model, y: &Vector<N>) -> State {
     let mut s = State::zeros(model.len());
     s.y[..N].copy_from_slice(y);
     s
+}
+
+/// The hybrid right-hand side of `model` at the state `s` in modes `m` into `d` (zero on entry)
+/// and `eval`: [`Model::rhs_into`] with held components frozen; returns the nodes' net inflows.
+#[inline(always)]
+fn hybrid_rhs<const N: usize>(
+    model: &Model,
+    phase: f64,
+    s: &State,
+    m: &Modes,
+    d: &mut Vector<N>,
+    eval: &mut Eval,
+) -> PerNode {
+    let q = model.rhs_into(phase, s, d, eval);
+    for (dn, held) in d.iter_mut().zip(m.frozen::<N>(model)) {
+        if held {
+            *dn = 0.0;
+        }
+    }
+    q
 }
 
 /// The first `N` components of a full-length array (the rest are zero for a model that fits).
@@ -541,9 +607,14 @@ impl<'m, const N: usize> Integrator<'m, N> {
             model,
             tab: opts.method.tableau(),
             ros,
-            jac_max_age: match ros {
-                Some(t) if !t.w_method => 1,
+            jac_max_age: match (ros, opts.kept_lu) {
+                (Some(t), _) if !t.w_method => 1,
+                (Some(_), Some(k)) => k.jac_max_age,
                 _ => JAC_MAX_AGE,
+            },
+            kept_ratio: match (ros, opts.kept_lu) {
+                (Some(t), Some(k)) if t.w_method => Some(k.max_ratio),
+                _ => None,
             },
             opts,
             nominal: leading(&model.nominal_scales()),
@@ -555,6 +626,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
             lu_hg: None,
             len: model.len(),
             edges: edges(model),
+            scratch: Eval::default(),
         }
     }
 
@@ -567,36 +639,28 @@ impl<'m, const N: usize> Integrator<'m, N> {
     }
 
     /// The hybrid right-hand side: [`Model::rhs`] with held components frozen, and the report's
-    /// integrands at that point.
+    /// integrands at that point (built in place: no tuple of the derivative, the areas and flows
+    /// and the inflows copied into it).
     #[inline]
     fn point(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> Point<N> {
         let model = self.model;
         let s = state(model, y);
-        let (d, eval, q) = self.derivative_at(phase, &s, m);
-        let rates = Integrals::rates(model, &s, &eval.flows, &q, &m.clamps);
-        Point { d, eval, q, rates }
-    }
-
-    /// The hybrid right-hand side alone (interior stages, which the report does not sample).
-    #[inline]
-    fn derivative(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> (Vector<N>, Eval) {
-        let (d, eval, _) = self.derivative_at(phase, &state(self.model, y), m);
-        (d, eval)
-    }
-
-    /// [`Integrator::derivative`] at the state `s`, with the nodes' net inflows.
-    #[inline]
-    fn derivative_at(&mut self, phase: f64, s: &State, m: &Modes) -> (Vector<N>, Eval, PerNode) {
+        let mut p = Point { d: [0.0; N], eval: Eval::default(), q: [0.0; MAX_NODES], rates: Integrals::default() };
         self.stats.rhs_evals += 1;
+        p.q = hybrid_rhs(model, phase, &s, m, &mut p.d, &mut p.eval);
+        p.rates = Integrals::rates(model, &s, &p.eval.flows, &p.q, &m.clamps);
+        p
+    }
+
+    /// The hybrid right-hand side alone (interior stages, which the report does not sample);
+    /// their areas and flows go to the kept scratch `Eval`, not copied out.
+    #[inline]
+    fn derivative(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> Vector<N> {
+        let model = self.model;
         let mut d = [0.0; N];
-        let mut eval = Eval::default();
-        let q = self.model.rhs_into(phase, s, &mut d, &mut eval);
-        for (dn, held) in d.iter_mut().zip(m.frozen::<N>(self.model)) {
-            if held {
-                *dn = 0.0;
-            }
-        }
-        (d, eval, q)
+        self.stats.rhs_evals += 1;
+        hybrid_rhs(model, phase, &state(model, y), m, &mut d, &mut self.scratch);
+        d
     }
 
     /// One step of length `h` from `y0` with derivative `p0`, with its error estimate.
@@ -660,7 +724,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
             }
             y[col] += d;
             let d = y[col] - y0[col];
-            let f = self.derivative(phase, &y, m).0;
+            let f = self.derivative(phase, &y, m);
             for (row, jr) in j.iter_mut().enumerate() {
                 jr[col] = (f[row] - p0.d[row]) / d;
             }
@@ -677,8 +741,10 @@ impl<'m, const N: usize> Integrator<'m, N> {
             self.jac_age = 0;
             self.lu_hg = None;
         }
-        if self.lu_hg == Some(hg) {
-            return;
+        match (self.lu_hg, self.kept_ratio) {
+            (Some(f), _) if f == hg => return,
+            (Some(f), Some(r)) if hg <= r * f && f <= r * hg => return,
+            _ => {}
         }
         self.stats.lu_factorizations += 1;
         self.lu.factor(&self.jac, hg, self.len);
@@ -712,7 +778,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
                         }
                     }
                 }
-                f = self.derivative(phase, &yi, m).0;
+                f = self.derivative(phase, &yi, m);
             }
             let mut r = f;
             for (j, uj) in u.iter().enumerate().take(i) {
@@ -758,7 +824,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
         for n in 0..len {
             y_mid[n] += 0.5 * h * k1[n];
         }
-        let f1 = self.derivative(phase, &y_mid, m).0;
+        let f1 = self.derivative(phase, &y_mid, m);
         let mut r = [0.0; N];
         for n in 0..len {
             r[n] = f1[n] - k1[n];
@@ -918,6 +984,15 @@ impl<'m, const N: usize> Integrator<'m, N> {
             let att = self.attempt(phase, hs, y, p0, modes);
             if att.err.is_nan() || att.err > 1.0 {
                 self.stats.rejected += 1;
+                if self.kept_ratio.is_some() {
+                    // a kept LU: renew what the rejected step may have suffered from, the
+                    // Jacobian when it is not fresh, else the factors (for the next h)
+                    if self.jac_age > 0 && self.opts.kept_lu.is_some_and(|k| k.refresh_on_reject) {
+                        self.jac_valid = false;
+                    } else {
+                        self.lu_hg = None;
+                    }
+                }
                 let fac = if att.err.is_finite() {
                     let f = 0.9 * step_factor(att.err, self.low_order());
                     if f < 0.2 { 0.2 } else { f }
