@@ -817,6 +817,38 @@ mod tests {
         assert!(w.periods >= 2 * w.simulations, "{w:?}");
     }
 
+    /// A target below what the range's low end delivers is refused once the search has run
+    /// that end, and a search cut short by its run cap says so with its nearest run.
+    #[test]
+    fn a_target_out_of_reach_or_a_spent_cap_is_an_error() {
+        let c = case();
+        // below any flow duty (flow duty is at least 0)
+        let low = Target { flow_duty: -0.5, ..target() };
+        let work = std::cell::Cell::new(Work::default());
+        let e = find_duty(&c, &low, &crate::runner::never, None, &work).expect_err("-0.5 is below duty 0.05's");
+        assert!(e.contains("not bracketed") && e.contains("already"), "{e}");
+        let capped = Target { max_evaluations: 2, ..target() };
+        let work = std::cell::Cell::new(Work::default());
+        let e = find_duty(&c, &capped, &crate::runner::never, None, &work).expect_err("two runs cannot pin the cell");
+        assert!(e.contains("no duty within tolerance") && e.contains("after 2 evaluations"), "{e}");
+        assert_eq!(work.get().simulations, 2);
+    }
+
+    /// The grid: cells of at most the tolerance, exact ends, the nearest point of a duty.
+    #[test]
+    fn the_grid_has_cells_of_at_most_the_tolerance_and_exact_ends() {
+        for tol in [1e-3, 5e-4, 2e-5] {
+            let g = DutyGrid::new(&Target { tolerance: tol, ..target() });
+            assert!(g.step() <= tol && 2.0 * g.step() > tol, "{tol}: {}", g.step());
+            assert_eq!(g.duty(0), 0.05);
+            assert_eq!(g.duty(g.last()), 0.95);
+            let i = g.nearest(0.6);
+            assert!((g.duty(i) - 0.6).abs() <= 0.5 * g.step() + 1e-15, "{}", g.duty(i));
+            assert_eq!(g.nearest(2.0), g.last());
+            assert_eq!(g.nearest(-1.0), 0);
+        }
+    }
+
     /// The answer is a function of the case alone: searches from memory at the answer, off it
     /// by 0.02 and 0.1 either way, at either end of the range and with no memory all land on the
     /// same grid duty with the same report, bit for bit; memory at the answer takes at most two
