@@ -72,3 +72,16 @@ impl BulkModulus {
         (beta_e, self.beta * (dx * den - (x + self.air) * dden) / (den * den))
     }
 }
+
+crate::params::param_specs! {
+    /// The oil and its entrained air (Tables 2.2-2.4, 4.4).
+    pub PARAMS;
+    "discharge_coefficient", "(-)", 1.0, 0.0, 1.0, true, Real, Fluid, |c| c.params.discharge_coefficient, "Generic discharge coefficient Cd (Table 2.3)";
+    "density_kg_m3", "kg/m^3", 1.0, 500.0, 2000.0, false, Real, Fluid, |c| c.params.density, "Oil density (Table 2.3)";
+    "viscosity_pa_s", "Pa s", 1.0, 0.0, 10.0, true, Real, Fluid, |c| c.params.viscosity, "Dynamic viscosity (Tables 2.4, 4.4)";
+    "bulk_modulus_gpa", "GPa", 1e9, 0.1, 10.0, false, Real, Fluid, |c| c.params.bulk_modulus, "Bulk modulus of air-free oil (Table 2.2)";
+    "gamma_air", "(-)", 1.0, 1.0, 2.0, false, Real, Fluid, |c| c.params.gamma, "Ratio of specific heats of air (Table 2.2)";
+    "atmospheric_kpa", "kPa", 1e3, 50.0, 200.0, false, Real, Fluid, |c| c.params.atmospheric_pressure, "Atmospheric pressure P0 of Eq 2.10 (Table 2.2)";
+    "air_switch_pct", "%", 1e-2, 0.0, 50.0, false, Real, Fluid, |c| c.params.air_switch, "Entrained air in the switched volume (Tables 2.2, 4.4)";
+    "air_back_pct", "%", 1e-2, 0.0, 50.0, false, Real, Fluid, |c| c.params.air_back, "Entrained air behind the piston (Tables 2.2, 4.4)";
+}

@@ -358,6 +358,20 @@ impl InstrumentTrack {
     }
 }
 
+crate::params::param_specs! {
+    /// Rig option: the instrument model (docs/model.md).
+    pub PARAMS;
+    "instrument", "(bool)", 1.0, 0.0, 1.0, false, Bool, Instrument, |c| c.params.rig.instrument.enabled, "Rig option: the instrument model, as-measured efficiency, flow duty and spike from the rig's instruments (section 3.3.1, Table 3.2; section 4.3); false off (docs/model.md)";
+    "sample_rate_khz", "kHz", 1e3, 0.0, 1000.0, true, Real, Instrument, |c| c.params.rig.instrument.sample_rate, "Instrument model: acquisition rate (thesis Appendix, the DAQ code: 10 kHz)";
+    "transducer_bandwidth_hz", "Hz", 1.0, 0.0, 1e7, true, Real, Instrument, |c| c.params.rig.instrument.transducer_bandwidth, "Instrument model: pressure transducer bandwidth, first-order (our choice, 1000: no rig value, docs/model.md)";
+    "transducer_resolution_mpa", "MPa", 1e6, 0.0, 10.0, false, Real, Instrument, |c| c.params.rig.instrument.transducer_resolution, "Instrument model: pressure reading resolution, 0 none (our choice, 0.01: no rig value; a 16-bit DAQ reads the 100 mV transducers of Table 3.2 to 1-60 kPa by its range, docs/model.md)";
+    "switch_transducer_gain_error_pct", "%", 1e-2, -50.0, 50.0, false, Real, Instrument, |c| c.params.rig.instrument.switch_transducer_gain_error, "Instrument model: calibration gain error of the switched-volume transducer (our choice, 0: section 4.3 names a low-resolution dial-gauge calibration, no figure)";
+    "load_transducer_gain_error_pct", "%", 1e-2, -50.0, 50.0, false, Real, Instrument, |c| c.params.rig.instrument.load_transducer_gain_error, "Instrument model: calibration gain error of the load transducer (our choice, 0, as above)";
+    "gear_meter_time_constant_ms", "ms", 1e-3, 0.0, 10000.0, false, Real, Instrument, |c| c.params.rig.instrument.gear_meter_time_constant, "Instrument model: gear meter response time constant, its gears' inertia (our choice, 10: section 4.3 gives none, docs/model.md)";
+    "gear_meter_min_flow_lpm", "L/min", 1e-3 / 60.0, 0.0, 100.0, false, Real, Instrument, |c| c.params.rig.instrument.gear_meter_min_flow, "Instrument model: flow below which the gear meter reads 0 (our choice, 0.0757: 1 % of its 7.57 L/min range, Table 3.2)";
+    "coriolis_time_constant_ms", "ms", 1e-3, 0.0, 10000.0, false, Real, Instrument, |c| c.params.rig.instrument.coriolis_time_constant, "Instrument model: Coriolis meter damping time constant (our choice, 100: no rig value; Eq 4.1 uses its mean)";
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -867,16 +867,20 @@ pub fn spec(key: &str) -> Option<&'static ParamSpec> {
     PARAM_SPECS.iter().find(|s| s.key == key)
 }
 
-macro_rules! specs {
-    ($( $key:literal, $unit:literal, $scale:expr, $min:expr, $max:expr, $excl:expr, $kind:ident, $group:ident,
+/// A table of numeric preset keys, one row each: key, unit, scale to SI, range (min, max,
+/// whether min is excluded), kind, group, the field it reads and writes, and its description.
+/// Each component's file declares its own (`crate::params::param_specs! { /// doc; pub NAME; rows }`).
+macro_rules! param_specs {
+    ($(#[$meta:meta])* $vis:vis $name:ident;
+     $( $key:literal, $unit:literal, $scale:expr, $min:expr, $max:expr, $excl:expr, $kind:ident, $group:ident,
         |$c:ident| $field:expr, $doc:literal; )*) => {
-        /// The table of every numeric preset key.
-        pub static PARAM_SPECS: &[ParamSpec] = &[
-            $( ParamSpec {
+        $(#[$meta])*
+        $vis const $name: &[$crate::params::ParamSpec] = &[
+            $( $crate::params::ParamSpec {
                 key: $key, unit: $unit, scale: $scale, min: $min, max: $max, min_exclusive: $excl,
-                kind: Kind::$kind, group: Group::$group, doc: $doc,
-                get: |$c: &Case| specs!(@get $kind, $field),
-                set: |$c: &mut Case, v: f64| specs!(@set $kind, $field, v),
+                kind: $crate::params::Kind::$kind, group: $crate::params::Group::$group, doc: $doc,
+                get: |$c: &$crate::params::Case| $crate::params::param_specs!(@get $kind, $field),
+                set: |$c: &mut $crate::params::Case, v: f64| $crate::params::param_specs!(@set $kind, $field, v),
             }, )*
         ];
     };
@@ -887,82 +891,30 @@ macro_rules! specs {
     (@set Integer, $field:expr, $v:ident) => { $field = $v as _ };
     (@set Bool, $field:expr, $v:ident) => { $field = $v != 0.0 };
 }
+pub(crate) use param_specs;
 
-const PI2: f64 = 2.0 * core::f64::consts::PI;
-
-specs! {
+param_specs! {
+    /// The operating point: period, duty, load and tank pressures, pump flow (Tables 2.1-2.3).
+    pub OPERATING;
     "period_s", "s", 1.0, 0.0, 10.0, true, Real, Operating, |c| c.params.period, "Switching period T (Table 2.1)";
     "duty", "(fraction)", 1.0, 0.0, 1.0, false, Real, Operating, |c| c.params.duty, "Command duty ratio (Table 2.1)";
     "load_pressure_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, Operating, |c| c.params.load_pressure, "Load pressure, absolute (Tables 2.3, 4.4)";
     "tank_pressure_kpa", "kPa", 1e3, 0.0, 10000.0, true, Real, Operating, |c| c.params.tank_pressure, "Tank (return line) pressure, absolute (Tables 2.3, 4.4)";
     "pump_flow_lpm", "L/min", 1e-3 / 60.0, 0.0, 1000.0, true, Real, Operating, |c| c.params.pump_flow, "Pump flow (Table 2.2)";
-    "load_port_height_um", "um", 1e-6, 0.0, 10000.0, true, Real, Valve, |c| c.params.load_port_height, "Load port axial length x_l (Table 2.1)";
-    "tank_port_height_um", "um", 1e-6, 0.0, 10000.0, true, Real, Valve, |c| c.params.tank_port_height, "Tank port axial length x_t (Table 2.1)";
-    "port_overlap_um", "um", 1e-6, 0.0, 10000.0, false, Real, Valve, |c| c.params.port_overlap, "Overlap between the ports x_tt (Table 2.1)";
-    "tank_port_angle_rad", "rad", 1.0, 0.0, PI2, true, Real, Valve, |c| c.params.tank_port_angle, "Central angle of the open tank segment (Table 2.1)";
-    "load_port_base_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Valve, |c| c.params.load_port_base, "Effective load port base b_l (Table 2.1)";
-    "tank_port_radius_mm", "mm", 1e-3, 0.0, 100.0, true, Real, Valve, |c| c.params.tank_port_radius, "Effective tank port radius r_t (Table 2.1)";
-    "load_transition_ms", "ms", 1e-3, 0.0, 1000.0, true, Real, Valve, |c| c.params.load_transition, "Spool full-stroke time toward load tt_l (Table 2.1)";
-    "tank_transition_ms", "ms", 1e-3, 0.0, 1000.0, true, Real, Valve, |c| c.params.tank_transition, "Spool full-stroke time toward tank tt_t (Table 2.1)";
-    "load_delay_ms", "ms", 1e-3, 0.0, 1000.0, false, Real, Valve, |c| c.params.load_delay, "Delay of the load command l_d (Table 4.4)";
-    "tank_delay_ms", "ms", 1e-3, 0.0, 1000.0, false, Real, Valve, |c| c.params.tank_delay, "Delay of the tank command t_d (Table 4.4)";
-    "load_line_cv_cda_mm2", "mm^2", 1e-6, 0.0, 1000.0, true, Real, Valve, |c| c.params.load_line_cda, "Cd*A of the load-line check valve (Tables 2.3, 4.4)";
-    "load_line_cv_crack_kpa", "kPa", 1e3, 0.0, 10000.0, false, Real, Valve, |c| c.params.load_line_crack, "Cracking pressure of the load-line check valve P_ll (Tables 2.3, 4.4)";
-    "discharge_coefficient", "(-)", 1.0, 0.0, 1.0, true, Real, Fluid, |c| c.params.discharge_coefficient, "Generic discharge coefficient Cd (Table 2.3)";
-    "density_kg_m3", "kg/m^3", 1.0, 500.0, 2000.0, false, Real, Fluid, |c| c.params.density, "Oil density (Table 2.3)";
-    "viscosity_pa_s", "Pa s", 1.0, 0.0, 10.0, true, Real, Fluid, |c| c.params.viscosity, "Dynamic viscosity (Tables 2.4, 4.4)";
-    "bulk_modulus_gpa", "GPa", 1e9, 0.1, 10.0, false, Real, Fluid, |c| c.params.bulk_modulus, "Bulk modulus of air-free oil (Table 2.2)";
-    "gamma_air", "(-)", 1.0, 1.0, 2.0, false, Real, Fluid, |c| c.params.gamma, "Ratio of specific heats of air (Table 2.2)";
-    "atmospheric_kpa", "kPa", 1e3, 50.0, 200.0, false, Real, Fluid, |c| c.params.atmospheric_pressure, "Atmospheric pressure P0 of Eq 2.10 (Table 2.2)";
-    "air_switch_pct", "%", 1e-2, 0.0, 50.0, false, Real, Fluid, |c| c.params.air_switch, "Entrained air in the switched volume (Tables 2.2, 4.4)";
-    "air_back_pct", "%", 1e-2, 0.0, 50.0, false, Real, Fluid, |c| c.params.air_back, "Entrained air behind the piston (Tables 2.2, 4.4)";
-    "switch_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, Fluid, |c| c.params.switch_volume, "Switched volume (Table 2.2)";
-    "dead_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, Fluid, |c| c.params.dead_volume, "Dead volume behind the piston (Table 2.2)";
-    "piston_diameter_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.piston_diameter, "Piston diameter d_p (Table 2.3)";
-    "piston_area_mm2", "mm^2", 1e-6, 0.0, 1e6, true, Real, Piston, |c| c.params.piston_area, "Piston face area A_p (Table 2.4)";
-    "piston_surface_mm2", "mm^2", 1e-6, 0.0, 1e7, true, Real, Piston, |c| c.params.piston_surface, "Piston surface facing the sleeve (Table 2.4)";
-    "piston_mass_g", "g", 1e-3, 0.0, 1e5, true, Real, Piston, |c| c.params.piston_mass, "Piston mass (Table 2.4)";
-    "gap_um", "um", 1e-6, 0.0, 1000.0, true, Real, Piston, |c| c.params.piston_gap, "Piston/sleeve radial clearance c_p (Tables 2.3, 4.4)";
-    "preload_n", "N", 1.0, 0.0, 1e5, false, Real, Piston, |c| c.params.preload, "Spring preload F_s (Tables 2.4, 4.1)";
-    "spring_rate_kn_m", "kN/m", 1e3, 0.0, 1e4, false, Real, Piston, |c| c.params.spring_rate, "Spring rate k_s (Tables 2.4, 4.4)";
-    "max_displacement_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.max_displacement, "Maximum piston displacement (Table 2.4)";
-    "front_land_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.front_land, "Piston land before the groove x_pre,p (Table 2.3)";
-    "rear_land_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.rear_land, "Piston land after the groove x_post,p (Table 2.3)";
-    "groove_width_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.groove_width, "Piston groove width w (Table 2.3)";
-    "lock_open_travel_mm", "mm", 1e-3, 0.0, 1000.0, false, Real, Piston, |c| c.params.lock_open_travel, "Travel to the sleeve hole edge without shim l_pre,r (Table 2.3)";
-    "sleeve_shim_mm", "mm", 1e-3, 0.0, 1000.0, false, Real, Piston, |c| c.params.sleeve_shim, "Sleeve shim x_s (Tables 2.3, 4.4)";
-    "sleeve_hole_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, Piston, |c| c.params.sleeve_hole_diameter, "Sleeve tank-port hole diameter (Tables 2.1, 4.4)";
-    "sleeve_hole_count", "(count)", 1.0, 1.0, 100.0, false, Integer, Piston, |c| c.params.sleeve_hole_count, "Number of sleeve tank-port holes (Table 2.1)";
-    "internal_port_area_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, Piston, |c| c.params.internal_port_area, "Internal piston port area A_t,in (section 4.2)";
-    "lock_port_series", "(bool)", 1.0, 0.0, 1.0, false, Bool, Piston, |c| c.params.lock_port_series, "Lock flow through the internal port in series (Eq 4.2) or not (Eq 2.19)";
-    "load_cv_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.load_cv.diameter, "Load check valve effective disc diameter (Table 2.1)";
-    "load_cv_face_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.load_cv.face_area, "Load check valve disc face area (Table 2.4)";
-    "load_cv_surface_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.load_cv.surface_area, "Load check valve disc surface area (Table 2.4)";
-    "load_cv_mass_mg", "mg", 1e-6, 0.0, 1e6, true, Real, CheckValve, |c| c.params.load_cv.mass, "Load check valve disc mass (Table 2.4)";
-    "load_cv_clearance_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.load_cv.clearance, "Load check valve disc clearance (Table 2.4)";
-    "load_cv_crack_kpa", "kPa", 1e3, 0.0, 10000.0, false, Real, CheckValve, |c| c.params.load_cv.crack_pressure, "Load check valve cracking pressure P_l (Table 2.4)";
-    "load_cv_spring_n_m", "N/m", 1.0, 0.0, 1e6, false, Real, CheckValve, |c| c.params.load_cv.spring_rate, "Load check valve spring rate (Table 2.4)";
-    "load_cv_max_lift_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.load_cv.max_lift, "Load check valve maximum lift (Table 2.4)";
-    "tank_cv_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.tank_cv.diameter, "Tank check valve effective disc diameter (Table 2.1)";
-    "tank_cv_face_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.tank_cv.face_area, "Tank check valve disc face area (Table 2.4)";
-    "tank_cv_surface_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.tank_cv.surface_area, "Tank check valve disc surface area (Table 2.4)";
-    "tank_cv_mass_mg", "mg", 1e-6, 0.0, 1e6, true, Real, CheckValve, |c| c.params.tank_cv.mass, "Tank check valve disc mass (Table 2.4)";
-    "tank_cv_clearance_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.tank_cv.clearance, "Tank check valve disc clearance (Table 2.4)";
-    "tank_cv_crack_kpa", "kPa", 1e3, 0.0, 10000.0, false, Real, CheckValve, |c| c.params.tank_cv.crack_pressure, "Tank check valve cracking pressure P_t (Table 2.4)";
-    "tank_cv_spring_n_m", "N/m", 1.0, 0.0, 1e6, false, Real, CheckValve, |c| c.params.tank_cv.spring_rate, "Tank check valve spring rate (Table 2.4)";
-    "tank_cv_max_lift_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.tank_cv.max_lift, "Tank check valve maximum lift (Table 2.4)";
-    "passive_diameter_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Passive, |c| c.params.passive.diameter, "Passive soft switch piston diameter (our sizing: the locking piston's bore, Table 2.3)";
-    "passive_mass_g", "g", 1e-3, 0.0, 1e5, true, Real, Passive, |c| c.params.passive.mass, "Passive soft switch piston mass (our sizing: the locking piston's, Table 2.4)";
-    "passive_spring_pressure_mpa", "MPa", 1e6, 0.0, 100.0, false, Real, Passive, |c| c.params.passive.spring_pressure, "Switched-over-tank pressure at which the passive piston leaves its seat, F_pre / A (our sizing: just above the load pressure)";
-    "passive_spring_rate_kn_m", "kN/m", 1e3, 0.0, 1e4, false, Real, Passive, |c| c.params.passive.spring_rate, "Passive soft switch spring rate (our sizing, docs/model.md)";
-    "passive_stroke_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Passive, |c| c.params.passive.stroke, "Passive soft switch stroke to its stop (our sizing: the transition flow, docs/model.md)";
-    "passive_friction_n_s_m", "N s/m", 1.0, 0.0, 1e5, false, Real, Passive, |c| c.params.passive.friction, "Passive piston viscous friction coefficient (our sizing, docs/model.md)";
-    "relief_crack_pressure_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, Relief, |c| c.params.relief.crack_pressure, "Relief valve cracking pressure, switched over tank (our sizing: above the load pressure)";
-    "relief_gain_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 1e4, true, Real, Relief, |c| c.params.relief.gain, "Relief valve pressure-flow gain past cracking (our sizing, docs/model.md)";
+}
+
+param_specs! {
+    /// Numerical guards and the components' pressure rating.
+    pub NUMERICS;
     "min_leak_length_um", "um", 1e-6, 0.0, 10000.0, true, Real, Numerics, |c| c.params.min_leak_length, "Floor on leakage lengths (our regularisation, model-notes)";
     "pressure_floor_kpa", "kPa", 1e3, 0.0, 100.0, true, Real, Numerics, |c| c.params.pressure_floor, "Cavitation clamp and bulk-modulus guard, absolute (model-notes)";
     "pressure_limit_mpa", "MPa", 1e6, 1.0, 10000.0, false, Real, Numerics, |c| c.params.pressure_limit, "Pressure that stops a run as a blow-up";
     "pressure_rating_mpa", "MPa", 1e6, 0.0, 1000.0, true, Real, Numerics, |c| c.params.pressure_rating, "Rating of the switched and back volumes' components, gauge; a higher peak flags the report (Table 3.2: 20.7 MPa)";
+}
+
+param_specs! {
+    /// Run settings: the solvers' steps and tolerances, the steady-state test.
+    pub RUN;
     "time_step_s", "s", 1.0, 1e-8, 1e-4, false, Real, Run, |c| c.settings.time_step, "Euler time step (Table 2.1)";
     "max_periods", "(count)", 1.0, 2.0, 1000.0, false, Integer, Run, |c| c.settings.max_periods, "Cap on periods run toward cyclic steady state";
     "steady_tolerance", "(fraction)", 1.0, 1e-9, 0.1, false, Real, Run, |c| c.settings.steady_tolerance, "Period-to-period change in efficiency and flow duty that counts as steady";
@@ -970,42 +922,72 @@ specs! {
     "steady_energy_tolerance", "(fraction)", 1.0, 1e-9, 0.1, false, Real, Run, |c| c.settings.steady_energy_tolerance, "Change of stored energy over one period, fraction of the pump energy, that counts as steady (our choice, docs/simulate.md)";
     "rtol", "(fraction)", 1.0, 1e-8, 1e-3, false, Real, Run, |c| c.settings.rtol, "Relative tolerance of the adaptive solver (solver = \"adaptive\")";
     "atol", "(fraction of scale)", 1.0, 1e-9, 1e-4, false, Real, Run, |c| c.settings.atol, "Absolute tolerance of the adaptive solver, fraction of each component's nominal scale";
-    // appended after every earlier key so the FMU value references (PARAM_VR_BASE + index) of
-    // those keys stay where importers expect them
-    "switch2_preload_n", "N", 1.0, 0.0, 1e5, false, Real, Switch2, |c| c.params.switch2.preload, "Second soft switch: spring preload (our sizing; default the design model's, Table 2.4)";
-    "switch2_spring_rate_kn_m", "kN/m", 1e3, 0.0, 1e4, false, Real, Switch2, |c| c.params.switch2.spring_rate, "Second soft switch: spring rate (default Table 2.4)";
-    "switch2_gap_um", "um", 1e-6, 0.0, 1000.0, true, Real, Switch2, |c| c.params.switch2.piston_gap, "Second soft switch: piston/sleeve radial clearance (default Table 2.3)";
-    "switch2_sleeve_shim_mm", "mm", 1e-3, 0.0, 1000.0, false, Real, Switch2, |c| c.params.switch2.sleeve_shim, "Second soft switch: sleeve shim (default Table 2.3)";
-    "switch2_lock_open_travel_mm", "mm", 1e-3, 0.0, 1000.0, false, Real, Switch2, |c| c.params.switch2.lock_open_travel, "Second soft switch: travel to the sleeve hole edge without shim (default Table 2.3)";
-    "switch2_max_displacement_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Switch2, |c| c.params.switch2.max_displacement, "Second soft switch: maximum piston displacement (default Table 2.4)";
-    "switch2_dead_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, Switch2, |c| c.params.switch2.dead_volume, "Second soft switch: dead volume behind its piston (default Table 2.2)";
-    "switch2_sleeve_hole_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, Switch2, |c| c.params.switch2.sleeve_hole_diameter, "Second soft switch: sleeve tank-port hole diameter (default Table 2.1)";
-    "accumulator_precharge_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, Accumulator, |c| c.params.accumulator.precharge, "Accumulator gas precharge over atmospheric (Fig 3.13: 4.27 MPa; the preset sets it above the load-open level, docs/model.md)";
-    "accumulator_volume_l", "L", 1e-3, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.volume, "Accumulator gas volume at the precharge (Fig 3.13, Table 3.2: 1.0 L)";
-    "accumulator_exponent", "(-)", 1.0, 1.0, 2.0, false, Real, Accumulator, |c| c.params.accumulator.exponent, "Polytropic exponent of the gas, 1 isothermal to 1.4 adiabatic nitrogen (our choice: 1.4, millisecond spikes)";
-    "accumulator_inlet_mm2", "mm^2", 1e-6, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.inlet_area, "Accumulator inlet area from the switched volume, times the generic Cd (our sizing, docs/model.md)";
-    "accumulator_port_volume_cm3", "cm^3", 1e-6, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.port_volume, "Oil in the accumulator's port, its compliance below the precharge (our choice, docs/model.md)";
-    "hose_volume_cm3", "cm^3", 1e-6, 0.0, 1000.0, false, Real, Fluid, |c| c.params.rig.hose_volume, "Rig option: oil in hoses and fittings on the switched volume, added to V_switch; 0 off (our choice, docs/model.md: a hose of the rig's size)";
-    "hose_wall_modulus_gpa", "GPa", 1e9, 0.0, 1000.0, false, Real, Fluid, |c| c.params.rig.hose_wall_modulus, "Rig option: effective bulk modulus of the hose walls, compliance V_hose / beta_wall; 0 rigid (our choice, docs/model.md: catalogue range of braided hose)";
-    "pump_outlet_volume_cm3", "cm^3", 1e-6, 0.0, 1000.0, false, Real, Operating, |c| c.params.rig.pump_outlet_volume, "Rig option: oil in the pump's outlet, added to V_switch; 0 off (our choice, docs/model.md; the rig's pump: Fig 3.13, Table 3.2)";
-    "pump_leakage_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 100.0, false, Real, Operating, |c| c.params.rig.pump_leakage, "Rig option: laminar pump leakage to tank, Q = k (P_switch - P_tank); 0 off (our choice, docs/model.md: a volumetric efficiency of 90-95 %)";
-    "instrument", "(bool)", 1.0, 0.0, 1.0, false, Bool, Instrument, |c| c.params.rig.instrument.enabled, "Rig option: the instrument model, as-measured efficiency, flow duty and spike from the rig's instruments (section 3.3.1, Table 3.2; section 4.3); false off (docs/model.md)";
-    "sample_rate_khz", "kHz", 1e3, 0.0, 1000.0, true, Real, Instrument, |c| c.params.rig.instrument.sample_rate, "Instrument model: acquisition rate (thesis Appendix, the DAQ code: 10 kHz)";
-    "transducer_bandwidth_hz", "Hz", 1.0, 0.0, 1e7, true, Real, Instrument, |c| c.params.rig.instrument.transducer_bandwidth, "Instrument model: pressure transducer bandwidth, first-order (our choice, 1000: no rig value, docs/model.md)";
-    "transducer_resolution_mpa", "MPa", 1e6, 0.0, 10.0, false, Real, Instrument, |c| c.params.rig.instrument.transducer_resolution, "Instrument model: pressure reading resolution, 0 none (our choice, 0.01: no rig value; a 16-bit DAQ reads the 100 mV transducers of Table 3.2 to 1-60 kPa by its range, docs/model.md)";
-    "switch_transducer_gain_error_pct", "%", 1e-2, -50.0, 50.0, false, Real, Instrument, |c| c.params.rig.instrument.switch_transducer_gain_error, "Instrument model: calibration gain error of the switched-volume transducer (our choice, 0: section 4.3 names a low-resolution dial-gauge calibration, no figure)";
-    "load_transducer_gain_error_pct", "%", 1e-2, -50.0, 50.0, false, Real, Instrument, |c| c.params.rig.instrument.load_transducer_gain_error, "Instrument model: calibration gain error of the load transducer (our choice, 0, as above)";
-    "gear_meter_time_constant_ms", "ms", 1e-3, 0.0, 10000.0, false, Real, Instrument, |c| c.params.rig.instrument.gear_meter_time_constant, "Instrument model: gear meter response time constant, its gears' inertia (our choice, 10: section 4.3 gives none, docs/model.md)";
-    "gear_meter_min_flow_lpm", "L/min", 1e-3 / 60.0, 0.0, 100.0, false, Real, Instrument, |c| c.params.rig.instrument.gear_meter_min_flow, "Instrument model: flow below which the gear meter reads 0 (our choice, 0.0757: 1 % of its 7.57 L/min range, Table 3.2)";
-    "coriolis_time_constant_ms", "ms", 1e-3, 0.0, 10000.0, false, Real, Instrument, |c| c.params.rig.instrument.coriolis_time_constant, "Instrument model: Coriolis meter damping time constant (our choice, 100: no rig value; Eq 4.1 uses its mean)";
-    "check_valve_flow_force_coefficient", "(-)", 1.0, 0.0, 2.0, false, Real, CheckValve, |c| c.params.rig.check_valve_flow_force, "Rig option: flow (Bernoulli) force coefficient K_f = 2 cos(theta) of both check-valve discs, closing force K_f Cd A(x) (dP - P_crack); 0 off (our choice, docs/model.md: 0.72, theta = 69 deg for a sharp-edged seat, von Mises' jet angle as Merritt gives it)";
-    "load_line", "(bool)", 1.0, 0.0, 1.0, false, Bool, LoadLine, |c| c.params.rig.load_line.enabled, "Rig option: the rig's load line (section 3.3.1, Fig 3.13): check valve, accumulator and relief valve as a node in place of the fixed load pressure; false off (docs/model.md)";
-    "load_line_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, LoadLine, |c| c.params.rig.load_line.volume, "Load line: oil from the valve's load port to the relief valve (our choice, 100: about 1.3 m of 10 mm bore hose; no rig value)";
-    "load_accumulator_precharge_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, LoadLine, |c| c.params.rig.load_line.precharge, "Load line: accumulator gas precharge over atmospheric (Fig 3.13: 4.27 MPa)";
-    "load_accumulator_volume_l", "L", 1e-3, 0.0, 1000.0, false, Real, LoadLine, |c| c.params.rig.load_line.gas_volume, "Load line: accumulator gas volume at the precharge, 0 no gas (Fig 3.13, Table 3.2: 1.0 L)";
-    "load_accumulator_exponent", "(-)", 1.0, 1.0, 2.0, false, Real, LoadLine, |c| c.params.rig.load_line.exponent, "Load line: polytropic exponent of the accumulator's gas (our choice: 1.4 adiabatic nitrogen, as accumulator_exponent)";
-    "load_relief_gain_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 100000.0, true, Real, LoadLine, |c| c.params.rig.load_line.relief_gain, "Load line: relief valve gain past its setting, the load pressure (our choice, 50: a proportional relief's small override, 0.08 MPa at the pump's 3.8 L/min; Table 3.2 gives the valve, not its characteristic)";
-    "spool_flow_force_coefficient", "(-)", 1.0, 0.0, 2.0, false, Real, Valve, |c| c.params.rig.spool_flow_force, "Rig option: flow (Bernoulli) force coefficient K_f = 2 cos(theta) of the 3-way valve's ports, closing force K_f Cd A dP on each port; > 0 makes the spool driven instead of prescribed; 0 off (our choice, docs/model.md: 0.72, theta = 69 deg, as for the check valves)";
-    "spool_drive_force_tank_n", "N", 1.0, 1.0, 1e4, false, Real, Valve, |c| c.params.rig.spool_drive_force_tank, "Driven spool: solenoid force toward tank F_d,t, the damping set so it alone gives the Eq 2.2 speed (our choice, 50: a small solenoid's tens of N, no rig value; up to 1e4 to approach the prescribed spool, docs/model.md)";
-    "spool_drive_force_load_n", "N", 1.0, 1.0, 1e4, false, Real, Valve, |c| c.params.rig.spool_drive_force_load, "Driven spool: return-spring force toward load F_d,l, the damping set so it alone gives the Eq 2.2 speed (our choice, 50, as above)";
+}
+
+/// Every table of numeric preset keys, in the order of [`PARAM_SPECS`]: each component's
+/// rows where its file declares them, and each table after every earlier one, so the FMU's
+/// value references (its `PARAM_VR_BASE` + index) of the earlier keys stay where importers
+/// expect them.
+const PARAM_TABLES: &[&[ParamSpec]] = &[
+    OPERATING,
+    crate::valve::PARAMS,
+    crate::components::load_path::PARAMS,
+    crate::fluid::PARAMS,
+    crate::components::volume::PARAMS,
+    crate::components::locking_piston::BODY_PARAMS,
+    crate::components::leakage::GAP_PARAMS,
+    crate::components::locking_piston::SPRING_PARAMS,
+    crate::components::leakage::LAND_PARAMS,
+    crate::components::lock_port::PARAMS,
+    crate::components::check_valve::PARAMS,
+    crate::components::passive::PARAMS,
+    crate::components::relief::PARAMS,
+    NUMERICS,
+    RUN,
+    crate::components::locking_piston::SECOND_SWITCH_PARAMS,
+    crate::components::accumulator::PARAMS,
+    crate::components::volume::HOSE_PARAMS,
+    crate::components::pump::PARAMS,
+    crate::components::pump_leakage::PARAMS,
+    crate::instrument::PARAMS,
+    crate::components::check_valve::FLOW_FORCE_PARAMS,
+    crate::components::load_line::PARAMS,
+    crate::valve::SPOOL_DRIVE_PARAMS,
+];
+
+/// How many keys the tables hold.
+const PARAM_COUNT: usize = count(PARAM_TABLES);
+
+/// The tables end to end.
+static PARAM_ARRAY: [ParamSpec; PARAM_COUNT] = concat(PARAM_TABLES);
+
+/// The table of every numeric preset key: the components' and the run's tables end to end
+/// (`PARAM_TABLES`, in that order).
+pub static PARAM_SPECS: &[ParamSpec] = &PARAM_ARRAY;
+
+/// The number of rows of `tables`.
+const fn count(tables: &[&[ParamSpec]]) -> usize {
+    let (mut n, mut i) = (0, 0);
+    while i < tables.len() {
+        n += tables[i].len();
+        i += 1;
+    }
+    n
+}
+
+/// `tables` end to end, in their order (`N` is their [`count`]).
+const fn concat<const N: usize>(tables: &[&[ParamSpec]]) -> [ParamSpec; N] {
+    let mut out = [tables[0][0]; N];
+    let (mut k, mut i) = (0, 0);
+    while i < tables.len() {
+        let mut j = 0;
+        while j < tables[i].len() {
+            out[k] = tables[i][j];
+            k += 1;
+            j += 1;
+        }
+        i += 1;
+    }
+    assert!(k == N, "the tables hold another number of keys");
+    out
 }

@@ -303,3 +303,26 @@ pub fn circular_segment(r: f64, h: f64) -> f64 {
 pub fn circular_segment_slope(r: f64, h: f64) -> f64 {
     if h <= 0.0 || h >= 2.0 * r { 0.0 } else { 2.0 * math::sqrt((2.0 * r - h) * h) }
 }
+
+crate::params::param_specs! {
+    /// The 3-way valve's ports, transitions and delays (Table 2.1, Table 4.4).
+    pub PARAMS;
+    "load_port_height_um", "um", 1e-6, 0.0, 10000.0, true, Real, Valve, |c| c.params.load_port_height, "Load port axial length x_l (Table 2.1)";
+    "tank_port_height_um", "um", 1e-6, 0.0, 10000.0, true, Real, Valve, |c| c.params.tank_port_height, "Tank port axial length x_t (Table 2.1)";
+    "port_overlap_um", "um", 1e-6, 0.0, 10000.0, false, Real, Valve, |c| c.params.port_overlap, "Overlap between the ports x_tt (Table 2.1)";
+    "tank_port_angle_rad", "rad", 1.0, 0.0, 2.0 * core::f64::consts::PI, true, Real, Valve, |c| c.params.tank_port_angle, "Central angle of the open tank segment (Table 2.1)";
+    "load_port_base_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Valve, |c| c.params.load_port_base, "Effective load port base b_l (Table 2.1)";
+    "tank_port_radius_mm", "mm", 1e-3, 0.0, 100.0, true, Real, Valve, |c| c.params.tank_port_radius, "Effective tank port radius r_t (Table 2.1)";
+    "load_transition_ms", "ms", 1e-3, 0.0, 1000.0, true, Real, Valve, |c| c.params.load_transition, "Spool full-stroke time toward load tt_l (Table 2.1)";
+    "tank_transition_ms", "ms", 1e-3, 0.0, 1000.0, true, Real, Valve, |c| c.params.tank_transition, "Spool full-stroke time toward tank tt_t (Table 2.1)";
+    "load_delay_ms", "ms", 1e-3, 0.0, 1000.0, false, Real, Valve, |c| c.params.load_delay, "Delay of the load command l_d (Table 4.4)";
+    "tank_delay_ms", "ms", 1e-3, 0.0, 1000.0, false, Real, Valve, |c| c.params.tank_delay, "Delay of the tank command t_d (Table 4.4)";
+}
+
+crate::params::param_specs! {
+    /// Rig option: the driven spool and its ports' flow forces (docs/model.md).
+    pub SPOOL_DRIVE_PARAMS;
+    "spool_flow_force_coefficient", "(-)", 1.0, 0.0, 2.0, false, Real, Valve, |c| c.params.rig.spool_flow_force, "Rig option: flow (Bernoulli) force coefficient K_f = 2 cos(theta) of the 3-way valve's ports, closing force K_f Cd A dP on each port; > 0 makes the spool driven instead of prescribed; 0 off (our choice, docs/model.md: 0.72, theta = 69 deg, as for the check valves)";
+    "spool_drive_force_tank_n", "N", 1.0, 1.0, 1e4, false, Real, Valve, |c| c.params.rig.spool_drive_force_tank, "Driven spool: solenoid force toward tank F_d,t, the damping set so it alone gives the Eq 2.2 speed (our choice, 50: a small solenoid's tens of N, no rig value; up to 1e4 to approach the prescribed spool, docs/model.md)";
+    "spool_drive_force_load_n", "N", 1.0, 1.0, 1e4, false, Real, Valve, |c| c.params.rig.spool_drive_force_load, "Driven spool: return-spring force toward load F_d,l, the damping set so it alone gives the Eq 2.2 speed (our choice, 50, as above)";
+}

@@ -100,6 +100,30 @@ fn blow_up_names_time_and_state() {
     }
 }
 
+/// The key table, made of every component file's own rows: each key appears once, and each
+/// row's accessors read and write its own field only (setting a key changes no other key's
+/// value), so no row moved into a component file lost or borrowed a field.
+#[test]
+fn every_key_is_once_in_the_table_and_writes_its_own_field() {
+    let keys: std::collections::BTreeSet<&str> = PARAM_SPECS.iter().map(|s| s.key).collect();
+    assert_eq!(keys.len(), PARAM_SPECS.len(), "a key appears twice");
+    let base = Case::default();
+    for p in PARAM_SPECS {
+        let now = (p.get)(&base);
+        let v = match p.kind {
+            Kind::Bool => 1.0 - now,
+            Kind::Integer => now + 1.0,
+            Kind::Real => now * 1.5 + 1e-9,
+        };
+        let mut c = base;
+        (p.set)(&mut c, v);
+        assert_eq!((p.get)(&c), v, "{} reads back another value", p.key);
+        let moved: Vec<&str> =
+            PARAM_SPECS.iter().filter(|q| (q.get)(&c).to_bits() != (q.get)(&base).to_bits()).map(|q| q.key).collect();
+        assert_eq!(moved, [p.key], "setting {} moved {moved:?}", p.key);
+    }
+}
+
 /// Every parameter rejects values outside its documented range with an error naming the key.
 #[test]
 fn every_range_is_enforced() {

@@ -142,6 +142,16 @@ impl Law for Inlet {
     }
 }
 
+crate::params::param_specs! {
+    /// The accumulator on the switched volume (our sizing, docs/model.md).
+    pub PARAMS;
+    "accumulator_precharge_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, Accumulator, |c| c.params.accumulator.precharge, "Accumulator gas precharge over atmospheric (Fig 3.13: 4.27 MPa; the preset sets it above the load-open level, docs/model.md)";
+    "accumulator_volume_l", "L", 1e-3, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.volume, "Accumulator gas volume at the precharge (Fig 3.13, Table 3.2: 1.0 L)";
+    "accumulator_exponent", "(-)", 1.0, 1.0, 2.0, false, Real, Accumulator, |c| c.params.accumulator.exponent, "Polytropic exponent of the gas, 1 isothermal to 1.4 adiabatic nitrogen (our choice: 1.4, millisecond spikes)";
+    "accumulator_inlet_mm2", "mm^2", 1e-6, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.inlet_area, "Accumulator inlet area from the switched volume, times the generic Cd (our sizing, docs/model.md)";
+    "accumulator_port_volume_cm3", "cm^3", 1e-6, 0.0, 1000.0, true, Real, Accumulator, |c| c.params.accumulator.port_volume, "Oil in the accumulator's port, its compliance below the precharge (our choice, docs/model.md)";
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -127,3 +127,30 @@ impl Law for CheckValve {
         self.to_load.then_some(Line::LoadViaBackCv)
     }
 }
+
+crate::params::param_specs! {
+    /// The back volume's two check valves and their discs (Tables 2.1, 2.4).
+    pub PARAMS;
+    "load_cv_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.load_cv.diameter, "Load check valve effective disc diameter (Table 2.1)";
+    "load_cv_face_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.load_cv.face_area, "Load check valve disc face area (Table 2.4)";
+    "load_cv_surface_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.load_cv.surface_area, "Load check valve disc surface area (Table 2.4)";
+    "load_cv_mass_mg", "mg", 1e-6, 0.0, 1e6, true, Real, CheckValve, |c| c.params.load_cv.mass, "Load check valve disc mass (Table 2.4)";
+    "load_cv_clearance_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.load_cv.clearance, "Load check valve disc clearance (Table 2.4)";
+    "load_cv_crack_kpa", "kPa", 1e3, 0.0, 10000.0, false, Real, CheckValve, |c| c.params.load_cv.crack_pressure, "Load check valve cracking pressure P_l (Table 2.4)";
+    "load_cv_spring_n_m", "N/m", 1.0, 0.0, 1e6, false, Real, CheckValve, |c| c.params.load_cv.spring_rate, "Load check valve spring rate (Table 2.4)";
+    "load_cv_max_lift_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.load_cv.max_lift, "Load check valve maximum lift (Table 2.4)";
+    "tank_cv_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.tank_cv.diameter, "Tank check valve effective disc diameter (Table 2.1)";
+    "tank_cv_face_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.tank_cv.face_area, "Tank check valve disc face area (Table 2.4)";
+    "tank_cv_surface_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, CheckValve, |c| c.params.tank_cv.surface_area, "Tank check valve disc surface area (Table 2.4)";
+    "tank_cv_mass_mg", "mg", 1e-6, 0.0, 1e6, true, Real, CheckValve, |c| c.params.tank_cv.mass, "Tank check valve disc mass (Table 2.4)";
+    "tank_cv_clearance_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.tank_cv.clearance, "Tank check valve disc clearance (Table 2.4)";
+    "tank_cv_crack_kpa", "kPa", 1e3, 0.0, 10000.0, false, Real, CheckValve, |c| c.params.tank_cv.crack_pressure, "Tank check valve cracking pressure P_t (Table 2.4)";
+    "tank_cv_spring_n_m", "N/m", 1.0, 0.0, 1e6, false, Real, CheckValve, |c| c.params.tank_cv.spring_rate, "Tank check valve spring rate (Table 2.4)";
+    "tank_cv_max_lift_mm", "mm", 1e-3, 0.0, 100.0, true, Real, CheckValve, |c| c.params.tank_cv.max_lift, "Tank check valve maximum lift (Table 2.4)";
+}
+
+crate::params::param_specs! {
+    /// Rig option: flow forces on the check-valve discs (docs/model.md).
+    pub FLOW_FORCE_PARAMS;
+    "check_valve_flow_force_coefficient", "(-)", 1.0, 0.0, 2.0, false, Real, CheckValve, |c| c.params.rig.check_valve_flow_force, "Rig option: flow (Bernoulli) force coefficient K_f = 2 cos(theta) of both check-valve discs, closing force K_f Cd A(x) (dP - P_crack); 0 off (our choice, docs/model.md: 0.72, theta = 69 deg for a sharp-edged seat, von Mises' jet angle as Merritt gives it)";
+}

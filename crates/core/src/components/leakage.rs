@@ -183,3 +183,17 @@ impl super::Law for BackGap {
         super::Line::PistonLeakage
     }
 }
+
+crate::params::param_specs! {
+    /// The piston/sleeve radial gap the leakage flows through (Tables 2.3, 4.4).
+    pub GAP_PARAMS;
+    "gap_um", "um", 1e-6, 0.0, 1000.0, true, Real, Piston, |c| c.params.piston_gap, "Piston/sleeve radial clearance c_p (Tables 2.3, 4.4)";
+}
+
+crate::params::param_specs! {
+    /// The piston's lands and groove, which set the leakage lengths (Table 2.3).
+    pub LAND_PARAMS;
+    "front_land_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.front_land, "Piston land before the groove x_pre,p (Table 2.3)";
+    "rear_land_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.rear_land, "Piston land after the groove x_post,p (Table 2.3)";
+    "groove_width_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Piston, |c| c.params.groove_width, "Piston groove width w (Table 2.3)";
+}

@@ -36,3 +36,14 @@ pub fn node(l: &LoadLineParams, atmospheric: f64, oil: BulkModulus) -> Volume {
     };
     Volume { name: "load line", key: "load_line", base: l.volume, bulk: oil, law }
 }
+
+crate::params::param_specs! {
+    /// Rig option: the rig's load line (docs/model.md).
+    pub PARAMS;
+    "load_line", "(bool)", 1.0, 0.0, 1.0, false, Bool, LoadLine, |c| c.params.rig.load_line.enabled, "Rig option: the rig's load line (section 3.3.1, Fig 3.13): check valve, accumulator and relief valve as a node in place of the fixed load pressure; false off (docs/model.md)";
+    "load_line_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, LoadLine, |c| c.params.rig.load_line.volume, "Load line: oil from the valve's load port to the relief valve (our choice, 100: about 1.3 m of 10 mm bore hose; no rig value)";
+    "load_accumulator_precharge_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, LoadLine, |c| c.params.rig.load_line.precharge, "Load line: accumulator gas precharge over atmospheric (Fig 3.13: 4.27 MPa)";
+    "load_accumulator_volume_l", "L", 1e-3, 0.0, 1000.0, false, Real, LoadLine, |c| c.params.rig.load_line.gas_volume, "Load line: accumulator gas volume at the precharge, 0 no gas (Fig 3.13, Table 3.2: 1.0 L)";
+    "load_accumulator_exponent", "(-)", 1.0, 1.0, 2.0, false, Real, LoadLine, |c| c.params.rig.load_line.exponent, "Load line: polytropic exponent of the accumulator's gas (our choice: 1.4 adiabatic nitrogen, as accumulator_exponent)";
+    "load_relief_gain_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 100000.0, true, Real, LoadLine, |c| c.params.rig.load_line.relief_gain, "Load line: relief valve gain past its setting, the load pressure (our choice, 50: a proportional relief's small override, 0.08 MPa at the pump's 3.8 L/min; Table 3.2 gives the valve, not its characteristic)";
+}

@@ -86,3 +86,10 @@ impl Law for LoadPath {
         Some(Line::Load)
     }
 }
+
+crate::params::param_specs! {
+    /// The load path's check valve (Tables 2.3, 4.4).
+    pub PARAMS;
+    "load_line_cv_cda_mm2", "mm^2", 1e-6, 0.0, 1000.0, true, Real, Valve, |c| c.params.load_line_cda, "Cd*A of the load-line check valve (Tables 2.3, 4.4)";
+    "load_line_cv_crack_kpa", "kPa", 1e3, 0.0, 10000.0, false, Real, Valve, |c| c.params.load_line_crack, "Cracking pressure of the load-line check valve P_ll (Tables 2.3, 4.4)";
+}

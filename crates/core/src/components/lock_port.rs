@@ -126,3 +126,14 @@ impl Law for LockPort {
         Some((self.piston, self.unlock_distance))
     }
 }
+
+crate::params::param_specs! {
+    /// The lock port: the sleeve holes the piston uncovers and the internal port (Tables 2.1, 2.3, 4.4, section 4.2).
+    pub PARAMS;
+    "lock_open_travel_mm", "mm", 1e-3, 0.0, 1000.0, false, Real, Piston, |c| c.params.lock_open_travel, "Travel to the sleeve hole edge without shim l_pre,r (Table 2.3)";
+    "sleeve_shim_mm", "mm", 1e-3, 0.0, 1000.0, false, Real, Piston, |c| c.params.sleeve_shim, "Sleeve shim x_s (Tables 2.3, 4.4)";
+    "sleeve_hole_diameter_mm", "mm", 1e-3, 0.0, 100.0, true, Real, Piston, |c| c.params.sleeve_hole_diameter, "Sleeve tank-port hole diameter (Tables 2.1, 4.4)";
+    "sleeve_hole_count", "(count)", 1.0, 1.0, 100.0, false, Integer, Piston, |c| c.params.sleeve_hole_count, "Number of sleeve tank-port holes (Table 2.1)";
+    "internal_port_area_mm2", "mm^2", 1e-6, 0.0, 1e4, true, Real, Piston, |c| c.params.internal_port_area, "Internal piston port area A_t,in (section 4.2)";
+    "lock_port_series", "(bool)", 1.0, 0.0, 1.0, false, Bool, Piston, |c| c.params.lock_port_series, "Lock flow through the internal port in series (Eq 4.2) or not (Eq 2.19)";
+}

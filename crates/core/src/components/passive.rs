@@ -37,3 +37,14 @@ pub fn piston(on: Port, node: usize, pp: &PassiveParams) -> Body {
         flow_force: None,
     }
 }
+
+crate::params::param_specs! {
+    /// The passive soft switch (our sizing, docs/model.md).
+    pub PARAMS;
+    "passive_diameter_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Passive, |c| c.params.passive.diameter, "Passive soft switch piston diameter (our sizing: the locking piston's bore, Table 2.3)";
+    "passive_mass_g", "g", 1e-3, 0.0, 1e5, true, Real, Passive, |c| c.params.passive.mass, "Passive soft switch piston mass (our sizing: the locking piston's, Table 2.4)";
+    "passive_spring_pressure_mpa", "MPa", 1e6, 0.0, 100.0, false, Real, Passive, |c| c.params.passive.spring_pressure, "Switched-over-tank pressure at which the passive piston leaves its seat, F_pre / A (our sizing: just above the load pressure)";
+    "passive_spring_rate_kn_m", "kN/m", 1e3, 0.0, 1e4, false, Real, Passive, |c| c.params.passive.spring_rate, "Passive soft switch spring rate (our sizing, docs/model.md)";
+    "passive_stroke_mm", "mm", 1e-3, 0.0, 1000.0, true, Real, Passive, |c| c.params.passive.stroke, "Passive soft switch stroke to its stop (our sizing: the transition flow, docs/model.md)";
+    "passive_friction_n_s_m", "N s/m", 1.0, 0.0, 1e5, false, Real, Passive, |c| c.params.passive.friction, "Passive piston viscous friction coefficient (our sizing, docs/model.md)";
+}

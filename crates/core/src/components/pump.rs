@@ -28,3 +28,9 @@ impl Law for Pump {
         Line::Pump
     }
 }
+
+crate::params::param_specs! {
+    /// Rig option: the pump's outlet volume (docs/model.md).
+    pub PARAMS;
+    "pump_outlet_volume_cm3", "cm^3", 1e-6, 0.0, 1000.0, false, Real, Operating, |c| c.params.rig.pump_outlet_volume, "Rig option: oil in the pump's outlet, added to V_switch; 0 off (our choice, docs/model.md; the rig's pump: Fig 3.13, Table 3.2)";
+}

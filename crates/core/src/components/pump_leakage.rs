@@ -48,3 +48,9 @@ impl Law for PumpLeakage {
         Line::PumpLeakage
     }
 }
+
+crate::params::param_specs! {
+    /// Rig option: the pump's leakage to tank (docs/model.md).
+    pub PARAMS;
+    "pump_leakage_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 100.0, false, Real, Operating, |c| c.params.rig.pump_leakage, "Rig option: laminar pump leakage to tank, Q = k (P_switch - P_tank); 0 off (our choice, docs/model.md: a volumetric efficiency of 90-95 %)";
+}

@@ -53,3 +53,10 @@ impl Law for Relief {
         self.line
     }
 }
+
+crate::params::param_specs! {
+    /// The relief valve circuit's valve (our sizing, docs/model.md).
+    pub PARAMS;
+    "relief_crack_pressure_mpa", "MPa", 1e6, 0.0, 100.0, true, Real, Relief, |c| c.params.relief.crack_pressure, "Relief valve cracking pressure, switched over tank (our sizing: above the load pressure)";
+    "relief_gain_lpm_mpa", "L/min/MPa", 1e-3 / 60.0 / 1e6, 0.0, 1e4, true, Real, Relief, |c| c.params.relief.gain, "Relief valve pressure-flow gain past cracking (our sizing, docs/model.md)";
+}

@@ -109,3 +109,17 @@ pub fn walled(base: f64, (beta, dbeta): (f64, f64), c_wall: f64) -> (f64, f64) {
 pub fn rate(beta_e: f64, volume: f64, q_net: f64) -> f64 {
     beta_e / volume * q_net
 }
+
+crate::params::param_specs! {
+    /// The switched volume and the dead volume behind the piston (Table 2.2).
+    pub PARAMS;
+    "switch_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, Fluid, |c| c.params.switch_volume, "Switched volume (Table 2.2)";
+    "dead_volume_cm3", "cm^3", 1e-6, 0.0, 100000.0, true, Real, Fluid, |c| c.params.dead_volume, "Dead volume behind the piston (Table 2.2)";
+}
+
+crate::params::param_specs! {
+    /// Rig option: hose and fitting compliance of the switched volume (docs/model.md).
+    pub HOSE_PARAMS;
+    "hose_volume_cm3", "cm^3", 1e-6, 0.0, 1000.0, false, Real, Fluid, |c| c.params.rig.hose_volume, "Rig option: oil in hoses and fittings on the switched volume, added to V_switch; 0 off (our choice, docs/model.md: a hose of the rig's size)";
+    "hose_wall_modulus_gpa", "GPa", 1e9, 0.0, 1000.0, false, Real, Fluid, |c| c.params.rig.hose_wall_modulus, "Rig option: effective bulk modulus of the hose walls, compliance V_hose / beta_wall; 0 rigid (our choice, docs/model.md: catalogue range of braided hose)";
+}
