@@ -4,9 +4,10 @@
 median of N runs.
 
 "Per period" is counted the same way on both sides: the wall of the whole simulation to cyclic
-steady state, the step-halving check included where it runs, divided by the periods simulated
-(6 for the baseline; the check adds one period at half the step, 300,000 steps, so a run with
-the check is 1.2 M steps, one without 0.9 M). The Rust's is the `wall_time_s` of
+steady state, the step check included where it runs, divided by the periods simulated (6 for
+the baseline; the check adds one period at twice the step, 75,000 steps, so a run with the
+check is 0.975 M steps, one without 0.9 M; before 2026-12-24 the check was a rerun at half the
+step, 300,000 steps). The Rust's is the `wall_time_s` of
 `softswitch simulate PRESET --json` (the CLI times `simulate_with`: model build, periods,
 check; not the process start, the preset parsing or the JSON). The numba's is the wall of
 `thesis_euler.simulate` (the jitted periods, the per-period report and steady-state rule in
@@ -131,7 +132,7 @@ def main(argv=None) -> int:
     print()
     print("| what | ms per period (median) | range | ns per step | ratio Rust/numba |")
     print("|---|---:|---:|---:|---:|")
-    print(f"| numba, with the step-halving check | {nb:.2f} | {spread(rows['numba'])} | "
+    print(f"| numba, with the step check | {nb:.2f} | {spread(rows['numba'])} | "
           f"{ns_per_step(rows['numba']):.0f} | |")
     print(f"| Rust `simulate --json`, with the check (the CLI's default) | {rust:.2f} | {spread(rows['rust'])} | "
           f"{ns_per_step(rows['rust']):.0f} | {rust / nb:.2f} |")

@@ -14,8 +14,9 @@ The same equations, in the same order, in IEEE doubles, as the Rust core runs th
   tank-referenced energy ledger behind the efficiency of Eq 4.1, the volumes behind the flow
   duty, the stored energy, peaks, the piston's unlock and reseat;
 * the cyclic steady-state rule (`crates/core/src/steady.rs`, `judge`) on consecutive periods;
-* the step-halving check (`euler.rs`, `euler_step_error`): the reported period rerun from its
-  start state at half the step, error estimate 2 max(|d efficiency|, |d flow duty|).
+* the step check (`euler.rs`, `euler_step_error`): the reported period rerun from its start
+  state at twice the step, error estimate max(|d efficiency|, |d flow duty|) (first-order
+  Richardson: eta(2 dt) - eta(dt) ~ the error of eta(dt)).
 
 The transcendental functions are the ones the core calls, not the platform's: `exp` and `ln`
 are fdlibm's algorithms as `crates/core/src/math.rs` inlines them, `acos` and `cos` are ported
@@ -777,7 +778,7 @@ def run_period(y, c, dt, n_steps, prev_load_open, prev_tank_open):
 
 
 # ---------------------------------------------------------------------------------------------
-# Period reports, the steady-state rule and the step-halving check
+# Period reports, the steady-state rule and the step check
 # ---------------------------------------------------------------------------------------------
 
 
@@ -920,16 +921,16 @@ def simulate(p: dict, c: np.ndarray, check: bool = True, on_period=None) -> dict
     rep["check_steps"] = 0
     if check:
         t1 = time.perf_counter()
-        n2 = steps_per_period(p["period_s"], 0.5 * dt)
+        n2 = steps_per_period(p["period_s"], 2.0 * dt)
         # a new run (euler.rs EulerRun::new): the ports' state before it from its start state
         o = ports_open(c, start)
-        y2, acc2 = run_period(start, c, 0.5 * dt, n2, o[0], o[1])
-        fine = finish(c, start, y2, acc2)
-        if fine["error"]:
+        y2, acc2 = run_period(start, c, 2.0 * dt, n2, o[0], o[1])
+        coarse = finish(c, start, y2, acc2)
+        if coarse["error"]:
             rep["euler_step_error"] = math.inf
         else:
-            e = 2.0 * abs(rep["efficiency"] - fine["efficiency"])
-            f = 2.0 * abs(rep["flow_duty"] - fine["flow_duty"])
+            e = abs(coarse["efficiency"] - rep["efficiency"])
+            f = abs(coarse["flow_duty"] - rep["flow_duty"])
             rep["euler_step_error"] = math.nan if (e != e or f != f) else max(e, f)
         rep["check_steps"] = n2
         rep["wall_check_s"] = time.perf_counter() - t1
@@ -979,7 +980,7 @@ def compare(binary: str, preset: str, p: dict, c: np.ndarray, sets=()) -> float:
     """Per period, efficiency and flow duty (percent) next to the Rust binary's. The CLI reports
     the last period only, so period N is the run capped at `max_periods = N` (N >= 2, the key's
     minimum); period 1 is checked through period 2's steady-state test, which reports
-    |efficiency_2 - efficiency_1| and |flow duty_2 - flow duty_1|. The step-halving check's
+    |efficiency_2 - efficiency_1| and |flow duty_2 - flow duty_1|. The step check's
     estimate of each capped run is compared too. Returns the largest |diff| in points."""
     reps = {}
     simulate(p, c, check=False, on_period=lambda k, r: reps.__setitem__(k, dict(r)))
@@ -1040,7 +1041,7 @@ def main(argv=None) -> int:
     ap.add_argument("--binary", default="target/release/softswitch", help="the Rust CLI")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a preset key, as the Rust CLI's --set (repeatable)")
-    ap.add_argument("--no-check", action="store_true", help="leave out the step-halving check")
+    ap.add_argument("--no-check", action="store_true", help="leave out the step check (the rerun at twice the step)")
     ap.add_argument("--compare", action="store_true",
                     help="print every period's efficiency and flow duty next to the Rust binary's")
     a = ap.parse_args(argv)
@@ -1061,7 +1062,7 @@ def main(argv=None) -> int:
     print(f"efficiency (Eq 4.1): {100 * rep['efficiency']:.12f} %")
     print(f"flow duty:           {100 * rep['flow_duty']:.12f} %")
     if rep["euler_step_error"] is not None:
-        print(f"step-halving error estimate: {rep['euler_step_error']:.6e} ({rep['check_steps']} check steps)")
+        print(f"step error estimate (rerun at 2 dt): {rep['euler_step_error']:.6e} ({rep['check_steps']} check steps)")
     print(f"wall: periods {rep['wall_periods_s']:.3f} s ({1e3 * rep['wall_periods_s'] / k:.2f} ms per period)"
           + (f", check {rep['wall_check_s']:.3f} s" if "wall_check_s" in rep else ""))
     return 0

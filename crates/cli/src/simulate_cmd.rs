@@ -253,7 +253,7 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     row("  efficiency change", crit(&ss.efficiency));
     row("  flow duty change", crit(&ss.flow_duty));
     if let Some(e) = r.euler_step_error {
-        row("Euler step-halving error estimate", format!("{:.3} pp", e * 100.0));
+        row("Euler step error estimate", format!("{:.3} pp", e * 100.0));
     }
     row("steps (run / last period)", format!("{} / {}", r.steps, r.period_steps));
     row("wall time", format!("{:.3} s", j.wall_time_s));
@@ -265,7 +265,7 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
         row("jacobians", st.jacobians.to_string());
         row("LU factorisations", st.lu_factorizations.to_string());
         row("events located", st.events.to_string());
-        row("check steps (step-halving rerun)", st.check_steps.to_string());
+        row("check steps (rerun at twice the step)", st.check_steps.to_string());
     }
     out.push_str(&s);
     out

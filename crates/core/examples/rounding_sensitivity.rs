@@ -26,7 +26,7 @@ fn ulps(x: f64, k: i64) -> f64 {
     f64::from_bits(x.to_bits().wrapping_add_signed(k))
 }
 
-/// Efficiency and periods simulated; the thesis Euler run without its step-halving check, which
+/// Efficiency and periods simulated; the thesis Euler run without its step check, which
 /// does not change the reported figures.
 fn run(case: &Case) -> Option<(f64, u32)> {
     let out = match case.settings.solver {

@@ -92,7 +92,7 @@ pub struct SolveStats {
     pub lu_factorizations: u64,
     /// Located state events and time boundaries reached (adaptive solvers).
     pub events: u64,
-    /// Steps of validity reruns, not part of the result (the thesis solver's step-halving check).
+    /// Steps of validity reruns, not part of the result (the thesis solver's step check).
     pub check_steps: u64,
 }
 

@@ -23,13 +23,13 @@ pub fn simulate_with<O: Observer>(case: &Case, obs: &mut O) -> Result<Outcome, E
 }
 
 /// Simulate a case to cyclic steady state with the thesis solver (whatever the settings say),
-/// with the step-halving check of [`crate::validity::Check::EulerStep`].
+/// with the step check (a rerun at twice the step) of [`crate::validity::Check::EulerStep`].
 pub fn simulate_euler<O: Observer>(case: &Case, obs: &mut O) -> Result<Outcome, Error> {
     euler::simulate_with(case, obs, true)
 }
 
-/// [`simulate_euler`], with the step-halving check only if `step_check`: the converged reference
-/// (Euler at 0.1 us) leaves it out, being checked against a run at half its step instead.
+/// [`simulate_euler`], with the step check only if `step_check`: the converged reference (Euler
+/// at 0.1 us) leaves it out, being checked against a run at half its step instead.
 pub fn simulate_euler_checked<O: Observer>(case: &Case, obs: &mut O, step_check: bool) -> Result<Outcome, Error> {
     euler::simulate_with(case, obs, step_check)
 }

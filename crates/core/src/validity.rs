@@ -16,7 +16,7 @@ pub const LEDGER_CLOSURE_LIMIT: f64 = 1e-3;
 pub const STORED_ENERGY_LIMIT: f64 = 1e-2;
 
 /// Largest estimated error of the thesis Euler solver's efficiency and flow duty (the
-/// step-halving check, [`Check::EulerStep`]): five times the accuracy bar of 0.1 point
+/// step check, [`Check::EulerStep`]): five times the accuracy bar of 0.1 point
 /// (docs/solver.md), so the ordinary O(dt) error of the presets passes and the unstable
 /// stiff runs (errors of several points) do not.
 pub const EULER_STEP_LIMIT: f64 = 5e-3;
@@ -44,8 +44,8 @@ pub enum Check {
     PumpEnergy,
     /// A peak pressure exceeds the components' rating (`pressure_rating_mpa`, gauge).
     PressureRating,
-    /// The thesis Euler solver's result changes by more than [`EULER_STEP_LIMIT`] when its
-    /// step is halved: the step is too long for this case (stiffness or instability).
+    /// The thesis Euler solver's estimated step error (a rerun at twice its step) exceeds
+    /// [`EULER_STEP_LIMIT`]: the step is too long for this case (stiffness or instability).
     EulerStep,
     /// A figure of the report is not a finite number.
     NonFinite,
@@ -88,7 +88,7 @@ impl Check {
             }
             Check::PressureRating => "peak pressure above the components' rating (gauge, Pa)",
             Check::EulerStep => {
-                "Euler result moves when the step is halved (estimated error of efficiency or flow duty): \
+                "Euler result moves when the step is doubled (estimated error of efficiency or flow duty): \
                  use a smaller time_step_s or solver = \"adaptive\""
             }
             Check::NonFinite => "a reported figure is not finite",
@@ -181,13 +181,13 @@ impl serde::Serialize for Warnings {
     }
 }
 
-/// What a solver adds to the checks of [`assess`]: the thesis Euler solver's step-halving
+/// What a solver adds to the checks of [`assess`]: the thesis Euler solver's step
 /// estimate, or the tolerances the adaptive solver's error control ran at.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SolverEvidence {
     /// The adaptive solver's (rtol, atol).
     pub adaptive_tolerances: Option<(f64, f64)>,
-    /// Estimated error of the efficiency and flow duty from a rerun of the last period at half
+    /// Estimated error of the efficiency and flow duty from a rerun of the last period at twice
     /// the step (the larger of the two); infinite if the rerun itself failed.
     pub euler_step_error: Option<f64>,
 }

@@ -13,7 +13,7 @@ pub struct Work {
     pub simulations: u64,
     /// Periods simulated over those runs.
     pub periods: u64,
-    /// Solver steps: accepted steps plus the steps of the thesis solver's step-halving check.
+    /// Solver steps: accepted steps plus the steps of the thesis solver's step check (a rerun at twice its step).
     pub steps: u64,
     /// Jacobian evaluations (adaptive solver; 0 for the thesis Euler solver).
     pub jacobians: u64,

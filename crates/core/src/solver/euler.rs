@@ -120,8 +120,9 @@ pub fn step_into(model: &Model, phase: f64, dt: f64, y: &State, out: &mut StepOu
 }
 
 /// Simulate a case to cyclic steady state with the thesis solver (whatever the settings say);
-/// with `step_check`, the step-halving check of [`crate::validity::Check::EulerStep`] (the
-/// converged reference at 0.1 us leaves it out, being checked against a run at half its step).
+/// with `step_check`, the step check of [`crate::validity::Check::EulerStep`] (a rerun at twice
+/// the step; the converged reference at 0.1 us leaves it out, being checked against a run at
+/// half its step).
 pub fn simulate_with<O: Observer>(case: &Case, obs: &mut O, step_check: bool) -> Result<Outcome, Error> {
     let model = Model::new(case)?;
     let dt = case.settings.time_step;
@@ -230,17 +231,19 @@ impl PeriodStepper for EulerRun<'_> {
     }
 }
 
-/// The step-halving check of the thesis solver: the reported period run again from its start
-/// state at half the step. Its efficiency and flow duty estimate the error of the reported ones
-/// (first order: error ~ 2 |coarse - fine|, Richardson); returns the larger estimate (infinite if
-/// the rerun fails) and the steps the rerun took.
+/// The step check of the thesis solver: the reported period run again from its start state at
+/// twice the step. Euler is first order, eta(h) = eta* + C h + O(h^2), so the reported run's
+/// error C dt is estimated by eta(2 dt) - eta(dt) (Richardson, as 2 (eta(dt) - eta(dt / 2)) was
+/// by the step-halving rerun this replaces, at a quarter of its steps); the estimate is the
+/// larger of efficiency's and flow duty's (infinite if the rerun fails: a step within a factor
+/// two of the stability limit is flagged) with the steps the rerun took.
 fn euler_step_error(model: &Model, start: &State, dt: f64, report: &CycleReport) -> (f64, u64) {
-    let mut run = EulerRun::new(model, 0.5 * dt, start);
+    let mut run = EulerRun::new(model, 2.0 * dt, start);
     match run.period(0, &mut NoObserver) {
         Ok(acc) => {
-            let fine = acc.finish(model, &run.y);
-            let e = 2.0 * libm::fabs(report.efficiency - fine.efficiency);
-            let f = 2.0 * libm::fabs(report.flow_duty - fine.flow_duty);
+            let coarse = acc.finish(model, &run.y);
+            let e = libm::fabs(coarse.efficiency - report.efficiency);
+            let f = libm::fabs(coarse.flow_duty - report.flow_duty);
             // a NaN estimate stays NaN, which fails the check
             let worst = if e.is_nan() || f.is_nan() { f64::NAN } else { e.max(f) };
             (worst, run.n)
