@@ -1,7 +1,7 @@
 //! Per-period metrics: efficiency (Eq 4.1), flow and valve duty, the energy ledger, peaks,
 //! unlock and reseat events, and the proper-operation verdict of thesis section 4.1.
 
-use crate::components::{LINES, Line, MAX_RESTRICTIONS, Port, Pressures, node_slot};
+use crate::components::{AnyShape, LINES, Line, MAX_RESTRICTIONS, PORTS, Port, Pressures, Shape, node_slot};
 use crate::instrument::{AsMeasured, InstrumentTrack, Meters, Signals};
 use crate::model::{Eval, Model, PerNode};
 use crate::state::State;
@@ -601,21 +601,28 @@ struct Extras {
 /// load line's delivered (P_load - P_tank) Q; tank-referenced (model-notes). With them, the
 /// extras the report reads (volumes, absolute energies, the lock ports' cubed flow).
 #[inline(always)]
-fn restriction_powers(
+fn restriction_powers<S: Shape>(
     model: &Model,
     p: &Pressures,
     flows: &[f64; MAX_RESTRICTIONS],
     lines: &mut [f64; LINES],
+    s: S,
 ) -> Extras {
     let env = &model.c.env;
     let mut e = Extras::default();
-    for (m, &q) in model.system().meta().iter().zip(flows) {
+    // every port's gauge pressure (Env::gauge), once per call instead of twice per restriction
+    let mut g = [0.0; PORTS];
+    for (gi, pi) in g.iter_mut().zip(p) {
+        *gi = pi - env.tank_pressure;
+    }
+    let sys = model.system();
+    for (m, &q) in sys.meta[..s.restrictions(sys)].iter().zip(flows) {
         let power = if m.line == Line::Pump {
             e.pump_abs += p[m.to.ix()] * q;
             e.v_pump += q;
-            env.gauge(m.to, p) * q
+            g[m.to.ix()] * q
         } else {
-            (env.gauge(m.from, p) - env.gauge(m.to, p)) * q
+            (g[m.from.ix()] - g[m.to.ix()]) * q
         };
         lines[m.line.index()] += power;
         if m.line == Line::LockPort {
@@ -625,7 +632,7 @@ fn restriction_powers(
             // delivered energy at the fixed load; into the load-line node (rig option
             // `load_line`) only the throttling above, the load relief valve delivering
             if m.to == Port::LOAD {
-                lines[d.index()] += env.gauge(Port::LOAD, p) * q;
+                lines[d.index()] += g[Port::LOAD.ix()] * q;
                 if d == Line::Load {
                     e.load_abs += env.load_pressure * q;
                 }
@@ -659,7 +666,7 @@ impl Integrals {
         let sys = model.system();
         let env = &model.c.env;
         let mut out = Integrals::default();
-        let x = restriction_powers(model, &model.pressures(y), flows, &mut out.lines);
+        let x = restriction_powers(model, &model.pressures(y), flows, &mut out.lines, AnyShape);
         for (ix, b) in sys.bodies_with_slots() {
             if let Some(e) = b.energy {
                 let v = y.y[ix + 1];
@@ -835,14 +842,22 @@ impl PeriodAccumulator {
     /// the step.
     #[inline]
     pub fn add(&mut self, model: &Model, r: &StepRecord) {
+        self.add_in(model, r, AnyShape)
+    }
+
+    /// [`Self::add`] for a system of shape `s` (the thesis solver's step loop, compiled per
+    /// circuit shape).
+    #[inline]
+    pub fn add_in<S: Shape>(&mut self, model: &Model, r: &StepRecord, s: S) {
         let sys = model.system();
         let env = &model.c.env;
         let y = r.before;
         let flows = &r.eval.flows;
         let dt = r.dt;
         let mut lines = [0.0; LINES];
-        let x = restriction_powers(model, r.pressures, flows, &mut lines);
-        for (ix, b) in sys.bodies_with_slots() {
+        let x = restriction_powers(model, r.pressures, flows, &mut lines, s);
+        for (i, b) in sys.bodies[..s.bodies(sys)].iter().enumerate() {
+            let ix = s.body_slot(sys, i);
             if let Some(e) = b.energy {
                 lines[Line::ViscousFriction.index()] += e.friction * y.y[ix + 1] * r.after.y[ix + 1];
             }
@@ -854,7 +869,7 @@ impl PeriodAccumulator {
         let l = &mut self.ledger;
         let mut store = 0.0;
         let mut cav = 0.0;
-        for n in 0..sys.n_nodes {
+        for n in 0..s.nodes(sys) {
             let slot = node_slot(n);
             let pn = y.y[slot] - env.tank_pressure;
             let dp = r.after.y[slot] - y.y[slot];
@@ -898,7 +913,7 @@ impl PeriodAccumulator {
                 prev_open: r.prev_open,
                 clamped: r.clamped,
             },
-            sys.n_nodes,
+            s.nodes(sys),
         );
     }
 

@@ -5,7 +5,8 @@ use crate::circuit::{Components, Roles};
 use crate::components::body::apply_stops;
 use crate::components::volume;
 use crate::components::{
-    Env, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Port, Pressures, Restriction, SPOOL, System, node_slot,
+    AnyShape, Env, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Port, Pressures, Restriction, SPOOL, Shape,
+    System, node_slot,
 };
 use crate::error::Error;
 use crate::math;
@@ -59,6 +60,9 @@ pub struct Coeffs {
     pub pressure_floor: f64,
     /// Blow-up bound, Pa.
     pub pressure_limit: f64,
+    /// [`Model::check`]'s bound on each state slot: `pressure_limit` on the nodes' pressures,
+    /// infinite elsewhere (one pass over the state instead of two).
+    pub check_limits: [f64; MAX_STATES],
     /// The circuit's architecture: which components it has.
     pub components: Components,
     /// The components themselves.
@@ -94,6 +98,10 @@ impl Coeffs {
                 speed_tank: x_max / p.tank_transition,
             }
         });
+        let mut check_limits = [f64::INFINITY; MAX_STATES];
+        for l in &mut check_limits[node_slot(0)..node_slot(system.n_nodes)] {
+            *l = p.pressure_limit;
+        }
         Ok(Coeffs {
             schedule: Schedule {
                 period: p.period,
@@ -118,6 +126,7 @@ impl Coeffs {
             },
             pressure_floor: p.pressure_floor,
             pressure_limit: p.pressure_limit,
+            check_limits,
             components: case.circuit.components(),
             system,
             roles,
@@ -244,7 +253,13 @@ impl Model {
     /// The pressure at every port in state `y`.
     #[inline(always)]
     pub fn pressures(&self, y: &State) -> Pressures {
-        self.c.env.pressures(&y.y, self.c.system.n_nodes)
+        self.pressures_in(y, AnyShape)
+    }
+
+    /// [`Model::pressures`] for a system of shape `s`.
+    #[inline(always)]
+    pub fn pressures_in<S: Shape>(&self, y: &State, s: S) -> Pressures {
+        self.c.env.pressures(&y.y, s.nodes(&self.c.system))
     }
 
     /// Eqs 2.4-2.24 and 4.2: every restriction's open area, then its flow, at state `y`. Every
@@ -268,9 +283,16 @@ impl Model {
     /// builds them once and shares them with the bodies and the ledger).
     #[inline(always)]
     pub fn eval_at(&self, y: &State, p: &Pressures, e: &mut Eval) {
+        self.eval_at_in(y, p, e, AnyShape)
+    }
+
+    /// [`Model::eval_at`] for a system of shape `s`.
+    #[inline(always)]
+    pub fn eval_at_in<S: Shape>(&self, y: &State, p: &Pressures, e: &mut Eval, s: S) {
         let sys = &self.c.system;
         let env = &self.c.env;
-        for ((r, a), f) in sys.restrictions().iter().zip(e.areas.iter_mut()).zip(e.flows.iter_mut()) {
+        let rs = &sys.restrictions[..s.restrictions(sys)];
+        for ((r, a), f) in rs.iter().zip(e.areas.iter_mut()).zip(e.flows.iter_mut()) {
             (*a, *f) = r.area_and_flow(env, p, &y.y);
         }
     }
@@ -279,14 +301,21 @@ impl Model {
     /// order) and then the displacement flows of the bodies moving at the velocities of `v`.
     #[inline]
     pub fn net_inflows(&self, flows: &[f64; MAX_RESTRICTIONS], v: &State) -> PerNode {
+        self.net_inflows_in(flows, v, AnyShape)
+    }
+
+    /// [`Model::net_inflows`] for a system of shape `s`.
+    #[inline(always)]
+    pub fn net_inflows_in<S: Shape>(&self, flows: &[f64; MAX_RESTRICTIONS], v: &State, s: S) -> PerNode {
         let sys = &self.c.system;
         // one entry per port: the tank's and the load's collect what leaves the circuit, unused
         let mut q = [0.0; PORTS];
-        for (m, &f) in sys.meta().iter().zip(flows) {
+        for (m, &f) in sys.meta[..s.restrictions(sys)].iter().zip(flows) {
             q[m.from.ix()] -= f;
             q[m.to.ix()] += f;
         }
-        for (ix, b) in sys.bodies_with_slots() {
+        for (i, b) in sys.bodies[..s.bodies(sys)].iter().enumerate() {
+            let ix = s.body_slot(sys, i);
             if let Some(d) = b.displaces {
                 let qd = d.area * v.y[ix + 1];
                 q[d.grows] -= qd;
@@ -304,12 +333,19 @@ impl Model {
     /// `x` add (A x in front of a body, A (x_max - x) behind it).
     #[inline]
     pub fn volumes(&self, x: &State) -> PerNode {
+        self.volumes_in(x, AnyShape)
+    }
+
+    /// [`Model::volumes`] for a system of shape `s`.
+    #[inline(always)]
+    pub fn volumes_in<S: Shape>(&self, x: &State, s: S) -> PerNode {
         let sys = &self.c.system;
         let mut v = [0.0; MAX_NODES];
-        for (vi, n) in v.iter_mut().zip(sys.nodes()) {
+        for (vi, n) in v.iter_mut().zip(&sys.nodes[..s.nodes(sys)]) {
             *vi = n.base;
         }
-        for (ix, b) in sys.bodies_with_slots() {
+        for (i, b) in sys.bodies[..s.bodies(sys)].iter().enumerate() {
+            let ix = s.body_slot(sys, i);
             if let Some(d) = b.displaces {
                 v[d.grows] += d.area * x.y[ix];
                 if let Some(s) = d.shrinks {
@@ -324,8 +360,15 @@ impl Model {
     /// Eq 2.10 for oil, the accumulator's V / C(P) for a gas-charged node).
     #[inline(always)]
     pub fn bulk_moduli(&self, y: &State) -> PerNode {
+        self.bulk_moduli_in(y, AnyShape)
+    }
+
+    /// [`Model::bulk_moduli`] for a system of shape `s`.
+    #[inline(always)]
+    pub fn bulk_moduli_in<S: Shape>(&self, y: &State, s: S) -> PerNode {
+        let sys = &self.c.system;
         let mut b = [0.0; MAX_NODES];
-        for (i, n) in self.c.system.nodes().iter().enumerate() {
+        for (i, n) in sys.nodes[..s.nodes(sys)].iter().enumerate() {
             b[i] = n.modulus(y.y[node_slot(i)]);
         }
         b
@@ -396,9 +439,15 @@ impl Model {
     /// a held body stays where it is held. Returns (x, v, whether a stop acted).
     #[inline(always)]
     pub fn body_step(&self, i: usize, y: &State, p: &Pressures, dt: f64) -> (f64, f64, bool) {
+        self.body_step_in(i, y, p, dt, AnyShape)
+    }
+
+    /// [`Model::body_step`] for a system of shape `s`.
+    #[inline(always)]
+    pub fn body_step_in<S: Shape>(&self, i: usize, y: &State, p: &Pressures, dt: f64, s: S) -> (f64, f64, bool) {
         let sys = &self.c.system;
         let b = &sys.bodies[i];
-        let ix = sys.body_slot(i);
+        let ix = s.body_slot(sys, i);
         match b.hold() {
             None => {
                 let v = y.y[ix + 1] + b.acceleration(p, y.y[ix], y.y[ix + 1]) * dt;
@@ -419,13 +468,25 @@ impl Model {
     /// Check a state for NaN or a runaway pressure; the error names the time and the state.
     #[inline]
     pub fn check(&self, t: f64, y: &State) -> Result<(), Error> {
+        self.check_first(t, y, y.len)
+    }
+
+    /// [`Model::check`] for a system of shape `s` (a state of its length).
+    #[inline(always)]
+    pub fn check_in<S: Shape>(&self, t: f64, y: &State, s: S) -> Result<(), Error> {
+        debug_assert_eq!(y.len, s.len(&self.c.system));
+        self.check_first(t, y, s.len(&self.c.system))
+    }
+
+    /// [`Model::check`] on the first `len` components of `y` (its length).
+    #[inline(always)]
+    fn check_first(&self, t: f64, y: &State, len: usize) -> Result<(), Error> {
         let limit = self.c.pressure_limit;
-        let n = self.c.system.n_nodes;
-        // one pass without early exits (the hot loop calls this every step); the error path
-        // then says which fault it is, a non-finite state first
-        let nodes = &y.y[node_slot(0)..node_slot(n)];
-        let bad = y.as_slice().iter().fold(false, |b, v| b | !v.is_finite())
-            | nodes.iter().fold(false, |b, &p| b | (p > limit));
+        // one pass without early exits (the hot loop calls this every step): a non-finite
+        // component, or a pressure above the limit (the other slots' limit is infinite, which
+        // no finite value exceeds); the error path then says which fault it is, a non-finite
+        // state first
+        let bad = y.y[..len].iter().zip(&self.c.check_limits).fold(false, |b, (v, &l)| b | !v.is_finite() | (*v > l));
         if !bad {
             return Ok(());
         }

@@ -340,6 +340,75 @@ pub struct Meta {
     pub delivers: Option<Line>,
 }
 
+/// The lengths of a [`System`]'s lists as a hot loop reads them: [`AnyShape`] reads the
+/// system's counts, [`Fixed`] states them as constants, so that the thesis solver's step loop
+/// can be compiled once per circuit shape (no loop bounds to load, fixed trip counts) while
+/// still looping over the same lists in the same order (the same operations, the same bits).
+pub trait Shape: Copy {
+    /// How many restrictions.
+    fn restrictions(self, sys: &System) -> usize;
+    /// How many nodes.
+    fn nodes(self, sys: &System) -> usize;
+    /// How many bodies.
+    fn bodies(self, sys: &System) -> usize;
+    /// The slot of body `i`'s position ([`System::body_slot`]).
+    #[inline(always)]
+    fn body_slot(self, sys: &System, i: usize) -> usize {
+        SPOOL + 1 + self.nodes(sys) + 2 * i
+    }
+    /// Number of state components ([`System::len`]).
+    #[inline(always)]
+    fn len(self, sys: &System) -> usize {
+        1 + self.nodes(sys) + 2 * self.bodies(sys)
+    }
+}
+
+/// Any system: the counts it holds.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct AnyShape;
+
+impl Shape for AnyShape {
+    #[inline(always)]
+    fn restrictions(self, sys: &System) -> usize {
+        sys.n_restrictions
+    }
+    #[inline(always)]
+    fn nodes(self, sys: &System) -> usize {
+        sys.n_nodes
+    }
+    #[inline(always)]
+    fn bodies(self, sys: &System) -> usize {
+        sys.n_bodies
+    }
+}
+
+/// A system of `R` restrictions, `N` nodes and `B` bodies (only used for one that has them:
+/// [`Fixed::of`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Fixed<const R: usize, const N: usize, const B: usize>;
+
+impl<const R: usize, const N: usize, const B: usize> Fixed<R, N, B> {
+    /// This shape, if `sys` has it.
+    pub fn of(sys: &System) -> Option<Self> {
+        (sys.n_restrictions == R && sys.n_nodes == N && sys.n_bodies == B).then_some(Fixed)
+    }
+}
+
+impl<const R: usize, const N: usize, const B: usize> Shape for Fixed<R, N, B> {
+    #[inline(always)]
+    fn restrictions(self, _: &System) -> usize {
+        R
+    }
+    #[inline(always)]
+    fn nodes(self, _: &System) -> usize {
+        N
+    }
+    #[inline(always)]
+    fn bodies(self, _: &System) -> usize {
+        B
+    }
+}
+
 /// What a circuit is made of: nodes, bodies and restrictions, each list in the order the
 /// layout and every sum follow.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -6,7 +6,7 @@
 //! (model-notes). The bodies and nodes are the system's ([`crate::components::System`]).
 
 use crate::components::volume;
-use crate::components::{MAX_NODES, PORTS, Pressures, SPOOL, node_slot};
+use crate::components::{AnyShape, Fixed, MAX_NODES, PORTS, Pressures, SPOOL, Shape, node_slot};
 use crate::error::Error;
 use crate::instrument::Meters;
 use crate::metrics::{CycleReport, PeriodAccumulator, StepRecord};
@@ -72,27 +72,34 @@ pub fn step(model: &Model, phase: f64, dt: f64, y: &State) -> StepOutcome {
 /// [`step`] into `out` (the hot loop keeps one outcome instead of copying a new one each step).
 #[inline(always)]
 pub fn step_into(model: &Model, phase: f64, dt: f64, y: &State, out: &mut StepOutcome) {
+    step_into_in(model, phase, dt, y, out, AnyShape)
+}
+
+/// [`step_into`] for a system of shape `s` (the same lists in the same order; the step loop is
+/// compiled once per shape, see [`EulerRun`]).
+#[inline(always)]
+pub fn step_into_in<S: Shape>(model: &Model, phase: f64, dt: f64, y: &State, out: &mut StepOutcome, s: S) {
     let c = &model.c;
     let sys = model.system();
     // 1. spool position (Eq 4.3; the driven spool from the start-of-step pressures and position)
     let motion = model.c.schedule.motion(phase);
     let p_old = &mut out.pressures;
-    *p_old = model.pressures(y);
-    let s = y.y[SPOOL];
+    *p_old = model.pressures_in(y, s);
+    let x_spool = y.y[SPOOL];
     let spool = match &c.spool_drive {
-        None => valve::spool_step(s, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank, dt),
-        Some(d) => d.step(&c.env, p_old, s, motion, dt),
+        None => valve::spool_step(x_spool, motion, c.spool_stroke, c.spool_speed_load, c.spool_speed_tank, dt),
+        Some(d) => d.step(&c.env, p_old, x_spool, motion, dt),
     };
     // 2-3. areas and flows: new spool, old pressures and positions
     let next = &mut out.next;
     *next = *y;
     next.y[SPOOL] = spool;
-    model.eval_at(next, p_old, &mut out.eval);
+    model.eval_at_in(next, p_old, &mut out.eval, s);
     // 4. pistons and discs (Eqs 2.25-2.35): every body of the system, from the old state
     let mut stop_energy = 0.0;
-    for (i, b) in sys.bodies().iter().enumerate() {
-        let ix = sys.body_slot(i);
-        let (x, v, stopped) = model.body_step(i, y, p_old, dt);
+    for (i, b) in sys.bodies[..s.bodies(sys)].iter().enumerate() {
+        let ix = s.body_slot(sys, i);
+        let (x, v, stopped) = model.body_step_in(i, y, p_old, dt, s);
         if stopped && b.energy.is_some() {
             stop_energy += 0.5 * b.mass * y.y[ix + 1] * y.y[ix + 1];
         }
@@ -100,12 +107,12 @@ pub fn step_into(model: &Model, phase: f64, dt: f64, y: &State, out: &mut StepOu
         next.y[ix + 1] = v;
     }
     // 5. bulk moduli (old pressures) and pressures (new positions and velocities)
-    let b = model.bulk_moduli(y);
-    let vol = model.volumes(next);
-    let q = model.net_inflows(&out.eval.flows, next);
+    let b = model.bulk_moduli_in(y, s);
+    let vol = model.volumes_in(next, s);
+    let q = model.net_inflows_in(&out.eval.flows, next, s);
     let floor = c.pressure_floor;
     let mut clamped = false;
-    for n in 0..sys.n_nodes {
+    for n in 0..s.nodes(sys) {
         let dp = volume::rate(b[n], vol[n], q[n]) * dt;
         let p = y.y[node_slot(n)] + dp;
         out.dp_unclamped[n] = dp;
@@ -162,6 +169,33 @@ impl<'m> EulerRun<'m> {
 impl PeriodStepper for EulerRun<'_> {
     /// Step to the end of the current period, showing every step to `obs`; the period's sums.
     fn period<O: Observer>(&mut self, period: u32, obs: &mut O) -> Result<PeriodAccumulator, Error> {
+        // the step loop compiled for the shape of the thesis' circuit (8 restrictions, 2 nodes,
+        // 3 bodies: presets/baseline.toml and every soft-switch preset without options), and
+        // for any other from the system's counts; the same lists, the same operations
+        let sys = self.model.system();
+        if let Some(s) = Fixed::<8, 2, 3>::of(sys) {
+            return self.period_in(period, obs, s);
+        }
+        self.period_in(period, obs, AnyShape)
+    }
+
+    fn state(&self) -> State {
+        self.y
+    }
+
+    fn total_steps(&self) -> u64 {
+        self.n
+    }
+
+    fn stats(&self) -> SolveStats {
+        SolveStats { steps: self.n, rhs_evals: self.n, ..SolveStats::default() }
+    }
+}
+
+impl EulerRun<'_> {
+    /// [`PeriodStepper::period`] for a system of shape `s`.
+    #[inline(always)]
+    fn period_in<O: Observer, S: Shape>(&mut self, period: u32, obs: &mut O, s: S) -> Result<PeriodAccumulator, Error> {
         let model = self.model;
         let (dt, period_len) = (self.dt, model.c.schedule.period);
         let mut acc = PeriodAccumulator::new(model, &self.y);
@@ -171,14 +205,14 @@ impl PeriodStepper for EulerRun<'_> {
         let mut ticks = self.clock.ticks(self.n);
         let mut out = StepOutcome::empty();
         loop {
-            step_into(model, phase_start, dt, &self.y, &mut out);
+            step_into_in(model, phase_start, dt, &self.y, &mut out, s);
             self.n += 1;
             let t_end = self.n as f64 * dt;
-            model.check(t_end, &out.next)?;
+            model.check_in(t_end, &out.next, s)?;
             let (wrapped, phase_next) = self.clock.advance(self.n, &mut ticks);
             let phase_in = if wrapped { period_len } else { phase_next };
             let open = model.ports_open(&out.eval);
-            acc.add(
+            acc.add_in(
                 model,
                 &StepRecord {
                     phase_end: phase_in,
@@ -195,6 +229,7 @@ impl PeriodStepper for EulerRun<'_> {
                     open,
                     pressures: &out.pressures,
                 },
+                s,
             );
             self.prev_open = open;
             self.y = out.next;
@@ -216,18 +251,6 @@ impl PeriodStepper for EulerRun<'_> {
             }
             phase_start = phase_in;
         }
-    }
-
-    fn state(&self) -> State {
-        self.y
-    }
-
-    fn total_steps(&self) -> u64 {
-        self.n
-    }
-
-    fn stats(&self) -> SolveStats {
-        SolveStats { steps: self.n, rhs_evals: self.n, ..SolveStats::default() }
     }
 }
 
