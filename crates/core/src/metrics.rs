@@ -522,9 +522,9 @@ pub struct StepRecord<'a> {
     /// Spool motion during the step.
     pub motion: SpoolMotion,
     /// Each node's compliance V/beta_e used.
-    pub compliance: PerNode,
+    pub compliance: &'a PerNode,
     /// Each node's unclamped pressure change.
-    pub dp_unclamped: PerNode,
+    pub dp_unclamped: &'a PerNode,
     /// Kinetic energy removed by stops.
     pub stop_energy: f64,
     /// Cavitation clamp acted.
@@ -971,7 +971,7 @@ impl PeriodAccumulator {
     }
 
     /// Duties, valve events, peaks, stops, cavitation count, unlock and reseat of one step.
-    #[inline]
+    #[inline(always)]
     fn track(&mut self, r: &Track, n_nodes: usize) {
         let y = r.before;
         let dt = r.dt;

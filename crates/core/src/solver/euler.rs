@@ -92,7 +92,11 @@ pub fn step_into_in<S: Shape>(model: &Model, phase: f64, dt: f64, y: &State, out
     };
     // 2-3. areas and flows: new spool, old pressures and positions
     let next = &mut out.next;
-    *next = *y;
+    // the state's own slots (a fixed count for a fixed shape: no call to memcpy); those past its
+    // length are zero in every state
+    let len = s.len(sys);
+    next.len = y.len;
+    next.y[..len].copy_from_slice(&y.y[..len]);
     next.y[SPOOL] = spool;
     model.eval_at_in(next, p_old, &mut out.eval, s);
     // 4. pistons and discs (Eqs 2.25-2.35): every body of the system, from the old state
@@ -221,8 +225,8 @@ impl EulerRun<'_> {
                     after: &out.next,
                     eval: &out.eval,
                     motion: out.motion,
-                    compliance: out.compliance,
-                    dp_unclamped: out.dp_unclamped,
+                    compliance: &out.compliance,
+                    dp_unclamped: &out.dp_unclamped,
                     stop_energy: out.stop_energy,
                     clamped: out.clamped,
                     prev_open: self.prev_open,
@@ -232,7 +236,8 @@ impl EulerRun<'_> {
                 s,
             );
             self.prev_open = open;
-            self.y = out.next;
+            let len = s.len(model.system());
+            self.y.y[..len].copy_from_slice(&out.next.y[..len]);
             obs.observe(&Sample {
                 model,
                 period,
