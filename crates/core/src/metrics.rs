@@ -229,7 +229,7 @@ pub struct CycleReport {
     /// The validity checks that failed.
     pub warnings: Warnings,
     /// The thesis solver's estimated error of efficiency and flow duty (the larger), from its
-    /// step-halving check (None for the adaptive solver).
+    /// step check, a rerun at twice the step (None for the adaptive solver).
     pub euler_step_error: Option<f64>,
     /// Steps in the reported period.
     pub period_steps: u64,
