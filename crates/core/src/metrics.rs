@@ -847,7 +847,7 @@ impl PeriodAccumulator {
 
     /// [`Self::add`] for a system of shape `s` (the thesis solver's step loop, compiled per
     /// circuit shape).
-    #[inline]
+    #[inline(always)]
     pub fn add_in<S: Shape>(&mut self, model: &Model, r: &StepRecord, s: S) {
         let sys = model.system();
         let env = &model.c.env;
