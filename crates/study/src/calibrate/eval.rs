@@ -60,15 +60,19 @@ pub fn case_at(spec: &CalibrateSpec, i: usize, x: &[f64]) -> softswitch_core::Ca
     case
 }
 
-/// Run case `i` of `spec` at parameter values `x` (key units) under the spec's protocol.
-pub fn run_case(spec: &CalibrateSpec, i: usize, x: &[f64], stop: Stop) -> CaseRun {
+/// Run case `i` of `spec` at parameter values `x` (key units) under the spec's protocol; the
+/// flow-duty protocol's search starts at `memory` (the duty found for this case at nearby
+/// parameter values) or, without it, at the case's own command duty. The search lands on the
+/// same grid duty from either start wherever flow duty is monotone near the target
+/// ([`find_duty`]), so memory saves runs, not answers.
+pub fn run_case(spec: &CalibrateSpec, i: usize, x: &[f64], stop: Stop, memory: Option<f64>) -> CaseRun {
     let data = &spec.cases[i];
     let mut case = case_at(spec, i, x);
     let work = std::cell::Cell::new(Work::default());
     let failed = |e: String, work: Work| CaseRun { error: Some(e), work, ..CaseRun::default() };
     if let (Protocol::FlowDuty, Some(fd)) = (spec.protocol, data.flow_duty) {
         let target = Target::new(fd, FLOW_DUTY_TOLERANCE);
-        let guess = DutyGuess { duty: case.params.duty, slope: None };
+        let guess = DutyGuess { duty: memory.unwrap_or(case.params.duty), slope: None };
         match find_duty(&case, &target, stop, Some(guess), &work) {
             Ok(f) => case.params.duty = f.duty,
             Err(e) => return failed(format!("flow duty {:.1} % not reached: {e}", fd * 100.0), work.get()),

@@ -95,20 +95,33 @@ impl<'a> Evaluator<'a> {
     }
 
     /// The runs of `wanted` (case, parameter values in key units), in order; those not cached
-    /// yet run in parallel.
-    pub fn get(&self, wanted: &[(usize, Vec<f64>)]) -> Result<Vec<CaseRun>, crate::runner::Interrupted> {
-        let missing: Vec<&(usize, Vec<f64>)> = {
+    /// yet run in parallel, each case's flow-duty search starting at the duty found for it at
+    /// `memory` (parameter values whose runs are cached; `None` or not cached: the case's own
+    /// command duty). The fit passes the point its last Jacobian was taken at, a function of the
+    /// iteration's path alone, so a resumed or rerun calibration starts every search alike.
+    pub fn get(
+        &self,
+        wanted: &[(usize, Vec<f64>)],
+        memory: Option<&[f64]>,
+    ) -> Result<Vec<CaseRun>, crate::runner::Interrupted> {
+        let missing: Vec<(&(usize, Vec<f64>), Option<f64>)> = {
             let cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
             let mut seen = std::collections::BTreeSet::new();
-            wanted.iter().filter(|(i, x)| !cache.contains_key(&(*i, bits(x))) && seen.insert((*i, bits(x)))).collect()
+            let known = |i: usize| memory.and_then(|m| cache.get(&(i, bits(m)))).filter(|r| r.ok()).map(|r| r.duty);
+            wanted
+                .iter()
+                .filter(|(i, x)| !cache.contains_key(&(*i, bits(x))) && seen.insert((*i, bits(x))))
+                .map(|w| (w, known(w.0)))
+                .collect()
         };
         if !missing.is_empty() {
-            let fresh: Vec<CaseRun> = missing.par_iter().map(|(i, x)| run_case(self.spec, *i, x, self.stop)).collect();
+            let fresh: Vec<CaseRun> =
+                missing.par_iter().map(|((i, x), m)| run_case(self.spec, *i, x, self.stop, *m)).collect();
             if (self.stop)() {
                 return Err(self.interrupted());
             }
             let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
-            for ((i, x), run) in missing.into_iter().zip(fresh) {
+            for (((i, x), _), run) in missing.into_iter().zip(fresh) {
                 if let Some(j) = &self.journal {
                     let line = serde_json::to_string(&JournalEntry { case: *i, x: x.clone(), run: run.clone() })
                         .unwrap_or_default();
@@ -214,6 +227,9 @@ struct Problem<'e, 'a> {
     u: DVector<f64>,
     evaluations: std::cell::Cell<usize>,
     failed: std::cell::Cell<bool>,
+    /// The parameter values (key units) the last Jacobian was taken at: where every later
+    /// run's duty search starts (the memory of [`Evaluator::get`]).
+    base: std::cell::RefCell<Option<Vec<f64>>>,
 }
 
 impl Problem<'_, '_> {
@@ -225,7 +241,7 @@ impl Problem<'_, '_> {
         let spec = self.ev.spec;
         let x = values(spec, u);
         let wanted: Vec<(usize, Vec<f64>)> = self.cases().into_iter().map(|i| (i, x.clone())).collect();
-        let Ok(runs) = self.ev.get(&wanted) else {
+        let Ok(runs) = self.ev.get(&wanted, self.base.borrow().as_deref()) else {
             self.failed.set(true);
             return None;
         };
@@ -245,13 +261,21 @@ impl Problem<'_, '_> {
                 (v, h)
             })
             .collect();
-        // ask for every run of the base point and the shifted points in one parallel batch
+        // the base point's runs first (usually cached by the residuals already), then every
+        // shifted point's in one parallel batch, their duty searches starting at the base's
+        let x_base = values(spec, u);
+        let at_base: Vec<(usize, Vec<f64>)> = self.cases().into_iter().map(|i| (i, x_base.clone())).collect();
+        if self.ev.get(&at_base, self.base.borrow().as_deref()).is_err() {
+            self.failed.set(true);
+            return None;
+        }
+        *self.base.borrow_mut() = Some(x_base.clone());
         let mut wanted: Vec<(usize, Vec<f64>)> = Vec::new();
-        for v in std::iter::once(u.to_vec()).chain(shifted.iter().map(|s| s.0.clone())) {
+        for v in shifted.iter().map(|s| s.0.clone()) {
             let x = values(spec, &v);
             wanted.extend(self.cases().into_iter().map(|i| (i, x.clone())));
         }
-        if self.ev.get(&wanted).is_err() {
+        if self.ev.get(&wanted, Some(&x_base)).is_err() {
             self.failed.set(true);
             return None;
         }
@@ -300,6 +324,7 @@ pub fn fit(ev: &Evaluator, include: &[bool], start: &[f64]) -> Result<Fit, crate
         u: DVector::from_column_slice(start),
         evaluations: std::cell::Cell::new(0),
         failed: std::cell::Cell::new(false),
+        base: std::cell::RefCell::new(None),
     };
     let patience = ev.spec.max_evaluations.div_ceil(n + 1).max(1);
     let lm =

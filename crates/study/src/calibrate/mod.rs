@@ -227,7 +227,7 @@ pub fn calibrate(
     let start: Vec<f64> = spec.parameters.iter().map(|p| p.fraction(p.start)).collect();
     let at = |u: &[f64]| -> Result<Vec<CaseRun>, Interrupted> {
         let x = fit::values(spec, u);
-        ev.get(&(0..n).map(|i| (i, x.clone())).collect::<Vec<_>>())
+        ev.get(&(0..n).map(|i| (i, x.clone())).collect::<Vec<_>>(), None)
     };
     let before = at(&start)?;
     if !quiet {
@@ -254,7 +254,7 @@ pub fn calibrate(
             // answer has seen the left-out case, and a fit started there stays there
             let f = fit::fit(ev, &include, &start)?;
             fit_done();
-            let prediction = ev.get(&[(i, f.x.clone())])?.remove(0);
+            let prediction = ev.get(&[(i, f.x.clone())], None)?.remove(0);
             left_out.push(LeftOut { case: i, fit: f, prediction });
         }
     }

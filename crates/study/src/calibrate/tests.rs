@@ -111,7 +111,7 @@ fn calibrate_recovers_known_values_and_the_noise_level() {
     let mut noise = Noise(7);
     let mut data = String::new();
     for (i, c) in CASES.iter().enumerate() {
-        let run = eval::run_case(&with_series, i, &truth, &crate::runner::never);
+        let run = eval::run_case(&with_series, i, &truth, &crate::runner::never, None);
         assert!(run.ok() && run.valid, "{c} at the truth: {run:?}");
         let e = run.efficiency * 100.0 + sigma_eff * noise.normal();
         data.push_str(&format!("[[efficiency]]\ncase = \"{c}\"\nvalue_pct = {e}\nsource = \"synthetic\"\n\n"));

@@ -361,8 +361,9 @@ pub fn find_duty(
     let (mut short, mut reach): (Option<Run>, Option<Run>) = (None, None);
     let mut at = grid.nearest(start);
     let mut last_step: Option<(i64, bool)> = None; // (grid steps, whether it halved the residual)
-    // the last two runs (position, residual) and the bracket's width before the last two
-    let mut recent = [(f64::NAN, f64::NAN); 2];
+    // whether the last runs reached the level, and how many in a row; the bracket's width
+    // before the last two runs
+    let mut streak = (false, 0u32);
     let mut widths: [Option<u64>; 2] = [None, None];
     loop {
         if count.get() >= target.max_evaluations {
@@ -370,7 +371,10 @@ pub fn find_duty(
         }
         let width = short.as_ref().zip(reach.as_ref()).map(|(s, r)| r.at - s.at);
         let run = eval(at)?;
-        recent = [recent[1], (run.at as f64, run.residual)];
+        streak = match streak {
+            (side, n) if side == run.reached(edge) => (side, n + 1),
+            _ => (run.reached(edge), 1),
+        };
         let from = if run.reached(edge) { reach.replace(run) } else { short.replace(run) };
         match (&short, &reach) {
             (Some(s), Some(r)) if r.at - s.at <= grid.cell() => break,
@@ -389,17 +393,25 @@ pub fn find_duty(
         }
         at = match (&short, &reach) {
             (Some(s), Some(r)) => {
-                // inside the bracket: the secant of the last two runs, on the grid point beyond
-                // its crossing of the level (so a good prediction closes the bracket from
-                // the other side); a halving when two steps have not halved the bracket
+                // inside the bracket: regula falsi between its ends, with Illinois' weighting (an
+                // end kept while the other moved twice or more counts half as much each time, so
+                // the interpolation does not creep in from one side across a plateau or kink),
+                // on the grid point beyond the crossing it predicts (a good prediction closes the
+                // bracket from the other side); a halving when two steps have not halved it
                 let cells = (r.at - s.at) / grid.cell();
                 let narrowing = (r.at - s.at) as f64;
                 let bisect = widths[0].is_some_and(|w| narrowing > 0.5 * w as f64);
                 widths = [widths[1], width];
-                let [(x0, f0), (x1, f1)] = recent;
-                let cross = x1 + (edge - f1) * (x1 - x0) / (f1 - f0);
-                let k = (cross - s.at as f64) / grid.cell() as f64;
-                let k = if f1 >= edge { libm::floor(k) } else { libm::ceil(k) };
+                let (mut gs, mut gr) = (s.residual - edge, r.residual - edge);
+                let (last_reached, n) = streak;
+                let stale = libm::pow(0.5, f64::from(n.saturating_sub(1)));
+                if last_reached {
+                    gs *= stale;
+                } else {
+                    gr *= stale;
+                }
+                let k = -gs / (gr - gs) * cells as f64;
+                let k = if last_reached { libm::floor(k) } else { libm::ceil(k) };
                 let k = if bisect || !k.is_finite() { (cells / 2) as f64 } else { k };
                 s.at + (k.clamp(1.0, (cells - 1) as f64) as u64) * grid.cell()
             }
