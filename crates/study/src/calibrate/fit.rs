@@ -48,6 +48,9 @@ fn bits(x: &[f64]) -> Vec<u64> {
     x.iter().map(|v| v.to_bits()).collect()
 }
 
+/// A run asked for: the case and the parameter values, key units.
+type Wanted = (usize, Vec<f64>);
+
 /// One journal line: a case run at parameter values.
 #[derive(serde::Serialize, serde::Deserialize)]
 pub struct JournalEntry {
@@ -94,17 +97,16 @@ impl<'a> Evaluator<'a> {
         self.cache.lock().map(|c| c.values().cloned().collect()).unwrap_or_default()
     }
 
-    /// The runs of `wanted` (case, parameter values in key units), in order; those not cached
-    /// yet run in parallel, each case's flow-duty search starting at the duty found for it at
+    /// The runs of `wanted`, in order; those not cached yet run in parallel, each case's flow-duty search starting at the duty found for it at
     /// `memory` (parameter values whose runs are cached; `None` or not cached: the case's own
     /// command duty). The fit passes the point its last Jacobian was taken at, a function of the
     /// iteration's path alone, so a resumed or rerun calibration starts every search alike.
     pub fn get(
         &self,
-        wanted: &[(usize, Vec<f64>)],
+        wanted: &[Wanted],
         memory: Option<&[f64]>,
     ) -> Result<Vec<CaseRun>, crate::runner::Interrupted> {
-        let missing: Vec<(&(usize, Vec<f64>), Option<f64>)> = {
+        let missing: Vec<(&Wanted, Option<f64>)> = {
             let cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
             let mut seen = std::collections::BTreeSet::new();
             let known = |i: usize| memory.and_then(|m| cache.get(&(i, bits(m)))).filter(|r| r.ok()).map(|r| r.duty);
