@@ -76,6 +76,24 @@ fn col(header: &[String], name: &str) -> usize {
 
 const WINDOW: &str = "\n[optimize.window.tiny]\naxes = [\n  { key = \"load_pressure_mpa\", values = [5.0, 6.0] },\n]\n";
 
+/// A plain sweep of [`WINDOW`]'s axes on the baseline at `max_periods`, with `extra` flags, into
+/// `d/sweep`; the folder.
+fn plain_sweep(d: &Path, max_periods: u32, extra: &[&str]) -> PathBuf {
+    let sweep_file = d.join("sweep.toml");
+    let axes = WINDOW.replace("optimize.window.", "sweep.");
+    std::fs::write(&sweep_file, format!("extends = {:?}\nmax_periods = {max_periods}\n{axes}", baseline())).unwrap();
+    let sweep_out = d.join("sweep");
+    let o = Command::new(BIN)
+        .args(["sweep", sweep_file.to_str().unwrap(), "--quiet"])
+        .args(extra)
+        .arg("--out")
+        .arg(&sweep_out)
+        .output()
+        .unwrap();
+    ok(&o);
+    sweep_out
+}
+
 fn study(d: &Path, name: &str, body: &str) -> PathBuf {
     let f = d.join(format!("{name}.toml"));
     std::fs::write(&f, format!("extends = {:?}\nmax_periods = 3\n{body}{WINDOW}", baseline())).unwrap();
@@ -197,19 +215,7 @@ fn a_single_scenario_gives_the_rows_of_a_plain_sweep() {
     let f = study(&d, "one", "[tolerances]\nsleeve_shim_mm = { values = [2.2] }\n[robust]\ndraws = 1\n");
     let out = d.join("robust");
     ok(&robust(&f, &out, &[]));
-    let sweep_file = d.join("sweep.toml");
-    std::fs::write(
-        &sweep_file,
-        format!("extends = {:?}\nmax_periods = 3\n{}", baseline(), WINDOW.replace("optimize.window.", "sweep.")),
-    )
-    .unwrap();
-    let sweep_out = d.join("sweep");
-    let o = Command::new(BIN)
-        .args(["sweep", sweep_file.to_str().unwrap(), "--quiet", "--set", "sleeve_shim_mm=2.2", "--out"])
-        .arg(&sweep_out)
-        .output()
-        .unwrap();
-    ok(&o);
+    let sweep_out = plain_sweep(&d, 3, &["--set", "sleeve_shim_mm=2.2"]);
     let (rh, rrows) = csv(&out.join("points.csv"));
     let (sh, srows) = csv(&sweep_out.join("points.csv"));
     assert_eq!(rrows.len(), srows.len());
@@ -248,17 +254,7 @@ fn a_build_searching_from_the_nominal_duties_finds_the_plain_sweeps_duties() {
     std::fs::write(&f, format!("extends = {:?}\nmax_periods = 4\n{body}{window}", baseline())).unwrap();
     let out = d.join("robust");
     ok(&robust(&f, &out, &[]));
-    let sweep_file = d.join("sweep.toml");
-    let axes = "\n[sweep.tiny]\naxes = [\n  { key = \"load_pressure_mpa\", values = [5.0, 6.0] },\n]\n";
-    std::fs::write(&sweep_file, format!("extends = {:?}\nmax_periods = 4\n{axes}", baseline())).unwrap();
-    let sweep_out = d.join("sweep");
-    let o = Command::new(BIN)
-        .args(["sweep", sweep_file.to_str().unwrap(), "--quiet", "--set", "sleeve_shim_mm=2.4"])
-        .args(["--target-flow-duty", "0.3", "--out"])
-        .arg(&sweep_out)
-        .output()
-        .unwrap();
-    ok(&o);
+    let sweep_out = plain_sweep(&d, 4, &["--set", "sleeve_shim_mm=2.4", "--target-flow-duty", "0.3"]);
     let (rh, rrows) = csv(&out.join("points.csv"));
     let (sh, srows) = csv(&sweep_out.join("points.csv"));
     // the build's rows

@@ -101,11 +101,7 @@ impl<'a> Evaluator<'a> {
     /// `memory` (parameter values whose runs are cached; `None` or not cached: the case's own
     /// command duty). The fit passes the point its last Jacobian was taken at, a function of the
     /// iteration's path alone, so a resumed or rerun calibration starts every search alike.
-    pub fn get(
-        &self,
-        wanted: &[Wanted],
-        memory: Option<&[f64]>,
-    ) -> Result<Vec<CaseRun>, crate::runner::Interrupted> {
+    pub fn get(&self, wanted: &[Wanted], memory: Option<&[f64]>) -> Result<Vec<CaseRun>, crate::runner::Interrupted> {
         let missing: Vec<(&Wanted, Option<f64>)> = {
             let cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
             let mut seen = std::collections::BTreeSet::new();

@@ -379,16 +379,7 @@ pub fn find_duty(
         match (&short, &reach) {
             (Some(s), Some(r)) if r.at - s.at <= grid.cell() => break,
             (None, Some(r)) if r.at == 0 => break, // reached at the low end of the range
-            (Some(s), None) if s.at == grid.last() => {
-                return Err(format!(
-                    "flow duty {} is not bracketed by duty {}..{}: at duty {} the flow duty is only {}",
-                    fmt_f64(target.flow_duty),
-                    fmt_f64(target.duty_range.0),
-                    fmt_f64(target.duty_range.1),
-                    fmt_f64(target.duty_range.1),
-                    fmt_f64(s.residual + target.flow_duty)
-                ));
-            }
+            (Some(s), None) if s.at == grid.last() => return Err(out_of_reach(target, s, "only")),
             _ => {}
         }
         at = match (&short, &reach) {
@@ -457,14 +448,7 @@ pub fn find_duty(
             return Ok(Found { duty: grid.duty(reach.at), report: reach.report, evaluations: count.get(), slope });
         }
         let Some(s) = short.as_ref() else {
-            return Err(format!(
-                "flow duty {} is not bracketed by duty {}..{}: at duty {} the flow duty is already {}",
-                fmt_f64(target.flow_duty),
-                fmt_f64(target.duty_range.0),
-                fmt_f64(target.duty_range.1),
-                fmt_f64(target.duty_range.0),
-                fmt_f64(r.residual + target.flow_duty)
-            ));
+            return Err(out_of_reach(target, r, "already"));
         };
         if r.at - s.at <= 1 || count.get() >= target.max_evaluations {
             return Err(no_landing(&grid, target, count.get(), &short, &reach));
@@ -570,6 +554,20 @@ fn kinematic_start(case: &Case, target: &Target) -> f64 {
         }
     }
     0.5 * (a + b)
+}
+
+/// The error of a search whose target lies beyond an end of the duty range: `run` is the run at
+/// that end, whose flow duty is `only` (high end) or `already` (low end) what it says.
+fn out_of_reach(target: &Target, run: &Run, word: &str) -> String {
+    let end = if word == "only" { target.duty_range.1 } else { target.duty_range.0 };
+    format!(
+        "flow duty {} is not bracketed by duty {}..{}: at duty {} the flow duty is {word} {}",
+        fmt_f64(target.flow_duty),
+        fmt_f64(target.duty_range.0),
+        fmt_f64(target.duty_range.1),
+        fmt_f64(end),
+        fmt_f64(run.residual + target.flow_duty)
+    )
 }
 
 /// The error of a search that found no duty within tolerance: its runs and the nearest one.
