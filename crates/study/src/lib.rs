@@ -1,5 +1,6 @@
 //! The study engine of softswitch: sweeps, design searches (`optimize`), robustness studies
-//! (`robust`), the `simulate --json` document, and the runner they share.
+//! (`robust`), the computations of `reproduce` (the thesis' figures and tables), the
+//! `simulate --json` document, and the runner they share.
 //!
 //! A study turns its input into a plan of points, evaluates the points in parallel (journaled,
 //! so a run resumes and shards merge), and writes its output folder. The command line, the
@@ -15,6 +16,7 @@ pub mod measured;
 pub mod optimize;
 pub mod protocol;
 pub mod report;
+pub mod reproduce;
 pub mod robust;
 pub mod runner;
 pub mod spike;

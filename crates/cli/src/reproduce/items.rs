@@ -8,19 +8,18 @@ use anyhow::{Result, anyhow};
 use rayon::prelude::*;
 use softswitch_core::metrics::{ValveEvents, internal_port_loss, throttling_efficiency};
 use softswitch_core::preset::Preset;
-use softswitch_core::simulate::{Observer, Outcome, Sample, simulate_with};
-use softswitch_core::trace::{TraceRecorder, TraceRow};
+use softswitch_core::simulate::Outcome;
+use softswitch_core::trace::TraceRow;
 use softswitch_core::{Case, Circuit, CycleReport};
 
 use super::table::{Table, fixed, fixed_opt, sig_digits, write_numeric_csv};
 use super::{Ctx, ItemDoc, TableRef, protocol};
 use crate::plot::bars::{Bars, save_bars};
 use crate::plot::{Panel, Series, save_panels};
-use softswitch_study::spike::SpikeObserver;
+use softswitch_study::StudyError;
+use softswitch_study::reproduce::{self, Run, TABLE_4_2, Used, all_cases};
 use softswitch_study::sweep::spec::Target;
 
-/// Trace sampling interval, s (10 us: 15,000 rows per baseline period).
-const TRACE_INTERVAL: f64 = 1e-5;
 const MS: f64 = 1e3;
 const MM: f64 = 1e3;
 const MPA: f64 = 1e-6;
@@ -30,79 +29,14 @@ const WIDTH: u32 = 1100;
 /// Name of the spike row in the summaries (the tests look it up).
 const SPIKE_ROW: &str = "pressure spike: peak P_switch after the load port closes (t3)";
 
-/// The ten cases of Table 4.2, grouped as in Figs 4.3-4.7: (figure, parameter, high, low).
-const TABLE_4_2: [(&str, &str, &str, &str); 5] = [
-    ("4.3", "Control valve switching period", "period-high", "period-low"),
-    ("4.4", "Load pressure", "pressure-high", "pressure-low"),
-    ("4.5", "Pump flow rate", "flow-high", "flow-low"),
-    ("4.6", "Soft switch unlocking distance", "unlock-high", "unlock-low"),
-    ("4.7", "Soft switch spring preload", "preload-high", "preload-low"),
-];
-
-/// Control, baseline and the ten Table 4.2 cases, in the order of the thesis' tables.
-fn all_cases() -> Vec<&'static str> {
-    let mut v = vec!["control", "baseline"];
-    for (_, _, h, l) in TABLE_4_2 {
-        v.push(h);
-        v.push(l);
-    }
-    v
-}
-
-/// A run with the trace of its last periods.
-struct Run {
-    out: Outcome,
-    rows: Vec<TraceRow>,
-    /// The last period's switched-volume pressure spike (see [`SpikeObserver`]), Pa.
-    spike: Option<f64>,
-}
-
-impl Run {
-    fn report(&self) -> &CycleReport {
-        &self.out.report
-    }
-}
-
-/// A trace recorder that also finds, at every solver step (not only the traced ones), the
-/// switched-volume pressure spike of each period ([`SpikeObserver`]).
-struct SpikeRecorder {
-    trace: TraceRecorder,
-    spike: SpikeObserver,
-}
-
-impl SpikeRecorder {
-    fn new(keep: usize) -> Self {
-        SpikeRecorder { trace: TraceRecorder::new(TRACE_INTERVAL, keep), spike: SpikeObserver::default() }
-    }
-}
-
-impl Observer for SpikeRecorder {
-    fn observe(&mut self, s: &Sample) {
-        self.trace.observe(s);
-        self.spike.observe(s);
-    }
-
-    fn period_done(&mut self, period: u32, report: &CycleReport) {
-        self.trace.period_done(period, report);
-        self.spike.period_done(period, report);
-    }
-}
-
 /// Simulate cases in parallel (input order kept), keeping a trace of the last `keep` periods.
 fn traced(cases: &[Case], keep: usize) -> Result<Vec<Run>> {
-    cases
-        .par_iter()
-        .map(|c| {
-            let mut rec = SpikeRecorder::new(keep);
-            let out = simulate_with(c, &mut rec)?;
-            Ok(Run { out, rows: rec.trace.rows(), spike: rec.spike.last() })
-        })
-        .collect()
+    reproduce::traced(cases, keep).map_err(StudyError::into_inner)
 }
 
 /// Simulate cases in parallel without traces.
 fn plain(cases: &[Case]) -> Result<Vec<Outcome>> {
-    crate::runner::simulate_many(cases).into_iter().map(|r| r.map_err(anyhow::Error::from)).collect()
+    reproduce::plain(cases).map_err(StudyError::into_inner)
 }
 
 fn new_doc(id: &str) -> ItemDoc {
@@ -111,14 +45,10 @@ fn new_doc(id: &str) -> ItemDoc {
 }
 
 fn add_preset(doc: &mut ItemDoc, p: &Preset) {
-    if !doc.presets.contains(&p.name) {
-        doc.presets.push(p.name.clone());
-    }
-    for f in &p.chain {
-        if !doc.preset_files.contains(f) {
-            doc.preset_files.push(f.clone());
-        }
-    }
+    let mut used = Used { presets: std::mem::take(&mut doc.presets), files: std::mem::take(&mut doc.preset_files) };
+    used.add(p);
+    doc.presets = used.presets;
+    doc.preset_files = used.files;
 }
 
 /// Load one preset and list it (and the files it extends) in the item's document.
@@ -509,7 +439,7 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
     save_panels(&stem(&dir, id), &title, &panels, WIDTH, 260)?;
     doc.images.push(rel(id, &format!("{id}.png")));
     doc.data.push(rel(id, "trace.csv"));
-    let m = &ctx.measured;
+    let m = &ctx.inputs.measured;
     let mut t = summary_table();
     let spike = m.spike(name);
     q(&mut t, SPIKE_ROW, fixed_opt(run.spike.map(|p| p * MPA), 3), spike.map(|s| fixed(s.value_mpa, 2)), "MPa");
@@ -613,7 +543,7 @@ pub fn figs_4_3_4_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         )?;
         doc.images.push(rel(id, &format!("{name}.png")));
     }
-    let m = &ctx.measured;
+    let m = &ctx.inputs.measured;
     let mut t = Table::new(&[
         "figure",
         "case",
@@ -782,7 +712,7 @@ pub fn table_4_3(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let names = all_cases();
     let (_, cases) = load_presets(ctx, &mut doc, &names)?;
     let runs = traced(&cases, 1)?;
-    let m = &ctx.measured;
+    let m = &ctx.inputs.measured;
     let mut t = Table::new(&[
         "case",
         "thesis row",
@@ -853,7 +783,7 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let names = all_cases();
     let (_, cases) = load_presets(ctx, &mut doc, &names)?;
     let outs = plain(&cases)?;
-    let m = &ctx.measured;
+    let m = &ctx.inputs.measured;
     let mut t = Table::new(&[
         "case",
         "command duty (%)",
@@ -986,7 +916,7 @@ fn protocols(
     outs: &[Outcome],
 ) -> Result<(Vec<Option<protocol::Resolved>>, String)> {
     let dir = ctx.item_dir(id)?;
-    let m = &ctx.measured;
+    let m = &ctx.inputs.measured;
     let resolved: Vec<Option<protocol::Resolved>> = names
         .par_iter()
         .zip(cases)

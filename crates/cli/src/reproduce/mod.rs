@@ -17,9 +17,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::UsageError;
-use measured::Measured;
 use softswitch_core::preset::Preset;
+use softswitch_study::StudyError;
 pub use softswitch_study::measured;
+use softswitch_study::reproduce::Inputs;
 
 /// Arguments of `softswitch reproduce`.
 #[derive(Debug, clap::Args)]
@@ -117,23 +118,19 @@ pub struct ItemDoc {
     pub wall_s: f64,
 }
 
-/// Shared inputs of the items.
+/// Shared inputs of the items: the engine's [`Inputs`] (presets, measured numbers, threads) and
+/// the output folder.
 pub struct Ctx {
-    /// Preset folder.
-    pub presets: PathBuf,
+    /// What the engine reads.
+    pub inputs: Inputs,
     /// Output folder.
     pub out: PathBuf,
-    /// Measured numbers.
-    pub measured: Measured,
-    /// Path of the measured-numbers file.
-    pub measured_path: PathBuf,
 }
 
 impl Ctx {
     /// Load `<name>.toml` from the preset folder (`presets`, or `--presets DIR`).
     pub fn preset(&self, name: &str) -> Result<Preset> {
-        let p = self.presets.join(format!("{name}.toml"));
-        Ok(softswitch_core::preset::load(&p)?)
+        self.inputs.preset(name).map_err(StudyError::into_inner)
     }
 
     /// Create and return `<out>/<id>`.
@@ -185,10 +182,10 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let presets = locate(args.presets.as_deref(), "presets", "--presets")?;
     let measured_path = locate(args.measured.as_deref(), "data/thesis-measured.toml", "--measured")?;
-    let measured = Measured::load(&measured_path).map_err(|e| UsageError(format!("{e:#}")))?;
+    let inputs = Inputs::new(presets, measured_path, args.threads.unwrap_or(0)).map_err(StudyError::into_inner)?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
-    let ctx = Ctx { presets, out: args.out.clone(), measured, measured_path };
-    let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
+    let ctx = Ctx { inputs, out: args.out.clone() };
+    let pool = ctx.inputs.pool().map_err(StudyError::into_inner)?;
     let total = Instant::now();
     let mut docs = Vec::new();
     let mut failed = Vec::new();

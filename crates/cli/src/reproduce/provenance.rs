@@ -72,7 +72,7 @@ pub fn write(ctx: &Ctx, docs: &[ItemDoc], threads: usize, total_s: f64) -> Resul
     }
     let mut t = Table::new(&["field", "value"]);
     t.push(vec!["softswitch version".into(), env!("CARGO_PKG_VERSION").into()]);
-    t.push(vec!["git commit".into(), git_commit(&ctx.presets)]);
+    t.push(vec!["git commit".into(), git_commit(&ctx.inputs.presets)]);
     t.push(vec![
         "solver".into(),
         "explicit Euler, fixed step, thesis section 2.3 (softswitch-core solver::euler)".into(),
@@ -89,8 +89,8 @@ pub fn write(ctx: &Ctx, docs: &[ItemDoc], threads: usize, total_s: f64) -> Resul
         let (hash, n) = sha256_file(p)?;
         h.push(vec![shown.clone(), n.to_string(), hash]);
     }
-    let (hash, n) = sha256_file(&ctx.measured_path)?;
-    h.push(vec![display_path(&ctx.measured_path), n.to_string(), hash]);
+    let (hash, n) = sha256_file(&ctx.inputs.measured_path)?;
+    h.push(vec![display_path(&ctx.inputs.measured_path), n.to_string(), hash]);
     h.write_csv(&ctx.out.join("inputs.csv"))?;
 
     let mut w = Table::new(&["item", "wall_time_s"]);

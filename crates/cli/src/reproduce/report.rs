@@ -99,8 +99,8 @@ pub fn write(ctx: &Ctx, args: &Args, docs: &[ItemDoc], provenance: &[TableRef]) 
              from `{}`, which names the table, row and column of each. The thesis' \
              own model results that are withheld are not reproduced or guessed: the numbers here are what \
              this model gives, with no parameter fitted to the measurements.",
-            super::provenance::display_path(&ctx.presets).trim_end_matches('/'),
-            super::provenance::display_path(&ctx.measured_path)
+            super::provenance::display_path(&ctx.inputs.presets).trim_end_matches('/'),
+            super::provenance::display_path(&ctx.inputs.measured_path)
         ),
         "Pressures are absolute unless a column says otherwise; efficiencies are Eq 4.1 with pressures \
          measured from the tank line (model-notes). Every table is read back from the CSV file named \

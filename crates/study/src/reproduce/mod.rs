@@ -1,0 +1,185 @@
+//! The reproduce engine: the computations behind `softswitch reproduce`'s figures and tables of
+//! the thesis, as typed results.
+//!
+//! Each item has a compute step in [`items`] that loads its presets through [`Inputs`], runs
+//! them (traced with [`traced`] or plain with [`plain`]) and returns a struct of the runs,
+//! reports (with their validity flags) and derived numbers the item shows. Nothing here writes
+//! a file or formats a number: a front end's writers turn the results into CSV files, tables,
+//! plots and the report (the command line's live in `crates/cli/src/reproduce/`).
+
+use std::path::PathBuf;
+
+use rayon::prelude::*;
+use softswitch_core::Case;
+use softswitch_core::metrics::CycleReport;
+use softswitch_core::preset::Preset;
+use softswitch_core::simulate::{Observer, Outcome, Sample, simulate_with};
+use softswitch_core::trace::{TraceRecorder, TraceRow};
+
+use crate::measured::Measured;
+use crate::spike::SpikeObserver;
+use crate::{StudyError, UsageError};
+
+/// Trace sampling interval of the traced runs, s (10 us: 15,000 rows per baseline period).
+pub const TRACE_INTERVAL: f64 = 1e-5;
+
+/// The ten cases of Table 4.2, grouped as in Figs 4.3-4.7: (figure, parameter, high, low).
+pub const TABLE_4_2: [(&str, &str, &str, &str); 5] = [
+    ("4.3", "Control valve switching period", "period-high", "period-low"),
+    ("4.4", "Load pressure", "pressure-high", "pressure-low"),
+    ("4.5", "Pump flow rate", "flow-high", "flow-low"),
+    ("4.6", "Soft switch unlocking distance", "unlock-high", "unlock-low"),
+    ("4.7", "Soft switch spring preload", "preload-high", "preload-low"),
+];
+
+/// Control, baseline and the ten Table 4.2 cases, in the order of the thesis' tables.
+pub fn all_cases() -> Vec<&'static str> {
+    let mut v = vec!["control", "baseline"];
+    v.extend(table_4_2_cases());
+    v
+}
+
+/// The ten Table 4.2 cases, high then low of each parameter, in the order of [`TABLE_4_2`].
+pub fn table_4_2_cases() -> Vec<&'static str> {
+    TABLE_4_2.iter().flat_map(|(_, _, h, l)| [*h, *l]).collect()
+}
+
+/// What the engine reads: the preset folder, the thesis' measured numbers, and the thread count
+/// of the simulations. A front end finds the paths (the command line's `--presets`,
+/// `--measured`, or the repository's files) and builds this.
+pub struct Inputs {
+    /// Preset folder: a preset `NAME` is the file `NAME.toml` in it.
+    pub presets: PathBuf,
+    /// The thesis' measured numbers.
+    pub measured: Measured,
+    /// Path the measured numbers were read from.
+    pub measured_path: PathBuf,
+    /// Worker threads for the simulations (0 = every core; more are capped at the cores there are).
+    pub threads: usize,
+}
+
+impl Inputs {
+    /// Read the measured numbers of `measured_path`; a bad file is a usage error ([`crate::ErrorKind::BadInput`]).
+    pub fn new(presets: PathBuf, measured_path: PathBuf, threads: usize) -> Result<Self, StudyError> {
+        let measured = Measured::load(&measured_path).map_err(|e| anyhow::Error::from(UsageError(format!("{e:#}"))))?;
+        Ok(Inputs { presets, measured, measured_path, threads })
+    }
+
+    /// Load `<name>.toml` from the preset folder.
+    pub fn preset(&self, name: &str) -> Result<Preset, StudyError> {
+        let p = self.presets.join(format!("{name}.toml"));
+        softswitch_core::preset::load(&p).map_err(|e| anyhow::Error::from(e).into())
+    }
+
+    /// The rayon pool of [`Inputs::threads`] the items are to run on (`pool.install(|| ...)`).
+    pub fn pool(&self) -> Result<rayon::ThreadPool, StudyError> {
+        Ok(crate::runner::pool(self.threads)?)
+    }
+}
+
+/// The presets an item used, in the order it first loaded them, and every file read for them
+/// (each preset's file and the files it extends).
+#[derive(Clone, Debug, Default)]
+pub struct Used {
+    /// Preset names.
+    pub presets: Vec<String>,
+    /// Preset files read.
+    pub files: Vec<PathBuf>,
+}
+
+impl Used {
+    /// Note a loaded preset.
+    pub fn add(&mut self, p: &Preset) {
+        if !self.presets.contains(&p.name) {
+            self.presets.push(p.name.clone());
+        }
+        for f in &p.chain {
+            if !self.files.contains(f) {
+                self.files.push(f.clone());
+            }
+        }
+    }
+
+    /// Load one preset of `inputs` and note it.
+    pub fn load(&mut self, inputs: &Inputs, name: &str) -> Result<Preset, StudyError> {
+        let p = inputs.preset(name)?;
+        self.add(&p);
+        Ok(p)
+    }
+
+    /// Load the named presets and note them; returns them with their cases.
+    pub fn load_all<S: AsRef<str>>(
+        &mut self,
+        inputs: &Inputs,
+        names: &[S],
+    ) -> Result<(Vec<Preset>, Vec<Case>), StudyError> {
+        let presets: Vec<Preset> =
+            names.iter().map(|n| self.load(inputs, n.as_ref())).collect::<Result<_, StudyError>>()?;
+        let cases = presets.iter().map(|p| p.case).collect();
+        Ok((presets, cases))
+    }
+}
+
+/// A run with the trace of its last periods.
+#[derive(Clone, Debug)]
+pub struct Run {
+    /// The run's outcome (its report of the last period).
+    pub out: Outcome,
+    /// Trace rows of the last periods kept, every [`TRACE_INTERVAL`].
+    pub rows: Vec<TraceRow>,
+    /// The last period's switched-volume pressure spike (see [`SpikeObserver`]), Pa.
+    pub spike: Option<f64>,
+}
+
+impl Run {
+    /// The report of the last simulated period.
+    pub fn report(&self) -> &CycleReport {
+        &self.out.report
+    }
+}
+
+/// A trace recorder that also finds, at every solver step (not only the traced ones), the
+/// switched-volume pressure spike of each period ([`SpikeObserver`]).
+pub struct SpikeRecorder {
+    /// The trace.
+    pub trace: TraceRecorder,
+    /// The spike.
+    pub spike: SpikeObserver,
+}
+
+impl SpikeRecorder {
+    /// Keep the trace of the last `keep` periods.
+    pub fn new(keep: usize) -> Self {
+        SpikeRecorder { trace: TraceRecorder::new(TRACE_INTERVAL, keep), spike: SpikeObserver::default() }
+    }
+}
+
+impl Observer for SpikeRecorder {
+    fn observe(&mut self, s: &Sample) {
+        self.trace.observe(s);
+        self.spike.observe(s);
+    }
+
+    fn period_done(&mut self, period: u32, report: &CycleReport) {
+        self.trace.period_done(period, report);
+        self.spike.period_done(period, report);
+    }
+}
+
+/// Simulate cases in parallel on the current rayon pool (input order kept), keeping a trace of
+/// the last `keep` periods of each.
+pub fn traced(cases: &[Case], keep: usize) -> Result<Vec<Run>, StudyError> {
+    cases
+        .par_iter()
+        .map(|c| {
+            let mut rec = SpikeRecorder::new(keep);
+            let out = simulate_with(c, &mut rec).map_err(anyhow::Error::from)?;
+            Ok(Run { out, rows: rec.trace.rows(), spike: rec.spike.last() })
+        })
+        .collect()
+}
+
+/// Simulate cases in parallel on the current rayon pool without traces; the first failure fails all.
+pub fn plain(cases: &[Case]) -> Result<Vec<Outcome>, StudyError> {
+    crate::runner::simulate_many(cases).into_iter().map(|r| r.map_err(|e| anyhow::Error::from(e).into())).collect()
+}
