@@ -4,9 +4,9 @@
 // fields, so the items keep compiling when the shared plot module gains a field.
 #![allow(clippy::needless_update)]
 
-use anyhow::{Result, anyhow};
+use anyhow::Result;
 use rayon::prelude::*;
-use softswitch_core::metrics::{ValveEvents, internal_port_loss, throttling_efficiency};
+use softswitch_core::metrics::{ValveEvents, throttling_efficiency};
 use softswitch_core::preset::Preset;
 use softswitch_core::simulate::Outcome;
 use softswitch_core::trace::TraceRow;
@@ -17,7 +17,7 @@ use super::{Ctx, ItemDoc, TableRef, protocol};
 use crate::plot::bars::{Bars, save_bars};
 use crate::plot::{Panel, Series, save_panels};
 use softswitch_study::StudyError;
-use softswitch_study::reproduce::{self, Run, TABLE_4_2, Used, all_cases};
+use softswitch_study::reproduce::{self, Run, TABLE_4_2, Used, all_cases, items};
 use softswitch_study::sweep::spec::Target;
 
 const MS: f64 = 1e3;
@@ -37,6 +37,25 @@ fn traced(cases: &[Case], keep: usize) -> Result<Vec<Run>> {
 /// Simulate cases in parallel without traces.
 fn plain(cases: &[Case]) -> Result<Vec<Outcome>> {
     reproduce::plain(cases).map_err(StudyError::into_inner)
+}
+
+/// Run an item's compute step of the engine; its error as the command reports it.
+fn compute<T>(ctx: &Ctx, step: impl FnOnce(&reproduce::Inputs) -> Result<T, StudyError>) -> Result<T> {
+    step(&ctx.inputs).map_err(StudyError::into_inner)
+}
+
+/// List the presets an item used (and the files they extend) in its document.
+fn add_used(doc: &mut ItemDoc, used: &Used) {
+    for p in &used.presets {
+        if !doc.presets.contains(p) {
+            doc.presets.push(p.clone());
+        }
+    }
+    for f in &used.files {
+        if !doc.preset_files.contains(f) {
+            doc.preset_files.push(f.clone());
+        }
+    }
 }
 
 fn new_doc(id: &str) -> ItemDoc {
@@ -167,12 +186,9 @@ fn event_rows(t: &mut Table, ev: &ValveEvents) {
 pub fn fig_2_6(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = load_preset(ctx, &mut doc, "design")?;
-    let mut case = p.case;
-    case.params.duty = 0.6;
-    let run = traced(&[case], 2)?.pop().ok_or_else(|| anyhow!("no run"))?;
-    let first = run.rows.first().ok_or_else(|| anyhow!("empty trace"))?;
-    let t0 = first.t - first.phase;
+    let c = compute(ctx, items::fig_2_6)?;
+    add_used(&mut doc, &c.used);
+    let (case, run, t0) = (c.case, &c.run, c.t0);
     let rows: Vec<Vec<f64>> = run
         .rows
         .iter()
@@ -217,8 +233,7 @@ pub fn fig_2_6(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 
     let r = run.report();
     let cd = case.params.discharge_coefficient;
-    let max_l = run.rows.iter().map(|r| r.area_load).fold(0.0, f64::max);
-    let max_t = run.rows.iter().map(|r| r.area_tank).fold(0.0, f64::max);
+    let (max_l, max_t) = (c.max_area_load, c.max_area_tank);
     let mut t = summary_table();
     q(&mut t, "command duty", fixed(case.params.duty * PCT, 1), None, "%");
     q(&mut t, "control valve duty (load port open)", fixed(r.control_valve_duty * PCT, 2), None, "%");
@@ -246,10 +261,10 @@ pub fn fig_2_6(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn fig_2_9(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = load_preset(ctx, &mut doc, "design")?;
-    let case = p.case;
-    let run = traced(&[case], 1)?.pop().ok_or_else(|| anyhow!("no run"))?;
-    write_profile_csv(&dir.join("trace.csv"), &run)?;
+    let c = compute(ctx, |i| items::profile(i, "design"))?;
+    add_used(&mut doc, &c.used);
+    let (case, run) = (c.case, &c.run);
+    write_profile_csv(&dir.join("trace.csv"), run)?;
     let r = run.report();
     let markers = event_markers(&r.valve_events);
     let xu = case.params.unlock_distance() * MM;
@@ -319,25 +334,14 @@ pub fn fig_2_9(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = load_preset(ctx, &mut doc, "design")?;
-    let mut case = p.case;
-    case.params.duty = 0.6;
-    let out = plain(&[case])?.pop().ok_or_else(|| anyhow!("no run"))?;
-    let r = &out.report;
-    let (rho, cd) = (case.params.density, case.params.discharge_coefficient);
-    let hole = 2.54e-3;
-    let designed = 6.0 * std::f64::consts::PI / 4.0 * hole * hole;
-    let loss = |a: f64| internal_port_loss(r, rho, cd, a);
+    let c = compute(ctx, items::fig_3_7)?;
+    add_used(&mut doc, &c.used);
+    let (case, r) = (c.case, &c.report);
+    let designed = c.designed_area;
     let load = r.energy_load_j;
-    let mut rows = Vec::new();
-    let mut a_mm2 = 10.0;
-    while a_mm2 <= 100.0 + 1e-9 {
-        let l = loss(a_mm2 / MM2);
-        rows.push(vec![a_mm2, l, l / load * PCT]);
-        a_mm2 += 1.0;
-    }
+    let rows: Vec<Vec<f64>> = c.curve.iter().map(|&(a_mm2, l)| vec![a_mm2, l, l / load * PCT]).collect();
     write_numeric_csv(&dir.join("curve.csv"), &["area_mm2", "loss_j_per_cycle", "loss_pct_of_load_energy"], &rows, 6)?;
-    let ld = loss(designed);
+    let ld = c.loss_designed;
     let blocked = case.params.internal_port_area;
     let panels = vec![Panel {
         title: format!(
@@ -369,7 +373,7 @@ pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     q(&mut t, "energy to load (Eq 4.1 numerator)", sig_digits(load, 4), None, "J per cycle");
     q(&mut t, "loss over energy to load", fixed(ld / load * PCT, 3), None, "%");
     q(&mut t, "energy from the pump", sig_digits(r.energy_pump_j, 4), None, "J per cycle");
-    q(&mut t, "energy lost at the spring-blocked area A_t,in", sig_digits(loss(blocked), 4), None, "J per cycle");
+    q(&mut t, "energy lost at the spring-blocked area A_t,in", sig_digits(c.loss_blocked, 4), None, "J per cycle");
     q(&mut t, "integral of abs(Q_lock)^3 dt", format!("{:.4e}", r.lock_flow_cubed_integral), None, "m^9/s^2");
     q(&mut t, "verdict (section 4.1)", verdict(r), None, "");
     q(&mut t, "steady state", steady(r), None, "");
@@ -393,10 +397,10 @@ pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = load_preset(ctx, &mut doc, name)?;
-    let case = p.case;
-    let run = traced(&[case], 1)?.pop().ok_or_else(|| anyhow!("no run"))?;
-    write_profile_csv(&dir.join("trace.csv"), &run)?;
+    let c = compute(ctx, |i| items::profile(i, name))?;
+    add_used(&mut doc, &c.used);
+    let (case, run, preset_name) = (c.case, &c.run, &c.name);
+    write_profile_csv(&dir.join("trace.csv"), run)?;
     let r = run.report();
     let markers = event_markers(&r.valve_events);
     let xu = case.params.unlock_distance() * MM;
@@ -435,7 +439,7 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
             ..Panel::default()
         },
     ];
-    let title = format!("Fig {fig} (model): {} case, last period", p.name);
+    let title = format!("Fig {fig} (model): {preset_name} case, last period");
     save_panels(&stem(&dir, id), &title, &panels, WIDTH, 260)?;
     doc.images.push(rel(id, &format!("{id}.png")));
     doc.data.push(rel(id, "trace.csv"));
@@ -461,7 +465,7 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
     q(&mut t, "steady state", steady(r), None, "");
     q(&mut t, "validity", validity(r), None, "");
     t.write_csv(&dir.join("summary.csv"))?;
-    doc.tables.push(TableRef { caption: format!("{} case (last period)", p.name), csv: rel(id, "summary.csv") });
+    doc.tables.push(TableRef { caption: format!("{preset_name} case (last period)"), csv: rel(id, "summary.csv") });
     let sources: Vec<String> =
         [spike.map(|s| s.source.clone()), eff.map(|e| e.source.clone()), fd.map(|f| f.source.clone())]
             .into_iter()
@@ -471,7 +475,7 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
         "Piston displacement, switched-volume and back-volume pressures of the `{}` preset over its last simulated \
          period, with the valve phases marked: t1 tank port closes, t2 load port opens, t3 load port closes, t4 \
          tank port opens. Measured values: {}.",
-        p.name,
+        preset_name,
         if sources.is_empty() { "none".to_string() } else { sources.join("; ") }
     ));
     Ok(doc)

@@ -7,6 +7,8 @@
 //! a file or formats a number: a front end's writers turn the results into CSV files, tables,
 //! plots and the report (the command line's live in `crates/cli/src/reproduce/`).
 
+pub mod items;
+
 use std::path::PathBuf;
 
 use rayon::prelude::*;
