@@ -5,19 +5,17 @@
 #![allow(clippy::needless_update)]
 
 use anyhow::Result;
-use rayon::prelude::*;
+use softswitch_core::CycleReport;
 use softswitch_core::metrics::{ValveEvents, throttling_efficiency};
-use softswitch_core::preset::Preset;
 use softswitch_core::simulate::Outcome;
 use softswitch_core::trace::TraceRow;
-use softswitch_core::{Case, Circuit, CycleReport};
 
 use super::table::{Table, fixed, fixed_opt, sig_digits, write_numeric_csv};
 use super::{Ctx, ItemDoc, TableRef, protocol};
 use crate::plot::bars::{Bars, save_bars};
 use crate::plot::{Panel, Series, save_panels};
 use softswitch_study::StudyError;
-use softswitch_study::reproduce::{self, Run, TABLE_4_2, Used, all_cases, items};
+use softswitch_study::reproduce::{self, Run, TABLE_4_2, Used, items};
 use softswitch_study::sweep::spec::Target;
 
 const MS: f64 = 1e3;
@@ -28,16 +26,6 @@ const PCT: f64 = 100.0;
 const WIDTH: u32 = 1100;
 /// Name of the spike row in the summaries (the tests look it up).
 const SPIKE_ROW: &str = "pressure spike: peak P_switch after the load port closes (t3)";
-
-/// Simulate cases in parallel (input order kept), keeping a trace of the last `keep` periods.
-fn traced(cases: &[Case], keep: usize) -> Result<Vec<Run>> {
-    reproduce::traced(cases, keep).map_err(StudyError::into_inner)
-}
-
-/// Simulate cases in parallel without traces.
-fn plain(cases: &[Case]) -> Result<Vec<Outcome>> {
-    reproduce::plain(cases).map_err(StudyError::into_inner)
-}
 
 /// Run an item's compute step of the engine; its error as the command reports it.
 fn compute<T>(ctx: &Ctx, step: impl FnOnce(&reproduce::Inputs) -> Result<T, StudyError>) -> Result<T> {
@@ -61,28 +49,6 @@ fn add_used(doc: &mut ItemDoc, used: &Used) {
 fn new_doc(id: &str) -> ItemDoc {
     let title = super::ITEMS.iter().find(|i| i.id == id).map_or("", |i| i.title);
     ItemDoc { id: id.into(), title: title.into(), ..ItemDoc::default() }
-}
-
-fn add_preset(doc: &mut ItemDoc, p: &Preset) {
-    let mut used = Used { presets: std::mem::take(&mut doc.presets), files: std::mem::take(&mut doc.preset_files) };
-    used.add(p);
-    doc.presets = used.presets;
-    doc.preset_files = used.files;
-}
-
-/// Load one preset and list it (and the files it extends) in the item's document.
-fn load_preset(ctx: &Ctx, doc: &mut ItemDoc, name: &str) -> Result<Preset> {
-    let p = ctx.preset(name)?;
-    add_preset(doc, &p);
-    Ok(p)
-}
-
-/// Load the named presets, list them (and the files they extend) in the item's document, and
-/// return them with their cases.
-fn load_presets<S: AsRef<str>>(ctx: &Ctx, doc: &mut ItemDoc, names: &[S]) -> Result<(Vec<Preset>, Vec<Case>)> {
-    let presets: Vec<Preset> = names.iter().map(|n| load_preset(ctx, doc, n.as_ref())).collect::<Result<_>>()?;
-    let cases = presets.iter().map(|p| p.case).collect();
-    Ok((presets, cases))
 }
 
 fn line(label: &str, color: usize, points: Vec<(f64, f64)>) -> Series {
@@ -495,14 +461,10 @@ pub fn fig_4_2(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn figs_4_3_4_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let mut names = vec!["baseline"];
-    for (_, _, h, l) in TABLE_4_2 {
-        names.push(h);
-        names.push(l);
-    }
-    let (presets, cases) = load_presets(ctx, &mut doc, &names)?;
-    let runs = traced(&cases, 1)?;
-    for (n, run) in names.iter().zip(&runs) {
+    let c = compute(ctx, items::figs_4_3_4_7)?;
+    add_used(&mut doc, &c.used);
+    let (names, presets, cases, runs) = (&c.names, &c.presets, &c.cases, &c.runs);
+    for (n, run) in names.iter().zip(runs) {
         write_profile_csv(&dir.join(format!("trace-{n}.csv")), run)?;
         doc.data.push(rel(id, &format!("trace-{n}.csv")));
     }
@@ -560,7 +522,7 @@ pub fn figs_4_3_4_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         "model verdict",
         "model efficiency (%)",
     ]);
-    for (i, (n, run)) in names.iter().zip(&runs).enumerate() {
+    for (i, (n, run)) in names.iter().zip(runs).enumerate() {
         let r = run.report();
         let fig = if i == 0 {
             "-".to_string()
@@ -598,25 +560,10 @@ pub fn figs_4_3_4_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let base = ctx.preset("baseline")?;
-    let names = ["design", "updated-1", "updated-2", "updated-3"];
-    let presets: Vec<Preset> = names.iter().map(|n| ctx.preset(n)).collect::<Result<_>>()?;
-    add_preset(&mut doc, &base);
-    for p in &presets {
-        add_preset(&mut doc, p);
-    }
-    let bp = base.case.params;
-    let cases: Vec<Case> = presets
-        .iter()
-        .map(|p| {
-            let mut c = p.case;
-            c.params.period = bp.period;
-            c.params.duty = bp.duty;
-            c.params.pump_flow = bp.pump_flow;
-            c
-        })
-        .collect();
-    for (n, c) in names.iter().zip(&cases) {
+    let c = compute(ctx, items::fig_4_10)?;
+    add_used(&mut doc, &c.used);
+    let (names, bp, cases, runs) = (c.names, c.baseline, &c.cases, &c.runs);
+    for (n, c) in names.iter().zip(cases) {
         let header = format!(
             "{n}.toml with the baseline's period_s, duty and pump_flow_lpm (softswitch reproduce, {id}).\n\
              Every key is stated; run it with `softswitch simulate` to get this curve again."
@@ -625,8 +572,7 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         std::fs::write(dir.join(&file), softswitch_core::preset::to_toml(c, &header))?;
         doc.data.push(rel(id, &file));
     }
-    let runs = traced(&cases, 1)?;
-    for (n, run) in names.iter().zip(&runs) {
+    for (n, run) in names.iter().zip(runs) {
         write_profile_csv(&dir.join(format!("trace-{n}.csv")), run)?;
         doc.data.push(rel(id, &format!("trace-{n}.csv")));
     }
@@ -638,7 +584,7 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
             y_label: "x_p (mm)".into(),
             series: names
                 .iter()
-                .zip(&runs)
+                .zip(runs)
                 .enumerate()
                 .map(|(i, (n, run))| line(&label(n, run.report()), i, over_phase(&run.rows, |r| r.x_piston * MM)))
                 .collect(),
@@ -651,7 +597,7 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
             y_label: "P_switch (MPa)".into(),
             series: names
                 .iter()
-                .zip(&runs)
+                .zip(runs)
                 .enumerate()
                 .map(|(i, (n, run))| line(n, i, over_phase(&run.rows, |r| r.p_switch * MPA)))
                 .collect(),
@@ -677,7 +623,7 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         "flow duty (%)",
         "verdict",
     ]);
-    for (i, (n, run)) in names.iter().zip(&runs).enumerate() {
+    for (i, (n, run)) in names.iter().zip(runs).enumerate() {
         let r = run.report();
         t.push(vec![
             n.to_string(),
@@ -713,9 +659,9 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn table_4_3(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let names = all_cases();
-    let (_, cases) = load_presets(ctx, &mut doc, &names)?;
-    let runs = traced(&cases, 1)?;
+    let c = compute(ctx, items::table_4_3)?;
+    add_used(&mut doc, &c.used);
+    let (names, cases, runs) = (&c.names, &c.cases, &c.runs);
     let m = &ctx.inputs.measured;
     let mut t = Table::new(&[
         "case",
@@ -730,7 +676,7 @@ pub fn table_4_3(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     ]);
     let mut model_v = Vec::new();
     let mut meas_v = Vec::new();
-    for (i, (n, run)) in names.iter().zip(&runs).enumerate() {
+    for (i, (n, run)) in names.iter().zip(runs).enumerate() {
         let r = run.report();
         let s = m.spike(n);
         let pk = run.spike.map(|p| p * MPA);
@@ -784,9 +730,9 @@ pub fn table_4_3(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let names = all_cases();
-    let (_, cases) = load_presets(ctx, &mut doc, &names)?;
-    let outs = plain(&cases)?;
+    let c = compute(ctx, items::table_4_5)?;
+    add_used(&mut doc, &c.used);
+    let (names, cases, outs) = (&c.names, &c.cases, &c.outs);
     let m = &ctx.inputs.measured;
     let mut t = Table::new(&[
         "case",
@@ -802,7 +748,7 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     ]);
     let mut model_v = Vec::new();
     let mut meas_v = Vec::new();
-    for (i, (n, o)) in names.iter().zip(&outs).enumerate() {
+    for (i, (n, o)) in names.iter().zip(outs).enumerate() {
         let r = &o.report;
         let e = m.efficiency(n);
         let eta = r.efficiency * PCT;
@@ -823,8 +769,9 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     }
     t.write_csv(&dir.join("table.csv"))?;
     doc.tables.push(TableRef { caption: "Table 4.5: efficiency".into(), csv: rel(id, "table.csv") });
-    let (resolved, verdict_note) = protocols(ctx, &mut doc, id, &names, &cases, &outs)?;
-    let at_flow_v = resolved
+    let verdict_note = protocols(ctx, &mut doc, id, &c)?;
+    let at_flow_v = c
+        .resolved
         .iter()
         .map(|r| r.as_ref().and_then(|r| r.found.as_ref().ok()).map(|f| f.report.efficiency * PCT))
         .collect();
@@ -878,54 +825,14 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     Ok(doc)
 }
 
-/// One protocol's comparison with Table 4.5: the residuals (model minus measured, points) of
-/// the valid rows and of every row with a figure, the rows left out and why, and how many valid
-/// rows operate properly.
-#[derive(Default)]
-struct Tally {
-    valid: Vec<f64>,
-    every: Vec<f64>,
-    left_out: Vec<String>,
-    proper: usize,
-}
-
-impl Tally {
-    /// Count case `name`'s run `r` against its measured efficiency `measured` (%, if any).
-    fn count(&mut self, r: &CycleReport, measured: Option<f64>, name: &str) {
-        if let Some(e) = measured {
-            let d = r.efficiency * PCT - e;
-            self.every.push(d);
-            if r.valid {
-                self.valid.push(d);
-            } else {
-                self.left_out.push(format!("{name} (not valid)"));
-            }
-        }
-        if r.valid && r.verdict == softswitch_core::metrics::Verdict::Proper {
-            self.proper += 1;
-        }
-    }
-}
-
 /// Thesis section 4.1: Table 4.5 under both protocols (at the command duty; at the measured flow
 /// duty, the command duty re-solved), with the verdicts and each protocol's RMS residual. Writes
 /// `protocols.csv` and `rms.csv`; returns each case's re-solved run (`None`: no measured flow duty)
 /// and a sentence naming the cases whose verdict changes between the protocols.
-fn protocols(
-    ctx: &Ctx,
-    doc: &mut ItemDoc,
-    id: &str,
-    names: &[&str],
-    cases: &[Case],
-    outs: &[Outcome],
-) -> Result<(Vec<Option<protocol::Resolved>>, String)> {
+fn protocols(ctx: &Ctx, doc: &mut ItemDoc, id: &str, c: &items::Table45) -> Result<String> {
     let dir = ctx.item_dir(id)?;
     let m = &ctx.inputs.measured;
-    let resolved: Vec<Option<protocol::Resolved>> = names
-        .par_iter()
-        .zip(cases)
-        .map(|(n, c)| m.flow_duty(n).map(|f| protocol::at_flow_duty(c, f.value_pct / PCT)))
-        .collect();
+    let (names, cases, outs, resolved, tally) = (&c.names, &c.cases, &c.outs, &c.resolved, &c.tally);
     let mut t = Table::new(&[
         "case",
         "thesis row (Table 4.3)",
@@ -943,9 +850,6 @@ fn protocols(
         "at measured flow duty: model verdict",
         "search",
     ]);
-    // per protocol: at the command duty, at the measured flow duty
-    let mut tally = [Tally::default(), Tally::default()];
-    let mut changed = Vec::new();
     for (i, n) in names.iter().enumerate() {
         let r = &outs[i].report;
         let e = m.efficiency(n).map(|e| e.value_pct);
@@ -961,22 +865,15 @@ fn protocols(
             e.map_or_else(dash, |e| fixed(r.efficiency * PCT - e, 2)),
             verdict(r),
         ];
-        tally[0].count(r, e, n);
         match &resolved[i] {
             None => {
                 row.extend([dash(), dash(), dash(), dash(), dash()]);
                 row.push("not searched: no measured flow duty".into());
-                if e.is_some() {
-                    tally[1].left_out.push(format!("{n} (no measured flow duty)"));
-                }
             }
             Some(res) => match &res.found {
                 Err(err) => {
                     row.extend([dash(), dash(), dash(), dash(), dash()]);
                     row.push(format!("FAILED after {} runs: {}", res.work.simulations, err.replace(['\n', '\r'], " ")));
-                    if e.is_some() {
-                        tally[1].left_out.push(format!("{n} (search failed)"));
-                    }
                 }
                 Ok(f) => {
                     let rr = &f.report;
@@ -988,10 +885,6 @@ fn protocols(
                         verdict(rr),
                         format!("{} runs", f.evaluations),
                     ]);
-                    tally[1].count(rr, e, n);
-                    if rr.verdict != r.verdict {
-                        changed.push(format!("{n} ({} -> {})", r.verdict.name(), rr.verdict.name()));
-                    }
                 }
             },
         }
@@ -1044,30 +937,22 @@ fn protocols(
         caption: "Residuals against Table 4.5's measured efficiencies, per protocol".into(),
         csv: rel(id, "rms.csv"),
     });
-    let note = if changed.is_empty() {
+    let note = if c.changed.is_empty() {
         "No case changes verdict between the two protocols.".into()
     } else {
+        let changed: Vec<String> =
+            c.changed.iter().map(|(n, a, b)| format!("{n} ({} -> {})", a.name(), b.name())).collect();
         format!("Cases whose verdict changes between the protocols: {}.", changed.join("; "))
     };
-    Ok((resolved, note))
+    Ok(note)
 }
 
 /// Fig 4.13: efficiency against control valve duty: throttling, PWM without and with soft switch.
 pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = load_preset(ctx, &mut doc, "baseline")?;
-    let duties: Vec<f64> = (0..=36).map(|k| 0.05 + 0.025 * k as f64).collect();
-    let mut cases = Vec::new();
-    for &d in &duties {
-        for circuit in [Circuit::SoftSwitch, Circuit::NoSoftSwitch] {
-            let mut c = p.case;
-            c.params.duty = d;
-            c.circuit = circuit;
-            cases.push(c);
-        }
-    }
-    let outs = crate::runner::simulate_many(&cases);
+    let c = compute(ctx, items::fig_4_13)?;
+    add_used(&mut doc, &c.used);
     let mut t = Table::new(&[
         "command duty (%)",
         "soft switch: control valve duty (%)",
@@ -1084,8 +969,8 @@ pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         Err(e) => format!("error: {e}"),
     };
     let mut curves: [Vec<(f64, f64, f64)>; 2] = [Vec::new(), Vec::new()];
-    for (k, d) in duties.iter().enumerate() {
-        let (ss, none) = (&outs[2 * k], &outs[2 * k + 1]);
+    for p in &c.points {
+        let (d, ss, none) = (p.duty, &p.soft, &p.none);
         for (j, o) in [ss, none].into_iter().enumerate() {
             if let Ok(o) = o {
                 let r = &o.report;
@@ -1105,7 +990,7 @@ pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         ]);
     }
     t.write_csv(&dir.join("table.csv"))?;
-    write_ranges(&dir.join("ranges.csv"), &duties, &outs)?;
+    write_ranges(&dir.join("ranges.csv"), &c.ranges)?;
     let throttle = vec![(0.0, 0.0), (100.0, 100.0)];
     let panel = |x: usize, x_label: &str, title: &str| Panel {
         title: title.into(),
@@ -1156,26 +1041,9 @@ pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     Ok(doc)
 }
 
-/// The runs of consecutive command duties where `better(soft switch, no soft switch)` holds, as
+/// The runs of consecutive command duties where each comparison of the strategies holds, as
 /// rows of command duty and control valve duty ranges (Fig 4.13's withheld thresholds, ours).
-fn write_ranges(
-    path: &std::path::Path,
-    duties: &[f64],
-    outs: &[Result<Outcome, softswitch_core::Error>],
-) -> Result<()> {
-    type Better = fn(&CycleReport, &CycleReport) -> Option<f64>;
-    // Each test returns the control valve duty shown for the point when it holds.
-    let tests: [(&str, Better); 3] = [
-        ("PWM with soft switch above PWM without", |s, n| {
-            (s.efficiency > n.efficiency).then_some(s.control_valve_duty)
-        }),
-        ("throttling above PWM with soft switch", |s, _| {
-            (throttling_efficiency(s.control_valve_duty) > s.efficiency).then_some(s.control_valve_duty)
-        }),
-        ("throttling above PWM without soft switch", |_, n| {
-            (throttling_efficiency(n.control_valve_duty) > n.efficiency).then_some(n.control_valve_duty)
-        }),
-    ];
+fn write_ranges(path: &std::path::Path, ranges: &[(&str, Vec<items::Span>)]) -> Result<()> {
     let mut t = Table::new(&[
         "comparison",
         "command duty from (%)",
@@ -1183,38 +1051,18 @@ fn write_ranges(
         "control valve duty from (%)",
         "control valve duty to (%)",
     ]);
-    for (name, test) in tests {
-        let mut run: Option<(f64, f64, f64, f64)> = None;
-        let mut any = false;
-        let mut flush = |run: &mut Option<(f64, f64, f64, f64)>, t: &mut Table| {
-            if let Some((d0, d1, c0, c1)) = run.take() {
-                t.push(vec![
-                    name.into(),
-                    fixed(d0 * PCT, 1),
-                    fixed(d1 * PCT, 1),
-                    fixed(c0 * PCT, 2),
-                    fixed(c1 * PCT, 2),
-                ]);
-                any = true;
-            }
-        };
-        for (k, d) in duties.iter().enumerate() {
-            let hit = match (&outs[2 * k], &outs[2 * k + 1]) {
-                (Ok(s), Ok(n)) => test(&s.report, &n.report),
-                _ => None,
-            };
-            match (hit, run.as_mut()) {
-                (Some(c), Some(r)) => {
-                    r.1 = *d;
-                    r.3 = c;
-                }
-                (Some(c), None) => run = Some((*d, *d, c, c)),
-                (None, _) => flush(&mut run, &mut t),
-            }
+    for (name, spans) in ranges {
+        for &(d0, d1, c0, c1) in spans {
+            t.push(vec![
+                name.to_string(),
+                fixed(d0 * PCT, 1),
+                fixed(d1 * PCT, 1),
+                fixed(c0 * PCT, 2),
+                fixed(c1 * PCT, 2),
+            ]);
         }
-        flush(&mut run, &mut t);
-        if !any {
-            t.push(vec![name.into(), "-".into(), "-".into(), "-".into(), "-".into()]);
+        if spans.is_empty() {
+            t.push(vec![name.to_string(), "-".into(), "-".into(), "-".into(), "-".into()]);
         }
     }
     t.write_csv(path)

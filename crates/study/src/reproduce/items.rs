@@ -2,11 +2,15 @@
 //! results the item's writer turns into files (SI units throughout; the writers convert).
 
 use anyhow::anyhow;
-use softswitch_core::Case;
-use softswitch_core::metrics::{CycleReport, internal_port_loss};
+use rayon::prelude::*;
+use softswitch_core::metrics::{CycleReport, Verdict, internal_port_loss, throttling_efficiency};
+use softswitch_core::preset::Preset;
+use softswitch_core::simulate::Outcome;
+use softswitch_core::{Case, Circuit, Params};
 
-use super::{Inputs, Run, Used, plain, traced};
+use super::{Inputs, Run, Used, all_cases, plain, traced};
 use crate::StudyError;
+use crate::protocol;
 
 fn one<T>(mut v: Vec<T>) -> Result<T, StudyError> {
     v.pop().ok_or_else(|| anyhow!("no run").into())
@@ -101,4 +105,274 @@ pub fn fig_3_7(inputs: &Inputs) -> Result<Fig37, StudyError> {
     let loss_designed = loss(designed_area);
     let loss_blocked = loss(case.params.internal_port_area);
     Ok(Fig37 { used, case, report, designed_area, loss_designed, loss_blocked, curve })
+}
+
+/// Several presets, each as it is, traced over the last period (Figs 4.3-4.7, Table 4.3).
+pub struct Cases {
+    /// Presets used.
+    pub used: Used,
+    /// Preset names, in order.
+    pub names: Vec<&'static str>,
+    /// The presets.
+    pub presets: Vec<Preset>,
+    /// Their cases.
+    pub cases: Vec<Case>,
+    /// Their runs.
+    pub runs: Vec<Run>,
+}
+
+fn traced_cases(inputs: &Inputs, names: Vec<&'static str>) -> Result<Cases, StudyError> {
+    let mut used = Used::default();
+    let (presets, cases) = used.load_all(inputs, &names)?;
+    let runs = traced(&cases, 1)?;
+    Ok(Cases { used, names, presets, cases, runs })
+}
+
+/// Compute Figs 4.3-4.7: the baseline, then the ten Table 4.2 cases (high, low of each parameter).
+pub fn figs_4_3_4_7(inputs: &Inputs) -> Result<Cases, StudyError> {
+    let mut names = vec!["baseline"];
+    names.extend(super::table_4_2_cases());
+    traced_cases(inputs, names)
+}
+
+/// Compute Table 4.3: every case of [`all_cases`], traced, for its spike after t3.
+pub fn table_4_3(inputs: &Inputs) -> Result<Cases, StudyError> {
+    traced_cases(inputs, all_cases())
+}
+
+/// The model presets of Fig 4.10, in order.
+pub const FIG_4_10_MODELS: [&str; 4] = ["design", "updated-1", "updated-2", "updated-3"];
+
+/// Fig 4.10: the design model and Updated Models 1-3 at the baseline's operating point.
+pub struct Fig410 {
+    /// Presets used (the baseline first).
+    pub used: Used,
+    /// The baseline's parameters (period, duty and pump flow are taken from them).
+    pub baseline: Params,
+    /// The model presets ([`FIG_4_10_MODELS`]).
+    pub names: [&'static str; 4],
+    /// Their cases at the baseline's operating point.
+    pub cases: Vec<Case>,
+    /// Their runs.
+    pub runs: Vec<Run>,
+}
+
+/// The model presets of Fig 4.10 at the baseline's period, duty and pump flow, not yet run.
+pub fn fig_4_10_cases(inputs: &Inputs) -> Result<(Used, Params, Vec<Case>), StudyError> {
+    let mut used = Used::default();
+    let base = inputs.preset("baseline")?;
+    let presets: Vec<Preset> = FIG_4_10_MODELS.iter().map(|n| inputs.preset(n)).collect::<Result<_, StudyError>>()?;
+    used.add(&base);
+    for p in &presets {
+        used.add(p);
+    }
+    let bp = base.case.params;
+    let cases = presets
+        .iter()
+        .map(|p| {
+            let mut c = p.case;
+            c.params.period = bp.period;
+            c.params.duty = bp.duty;
+            c.params.pump_flow = bp.pump_flow;
+            c
+        })
+        .collect();
+    Ok((used, bp, cases))
+}
+
+/// Compute Fig 4.10.
+pub fn fig_4_10(inputs: &Inputs) -> Result<Fig410, StudyError> {
+    let (used, baseline, cases) = fig_4_10_cases(inputs)?;
+    let runs = traced(&cases, 1)?;
+    Ok(Fig410 { used, baseline, names: FIG_4_10_MODELS, cases, runs })
+}
+
+/// One protocol's comparison with Table 4.5: the residuals (model minus measured, points) of
+/// the valid rows and of every row with a figure, the rows left out and why, and how many valid
+/// rows operate properly.
+#[derive(Clone, Debug, Default)]
+pub struct Tally {
+    /// Residuals of the valid rows, points.
+    pub valid: Vec<f64>,
+    /// Residuals of every row with a figure, points.
+    pub every: Vec<f64>,
+    /// Rows with a measured efficiency left out, with why ("NAME (not valid)", ...).
+    pub left_out: Vec<String>,
+    /// Valid rows with a proper verdict.
+    pub proper: usize,
+}
+
+impl Tally {
+    /// Count case `name`'s run `r` against its measured efficiency `measured` (%, if any).
+    pub fn count(&mut self, r: &CycleReport, measured: Option<f64>, name: &str) {
+        if let Some(e) = measured {
+            let d = r.efficiency * 100.0 - e;
+            self.every.push(d);
+            if r.valid {
+                self.valid.push(d);
+            } else {
+                self.left_out.push(format!("{name} (not valid)"));
+            }
+        }
+        if r.valid && r.verdict == Verdict::Proper {
+            self.proper += 1;
+        }
+    }
+}
+
+/// Table 4.5: every case at its command duty, and at its measured flow duty (command duty re-solved).
+pub struct Table45 {
+    /// Presets used.
+    pub used: Used,
+    /// Case names ([`all_cases`]).
+    pub names: Vec<&'static str>,
+    /// Their cases.
+    pub cases: Vec<Case>,
+    /// Their runs at the command duty.
+    pub outs: Vec<Outcome>,
+    /// Each case's re-solved run (`None`: no measured flow duty).
+    pub resolved: Vec<Option<protocol::Resolved>>,
+    /// Per protocol (at the command duty, at the measured flow duty): the comparison with the
+    /// measured efficiencies.
+    pub tally: [Tally; 2],
+    /// Cases whose verdict changes between the protocols: (name, at the command duty, at the
+    /// measured flow duty).
+    pub changed: Vec<(&'static str, Verdict, Verdict)>,
+}
+
+/// Compute Table 4.5 (thesis section 4.1's two protocols).
+pub fn table_4_5(inputs: &Inputs) -> Result<Table45, StudyError> {
+    let mut used = Used::default();
+    let names = all_cases();
+    let (_, cases) = used.load_all(inputs, &names)?;
+    let outs = plain(&cases)?;
+    let m = &inputs.measured;
+    let resolved: Vec<Option<protocol::Resolved>> = names
+        .par_iter()
+        .zip(&cases)
+        .map(|(n, c)| m.flow_duty(n).map(|f| protocol::at_flow_duty(c, f.value_pct / 100.0)))
+        .collect();
+    let mut tally = [Tally::default(), Tally::default()];
+    let mut changed = Vec::new();
+    for (i, n) in names.iter().enumerate() {
+        let r = &outs[i].report;
+        let e = m.efficiency(n).map(|e| e.value_pct);
+        tally[0].count(r, e, n);
+        match &resolved[i] {
+            None => {
+                if e.is_some() {
+                    tally[1].left_out.push(format!("{n} (no measured flow duty)"));
+                }
+            }
+            Some(res) => match &res.found {
+                Err(_) => {
+                    if e.is_some() {
+                        tally[1].left_out.push(format!("{n} (search failed)"));
+                    }
+                }
+                Ok(f) => {
+                    let rr = &f.report;
+                    tally[1].count(rr, e, n);
+                    if rr.verdict != r.verdict {
+                        changed.push((*n, r.verdict, rr.verdict));
+                    }
+                }
+            },
+        }
+    }
+    Ok(Table45 { used, names, cases, outs, resolved, tally, changed })
+}
+
+/// Fig 4.13's command duties: 5 % to 95 % in 2.5 % steps.
+pub fn fig_4_13_duties() -> Vec<f64> {
+    (0..=36).map(|k| 0.05 + 0.025 * k as f64).collect()
+}
+
+/// One command duty of Fig 4.13: the baseline with and without the soft switch.
+pub struct DutyPoint {
+    /// Command duty (fraction).
+    pub duty: f64,
+    /// With the soft switch.
+    pub soft: Result<Outcome, softswitch_core::Error>,
+    /// Without it (`circuit = none`).
+    pub none: Result<Outcome, softswitch_core::Error>,
+}
+
+/// A run of consecutive command duties where a comparison holds: command duty from, to and the
+/// control valve duty from, to (fractions).
+pub type Span = (f64, f64, f64, f64);
+
+/// Fig 4.13: efficiency against control valve duty, with and without the soft switch.
+pub struct Fig413 {
+    /// Presets used.
+    pub used: Used,
+    /// One point per command duty.
+    pub points: Vec<DutyPoint>,
+    /// Per comparison (its name): the runs of command duties where it holds (Fig 4.13's withheld
+    /// thresholds, ours).
+    pub ranges: Vec<(&'static str, Vec<Span>)>,
+}
+
+/// Compute Fig 4.13.
+pub fn fig_4_13(inputs: &Inputs) -> Result<Fig413, StudyError> {
+    let mut used = Used::default();
+    let p = used.load(inputs, "baseline")?;
+    let duties = fig_4_13_duties();
+    let mut cases = Vec::new();
+    for &d in &duties {
+        for circuit in [Circuit::SoftSwitch, Circuit::NoSoftSwitch] {
+            let mut c = p.case;
+            c.params.duty = d;
+            c.circuit = circuit;
+            cases.push(c);
+        }
+    }
+    let mut outs = crate::runner::simulate_many(&cases).into_iter();
+    let mut points = Vec::new();
+    for &duty in &duties {
+        let (Some(soft), Some(none)) = (outs.next(), outs.next()) else { return Err(anyhow!("no run").into()) };
+        points.push(DutyPoint { duty, soft, none });
+    }
+    let ranges = ranges(&points);
+    Ok(Fig413 { used, points, ranges })
+}
+
+/// The runs of consecutive command duties where each comparison of soft switch and no soft switch holds.
+fn ranges(points: &[DutyPoint]) -> Vec<(&'static str, Vec<Span>)> {
+    type Better = fn(&CycleReport, &CycleReport) -> Option<f64>;
+    // Each test returns the control valve duty shown for the point when it holds.
+    let tests: [(&str, Better); 3] = [
+        ("PWM with soft switch above PWM without", |s, n| {
+            (s.efficiency > n.efficiency).then_some(s.control_valve_duty)
+        }),
+        ("throttling above PWM with soft switch", |s, _| {
+            (throttling_efficiency(s.control_valve_duty) > s.efficiency).then_some(s.control_valve_duty)
+        }),
+        ("throttling above PWM without soft switch", |_, n| {
+            (throttling_efficiency(n.control_valve_duty) > n.efficiency).then_some(n.control_valve_duty)
+        }),
+    ];
+    let mut all = Vec::new();
+    for (name, test) in tests {
+        let mut spans = Vec::new();
+        let mut run: Option<Span> = None;
+        for p in points {
+            let d = p.duty;
+            let hit = match (&p.soft, &p.none) {
+                (Ok(s), Ok(n)) => test(&s.report, &n.report),
+                _ => None,
+            };
+            match (hit, run.as_mut()) {
+                (Some(c), Some(r)) => {
+                    r.1 = d;
+                    r.3 = c;
+                }
+                (Some(c), None) => run = Some((d, d, c, c)),
+                (None, _) => spans.extend(run.take()),
+            }
+        }
+        spans.extend(run.take());
+        all.push((name, spans));
+    }
+    all
 }
