@@ -1,4 +1,6 @@
-//! The items of `softswitch reproduce`: each simulates its presets and writes plots and CSVs.
+//! The writers of `softswitch reproduce`'s items: each runs its compute step of the engine
+//! ([`softswitch_study::reproduce::items`]) and turns the typed results into plots, CSVs and
+//! report text.
 
 // Every `Panel` literal ends in `..Panel::default()`, also where it names all of today's
 // fields, so the items keep compiling when the shared plot module gains a field.

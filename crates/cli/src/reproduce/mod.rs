@@ -1,7 +1,9 @@
 //! `softswitch reproduce`: the model versions of the thesis' figures and tables.
 //!
-//! Each item (see [`ITEMS`]) simulates its presets, writes PNG + SVG plots and the CSV files of
-//! the numbers behind them into `<out>/<id>/`, and describes itself in an [`ItemDoc`]. The report
+//! Each item (see [`ITEMS`]) is computed by the study crate's reproduce engine
+//! ([`softswitch_study::reproduce`]: its presets run, typed results back); its writer here
+//! writes PNG + SVG plots and the CSV files of the numbers behind them into `<out>/<id>/`, and
+//! describes the item in an [`ItemDoc`]. The report
 //! (`report.md`, `report.html`) is then assembled from those descriptions, with every table read
 //! back from the CSV files the items wrote. Measured numbers of the thesis come from
 //! `data/thesis-measured.toml`, never from code.
@@ -46,40 +48,34 @@ pub struct Args {
 /// Default output folder.
 pub const DEFAULT_OUT: &str = "out/reproduce";
 
-/// One reproducible item: id, what it reproduces, and the function that makes it.
-pub struct Item {
-    /// The id given to `--only`.
-    pub id: &'static str,
-    /// The thesis figure or table, in words.
-    pub title: &'static str,
-    make: fn(&Ctx, &str) -> Result<ItemDoc>,
-}
+/// One reproducible item (its id and title are the engine's,
+/// [`softswitch_study::reproduce::ITEMS`]).
+pub use softswitch_study::reproduce::{ITEMS, Item};
 
-/// Every item, in report order.
-pub const ITEMS: &[Item] = &[
-    Item { id: "fig-2.6", title: "Fig 2.6: valve command, spool displacement and port areas", make: items::fig_2_6 },
-    Item { id: "fig-2.9", title: "Fig 2.9: piston displacement over one cycle, design model", make: items::fig_2_9 },
-    Item {
-        id: "fig-3.7",
-        title: "Fig 3.7: energy lost in the internal piston ports vs port area",
-        make: items::fig_3_7,
-    },
-    Item { id: "fig-4.1", title: "Fig 4.1: control case profiles", make: items::fig_4_1 },
-    Item { id: "fig-4.2", title: "Fig 4.2: baseline case profiles", make: items::fig_4_2 },
-    Item {
-        id: "figs-4.3-4.7",
-        title: "Figs 4.3-4.7: the ten Table 4.2 cases beside the baseline",
-        make: items::figs_4_3_4_7,
-    },
-    Item {
-        id: "fig-4.10",
-        title: "Fig 4.10: design model and Updated Models 1-3 on the baseline",
-        make: items::fig_4_10,
-    },
-    Item { id: "table-4.3", title: "Table 4.3: switched-volume pressure spike per case", make: items::table_4_3 },
-    Item { id: "table-4.5", title: "Table 4.5: efficiency per case", make: items::table_4_5 },
-    Item { id: "fig-4.13", title: "Fig 4.13: efficiency vs control valve duty", make: items::fig_4_13 },
+/// The writer of an item: runs the engine's compute step and writes the item's files.
+type Make = fn(&Ctx, &str) -> Result<ItemDoc>;
+
+/// The writer of each item, by id.
+const WRITERS: &[(&str, Make)] = &[
+    ("fig-2.6", items::fig_2_6),
+    ("fig-2.9", items::fig_2_9),
+    ("fig-3.7", items::fig_3_7),
+    ("fig-4.1", items::fig_4_1),
+    ("fig-4.2", items::fig_4_2),
+    ("figs-4.3-4.7", items::figs_4_3_4_7),
+    ("fig-4.10", items::fig_4_10),
+    ("table-4.3", items::table_4_3),
+    ("table-4.5", items::table_4_5),
+    ("fig-4.13", items::fig_4_13),
 ];
+
+/// Make item `id`: its writer, or an error if the command has none for it.
+fn make(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
+    match WRITERS.iter().find(|(w, _)| *w == id) {
+        Some((_, make)) => make(ctx, id),
+        None => anyhow::bail!("no writer for item {id}"),
+    }
+}
 
 /// The valid item ids, in report order.
 pub fn ids() -> Vec<&'static str> {
@@ -193,7 +189,7 @@ pub fn run(args: &Args) -> Result<()> {
         eprintln!("reproduce: {} ...", item.id);
         let t0 = Instant::now();
         // A failing item is reported and the others still run; the command fails at the end.
-        let mut doc = match pool.install(|| (item.make)(&ctx, item.id)) {
+        let mut doc = match pool.install(|| make(&ctx, item.id)) {
             Ok(doc) => doc,
             Err(e) => {
                 eprintln!("reproduce: {} FAILED: {e:#}", item.id);

@@ -25,6 +25,29 @@ use crate::{StudyError, UsageError};
 /// Trace sampling interval of the traced runs, s (10 us: 15,000 rows per baseline period).
 pub const TRACE_INTERVAL: f64 = 1e-5;
 
+/// One reproducible item: the id a front end selects it by and what of the thesis it reproduces.
+#[derive(Clone, Copy, Debug)]
+pub struct Item {
+    /// The id (`softswitch reproduce --only ID`).
+    pub id: &'static str,
+    /// The thesis figure or table, in words.
+    pub title: &'static str,
+}
+
+/// Every item, in report order.
+pub const ITEMS: &[Item] = &[
+    Item { id: "fig-2.6", title: "Fig 2.6: valve command, spool displacement and port areas" },
+    Item { id: "fig-2.9", title: "Fig 2.9: piston displacement over one cycle, design model" },
+    Item { id: "fig-3.7", title: "Fig 3.7: energy lost in the internal piston ports vs port area" },
+    Item { id: "fig-4.1", title: "Fig 4.1: control case profiles" },
+    Item { id: "fig-4.2", title: "Fig 4.2: baseline case profiles" },
+    Item { id: "figs-4.3-4.7", title: "Figs 4.3-4.7: the ten Table 4.2 cases beside the baseline" },
+    Item { id: "fig-4.10", title: "Fig 4.10: design model and Updated Models 1-3 on the baseline" },
+    Item { id: "table-4.3", title: "Table 4.3: switched-volume pressure spike per case" },
+    Item { id: "table-4.5", title: "Table 4.5: efficiency per case" },
+    Item { id: "fig-4.13", title: "Fig 4.13: efficiency vs control valve duty" },
+];
+
 /// The ten cases of Table 4.2, grouped as in Figs 4.3-4.7: (figure, parameter, high, low).
 pub const TABLE_4_2: [(&str, &str, &str, &str); 5] = [
     ("4.3", "Control valve switching period", "period-high", "period-low"),
@@ -184,4 +207,58 @@ pub fn traced(cases: &[Case], keep: usize) -> Result<Vec<Run>, StudyError> {
 /// Simulate cases in parallel on the current rayon pool without traces; the first failure fails all.
 pub fn plain(cases: &[Case]) -> Result<Vec<Outcome>, StudyError> {
     crate::runner::simulate_many(cases).into_iter().map(|r| r.map_err(|e| anyhow::Error::from(e).into())).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ErrorKind;
+    use std::path::Path;
+
+    fn repo(rel: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel)
+    }
+
+    fn inputs() -> Inputs {
+        Inputs::new(repo("presets"), repo("data/thesis-measured.toml"), 1).expect("repository inputs")
+    }
+
+    #[test]
+    fn the_case_lists_follow_the_thesis_tables() {
+        let all = all_cases();
+        assert_eq!(all.len(), 12);
+        assert_eq!(&all[..4], &["control", "baseline", "period-high", "period-low"]);
+        assert_eq!(ITEMS.len(), 10);
+        assert!(ITEMS.iter().all(|i| !i.title.is_empty()));
+    }
+
+    #[test]
+    fn bad_inputs_are_bad_input_errors() {
+        let e = Inputs::new(repo("presets"), repo("no-such-measured.toml"), 1).err().expect("missing file");
+        assert_eq!(e.kind(), ErrorKind::BadInput);
+        let e = inputs().preset("no-such-preset").expect_err("missing preset");
+        assert_eq!(e.kind(), ErrorKind::BadInput, "{e}");
+    }
+
+    #[test]
+    fn used_lists_each_preset_and_file_once() {
+        let ins = inputs();
+        let mut used = Used::default();
+        used.load_all(&ins, &["baseline", "baseline", "period-high"]).unwrap();
+        assert_eq!(used.presets, ["baseline", "period-high"]);
+        let mut files = used.files.clone();
+        files.dedup();
+        assert_eq!(files.len(), used.files.len());
+        assert!(used.files.iter().any(|f| f.ends_with("baseline.toml")));
+    }
+
+    #[test]
+    fn fig_2_6_returns_two_traced_periods_of_the_design_model_at_60_percent() {
+        let f = items::fig_2_6(&inputs()).unwrap();
+        assert_eq!(f.used.presets, ["design"]);
+        assert_eq!(f.case.params.duty, 0.6);
+        let span = f.run.rows.last().unwrap().t - f.t0;
+        assert!(span > 1.5 * f.case.params.period && span <= 2.0 * f.case.params.period + 1e-9, "{span}");
+        assert!(f.max_area_load > 0.0 && f.max_area_tank > 0.0);
+    }
 }
