@@ -1,26 +1,25 @@
-//! The items of `softswitch reproduce`: each simulates its presets and writes plots and CSVs.
+//! The writers of `softswitch reproduce`'s items: each runs its compute step of the engine
+//! ([`softswitch_study::reproduce::items`]) and turns the typed results into plots, CSVs and
+//! report text.
 
 // Every `Panel` literal ends in `..Panel::default()`, also where it names all of today's
 // fields, so the items keep compiling when the shared plot module gains a field.
 #![allow(clippy::needless_update)]
 
-use anyhow::{Result, anyhow};
-use rayon::prelude::*;
-use softswitch_core::metrics::{ValveEvents, internal_port_loss, throttling_efficiency};
-use softswitch_core::preset::Preset;
-use softswitch_core::simulate::{Observer, Outcome, Sample, simulate_with};
-use softswitch_core::trace::{TraceRecorder, TraceRow};
-use softswitch_core::{Case, Circuit, CycleReport};
+use anyhow::Result;
+use softswitch_core::CycleReport;
+use softswitch_core::metrics::{ValveEvents, throttling_efficiency};
+use softswitch_core::simulate::Outcome;
+use softswitch_core::trace::TraceRow;
 
 use super::table::{Table, fixed, fixed_opt, sig_digits, write_numeric_csv};
 use super::{Ctx, ItemDoc, TableRef, protocol};
 use crate::plot::bars::{Bars, save_bars};
 use crate::plot::{Panel, Series, save_panels};
-use softswitch_study::spike::SpikeObserver;
+use softswitch_study::StudyError;
+use softswitch_study::reproduce::{self, Run, TABLE_4_2, Used, items};
 use softswitch_study::sweep::spec::Target;
 
-/// Trace sampling interval, s (10 us: 15,000 rows per baseline period).
-const TRACE_INTERVAL: f64 = 1e-5;
 const MS: f64 = 1e3;
 const MM: f64 = 1e3;
 const MPA: f64 = 1e-6;
@@ -30,110 +29,28 @@ const WIDTH: u32 = 1100;
 /// Name of the spike row in the summaries (the tests look it up).
 const SPIKE_ROW: &str = "pressure spike: peak P_switch after the load port closes (t3)";
 
-/// The ten cases of Table 4.2, grouped as in Figs 4.3-4.7: (figure, parameter, high, low).
-const TABLE_4_2: [(&str, &str, &str, &str); 5] = [
-    ("4.3", "Control valve switching period", "period-high", "period-low"),
-    ("4.4", "Load pressure", "pressure-high", "pressure-low"),
-    ("4.5", "Pump flow rate", "flow-high", "flow-low"),
-    ("4.6", "Soft switch unlocking distance", "unlock-high", "unlock-low"),
-    ("4.7", "Soft switch spring preload", "preload-high", "preload-low"),
-];
+/// Run an item's compute step of the engine; its error as the command reports it.
+fn compute<T>(ctx: &Ctx, step: impl FnOnce(&reproduce::Inputs) -> Result<T, StudyError>) -> Result<T> {
+    step(&ctx.inputs).map_err(StudyError::into_inner)
+}
 
-/// Control, baseline and the ten Table 4.2 cases, in the order of the thesis' tables.
-fn all_cases() -> Vec<&'static str> {
-    let mut v = vec!["control", "baseline"];
-    for (_, _, h, l) in TABLE_4_2 {
-        v.push(h);
-        v.push(l);
+/// List the presets an item used (and the files they extend) in its document.
+fn add_used(doc: &mut ItemDoc, used: &Used) {
+    for p in &used.presets {
+        if !doc.presets.contains(p) {
+            doc.presets.push(p.clone());
+        }
     }
-    v
-}
-
-/// A run with the trace of its last periods.
-struct Run {
-    out: Outcome,
-    rows: Vec<TraceRow>,
-    /// The last period's switched-volume pressure spike (see [`SpikeObserver`]), Pa.
-    spike: Option<f64>,
-}
-
-impl Run {
-    fn report(&self) -> &CycleReport {
-        &self.out.report
-    }
-}
-
-/// A trace recorder that also finds, at every solver step (not only the traced ones), the
-/// switched-volume pressure spike of each period ([`SpikeObserver`]).
-struct SpikeRecorder {
-    trace: TraceRecorder,
-    spike: SpikeObserver,
-}
-
-impl SpikeRecorder {
-    fn new(keep: usize) -> Self {
-        SpikeRecorder { trace: TraceRecorder::new(TRACE_INTERVAL, keep), spike: SpikeObserver::default() }
-    }
-}
-
-impl Observer for SpikeRecorder {
-    fn observe(&mut self, s: &Sample) {
-        self.trace.observe(s);
-        self.spike.observe(s);
-    }
-
-    fn period_done(&mut self, period: u32, report: &CycleReport) {
-        self.trace.period_done(period, report);
-        self.spike.period_done(period, report);
-    }
-}
-
-/// Simulate cases in parallel (input order kept), keeping a trace of the last `keep` periods.
-fn traced(cases: &[Case], keep: usize) -> Result<Vec<Run>> {
-    cases
-        .par_iter()
-        .map(|c| {
-            let mut rec = SpikeRecorder::new(keep);
-            let out = simulate_with(c, &mut rec)?;
-            Ok(Run { out, rows: rec.trace.rows(), spike: rec.spike.last() })
-        })
-        .collect()
-}
-
-/// Simulate cases in parallel without traces.
-fn plain(cases: &[Case]) -> Result<Vec<Outcome>> {
-    crate::runner::simulate_many(cases).into_iter().map(|r| r.map_err(anyhow::Error::from)).collect()
-}
-
-fn new_doc(id: &str) -> ItemDoc {
-    let title = super::ITEMS.iter().find(|i| i.id == id).map_or("", |i| i.title);
-    ItemDoc { id: id.into(), title: title.into(), ..ItemDoc::default() }
-}
-
-fn add_preset(doc: &mut ItemDoc, p: &Preset) {
-    if !doc.presets.contains(&p.name) {
-        doc.presets.push(p.name.clone());
-    }
-    for f in &p.chain {
+    for f in &used.files {
         if !doc.preset_files.contains(f) {
             doc.preset_files.push(f.clone());
         }
     }
 }
 
-/// Load one preset and list it (and the files it extends) in the item's document.
-fn load_preset(ctx: &Ctx, doc: &mut ItemDoc, name: &str) -> Result<Preset> {
-    let p = ctx.preset(name)?;
-    add_preset(doc, &p);
-    Ok(p)
-}
-
-/// Load the named presets, list them (and the files they extend) in the item's document, and
-/// return them with their cases.
-fn load_presets<S: AsRef<str>>(ctx: &Ctx, doc: &mut ItemDoc, names: &[S]) -> Result<(Vec<Preset>, Vec<Case>)> {
-    let presets: Vec<Preset> = names.iter().map(|n| load_preset(ctx, doc, n.as_ref())).collect::<Result<_>>()?;
-    let cases = presets.iter().map(|p| p.case).collect();
-    Ok((presets, cases))
+fn new_doc(id: &str) -> ItemDoc {
+    let title = super::ITEMS.iter().find(|i| i.id == id).map_or("", |i| i.title);
+    ItemDoc { id: id.into(), title: title.into(), ..ItemDoc::default() }
 }
 
 fn line(label: &str, color: usize, points: Vec<(f64, f64)>) -> Series {
@@ -237,12 +154,9 @@ fn event_rows(t: &mut Table, ev: &ValveEvents) {
 pub fn fig_2_6(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = load_preset(ctx, &mut doc, "design")?;
-    let mut case = p.case;
-    case.params.duty = 0.6;
-    let run = traced(&[case], 2)?.pop().ok_or_else(|| anyhow!("no run"))?;
-    let first = run.rows.first().ok_or_else(|| anyhow!("empty trace"))?;
-    let t0 = first.t - first.phase;
+    let c = compute(ctx, items::fig_2_6)?;
+    add_used(&mut doc, &c.used);
+    let (case, run, t0) = (c.case, &c.run, c.t0);
     let rows: Vec<Vec<f64>> = run
         .rows
         .iter()
@@ -287,8 +201,7 @@ pub fn fig_2_6(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 
     let r = run.report();
     let cd = case.params.discharge_coefficient;
-    let max_l = run.rows.iter().map(|r| r.area_load).fold(0.0, f64::max);
-    let max_t = run.rows.iter().map(|r| r.area_tank).fold(0.0, f64::max);
+    let (max_l, max_t) = (c.max_area_load, c.max_area_tank);
     let mut t = summary_table();
     q(&mut t, "command duty", fixed(case.params.duty * PCT, 1), None, "%");
     q(&mut t, "control valve duty (load port open)", fixed(r.control_valve_duty * PCT, 2), None, "%");
@@ -316,10 +229,10 @@ pub fn fig_2_6(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn fig_2_9(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = load_preset(ctx, &mut doc, "design")?;
-    let case = p.case;
-    let run = traced(&[case], 1)?.pop().ok_or_else(|| anyhow!("no run"))?;
-    write_profile_csv(&dir.join("trace.csv"), &run)?;
+    let c = compute(ctx, |i| items::profile(i, "design"))?;
+    add_used(&mut doc, &c.used);
+    let (case, run) = (c.case, &c.run);
+    write_profile_csv(&dir.join("trace.csv"), run)?;
     let r = run.report();
     let markers = event_markers(&r.valve_events);
     let xu = case.params.unlock_distance() * MM;
@@ -389,25 +302,14 @@ pub fn fig_2_9(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = load_preset(ctx, &mut doc, "design")?;
-    let mut case = p.case;
-    case.params.duty = 0.6;
-    let out = plain(&[case])?.pop().ok_or_else(|| anyhow!("no run"))?;
-    let r = &out.report;
-    let (rho, cd) = (case.params.density, case.params.discharge_coefficient);
-    let hole = 2.54e-3;
-    let designed = 6.0 * std::f64::consts::PI / 4.0 * hole * hole;
-    let loss = |a: f64| internal_port_loss(r, rho, cd, a);
+    let c = compute(ctx, items::fig_3_7)?;
+    add_used(&mut doc, &c.used);
+    let (case, r) = (c.case, &c.report);
+    let designed = c.designed_area;
     let load = r.energy_load_j;
-    let mut rows = Vec::new();
-    let mut a_mm2 = 10.0;
-    while a_mm2 <= 100.0 + 1e-9 {
-        let l = loss(a_mm2 / MM2);
-        rows.push(vec![a_mm2, l, l / load * PCT]);
-        a_mm2 += 1.0;
-    }
+    let rows: Vec<Vec<f64>> = c.curve.iter().map(|&(a_mm2, l)| vec![a_mm2, l, l / load * PCT]).collect();
     write_numeric_csv(&dir.join("curve.csv"), &["area_mm2", "loss_j_per_cycle", "loss_pct_of_load_energy"], &rows, 6)?;
-    let ld = loss(designed);
+    let ld = c.loss_designed;
     let blocked = case.params.internal_port_area;
     let panels = vec![Panel {
         title: format!(
@@ -439,7 +341,7 @@ pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     q(&mut t, "energy to load (Eq 4.1 numerator)", sig_digits(load, 4), None, "J per cycle");
     q(&mut t, "loss over energy to load", fixed(ld / load * PCT, 3), None, "%");
     q(&mut t, "energy from the pump", sig_digits(r.energy_pump_j, 4), None, "J per cycle");
-    q(&mut t, "energy lost at the spring-blocked area A_t,in", sig_digits(loss(blocked), 4), None, "J per cycle");
+    q(&mut t, "energy lost at the spring-blocked area A_t,in", sig_digits(c.loss_blocked, 4), None, "J per cycle");
     q(&mut t, "integral of abs(Q_lock)^3 dt", format!("{:.4e}", r.lock_flow_cubed_integral), None, "m^9/s^2");
     q(&mut t, "verdict (section 4.1)", verdict(r), None, "");
     q(&mut t, "steady state", steady(r), None, "");
@@ -463,10 +365,10 @@ pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = load_preset(ctx, &mut doc, name)?;
-    let case = p.case;
-    let run = traced(&[case], 1)?.pop().ok_or_else(|| anyhow!("no run"))?;
-    write_profile_csv(&dir.join("trace.csv"), &run)?;
+    let c = compute(ctx, |i| items::profile(i, name))?;
+    add_used(&mut doc, &c.used);
+    let (case, run, preset_name) = (c.case, &c.run, &c.name);
+    write_profile_csv(&dir.join("trace.csv"), run)?;
     let r = run.report();
     let markers = event_markers(&r.valve_events);
     let xu = case.params.unlock_distance() * MM;
@@ -505,11 +407,11 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
             ..Panel::default()
         },
     ];
-    let title = format!("Fig {fig} (model): {} case, last period", p.name);
+    let title = format!("Fig {fig} (model): {preset_name} case, last period");
     save_panels(&stem(&dir, id), &title, &panels, WIDTH, 260)?;
     doc.images.push(rel(id, &format!("{id}.png")));
     doc.data.push(rel(id, "trace.csv"));
-    let m = &ctx.measured;
+    let m = &ctx.inputs.measured;
     let mut t = summary_table();
     let spike = m.spike(name);
     q(&mut t, SPIKE_ROW, fixed_opt(run.spike.map(|p| p * MPA), 3), spike.map(|s| fixed(s.value_mpa, 2)), "MPa");
@@ -531,7 +433,7 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
     q(&mut t, "steady state", steady(r), None, "");
     q(&mut t, "validity", validity(r), None, "");
     t.write_csv(&dir.join("summary.csv"))?;
-    doc.tables.push(TableRef { caption: format!("{} case (last period)", p.name), csv: rel(id, "summary.csv") });
+    doc.tables.push(TableRef { caption: format!("{preset_name} case (last period)"), csv: rel(id, "summary.csv") });
     let sources: Vec<String> =
         [spike.map(|s| s.source.clone()), eff.map(|e| e.source.clone()), fd.map(|f| f.source.clone())]
             .into_iter()
@@ -541,7 +443,7 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
         "Piston displacement, switched-volume and back-volume pressures of the `{}` preset over its last simulated \
          period, with the valve phases marked: t1 tank port closes, t2 load port opens, t3 load port closes, t4 \
          tank port opens. Measured values: {}.",
-        p.name,
+        preset_name,
         if sources.is_empty() { "none".to_string() } else { sources.join("; ") }
     ));
     Ok(doc)
@@ -561,14 +463,10 @@ pub fn fig_4_2(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn figs_4_3_4_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let mut names = vec!["baseline"];
-    for (_, _, h, l) in TABLE_4_2 {
-        names.push(h);
-        names.push(l);
-    }
-    let (presets, cases) = load_presets(ctx, &mut doc, &names)?;
-    let runs = traced(&cases, 1)?;
-    for (n, run) in names.iter().zip(&runs) {
+    let c = compute(ctx, items::figs_4_3_4_7)?;
+    add_used(&mut doc, &c.used);
+    let (names, presets, cases, runs) = (&c.names, &c.presets, &c.cases, &c.runs);
+    for (n, run) in names.iter().zip(runs) {
         write_profile_csv(&dir.join(format!("trace-{n}.csv")), run)?;
         doc.data.push(rel(id, &format!("trace-{n}.csv")));
     }
@@ -613,7 +511,7 @@ pub fn figs_4_3_4_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         )?;
         doc.images.push(rel(id, &format!("{name}.png")));
     }
-    let m = &ctx.measured;
+    let m = &ctx.inputs.measured;
     let mut t = Table::new(&[
         "figure",
         "case",
@@ -626,7 +524,7 @@ pub fn figs_4_3_4_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         "model verdict",
         "model efficiency (%)",
     ]);
-    for (i, (n, run)) in names.iter().zip(&runs).enumerate() {
+    for (i, (n, run)) in names.iter().zip(runs).enumerate() {
         let r = run.report();
         let fig = if i == 0 {
             "-".to_string()
@@ -664,25 +562,10 @@ pub fn figs_4_3_4_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let base = ctx.preset("baseline")?;
-    let names = ["design", "updated-1", "updated-2", "updated-3"];
-    let presets: Vec<Preset> = names.iter().map(|n| ctx.preset(n)).collect::<Result<_>>()?;
-    add_preset(&mut doc, &base);
-    for p in &presets {
-        add_preset(&mut doc, p);
-    }
-    let bp = base.case.params;
-    let cases: Vec<Case> = presets
-        .iter()
-        .map(|p| {
-            let mut c = p.case;
-            c.params.period = bp.period;
-            c.params.duty = bp.duty;
-            c.params.pump_flow = bp.pump_flow;
-            c
-        })
-        .collect();
-    for (n, c) in names.iter().zip(&cases) {
+    let c = compute(ctx, items::fig_4_10)?;
+    add_used(&mut doc, &c.used);
+    let (names, bp, cases, runs) = (c.names, c.baseline, &c.cases, &c.runs);
+    for (n, c) in names.iter().zip(cases) {
         let header = format!(
             "{n}.toml with the baseline's period_s, duty and pump_flow_lpm (softswitch reproduce, {id}).\n\
              Every key is stated; run it with `softswitch simulate` to get this curve again."
@@ -691,8 +574,7 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         std::fs::write(dir.join(&file), softswitch_core::preset::to_toml(c, &header))?;
         doc.data.push(rel(id, &file));
     }
-    let runs = traced(&cases, 1)?;
-    for (n, run) in names.iter().zip(&runs) {
+    for (n, run) in names.iter().zip(runs) {
         write_profile_csv(&dir.join(format!("trace-{n}.csv")), run)?;
         doc.data.push(rel(id, &format!("trace-{n}.csv")));
     }
@@ -704,7 +586,7 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
             y_label: "x_p (mm)".into(),
             series: names
                 .iter()
-                .zip(&runs)
+                .zip(runs)
                 .enumerate()
                 .map(|(i, (n, run))| line(&label(n, run.report()), i, over_phase(&run.rows, |r| r.x_piston * MM)))
                 .collect(),
@@ -717,7 +599,7 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
             y_label: "P_switch (MPa)".into(),
             series: names
                 .iter()
-                .zip(&runs)
+                .zip(runs)
                 .enumerate()
                 .map(|(i, (n, run))| line(n, i, over_phase(&run.rows, |r| r.p_switch * MPA)))
                 .collect(),
@@ -743,7 +625,7 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         "flow duty (%)",
         "verdict",
     ]);
-    for (i, (n, run)) in names.iter().zip(&runs).enumerate() {
+    for (i, (n, run)) in names.iter().zip(runs).enumerate() {
         let r = run.report();
         t.push(vec![
             n.to_string(),
@@ -779,10 +661,10 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn table_4_3(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let names = all_cases();
-    let (_, cases) = load_presets(ctx, &mut doc, &names)?;
-    let runs = traced(&cases, 1)?;
-    let m = &ctx.measured;
+    let c = compute(ctx, items::table_4_3)?;
+    add_used(&mut doc, &c.used);
+    let (names, cases, runs) = (&c.names, &c.cases, &c.runs);
+    let m = &ctx.inputs.measured;
     let mut t = Table::new(&[
         "case",
         "thesis row",
@@ -796,7 +678,7 @@ pub fn table_4_3(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     ]);
     let mut model_v = Vec::new();
     let mut meas_v = Vec::new();
-    for (i, (n, run)) in names.iter().zip(&runs).enumerate() {
+    for (i, (n, run)) in names.iter().zip(runs).enumerate() {
         let r = run.report();
         let s = m.spike(n);
         let pk = run.spike.map(|p| p * MPA);
@@ -850,10 +732,10 @@ pub fn table_4_3(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
 pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let names = all_cases();
-    let (_, cases) = load_presets(ctx, &mut doc, &names)?;
-    let outs = plain(&cases)?;
-    let m = &ctx.measured;
+    let c = compute(ctx, items::table_4_5)?;
+    add_used(&mut doc, &c.used);
+    let (names, cases, outs) = (&c.names, &c.cases, &c.outs);
+    let m = &ctx.inputs.measured;
     let mut t = Table::new(&[
         "case",
         "command duty (%)",
@@ -868,7 +750,7 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     ]);
     let mut model_v = Vec::new();
     let mut meas_v = Vec::new();
-    for (i, (n, o)) in names.iter().zip(&outs).enumerate() {
+    for (i, (n, o)) in names.iter().zip(outs).enumerate() {
         let r = &o.report;
         let e = m.efficiency(n);
         let eta = r.efficiency * PCT;
@@ -889,8 +771,9 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     }
     t.write_csv(&dir.join("table.csv"))?;
     doc.tables.push(TableRef { caption: "Table 4.5: efficiency".into(), csv: rel(id, "table.csv") });
-    let (resolved, verdict_note) = protocols(ctx, &mut doc, id, &names, &cases, &outs)?;
-    let at_flow_v = resolved
+    let verdict_note = protocols(ctx, &mut doc, id, &c)?;
+    let at_flow_v = c
+        .resolved
         .iter()
         .map(|r| r.as_ref().and_then(|r| r.found.as_ref().ok()).map(|f| f.report.efficiency * PCT))
         .collect();
@@ -944,54 +827,14 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     Ok(doc)
 }
 
-/// One protocol's comparison with Table 4.5: the residuals (model minus measured, points) of
-/// the valid rows and of every row with a figure, the rows left out and why, and how many valid
-/// rows operate properly.
-#[derive(Default)]
-struct Tally {
-    valid: Vec<f64>,
-    every: Vec<f64>,
-    left_out: Vec<String>,
-    proper: usize,
-}
-
-impl Tally {
-    /// Count case `name`'s run `r` against its measured efficiency `measured` (%, if any).
-    fn count(&mut self, r: &CycleReport, measured: Option<f64>, name: &str) {
-        if let Some(e) = measured {
-            let d = r.efficiency * PCT - e;
-            self.every.push(d);
-            if r.valid {
-                self.valid.push(d);
-            } else {
-                self.left_out.push(format!("{name} (not valid)"));
-            }
-        }
-        if r.valid && r.verdict == softswitch_core::metrics::Verdict::Proper {
-            self.proper += 1;
-        }
-    }
-}
-
 /// Thesis section 4.1: Table 4.5 under both protocols (at the command duty; at the measured flow
 /// duty, the command duty re-solved), with the verdicts and each protocol's RMS residual. Writes
 /// `protocols.csv` and `rms.csv`; returns each case's re-solved run (`None`: no measured flow duty)
 /// and a sentence naming the cases whose verdict changes between the protocols.
-fn protocols(
-    ctx: &Ctx,
-    doc: &mut ItemDoc,
-    id: &str,
-    names: &[&str],
-    cases: &[Case],
-    outs: &[Outcome],
-) -> Result<(Vec<Option<protocol::Resolved>>, String)> {
+fn protocols(ctx: &Ctx, doc: &mut ItemDoc, id: &str, c: &items::Table45) -> Result<String> {
     let dir = ctx.item_dir(id)?;
-    let m = &ctx.measured;
-    let resolved: Vec<Option<protocol::Resolved>> = names
-        .par_iter()
-        .zip(cases)
-        .map(|(n, c)| m.flow_duty(n).map(|f| protocol::at_flow_duty(c, f.value_pct / PCT)))
-        .collect();
+    let m = &ctx.inputs.measured;
+    let (names, cases, outs, resolved, tally) = (&c.names, &c.cases, &c.outs, &c.resolved, &c.tally);
     let mut t = Table::new(&[
         "case",
         "thesis row (Table 4.3)",
@@ -1009,9 +852,6 @@ fn protocols(
         "at measured flow duty: model verdict",
         "search",
     ]);
-    // per protocol: at the command duty, at the measured flow duty
-    let mut tally = [Tally::default(), Tally::default()];
-    let mut changed = Vec::new();
     for (i, n) in names.iter().enumerate() {
         let r = &outs[i].report;
         let e = m.efficiency(n).map(|e| e.value_pct);
@@ -1027,22 +867,15 @@ fn protocols(
             e.map_or_else(dash, |e| fixed(r.efficiency * PCT - e, 2)),
             verdict(r),
         ];
-        tally[0].count(r, e, n);
         match &resolved[i] {
             None => {
                 row.extend([dash(), dash(), dash(), dash(), dash()]);
                 row.push("not searched: no measured flow duty".into());
-                if e.is_some() {
-                    tally[1].left_out.push(format!("{n} (no measured flow duty)"));
-                }
             }
             Some(res) => match &res.found {
                 Err(err) => {
                     row.extend([dash(), dash(), dash(), dash(), dash()]);
                     row.push(format!("FAILED after {} runs: {}", res.work.simulations, err.replace(['\n', '\r'], " ")));
-                    if e.is_some() {
-                        tally[1].left_out.push(format!("{n} (search failed)"));
-                    }
                 }
                 Ok(f) => {
                     let rr = &f.report;
@@ -1054,10 +887,6 @@ fn protocols(
                         verdict(rr),
                         format!("{} runs", f.evaluations),
                     ]);
-                    tally[1].count(rr, e, n);
-                    if rr.verdict != r.verdict {
-                        changed.push(format!("{n} ({} -> {})", r.verdict.name(), rr.verdict.name()));
-                    }
                 }
             },
         }
@@ -1110,30 +939,22 @@ fn protocols(
         caption: "Residuals against Table 4.5's measured efficiencies, per protocol".into(),
         csv: rel(id, "rms.csv"),
     });
-    let note = if changed.is_empty() {
+    let note = if c.changed.is_empty() {
         "No case changes verdict between the two protocols.".into()
     } else {
+        let changed: Vec<String> =
+            c.changed.iter().map(|(n, a, b)| format!("{n} ({} -> {})", a.name(), b.name())).collect();
         format!("Cases whose verdict changes between the protocols: {}.", changed.join("; "))
     };
-    Ok((resolved, note))
+    Ok(note)
 }
 
 /// Fig 4.13: efficiency against control valve duty: throttling, PWM without and with soft switch.
 pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let dir = ctx.item_dir(id)?;
     let mut doc = new_doc(id);
-    let p = load_preset(ctx, &mut doc, "baseline")?;
-    let duties: Vec<f64> = (0..=36).map(|k| 0.05 + 0.025 * k as f64).collect();
-    let mut cases = Vec::new();
-    for &d in &duties {
-        for circuit in [Circuit::SoftSwitch, Circuit::NoSoftSwitch] {
-            let mut c = p.case;
-            c.params.duty = d;
-            c.circuit = circuit;
-            cases.push(c);
-        }
-    }
-    let outs = crate::runner::simulate_many(&cases);
+    let c = compute(ctx, items::fig_4_13)?;
+    add_used(&mut doc, &c.used);
     let mut t = Table::new(&[
         "command duty (%)",
         "soft switch: control valve duty (%)",
@@ -1150,8 +971,8 @@ pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         Err(e) => format!("error: {e}"),
     };
     let mut curves: [Vec<(f64, f64, f64)>; 2] = [Vec::new(), Vec::new()];
-    for (k, d) in duties.iter().enumerate() {
-        let (ss, none) = (&outs[2 * k], &outs[2 * k + 1]);
+    for p in &c.points {
+        let (d, ss, none) = (p.duty, &p.soft, &p.none);
         for (j, o) in [ss, none].into_iter().enumerate() {
             if let Ok(o) = o {
                 let r = &o.report;
@@ -1171,7 +992,7 @@ pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         ]);
     }
     t.write_csv(&dir.join("table.csv"))?;
-    write_ranges(&dir.join("ranges.csv"), &duties, &outs)?;
+    write_ranges(&dir.join("ranges.csv"), &c.ranges)?;
     let throttle = vec![(0.0, 0.0), (100.0, 100.0)];
     let panel = |x: usize, x_label: &str, title: &str| Panel {
         title: title.into(),
@@ -1222,26 +1043,9 @@ pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     Ok(doc)
 }
 
-/// The runs of consecutive command duties where `better(soft switch, no soft switch)` holds, as
+/// The runs of consecutive command duties where each comparison of the strategies holds, as
 /// rows of command duty and control valve duty ranges (Fig 4.13's withheld thresholds, ours).
-fn write_ranges(
-    path: &std::path::Path,
-    duties: &[f64],
-    outs: &[Result<Outcome, softswitch_core::Error>],
-) -> Result<()> {
-    type Better = fn(&CycleReport, &CycleReport) -> Option<f64>;
-    // Each test returns the control valve duty shown for the point when it holds.
-    let tests: [(&str, Better); 3] = [
-        ("PWM with soft switch above PWM without", |s, n| {
-            (s.efficiency > n.efficiency).then_some(s.control_valve_duty)
-        }),
-        ("throttling above PWM with soft switch", |s, _| {
-            (throttling_efficiency(s.control_valve_duty) > s.efficiency).then_some(s.control_valve_duty)
-        }),
-        ("throttling above PWM without soft switch", |_, n| {
-            (throttling_efficiency(n.control_valve_duty) > n.efficiency).then_some(n.control_valve_duty)
-        }),
-    ];
+fn write_ranges(path: &std::path::Path, ranges: &[(&str, Vec<items::Span>)]) -> Result<()> {
     let mut t = Table::new(&[
         "comparison",
         "command duty from (%)",
@@ -1249,38 +1053,18 @@ fn write_ranges(
         "control valve duty from (%)",
         "control valve duty to (%)",
     ]);
-    for (name, test) in tests {
-        let mut run: Option<(f64, f64, f64, f64)> = None;
-        let mut any = false;
-        let mut flush = |run: &mut Option<(f64, f64, f64, f64)>, t: &mut Table| {
-            if let Some((d0, d1, c0, c1)) = run.take() {
-                t.push(vec![
-                    name.into(),
-                    fixed(d0 * PCT, 1),
-                    fixed(d1 * PCT, 1),
-                    fixed(c0 * PCT, 2),
-                    fixed(c1 * PCT, 2),
-                ]);
-                any = true;
-            }
-        };
-        for (k, d) in duties.iter().enumerate() {
-            let hit = match (&outs[2 * k], &outs[2 * k + 1]) {
-                (Ok(s), Ok(n)) => test(&s.report, &n.report),
-                _ => None,
-            };
-            match (hit, run.as_mut()) {
-                (Some(c), Some(r)) => {
-                    r.1 = *d;
-                    r.3 = c;
-                }
-                (Some(c), None) => run = Some((*d, *d, c, c)),
-                (None, _) => flush(&mut run, &mut t),
-            }
+    for (name, spans) in ranges {
+        for &(d0, d1, c0, c1) in spans {
+            t.push(vec![
+                name.to_string(),
+                fixed(d0 * PCT, 1),
+                fixed(d1 * PCT, 1),
+                fixed(c0 * PCT, 2),
+                fixed(c1 * PCT, 2),
+            ]);
         }
-        flush(&mut run, &mut t);
-        if !any {
-            t.push(vec![name.into(), "-".into(), "-".into(), "-".into(), "-".into()]);
+        if spans.is_empty() {
+            t.push(vec![name.to_string(), "-".into(), "-".into(), "-".into(), "-".into()]);
         }
     }
     t.write_csv(path)
