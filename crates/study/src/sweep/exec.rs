@@ -317,7 +317,7 @@ pub fn flow_duty_read(report: &CycleReport) -> f64 {
 /// the answer's flow duty is within the band unless the slope exceeds 1.5 there. The search
 /// starts at `guess` (what an earlier evaluation of a nearby design found for this point), or
 /// without one at the duty whose kinematic control valve duty equals the target
-/// ([`exact_control_valve_duty`]; no simulation). It steps over the grid by secant steps
+/// (the closed-form kinematic valve duty; no simulation). It steps over the grid by secant steps
 /// (each at least one grid step, at most 4 times the step before, doubled when a step did not
 /// halve the residual, across a plateau or a kink) until two runs straddle the level,
 /// then narrows that bracket by interpolation (bisection when interpolation does not halve it)
@@ -519,7 +519,7 @@ impl DutyGrid {
         (self.b - self.a) / (1u64 << self.level) as f64
     }
 
-    /// The duty at position `i` (the range's ends exactly at 0 and [`DutyGrid::last`]).
+    /// The duty at position `i` (the range's ends exactly at 0 and the last position).
     pub fn duty(&self, i: u64) -> f64 {
         if i >= self.last() { self.b } else { self.a + (self.b - self.a) * (i as f64 / self.last() as f64) }
     }
