@@ -568,6 +568,24 @@ fn hybrid_rhs<const N: usize>(
     q
 }
 
+/// The hybrid right-hand side alone at `y` (counted in `stats`; areas and flows into the kept
+/// `scratch`, which nothing reads): [`Integrator::derivative`] on the fields it uses, so a caller
+/// may hold other fields (the Rosenbrock tableau) borrowed meanwhile.
+#[inline(always)]
+fn derivative<const N: usize>(
+    model: &Model,
+    stats: &mut SolveStats,
+    scratch: &mut Eval,
+    phase: f64,
+    y: &Vector<N>,
+    m: &Modes,
+) -> Vector<N> {
+    let mut d = [0.0; N];
+    stats.rhs_evals += 1;
+    hybrid_rhs(model, phase, &state(model, y), m, &mut d, scratch);
+    d
+}
+
 /// The first `N` components of a full-length array (the rest are zero for a model that fits).
 #[inline(always)]
 fn leading<const N: usize>(y: &[f64; MAX_STATES]) -> Vector<N> {
@@ -632,7 +650,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
 
     /// Order of the embedded solution, for the step-size controller.
     fn low_order(&self) -> f64 {
-        match self.ros {
+        match &self.ros {
             Some(t) => t.order_low as f64,
             None => self.tab.low_order,
         }
@@ -656,11 +674,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
     /// their areas and flows go to the kept scratch `Eval`, not copied out.
     #[inline]
     fn derivative(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> Vector<N> {
-        let model = self.model;
-        let mut d = [0.0; N];
-        self.stats.rhs_evals += 1;
-        hybrid_rhs(model, phase, &state(model, y), m, &mut d, &mut self.scratch);
-        d
+        derivative(self.model, &mut self.stats, &mut self.scratch, phase, y, m)
     }
 
     /// One step of length `h` from `y0` with derivative `p0`, with its error estimate.
@@ -762,9 +776,14 @@ impl<'m, const N: usize> Integrator<'m, N> {
         m: &Modes,
     ) -> Attempt<N> {
         let len = self.len;
-        let Some(t) = self.ros else { unreachable!("a general Rosenbrock method has a tableau") };
-        let hg = h * t.gamma;
+        let Some(gamma) = self.ros.as_ref().map(|t| t.gamma) else {
+            unreachable!("a general Rosenbrock method has a tableau")
+        };
+        let hg = h * gamma;
         self.factor(phase, hg, y0, p0, m);
+        // the tableau by reference (a copy of it was 700 bytes per step), the stages' right-hand
+        // sides through the fields they use
+        let Some(t) = self.ros.as_ref() else { unreachable!("a general Rosenbrock method has a tableau") };
         let mut u = [[0.0; N]; rosenbrock::MAX_STAGES];
         let mut f = p0.d;
         for i in 0..t.stages {
@@ -778,7 +797,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
                         }
                     }
                 }
-                f = self.derivative(phase, &yi, m);
+                f = derivative(self.model, &mut self.stats, &mut self.scratch, phase, &yi, m);
             }
             let mut r = f;
             for (j, uj) in u.iter().enumerate().take(i) {
