@@ -296,9 +296,16 @@ struct Point<const N: usize> {
     rates: Integrals,
 }
 
-/// A step the error test and the event search accepted ([`Integrator::accepted_step`]).
-struct Accepted<const N: usize> {
-    att: Attempt<N>,
+impl<const N: usize> Point<N> {
+    /// All zero (a buffer to be written by [`Integrator::point_into`]).
+    fn zero() -> Self {
+        Point { d: [0.0; N], eval: Eval::default(), q: [0.0; MAX_NODES], rates: Integrals::default() }
+    }
+}
+
+/// A step the error test and the event search accepted ([`Integrator::accepted_step`]); the
+/// step itself is in the caller's [`Attempt`] buffer (written in place: no 900-byte move per step).
+struct Accepted {
     /// Its length, s.
     h_used: f64,
     /// Whether it reached the time boundary.
@@ -318,6 +325,13 @@ struct Attempt<const N: usize> {
     end: Point<N>,
     err: f64,
     integrals: Integrals,
+}
+
+impl<const N: usize> Attempt<N> {
+    /// All zero (a buffer to be written by [`Integrator::attempt_into`]).
+    fn zero() -> Self {
+        Attempt { y1: [0.0; N], end: Point::zero(), err: 0.0, integrals: Integrals::default() }
+    }
 }
 
 /// Most edge events: a lock port's unlock point per locking piston, and the driven spool's two
@@ -661,13 +675,21 @@ impl<'m, const N: usize> Integrator<'m, N> {
     /// and the inflows copied into it).
     #[inline]
     fn point(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> Point<N> {
+        let mut p = Point::zero();
+        self.point_into(phase, y, m, &mut p);
+        p
+    }
+
+    /// [`Integrator::point`] written into `p` (the caller's buffer: no copy out).
+    #[inline]
+    fn point_into(&mut self, phase: f64, y: &Vector<N>, m: &Modes, p: &mut Point<N>) {
         let model = self.model;
         let s = state(model, y);
-        let mut p = Point { d: [0.0; N], eval: Eval::default(), q: [0.0; MAX_NODES], rates: Integrals::default() };
+        p.d = [0.0; N];
+        p.eval = Eval::default();
         self.stats.rhs_evals += 1;
         p.q = hybrid_rhs(model, phase, &s, m, &mut p.d, &mut p.eval);
         p.rates = Integrals::rates(model, &s, &p.eval.flows, &p.q, &m.clamps);
-        p
     }
 
     /// The hybrid right-hand side alone (interior stages, which the report does not sample);
@@ -678,11 +700,12 @@ impl<'m, const N: usize> Integrator<'m, N> {
     }
 
     /// One step of length `h` from `y0` with derivative `p0`, with its error estimate.
-    fn attempt(&mut self, phase: f64, h: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) -> Attempt<N> {
+    /// The general Rosenbrock formulas (the default) write it in place into `out`.
+    fn attempt_into(&mut self, phase: f64, h: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes, out: &mut Attempt<N>) {
         match self.opts.method {
-            Method::Rosenbrock23 => self.attempt_rosenbrock(phase, h, y0, p0, m),
-            Method::BogackiShampine32 | Method::DormandPrince54 => self.attempt_explicit(phase, h, y0, p0, m),
-            _ => self.attempt_general_rosenbrock(phase, h, y0, p0, m),
+            Method::Rosenbrock23 => *out = self.attempt_rosenbrock(phase, h, y0, p0, m),
+            Method::BogackiShampine32 | Method::DormandPrince54 => *out = self.attempt_explicit(phase, h, y0, p0, m),
+            _ => self.attempt_general_rosenbrock(phase, h, y0, p0, m, out),
         }
     }
 
@@ -774,7 +797,8 @@ impl<'m, const N: usize> Integrator<'m, N> {
         y0: &Vector<N>,
         p0: &Point<N>,
         m: &Modes,
-    ) -> Attempt<N> {
+        out: &mut Attempt<N>,
+    ) {
         let len = self.len;
         let Some(gamma) = self.ros.as_ref().map(|t| t.gamma) else {
             unreachable!("a general Rosenbrock method has a tableau")
@@ -822,12 +846,12 @@ impl<'m, const N: usize> Integrator<'m, N> {
                 e[n] += t.e[i] * ui[n];
             }
         }
-        let end = self.point(phase, &y1, m);
-        let mut integrals = Integrals::default();
-        integrals.add_scaled(0.5 * h, &p0.rates);
-        integrals.add_scaled(0.5 * h, &end.rates);
-        let err = self.norm(&e, y0, &y1);
-        Attempt { y1, end, err, integrals }
+        out.y1 = y1;
+        self.point_into(phase, &out.y1, m, &mut out.end);
+        out.integrals = Integrals::default();
+        out.integrals.add_scaled(0.5 * h, &p0.rates);
+        out.integrals.add_scaled(0.5 * h, &out.end.rates);
+        out.err = self.norm(&e, y0, &out.y1);
     }
 
     /// One Rosenbrock 2(3) step (ode23s, autonomous within a segment so the time-derivative term
@@ -979,12 +1003,13 @@ impl<'m, const N: usize> Integrator<'m, N> {
         attempts: &mut u64,
         t_now: f64,
         keep_h_at_bound: bool,
-    ) -> Result<Accepted<N>, Error> {
+        att: &mut Attempt<N>,
+    ) -> Result<Accepted, Error> {
         let sides = self.sides(y);
         let g0 = self.events(y, &p0.q, modes, &sides);
         let mut aim: Option<usize> = None;
         let mut forced_h: Option<f64> = None;
-        let (att, h_used, reached) = loop {
+        let (h_used, reached) = loop {
             let mut hs = forced_h.unwrap_or(*h);
             if hs > self.opts.h_max {
                 hs = self.opts.h_max;
@@ -1000,7 +1025,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
             if *attempts > MAX_ATTEMPTS_PER_PERIOD {
                 return Err(Error::StepTooSmall { t: t_now, state: self.model.named(&state(self.model, y)) });
             }
-            let att = self.attempt(phase, hs, y, p0, modes);
+            self.attempt_into(phase, hs, y, p0, modes, att);
             if att.err.is_nan() || att.err > 1.0 {
                 self.stats.rejected += 1;
                 if self.kept_ratio.is_some() {
@@ -1076,9 +1101,9 @@ impl<'m, const N: usize> Integrator<'m, N> {
                 }
                 Some((k, _)) => {
                     aim = Some(k);
-                    break (att, hs, reached);
+                    break (hs, reached);
                 }
-                None => break (att, hs, reached),
+                None => break (hs, reached),
             }
         };
         // the step-size proposal for the next step
@@ -1093,7 +1118,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
             // a step cut short by the end of a co-simulation stretch keeps the size it had
             *h = if keep_h_at_bound && reached && h_used < *h && proposal < *h { *h } else { proposal };
         }
-        Ok(Accepted { att, h_used, reached, aim, sides })
+        Ok(Accepted { h_used, reached, aim, sides })
     }
 
     /// The spool's next time boundary from `phase` and spool position `spool` in `motion`: the
@@ -1235,7 +1260,12 @@ struct AdaptiveRun<'m, const N: usize> {
     modes: Modes,
     prev_open: (bool, bool),
     h: f64,
-    fsal: Option<Point<N>>,
+    /// Whether `p0` is the last accepted step's end point (first same as last), ...
+    fsal: bool,
+    /// ... the point the next step starts from (a kept buffer, as is `att`).
+    p0: Point<N>,
+    /// The step being attempted.
+    att: Attempt<N>,
     total_steps: u64,
     sample_dt: Option<f64>,
     next_sample: u64,
@@ -1259,7 +1289,9 @@ impl<'m, const N: usize> AdaptiveRun<'m, N> {
             modes,
             prev_open: first,
             h: 1e-6_f64.min(opts.h_max),
-            fsal: None,
+            fsal: false,
+            p0: Point::zero(),
+            att: Attempt::zero(),
             total_steps: 0,
             sample_dt,
             next_sample: 1,
@@ -1277,7 +1309,9 @@ impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
         let period_len = sched.period;
         let it = &mut self.it;
         let (mut y, mut modes, mut prev_open, mut phase, mut h) = (self.y, self.modes, self.prev_open, 0.0, self.h);
-        let mut fsal = self.fsal.take();
+        let mut fsal = self.fsal;
+        let p0 = &mut self.p0;
+        let att = &mut self.att;
         let mut total_steps = self.total_steps;
         let mut it_count: u64 = 0;
         let sample_dt = self.sample_dt;
@@ -1291,14 +1325,14 @@ impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
             let seg_phase = 0.5 * (phase + sched_next);
             let motion = sched.motion(seg_phase);
             let bound = it.bound(phase, y[SPOOL], motion, sched_next);
-            let p0 = match fsal.take() {
-                Some(p) => p,
-                None => it.point(seg_phase, &y, &modes),
-            };
+            if !fsal {
+                it.point_into(seg_phase, &y, &modes, p0);
+            }
+            fsal = false;
             // --- one accepted step (possibly shortened to an event)
             let t_now = period as f64 * period_len + phase;
-            let Accepted { att, h_used, reached: reached_bound, aim, sides } =
-                it.accepted_step(seg_phase, &y, &p0, &modes, &bound, &mut h, &mut it_count, t_now, false)?;
+            let Accepted { h_used, reached: reached_bound, aim, sides } =
+                it.accepted_step(seg_phase, &y, p0, &modes, &bound, &mut h, &mut it_count, t_now, false, att)?;
             // where the spool is over the step: the prescribed spool mid-segment, the driven one
             // mid-step (its edges end steps, so a step is on one side of each)
             let s_mid = if c.spool_drive.is_some() {
@@ -1416,7 +1450,9 @@ impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
                 }
             }
             if !changed {
-                fsal = Some(att.end);
+                // the end point becomes the next start; the old start is the next attempt's buffer
+                std::mem::swap(p0, &mut att.end);
+                fsal = true;
             }
             it.jac_age += 1;
             if changed || it.jac_age >= it.jac_max_age {

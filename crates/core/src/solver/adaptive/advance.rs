@@ -10,7 +10,7 @@
 //! where the motion changes.
 
 use super::{
-    Accepted, Integrator, Modes, Options, Point, Vector, apply_event, hermite, pin_held_bodies, settle, state,
+    Accepted, Attempt, Integrator, Modes, Options, Point, Vector, apply_event, hermite, pin_held_bodies, settle, state,
 };
 use crate::components::{MAX_NODES, MAX_STATES, SPOOL, node_slot};
 use crate::error::Error;
@@ -134,7 +134,10 @@ impl Stepper {
         let m = m;
         let opts = self.opts;
         let mut it = Integrator::<'_, MAX_STATES>::new(&m, opts);
-        let mut fsal: Option<Point<MAX_STATES>> = None;
+        // the step's start point and the attempt, kept buffers (as in a periodic run)
+        let mut fsal = false;
+        let mut p0 = Point::<MAX_STATES>::zero();
+        let mut att = Attempt::<MAX_STATES>::zero();
         let mut attempts: u64 = 0;
         let mut y = self.y;
         let mut modes = self.modes;
@@ -144,14 +147,14 @@ impl Stepper {
                 break Ok(());
             }
             let bound = it.bound(0.0, y[SPOOL], motion, t1 - self.t);
-            let p0 = match fsal.take() {
-                Some(p) => p,
-                None => it.point(PHASE, &y, &modes),
-            };
+            if !fsal {
+                it.point_into(PHASE, &y, &modes, &mut p0);
+            }
+            fsal = false;
             // one accepted step, as in a periodic run; a step cut short by the end of the
             // stretch keeps the size it had
-            let Accepted { att, h_used, reached, aim, sides } =
-                match it.accepted_step(PHASE, &y, &p0, &modes, &bound, &mut h, &mut attempts, self.t, true) {
+            let Accepted { h_used, reached, aim, sides } =
+                match it.accepted_step(PHASE, &y, &p0, &modes, &bound, &mut h, &mut attempts, self.t, true, &mut att) {
                     Ok(a) => a,
                     Err(e) => break Err(e),
                 };
@@ -195,7 +198,8 @@ impl Stepper {
             y = y1;
             self.t = t_new;
             if !changed {
-                fsal = Some(att.end);
+                std::mem::swap(&mut p0, &mut att.end);
+                fsal = true;
             }
             it.jac_age += 1;
             if changed || it.jac_age >= it.jac_max_age {
