@@ -562,19 +562,20 @@ fn state<const N: usize>(model: &Model, y: &Vector<N>) -> State {
     s
 }
 
-/// The hybrid right-hand side of `model` at the state `s` in modes `m` into `d` (zero on entry)
-/// and `eval`: [`Model::rhs_into`] with held components frozen; returns the nodes' net inflows.
+/// The hybrid right-hand side of `model` at the state `s` into `d` (zero on entry) and `eval`:
+/// [`Model::rhs_into`] with the components the modes hold (`frozen`, [`Modes::frozen`]) frozen;
+/// returns the nodes' net inflows.
 #[inline(always)]
 fn hybrid_rhs<const N: usize>(
     model: &Model,
     phase: f64,
     s: &State,
-    m: &Modes,
+    frozen: &[bool; N],
     d: &mut Vector<N>,
     eval: &mut Eval,
 ) -> PerNode {
     let q = model.rhs_into(phase, s, d, eval);
-    for (dn, held) in d.iter_mut().zip(m.frozen::<N>(model)) {
+    for (dn, &held) in d.iter_mut().zip(frozen) {
         if held {
             *dn = 0.0;
         }
@@ -592,11 +593,11 @@ fn derivative<const N: usize>(
     scratch: &mut Eval,
     phase: f64,
     y: &Vector<N>,
-    m: &Modes,
+    frozen: &[bool; N],
 ) -> Vector<N> {
     let mut d = [0.0; N];
     stats.rhs_evals += 1;
-    hybrid_rhs(model, phase, &state(model, y), m, &mut d, scratch);
+    hybrid_rhs(model, phase, &state(model, y), frozen, &mut d, scratch);
     d
 }
 
@@ -683,12 +684,19 @@ impl<'m, const N: usize> Integrator<'m, N> {
     /// [`Integrator::point`] written into `p` (the caller's buffer: no copy out).
     #[inline]
     fn point_into(&mut self, phase: f64, y: &Vector<N>, m: &Modes, p: &mut Point<N>) {
+        let frozen = m.frozen::<N>(self.model);
+        self.point_into_with(phase, y, m, &frozen, p);
+    }
+
+    /// [`Integrator::point_into`] with the modes' held components `frozen` already known.
+    #[inline]
+    fn point_into_with(&mut self, phase: f64, y: &Vector<N>, m: &Modes, frozen: &[bool; N], p: &mut Point<N>) {
         let model = self.model;
         let s = state(model, y);
         p.d = [0.0; N];
         p.eval = Eval::default();
         self.stats.rhs_evals += 1;
-        p.q = hybrid_rhs(model, phase, &s, m, &mut p.d, &mut p.eval);
+        p.q = hybrid_rhs(model, phase, &s, frozen, &mut p.d, &mut p.eval);
         p.rates = Integrals::rates(model, &s, &p.eval.flows, &p.q, &m.clamps);
     }
 
@@ -696,7 +704,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
     /// their areas and flows go to the kept scratch `Eval`, not copied out.
     #[inline]
     fn derivative(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> Vector<N> {
-        derivative(self.model, &mut self.stats, &mut self.scratch, phase, y, m)
+        derivative(self.model, &mut self.stats, &mut self.scratch, phase, y, &m.frozen::<N>(self.model))
     }
 
     /// One step of length `h` from `y0` with derivative `p0`, with its error estimate.
@@ -805,6 +813,8 @@ impl<'m, const N: usize> Integrator<'m, N> {
         };
         let hg = h * gamma;
         self.factor(phase, hg, y0, p0, m);
+        // the components the modes hold, once for every stage and the end point
+        let frozen = m.frozen::<N>(self.model);
         // the tableau by reference (a copy of it was 700 bytes per step), the stages' right-hand
         // sides through the fields they use
         let Some(t) = self.ros.as_ref() else { unreachable!("a general Rosenbrock method has a tableau") };
@@ -821,7 +831,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
                         }
                     }
                 }
-                f = derivative(self.model, &mut self.stats, &mut self.scratch, phase, &yi, m);
+                f = derivative(self.model, &mut self.stats, &mut self.scratch, phase, &yi, &frozen);
             }
             let mut r = f;
             for (j, uj) in u.iter().enumerate().take(i) {
@@ -847,7 +857,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
             }
         }
         out.y1 = y1;
-        self.point_into(phase, &out.y1, m, &mut out.end);
+        self.point_into_with(phase, &out.y1, m, &frozen, &mut out.end);
         out.integrals = Integrals::default();
         out.integrals.add_scaled(0.5 * h, &p0.rates);
         out.integrals.add_scaled(0.5 * h, &out.end.rates);
