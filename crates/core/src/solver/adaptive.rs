@@ -1461,7 +1461,7 @@ impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
             }
             if !changed {
                 // the end point becomes the next start; the old start is the next attempt's buffer
-                std::mem::swap(p0, &mut att.end);
+                core::mem::swap(p0, &mut att.end);
                 fsal = true;
             }
             it.jac_age += 1;

@@ -198,7 +198,7 @@ impl Stepper {
             y = y1;
             self.t = t_new;
             if !changed {
-                std::mem::swap(&mut p0, &mut att.end);
+                core::mem::swap(&mut p0, &mut att.end);
                 fsal = true;
             }
             it.jac_age += 1;
