@@ -613,8 +613,8 @@ pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>>
 
 /// [`compute_point`] whose runs stop once `stop()` is true: `None` when it was asked (the point
 /// may be cut short, so it is dropped, to be run again), else the rows `compute_point` gives.
-/// With a target flow duty, `guess` is where the duty search starts (secant steps from it; `None`:
-/// Brent's method from the ends of the duty range, a function of the case alone).
+/// With a target flow duty, `guess` is where the duty search starts (`None`: the kinematic start);
+/// the duty found is the same grid crossing from either where flow duty is monotone ([`find_duty`]).
 pub fn compute_point_until(
     plan: &Plan,
     base: &Case,
