@@ -112,7 +112,8 @@ impl Components {
 
 /// Which instance plays which part in the report, the traces and the FMU outputs: the valve's
 /// two ports, the pump, and the parts of the first soft switch (the thesis' figures are of
-/// one switch). Indices into [`System::restrictions`] and [`System::bodies`]; `None` where the
+/// one switch), and the second soft switch's piston, back volume and lock port (its trace
+/// columns, circuit `twin`). Indices into [`System::restrictions`] and [`System::bodies`]; `None` where the
 /// circuit has no such part.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Roles {
@@ -148,6 +149,12 @@ pub struct Roles {
     pub load_line: Option<usize>,
     /// The load relief valve from the load-line node to tank.
     pub load_relief: Option<usize>,
+    /// The back volume behind the second locking piston (circuit `twin`; a node index).
+    pub back2: Option<usize>,
+    /// The second locking piston (circuit `twin`; a body index).
+    pub piston2: Option<usize>,
+    /// Its lock port.
+    pub lock_port2: Option<usize>,
 }
 
 /// Adds a locking soft switch to a system under construction: its back volume first (nodes come
@@ -271,6 +278,10 @@ impl SwitchBuilder {
             roles.back_gap = Some(back_gap);
             roles.load_cv = Some((load_cv, load_disc));
             roles.tank_cv = Some((tank_cv, tank_disc));
+        } else if roles.piston2.is_none() {
+            roles.back2 = Some(self.back_node);
+            roles.piston2 = Some(piston);
+            roles.lock_port2 = Some(lock_port);
         }
     }
 }

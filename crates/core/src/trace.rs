@@ -69,10 +69,18 @@ pub struct TraceRow {
     pub p_load_line: f64,
     /// Load relief valve flow (load line to tank), m^3/s (rig option `load_line`).
     pub q_load_relief: f64,
+    /// Second soft switch piston displacement, m (circuit `twin`).
+    pub x_piston2: f64,
+    /// Second soft switch piston velocity, m/s (circuit `twin`).
+    pub v_piston2: f64,
+    /// Second soft switch back-volume pressure, Pa (circuit `twin`).
+    pub p_back2: f64,
+    /// Second soft switch lock port flow, m^3/s (circuit `twin`).
+    pub q_lock2: f64,
 }
 
 /// Number of trace columns (every circuit's; [`TraceRow::columns_for`] picks a circuit's).
-pub const TRACE_COLUMNS: usize = 29;
+pub const TRACE_COLUMNS: usize = 33;
 
 /// Which component a trace column belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -87,6 +95,8 @@ enum ColumnOf {
     Accumulator,
     /// Only runs with the rig's load line (rig option `load_line`).
     LoadLine,
+    /// Only circuits with a second locking soft switch (`twin`).
+    Switch2,
 }
 
 const COLUMN_OF: [ColumnOf; TRACE_COLUMNS] = {
@@ -98,6 +108,10 @@ const COLUMN_OF: [ColumnOf; TRACE_COLUMNS] = {
     a[26] = ColumnOf::Accumulator;
     a[27] = ColumnOf::LoadLine;
     a[28] = ColumnOf::LoadLine;
+    a[29] = ColumnOf::Switch2;
+    a[30] = ColumnOf::Switch2;
+    a[31] = ColumnOf::Switch2;
+    a[32] = ColumnOf::Switch2;
     a
 };
 
@@ -133,6 +147,10 @@ impl TraceRow {
         "q_accumulator_m3s",
         "p_load_line_pa",
         "q_load_relief_m3s",
+        "x_piston2_m",
+        "v_piston2_ms",
+        "p_back2_pa",
+        "q_lock2_m3s",
     ];
 
     /// What each column of [`TraceRow::COLUMNS`] holds, with its unit (for tables and bindings).
@@ -166,6 +184,10 @@ impl TraceRow {
         "Accumulator inlet flow (switched volume into the accumulator), m^3/s",
         "Load-line pressure (absolute; rig option load_line), Pa",
         "Load relief valve flow (load line to tank; rig option load_line), m^3/s",
+        "Second soft switch piston displacement (circuit twin), m",
+        "Second soft switch piston velocity (circuit twin), m/s",
+        "Second soft switch back-volume pressure (absolute; circuit twin), Pa",
+        "Second soft switch lock port flow (its back volume to tank; circuit twin), m^3/s",
     ];
 
     /// The indices into [`TraceRow::COLUMNS`] of the columns a circuit has: every column of a
@@ -189,6 +211,7 @@ impl TraceRow {
                 ColumnOf::Relief => c.relief_valve,
                 ColumnOf::Accumulator => c.accumulator,
                 ColumnOf::LoadLine => load_line,
+                ColumnOf::Switch2 => c.second_switch,
             })
             .collect()
     }
@@ -230,11 +253,16 @@ impl TraceRow {
             self.q_accumulator,
             self.p_load_line,
             self.q_load_relief,
+            self.x_piston2,
+            self.v_piston2,
+            self.p_back2,
+            self.q_lock2,
         ]
     }
 
     /// Build a row from an observed sample: the columns of the parts each role names
-    /// ([`crate::circuit::Roles`]: the valve, the pump and the first soft switch), 0 where the circuit lacks one.
+    /// ([`crate::circuit::Roles`]: the valve, the pump, the first soft switch and the second's piston,
+    /// back volume and lock port), 0 where the circuit lacks one.
     pub fn from_sample(s: &Sample) -> Self {
         let model = s.model;
         let (y, a, f) = (&s.state.y, &s.eval.areas, &s.eval.flows);
@@ -276,6 +304,10 @@ impl TraceRow {
             q_accumulator: flow(r.accumulator_inlet),
             p_load_line: r.load_line.map_or(0.0, |n| y[node_slot(n)]),
             q_load_relief: flow(r.load_relief),
+            x_piston2: x(r.piston2),
+            v_piston2: v(r.piston2),
+            p_back2: r.back2.map_or(0.0, |n| y[node_slot(n)]),
+            q_lock2: flow(r.lock_port2),
         }
     }
 }
