@@ -100,6 +100,7 @@ def test_report_equals_the_cli_json_to_the_last_bit(preset, kwargs, sets, solver
 # columns a run has only with the component (a circuit's, or a rig option's: the load line)
 COMPONENT_COLUMNS = {"x_passive_m", "v_passive_ms", "q_relief_m3s", "p_accumulator_pa", "q_accumulator_m3s"}
 COMPONENT_COLUMNS |= {"p_load_line_pa", "q_load_relief_m3s"}
+COMPONENT_COLUMNS |= {"x_piston2_m", "v_piston2_ms", "p_back2_pa", "q_lock2_m3s"}  # twin's second switch
 
 
 def test_trace_columns_are_si_arrays_with_docs():
@@ -133,6 +134,7 @@ NEW_CIRCUIT_CASES = [
     ("presets/passive.toml", {}, [], "passive", {"x_passive_m", "v_passive_ms"}),
     ("presets/relief.toml", {}, [], "relief", {"q_relief_m3s"}),
     ("presets/check-valve.toml", {}, [], "check-valve", set()),
+    ("presets/twin.toml", {}, [], "twin", {"x_piston2_m", "v_piston2_ms", "p_back2_pa", "q_lock2_m3s"}),
     ("presets/baseline.toml", {"circuit": "relief"}, ["circuit=relief"], "relief", {"q_relief_m3s"}),
     # (on the baseline the locking soft switch alone keeps the peak below where `dual`'s passive
     # chamber moves, presets/dual.toml: `passive` shows the override giving a moving chamber)
