@@ -97,9 +97,9 @@ impl<'a> Evaluator<'a> {
         self.cache.lock().map(|c| c.values().cloned().collect()).unwrap_or_default()
     }
 
-    /// The runs of `wanted`, in order; those not cached yet run in parallel, each case's flow-duty search starting at the duty found for it at
-    /// `memory` (parameter values whose runs are cached; `None` or not cached: the case's own
-    /// command duty). The fit passes the point its last Jacobian was taken at, a function of the
+    /// The runs of `wanted`, in order; those not cached yet run in parallel, each case's
+    /// flow-duty search starting at the duty found for it at `memory` (parameter values whose
+    /// runs are cached; `None` or not cached: the case's own command duty). The fit passes the point its last Jacobian was taken at, a function of the
     /// iteration's path alone, so a resumed or rerun calibration starts every search alike.
     pub fn get(&self, wanted: &[Wanted], memory: Option<&[f64]>) -> Result<Vec<CaseRun>, crate::runner::Interrupted> {
         let missing: Vec<(&Wanted, Option<f64>)> = {
@@ -262,13 +262,13 @@ impl Problem<'_, '_> {
         // the base point's runs first (usually cached by the residuals already), then every
         // shifted point's in one parallel batch, their duty searches starting at the base's
         let x_base = values(spec, u);
-        let at_base: Vec<(usize, Vec<f64>)> = self.cases().into_iter().map(|i| (i, x_base.clone())).collect();
+        let at_base: Vec<Wanted> = self.cases().into_iter().map(|i| (i, x_base.clone())).collect();
         if self.ev.get(&at_base, self.base.borrow().as_deref()).is_err() {
             self.failed.set(true);
             return None;
         }
         *self.base.borrow_mut() = Some(x_base.clone());
-        let mut wanted: Vec<(usize, Vec<f64>)> = Vec::new();
+        let mut wanted: Vec<Wanted> = Vec::new();
         for v in shifted.iter().map(|s| s.0.clone()) {
             let x = values(spec, &v);
             wanted.extend(self.cases().into_iter().map(|i| (i, x.clone())));

@@ -123,8 +123,8 @@ pub fn run_windows(spec: &Spec, design: &Case, guesses: &[Option<Memory>]) -> Wi
 }
 
 /// [`run_windows`] that stops once `stop()` is true: `None` then (some points did not run).
-pub fn run_windows_until(spec: &Spec, design: &Case, stop: Stop) -> Option<WindowRows> {
-    run_many_until(spec, std::slice::from_ref(design), stop, &[]).map(|mut r| r.pop().unwrap_or_default())
+pub fn run_windows_until(spec: &Spec, design: &Case, stop: Stop, guesses: &[Option<Memory>]) -> Option<WindowRows> {
+    run_many_until(spec, std::slice::from_ref(design), stop, guesses).map(|mut r| r.pop().unwrap_or_default())
 }
 
 /// Run every window point of each design (the builds or scenarios of one evaluation) on the

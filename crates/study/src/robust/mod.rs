@@ -15,7 +15,7 @@ pub mod sample;
 pub mod spec;
 
 use crate::UsageError;
-use crate::optimize::eval::{Memory, WindowRows, run_many_until, score};
+use crate::optimize::eval::{Memory, WindowRows, run_windows_until, score};
 use crate::optimize::spec::{Spec as EvalSpec, Window};
 use crate::runner::{Interrupted, Stop};
 use rayon::prelude::*;
@@ -499,7 +499,7 @@ pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> anyhow::R
         if stop() {
             return None;
         }
-        let rows = run_many_until(&study.eval, std::slice::from_ref(&study.runs[i].case), stop, memory)?.pop()?;
+        let rows = run_windows_until(&study.eval, &study.runs[i].case, stop, memory)?;
         let line = entry_line(&header_line, &Entry { run: i, rows });
         let back = parse_entry_line(&header_line, &line).map(|e| e.rows).unwrap_or_default();
         if let Ok(mut j) = journal.lock() {
@@ -519,10 +519,7 @@ pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> anyhow::R
     let nominal = match done.get(&0) {
         Some(rows) => Some(rows.clone()),
         None if todo.first() == Some(&0) => pool.install(|| run(0, &[])).inspect(|r| results.push((0, r.clone()))),
-        None if stop() => None,
-        None => pool
-            .install(|| run_many_until(&study.eval, std::slice::from_ref(&study.runs[0].case), stop, &[]))
-            .and_then(|mut r| r.pop()),
+        None => pool.install(|| run_windows_until(&study.eval, &study.runs[0].case, stop, &[])),
     };
     let memory = nominal.map(|rows| score(&study.eval, &study.runs[0].case, &rows).0.duties).unwrap_or_default();
     let rest: Vec<(usize, WindowRows)> = pool.install(|| {

@@ -268,13 +268,14 @@ pub struct Found {
     pub duty: f64,
     /// Runs the search made.
     pub evaluations: u32,
-    /// Slope of flow duty over command duty between the search's last two runs (within
-    /// [`SLOPE_RANGE`]), or `None` when it made one run.
+    /// Slope of flow duty over command duty across the crossing cell, between its two runs
+    /// (within [`SLOPE_RANGE`]); without a run below the answer (the target reached at the
+    /// range's low end), the guess's slope or `None`.
     pub slope: Option<f64>,
 }
 
 /// Where a duty search starts: a command duty and the local slope of flow duty over it, as an
-/// earlier search of the same point found them (the search is `find_duty`: secant steps from it).
+/// earlier search of the same point found them ([`find_duty`] starts there).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DutyGuess {
     /// Command duty.
@@ -379,7 +380,7 @@ pub fn find_duty(
         match (&short, &reach) {
             (Some(s), Some(r)) if r.at - s.at <= grid.cell() => break,
             (None, Some(r)) if r.at == 0 => break, // reached at the low end of the range
-            (Some(s), None) if s.at == grid.last() => return Err(out_of_reach(target, s, "only")),
+            (Some(s), None) if s.at == grid.last() => return Err(out_of_reach(target, s, true)),
             _ => {}
         }
         at = match (&short, &reach) {
@@ -448,7 +449,7 @@ pub fn find_duty(
             return Ok(Found { duty: grid.duty(reach.at), report: reach.report, evaluations: count.get(), slope });
         }
         let Some(s) = short.as_ref() else {
-            return Err(out_of_reach(target, r, "already"));
+            return Err(out_of_reach(target, r, false));
         };
         if r.at - s.at <= 1 || count.get() >= target.max_evaluations {
             return Err(no_landing(&grid, target, count.get(), &short, &reach));
@@ -557,9 +558,9 @@ fn kinematic_start(case: &Case, target: &Target) -> f64 {
 }
 
 /// The error of a search whose target lies beyond an end of the duty range: `run` is the run at
-/// that end, whose flow duty is `only` (high end) or `already` (low end) what it says.
-fn out_of_reach(target: &Target, run: &Run, word: &str) -> String {
-    let end = if word == "only" { target.duty_range.1 } else { target.duty_range.0 };
+/// that end, the high one (its flow duty only reaches so far) or the low one (already past it).
+fn out_of_reach(target: &Target, run: &Run, high: bool) -> String {
+    let (end, word) = if high { (target.duty_range.1, "only") } else { (target.duty_range.0, "already") };
     format!(
         "flow duty {} is not bracketed by duty {}..{}: at duty {} the flow duty is {word} {}",
         fmt_f64(target.flow_duty),
