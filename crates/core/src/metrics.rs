@@ -838,14 +838,8 @@ impl PeriodAccumulator {
         self.instrument.map(|t| t.meters())
     }
 
-    /// Add one step: each line sums its components' powers at the step's start, then scales by
-    /// the step.
-    #[inline]
-    pub fn add(&mut self, model: &Model, r: &StepRecord) {
-        self.add_in(model, r, AnyShape)
-    }
-
-    /// [`Self::add`] for a system of shape `s` (the thesis solver's step loop, compiled per
+    /// Add one step of a system of shape `s`: each line sums its components' powers at the
+    /// step's start, then scales by the step (the thesis solver's step loop, compiled per
     /// circuit shape).
     #[inline(always)]
     pub fn add_in<S: Shape>(&mut self, model: &Model, r: &StepRecord, s: S) {
@@ -918,7 +912,7 @@ impl PeriodAccumulator {
     }
 
     /// Add one span of a variable-step solver: its integrals come from the solver's quadrature
-    /// of [`Integrals::rates`]; events, peaks and duties are tracked as in [`Self::add`], with
+    /// of [`Integrals::rates`]; events, peaks and duties are tracked as in [`Self::add_in`], with
     /// the valve port events dated at the span's start (spans begin at port openings).
     pub fn add_span(&mut self, model: &Model, r: &SpanRecord) {
         let q = r.integrals;

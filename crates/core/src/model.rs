@@ -434,15 +434,9 @@ impl Model {
         sys.bodies[i].acceleration(&self.pressures(y), y.y[ix], y.y[ix + 1])
     }
 
-    /// One body's Euler update (Eqs 2.25-2.35) from state `y` with port pressures `p`: v += a dt,
-    /// x += v dt (new v), then the stops;
-    /// a held body stays where it is held. Returns (x, v, whether a stop acted).
-    #[inline(always)]
-    pub fn body_step(&self, i: usize, y: &State, p: &Pressures, dt: f64) -> (f64, f64, bool) {
-        self.body_step_in(i, y, p, dt, AnyShape)
-    }
-
-    /// [`Model::body_step`] for a system of shape `s`.
+    /// One body's Euler update (Eqs 2.25-2.35) in a system of shape `s`, from state `y` with port
+    /// pressures `p`: v += a dt, x += v dt (new v), then the stops; a held body stays where it is
+    /// held. Returns (x, v, whether a stop acted).
     #[inline(always)]
     pub fn body_step_in<S: Shape>(&self, i: usize, y: &State, p: &Pressures, dt: f64, s: S) -> (f64, f64, bool) {
         let sys = &self.c.system;
