@@ -109,6 +109,10 @@ pub struct Optional {
     pub as_measured: bool,
     /// The load line's `load_line.*` (rig option `load_line`).
     pub load_line: bool,
+    /// The second locking soft switch's `second_switch.*` (its verdict, unlock, reseat, stop and
+    /// travel): when a sweep's circuit list holds a circuit with one (`twin`); empty in the rows
+    /// of every other circuit.
+    pub second_switch: bool,
 }
 
 /// Names of the optional figure groups' columns (`as_measured.efficiency`,
@@ -123,6 +127,19 @@ pub fn optional_columns(optional: Optional) -> Vec<String> {
     }
     if optional.load_line {
         c.extend(names(flatten(&softswitch_core::metrics::LoadLineReport::default()), "load_line"));
+    }
+    if optional.second_switch {
+        // a report's fields, whatever their values: `None` flattens to an empty cell, not away
+        let any = softswitch_core::metrics::SwitchReport {
+            verdict: softswitch_core::metrics::Verdict::NotApplicable,
+            failures: Default::default(),
+            unlock_time_s: None,
+            unlock_relative_s: None,
+            reseat_time_s: None,
+            hits_stop: false,
+            max_displacement_m: 0.0,
+        };
+        c.extend(names(flatten(&any), "second_switch"));
     }
     c
 }
@@ -775,8 +792,8 @@ mod tests {
     fn optional_figures_have_columns_when_their_option_is_on() {
         let plain = columns(&[], false, Optional::default());
         assert!(!plain.iter().any(|c| c.starts_with("as_measured.") || c.starts_with("load_line.")), "{plain:?}");
-        let cols = columns(&[], false, Optional { as_measured: true, load_line: false });
-        let am = optional_columns(Optional { as_measured: true, load_line: false });
+        let cols = columns(&[], false, Optional { as_measured: true, ..Optional::default() });
+        let am = optional_columns(Optional { as_measured: true, ..Optional::default() });
         assert!(am.iter().any(|c| c == "as_measured.efficiency") && am.len() == 8, "{am:?}");
         assert!(am.iter().all(|c| cols.contains(c)));
         let mut c = case();
@@ -789,7 +806,7 @@ mod tests {
         assert_eq!(cell("as_measured.efficiency"), Some(m.efficiency));
         assert_eq!(cell("as_measured.pressure_spike_pa"), Some(m.pressure_spike_pa));
         assert!(am.iter().all(|k| cell(k).is_some()), "a column without its cell: {cells:?}");
-        let ll = optional_columns(Optional { as_measured: false, load_line: true });
+        let ll = optional_columns(Optional { load_line: true, ..Optional::default() });
         assert!(ll.iter().any(|c| c == "load_line.mean_pressure_pa") && ll.len() == 5, "{ll:?}");
         c.params.rig.instrument.enabled = false;
         c.params.rig.load_line.enabled = true;
@@ -799,6 +816,26 @@ mod tests {
         assert_eq!(cell("load_line.mean_pressure_pa"), Some(report.load_line.unwrap().mean_pressure_pa));
         assert!(ll.iter().all(|k| cell(k).is_some()), "a column without its cell: {cells:?}");
         assert!(cell("as_measured.efficiency").is_none());
+    }
+
+    /// A circuit with a second locking switch brings that switch's columns: the twin's row fills
+    /// every one with its second switch's figures, and a plan without such a circuit has none.
+    #[test]
+    fn a_second_switch_has_columns_of_its_own() {
+        let plain = columns(&[], false, Optional::default());
+        assert!(!plain.iter().any(|c| c.starts_with("second_switch.")), "{plain:?}");
+        let s2 = optional_columns(Optional { second_switch: true, ..Optional::default() });
+        assert!(s2.iter().any(|c| c == "second_switch.verdict") && s2.len() == 10, "{s2:?}");
+        let mut c = case();
+        c.circuit = softswitch_core::Circuit::Twin;
+        c.settings.max_periods = 3;
+        let report = softswitch_core::simulate::simulate(&c).unwrap().report;
+        let cells = flatten_report(&report).unwrap();
+        let cell = |k: &str| cells.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone());
+        let second = report.second_switch.unwrap();
+        assert_eq!(cell("second_switch.max_displacement_m"), Some(fmt_f64(second.max_displacement_m)));
+        assert_eq!(cell("second_switch.verdict").as_deref(), Some(second.verdict.name()));
+        assert!(s2.iter().all(|k| cell(k).is_some()), "a column without its cell: {cells:?}");
     }
 
     /// With the instrument model on, a search lands the rig's reading of the flow duty (section

@@ -288,6 +288,11 @@ pub fn prepare(req: &Request) -> anyhow::Result<Plan> {
     let optional = exec::Optional {
         as_measured: base.params.rig.instrument.enabled || turned_on("instrument"),
         load_line: base.params.rig.load_line.enabled || turned_on("load_line"),
+        // the circuits' own component lists: a second locking switch brings its columns
+        second_switch: plan
+            .sweeps
+            .iter()
+            .any(|s| s.circuits.iter().filter_map(|a| a.circuit(0.0)).any(|c| c.components().second_switch)),
     };
     plan.columns = exec::columns(&keys, plan.target.is_some(), optional);
     Ok(plan)
