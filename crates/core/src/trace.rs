@@ -192,15 +192,39 @@ impl TraceRow {
 
     /// The indices into [`TraceRow::COLUMNS`] of the columns a circuit has: every column of a
     /// component the circuit lacks is left out (the thesis circuits keep their 22 columns), and
-    /// so are the load line's (see [`TraceRow::columns_for_case`]).
+    /// so are the load line's (see [`TraceRow::columns_for_case`]). From the circuit's
+    /// [`Components`] table, for a front end without a model (the browser's column list); the
+    /// same as [`TraceRow::columns_of`] of any model of the circuit (a test checks it).
     pub fn columns_for(c: &Components) -> Vec<usize> {
         Self::columns_with(c, false)
     }
 
-    /// [`TraceRow::columns_for`] of a case's circuit, with the load line's columns when its rig
-    /// option `load_line` is on.
+    /// The columns of a case: those of the components its model holds ([`TraceRow::columns_of`]),
+    /// the load line's among them when its rig option `load_line` is on. A case whose model
+    /// cannot be built (it has no trace) gets its circuit's table's.
     pub fn columns_for_case(case: &crate::params::Case) -> Vec<usize> {
-        Self::columns_with(&case.circuit.components(), case.params.rig.load_line.enabled)
+        match crate::model::Model::new(case) {
+            Ok(model) => Self::columns_of(&model),
+            Err(_) => Self::columns_with(&case.circuit.components(), case.params.rig.load_line.enabled),
+        }
+    }
+
+    /// The columns of the components a model's system holds: a column is kept when the
+    /// instance it reads is in the list ([`crate::circuit::Roles`]).
+    pub fn columns_of(model: &crate::model::Model) -> Vec<usize> {
+        let r = &model.c.roles;
+        let sys = model.system();
+        let moving = |b: Option<usize>| b.is_some_and(|b| sys.bodies[b].is_free());
+        (0..TRACE_COLUMNS)
+            .filter(|&i| match COLUMN_OF[i] {
+                ColumnOf::Always => true,
+                ColumnOf::Passive => moving(r.passive),
+                ColumnOf::Relief => r.relief.is_some(),
+                ColumnOf::Accumulator => r.accumulator.is_some(),
+                ColumnOf::LoadLine => r.load_line.is_some(),
+                ColumnOf::Switch2 => r.piston2.is_some(),
+            })
+            .collect()
     }
 
     fn columns_with(c: &Components, load_line: bool) -> Vec<usize> {

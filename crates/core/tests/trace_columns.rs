@@ -76,3 +76,41 @@ fn only_circuits_with_a_second_switch_have_its_columns() {
     let names: Vec<&str> = TraceRow::columns_for_case(&base).into_iter().map(|i| TraceRow::COLUMNS[i]).collect();
     assert_eq!(names, TraceRow::COLUMNS[..22], "the baseline keeps its 22 columns");
 }
+
+/// The columns of a model (the instances its system holds) are its circuit's table's, for
+/// every circuit, with and without the rig's load line: the browser's list, read from the
+/// table, names the columns a trace writes.
+#[test]
+fn every_circuits_columns_come_from_the_instances_its_model_holds() {
+    use softswitch_core::circuit::Architecture;
+    use softswitch_core::model::Model;
+    let base = case("baseline.toml");
+    let mut kept = std::collections::BTreeSet::new();
+    for arch in Architecture::ALL {
+        let Some(circuit) = arch.circuit(1e-3) else { continue };
+        for load_line in [false, true] {
+            let mut c = base.clone();
+            c.circuit = circuit;
+            c.params.rig.load_line.enabled = load_line;
+            let model = Model::new(&c).unwrap_or_else(|e| panic!("{}: {e}", circuit.name()));
+            let of_model = TraceRow::columns_of(&model);
+            let mut of_table = TraceRow::columns_for(&circuit.components());
+            if load_line {
+                // the load line's two columns, in their place
+                of_table.extend(
+                    TraceRow::COLUMNS
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, n)| n.contains("load_relief") || n.starts_with("p_load_line"))
+                        .map(|(i, _)| i),
+                );
+                of_table.sort();
+            }
+            assert_eq!(of_model, of_table, "{} load line {load_line}", circuit.name());
+            assert_eq!(TraceRow::columns_for_case(&c), of_model, "{}", circuit.name());
+            kept.insert(of_model.len());
+        }
+    }
+    // the columns do differ between circuits: 22 (the thesis'), and more with a component
+    assert!(kept.contains(&22) && kept.len() >= 4, "{kept:?}");
+}
