@@ -89,7 +89,7 @@ fn every_circuits_columns_come_from_the_instances_its_model_holds() {
     for arch in Architecture::ALL {
         let Some(circuit) = arch.circuit(1e-3) else { continue };
         for load_line in [false, true] {
-            let mut c = base.clone();
+            let mut c = base;
             c.circuit = circuit;
             c.params.rig.load_line.enabled = load_line;
             let model = Model::new(&c).unwrap_or_else(|e| panic!("{}: {e}", circuit.name()));
