@@ -34,6 +34,7 @@ pub mod error;
 pub mod fluid;
 pub mod instrument;
 pub mod jacobian;
+pub mod ledger;
 mod math;
 pub mod metrics;
 pub mod model;

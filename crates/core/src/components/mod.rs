@@ -139,66 +139,7 @@ pub fn port_slot(port: Port) -> Option<usize> {
     port.node_index().map(node_slot)
 }
 
-/// An energy ledger line: where a component's dissipated (or delivered) energy is booked. The
-/// JSON names of [`crate::metrics::Ledger`] are these lines' names.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Line {
-    /// Hydraulic energy from the pump (the ledger's input).
-    Pump,
-    /// Delivered to load through the valve load path (numerator of Eq 4.1); with rig option
-    /// `load_line`, what the load relief valve takes from the load line.
-    Load,
-    /// Delivered to load from the back volume through the back check valve.
-    LoadViaBackCv,
-    /// Throttled in the valve load port and the load-line check valve.
-    ValveLoadPath,
-    /// Throttled in the valve tank port.
-    ValveTankPort,
-    /// Throttled in the check valves behind the piston.
-    BackCheckValves,
-    /// Throttled in the lock port (and internal piston port).
-    LockPort,
-    /// Dissipated by laminar leakage past the piston.
-    PistonLeakage,
-    /// Dissipated by viscous friction on the pistons.
-    ViscousFriction,
-    /// Kinetic energy removed by the piston stops.
-    PistonStops,
-    /// Throttled in the relief valve.
-    ReliefValve,
-    /// Throttled in the accumulator's inlet.
-    AccumulatorInlet,
-    /// Dissipated by the pump's leakage to tank (a rig option).
-    PumpLeakage,
-}
-
-/// Number of [`Line`]s.
-pub const LINES: usize = 13;
-
-impl Line {
-    /// Every line, in ledger order (the order of [`crate::metrics::Ledger`]'s fields).
-    pub const ALL: [Line; LINES] = [
-        Line::Pump,
-        Line::Load,
-        Line::LoadViaBackCv,
-        Line::ValveLoadPath,
-        Line::ValveTankPort,
-        Line::BackCheckValves,
-        Line::LockPort,
-        Line::PistonLeakage,
-        Line::ViscousFriction,
-        Line::PistonStops,
-        Line::ReliefValve,
-        Line::AccumulatorInlet,
-        Line::PumpLeakage,
-    ];
-
-    /// Index in [`Line::ALL`].
-    #[inline(always)]
-    pub const fn index(self) -> usize {
-        self as usize
-    }
-}
+pub use crate::ledger::{LINES, Line};
 
 /// Partial derivatives of one flow with respect to state slots, in the order the law writes
 /// them.

@@ -8,6 +8,7 @@ use crate::work::Work;
 use softswitch_core::circuit::{Architecture, throttling_efficiency};
 use softswitch_core::components::SPOOL;
 use softswitch_core::components::load_path::load_port_area;
+use softswitch_core::ledger::{Ledger, Line};
 use softswitch_core::metrics::PeriodAccumulator;
 use softswitch_core::params::spec;
 use softswitch_core::simulate::{Clock, simulate_with};
@@ -69,16 +70,19 @@ impl Status {
     }
 }
 
-/// Ledger lines a report's JSON leaves out when exactly zero (circuits without the component):
-/// they are columns all the same, 0 in the rows of those circuits.
-const ZERO_OMITTED: [&str; 2] = ["ledger.accumulator_inlet_j", "ledger.pump_leakage_j"];
+/// The columns of the ledger lines a report's JSON leaves out when exactly zero (circuits
+/// without the component, [`Ledger::OMITTED_WHEN_ZERO`]): columns all the same, 0 in the rows
+/// of those circuits.
+fn zero_omitted() -> impl Iterator<Item = String> {
+    Ledger::OMITTED_WHEN_ZERO.iter().map(|name| format!("ledger.{name}"))
+}
 
 /// A report flattened into cells, with the ledger lines its JSON leaves out when zero as 0.
 fn flatten_report(report: &CycleReport) -> Result<Vec<(String, String)>, String> {
     let mut v = flatten(report).map_err(|e| e.to_string())?;
-    for col in ZERO_OMITTED {
-        if !v.iter().any(|(k, _)| k == col) {
-            v.push((col.to_string(), fmt_f64(0.0)));
+    for col in zero_omitted() {
+        if !v.iter().any(|(k, _)| *k == col) {
+            v.push((col, fmt_f64(0.0)));
         }
     }
     Ok(v)
@@ -93,8 +97,9 @@ pub fn report_columns() -> Vec<String> {
             let y = model.initial_state();
             let mut rep = PeriodAccumulator::new(&model, &y).finish(&model, &y);
             // every line in its place, those left out when zero included
-            rep.ledger.accumulator_inlet_j = 1.0;
-            rep.ledger.pump_leakage_j = 1.0;
+            for line in Line::ALL {
+                *rep.ledger.line_mut(line) = 1.0;
+            }
             flatten(&rep).map(|f| f.into_iter().map(|(k, _)| k).collect()).unwrap_or_default()
         }
         Err(_) => Vec::new(),
@@ -768,8 +773,8 @@ mod tests {
     #[test]
     fn a_ledger_line_left_out_when_zero_still_has_its_column() {
         let cols = report_columns();
-        for line in ZERO_OMITTED {
-            assert!(cols.iter().any(|c| c == line), "{line} is not among {cols:?}");
+        for line in zero_omitted() {
+            assert!(cols.contains(&line), "{line} is not among {cols:?}");
         }
         let mut c = case();
         c.settings.max_periods = 3;
