@@ -609,6 +609,8 @@ fn leading<const N: usize>(y: &[f64; MAX_STATES]) -> Vector<N> {
     v
 }
 
+/// The step's cubic Hermite interpolant at fraction `th` of step `h`, in the first `len`
+/// components (the rest zero).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn hermite<const N: usize>(
@@ -620,6 +622,22 @@ fn hermite<const N: usize>(
     th: f64,
     len: usize,
 ) -> Vector<N> {
+    hermite_in(y0, f0, y1, f1, h, th, 0..len)
+}
+
+/// [`hermite`] in the components `slots` only (the rest zero): the dense peaks need only the
+/// nodes' pressures, and each component's value is the same arithmetic as the whole vector's.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn hermite_in<const N: usize>(
+    y0: &Vector<N>,
+    f0: &Vector<N>,
+    y1: &Vector<N>,
+    f1: &Vector<N>,
+    h: f64,
+    th: f64,
+    slots: core::ops::Range<usize>,
+) -> Vector<N> {
     let t2 = th * th;
     let t3 = t2 * th;
     let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
@@ -627,7 +645,7 @@ fn hermite<const N: usize>(
     let h01 = -2.0 * t3 + 3.0 * t2;
     let h11 = t3 - t2;
     let mut out = [0.0; N];
-    for i in 0..len {
+    for i in slots {
         out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i];
     }
     out
@@ -1382,8 +1400,9 @@ impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
             let before = state(model, &y0);
             let after = state(model, &y1);
             if opts.dense_peaks {
+                let nodes = node_slot(0)..node_slot(n_nodes);
                 for th in [0.25, 0.5, 0.75] {
-                    let ym = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th, it.len);
+                    let ym = hermite_in(&y0, &p0.d, &att.y1, &att.end.d, h_used, th, nodes.clone());
                     acc.note_pressures(&ym, n_nodes);
                 }
             }
