@@ -1,4 +1,5 @@
-//! Turbulent orifice flow (Eq 2.3) and orifices in series (Eqs 2.15-2.16, 4.2).
+//! Turbulent orifice flow (Eq 2.3), orifices in series (Eqs 2.15-2.16, 4.2), and the opening
+//! of a round hole crossed by an edge (the circular segment of Eqs 2.6, 2.8).
 
 use crate::math;
 
@@ -57,4 +58,22 @@ pub fn load_path_flow_laminar(
     } else {
         0.0
     }
+}
+
+/// Area of a circular segment of a circle of radius `r` cut at depth `h` from its edge:
+/// r^2 acos(1 - h/r) - (r - h) sqrt((2r - h) h); 0 for h <= 0, the full circle for h >= 2r.
+/// Used by Eq 2.6 (tank port) and Eq 2.8 (sleeve holes).
+pub fn circular_segment(r: f64, h: f64) -> f64 {
+    if h <= 0.0 {
+        0.0
+    } else if h >= 2.0 * r {
+        core::f64::consts::PI * r * r
+    } else {
+        r * r * math::acos(1.0 - h / r) - (r - h) * math::sqrt((2.0 * r - h) * h)
+    }
+}
+
+/// d/dh of [`circular_segment`]: the chord 2 sqrt(h (2r - h)) inside the circle, else 0.
+pub fn circular_segment_slope(r: f64, h: f64) -> f64 {
+    if h <= 0.0 || h >= 2.0 * r { 0.0 } else { 2.0 * math::sqrt((2.0 * r - h) * h) }
 }

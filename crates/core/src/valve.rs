@@ -1,12 +1,11 @@
-//! The high-speed 3-way valve's spool: timing (Eqs 2.1-2.2, 4.3), motion, and the circular
-//! segment its tank port and the sleeve holes share (Eqs 2.6, 2.8). Its ports are components:
-//! [`crate::components::load_path`], [`crate::components::tank_port`].
+//! The high-speed 3-way valve's spool: timing (Eqs 2.1-2.2, 4.3) and motion. Its ports are
+//! components: [`crate::components::load_path`], [`crate::components::tank_port`].
 
 use crate::circuit::LoadPath as Route;
 use crate::components::load_path::{LoadPath, load_port_area};
 use crate::components::tank_port::{TankPort, tank_port_area, tank_port_depth};
 use crate::components::{Env, Pressures};
-use crate::math;
+use crate::orifice::circular_segment_slope;
 
 /// Which way the spool is commanded to move at a given instant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -284,24 +283,6 @@ impl SpoolDrive {
         let n = s + self.velocity(s, motion, f) * dt;
         n.clamp(0.0, self.stroke)
     }
-}
-
-/// Area of a circular segment of a circle of radius `r` cut at depth `h` from its edge:
-/// r^2 acos(1 - h/r) - (r - h) sqrt((2r - h) h); 0 for h <= 0, the full circle for h >= 2r.
-/// Used by Eq 2.6 (tank port) and Eq 2.8 (sleeve holes).
-pub fn circular_segment(r: f64, h: f64) -> f64 {
-    if h <= 0.0 {
-        0.0
-    } else if h >= 2.0 * r {
-        core::f64::consts::PI * r * r
-    } else {
-        r * r * math::acos(1.0 - h / r) - (r - h) * math::sqrt((2.0 * r - h) * h)
-    }
-}
-
-/// d/dh of [`circular_segment`]: the chord 2 sqrt(h (2r - h)) inside the circle, else 0.
-pub fn circular_segment_slope(r: f64, h: f64) -> f64 {
-    if h <= 0.0 || h >= 2.0 * r { 0.0 } else { 2.0 * math::sqrt((2.0 * r - h) * h) }
 }
 
 crate::params::param_specs! {

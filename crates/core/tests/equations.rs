@@ -7,8 +7,8 @@ use softswitch_core::components::lock_port::lock_port_area;
 use softswitch_core::components::tank_port::{tank_depth_per_travel, tank_port_depth, tank_port_start};
 use softswitch_core::components::{Port, SPOOL, node_slot};
 use softswitch_core::fluid::BulkModulus;
-use softswitch_core::orifice;
-use softswitch_core::valve::{self, Schedule, SpoolMotion, circular_segment};
+use softswitch_core::orifice::{self, circular_segment};
+use softswitch_core::valve::{self, Schedule, SpoolMotion};
 use softswitch_core::{Case, Model, Params};
 use std::f64::consts::PI;
 

@@ -3,8 +3,7 @@
 
 use super::{Env, Law, Line, Partials, Port, Pressures, port_slot};
 use crate::math;
-use crate::orifice;
-use crate::valve::{circular_segment, circular_segment_slope};
+use crate::orifice::{self, circular_segment, circular_segment_slope};
 
 /// The lock port from a back volume to tank, opened by its piston.
 #[derive(Clone, Copy, Debug, PartialEq)]

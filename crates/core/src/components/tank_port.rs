@@ -2,7 +2,7 @@
 
 use super::{Env, Law, Line, Partials, Port, Pressures, SPOOL, port_slot};
 use crate::math;
-use crate::valve::circular_segment;
+use crate::orifice::circular_segment;
 
 /// The tank port from the switched volume to tank.
 #[derive(Clone, Copy, Debug, PartialEq)]
