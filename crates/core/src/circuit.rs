@@ -22,10 +22,11 @@
 //! exactly the components it adds.
 
 use crate::components::accumulator::{GasCharge, Inlet};
+use crate::components::body::Presence;
 use crate::components::check_valve::{self, CheckValve};
 use crate::components::leakage::{BackGap, FrontGap, LeakGeometry, annulus_conductance};
 use crate::components::load_line;
-use crate::components::load_path::LoadPath as LoadPathLaw;
+use crate::components::load_path::{LoadPath, Route};
 use crate::components::lock_port::{self, LockPort};
 use crate::components::pump::Pump;
 use crate::components::pump_leakage::PumpLeakage;
@@ -36,45 +37,6 @@ use crate::components::{Line, Port, Restriction, System, locking_piston, passive
 use crate::fluid::BulkModulus;
 use crate::params::Params;
 
-/// Whether a moving body is part of the circuit, and how.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Presence {
-    /// The body moves under its force balance.
-    Free,
-    /// The body is held at this displacement, m (its hardware is there, it does not move).
-    Held(f64),
-    /// The body is not in the circuit: its state stays at zero and it adds no flow.
-    Absent,
-}
-
-impl Presence {
-    /// Whether the body moves.
-    #[inline]
-    pub fn is_free(&self) -> bool {
-        matches!(self, Presence::Free)
-    }
-
-    /// The displacement a held or absent body stays at, or `None` when it moves.
-    #[inline]
-    pub fn hold(&self) -> Option<f64> {
-        match *self {
-            Presence::Free => None,
-            Presence::Held(x) => Some(x),
-            Presence::Absent => Some(0.0),
-        }
-    }
-}
-
-/// How the switched volume delivers to the load.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LoadPath {
-    /// The 3-way valve's load port in series with the load-line check valve (Eq 2.16).
-    Valve,
-    /// The load-line check valve alone, in place of the valve's load port (Van de Ven's check
-    /// valve control case, section 4.3): the PWM valve only opens and closes the tank path.
-    CheckValve,
-}
-
 /// The components of one circuit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Components {
@@ -84,7 +46,7 @@ pub struct Components {
     /// vented to tank, no lock ([`crate::components::passive`]).
     pub passive_piston: Presence,
     /// The load path.
-    pub load_path: LoadPath,
+    pub load_path: Route,
     /// A relief valve from the switched volume to tank ([`crate::components::relief`]).
     pub relief_valve: bool,
     /// A second locking soft switch on the switched volume, with its own back volume and check
@@ -343,7 +305,7 @@ impl Circuit {
         });
         sys.add(Restriction::Pump(Pump { to: switch, flow: p.pump_flow }));
         roles.pump = sys.n_restrictions - 1;
-        sys.add(Restriction::LoadPath(LoadPathLaw {
+        sys.add(Restriction::LoadPath(LoadPath {
             from: switch,
             to: load,
             route: comps.load_path,
@@ -445,7 +407,7 @@ impl Circuit {
         let base = Components {
             lock_piston: Presence::Held(0.0),
             passive_piston: Presence::Absent,
-            load_path: LoadPath::Valve,
+            load_path: Route::Valve,
             relief_valve: false,
             second_switch: false,
             accumulator: false,
@@ -456,7 +418,7 @@ impl Circuit {
             Circuit::NoSoftSwitch => base,
             Circuit::Passive => Components { passive_piston: Presence::Free, ..base },
             Circuit::Dual => Components { lock_piston: Presence::Free, passive_piston: Presence::Free, ..base },
-            Circuit::CheckValve => Components { load_path: LoadPath::CheckValve, ..base },
+            Circuit::CheckValve => Components { load_path: Route::CheckValve, ..base },
             Circuit::Relief => Components { relief_valve: true, ..base },
             Circuit::Twin => Components { lock_piston: Presence::Free, second_switch: true, ..base },
             Circuit::Accumulator => Components { accumulator: true, ..base },
@@ -701,7 +663,7 @@ mod tests {
             assert_eq!(lacks.is_none(), c == Circuit::Accumulator, "{}", c.name());
         }
         assert_eq!(none.lacks(Group::Accumulator), Some("accumulator"));
-        assert_eq!(Circuit::CheckValve.components(), Components { load_path: LoadPath::CheckValve, ..none });
+        assert_eq!(Circuit::CheckValve.components(), Components { load_path: Route::CheckValve, ..none });
         assert_eq!(Circuit::Passive.components(), Components { passive_piston: Presence::Free, ..none });
         let dual = Circuit::Dual.components();
         assert!(dual.lock_piston.is_free() && dual.passive_piston.is_free());

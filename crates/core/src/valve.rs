@@ -1,8 +1,7 @@
 //! The high-speed 3-way valve's spool: timing (Eqs 2.1-2.2, 4.3) and motion. Its ports are
 //! components: [`crate::components::load_path`], [`crate::components::tank_port`].
 
-use crate::circuit::LoadPath as Route;
-use crate::components::load_path::{LoadPath, load_port_area};
+use crate::components::load_path::{LoadPath, Route, load_port_area};
 use crate::components::tank_port::{TankPort, tank_port_area, tank_port_depth};
 use crate::components::{Env, Pressures};
 use crate::orifice::circular_segment_slope;

@@ -2,7 +2,7 @@
 //! convergence, blow-up errors, and validation of every parameter range.
 #![cfg(feature = "preset")]
 
-use softswitch_core::circuit::Presence;
+use softswitch_core::components::body::Presence;
 use softswitch_core::components::{SPOOL, node_slot};
 use softswitch_core::params::{Kind, PARAM_SPECS};
 use softswitch_core::simulate::{Clock, Observer, Sample, simulate, simulate_with};

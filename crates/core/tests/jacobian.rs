@@ -6,8 +6,8 @@
 //! states.
 #![cfg(feature = "preset")]
 
-use softswitch_core::circuit::LoadPath;
 use softswitch_core::components::accumulator::LIFT_BAND;
+use softswitch_core::components::load_path::Route;
 use softswitch_core::components::{MAX_STATES, SPOOL, node_slot};
 use softswitch_core::model::Model;
 use softswitch_core::preset::{apply_overrides, load};
@@ -46,8 +46,7 @@ impl Where {
         Where {
             passive_moving: passive.is_some_and(|(ix, travel)| y.y[ix] > 0.0 && y.y[ix] < travel && y.y[ix + 1] != 0.0),
             relief_open: c.components.relief_valve && ps - p.tank_pressure > p.relief.crack_pressure,
-            check_valve_open: c.components.load_path == LoadPath::CheckValve
-                && ps > p.load_pressure + p.load_line_crack,
+            check_valve_open: c.components.load_path == Route::CheckValve && ps > p.load_pressure + p.load_line_crack,
             accumulator_charged: c.roles.accumulator.is_some_and(|n| {
                 let p0 = p.atmospheric_pressure + p.accumulator.precharge;
                 y.y[node_slot(n)] > p0 * (1.0 - 2.0 * LIFT_BAND)

@@ -14,7 +14,9 @@
 
 use serde::Serialize;
 use serde_json::{Map, Value, json};
-use softswitch_core::circuit::{Components, LoadPath, Presence};
+use softswitch_core::circuit::Components;
+use softswitch_core::components::body::Presence;
+use softswitch_core::components::load_path::Route;
 use softswitch_core::params::{Group, Kind, PARAM_SPECS, spec};
 use softswitch_core::preset::{self, PresetError};
 use softswitch_core::simulate::{Observer, Outcome, Sample, simulate_with};
@@ -159,8 +161,8 @@ pub fn components_json(c: &Components) -> Value {
         Presence::Absent => "absent",
     };
     let load_path = match c.load_path {
-        LoadPath::Valve => "valve",
-        LoadPath::CheckValve => "check-valve",
+        Route::Valve => "valve",
+        Route::CheckValve => "check-valve",
     };
     json!({
         "lock_piston": body(c.lock_piston),

@@ -7,7 +7,35 @@
 //! stays where it is held and adds only its volume.
 
 use super::{Port, Pressures, port_slot};
-use crate::circuit::Presence;
+
+/// Whether a moving body is part of the circuit, and how.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Presence {
+    /// The body moves under its force balance.
+    Free,
+    /// The body is held at this displacement, m (its hardware is there, it does not move).
+    Held(f64),
+    /// The body is not in the circuit: its state stays at zero and it adds no flow.
+    Absent,
+}
+
+impl Presence {
+    /// Whether the body moves.
+    #[inline]
+    pub fn is_free(&self) -> bool {
+        matches!(self, Presence::Free)
+    }
+
+    /// The displacement a held or absent body stays at, or `None` when it moves.
+    #[inline]
+    pub fn hold(&self) -> Option<f64> {
+        match *self {
+            Presence::Free => None,
+            Presence::Held(x) => Some(x),
+            Presence::Absent => Some(0.0),
+        }
+    }
+}
 
 /// What a body is, for names, verdicts and the ledger.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -5,9 +5,8 @@
 //! give at full lift (5.94 / 15.67 mm^2) differ from the tabulated 4.50 / 14.1 mm^2; model-notes
 //! finds the effect well under a percentage point and keeps Eq 2.7.
 
-use super::body::{Body, Dynamics, FlowForce, Kind};
+use super::body::{Body, Dynamics, FlowForce, Kind, Presence};
 use super::{Env, Law, Line, Partials, Port, Pressures, port_slot};
-use crate::circuit::Presence;
 use crate::math;
 use crate::params::CheckValveParams;
 

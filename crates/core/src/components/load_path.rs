@@ -4,9 +4,18 @@
 //! is on ([`super::load_line`]).
 
 use super::{Env, Law, Line, Partials, Port, Pressures, SPOOL, port_slot};
-use crate::circuit::LoadPath as Route;
 use crate::math;
 use crate::orifice;
+
+/// How the switched volume delivers to the load: the route of the load path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Route {
+    /// The 3-way valve's load port in series with the load-line check valve (Eq 2.16).
+    Valve,
+    /// The load-line check valve alone, in place of the valve's load port (Van de Ven's check
+    /// valve control case, section 4.3): the PWM valve only opens and closes the tank path.
+    CheckValve,
+}
 
 /// The load path from the switched volume to the load line.
 #[derive(Clone, Copy, Debug, PartialEq)]

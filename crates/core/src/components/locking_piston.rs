@@ -4,8 +4,7 @@
 //! ([`super::leakage`]).
 
 use super::Port;
-use super::body::{Body, Displacement, Dynamics, Energy, Kind};
-use crate::circuit::Presence;
+use super::body::{Body, Displacement, Dynamics, Energy, Kind, Presence};
 use crate::params::Params;
 
 /// The locking piston between `front` (the switched volume, node index `front_node`) and its

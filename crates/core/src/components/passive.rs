@@ -9,8 +9,7 @@
 //! of Eqs 2.23-2.24 belongs to its sleeve ports, which this chamber does not have).
 
 use super::Port;
-use super::body::{Body, Displacement, Dynamics, Energy, Kind};
-use crate::circuit::Presence;
+use super::body::{Body, Displacement, Dynamics, Energy, Kind, Presence};
 use crate::params::PassiveParams;
 
 /// The passive piston on node `on` (index `node`): Eq 2.25 with the back side at tank,
