@@ -5,7 +5,6 @@
 //! Preset loading, `--set`, validation, sweeps and the web sliders all read this one table.
 
 use crate::error::Error;
-pub use crate::instrument::InstrumentParams;
 
 /// Parameters of one check valve disc (Eqs 2.7, 2.17-2.18, 2.29-2.35), SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -235,6 +234,59 @@ impl LoadLineParams {
     /// Whether every value is its default (then the JSON of the parameters leaves the table out).
     pub fn is_default(&self) -> bool {
         *self == DEFAULT_LOAD_LINE
+    }
+}
+
+/// Parameters of the instrument model ([`crate::instrument`]), SI (preset keys in docs/model.md).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct InstrumentParams {
+    /// Whether the report carries the as-measured figures ([`crate::instrument::AsMeasured`]).
+    pub enabled: bool,
+    /// Acquisition rate f_s, Hz (thesis Appendix, the DAQ code: 10 kHz).
+    pub sample_rate: f64,
+    /// Bandwidth f_c of the pressure transducers (first-order lag), Hz.
+    pub transducer_bandwidth: f64,
+    /// Resolution of a pressure reading (quantisation step), Pa; 0: none.
+    pub transducer_resolution: f64,
+    /// Calibration gain error of the switched-volume transducer (N), fraction (0.01 reads 1 % high).
+    pub switch_transducer_gain_error: f64,
+    /// Calibration gain error of the load transducer (P), fraction.
+    pub load_transducer_gain_error: f64,
+    /// Time constant of the gear meter's response (its gears' inertia), s; 0: none.
+    pub gear_meter_time_constant: f64,
+    /// Flow below which the gear meter reads 0, m^3/s.
+    pub gear_meter_min_flow: f64,
+    /// Time constant of the Coriolis meter's response (its damping), s; 0: none.
+    pub coriolis_time_constant: f64,
+}
+
+/// Default instruments, off (docs/model.md gives each value's source): 10 kHz sampling (the
+/// thesis' DAQ code); the rest our choice, the thesis giving no figure: transducers of 1 kHz
+/// bandwidth read to 10 kPa with no gain error, a gear meter of 10 ms time constant blind below
+/// 1 % of its 7.57 L/min range (Table 3.2), a Coriolis meter damped at 100 ms.
+pub const DEFAULT_INSTRUMENT: InstrumentParams = InstrumentParams {
+    enabled: false,
+    sample_rate: 10e3,
+    transducer_bandwidth: 1e3,
+    transducer_resolution: 10e3,
+    switch_transducer_gain_error: 0.0,
+    load_transducer_gain_error: 0.0,
+    gear_meter_time_constant: 10e-3,
+    gear_meter_min_flow: 0.0757e-3 / 60.0,
+    coriolis_time_constant: 100e-3,
+};
+
+impl Default for InstrumentParams {
+    fn default() -> Self {
+        DEFAULT_INSTRUMENT
+    }
+}
+
+impl InstrumentParams {
+    /// Whether every value is its default (then the JSON of the parameters leaves the table out).
+    pub fn is_default(&self) -> bool {
+        *self == DEFAULT_INSTRUMENT
     }
 }
 
