@@ -504,7 +504,39 @@ fn default_relief() -> ReliefParams {
     DEFAULT_RELIEF
 }
 
-pub use crate::circuit::Circuit;
+/// Which variant of the circuit is simulated (preset key `circuit`); what each is made of and
+/// how it is built: [`crate::circuit`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case", tag = "kind"))]
+pub enum Circuit {
+    /// The soft switch piston moves freely (Figs 2.9, 4.2).
+    SoftSwitch,
+    /// The piston is locked at a displacement below the unlock point (thesis control case).
+    Locked {
+        /// Locked piston displacement, m.
+        displacement: f64,
+    },
+    /// PWM without a soft switch (Fig 4.13): the piston is held at zero.
+    /// Same dynamics as `Locked { displacement: 0.0 }`.
+    NoSoftSwitch,
+    /// PWM with a passive soft switch only: the locking piston held at zero.
+    Passive,
+    /// A passive and a locking soft switch on the same switched volume (Van de Ven, chapter 1).
+    Dual,
+    /// A check valve in place of the valve's load port, no soft switch (section 4.3).
+    CheckValve,
+    /// PWM without soft switch, a relief valve managing the switched volume's pressure spikes:
+    /// the reference of the published energy-loss reductions (chapter 1).
+    Relief,
+    /// Two locking soft switches on the switched volume, each with its own back volume and
+    /// check valves; the second sized by the `switch2_*` keys (the optimiser's finding of a
+    /// second switch for high flows, docs/optimize.md).
+    Twin,
+    /// PWM without soft switch, a gas-charged accumulator on the switched volume absorbing the
+    /// transition spikes (the rig's accumulator of Fig 3.13, moved from the load line).
+    Accumulator,
+}
 
 /// Which solver steps the model (preset key `solver`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
