@@ -321,7 +321,7 @@ fn out_writes_every_file() {
     let (_, again) = softswitch_cli::load_case(&d.join("case.toml"), &[]).expect("case.toml loads");
     let (_, orig) = softswitch_cli::load_case(&root().join("presets/baseline.toml"), &[]).unwrap();
     assert_eq!(again.circuit, orig.circuit);
-    for s in softswitch_core::params::PARAM_SPECS {
+    for s in softswitch_core::keys::PARAM_SPECS {
         let (a, b) = ((s.get)(&again), (s.get)(&orig));
         assert!((a - b).abs() <= 1e-12 * a.abs().max(b.abs()), "{}: {a} vs {b}", s.key);
     }

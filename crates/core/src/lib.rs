@@ -34,6 +34,7 @@ pub mod error;
 pub mod fluid;
 pub mod instrument;
 pub mod jacobian;
+pub mod keys;
 mod math;
 pub mod metrics;
 pub mod model;

@@ -1,8 +1,11 @@
-//! User-facing parameters (SI) of the circuit, with one table that names, scales and bounds them.
+//! User-facing parameters (SI) of the circuit, and the rows that name, scale and bound them.
 //!
 //! Every numeric parameter has a [`ParamSpec`]: its preset key (thesis units in the name, e.g.
 //! `load_pressure_mpa`), the factor to SI, the allowed range in the key's units, and its source.
-//! Preset loading, `--set`, validation, sweeps and the web sliders all read this one table.
+//! Each component declares its own rows in its file; this module, the operating point's, the
+//! numerics' and the run settings'. [`crate::keys`] puts them end to end in the one table
+//! ([`crate::keys::PARAM_SPECS`]) that preset loading, `--set`, validation, sweeps and the web
+//! sliders all read.
 
 use crate::error::Error;
 
@@ -771,51 +774,6 @@ impl Params {
     pub fn lock_close_travel(&self) -> f64 {
         self.lock_open_travel + self.groove_width
     }
-
-    /// Check every value against its range, then the relations between values.
-    pub fn validate(&self) -> Result<(), Error> {
-        let case = Case { params: *self, circuit: Circuit::SoftSwitch, settings: Settings::default() };
-        for spec in PARAM_SPECS.iter().filter(|s| s.group != Group::Run) {
-            spec.check((spec.get)(&case))?;
-        }
-        if self.tank_pressure >= self.load_pressure {
-            return Err(Error::Inconsistent { what: "tank_pressure_kpa must be below load_pressure_mpa" });
-        }
-        if self.pressure_floor >= self.tank_pressure {
-            return Err(Error::Inconsistent { what: "pressure_floor_kpa must be below tank_pressure_kpa" });
-        }
-        if self.pressure_limit <= self.load_pressure {
-            return Err(Error::Inconsistent { what: "pressure_limit_mpa must be above load_pressure_mpa" });
-        }
-        Ok(())
-    }
-}
-
-impl Case {
-    /// Validate parameters, settings and the circuit variant together.
-    pub fn validate(&self) -> Result<(), Error> {
-        self.params.validate()?;
-        for spec in PARAM_SPECS.iter().filter(|s| s.group == Group::Run) {
-            spec.check((spec.get)(self))?;
-        }
-        if self.settings.time_step * 100.0 > self.params.period {
-            return Err(Error::Inconsistent { what: "time_step_s must be at most 1/100 of period_s" });
-        }
-        if let Circuit::Locked { displacement } = self.circuit {
-            if !(displacement >= 0.0 && displacement < self.params.unlock_distance()) {
-                return Err(Error::InvalidParam {
-                    key: "locked_displacement_mm",
-                    value: displacement * 1e3,
-                    min: 0.0,
-                    min_exclusive: false,
-                    max: self.params.unlock_distance() * 1e3,
-                    max_exclusive: true,
-                    unit: "mm (the unlock distance)",
-                });
-            }
-        }
-        Ok(())
-    }
 }
 
 /// Which part of a [`Case`] a parameter belongs to.
@@ -946,11 +904,6 @@ impl ParamSpec {
     }
 }
 
-/// Find the spec of a preset key.
-pub fn spec(key: &str) -> Option<&'static ParamSpec> {
-    PARAM_SPECS.iter().find(|s| s.key == key)
-}
-
 /// A table of numeric preset keys, one row each: key, unit, scale to SI, range (min, max,
 /// whether min is excluded), kind, group, the field it reads and writes, and its description.
 /// Each component's file declares its own (`crate::params::param_specs! { /// doc; pub NAME; rows }`).
@@ -1006,72 +959,4 @@ param_specs! {
     "steady_energy_tolerance", "(fraction)", 1.0, 1e-9, 0.1, false, Real, Run, |c| c.settings.steady_energy_tolerance, "Change of stored energy over one period, fraction of the pump energy, that counts as steady (our choice, docs/simulate.md)";
     "rtol", "(fraction)", 1.0, 1e-8, 1e-3, false, Real, Run, |c| c.settings.rtol, "Relative tolerance of the adaptive solver (solver = \"adaptive\")";
     "atol", "(fraction of scale)", 1.0, 1e-9, 1e-4, false, Real, Run, |c| c.settings.atol, "Absolute tolerance of the adaptive solver, fraction of each component's nominal scale";
-}
-
-/// Every table of numeric preset keys, in the order of [`PARAM_SPECS`]: each component's
-/// rows where its file declares them, and each table after every earlier one, so the FMU's
-/// value references (its `PARAM_VR_BASE` + index) of the earlier keys stay where importers
-/// expect them.
-const PARAM_TABLES: &[&[ParamSpec]] = &[
-    OPERATING,
-    crate::valve::PARAMS,
-    crate::components::load_path::PARAMS,
-    crate::fluid::PARAMS,
-    crate::components::volume::PARAMS,
-    crate::components::locking_piston::BODY_PARAMS,
-    crate::components::leakage::GAP_PARAMS,
-    crate::components::locking_piston::SPRING_PARAMS,
-    crate::components::leakage::LAND_PARAMS,
-    crate::components::lock_port::PARAMS,
-    crate::components::check_valve::PARAMS,
-    crate::components::passive::PARAMS,
-    crate::components::relief::PARAMS,
-    NUMERICS,
-    RUN,
-    crate::components::locking_piston::SECOND_SWITCH_PARAMS,
-    crate::components::accumulator::PARAMS,
-    crate::components::volume::HOSE_PARAMS,
-    crate::components::pump::PARAMS,
-    crate::components::pump_leakage::PARAMS,
-    crate::instrument::PARAMS,
-    crate::components::check_valve::FLOW_FORCE_PARAMS,
-    crate::components::load_line::PARAMS,
-    crate::valve::SPOOL_DRIVE_PARAMS,
-];
-
-/// How many keys the tables hold.
-const PARAM_COUNT: usize = count(PARAM_TABLES);
-
-/// The tables end to end.
-static PARAM_ARRAY: [ParamSpec; PARAM_COUNT] = concat(PARAM_TABLES);
-
-/// The table of every numeric preset key: the components' and the run's tables end to end
-/// (`PARAM_TABLES`, in that order).
-pub static PARAM_SPECS: &[ParamSpec] = &PARAM_ARRAY;
-
-/// The number of rows of `tables`.
-const fn count(tables: &[&[ParamSpec]]) -> usize {
-    let (mut n, mut i) = (0, 0);
-    while i < tables.len() {
-        n += tables[i].len();
-        i += 1;
-    }
-    n
-}
-
-/// `tables` end to end, in their order (`N` is their [`count`]).
-const fn concat<const N: usize>(tables: &[&[ParamSpec]]) -> [ParamSpec; N] {
-    let mut out = [tables[0][0]; N];
-    let (mut k, mut i) = (0, 0);
-    while i < tables.len() {
-        let mut j = 0;
-        while j < tables[i].len() {
-            out[k] = tables[i][j];
-            k += 1;
-            j += 1;
-        }
-        i += 1;
-    }
-    assert!(k == N, "the tables hold another number of keys");
-    out
 }

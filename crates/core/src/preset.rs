@@ -1,7 +1,7 @@
 //! Preset files: TOML parameter sets in the thesis' units, converted to SI once at load.
 //!
 //! Keys carry their unit in the name (`load_pressure_mpa`, `gap_um`, ...; see
-//! [`crate::params::PARAM_SPECS`]). Besides those, a preset may hold `extends = "other.toml"`
+//! [`crate::keys::PARAM_SPECS`]). Besides those, a preset may hold `extends = "other.toml"`
 //! (relative to the preset's folder), `name` (see [`check_name`]), `description`, `circuit` (a
 //! simulated architecture of [`crate::circuit`]), `locked_displacement_mm` (with `circuit =
 //! "locked"` only),
@@ -16,7 +16,8 @@ use std::string::{String, ToString};
 use std::vec::Vec;
 
 use crate::circuit::Architecture;
-use crate::params::{Case, Circuit, Kind, PARAM_SPECS, ParamSpec, Solver, spec};
+use crate::keys::{PARAM_SPECS, spec};
+use crate::params::{Case, Circuit, Kind, ParamSpec, Solver};
 
 /// A loaded preset.
 #[derive(Clone, Debug)]

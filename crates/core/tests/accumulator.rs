@@ -6,7 +6,7 @@
 
 use softswitch_core::components::accumulator::LIFT_BAND;
 use softswitch_core::components::node_slot;
-use softswitch_core::params::spec;
+use softswitch_core::keys::spec;
 use softswitch_core::simulate::{Observer, Sample, simulate, simulate_with};
 use softswitch_core::{Case, Circuit, Settings, Solver, preset};
 use std::path::PathBuf;

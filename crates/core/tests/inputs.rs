@@ -3,7 +3,8 @@
 #![cfg(feature = "preset")]
 
 use softswitch_core::Case;
-use softswitch_core::params::{Kind, PARAM_SPECS, ParamSpec};
+use softswitch_core::keys::PARAM_SPECS;
+use softswitch_core::params::{Kind, ParamSpec};
 use softswitch_core::preset::{to_toml, value_to_si};
 
 /// The next float above `x` (`f64::next_up` is newer than the workspace's rust-version).

@@ -4,7 +4,8 @@
 
 use softswitch_core::components::body::Presence;
 use softswitch_core::components::{SPOOL, node_slot};
-use softswitch_core::params::{Kind, PARAM_SPECS};
+use softswitch_core::keys::PARAM_SPECS;
+use softswitch_core::params::Kind;
 use softswitch_core::simulate::{Clock, Observer, Sample, simulate, simulate_with};
 use softswitch_core::solver::euler;
 use softswitch_core::{Case, Error, Model, Solver, preset};

@@ -30,7 +30,7 @@ fn design_preset_matches_design_params() {
     let d = Params::design();
     let (a, b) = (format!("{p:?}"), format!("{d:?}"));
     // values equal to rounding of the unit conversion
-    for spec in softswitch_core::params::PARAM_SPECS {
+    for spec in softswitch_core::keys::PARAM_SPECS {
         let case_a = softswitch_core::Case { params: p, ..Default::default() };
         let case_b = softswitch_core::Case { params: d, ..Default::default() };
         let (x, y) = ((spec.get)(&case_a), (spec.get)(&case_b));

@@ -1,7 +1,8 @@
 //! Property tests: orifice laws are odd and monotone; random valid parameter sets never panic.
 
 use proptest::prelude::*;
-use softswitch_core::params::{Kind, PARAM_SPECS};
+use softswitch_core::keys::PARAM_SPECS;
+use softswitch_core::params::Kind;
 use softswitch_core::simulate::simulate;
 use softswitch_core::{Case, Circuit, orifice};
 

@@ -6,8 +6,9 @@
 //! softswitch-core --test validity` runs thousands.
 
 use proptest::prelude::*;
+use softswitch_core::keys::PARAM_SPECS;
 use softswitch_core::metrics::unlock_relative;
-use softswitch_core::params::{Group, Kind, PARAM_SPECS, ParamSpec};
+use softswitch_core::params::{Group, Kind, ParamSpec};
 use softswitch_core::simulate::simulate;
 use softswitch_core::validity::{Check, LEDGER_CLOSURE_LIMIT};
 use softswitch_core::valve::Schedule;
@@ -145,7 +146,7 @@ fn a_period_without_positive_pump_work_is_not_valid() {
     // held below tank pressure, pump energy -0.95 J, efficiency -0.0 inside the bounds
     let mut c = Case { circuit: Circuit::Dual, ..Case::default() };
     for (key, v) in [("air_switch_pct", 0.00005), ("passive_stroke_mm", 0.287704877538988)] {
-        let s = softswitch_core::params::spec(key).unwrap();
+        let s = softswitch_core::keys::spec(key).unwrap();
         (s.set)(&mut c, v * s.scale);
     }
     c.settings.max_periods = 6;

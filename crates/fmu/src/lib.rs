@@ -34,8 +34,9 @@ use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 
+use softswitch_core::keys::spec;
 use softswitch_core::model::Model;
-use softswitch_core::params::{Kind, spec};
+use softswitch_core::params::Kind;
 use softswitch_core::simulate::Sample;
 use softswitch_core::solver::adaptive::Options;
 use softswitch_core::solver::adaptive::advance::{self, Stepper};

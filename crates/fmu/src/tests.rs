@@ -64,9 +64,9 @@ fn command_driven_periods_match_the_periodic_run() {
 fn parameters_are_fixed_after_initialization_and_inputs_are_not() {
     let mut inst = Instance::new("test", baseline_like());
     let duty = variables::PARAM_VR_BASE
-        + softswitch_core::params::PARAM_SPECS.iter().position(|s| s.key == "duty").unwrap() as u32;
+        + softswitch_core::keys::PARAM_SPECS.iter().position(|s| s.key == "duty").unwrap() as u32;
     let flow = variables::PARAM_VR_BASE
-        + softswitch_core::params::PARAM_SPECS.iter().position(|s| s.key == "pump_flow_lpm").unwrap() as u32;
+        + softswitch_core::keys::PARAM_SPECS.iter().position(|s| s.key == "pump_flow_lpm").unwrap() as u32;
     inst.set_real(duty, 0.5).unwrap();
     assert_eq!(inst.get_real(duty), Some(0.5));
     assert!(inst.set_real(duty, 1.5).unwrap_err().contains("out of range"));
@@ -528,7 +528,7 @@ fn every_declared_min_and_max_is_accepted() {
     assert!(flow_min.is_some_and(|m| m > 0.0), "pump_flow_lpm's min {flow_min:?}");
     let mut checked = 0;
     for (name, min, max) in ranges {
-        let Some((i, s)) = softswitch_core::params::PARAM_SPECS.iter().enumerate().find(|(_, s)| s.key == name) else {
+        let Some((i, s)) = softswitch_core::keys::PARAM_SPECS.iter().enumerate().find(|(_, s)| s.key == name) else {
             continue;
         };
         let vr = variables::PARAM_VR_BASE + i as u32;

@@ -6,7 +6,8 @@
 use std::fmt::Write as _;
 
 use sha2::{Digest, Sha256};
-use softswitch_core::params::{Group, Kind, PARAM_SPECS, ParamSpec};
+use softswitch_core::keys::PARAM_SPECS;
+use softswitch_core::params::{Group, Kind, ParamSpec};
 use softswitch_core::{Case, Circuit};
 
 /// The FMU's model identifier: the name of its shared library in `binaries/<platform>/`.

@@ -178,7 +178,7 @@ where
     let Some(s) = win.plan.sweeps.first() else { return Ok(()) };
     let (ax, ay) = (&s.axes[0], &s.axes[1]);
     let (nx, ny) = (ax.values.len(), ay.values.len());
-    let unit = |k: &str| softswitch_core::params::spec(k).map_or(String::new(), |p| format!(" ({})", p.unit));
+    let unit = |k: &str| softswitch_core::keys::spec(k).map_or(String::new(), |p| format!(" ({})", p.unit));
     let mut chart = ChartBuilder::on(root)
         .caption(format!("window {}: share of builds covered", win.name), ("sans-serif", 20))
         .margin(12)
@@ -242,7 +242,7 @@ fn share_maps(study: &Study, sc: &Scored, out: &Path) -> Result<()> {
             1 if win.plan.total_points > 1 => {
                 use crate::{Panel, Series};
                 let a = &s.axes[0];
-                let unit = softswitch_core::params::spec(&a.key).map_or("", |p| p.unit);
+                let unit = softswitch_core::keys::spec(&a.key).map_or("", |p| p.unit);
                 let panel = Panel {
                     title: format!("window {}", win.name),
                     x_label: format!("{} ({unit})", a.key),

@@ -26,7 +26,8 @@
 use crate::measured::Measured;
 use crate::optimize::spec::{line_of, number};
 use softswitch_core::Case;
-use softswitch_core::params::{Group, Kind, ParamSpec, spec};
+use softswitch_core::keys::spec;
+use softswitch_core::params::{Group, Kind, ParamSpec};
 use softswitch_core::preset::PresetError;
 use std::path::{Path, PathBuf};
 

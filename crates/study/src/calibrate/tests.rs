@@ -165,7 +165,7 @@ fn calibrate_recovers_known_values_and_the_noise_level() {
     assert_eq!(std::fs::read_to_string(out.join("journal.jsonl")).unwrap(), journal, "the resume made no new run");
     // calibrated.toml is a full preset at the fitted values
     let preset = softswitch_core::preset::load(&out.join("calibrated.toml")).unwrap();
-    let cd = (softswitch_core::params::spec("discharge_coefficient").unwrap().get)(&preset.case);
+    let cd = (softswitch_core::keys::spec("discharge_coefficient").unwrap().get)(&preset.case);
     assert!((cd - cal.fit.x[0]).abs() < 1e-12, "calibrated.toml holds Cd {cd}, the fit {}", cal.fit.x[0]);
 }
 

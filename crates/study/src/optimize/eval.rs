@@ -9,8 +9,8 @@ use crate::sweep::flat::fmt_f64;
 use crate::work::Work;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use softswitch_core::keys::spec;
 use softswitch_core::metrics::unlock_relative;
-use softswitch_core::params::spec;
 use softswitch_core::{Case, Model};
 
 /// The rows (cells) of every window point of one design: `rows[window][point]`.
@@ -185,7 +185,7 @@ pub fn runs_of(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Vec<Case> {
             .map(|u| {
                 let mut c = *design;
                 for (t, &ui) in tolerances.iter().zip(u) {
-                    let Some(ps) = softswitch_core::params::spec(&t.key) else { continue };
+                    let Some(ps) = softswitch_core::keys::spec(&t.key) else { continue };
                     let nominal = crate::sweep::spec::tidy((ps.get)(design) / ps.scale);
                     let x = crate::robust::sample::map(&t.around(nominal), ui);
                     crate::robust::with_value(&mut c, &t.key, Some(nominal), x);

@@ -886,7 +886,7 @@ mod tests {
             assert_eq!(names_solver, problem.solver_chosen, "{optimum}: solver line");
             let best = best.case;
             let start = problem.preset_case;
-            for spec in softswitch_core::params::PARAM_SPECS {
+            for spec in softswitch_core::keys::PARAM_SPECS {
                 let (b, s) = ((spec.get)(&best) / spec.scale, (spec.get)(&start) / spec.scale);
                 match problem.spec.variables.iter().find(|v| v.key == spec.key) {
                     Some(v) => {

@@ -294,8 +294,8 @@ pub fn write_all_until(
             if !quiet {
                 eprintln!("optimize: the best design's wear curve ({} values of {})", w.values.len(), w.key);
             }
-            let nominal = softswitch_core::params::spec(&w.key)
-                .map(|s| crate::sweep::spec::tidy((s.get)(&best_design) / s.scale));
+            let nominal =
+                softswitch_core::keys::spec(&w.key).map(|s| crate::sweep::spec::tidy((s.get)(&best_design) / s.scale));
             let cases: Vec<Case> = w
                 .values
                 .iter()

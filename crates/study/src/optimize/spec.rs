@@ -39,7 +39,8 @@
 use crate::robust::spec::{MAX_DRAWS, Tolerance, Wear, check_key, in_range, parse_tolerances, parse_wear};
 use crate::sweep::spec::{Plan, Source};
 use softswitch_core::Case;
-use softswitch_core::params::{Group, Kind, spec};
+use softswitch_core::keys::spec;
+use softswitch_core::params::{Group, Kind};
 use softswitch_core::preset::{Preset, PresetError, value_to_si};
 
 /// Default evaluation budget.
@@ -664,7 +665,7 @@ pub fn parse_for(
             }
         }
         let Some(ps) = spec(key) else {
-            let hint: Vec<&str> = softswitch_core::params::PARAM_SPECS
+            let hint: Vec<&str> = softswitch_core::keys::PARAM_SPECS
                 .iter()
                 .map(|s| s.key)
                 .filter(|k| key.get(..3).is_some_and(|p| k.starts_with(p)))

@@ -21,7 +21,7 @@ use crate::runner::{Interrupted, Stop};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
-use softswitch_core::params::spec as key_spec;
+use softswitch_core::keys::spec as key_spec;
 use spec::RobustSpec;
 use std::collections::BTreeMap;
 use std::io::Write;

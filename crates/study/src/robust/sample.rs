@@ -2,7 +2,7 @@
 //! key onto its tolerance, all drawn up front so no draw depends on the thread that runs it.
 
 use super::spec::{Dist, Tolerance};
-use softswitch_core::params::PARAM_SPECS;
+use softswitch_core::keys::PARAM_SPECS;
 
 /// Largest Sobol dimension `sobol_burley` 0.5 offers (its crate docs: 256 dimensions).
 pub const MAX_DIMENSION: usize = 256;
@@ -135,7 +135,7 @@ mod tests {
     use super::*;
 
     fn tol(key: &str, dist: Dist) -> Tolerance {
-        let s = softswitch_core::params::spec(key).unwrap();
+        let s = softswitch_core::keys::spec(key).unwrap();
         Tolerance { key: key.into(), unit: s.unit, nominal: 27.3, dist, written: String::new(), share: None }
     }
 

@@ -22,7 +22,8 @@
 
 use crate::optimize::spec::{Window, line_of, number};
 use softswitch_core::Case;
-use softswitch_core::params::{Group, Kind, ParamSpec, spec};
+use softswitch_core::keys::spec;
+use softswitch_core::params::{Group, Kind, ParamSpec};
 use softswitch_core::preset::{PresetError, value_to_si};
 
 /// Default number of builds.
@@ -135,7 +136,7 @@ pub struct RobustSpec {
 }
 
 fn keys_hint(key: &str) -> String {
-    let hint: Vec<&str> = softswitch_core::params::PARAM_SPECS
+    let hint: Vec<&str> = softswitch_core::keys::PARAM_SPECS
         .iter()
         .map(|s| s.key)
         .filter(|k| key.get(..3).is_some_and(|p| k.starts_with(p)))
@@ -381,7 +382,7 @@ pub(crate) fn parse_tolerances(
     if tolerances.is_empty() {
         return Err(err(sec, "", "tolerances".into(), "empty [tolerances] table: give at least one key".into()));
     }
-    let order = |k: &str| softswitch_core::params::PARAM_SPECS.iter().position(|s| s.key == k).unwrap_or(usize::MAX);
+    let order = |k: &str| softswitch_core::keys::PARAM_SPECS.iter().position(|s| s.key == k).unwrap_or(usize::MAX);
     tolerances.sort_by_key(|t| order(&t.key));
 
     Ok(tolerances)

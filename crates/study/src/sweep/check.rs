@@ -124,7 +124,7 @@ fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Ro
     cells.extend([sweep.name.clone(), point.to_string(), kind.name().to_string()]);
     let case = point_case(base, sweep, local).map(|c| with_circuit(&c, base, kind));
     for key in plan.axis_keys() {
-        let v = match (&case, softswitch_core::params::spec(&key)) {
+        let v = match (&case, softswitch_core::keys::spec(&key)) {
             (Ok(c), Some(s)) => fmt_f64(super::spec::tidy((s.get)(c) / s.scale)),
             _ => String::new(),
         };

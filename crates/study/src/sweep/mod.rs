@@ -278,7 +278,7 @@ pub fn prepare(req: &Request) -> anyhow::Result<Plan> {
         if plan.base.iter().any(|b| b.key == k) {
             continue;
         }
-        if let Some(s) = softswitch_core::params::spec(k) {
+        if let Some(s) = softswitch_core::keys::spec(k) {
             plan.base.push(BaseValue { key: k.to_string(), value: spec::tidy((s.get)(base) / s.scale) });
         }
     }

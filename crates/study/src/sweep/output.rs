@@ -82,7 +82,7 @@ pub fn axis_display(plan: &Plan, key: &str) -> (String, Box<dyn Fn(f64) -> f64>)
         "gap_um" => ("piston radial clearance c_p (\u{b5}m)".into(), Box::new(|v| v)),
         "spring_rate_kn_m" => ("spring rate k_s (kN/m)".into(), Box::new(|v| v)),
         _ => {
-            let unit = softswitch_core::params::spec(key).map(|s| s.unit).unwrap_or("");
+            let unit = softswitch_core::keys::spec(key).map(|s| s.unit).unwrap_or("");
             (format!("{key} ({unit})"), Box::new(|v| v))
         }
     }

@@ -16,7 +16,8 @@
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
 use softswitch_core::circuit::Architecture;
-use softswitch_core::params::{Kind, spec};
+use softswitch_core::keys::spec;
+use softswitch_core::params::Kind;
 use softswitch_core::preset::{PresetError, check_key_applies, set_key, value_to_si};
 
 /// One axis: a preset key and its values, in the key's units.
@@ -461,7 +462,7 @@ fn parse_one(
         let needle = format!("\"{key}\"");
         let named = format!("{at} ({key})");
         let Some(ps) = spec(key) else {
-            let hint = softswitch_core::params::PARAM_SPECS
+            let hint = softswitch_core::keys::PARAM_SPECS
                 .iter()
                 .map(|s| s.key)
                 .filter(|k| key.get(..3).is_some_and(|p| k.starts_with(p)))
