@@ -906,7 +906,8 @@ impl ParamSpec {
 
 /// A table of numeric preset keys, one row each: key, unit, scale to SI, range (min, max,
 /// whether min is excluded), kind, group, the field it reads and writes, and its description.
-/// Each component's file declares its own (`crate::params::param_specs! { /// doc; pub NAME; rows }`).
+/// Each component's file declares its own (`crate::params::param_specs! { /// doc; pub NAME; rows }`),
+/// and `PARAM_TABLES` in [`crate::keys`] names it, in the order of the key table.
 macro_rules! param_specs {
     ($(#[$meta:meta])* $vis:vis $name:ident;
      $( $key:literal, $unit:literal, $scale:expr, $min:expr, $max:expr, $excl:expr, $kind:ident, $group:ident,
