@@ -1,11 +1,13 @@
-//! User-facing parameters (SI) of the circuit, with one table that names, scales and bounds them.
+//! User-facing parameters (SI) of the circuit, and the rows that name, scale and bound them.
 //!
 //! Every numeric parameter has a [`ParamSpec`]: its preset key (thesis units in the name, e.g.
 //! `load_pressure_mpa`), the factor to SI, the allowed range in the key's units, and its source.
-//! Preset loading, `--set`, validation, sweeps and the web sliders all read this one table.
+//! Each component declares its own rows in its file; this module, the operating point's, the
+//! numerics' and the run settings'. [`crate::keys`] puts them end to end in the one table
+//! ([`crate::keys::PARAM_SPECS`]) that preset loading, `--set`, validation, sweeps and the web
+//! sliders all read.
 
 use crate::error::Error;
-pub use crate::instrument::InstrumentParams;
 
 /// Parameters of one check valve disc (Eqs 2.7, 2.17-2.18, 2.29-2.35), SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -238,6 +240,59 @@ impl LoadLineParams {
     }
 }
 
+/// Parameters of the instrument model ([`crate::instrument`]), SI (preset keys in docs/model.md).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct InstrumentParams {
+    /// Whether the report carries the as-measured figures ([`crate::instrument::AsMeasured`]).
+    pub enabled: bool,
+    /// Acquisition rate f_s, Hz (thesis Appendix, the DAQ code: 10 kHz).
+    pub sample_rate: f64,
+    /// Bandwidth f_c of the pressure transducers (first-order lag), Hz.
+    pub transducer_bandwidth: f64,
+    /// Resolution of a pressure reading (quantisation step), Pa; 0: none.
+    pub transducer_resolution: f64,
+    /// Calibration gain error of the switched-volume transducer (N), fraction (0.01 reads 1 % high).
+    pub switch_transducer_gain_error: f64,
+    /// Calibration gain error of the load transducer (P), fraction.
+    pub load_transducer_gain_error: f64,
+    /// Time constant of the gear meter's response (its gears' inertia), s; 0: none.
+    pub gear_meter_time_constant: f64,
+    /// Flow below which the gear meter reads 0, m^3/s.
+    pub gear_meter_min_flow: f64,
+    /// Time constant of the Coriolis meter's response (its damping), s; 0: none.
+    pub coriolis_time_constant: f64,
+}
+
+/// Default instruments, off (docs/model.md gives each value's source): 10 kHz sampling (the
+/// thesis' DAQ code); the rest our choice, the thesis giving no figure: transducers of 1 kHz
+/// bandwidth read to 10 kPa with no gain error, a gear meter of 10 ms time constant blind below
+/// 1 % of its 7.57 L/min range (Table 3.2), a Coriolis meter damped at 100 ms.
+pub const DEFAULT_INSTRUMENT: InstrumentParams = InstrumentParams {
+    enabled: false,
+    sample_rate: 10e3,
+    transducer_bandwidth: 1e3,
+    transducer_resolution: 10e3,
+    switch_transducer_gain_error: 0.0,
+    load_transducer_gain_error: 0.0,
+    gear_meter_time_constant: 10e-3,
+    gear_meter_min_flow: 0.0757e-3 / 60.0,
+    coriolis_time_constant: 100e-3,
+};
+
+impl Default for InstrumentParams {
+    fn default() -> Self {
+        DEFAULT_INSTRUMENT
+    }
+}
+
+impl InstrumentParams {
+    /// Whether every value is its default (then the JSON of the parameters leaves the table out).
+    pub fn is_default(&self) -> bool {
+        *self == DEFAULT_INSTRUMENT
+    }
+}
+
 /// Default drive force of the driven spool in either direction, N: our choice, the thesis
 /// gives none (section 3.3.1 names a solenoid valve that springs to load; section 4.2 gives
 /// only its delays and travel times). 50 N is the order of a small direct-acting solenoid's
@@ -452,7 +507,39 @@ fn default_relief() -> ReliefParams {
     DEFAULT_RELIEF
 }
 
-pub use crate::circuit::Circuit;
+/// Which variant of the circuit is simulated (preset key `circuit`); what each is made of and
+/// how it is built: [`crate::circuit`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case", tag = "kind"))]
+pub enum Circuit {
+    /// The soft switch piston moves freely (Figs 2.9, 4.2).
+    SoftSwitch,
+    /// The piston is locked at a displacement below the unlock point (thesis control case).
+    Locked {
+        /// Locked piston displacement, m.
+        displacement: f64,
+    },
+    /// PWM without a soft switch (Fig 4.13): the piston is held at zero.
+    /// Same dynamics as `Locked { displacement: 0.0 }`.
+    NoSoftSwitch,
+    /// PWM with a passive soft switch only: the locking piston held at zero.
+    Passive,
+    /// A passive and a locking soft switch on the same switched volume (Van de Ven, chapter 1).
+    Dual,
+    /// A check valve in place of the valve's load port, no soft switch (section 4.3).
+    CheckValve,
+    /// PWM without soft switch, a relief valve managing the switched volume's pressure spikes:
+    /// the reference of the published energy-loss reductions (chapter 1).
+    Relief,
+    /// Two locking soft switches on the switched volume, each with its own back volume and
+    /// check valves; the second sized by the `switch2_*` keys (the optimiser's finding of a
+    /// second switch for high flows, docs/optimize.md).
+    Twin,
+    /// PWM without soft switch, a gas-charged accumulator on the switched volume absorbing the
+    /// transition spikes (the rig's accumulator of Fig 3.13, moved from the load line).
+    Accumulator,
+}
 
 /// Which solver steps the model (preset key `solver`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -687,51 +774,6 @@ impl Params {
     pub fn lock_close_travel(&self) -> f64 {
         self.lock_open_travel + self.groove_width
     }
-
-    /// Check every value against its range, then the relations between values.
-    pub fn validate(&self) -> Result<(), Error> {
-        let case = Case { params: *self, circuit: Circuit::SoftSwitch, settings: Settings::default() };
-        for spec in PARAM_SPECS.iter().filter(|s| s.group != Group::Run) {
-            spec.check((spec.get)(&case))?;
-        }
-        if self.tank_pressure >= self.load_pressure {
-            return Err(Error::Inconsistent { what: "tank_pressure_kpa must be below load_pressure_mpa" });
-        }
-        if self.pressure_floor >= self.tank_pressure {
-            return Err(Error::Inconsistent { what: "pressure_floor_kpa must be below tank_pressure_kpa" });
-        }
-        if self.pressure_limit <= self.load_pressure {
-            return Err(Error::Inconsistent { what: "pressure_limit_mpa must be above load_pressure_mpa" });
-        }
-        Ok(())
-    }
-}
-
-impl Case {
-    /// Validate parameters, settings and the circuit variant together.
-    pub fn validate(&self) -> Result<(), Error> {
-        self.params.validate()?;
-        for spec in PARAM_SPECS.iter().filter(|s| s.group == Group::Run) {
-            spec.check((spec.get)(self))?;
-        }
-        if self.settings.time_step * 100.0 > self.params.period {
-            return Err(Error::Inconsistent { what: "time_step_s must be at most 1/100 of period_s" });
-        }
-        if let Circuit::Locked { displacement } = self.circuit {
-            if !(displacement >= 0.0 && displacement < self.params.unlock_distance()) {
-                return Err(Error::InvalidParam {
-                    key: "locked_displacement_mm",
-                    value: displacement * 1e3,
-                    min: 0.0,
-                    min_exclusive: false,
-                    max: self.params.unlock_distance() * 1e3,
-                    max_exclusive: true,
-                    unit: "mm (the unlock distance)",
-                });
-            }
-        }
-        Ok(())
-    }
 }
 
 /// Which part of a [`Case`] a parameter belongs to.
@@ -862,14 +904,10 @@ impl ParamSpec {
     }
 }
 
-/// Find the spec of a preset key.
-pub fn spec(key: &str) -> Option<&'static ParamSpec> {
-    PARAM_SPECS.iter().find(|s| s.key == key)
-}
-
 /// A table of numeric preset keys, one row each: key, unit, scale to SI, range (min, max,
 /// whether min is excluded), kind, group, the field it reads and writes, and its description.
-/// Each component's file declares its own (`crate::params::param_specs! { /// doc; pub NAME; rows }`).
+/// Each component's file declares its own (`crate::params::param_specs! { /// doc; pub NAME; rows }`),
+/// and `PARAM_TABLES` in [`crate::keys`] names it, in the order of the key table.
 macro_rules! param_specs {
     ($(#[$meta:meta])* $vis:vis $name:ident;
      $( $key:literal, $unit:literal, $scale:expr, $min:expr, $max:expr, $excl:expr, $kind:ident, $group:ident,
@@ -922,72 +960,4 @@ param_specs! {
     "steady_energy_tolerance", "(fraction)", 1.0, 1e-9, 0.1, false, Real, Run, |c| c.settings.steady_energy_tolerance, "Change of stored energy over one period, fraction of the pump energy, that counts as steady (our choice, docs/simulate.md)";
     "rtol", "(fraction)", 1.0, 1e-8, 1e-3, false, Real, Run, |c| c.settings.rtol, "Relative tolerance of the adaptive solver (solver = \"adaptive\")";
     "atol", "(fraction of scale)", 1.0, 1e-9, 1e-4, false, Real, Run, |c| c.settings.atol, "Absolute tolerance of the adaptive solver, fraction of each component's nominal scale";
-}
-
-/// Every table of numeric preset keys, in the order of [`PARAM_SPECS`]: each component's
-/// rows where its file declares them, and each table after every earlier one, so the FMU's
-/// value references (its `PARAM_VR_BASE` + index) of the earlier keys stay where importers
-/// expect them.
-const PARAM_TABLES: &[&[ParamSpec]] = &[
-    OPERATING,
-    crate::valve::PARAMS,
-    crate::components::load_path::PARAMS,
-    crate::fluid::PARAMS,
-    crate::components::volume::PARAMS,
-    crate::components::locking_piston::BODY_PARAMS,
-    crate::components::leakage::GAP_PARAMS,
-    crate::components::locking_piston::SPRING_PARAMS,
-    crate::components::leakage::LAND_PARAMS,
-    crate::components::lock_port::PARAMS,
-    crate::components::check_valve::PARAMS,
-    crate::components::passive::PARAMS,
-    crate::components::relief::PARAMS,
-    NUMERICS,
-    RUN,
-    crate::components::locking_piston::SECOND_SWITCH_PARAMS,
-    crate::components::accumulator::PARAMS,
-    crate::components::volume::HOSE_PARAMS,
-    crate::components::pump::PARAMS,
-    crate::components::pump_leakage::PARAMS,
-    crate::instrument::PARAMS,
-    crate::components::check_valve::FLOW_FORCE_PARAMS,
-    crate::components::load_line::PARAMS,
-    crate::valve::SPOOL_DRIVE_PARAMS,
-];
-
-/// How many keys the tables hold.
-const PARAM_COUNT: usize = count(PARAM_TABLES);
-
-/// The tables end to end.
-static PARAM_ARRAY: [ParamSpec; PARAM_COUNT] = concat(PARAM_TABLES);
-
-/// The table of every numeric preset key: the components' and the run's tables end to end
-/// (`PARAM_TABLES`, in that order).
-pub static PARAM_SPECS: &[ParamSpec] = &PARAM_ARRAY;
-
-/// The number of rows of `tables`.
-const fn count(tables: &[&[ParamSpec]]) -> usize {
-    let (mut n, mut i) = (0, 0);
-    while i < tables.len() {
-        n += tables[i].len();
-        i += 1;
-    }
-    n
-}
-
-/// `tables` end to end, in their order (`N` is their [`count`]).
-const fn concat<const N: usize>(tables: &[&[ParamSpec]]) -> [ParamSpec; N] {
-    let mut out = [tables[0][0]; N];
-    let (mut k, mut i) = (0, 0);
-    while i < tables.len() {
-        let mut j = 0;
-        while j < tables[i].len() {
-            out[k] = tables[i][j];
-            k += 1;
-            j += 1;
-        }
-        i += 1;
-    }
-    assert!(k == N, "the tables hold another number of keys");
-    out
 }
