@@ -237,7 +237,7 @@ fn compute(run: &Run) -> Fresh {
     let r = &outcome.report;
     let mut counters = json!({
         "solver": case.settings.solver.name(),
-        "period_steps": r.period_steps,
+        "period_steps": r.period.period_steps,
         "steps": r.steps,
         "periods_simulated": r.periods_simulated,
         "steady_state_reached": r.steady_state_reached,

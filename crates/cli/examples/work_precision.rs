@@ -84,7 +84,7 @@ fn measure(case: &Case, name: &str, repeat: usize, reference: &Figures, cfg: &Co
     let mut points = Vec::new();
     let mut push = |solver: &str, setting: String, o: &Outcome, wall: f64, default: bool| {
         let periods = o.report.periods_simulated as f64;
-        let f = Figures::of(&o.report);
+        let f = Figures::of(&o.report.period);
         points.push(Point {
             case: name.to_string(),
             solver: solver.to_string(),

@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use softswitch_core::Case;
-use softswitch_core::metrics::CycleReport;
+use softswitch_core::RunReport;
 use softswitch_core::simulate::{NoObserver, simulate_with};
 use softswitch_core::trace::{TraceRecorder, TraceRow};
 
@@ -59,8 +59,8 @@ impl Args {
 }
 
 /// Names of the proper-operation criteria that failed (empty when none did).
-pub fn failing_criteria(r: &CycleReport) -> Vec<&'static str> {
-    let f = &r.failures;
+pub fn failing_criteria(r: &RunReport) -> Vec<&'static str> {
+    let f = &r.period.failures;
     let mut v = Vec::new();
     if f.early_unlock {
         v.push("early unlock");
@@ -91,7 +91,7 @@ fn pct(x: f64) -> String {
 /// The report as a readable table (thesis units: %, J, MPa, mm, ms).
 pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     let r = &j.report;
-    let l = &r.ledger;
+    let l = &r.period.ledger;
     let mut s = String::new();
     let mut row = |k: &str, v: String| {
         let _ = writeln!(s, "  {k:<38} {v}");
@@ -106,21 +106,21 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     }
     out.push_str(&validity_block(r));
     out.push_str("\nPerformance (last period)\n");
-    row("efficiency (tank-referenced, Eq 4.1)", pct(r.efficiency));
-    row("efficiency (absolute pressures)", pct(r.efficiency_absolute));
-    row("efficiency incl. back-volume flow", pct(r.efficiency_with_back_flow));
-    row("flow duty", pct(r.flow_duty));
-    row("flow duty incl. back-volume flow", pct(r.flow_duty_with_back_flow));
-    row("control valve duty (A_l > 0)", pct(r.control_valve_duty));
-    row("energy to load", format!("{:.4} J", r.energy_load_j));
-    row("energy from pump", format!("{:.4} J", r.energy_pump_j));
-    row("pump volume", format!("{:.4} cm^3", r.volume_pump_m3 * 1e6));
-    row("volume to load (valve)", format!("{:.4} cm^3", r.volume_load_m3 * 1e6));
-    row("volume to load (back check valve)", format!("{:.4} cm^3", r.volume_back_to_load_m3 * 1e6));
+    row("efficiency (tank-referenced, Eq 4.1)", pct(r.period.efficiency));
+    row("efficiency (absolute pressures)", pct(r.period.efficiency_absolute));
+    row("efficiency incl. back-volume flow", pct(r.period.efficiency_with_back_flow));
+    row("flow duty", pct(r.period.flow_duty));
+    row("flow duty incl. back-volume flow", pct(r.period.flow_duty_with_back_flow));
+    row("control valve duty (A_l > 0)", pct(r.period.control_valve_duty));
+    row("energy to load", format!("{:.4} J", r.period.energy_load_j));
+    row("energy from pump", format!("{:.4} J", r.period.energy_pump_j));
+    row("pump volume", format!("{:.4} cm^3", r.period.volume_pump_m3 * 1e6));
+    row("volume to load (valve)", format!("{:.4} cm^3", r.period.volume_load_m3 * 1e6));
+    row("volume to load (back check valve)", format!("{:.4} cm^3", r.period.volume_back_to_load_m3 * 1e6));
     out.push_str(&s);
     s.clear();
 
-    if let Some(ll) = &r.load_line {
+    if let Some(ll) = &r.period.load_line {
         out.push_str("\nLoad line (rig option load_line: accumulator and relief valve)\n");
         let mpa = |p: f64| format!("{:.4} MPa", p * 1e-6);
         let mut row = |k: &str, v: String| {
@@ -134,32 +134,32 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
         s.clear();
     }
 
-    if let Some(m) = &r.as_measured {
+    if let Some(m) = &r.period.as_measured {
         out.push_str("\nAs measured (instrument model, beside the model's)\n");
         let mut row = |k: &str, measured: String, model: String| {
             let _ = writeln!(s, "  {k:<38} {measured:>12}   model {model}");
         };
         let mpa = |p: f64| format!("{:.3} MPa", p * 1e-6);
-        row("efficiency (Eq 4.1 from the readings)", pct(m.efficiency), pct(r.efficiency));
-        row("flow duty (gear / Coriolis)", pct(m.flow_duty), pct(r.flow_duty));
+        row("efficiency (Eq 4.1 from the readings)", pct(m.efficiency), pct(r.period.efficiency));
+        row("flow duty (gear / Coriolis)", pct(m.flow_duty), pct(r.period.flow_duty));
         row("pressure spike after t3 (absolute)", mpa(m.pressure_spike_pa), mpa(m.model_pressure_spike_pa));
-        row("peak P_switch (absolute)", mpa(m.peak_switch_pressure_pa), mpa(r.peak_switch_pressure_pa));
+        row("peak P_switch (absolute)", mpa(m.peak_switch_pressure_pa), mpa(r.period.peak_switch_pressure_pa));
         row(
             "volume to load (gear meter)",
             format!("{:.4} cm^3", m.volume_load_m3 * 1e6),
-            format!("{:.4} cm^3", r.volume_load_m3 * 1e6),
+            format!("{:.4} cm^3", r.period.volume_load_m3 * 1e6),
         );
         row(
             "pump volume (Coriolis meter)",
             format!("{:.4} cm^3", m.volume_pump_m3 * 1e6),
-            format!("{:.4} cm^3", r.volume_pump_m3 * 1e6),
+            format!("{:.4} cm^3", r.period.volume_pump_m3 * 1e6),
         );
         let _ = writeln!(s, "  {:<38} {}", "samples in the period", m.samples);
         out.push_str(&s);
         s.clear();
     }
 
-    if let Some(sp) = &r.spool {
+    if let Some(sp) = &r.period.spool {
         out.push_str("\nDriven spool flow forces (rig option spool_flow_force_coefficient)\n");
         let mut row = |k: &str, v: f64, drive: Option<f64>| {
             let against = drive.map_or(String::new(), |d| format!("   drive {d:.1} N"));
@@ -184,7 +184,7 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     };
     lrow("from pump", l.pump_j);
     // with the load line (rig option) the load relief valve delivers what the valve fed the line
-    lrow(if r.load_line.is_some() { "to load via load relief valve" } else { "to load via valve" }, l.load_j);
+    lrow(if r.period.load_line.is_some() { "to load via load relief valve" } else { "to load via valve" }, l.load_j);
     lrow("to load via back check valve", l.load_via_back_cv_j);
     lrow("valve load path (throttling)", l.valve_load_path_j);
     lrow("valve tank port (throttling)", l.valve_tank_port_j);
@@ -209,15 +209,15 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     let mut row = |k: &str, v: String| {
         let _ = writeln!(s, "  {k:<38} {v}");
     };
-    row("peak P_switch (absolute)", format!("{:.3} MPa", r.peak_switch_pressure_pa * 1e-6));
-    row("peak P_back (absolute)", format!("{:.3} MPa", r.peak_back_pressure_pa * 1e-6));
-    row("max piston displacement", format!("{:.3} mm", r.max_piston_displacement_m * 1e3));
-    let rel = r.unlock_relative_s.map(|d| format!(" ({:+.3} ms from t_off + t_d)", d * 1e3)).unwrap_or_default();
-    row("unlock time (phase)", format!("{}{rel}", ms(r.unlock_time_s)));
-    row("reseat time (phase)", ms(r.reseat_time_s));
-    row("hits stop", if r.hits_stop { "yes".into() } else { "no".into() });
-    row("cavitation steps", r.cavitation_steps.to_string());
-    let ev = &r.valve_events;
+    row("peak P_switch (absolute)", format!("{:.3} MPa", r.period.peak_switch_pressure_pa * 1e-6));
+    row("peak P_back (absolute)", format!("{:.3} MPa", r.period.peak_back_pressure_pa * 1e-6));
+    row("max piston displacement", format!("{:.3} mm", r.period.max_piston_displacement_m * 1e3));
+    let rel = r.period.unlock_relative_s.map(|d| format!(" ({:+.3} ms from t_off + t_d)", d * 1e3)).unwrap_or_default();
+    row("unlock time (phase)", format!("{}{rel}", ms(r.period.unlock_time_s)));
+    row("reseat time (phase)", ms(r.period.reseat_time_s));
+    row("hits stop", if r.period.hits_stop { "yes".into() } else { "no".into() });
+    row("cavitation steps", r.period.cavitation_steps.to_string());
+    let ev = &r.period.valve_events;
     row(
         "valve events t1..t4 (phase)",
         format!(
@@ -230,9 +230,9 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     );
     let fails = failing_criteria(r);
     let verdict = if fails.is_empty() {
-        r.verdict.describe().to_string()
+        r.period.verdict.describe().to_string()
     } else {
-        format!("{} [failing: {}]", r.verdict.describe(), fails.join(", "))
+        format!("{} [failing: {}]", r.period.verdict.describe(), fails.join(", "))
     };
     row("verdict", verdict);
     out.push_str(&s);
@@ -255,7 +255,7 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
     if let Some(e) = r.euler_step_error {
         row("Euler step error estimate", format!("{:.3} pp", e * 100.0));
     }
-    row("steps (run / last period)", format!("{} / {}", r.steps, r.period_steps));
+    row("steps (run / last period)", format!("{} / {}", r.steps, r.period.period_steps));
     row("wall time", format!("{:.3} s", j.wall_time_s));
     if show_stats {
         let st = &j.stats;
@@ -278,7 +278,7 @@ fn state_component_name(c: softswitch_core::state::StateComponent) -> String {
 
 /// The validity verdict as printed at the top of the table: nothing for a valid report, else a
 /// block that says the figures must not be used, with each failed check.
-pub fn validity_block(r: &CycleReport) -> String {
+pub fn validity_block(r: &RunReport) -> String {
     if r.valid {
         return "\nValidity: all checks passed (docs/simulate.md)\n".to_string();
     }
@@ -390,12 +390,12 @@ pub fn valve_panels(rows: &[TraceRow], period_s: f64) -> Vec<Panel> {
 /// flow when it has a relief valve (the architectures of chapter 1).
 pub fn piston_panels(
     rows: &[TraceRow],
-    report: &CycleReport,
+    report: &RunReport,
     unlock_distance_m: f64,
     components: &softswitch_core::circuit::Components,
 ) -> Vec<Panel> {
     let x = |r: &TraceRow| r.phase * 1e3;
-    let ev = &report.valve_events;
+    let ev = &report.period.valve_events;
     let markers: Vec<(f64, String)> =
         [(ev.tank_close_s, "t1"), (ev.load_open_s, "t2"), (ev.load_close_s, "t3"), (ev.tank_open_s, "t4")]
             .iter()
@@ -404,8 +404,8 @@ pub fn piston_panels(
     let piston_markers: Vec<(f64, String)> = markers
         .iter()
         .cloned()
-        .chain(report.unlock_time_s.map(|t| (t * 1e3, "unlock".to_string())))
-        .chain(report.reseat_time_s.map(|t| (t * 1e3, "reseat".to_string())))
+        .chain(report.period.unlock_time_s.map(|t| (t * 1e3, "unlock".to_string())))
+        .chain(report.period.reseat_time_s.map(|t| (t * 1e3, "reseat".to_string())))
         .collect();
     let x_label = "time in period (ms)".to_string();
     let mut disp = vec![Series {
@@ -430,7 +430,7 @@ pub fn piston_panels(
     }
     let mut panels = vec![
         Panel {
-            title: if report.verdict == softswitch_core::Verdict::NotApplicable {
+            title: if report.period.verdict == softswitch_core::Verdict::NotApplicable {
                 "Soft switch piston (held by the circuit variant)".into()
             } else {
                 "Soft switch piston".into()
@@ -584,8 +584,8 @@ pub fn write_outputs(dir: &Path, doc: &JsonReport, case: &Case, rows: &[TraceRow
     let title = format!(
         "{}: soft switch over the last period (efficiency {:.1} %, {})",
         doc.preset,
-        doc.report.efficiency * 100.0,
-        doc.report.verdict.name()
+        doc.report.period.efficiency * 100.0,
+        doc.report.period.verdict.name()
     );
     save_panels(
         &dir.join("piston"),
@@ -659,14 +659,14 @@ mod tests {
         let r = &run().1.report;
         // Full precision: the printed token parses (correctly rounded) back to the same bits.
         for (k, x) in [
-            ("efficiency", r.efficiency),
-            ("energy_pump_j", r.energy_pump_j),
-            ("peak_switch_pressure_pa", r.peak_switch_pressure_pa),
+            ("efficiency", r.period.efficiency),
+            ("energy_pump_j", r.period.energy_pump_j),
+            ("peak_switch_pressure_pa", r.period.peak_switch_pressure_pa),
         ] {
             let back: f64 = token(&text, k).parse().unwrap();
             assert_eq!(back.to_bits(), x.to_bits(), "{k}: {} vs {x:?}", token(&text, k));
         }
-        assert_eq!(v["verdict"], r.verdict.name());
+        assert_eq!(v["verdict"], r.period.verdict.name());
         assert_eq!(v["wall_time_s"].as_f64(), Some(0.125));
         assert_eq!(v["steps"].as_u64(), Some(r.steps));
         assert_eq!(v["overrides"][0], "duty=0.6");
@@ -675,8 +675,8 @@ mod tests {
     #[test]
     fn no_unlock_is_null() {
         let mut d = doc();
-        d.report.unlock_time_s = None;
-        d.report.unlock_relative_s = None;
+        d.report.period.unlock_time_s = None;
+        d.report.period.unlock_relative_s = None;
         let v: serde_json::Value = serde_json::from_str(&d.to_json().unwrap()).unwrap();
         assert!(v["unlock_time_s"].is_null());
         assert!(format_table(&d, false).contains("unlock time (phase)                    none"));
@@ -688,19 +688,19 @@ mod tests {
         let r = &d.report;
         let t = format_table(&d, false);
         for want in [
-            format!("{:.2} %", r.efficiency * 100.0),
-            format!("{:.2} %", r.efficiency_absolute * 100.0),
-            format!("{:.3} MPa", r.peak_switch_pressure_pa * 1e-6),
-            format!("{:.3} MPa", r.peak_back_pressure_pa * 1e-6),
-            format!("{:.3} mm", r.max_piston_displacement_m * 1e3),
-            format!("{:.6} J", r.ledger.closure_error_j),
-            format!("{} / {}", r.steps, r.period_steps),
-            r.verdict.describe().to_string(),
+            format!("{:.2} %", r.period.efficiency * 100.0),
+            format!("{:.2} %", r.period.efficiency_absolute * 100.0),
+            format!("{:.3} MPa", r.period.peak_switch_pressure_pa * 1e-6),
+            format!("{:.3} MPa", r.period.peak_back_pressure_pa * 1e-6),
+            format!("{:.3} mm", r.period.max_piston_displacement_m * 1e3),
+            format!("{:.6} J", r.period.ledger.closure_error_j),
+            format!("{} / {}", r.steps, r.period.period_steps),
+            r.period.verdict.describe().to_string(),
             "overrides: duty=0.6".to_string(),
         ] {
             assert!(t.contains(&want), "table lacks {want:?}:\n{t}");
         }
-        if let Some(u) = r.unlock_time_s {
+        if let Some(u) = r.period.unlock_time_s {
             assert!(t.contains(&format!("{:.3} ms", u * 1e3)));
         }
         assert!(!t.contains("rhs evaluations"), "stats only with --stats");
@@ -710,9 +710,9 @@ mod tests {
     #[test]
     fn table_names_failing_criteria() {
         let mut d = doc();
-        d.report.verdict = Verdict::EarlyUnlock;
-        d.report.failures.early_unlock = true;
-        d.report.failures.no_reseat = true;
+        d.report.period.verdict = Verdict::EarlyUnlock;
+        d.report.period.failures.early_unlock = true;
+        d.report.period.failures.no_reseat = true;
         let t = format_table(&d, false);
         assert!(
             t.contains("early unlock (before the spool starts moving toward tank) [failing: early unlock, no reseat]"),

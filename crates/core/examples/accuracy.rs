@@ -73,7 +73,7 @@ fn main() {
         }
         let out = adaptive::simulate_with(&case, &opts, &mut NoObserver).unwrap();
         let wall = t0.elapsed().as_secs_f64();
-        let f = Figures::of(&out.report);
+        let f = Figures::of(&out.report.period);
         let d = Deviation::of(&f, &reference);
         let periods = out.report.periods_simulated as f64;
         let ok = d.within_bar();

@@ -66,12 +66,12 @@ fn main() {
     let mut h = Hist { last_t: 0.0, bins: [0; 12], by_phase: [0; 30], period: 0, window, show_period: 1 };
     let out = adaptive::simulate_with(&case, &o, &mut h).unwrap();
     println!("{:?}", out.stats);
-    println!("periods {} period_steps {}", out.report.periods_simulated, out.report.period_steps);
+    println!("periods {} period_steps {}", out.report.periods_simulated, out.report.period.period_steps);
     println!("last period steps by -log10(h): {:?}", h.bins);
     println!("last period steps by phase (T/30 bins): {:?}", h.by_phase);
-    println!("{:?}", out.report.valve_events);
+    println!("{:?}", out.report.period.valve_events);
     println!(
         "unlock {:?} reseat {:?} eff {}",
-        out.report.unlock_time_s, out.report.reseat_time_s, out.report.efficiency
+        out.report.period.unlock_time_s, out.report.period.reseat_time_s, out.report.period.efficiency
     );
 }

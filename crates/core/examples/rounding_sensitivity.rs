@@ -33,7 +33,7 @@ fn run(case: &Case) -> Option<(f64, u32)> {
         Solver::Euler => simulate_euler_checked(case, &mut NoObserver, false),
         Solver::Adaptive => simulate_with(case, &mut NoObserver),
     };
-    out.ok().map(|o| (o.report.efficiency, o.report.periods_simulated))
+    out.ok().map(|o| (o.report.period.efficiency, o.report.periods_simulated))
 }
 
 fn main() {

@@ -4,7 +4,7 @@
 //! Issue 12 uses it to show why a cold start needs two periods (docs/profile.md).
 //!
 //! `cargo run --release -p softswitch-core --features preset --example steady_periods -- baseline`
-use softswitch_core::metrics::CycleReport;
+use softswitch_core::RunReport;
 use softswitch_core::params::Solver;
 use softswitch_core::preset::load;
 use softswitch_core::simulate::{Observer, Sample, simulate_with};
@@ -15,9 +15,9 @@ struct Periods(Vec<(f64, String, f64, f64)>);
 
 impl Observer for Periods {
     fn observe(&mut self, _s: &Sample) {}
-    fn period_done(&mut self, _period: u32, r: &CycleReport) {
+    fn period_done(&mut self, _period: u32, r: &RunReport) {
         let s = &r.steady_state;
-        self.0.push((s.state.value, format!("{:?}", s.state_component), s.stored_energy.value, r.efficiency));
+        self.0.push((s.state.value, format!("{:?}", s.state_component), s.stored_energy.value, r.period.efficiency));
     }
 }
 

@@ -80,7 +80,7 @@ impl InstrumentParams {
 pub struct AsMeasured {
     /// Eq 4.1 from the readings, pressures from the tank line: mean load-pressure reading times
     /// the gear meter's volume over the mean Coriolis reading times the integral of the
-    /// switched-pressure reading (fraction, like [`crate::CycleReport::efficiency`]).
+    /// switched-pressure reading (fraction, like [`crate::PeriodReport::efficiency`]).
     pub efficiency: f64,
     /// Gear meter volume over Coriolis volume, per period.
     pub flow_duty: f64,

@@ -13,14 +13,15 @@
 //!   ([`circuit`]) is a list of their instances built from the parameters.
 //! - [`model::Model`] loops over the list for areas, flows, the right-hand side and its Jacobian.
 //! - [`solver::euler`] is the thesis' explicit Euler scheme; [`simulate`] runs it period after
-//!   period to cyclic steady state; [`metrics`] reports one period.
+//!   period to cyclic steady state; [`metrics`] measures one period ([`PeriodReport`]), [`steady`]
+//!   and [`validity`] judge it, and [`report::RunReport`] holds the figures with the judgements.
 //!
 //! ```
 //! use softswitch_core::{Case, simulate::simulate};
 //! let mut case = Case::default(); // the design model, soft switch active
 //! case.settings.max_periods = 2;  // keep the doctest short
 //! let outcome = simulate(&case).unwrap();
-//! assert!(outcome.report.efficiency > 0.0 && outcome.report.efficiency < 1.0);
+//! assert!(outcome.report.period.efficiency > 0.0 && outcome.report.period.efficiency < 1.0);
 //! ```
 //!
 //! The crate is `no_std` without the default `std` feature; all transcendental math goes through
@@ -42,6 +43,7 @@ pub mod params;
 pub mod periodic;
 #[cfg(feature = "preset")]
 pub mod preset;
+pub mod report;
 pub mod simulate;
 pub mod solver;
 pub mod state;
@@ -52,7 +54,8 @@ pub mod validity;
 pub mod valve;
 
 pub use error::Error;
-pub use metrics::{CycleReport, Ledger, Verdict};
+pub use metrics::{Ledger, PeriodReport, Verdict};
 pub use model::Model;
 pub use params::{Case, CheckValveParams, Circuit, Params, Settings, Solver};
+pub use report::RunReport;
 pub use state::State;

@@ -10,6 +10,14 @@
 //! wasm32 intrinsic is not stable in `core`): the same bits, only slower. The web build uses `std`.
 //! The model never calls float methods for these directly.
 
+/// Whether `value` is above `limit` or not a number (a NaN never passes a check): the
+/// comparison of every check ([`crate::validity`]) and of the steady-state test's worst change
+/// ([`crate::steady`]), here so that neither of the two imports the other for it.
+#[inline]
+pub fn exceeds(value: f64, limit: f64) -> bool {
+    !matches!(value.partial_cmp(&limit), Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal))
+}
+
 /// Square root (correctly rounded, hardware instruction).
 #[inline(always)]
 pub fn sqrt(x: f64) -> f64 {

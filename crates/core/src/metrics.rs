@@ -5,8 +5,6 @@ use crate::components::{AnyShape, LINES, Line, MAX_RESTRICTIONS, PORTS, Port, Pr
 use crate::instrument::{AsMeasured, InstrumentTrack, Meters, Signals};
 use crate::model::{Eval, Model, PerNode};
 use crate::state::State;
-use crate::steady::SteadyState;
-use crate::validity::Warnings;
 use crate::valve::{Schedule, SpoolMotion};
 
 /// Energy per period by mechanism, J. Pressures are measured from the tank line (model-notes),
@@ -156,10 +154,18 @@ pub struct ValveEvents {
     pub tank_open_s: Option<f64>,
 }
 
-/// Everything reported for one period (the last one of a run).
+/// The figures of one period, as the [`PeriodAccumulator`] measures them: a leaf, judged by
+/// [`crate::steady`] (is the run steady?) and [`crate::validity`] (may the result be used?) and
+/// wrapped with their judgements in [`crate::report::RunReport`].
+///
+/// The rule for what belongs here: a figure is a period figure when it is measured or judged
+/// from the steps of this one period alone (energies, volumes, duties, peaks, the valve events,
+/// the proper-operation verdict of thesis section 4.1, which criteria failed, the period's step
+/// count, the rig options' figure groups). What needs more than the period (the previous period
+/// or the start state for steady state, the whole run's counters, the solver's step check, the
+/// validity limits) is the run's and lives in [`crate::report::RunReport`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
-pub struct CycleReport {
+pub struct PeriodReport {
     /// Eq 4.1 with tank-referenced pressures: load-path energy over pump energy.
     pub efficiency: f64,
     /// Eq 4.1 with absolute pressures.
@@ -216,43 +222,22 @@ pub struct CycleReport {
     /// Integral of |Q_lock|^3 dt over the period, m^9/s^2: the loss in an internal port of area
     /// A is rho/2 * this / (Cd A)^2 (Fig 3.7 post-processing).
     pub lock_flow_cubed_integral: f64,
-    /// Periods simulated in the run.
-    pub periods_simulated: u32,
-    /// Whether the run reached cyclic steady state before the period cap (every criterion of
-    /// [`Self::steady_state`] held).
-    pub steady_state_reached: bool,
-    /// The steady-state test of this period: each criterion's change, tolerance and verdict.
-    pub steady_state: SteadyState,
-    /// Whether every validity check passed ([`crate::validity`]): a report that is not valid
-    /// must not be used as a result.
-    pub valid: bool,
-    /// The validity checks that failed.
-    pub warnings: Warnings,
-    /// The thesis solver's estimated error of efficiency and flow duty (the larger), from its
-    /// step check, a rerun at twice the step (None for the adaptive solver).
-    pub euler_step_error: Option<f64>,
     /// Steps in the reported period.
     pub period_steps: u64,
-    /// Steps in the whole run.
-    pub steps: u64,
     /// The second locking soft switch's own criteria (circuit `twin`; `None` otherwise). The
     /// fields above (unlock, reseat, stop, failures) are the first switch's, and `verdict` is
     /// the circuit's ([`circuit_verdict`]). In the JSON report of a twin only (left out when
     /// `None`, so every other circuit's JSON keeps its fields); not in the sweep rows, whose
     /// columns are the same for every circuit.
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub second_switch: Option<SwitchReport>,
     /// The period as the rig's instruments report it (rig option `instrument`,
     /// [`crate::instrument`]; `None`, and left out of the JSON, when off).
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub as_measured: Option<AsMeasured>,
     /// The load line over the period (rig option `load_line`; `None`, and left out of the JSON,
     /// when off).
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub load_line: Option<LoadLineReport>,
     /// The driven spool's flow forces over the period (rig option
     /// `spool_flow_force_coefficient` > 0; `None`, and left out of the JSON, when off).
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub spool: Option<SpoolReport>,
 }
 
@@ -1045,8 +1030,8 @@ impl PeriodAccumulator {
         }
     }
 
-    /// Close the period at state `y` and build its report (run-level fields left at zero).
-    pub fn finish(&self, model: &Model, y: &State) -> CycleReport {
+    /// Close the period at state `y` and build its figures.
+    pub fn finish(&self, model: &Model, y: &State) -> PeriodReport {
         let c = &model.c;
         let mut l = self.ledger;
         for line in Line::ALL {
@@ -1080,7 +1065,7 @@ impl PeriodAccumulator {
         let reseat = first.reseat_time_s;
         let hit_stop = first.hits_stop;
         let back = c.roles.back.map_or(0.0, |b| self.peaks[b]);
-        CycleReport {
+        PeriodReport {
             efficiency: ratio(l.load_j, l.pump_j),
             efficiency_absolute: ratio(self.load_abs, self.pump_abs),
             efficiency_with_back_flow: ratio(l.load_j + l.load_via_back_cv_j, l.pump_j),
@@ -1108,14 +1093,7 @@ impl PeriodAccumulator {
             failures,
             valve_events: self.events,
             lock_flow_cubed_integral: self.lock_cubed,
-            periods_simulated: 0,
-            steady_state_reached: false,
-            steady_state: SteadyState::default(),
-            valid: false,
-            warnings: Warnings::default(),
-            euler_step_error: None,
             period_steps: self.steps,
-            steps: 0,
             second_switch: judged[1],
             as_measured: self.instrument.map(|t| t.figures()),
             load_line: self.load_line.map(|t| LoadLineReport {
@@ -1142,7 +1120,7 @@ pub fn unlock_relative(s: &Schedule, phase: f64) -> f64 {
 }
 
 /// Energy lost in an internal piston port of area `area` (Fig 3.7): rho/2 * int |Q|^3 / (Cd A)^2.
-pub fn internal_port_loss(report: &CycleReport, density: f64, cd: f64, area: f64) -> f64 {
+pub fn internal_port_loss(report: &PeriodReport, density: f64, cd: f64, area: f64) -> f64 {
     let cda = cd * area;
     0.5 * density * report.lock_flow_cubed_integral / (cda * cda)
 }

@@ -1,16 +1,21 @@
 //! The period driver both solvers share: a solver marches through one period at a time
-//! ([`PeriodStepper`]), and [`run_periods`] closes each period (its report, the steady-state test
-//! of [`steady::judge`], the observer's callback, the cap on periods) until the run ends.
+//! ([`PeriodStepper`]), and [`run_periods`] closes each period (its figures, the steady-state test
+//! of [`steady::judge`], the observer's callback, the cap on periods) until the run ends; then
+//! [`Finished::into_outcome`] applies the validity checks of [`validity::assess`]. Each stage
+//! builds its own part once: the accumulator the [`PeriodReport`], [`steady`] the
+//! [`crate::steady::SteadyState`], [`validity`] the warnings, and this module the
+//! [`RunReport`] that holds them.
 //!
 //! The solvers import this module and nothing of [`crate::simulate`], which picks a solver and
 //! runs it: there is no import cycle between the entry points and the solvers.
 
 use crate::error::Error;
-use crate::metrics::{CycleReport, PeriodAccumulator};
+use crate::metrics::{PeriodAccumulator, PeriodReport};
 use crate::model::{Eval, Model};
+use crate::report::RunReport;
 use crate::state::State;
 use crate::steady;
-use crate::validity::{self, SolverEvidence};
+use crate::validity::{self, SolverEvidence, Warnings};
 
 /// One step as seen by an [`Observer`].
 #[derive(Clone, Copy, Debug)]
@@ -35,8 +40,9 @@ pub struct Sample<'a> {
 pub trait Observer {
     /// Called after each step.
     fn observe(&mut self, sample: &Sample);
-    /// Called when a period ends, with its report (steady-state fields filled in, validity not).
-    fn period_done(&mut self, _period: u32, _report: &CycleReport) {}
+    /// Called when a period ends, with the run's report as it stands: that period's figures and
+    /// steady-state test; validity not checked yet (`valid` false, no warnings).
+    fn period_done(&mut self, _period: u32, _report: &RunReport) {}
     /// For variable-step solvers: the interval, s, at which this observer wants samples. With
     /// `Some(dt)` the adaptive solver calls [`Observer::observe`] at every multiple of `dt`
     /// (interpolating its steps) instead of at its own steps; the thesis solver ignores it.
@@ -66,10 +72,10 @@ impl Observer for NoObserver {
 /// The result of a run: the last period's report and the work done.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome {
-    /// Report of the last simulated period.
-    pub report: CycleReport,
-    /// The previous period's report (for convergence checks).
-    pub previous: Option<CycleReport>,
+    /// The run's report: its last period's figures and the judgements of them.
+    pub report: RunReport,
+    /// The figures of the period before the last (for convergence checks).
+    pub previous: Option<PeriodReport>,
     /// Work counters.
     pub stats: SolveStats,
     /// State at the end of the run.
@@ -133,29 +139,36 @@ pub fn run_periods<S: PeriodStepper, O: Observer>(
 /// observer's period callback and the cap on periods.
 struct Periods<'m> {
     model: &'m Model,
-    previous: Option<CycleReport>,
+    previous: Option<PeriodReport>,
     start: State,
     period: u32,
 }
 
 /// The last period of a run, as [`run_periods`] returns it.
 pub struct Finished {
-    /// Its report (steady-state fields filled in, validity not yet).
-    pub report: CycleReport,
-    /// The report of the period before it.
-    pub previous: Option<CycleReport>,
+    /// The run's report on it (validity not checked yet: `valid` false, no warnings).
+    pub report: RunReport,
+    /// The figures of the period before it.
+    pub previous: Option<PeriodReport>,
     /// The state it started from.
     pub start: State,
 }
 
 impl Finished {
-    /// The run's outcome, with the validity checks of [`validity::assess`] applied.
+    /// The run's outcome, with the validity checks of [`validity::assess`] applied: the
+    /// period's figures snapped to their bounds ([`validity::snap_to_bounds`]), the warnings
+    /// and the solver's evidence in the report.
     pub fn into_outcome(self, model: &Model, evidence: &SolverEvidence, stats: SolveStats, end: State) -> Outcome {
-        let mut report = self.report;
-        report.euler_step_error = evidence.euler_step_error;
-        validity::snap_to_bounds(&mut report);
-        report.warnings = validity::assess(model, &report, evidence);
-        report.valid = report.warnings.is_empty();
+        let mut period = self.report.period;
+        validity::snap_to_bounds(&mut period);
+        let warnings = validity::assess(model, &period, &self.report.steady_state, evidence);
+        let report = RunReport {
+            period,
+            valid: warnings.is_empty(),
+            warnings,
+            euler_step_error: evidence.euler_step_error,
+            ..self.report
+        };
         Outcome { report, previous: self.previous, stats, final_state: end }
     }
 }
@@ -172,26 +185,34 @@ impl<'m> Periods<'m> {
     }
 
     /// Close the current period, which ended at state `end` after `total_steps` steps of the
-    /// run: judge steady state, show the report to `obs`; the last period if the run ends here
-    /// (steady, or at the cap).
+    /// run and measured `period`: judge steady state, show the run's report to `obs`; the last
+    /// period if the run ends here (steady, or at the cap).
     pub fn close<O: Observer>(
         &mut self,
-        mut rep: CycleReport,
+        period: PeriodReport,
         end: &State,
         total_steps: u64,
         obs: &mut O,
     ) -> Option<Finished> {
         let settings = &self.model.case.settings;
-        rep.periods_simulated = self.period + 1;
-        rep.steps = total_steps;
-        rep.steady_state = steady::judge(self.model, settings, &self.start, end, &rep, self.previous.as_ref());
-        rep.steady_state_reached = rep.steady_state.holds();
-        obs.period_done(self.period, &rep);
+        let steady_state = steady::judge(self.model, settings, &self.start, end, &period, self.previous.as_ref());
+        let report = RunReport {
+            period,
+            periods_simulated: self.period + 1,
+            steady_state_reached: steady_state.holds(),
+            steady_state,
+            // checked once, when the run ends (Finished::into_outcome)
+            valid: false,
+            warnings: Warnings::default(),
+            euler_step_error: None,
+            steps: total_steps,
+        };
+        obs.period_done(self.period, &report);
         self.period += 1;
-        if rep.steady_state_reached || self.period >= settings.max_periods {
-            return Some(Finished { report: rep, previous: self.previous, start: self.start });
+        if report.steady_state_reached || self.period >= settings.max_periods {
+            return Some(Finished { report, previous: self.previous, start: self.start });
         }
-        self.previous = Some(rep);
+        self.previous = Some(period);
         self.start = *end;
         None
     }

@@ -2,7 +2,7 @@
 //! figures (docs/simulate.md): a run whose pressures keep climbing while its efficiency sits
 //! still is not steady.
 
-use crate::metrics::CycleReport;
+use crate::metrics::PeriodReport;
 use crate::model::Model;
 use crate::params::Settings;
 use crate::state::{State, StateComponent};
@@ -50,15 +50,15 @@ impl SteadyState {
     }
 }
 
-/// Judge the period that ran from state `start` to state `end` and was reported as `report`,
-/// with `previous` the period before it (None for the first period, which is never steady).
+/// Judge the period that ran from state `start` to state `end` and measured `report`, with
+/// `previous` the period before it (None for the first period, which is never steady).
 pub fn judge(
     model: &Model,
     settings: &Settings,
     start: &State,
     end: &State,
-    report: &CycleReport,
-    previous: Option<&CycleReport>,
+    report: &PeriodReport,
+    previous: Option<&PeriodReport>,
 ) -> SteadyState {
     let scales = model.nominal_scales();
     let names = model.state_names();
@@ -66,7 +66,7 @@ pub fn judge(
     for ((k, (x0, x1)), s) in names.into_iter().zip(start.as_slice().iter().zip(end.as_slice())).zip(scales) {
         let d = libm::fabs(x1 - x0) / s;
         // a NaN change is the worst there is
-        if crate::validity::exceeds(d, worst.0) {
+        if crate::math::exceeds(d, worst.0) {
             worst = (d, k);
         }
     }
@@ -78,7 +78,7 @@ pub fn judge(
     } else {
         f64::INFINITY
     };
-    let change = |f: fn(&CycleReport) -> f64| previous.map_or(f64::INFINITY, |p| libm::fabs(f(report) - f(p)));
+    let change = |f: fn(&PeriodReport) -> f64| previous.map_or(f64::INFINITY, |p| libm::fabs(f(report) - f(p)));
     SteadyState {
         state: Criterion::new(worst.0, settings.steady_state_tolerance),
         state_component: worst.1,

@@ -349,7 +349,7 @@ impl Observer for TraceRecorder {
         Some(self.interval)
     }
 
-    fn period_done(&mut self, _period: u32, _report: &crate::metrics::CycleReport) {
+    fn period_done(&mut self, _period: u32, _report: &crate::report::RunReport) {
         self.periods.push_back(core::mem::take(&mut self.current));
         while self.periods.len() > self.keep {
             self.periods.pop_front();

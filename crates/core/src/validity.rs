@@ -1,9 +1,13 @@
-//! Validity checks on a finished report: a figure that fails one is flagged, never passed off
-//! as a trusted result. Each check, its threshold and the reason for it are in docs/simulate.md.
+//! Validity checks on the last period of a finished run: a figure that fails one is flagged,
+//! never passed off as a trusted result. Each check, its threshold and the reason for it are in
+//! docs/simulate.md.
 
-use crate::metrics::CycleReport;
+use crate::metrics::PeriodReport;
 use crate::model::Model;
 use crate::params::{DEFAULT_ATOL, DEFAULT_RTOL};
+use crate::steady::SteadyState;
+
+pub use crate::math::exceeds;
 
 /// Largest closure error of the energy ledger, as a fraction of the pump energy, that a valid
 /// report may have. The thesis Euler solver at 1 us closes within 1e-4 on every preset and the
@@ -192,11 +196,6 @@ pub struct SolverEvidence {
     pub euler_step_error: Option<f64>,
 }
 
-/// Whether `value` is above `limit` or not a number (a NaN never passes a check).
-pub fn exceeds(value: f64, limit: f64) -> bool {
-    !matches!(value.partial_cmp(&limit), Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal))
-}
-
 /// Smallest tolerance of the bounds checks, as a fraction: a few hundred ulps of 1, the round-off
 /// of energies summed over a period's steps when nothing (or everything) is delivered.
 pub const BOUNDS_ROUND_OFF: f64 = 256.0 * f64::EPSILON;
@@ -205,7 +204,7 @@ pub const BOUNDS_ROUND_OFF: f64 = 256.0 * f64::EPSILON;
 /// error (a figure cannot be resolved more finely than the energies it is made of add up), at
 /// least [`BOUNDS_ROUND_OFF`] and at most [`LEDGER_CLOSURE_LIMIT`] (past that the ledger check
 /// fails anyway).
-pub fn bounds_tolerance(r: &CycleReport) -> f64 {
+pub fn bounds_tolerance(r: &PeriodReport) -> f64 {
     let closure = libm::fabs(r.closure_error_fraction);
     if closure.is_finite() { closure.clamp(BOUNDS_ROUND_OFF, LEDGER_CLOSURE_LIMIT) } else { BOUNDS_ROUND_OFF }
 }
@@ -213,7 +212,7 @@ pub fn bounds_tolerance(r: &CycleReport) -> f64 {
 /// Report an efficiency or flow duty that is outside [0, 1] by no more than
 /// [`bounds_tolerance`] as the bound itself: `-1.2e-14` of a circuit that delivers nothing is a
 /// round-off of 0, not a broken energy balance, and must not make the report invalid.
-pub fn snap_to_bounds(r: &mut CycleReport) {
+pub fn snap_to_bounds(r: &mut PeriodReport) {
     let tol = bounds_tolerance(r);
     for v in [
         &mut r.efficiency,
@@ -230,9 +229,10 @@ pub fn snap_to_bounds(r: &mut CycleReport) {
     }
 }
 
-/// Run every check on a finished report (its steady-state fields already filled in, its figures
-/// passed through [`snap_to_bounds`]).
-pub fn assess(model: &Model, r: &CycleReport, evidence: &SolverEvidence) -> Warnings {
+/// Run every check on the last period of a finished run: its figures `r` (passed through
+/// [`snap_to_bounds`]), the steady-state test `steady` the run ended on and what the solver
+/// adds (`evidence`).
+pub fn assess(model: &Model, r: &PeriodReport, steady: &SteadyState, evidence: &SolverEvidence) -> Warnings {
     let mut w = Warnings::default();
     let mut flag = |check, value: f64, limit: f64| w.push(Warning { check, value, limit });
     let figures = [
@@ -250,8 +250,8 @@ pub fn assess(model: &Model, r: &CycleReport, evidence: &SolverEvidence) -> Warn
     if let Some(bad) = figures.iter().find(|v| !v.is_finite()) {
         flag(Check::NonFinite, *bad, 0.0);
     }
-    if !r.steady_state_reached {
-        let s = &r.steady_state;
+    if !steady.holds() {
+        let s = steady;
         let worst = [s.state, s.stored_energy, s.efficiency, s.flow_duty]
             .into_iter()
             .filter(|c| !c.held)

@@ -53,15 +53,19 @@ fn the_ledger_closes_on_the_accumulator_preset_with_both_solvers() {
     for solver in [Solver::Euler, Solver::Adaptive] {
         let c = with_solver(case("accumulator.toml"), solver);
         let r = simulate(&c).unwrap().report;
-        let l = r.ledger;
+        let l = r.period.ledger;
         eprintln!(
             "{solver:?}: closure {:+.3e}, stored change {:+.3e} of pump, inlet {:.4} J",
-            r.closure_error_fraction,
+            r.period.closure_error_fraction,
             l.stored_change_j / l.pump_j,
             l.accumulator_inlet_j
         );
         assert!(r.valid && r.steady_state_reached, "{solver:?}: {:?}", r.warnings);
-        assert!(r.closure_error_fraction.abs() < 1e-3, "{solver:?}: closure {:e}", r.closure_error_fraction);
+        assert!(
+            r.period.closure_error_fraction.abs() < 1e-3,
+            "{solver:?}: closure {:e}",
+            r.period.closure_error_fraction
+        );
         assert!(l.accumulator_inlet_j > 0.0 && l.relief_valve_j == 0.0, "{solver:?}: {l:?}");
         assert!((l.stored_change_j / l.pump_j).abs() < 1e-3, "{solver:?}: stored change {}", l.stored_change_j);
     }
@@ -81,18 +85,23 @@ fn the_preset_accumulator_takes_the_spike() {
         obs.volume * 1e6,
         obs.pressure * 1e-6,
         p0 * 1e-6,
-        r.peak_switch_pressure_pa * 1e-6,
-        none.peak_switch_pressure_pa * 1e-6,
-        r.efficiency,
-        none.efficiency
+        r.period.peak_switch_pressure_pa * 1e-6,
+        none.period.peak_switch_pressure_pa * 1e-6,
+        r.period.efficiency,
+        none.period.efficiency
     );
     assert!(obs.volume > 0.1e-6, "the gas barely yielded: {} m^3", obs.volume);
     // a litre of gas takes the spike's fraction of a cm^3 with its pressure held at the
     // precharge: within a few lift-off bands of it
     let w = LIFT_BAND * p0;
     assert!((obs.pressure - p0).abs() < 4.0 * w, "peak P_acc {} against P0 {p0} (band {w})", obs.pressure);
-    assert!(r.peak_switch_pressure_pa < 0.5 * none.peak_switch_pressure_pa);
-    assert!(r.efficiency > none.efficiency + 0.03, "{} vs none {}", r.efficiency, none.efficiency);
+    assert!(r.period.peak_switch_pressure_pa < 0.5 * none.period.peak_switch_pressure_pa);
+    assert!(
+        r.period.efficiency > none.period.efficiency + 0.03,
+        "{} vs none {}",
+        r.period.efficiency,
+        none.period.efficiency
+    );
 }
 
 /// With the precharge at the top of its range (100 MPa, far above any spike) the gas never
@@ -109,12 +118,12 @@ fn at_the_maximum_precharge_the_accumulator_never_takes_oil_and_is_nearly_none()
         let mut obs = GasYield::default();
         let r = simulate_with(&c, &mut obs).unwrap().report;
         let none = simulate(&Case { circuit: Circuit::NoSoftSwitch, ..c }).unwrap().report;
-        let d_eff = r.efficiency - none.efficiency;
-        let d_duty = r.flow_duty - none.flow_duty;
-        let d_peak = r.peak_switch_pressure_pa / none.peak_switch_pressure_pa - 1.0;
+        let d_eff = r.period.efficiency - none.period.efficiency;
+        let d_duty = r.period.flow_duty - none.period.flow_duty;
+        let d_peak = r.period.peak_switch_pressure_pa / none.period.peak_switch_pressure_pa - 1.0;
         eprintln!(
             "{solver:?}: gas yield {} m^3, efficiency {:+.3e}, flow duty {:+.3e}, peak {:+.3e} (relative) against none, inlet {:.3e} J",
-            obs.volume, d_eff, d_duty, d_peak, r.ledger.accumulator_inlet_j
+            obs.volume, d_eff, d_duty, d_peak, r.period.ledger.accumulator_inlet_j
         );
         assert_eq!(obs.volume, 0.0, "{solver:?}: the gas yielded");
         assert!(r.valid, "{solver:?}: {:?}", r.warnings);
@@ -132,8 +141,13 @@ fn below_the_load_pressure_the_accumulator_swallows_the_pump_flow() {
     let mut c = with_solver(case("baseline.toml"), Solver::Adaptive);
     c.circuit = Circuit::Accumulator;
     let r = simulate(&c).unwrap().report;
-    assert!(r.efficiency < 0.01 && r.flow_duty < 0.01, "efficiency {} flow duty {}", r.efficiency, r.flow_duty);
+    assert!(
+        r.period.efficiency < 0.01 && r.period.flow_duty < 0.01,
+        "efficiency {} flow duty {}",
+        r.period.efficiency,
+        r.period.flow_duty
+    );
     // the pump's energy is throttled in and out of the accumulator: its inlet and the tank port
-    let l = r.ledger;
+    let l = r.period.ledger;
     assert!(l.valve_tank_port_j + l.accumulator_inlet_j > 0.9 * l.pump_j, "{l:?}");
 }

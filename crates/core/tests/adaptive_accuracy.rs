@@ -20,7 +20,7 @@ fn check(name: &str) {
     let fast = Case { settings: Settings::fast(), ..case };
     let out = simulate(&fast).unwrap();
     assert!(out.report.steady_state_reached, "{name}: no cyclic steady state");
-    let f = Figures::of(&out.report);
+    let f = Figures::of(&out.report.period);
     let d = Deviation::of(&f, &reference);
     eprintln!("{name}: {d:?}, efficiency {} against {}", f.efficiency, reference.efficiency);
     assert!(d.within_bar(), "{name}: outside the accuracy bar: {d:?}\nadaptive {f:?}\nreference {reference:?}");
@@ -121,9 +121,9 @@ fn adaptive_reports_events_and_counts_work() {
     case.settings = Settings::fast();
     let out = simulate(&case).unwrap();
     let r = &out.report;
-    assert_eq!(r.verdict, Verdict::Proper);
-    assert!(r.unlock_time_s.is_some() && r.reseat_time_s.is_some());
-    let ev = r.valve_events;
+    assert_eq!(r.period.verdict, Verdict::Proper);
+    assert!(r.period.unlock_time_s.is_some() && r.period.reseat_time_s.is_some());
+    let ev = r.period.valve_events;
     assert!(ev.tank_close_s.is_some() && ev.load_open_s.is_some() && ev.load_close_s.is_some());
     assert!(ev.tank_open_s.is_some());
     let s = out.stats;
@@ -177,8 +177,8 @@ fn driven_spool_within_bar() {
         let fast = Case { settings: Settings::fast(), ..case };
         let out = simulate(&fast).unwrap();
         assert!(out.report.steady_state_reached, "{name}: no cyclic steady state");
-        assert!(out.report.spool.is_some(), "{name}: the option was off");
-        let f = Figures::of(&out.report);
+        assert!(out.report.period.spool.is_some(), "{name}: the option was off");
+        let f = Figures::of(&out.report.period);
         let d = Deviation::of(&f, &reference);
         eprintln!(
             "{name} with the driven spool: {d:?}, efficiency {} against {}, {} steps",
@@ -204,7 +204,7 @@ fn kept_lu_evaluates_fewer_jacobians_and_factors_less() {
     let run = |o: &Options| adaptive::simulate_with(&case, o, &mut softswitch_core::simulate::NoObserver).unwrap();
     let base = run(&default);
     let kept = run(&Options { method: Method::Ros34Pw2, kept_lu: Some(KeptLu::DEFAULT), ..default });
-    let d = Deviation::of(&Figures::of(&kept.report), &reference);
+    let d = Deviation::of(&Figures::of(&kept.report.period), &reference);
     assert!(d.within_bar(), "kept LU: outside the bar: {d:?}");
     let per = |o: &softswitch_core::simulate::Outcome, n: u64| n as f64 / o.report.periods_simulated as f64;
     let (jb, jk) = (per(&base, base.stats.jacobians), per(&kept, kept.stats.jacobians));

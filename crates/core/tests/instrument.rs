@@ -4,7 +4,7 @@
 #![cfg(feature = "preset")]
 
 use softswitch_core::simulate::simulate;
-use softswitch_core::{Case, CycleReport, Solver, preset};
+use softswitch_core::{Case, PeriodReport, RunReport, Solver, preset};
 use std::path::PathBuf;
 
 fn case(name: &str, set: &[&str]) -> Case {
@@ -15,8 +15,8 @@ fn case(name: &str, set: &[&str]) -> Case {
 }
 
 /// The report without its as-measured part, to compare the model's figures.
-fn model_part(r: &CycleReport) -> CycleReport {
-    CycleReport { as_measured: None, ..*r }
+fn model_part(r: &RunReport) -> RunReport {
+    RunReport { period: PeriodReport { as_measured: None, ..r.period }, ..*r }
 }
 
 /// Off (the default, or any instrument key set with `instrument = false`): no as-measured part,
@@ -34,7 +34,7 @@ fn the_instrument_model_only_reads_and_is_off_by_default() {
         let base = fast(case("baseline.toml", &[]));
         assert!(!base.params.rig.instrument.enabled);
         let off = simulate(&base).unwrap().report;
-        assert_eq!(off.as_measured, None);
+        assert_eq!(off.period.as_measured, None);
         let json = serde_json::to_string(&off).unwrap();
         assert!(!json.contains("as_measured"), "{solver:?}");
         let tuned_off = fast(case("baseline.toml", &["gear_meter_time_constant_ms=50", "transducer_bandwidth_hz=10"]));
@@ -43,7 +43,7 @@ fn the_instrument_model_only_reads_and_is_off_by_default() {
         assert_eq!(serde_json::to_string(&r).unwrap(), json);
         let on = fast(case("baseline.toml", &["instrument=true"]));
         let r = simulate(&on).unwrap().report;
-        assert!(r.as_measured.is_some(), "{solver:?}");
+        assert!(r.period.as_measured.is_some(), "{solver:?}");
         assert_eq!(model_part(&r), off, "{solver:?}: the instruments change none of the model's figures");
     }
 }
@@ -63,15 +63,20 @@ fn ideal_instruments_read_the_model_s_figures() {
     ];
     for name in ["baseline.toml", "control.toml"] {
         let r = simulate(&case(name, &ideal)).unwrap().report;
-        let m = r.as_measured.unwrap();
+        let m = r.period.as_measured.unwrap();
         assert_eq!(m.samples, 150_000, "{name}");
-        assert!((m.efficiency - r.efficiency).abs() < 2e-4, "{name}: {} vs {}", m.efficiency, r.efficiency);
-        assert!((m.flow_duty - r.flow_duty).abs() < 2e-4, "{name}: {} vs {}", m.flow_duty, r.flow_duty);
-        assert!((m.volume_pump_m3 / r.volume_pump_m3 - 1.0).abs() < 1e-9, "{name}");
+        assert!(
+            (m.efficiency - r.period.efficiency).abs() < 2e-4,
+            "{name}: {} vs {}",
+            m.efficiency,
+            r.period.efficiency
+        );
+        assert!((m.flow_duty - r.period.flow_duty).abs() < 2e-4, "{name}: {} vs {}", m.flow_duty, r.period.flow_duty);
+        assert!((m.volume_pump_m3 / r.period.volume_pump_m3 - 1.0).abs() < 1e-9, "{name}");
         // a 1e7 Hz transducer lags 16 ns: the spike reading is the model's to a few kPa
         let d = m.pressure_spike_pa - m.model_pressure_spike_pa;
         assert!(d.abs() < 20e3, "{name}: spike {} vs {}", m.pressure_spike_pa, m.model_pressure_spike_pa);
-        assert!((m.peak_switch_pressure_pa - r.peak_switch_pressure_pa).abs() < 20e3, "{name}");
+        assert!((m.peak_switch_pressure_pa - r.period.peak_switch_pressure_pa).abs() < 20e3, "{name}");
     }
 }
 
@@ -89,13 +94,13 @@ fn the_default_instruments_read_low_in_the_expected_direction() {
                 c.settings = softswitch_core::Settings::fast();
             }
             let r = simulate(&c).unwrap().report;
-            let m = r.as_measured.unwrap();
+            let m = r.period.as_measured.unwrap();
             let what = format!("{name} {solver:?}: {m:?}");
             assert_eq!(m.samples, 1500, "{what}");
-            assert!(m.flow_duty < r.flow_duty && m.flow_duty > r.flow_duty - 0.01, "{what}");
-            assert!(m.efficiency < r.efficiency && m.efficiency > r.efficiency - 0.01, "{what}");
-            assert!(m.volume_load_m3 < r.volume_load_m3, "{what}");
-            assert!((m.volume_pump_m3 / r.volume_pump_m3 - 1.0).abs() < 1e-6, "{what}");
+            assert!(m.flow_duty < r.period.flow_duty && m.flow_duty > r.period.flow_duty - 0.01, "{what}");
+            assert!(m.efficiency < r.period.efficiency && m.efficiency > r.period.efficiency - 0.01, "{what}");
+            assert!(m.volume_load_m3 < r.period.volume_load_m3, "{what}");
+            assert!((m.volume_pump_m3 / r.period.volume_pump_m3 - 1.0).abs() < 1e-6, "{what}");
             assert!(m.pressure_spike_pa < m.model_pressure_spike_pa, "{what}");
             assert!(m.pressure_spike_pa > 0.5 * m.model_pressure_spike_pa, "{what}");
             by_solver.push(m);
@@ -118,9 +123,9 @@ fn transducer_gain_errors_move_the_as_measured_efficiency() {
         simulate(&case("baseline.toml", &set)).unwrap().report
     };
     let r0 = read("load_transducer_gain_error_pct=0");
-    let (m0, c) = (r0.as_measured.unwrap(), case("baseline.toml", &[]).params);
-    let m_load = read("load_transducer_gain_error_pct=2").as_measured.unwrap();
-    let m_switch = read("switch_transducer_gain_error_pct=2").as_measured.unwrap();
+    let (m0, c) = (r0.period.as_measured.unwrap(), case("baseline.toml", &[]).params);
+    let m_load = read("load_transducer_gain_error_pct=2").period.as_measured.unwrap();
+    let m_switch = read("switch_transducer_gain_error_pct=2").period.as_measured.unwrap();
     // (1.02 (P_l - P_0) + P_0 - P_t) / (P_l - P_t)
     let (pl, p0, pt) = (c.load_pressure, c.atmospheric_pressure, c.tank_pressure);
     let expect = (1.02 * (pl - p0) + p0 - pt) / (pl - pt);

@@ -59,13 +59,17 @@ fn energy_ledger_closes() {
         ["design.toml", "baseline.toml", "control.toml", "pressure-high.toml", "unlock-low.toml", "period-low.toml"]
     {
         let r = simulate(&case(name)).unwrap().report;
-        let l = r.ledger;
+        let l = r.period.ledger;
         assert!(l.pump_j > 0.0);
-        assert!(r.closure_error_fraction.abs() < 1e-3, "{name}: closure {:e} of pump energy", r.closure_error_fraction);
+        assert!(
+            r.period.closure_error_fraction.abs() < 1e-3,
+            "{name}: closure {:e} of pump energy",
+            r.period.closure_error_fraction
+        );
         assert!(l.valve_load_path_j >= 0.0 && l.valve_tank_port_j >= 0.0 && l.viscous_friction_j >= 0.0);
         assert!(l.piston_stops_j >= 0.0, "a stop never adds energy");
-        assert!(r.efficiency > 0.0 && r.efficiency < 1.0, "{name}: {}", r.efficiency);
-        assert!(r.efficiency_absolute > 0.0 && r.efficiency_absolute < 1.0);
+        assert!(r.period.efficiency > 0.0 && r.period.efficiency < 1.0, "{name}: {}", r.period.efficiency);
+        assert!(r.period.efficiency_absolute > 0.0 && r.period.efficiency_absolute < 1.0);
         assert!(r.steady_state_reached, "{name} reached cyclic steady state");
     }
 }
@@ -78,10 +82,10 @@ fn baseline_efficiency_converges_in_dt() {
     let mut fine_case = c;
     fine_case.settings.time_step = c.settings.time_step / 2.0;
     let fine = simulate(&fine_case).unwrap().report;
-    let d = (coarse.efficiency - fine.efficiency).abs();
-    assert!(d < 2e-3, "efficiency {} vs {} at dt/2", coarse.efficiency, fine.efficiency);
-    assert!((coarse.flow_duty - fine.flow_duty).abs() < 2e-3);
-    assert_eq!(coarse.period_steps * 2, fine.period_steps);
+    let d = (coarse.period.efficiency - fine.period.efficiency).abs();
+    assert!(d < 2e-3, "efficiency {} vs {} at dt/2", coarse.period.efficiency, fine.period.efficiency);
+    assert!((coarse.period.flow_duty - fine.period.flow_duty).abs() < 2e-3);
+    assert_eq!(coarse.period.period_steps * 2, fine.period.period_steps);
 }
 
 /// A runaway pressure stops the run with an error naming the time and the state.
@@ -158,9 +162,9 @@ fn locked_and_none_hold_the_piston() {
     c.circuit = softswitch_core::Circuit::Locked { displacement: 0.0 };
     let locked = simulate(&c).unwrap().report;
     assert_eq!(none, locked, "no soft switch is the piston locked at 0");
-    assert_eq!(none.max_piston_displacement_m, 0.0);
-    assert_eq!(none.verdict, softswitch_core::Verdict::NotApplicable);
-    assert_eq!(none.reseat_time_s, None, "a held piston has no reseat time");
+    assert_eq!(none.period.max_piston_displacement_m, 0.0);
+    assert_eq!(none.period.verdict, softswitch_core::Verdict::NotApplicable);
+    assert_eq!(none.period.reseat_time_s, None, "a held piston has no reseat time");
     for duty in [0.34, 0.6] {
         let mut fast = c;
         fast.circuit = softswitch_core::Circuit::NoSoftSwitch;
@@ -168,14 +172,14 @@ fn locked_and_none_hold_the_piston() {
         fast.settings = softswitch_core::Settings::fast();
         let r = simulate(&fast).unwrap().report;
         assert_eq!(
-            (r.max_piston_displacement_m, r.reseat_time_s, r.unlock_time_s),
+            (r.period.max_piston_displacement_m, r.period.reseat_time_s, r.period.unlock_time_s),
             (0.0, None, None),
             "adaptive, duty {duty}"
         );
     }
     c.circuit = softswitch_core::Circuit::Locked { displacement: 2e-3 };
     let at2 = simulate(&c).unwrap().report;
-    assert_eq!(at2.max_piston_displacement_m, 2e-3);
+    assert_eq!(at2.period.max_piston_displacement_m, 2e-3);
 }
 
 /// The ledger closes within 0.1 % of pump energy for every simulated architecture, with both
@@ -202,13 +206,13 @@ fn energy_ledger_closes_for_every_architecture_and_solver() {
                 c.settings = softswitch_core::Settings::fast();
             }
             let r = simulate(&c).unwrap().report;
-            let l = r.ledger;
-            eprintln!("{name} {solver:?}: closure {:+.3e} of pump energy", r.closure_error_fraction);
+            let l = r.period.ledger;
+            eprintln!("{name} {solver:?}: closure {:+.3e} of pump energy", r.period.closure_error_fraction);
             assert!(l.pump_j > 0.0, "{name} {solver:?}");
             assert!(
-                r.closure_error_fraction.abs() < 1e-3,
+                r.period.closure_error_fraction.abs() < 1e-3,
                 "{name} {solver:?}: closure {:e} of pump energy",
-                r.closure_error_fraction
+                r.period.closure_error_fraction
             );
             assert!(l.relief_valve_j >= 0.0 && l.viscous_friction_j >= 0.0 && l.piston_stops_j >= 0.0);
             assert_eq!(
@@ -224,7 +228,11 @@ fn energy_ledger_closes_for_every_architecture_and_solver() {
                 l.accumulator_inlet_j
             );
             let swallowed = name == "baseline circuit=accumulator";
-            assert!((r.efficiency > 0.0 || swallowed) && r.efficiency < 1.0, "{name} {solver:?}: {}", r.efficiency);
+            assert!(
+                (r.period.efficiency > 0.0 || swallowed) && r.period.efficiency < 1.0,
+                "{name} {solver:?}: {}",
+                r.period.efficiency
+            );
             assert!(r.steady_state_reached, "{name} {solver:?}");
         }
     }
@@ -273,13 +281,19 @@ fn an_inactive_passive_chamber_adds_nothing_to_the_euler_step() {
     let d = simulate_with(&dual, &mut obs).unwrap().report;
     let s = simulate(&soft).unwrap().report;
     assert_eq!(obs.0, 0.0, "the passive piston left its seat");
-    assert_eq!(d.efficiency.to_bits(), s.efficiency.to_bits(), "dual {} vs soft-switch {}", d.efficiency, s.efficiency);
-    assert_eq!(d.flow_duty.to_bits(), s.flow_duty.to_bits());
-    assert_eq!(d.ledger, s.ledger);
+    assert_eq!(
+        d.period.efficiency.to_bits(),
+        s.period.efficiency.to_bits(),
+        "dual {} vs soft-switch {}",
+        d.period.efficiency,
+        s.period.efficiency
+    );
+    assert_eq!(d.period.flow_duty.to_bits(), s.period.flow_duty.to_bits());
+    assert_eq!(d.period.ledger, s.period.ledger);
     assert_eq!(d.periods_simulated, s.periods_simulated);
     // and the chamber does act at the preset's own spring pressure
     let acting = simulate(&case("dual.toml")).unwrap().report;
-    assert!(acting.max_passive_displacement_m > 0.0 && acting.efficiency != s.efficiency);
+    assert!(acting.period.max_passive_displacement_m > 0.0 && acting.period.efficiency != s.period.efficiency);
 }
 
 /// The switched-volume pressure at which the load path passes the whole pump flow with the load
@@ -325,22 +339,30 @@ fn each_component_does_what_it_is_sized_for() {
     for name in ["passive.toml", "dual.toml", "check-valve.toml", "relief.toml"] {
         let (_, r) = run(name, None);
         assert!(
-            r.peak_switch_pressure_pa < 0.5 * none.peak_switch_pressure_pa,
+            r.period.peak_switch_pressure_pa < 0.5 * none.period.peak_switch_pressure_pa,
             "{name}: peak {} against none's {}",
-            r.peak_switch_pressure_pa,
-            none.peak_switch_pressure_pa
+            r.period.peak_switch_pressure_pa,
+            none.period.peak_switch_pressure_pa
         );
     }
     let (m, r) = run("relief.toml", None);
     let p = &m.case.params;
     let bound = p.tank_pressure + p.relief.crack_pressure + p.pump_flow / p.relief.gain;
-    assert!(r.peak_switch_pressure_pa <= bound, "relief: peak {} above {bound}", r.peak_switch_pressure_pa);
+    assert!(
+        r.period.peak_switch_pressure_pa <= bound,
+        "relief: peak {} above {bound}",
+        r.period.peak_switch_pressure_pa
+    );
     assert!(load_open_plateau(&m) < p.tank_pressure + p.relief.crack_pressure, "relief open at the load-open level");
-    assert!(r.ledger.relief_valve_j > 0.0);
+    assert!(r.period.ledger.relief_valve_j > 0.0);
     let (m, r) = run("passive.toml", None);
     let seat = m.case.params.tank_pressure + m.case.params.passive.spring_pressure;
     assert!(load_open_plateau(&m) < seat, "passive: off its seat at the load-open level");
-    assert!(r.max_passive_displacement_m > 0.0 && !r.passive_hits_stop, "passive: {}", r.max_passive_displacement_m);
+    assert!(
+        r.period.max_passive_displacement_m > 0.0 && !r.period.passive_hits_stop,
+        "passive: {}",
+        r.period.max_passive_displacement_m
+    );
 }
 
 /// The twin circuit is a second instance of the soft switch's components (no component of its
@@ -368,11 +390,11 @@ fn twin_is_two_instances_of_the_soft_switch() {
     let x2 = sys.body_slot(3);
     assert_eq!(sys.edge_of(x2), Some(c.params.switch2.over(&c.params).unlock_distance()));
     let r = simulate(&c).unwrap().report;
-    let s2 = r.second_switch.expect("the twin reports its second switch");
-    assert!(r.closure_error_fraction.abs() < 1e-3);
+    let s2 = r.period.second_switch.expect("the twin reports its second switch");
+    assert!(r.period.closure_error_fraction.abs() < 1e-3);
     assert!(s2.max_displacement_m > 0.0, "the second switch moves: {s2:?}");
     // a circuit with one switch has no second report
-    assert!(simulate(&case("optimized.toml")).unwrap().report.second_switch.is_none());
+    assert!(simulate(&case("optimized.toml")).unwrap().report.period.second_switch.is_none());
 }
 
 /// The rig options (docs/model.md "Rig options") at the values of its table, each alone and all
@@ -394,12 +416,16 @@ fn energy_ledger_closes_with_the_rig_options_on() {
                     c.settings = softswitch_core::Settings::fast();
                 }
                 let r = simulate(&c).unwrap().report;
-                let l = r.ledger;
+                let l = r.period.ledger;
                 let what = format!("{name} {set:?} {solver:?}");
-                eprintln!("{what}: closure {:+.3e} of pump energy", r.closure_error_fraction);
-                assert!(r.closure_error_fraction.abs() < 1e-3, "{what}: closure {:e}", r.closure_error_fraction);
+                eprintln!("{what}: closure {:+.3e} of pump energy", r.period.closure_error_fraction);
+                assert!(
+                    r.period.closure_error_fraction.abs() < 1e-3,
+                    "{what}: closure {:e}",
+                    r.period.closure_error_fraction
+                );
                 assert_eq!(l.pump_leakage_j > 0.0, c.params.rig.pump_leakage > 0.0, "{what}: {l:?}");
-                assert!(r.efficiency > 0.0 && r.efficiency < 1.0, "{what}: {}", r.efficiency);
+                assert!(r.period.efficiency > 0.0 && r.period.efficiency < 1.0, "{what}: {}", r.period.efficiency);
                 assert!(r.steady_state_reached, "{what}");
             }
         }
@@ -580,22 +606,34 @@ fn energy_ledger_closes_with_the_disc_flow_force_on() {
                 let what = format!("{name} K_f={k_f} {solver:?}");
                 eprintln!(
                     "{what}: closure {:+.3e}, efficiency {:.5} (off {:.5}), peak {:.4e} Pa (off {:.4e})",
-                    r.closure_error_fraction,
-                    r.efficiency,
-                    r0.efficiency,
-                    r.peak_switch_pressure_pa,
-                    r0.peak_switch_pressure_pa
+                    r.period.closure_error_fraction,
+                    r.period.efficiency,
+                    r0.period.efficiency,
+                    r.period.peak_switch_pressure_pa,
+                    r0.period.peak_switch_pressure_pa
                 );
-                assert!(r.closure_error_fraction.abs() < 1e-3, "{what}: closure {:e}", r.closure_error_fraction);
-                assert!(r.efficiency > 0.0 && r.efficiency < 1.0, "{what}: {}", r.efficiency);
+                assert!(
+                    r.period.closure_error_fraction.abs() < 1e-3,
+                    "{what}: closure {:e}",
+                    r.period.closure_error_fraction
+                );
+                assert!(r.period.efficiency > 0.0 && r.period.efficiency < 1.0, "{what}: {}", r.period.efficiency);
                 assert!(r.steady_state_reached, "{what}");
                 if name == "control.toml" {
                     // the piston locked at 0 seals the back volume: the discs never leave their
                     // seats, where the flow force is exactly zero, so the run keeps its bits
-                    assert_eq!(r.efficiency.to_bits(), r0.efficiency.to_bits(), "{what}");
-                    assert_eq!(r.peak_switch_pressure_pa.to_bits(), r0.peak_switch_pressure_pa.to_bits(), "{what}");
+                    assert_eq!(r.period.efficiency.to_bits(), r0.period.efficiency.to_bits(), "{what}");
+                    assert_eq!(
+                        r.period.peak_switch_pressure_pa.to_bits(),
+                        r0.period.peak_switch_pressure_pa.to_bits(),
+                        "{what}"
+                    );
                 } else {
-                    assert_ne!(r.efficiency.to_bits(), r0.efficiency.to_bits(), "{what}: the option changed nothing");
+                    assert_ne!(
+                        r.period.efficiency.to_bits(),
+                        r0.period.efficiency.to_bits(),
+                        "{what}: the option changed nothing"
+                    );
                 }
             }
         }
@@ -705,26 +743,30 @@ fn energy_ledger_closes_with_the_load_line_on() {
             let off = simulate(&c).unwrap().report;
             preset::apply_overrides(&mut c, &["load_line=true".to_string()]).unwrap();
             let r = simulate(&c).unwrap().report;
-            let l = r.ledger;
+            let l = r.period.ledger;
             let what = format!("{name} {solver:?}");
-            let ll = r.load_line.expect("the load line's figures");
+            let ll = r.period.load_line.expect("the load line's figures");
             eprintln!(
                 "{what}: closure {:+.3e}, efficiency {:.5} (off {:.5}), mean P_L {:.5} MPa, ripple {:.2} kPa, periods {} (off {})",
-                r.closure_error_fraction,
-                r.efficiency,
-                off.efficiency,
+                r.period.closure_error_fraction,
+                r.period.efficiency,
+                off.period.efficiency,
                 ll.mean_pressure_pa * 1e-6,
                 ll.ripple_pa * 1e-3,
                 r.periods_simulated,
                 off.periods_simulated
             );
-            assert!(r.closure_error_fraction.abs() < 1e-3, "{what}: closure {:e}", r.closure_error_fraction);
+            assert!(
+                r.period.closure_error_fraction.abs() < 1e-3,
+                "{what}: closure {:e}",
+                r.period.closure_error_fraction
+            );
             assert_eq!(l.load_via_back_cv_j, 0.0, "{what}");
             assert!(l.load_j > 0.0 && l.valve_load_path_j > 0.0, "{what}: {l:?}");
-            assert_eq!(r.efficiency, l.load_j / l.pump_j, "{what}");
-            assert!(r.efficiency > 0.0 && r.efficiency < 1.0, "{what}: {}", r.efficiency);
+            assert_eq!(r.period.efficiency, l.load_j / l.pump_j, "{what}");
+            assert!(r.period.efficiency > 0.0 && r.period.efficiency < 1.0, "{what}: {}", r.period.efficiency);
             assert!(r.steady_state_reached, "{what}");
-            assert!(off.load_line.is_none(), "{what}");
+            assert!(off.period.load_line.is_none(), "{what}");
         }
     }
 }
@@ -740,7 +782,7 @@ fn the_load_line_sits_at_the_load_pressure_plus_the_override_and_the_gas_smooths
     let mut c = case("baseline.toml");
     preset::apply_overrides(&mut c, &["load_line=true".to_string()]).unwrap();
     let r = simulate(&c).unwrap().report;
-    let ll = r.load_line.unwrap();
+    let ll = r.period.load_line.unwrap();
     let p = &c.params;
     let k = p.rig.load_line.relief_gain;
     let mean_q = ll.volume_relief_m3 / p.period;
@@ -756,12 +798,12 @@ fn the_load_line_sits_at_the_load_pressure_plus_the_override_and_the_gas_smooths
     assert!(override_pa > 5e3 && override_pa < 100e3, "{override_pa}");
     // mass balance over the steady period: in through the valve and the back check valve, out
     // through the relief valve (the line's stored volume returns to where it was)
-    let fed = r.volume_load_m3 + r.volume_back_to_load_m3;
+    let fed = r.period.volume_load_m3 + r.period.volume_back_to_load_m3;
     assert!((ll.volume_relief_m3 - fed).abs() < 1e-3 * fed, "relief {} against fed {fed}", ll.volume_relief_m3);
     // no gas: the line's oil alone follows each pulse
     let mut oil = c;
     preset::apply_overrides(&mut oil, &["load_accumulator_volume_l=0".to_string()]).unwrap();
-    let ro = simulate(&oil).unwrap().report.load_line.unwrap();
+    let ro = simulate(&oil).unwrap().report.period.load_line.unwrap();
     eprintln!("ripple with 1 L of gas {:.2} kPa, oil alone {:.2} kPa", ll.ripple_pa * 1e-3, ro.ripple_pa * 1e-3);
     assert!(ll.ripple_pa < 0.5 * ro.ripple_pa, "gas {} against oil alone {}", ll.ripple_pa, ro.ripple_pa);
     // the gear meter (ideal) reads the relief valve's volume, downstream of the accumulator
@@ -776,15 +818,20 @@ fn the_load_line_sits_at_the_load_pressure_plus_the_override_and_the_gas_smooths
     ];
     preset::apply_overrides(&mut inst, &ideal.map(String::from)).unwrap();
     let ri = simulate(&inst).unwrap().report;
-    let m = ri.as_measured.unwrap();
-    let lli = ri.load_line.unwrap();
+    let m = ri.period.as_measured.unwrap();
+    let lli = ri.period.load_line.unwrap();
     assert!(
         (m.volume_load_m3 - lli.volume_relief_m3).abs() < 1e-2 * lli.volume_relief_m3,
         "gear meter {} against the relief valve's {}",
         m.volume_load_m3,
         lli.volume_relief_m3
     );
-    assert!((m.efficiency - ri.efficiency).abs() < 5e-3, "as measured {} against {}", m.efficiency, ri.efficiency);
+    assert!(
+        (m.efficiency - ri.period.efficiency).abs() < 5e-3,
+        "as measured {} against {}",
+        m.efficiency,
+        ri.period.efficiency
+    );
 }
 
 /// The driven spool (docs/model.md "Driven spool and spool flow forces") is massless and its
@@ -811,15 +858,23 @@ fn energy_ledger_closes_with_the_driven_spool() {
             let what = format!("{name} at {drive} N, {solver:?}");
             eprintln!(
                 "{what}: closure {:+.3e} (off {:+.3e}), efficiency {:.5} (off {:.5}), stall {:e} s",
-                r.closure_error_fraction,
-                r0.closure_error_fraction,
-                r.efficiency,
-                r0.efficiency,
-                r.spool.map_or(0.0, |s| s.stall_time_s)
+                r.period.closure_error_fraction,
+                r0.period.closure_error_fraction,
+                r.period.efficiency,
+                r0.period.efficiency,
+                r.period.spool.map_or(0.0, |s| s.stall_time_s)
             );
-            assert!(r.closure_error_fraction.abs() < 1e-3, "{what}: closure {:e}", r.closure_error_fraction);
-            assert!(r.spool.is_some(), "{what}");
-            assert_ne!(r.efficiency.to_bits(), r0.efficiency.to_bits(), "{what}: the option changed nothing");
+            assert!(
+                r.period.closure_error_fraction.abs() < 1e-3,
+                "{what}: closure {:e}",
+                r.period.closure_error_fraction
+            );
+            assert!(r.period.spool.is_some(), "{what}");
+            assert_ne!(
+                r.period.efficiency.to_bits(),
+                r0.period.efficiency.to_bits(),
+                "{what}: the option changed nothing"
+            );
         }
     }
 }

@@ -52,8 +52,8 @@ proptest! {
         match simulate(&c) {
             Ok(o) => {
                 let r = o.report;
-                prop_assert!(r.efficiency.is_finite() && r.flow_duty.is_finite());
-                prop_assert!(r.peak_switch_pressure_pa.is_finite() && r.closure_error_fraction.is_finite());
+                prop_assert!(r.period.efficiency.is_finite() && r.period.flow_duty.is_finite());
+                prop_assert!(r.period.peak_switch_pressure_pa.is_finite() && r.period.closure_error_fraction.is_finite());
                 prop_assert!(o.final_state.is_finite());
             }
             Err(e) => prop_assert!(!e.to_string().is_empty()),

@@ -53,7 +53,7 @@ fn option_off_is_the_prescribed_spool_bit_for_bit() {
         assert_eq!(ra.report, rb.report, "{name}");
         assert_eq!(ra.stats, rb.stats, "{name}");
         assert_eq!(ra.final_state, rb.final_state, "{name}");
-        assert!(ra.report.spool.is_none(), "{name}: no spool report with the option off");
+        assert!(ra.report.period.spool.is_none(), "{name}: no spool report with the option off");
     }
 }
 
@@ -87,11 +87,16 @@ fn a_huge_drive_force_converges_to_the_prescribed_motion() {
         let (r0, r1) = (simulate(&c).unwrap().report, simulate(&driven(&c, 0.72, 1e4)).unwrap().report);
         // the baseline's soft switch settles on a neighbouring steady period from any small
         // change of the spool (docs/model.md), so the bar is the Euler step error's order
-        assert!((r1.efficiency - r0.efficiency).abs() < 1e-3, "{name}: {} {}", r1.efficiency, r0.efficiency);
-        assert!((r1.flow_duty - r0.flow_duty).abs() < 1e-3, "{name}");
-        let dp = (r1.peak_switch_pressure_pa - r0.peak_switch_pressure_pa).abs();
-        assert!(dp < 5e-3 * r0.peak_switch_pressure_pa, "{name}: {dp}");
-        let (e0, e1) = (r0.valve_events, r1.valve_events);
+        assert!(
+            (r1.period.efficiency - r0.period.efficiency).abs() < 1e-3,
+            "{name}: {} {}",
+            r1.period.efficiency,
+            r0.period.efficiency
+        );
+        assert!((r1.period.flow_duty - r0.period.flow_duty).abs() < 1e-3, "{name}");
+        let dp = (r1.period.peak_switch_pressure_pa - r0.period.peak_switch_pressure_pa).abs();
+        assert!(dp < 5e-3 * r0.period.peak_switch_pressure_pa, "{name}: {dp}");
+        let (e0, e1) = (r0.period.valve_events, r1.period.valve_events);
         for (a, b) in
             [(e0.tank_close_s, e1.tank_close_s), (e0.load_close_s, e1.load_close_s), (e0.tank_open_s, e1.tank_open_s)]
         {
@@ -190,13 +195,13 @@ fn an_overwhelmed_drive_stalls_the_spool() {
     // spool creeps there, v = v_t (1 - F / F_d)): the opening is force-limited, and the
     // report's opposing peak is the drive
     let r = simulate(&c).unwrap_or_else(|e| panic!("{e}")).report;
-    let sp = r.spool.unwrap();
+    let sp = r.period.spool.unwrap();
     assert_eq!(sp.drive_force_tank_n, 1.0);
     assert!(sp.peak_opposing_toward_tank_n > 0.99, "{sp:?}");
     assert!(
-        r.peak_switch_pressure_pa > 2.0 * case("control.toml").params.load_pressure,
+        r.period.peak_switch_pressure_pa > 2.0 * case("control.toml").params.load_pressure,
         "{}",
-        r.peak_switch_pressure_pa
+        r.period.peak_switch_pressure_pa
     );
 }
 
@@ -205,7 +210,7 @@ fn an_overwhelmed_drive_stalls_the_spool() {
 #[test]
 fn the_report_carries_the_peak_spool_forces() {
     let r = simulate(&driven(&case("control.toml"), 0.72, 50.0)).unwrap().report;
-    let sp = r.spool.unwrap();
+    let sp = r.period.spool.unwrap();
     assert_eq!((sp.drive_force_tank_n, sp.drive_force_load_n), (50.0, 50.0));
     assert!(sp.peak_tank_port_force_n > 1.0 && sp.peak_load_port_force_n > 0.0, "{sp:?}");
     assert!(sp.peak_opposing_toward_tank_n <= sp.peak_tank_port_force_n, "{sp:?}");
@@ -232,7 +237,7 @@ fn bad_values_are_refused_and_the_adaptive_solver_runs_the_option() {
     c.settings.solver = Solver::Adaptive;
     assert!(adaptive::advance::model(&c, &adaptive::Options::from_case(&c)).is_ok());
     let r = simulate(&c).unwrap_or_else(|e| panic!("{e}"));
-    assert!(r.report.spool.is_some());
+    assert!(r.report.period.spool.is_some());
 }
 
 /// The adaptive solver steps the driven spool as a state (its port edges and travel limits state
@@ -249,33 +254,44 @@ fn the_adaptive_solver_agrees_with_euler_on_the_driven_spool() {
         c.settings.solver = Solver::Adaptive;
         let a = simulate(&c).unwrap_or_else(|e| panic!("{name}: {e}"));
         let (re, ra) = (&e.report, &a.report);
-        let (se, sa) = (re.spool.unwrap(), ra.spool.unwrap());
+        let (se, sa) = (re.period.spool.unwrap(), ra.period.spool.unwrap());
         eprintln!(
             "{name}: efficiency euler {:.5} adaptive {:.5} ({:+.3} pp); peak {:.4} / {:.4} MPa; \
              verdicts {:?} / {:?}; tank force {:.3} / {:.3} N, load force {:.3} / {:.3} N; \
              stall {:e} / {:e} s; closure {:+.2e} / {:+.2e}; steps {} / {}",
-            re.efficiency,
-            ra.efficiency,
-            100.0 * (ra.efficiency - re.efficiency),
-            re.peak_switch_pressure_pa / 1e6,
-            ra.peak_switch_pressure_pa / 1e6,
-            re.verdict,
-            ra.verdict,
+            re.period.efficiency,
+            ra.period.efficiency,
+            100.0 * (ra.period.efficiency - re.period.efficiency),
+            re.period.peak_switch_pressure_pa / 1e6,
+            ra.period.peak_switch_pressure_pa / 1e6,
+            re.period.verdict,
+            ra.period.verdict,
             se.peak_tank_port_force_n,
             sa.peak_tank_port_force_n,
             se.peak_load_port_force_n,
             sa.peak_load_port_force_n,
             se.stall_time_s,
             sa.stall_time_s,
-            re.closure_error_fraction,
-            ra.closure_error_fraction,
+            re.period.closure_error_fraction,
+            ra.period.closure_error_fraction,
             e.stats.steps,
             a.stats.steps,
         );
-        assert!((ra.efficiency - re.efficiency).abs() < 1e-3, "{name}: {} against {}", ra.efficiency, re.efficiency);
-        let peak = (ra.peak_switch_pressure_pa - re.peak_switch_pressure_pa).abs() / re.peak_switch_pressure_pa;
-        assert!(peak < 0.01, "{name}: peak {} against {}", ra.peak_switch_pressure_pa, re.peak_switch_pressure_pa);
-        assert_eq!(ra.verdict, re.verdict, "{name}");
+        assert!(
+            (ra.period.efficiency - re.period.efficiency).abs() < 1e-3,
+            "{name}: {} against {}",
+            ra.period.efficiency,
+            re.period.efficiency
+        );
+        let peak = (ra.period.peak_switch_pressure_pa - re.period.peak_switch_pressure_pa).abs()
+            / re.period.peak_switch_pressure_pa;
+        assert!(
+            peak < 0.01,
+            "{name}: peak {} against {}",
+            ra.period.peak_switch_pressure_pa,
+            re.period.peak_switch_pressure_pa
+        );
+        assert_eq!(ra.period.verdict, re.period.verdict, "{name}");
         let close = |x: f64, y: f64| (x - y).abs() <= 0.05 * y.abs().max(1e-3);
         assert!(close(sa.peak_tank_port_force_n, se.peak_tank_port_force_n), "{name}: {sa:?} against {se:?}");
         assert!(close(sa.peak_load_port_force_n, se.peak_load_port_force_n), "{name}: {sa:?} against {se:?}");

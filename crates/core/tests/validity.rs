@@ -108,13 +108,13 @@ proptest! {
                 prop_assert_eq!(r.valid, r.warnings.is_empty());
                 if r.valid {
                     // what a valid report promises, checked from the figures themselves
-                    for e in [r.efficiency, r.efficiency_absolute, r.efficiency_with_back_flow, r.flow_duty] {
+                    for e in [r.period.efficiency, r.period.efficiency_absolute, r.period.efficiency_with_back_flow, r.period.flow_duty] {
                         prop_assert!((0.0..=1.0).contains(&e), "{set:?}: {e}");
                     }
-                    prop_assert!(r.closure_error_fraction.abs() <= LEDGER_CLOSURE_LIMIT, "{set:?}");
+                    prop_assert!(r.period.closure_error_fraction.abs() <= LEDGER_CLOSURE_LIMIT, "{set:?}");
                     prop_assert!(r.steady_state_reached && r.steady_state.holds(), "{set:?}");
-                    prop_assert!(r.ledger.load_j <= r.ledger.pump_j, "{set:?}");
-                    prop_assert!(r.volume_load_m3 <= r.volume_pump_m3 * (1.0 + 1e-9), "{set:?}");
+                    prop_assert!(r.period.ledger.load_j <= r.period.ledger.pump_j, "{set:?}");
+                    prop_assert!(r.period.volume_load_m3 <= r.period.volume_pump_m3 * (1.0 + 1e-9), "{set:?}");
                     prop_assert!(o.final_state.is_finite());
                 } else if !r.steady_state_reached {
                     prop_assert!(r.warnings.has(Check::NotSteady), "{set:?}");
@@ -151,6 +151,6 @@ fn a_period_without_positive_pump_work_is_not_valid() {
     c.settings.max_periods = 6;
     c.settings.solver = Solver::Adaptive;
     let r = simulate(&c).unwrap().report;
-    assert!(r.ledger.pump_j <= 0.0, "the case still has no positive pump work: {}", r.ledger.pump_j);
+    assert!(r.period.ledger.pump_j <= 0.0, "the case still has no positive pump work: {}", r.period.ledger.pump_j);
     assert!(!r.valid && r.warnings.has(Check::PumpEnergy), "{:?}", r.warnings);
 }

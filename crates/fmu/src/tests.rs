@@ -17,7 +17,7 @@ fn periodic(case: &Case, periods: u32) -> (f64, f64, f64) {
     c.settings.max_periods = periods;
     let o = adaptive::simulate_with(&c, &Options::from_case(&c), &mut NoObserver).unwrap();
     assert_eq!(o.report.periods_simulated, periods);
-    (o.report.energy_pump_j, o.report.energy_load_j, o.report.peak_switch_pressure_pa)
+    (o.report.period.energy_pump_j, o.report.period.energy_load_j, o.report.period.peak_switch_pressure_pa)
 }
 
 /// Run `periods` periods in steps of `h`, the valve driven by `command(t)` (or the internal
@@ -227,7 +227,7 @@ fn passive_displacement_and_relief_flow_are_outputs() {
     let rows = run(&passive);
     let max_x = rows.iter().map(|r| r.1).fold(0.0, f64::max);
     assert!(rows.iter().all(|r| (0.0..=passive.params.passive.stroke).contains(&r.1)));
-    let want = report.max_passive_displacement_m;
+    let want = report.period.max_passive_displacement_m;
     assert!(want > 0.0 && rel(max_x, want) < 0.05, "passive travel {max_x} vs the periodic run's {want}");
 
     let relief = preset_case("relief.toml");

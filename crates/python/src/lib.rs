@@ -21,7 +21,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use softswitch_core::metrics::CycleReport;
+use softswitch_core::RunReport;
 use softswitch_core::params::{Kind, PARAM_SPECS, spec};
 use softswitch_core::preset::{Preset, apply_overrides};
 use softswitch_core::simulate::{NoObserver, Observer, Outcome, Sample, simulate_with};
@@ -107,7 +107,7 @@ impl<O: Observer> Observer for Stoppable<'_, O> {
     fn observe(&mut self, sample: &Sample) {
         self.inner.observe(sample);
     }
-    fn period_done(&mut self, period: u32, report: &CycleReport) {
+    fn period_done(&mut self, period: u32, report: &RunReport) {
         self.inner.period_done(period, report);
     }
     fn sample_interval(&self) -> Option<f64> {

@@ -89,10 +89,10 @@ mod tests {
     #[test]
     fn the_resolved_run_delivers_the_measured_flow_duty() {
         let case = preset("control");
-        let at_command = softswitch_core::simulate::simulate(&case).unwrap().report.flow_duty;
+        let at_command = softswitch_core::simulate::simulate(&case).unwrap().report.period.flow_duty;
         let r = at_flow_duty(&case, 0.303);
         let f = r.found.as_ref().unwrap();
-        assert!((f.report.flow_duty - 0.303).abs() <= TOLERANCE, "flow duty {}", f.report.flow_duty);
+        assert!((f.report.period.flow_duty - 0.303).abs() <= TOLERANCE, "flow duty {}", f.report.period.flow_duty);
         assert!((at_command - 0.303).abs() > TOLERANCE, "the preset already delivers {at_command}");
         assert!(f.duty > case.params.duty, "less flow at the preset's duty, so the duty found is higher");
         assert_eq!(r.work.simulations, u64::from(f.evaluations));
@@ -100,8 +100,8 @@ mod tests {
         let mut c = case;
         c.params.duty = f.duty;
         let again = softswitch_core::simulate::simulate(&c).unwrap().report;
-        assert_eq!(again.flow_duty, f.report.flow_duty);
-        assert_eq!(again.efficiency, f.report.efficiency);
+        assert_eq!(again.period.flow_duty, f.report.period.flow_duty);
+        assert_eq!(again.period.efficiency, f.report.period.efficiency);
     }
 
     /// A flow duty no command duty reaches is a failed search, with its runs counted.

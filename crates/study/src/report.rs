@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use serde::Serialize;
-use softswitch_core::metrics::CycleReport;
+use softswitch_core::RunReport;
 use softswitch_core::simulate::Outcome;
 use softswitch_core::solver::SolveStats;
 use softswitch_core::{Case, Circuit};
@@ -11,7 +11,7 @@ use softswitch_core::{Case, Circuit};
 /// Most rows written to `trace.csv`; a finer sample interval is widened to fit (with a note).
 pub const MAX_TRACE_ROWS: f64 = 1_000_000.0;
 
-/// The JSON document of `--json` and `report.json`: the flattened [`CycleReport`] (SI units)
+/// The JSON document of `--json` and `report.json`: the flattened [`RunReport`] (SI units)
 /// plus what identifies the run and what it cost.
 #[derive(Clone, Debug, Serialize)]
 pub struct JsonReport {
@@ -27,7 +27,7 @@ pub struct JsonReport {
     pub locked_displacement_m: Option<f64>,
     /// The report of the last period.
     #[serde(flatten)]
-    pub report: CycleReport,
+    pub report: RunReport,
     /// The verdict in words.
     pub verdict_text: &'static str,
     /// Solver work counters of the whole run.
@@ -56,7 +56,7 @@ impl JsonReport {
                 _ => None,
             },
             report: outcome.report,
-            verdict_text: outcome.report.verdict.describe(),
+            verdict_text: outcome.report.period.verdict.describe(),
             stats: outcome.stats,
             wall_time_s: wall,
         }

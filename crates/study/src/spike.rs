@@ -1,7 +1,7 @@
 //! Table 4.3's switched-volume pressure spike, found by an observer at every solver step.
 
+use softswitch_core::RunReport;
 use softswitch_core::components::Port;
-use softswitch_core::metrics::CycleReport;
 use softswitch_core::simulate::{Observer, Sample};
 
 /// The switched-volume pressure spike of each period (thesis section 4.1, Table 4.3): the peak
@@ -32,7 +32,7 @@ impl Observer for SpikeObserver {
         }
     }
 
-    fn period_done(&mut self, _period: u32, _report: &CycleReport) {
+    fn period_done(&mut self, _period: u32, _report: &RunReport) {
         self.last = self.current.take();
         self.load_was_open = false;
     }

@@ -56,8 +56,8 @@ fn main() {
     let r = report.expect("three runs");
     let line = serde_json::json!({
         "preset": name,
-        "efficiency": r.efficiency,
-        "flow_duty": r.flow_duty,
+        "efficiency": r.period.efficiency,
+        "flow_duty": r.period.flow_duty,
         "periods": r.periods_simulated,
         "solver": case.settings.solver.name(),
         "trace_interval_s": interval,

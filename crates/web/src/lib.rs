@@ -19,7 +19,7 @@ use softswitch_core::params::{Group, Kind, PARAM_SPECS, spec};
 use softswitch_core::preset::{self, PresetError};
 use softswitch_core::simulate::{Observer, Outcome, Sample, simulate_with};
 use softswitch_core::trace::{TraceRecorder, TraceRow};
-use softswitch_core::{Case, Circuit, CycleReport, Error};
+use softswitch_core::{Case, Circuit, Error, RunReport};
 use wasm_bindgen::prelude::*;
 
 include!(concat!(env!("OUT_DIR"), "/presets.rs"));
@@ -191,7 +191,7 @@ pub fn circuits_json() -> Value {
 
 /// The validity of a finished run's report as JSON: `{valid, warnings: [{check, value, limit,
 /// text}]}` (the core's checks, [`softswitch_core::validity`]).
-pub fn validity_json(report: &CycleReport) -> Value {
+pub fn validity_json(report: &RunReport) -> Value {
     json!({"valid": report.valid, "warnings": report.warnings})
 }
 
@@ -201,8 +201,8 @@ pub fn validity_json(report: &CycleReport) -> Value {
 /// [`validity_json`] for the report of a finished run (`assessed`), `null` for a period reported
 /// while the run goes on (the core checks validity once the run ends; such a report's own
 /// `valid` is false and says nothing).
-pub fn report_json(case: &Case, report: &CycleReport, assessed: bool) -> Value {
-    let f = &report.failures;
+pub fn report_json(case: &Case, report: &RunReport, assessed: bool) -> Value {
+    let f = &report.period.failures;
     let mut failing = Vec::new();
     for (failed, text) in [
         (f.early_unlock, softswitch_core::Verdict::EarlyUnlock.describe()),
@@ -218,7 +218,7 @@ pub fn report_json(case: &Case, report: &CycleReport, assessed: bool) -> Value {
     let parts = case.circuit.components();
     json!({
         "report": report,
-        "verdict_text": report.verdict.describe(),
+        "verdict_text": report.period.verdict.describe(),
         "failing": failing,
         "period_s": p.period,
         "tank_move_start_s": p.duty * p.period + p.tank_delay,
@@ -245,7 +245,7 @@ pub fn flatten(rows: &[TraceRow]) -> Vec<f64> {
 /// An observer that records a decimated trace and hands over each finished period.
 struct PeriodTrace<'a> {
     rec: TraceRecorder,
-    on_period: &'a mut dyn FnMut(u32, &CycleReport, &[TraceRow]),
+    on_period: &'a mut dyn FnMut(u32, &RunReport, &[TraceRow]),
 }
 
 impl Observer for PeriodTrace<'_> {
@@ -258,7 +258,7 @@ impl Observer for PeriodTrace<'_> {
         self.rec.sample_interval()
     }
 
-    fn period_done(&mut self, period: u32, report: &CycleReport) {
+    fn period_done(&mut self, period: u32, report: &RunReport) {
         self.rec.period_done(period, report);
         (self.on_period)(period, report, &self.rec.rows());
     }
@@ -271,7 +271,7 @@ impl Observer for PeriodTrace<'_> {
 pub fn run_case(
     case: &Case,
     interval_s: f64,
-    on_period: &mut dyn FnMut(u32, &CycleReport, &[TraceRow]),
+    on_period: &mut dyn FnMut(u32, &RunReport, &[TraceRow]),
 ) -> Result<(Outcome, Vec<TraceRow>), Error> {
     let interval = if interval_s.is_finite() && interval_s > 0.0 { interval_s } else { case.params.period / 1000.0 };
     let mut obs = PeriodTrace { rec: TraceRecorder::new(interval, 1), on_period };
@@ -431,7 +431,7 @@ pub fn run(
     let case = case_from(preset_name, &overrides).map_err(js_err)?;
     let cb: Option<&PeriodCallback> = if on_period.is_function() { Some(on_period.unchecked_ref()) } else { None };
     let mut failed: Option<JsValue> = None;
-    let mut each = |period: u32, rep: &CycleReport, rows: &[TraceRow]| {
+    let mut each = |period: u32, rep: &RunReport, rows: &[TraceRow]| {
         if let (Some(cb), None) = (cb, &failed) {
             let text = report_json(&case, rep, false).to_string();
             if let Err(e) = cb.call3(&JsValue::NULL, period, text, flatten(rows)) {
@@ -541,9 +541,10 @@ mod tests {
         let mut case = case_from("baseline", &Map::new()).unwrap();
         case.settings.max_periods = 2;
         let mut seen = Vec::new();
-        let (out, rows) = run_case(&case, 1e-3, &mut |p, r, rows| seen.push((p, r.efficiency, rows.len()))).unwrap();
+        let (out, rows) =
+            run_case(&case, 1e-3, &mut |p, r, rows| seen.push((p, r.period.efficiency, rows.len()))).unwrap();
         assert_eq!(seen.len(), 2);
-        assert_eq!(seen[1].1, out.report.efficiency);
+        assert_eq!(seen[1].1, out.report.period.efficiency);
         let n = (case.params.period / 1e-3).round() as usize;
         assert!(rows.len().abs_diff(n) <= 1, "{} rows for {n}", rows.len());
         assert_eq!(flatten(&rows).len(), rows.len() * TRACE_WIDTH);

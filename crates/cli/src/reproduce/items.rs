@@ -7,7 +7,7 @@
 #![allow(clippy::needless_update)]
 
 use anyhow::Result;
-use softswitch_core::CycleReport;
+use softswitch_core::RunReport;
 use softswitch_core::metrics::{ValveEvents, throttling_efficiency};
 use softswitch_core::simulate::Outcome;
 use softswitch_core::trace::TraceRow;
@@ -88,12 +88,12 @@ fn event_markers(ev: &ValveEvents) -> Vec<(f64, String)> {
 
 /// The verdict, with the failed validity checks when the report is not valid, so that no table
 /// shows a flagged figure as a plain result.
-fn verdict(r: &CycleReport) -> String {
-    if r.valid { r.verdict.name().to_string() } else { format!("{} [{}]", r.verdict.name(), validity(r)) }
+fn verdict(r: &RunReport) -> String {
+    if r.valid { r.period.verdict.name().to_string() } else { format!("{} [{}]", r.period.verdict.name(), validity(r)) }
 }
 
 /// "valid", or the failed checks (docs/simulate.md, validity checks).
-fn validity(r: &CycleReport) -> String {
+fn validity(r: &RunReport) -> String {
     if r.valid {
         "valid".into()
     } else {
@@ -102,7 +102,7 @@ fn validity(r: &CycleReport) -> String {
     }
 }
 
-fn steady(r: &CycleReport) -> String {
+fn steady(r: &RunReport) -> String {
     if r.steady_state_reached {
         format!("yes ({} periods)", r.periods_simulated)
     } else {
@@ -204,8 +204,8 @@ pub fn fig_2_6(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let (max_l, max_t) = (c.max_area_load, c.max_area_tank);
     let mut t = summary_table();
     q(&mut t, "command duty", fixed(case.params.duty * PCT, 1), None, "%");
-    q(&mut t, "control valve duty (load port open)", fixed(r.control_valve_duty * PCT, 2), None, "%");
-    event_rows(&mut t, &r.valve_events);
+    q(&mut t, "control valve duty (load port open)", fixed(r.period.control_valve_duty * PCT, 2), None, "%");
+    event_rows(&mut t, &r.period.valve_events);
     q(&mut t, "full-open load port A_l", sig_digits(max_l * MM2, 4), None, "mm^2");
     q(&mut t, "full-open load port Cd*A_l", sig_digits(cd * max_l * MM2, 4), None, "mm^2");
     q(&mut t, "full-open tank port A_t", sig_digits(max_t * MM2, 4), None, "mm^2");
@@ -234,7 +234,7 @@ pub fn fig_2_9(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let (case, run) = (c.case, &c.run);
     write_profile_csv(&dir.join("trace.csv"), run)?;
     let r = run.report();
-    let markers = event_markers(&r.valve_events);
+    let markers = event_markers(&r.period.valve_events);
     let xu = case.params.unlock_distance() * MM;
     let xmax = case.params.max_displacement * MM;
     let tp = case.params.period * MS;
@@ -275,14 +275,14 @@ pub fn fig_2_9(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     doc.data.push(rel(id, "trace.csv"));
     let mut t = summary_table();
     q(&mut t, "command duty", fixed(case.params.duty * PCT, 1), None, "%");
-    q(&mut t, "maximum piston displacement", fixed(r.max_piston_displacement_m * MM, 3), None, "mm");
+    q(&mut t, "maximum piston displacement", fixed(r.period.max_piston_displacement_m * MM, 3), None, "mm");
     q(&mut t, "unlock distance x_unlock", fixed(xu, 3), None, "mm");
-    q(&mut t, "unlock time", fixed_opt(r.unlock_time_s.map(|x| x * MS), 2), None, "ms into the period");
-    q(&mut t, "unlock relative to t_off + t_d", fixed_opt(r.unlock_relative_s.map(|x| x * MS), 2), None, "ms");
-    q(&mut t, "reseat time", fixed_opt(r.reseat_time_s.map(|x| x * MS), 2), None, "ms into the period");
-    q(&mut t, "peak P_switch", fixed(r.peak_switch_pressure_pa * MPA, 3), None, "MPa");
-    q(&mut t, "efficiency (Eq 4.1)", fixed(r.efficiency * PCT, 2), None, "%");
-    q(&mut t, "flow duty", fixed(r.flow_duty * PCT, 2), None, "%");
+    q(&mut t, "unlock time", fixed_opt(r.period.unlock_time_s.map(|x| x * MS), 2), None, "ms into the period");
+    q(&mut t, "unlock relative to t_off + t_d", fixed_opt(r.period.unlock_relative_s.map(|x| x * MS), 2), None, "ms");
+    q(&mut t, "reseat time", fixed_opt(r.period.reseat_time_s.map(|x| x * MS), 2), None, "ms into the period");
+    q(&mut t, "peak P_switch", fixed(r.period.peak_switch_pressure_pa * MPA, 3), None, "MPa");
+    q(&mut t, "efficiency (Eq 4.1)", fixed(r.period.efficiency * PCT, 2), None, "%");
+    q(&mut t, "flow duty", fixed(r.period.flow_duty * PCT, 2), None, "%");
     q(&mut t, "verdict (section 4.1)", verdict(r), None, "");
     q(&mut t, "steady state", steady(r), None, "");
     q(&mut t, "validity", validity(r), None, "");
@@ -306,7 +306,7 @@ pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     add_used(&mut doc, &c.used);
     let (case, r) = (c.case, &c.report);
     let designed = c.designed_area;
-    let load = r.energy_load_j;
+    let load = r.period.energy_load_j;
     let rows: Vec<Vec<f64>> = c.curve.iter().map(|&(a_mm2, l)| vec![a_mm2, l, l / load * PCT]).collect();
     write_numeric_csv(&dir.join("curve.csv"), &["area_mm2", "loss_j_per_cycle", "loss_pct_of_load_energy"], &rows, 6)?;
     let ld = c.loss_designed;
@@ -340,9 +340,9 @@ pub fn fig_3_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     q(&mut t, "energy lost at the designed area", sig_digits(ld, 4), None, "J per cycle");
     q(&mut t, "energy to load (Eq 4.1 numerator)", sig_digits(load, 4), None, "J per cycle");
     q(&mut t, "loss over energy to load", fixed(ld / load * PCT, 3), None, "%");
-    q(&mut t, "energy from the pump", sig_digits(r.energy_pump_j, 4), None, "J per cycle");
+    q(&mut t, "energy from the pump", sig_digits(r.period.energy_pump_j, 4), None, "J per cycle");
     q(&mut t, "energy lost at the spring-blocked area A_t,in", sig_digits(c.loss_blocked, 4), None, "J per cycle");
-    q(&mut t, "integral of abs(Q_lock)^3 dt", format!("{:.4e}", r.lock_flow_cubed_integral), None, "m^9/s^2");
+    q(&mut t, "integral of abs(Q_lock)^3 dt", format!("{:.4e}", r.period.lock_flow_cubed_integral), None, "m^9/s^2");
     q(&mut t, "verdict (section 4.1)", verdict(r), None, "");
     q(&mut t, "steady state", steady(r), None, "");
     q(&mut t, "validity", validity(r), None, "");
@@ -370,7 +370,7 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
     let (case, run, preset_name) = (c.case, &c.run, &c.name);
     write_profile_csv(&dir.join("trace.csv"), run)?;
     let r = run.report();
-    let markers = event_markers(&r.valve_events);
+    let markers = event_markers(&r.period.valve_events);
     let xu = case.params.unlock_distance() * MM;
     let tp = case.params.period * MS;
     let piston_title = match case.circuit.held_at() {
@@ -387,7 +387,10 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
                 line(&format!("unlock distance {xu:.2} mm"), 2, vec![(0.0, xu), (tp, xu)]),
             ],
             markers: markers.clone(),
-            y_range: Some((-0.5, (case.params.max_displacement * MM).max(r.max_piston_displacement_m * MM) * 1.1)),
+            y_range: Some((
+                -0.5,
+                (case.params.max_displacement * MM).max(r.period.max_piston_displacement_m * MM) * 1.1,
+            )),
             ..Panel::default()
         },
         Panel {
@@ -415,20 +418,20 @@ fn profiles(ctx: &Ctx, id: &str, name: &str, fig: &str) -> Result<ItemDoc> {
     let mut t = summary_table();
     let spike = m.spike(name);
     q(&mut t, SPIKE_ROW, fixed_opt(run.spike.map(|p| p * MPA), 3), spike.map(|s| fixed(s.value_mpa, 2)), "MPa");
-    q(&mut t, "peak P_switch over the whole period", fixed(r.peak_switch_pressure_pa * MPA, 3), None, "MPa");
+    q(&mut t, "peak P_switch over the whole period", fixed(r.period.peak_switch_pressure_pa * MPA, 3), None, "MPa");
     for c in m.caption_value.iter().filter(|c| c.case == name) {
         q(&mut t, &format!("{} ({})", c.quantity, c.source), "-".into(), Some(fixed(c.value, 2)), &c.unit);
     }
-    q(&mut t, "peak P_back", fixed(r.peak_back_pressure_pa * MPA, 3), None, "MPa");
-    q(&mut t, "maximum piston displacement", fixed(r.max_piston_displacement_m * MM, 3), None, "mm");
-    q(&mut t, "unlock relative to t_off + t_d", fixed_opt(r.unlock_relative_s.map(|x| x * MS), 2), None, "ms");
-    event_rows(&mut t, &r.valve_events);
+    q(&mut t, "peak P_back", fixed(r.period.peak_back_pressure_pa * MPA, 3), None, "MPa");
+    q(&mut t, "maximum piston displacement", fixed(r.period.max_piston_displacement_m * MM, 3), None, "mm");
+    q(&mut t, "unlock relative to t_off + t_d", fixed_opt(r.period.unlock_relative_s.map(|x| x * MS), 2), None, "ms");
+    event_rows(&mut t, &r.period.valve_events);
     let eff = m.efficiency(name);
-    q(&mut t, "efficiency (Eq 4.1)", fixed(r.efficiency * PCT, 2), eff.map(|e| fixed(e.value_pct, 1)), "%");
+    q(&mut t, "efficiency (Eq 4.1)", fixed(r.period.efficiency * PCT, 2), eff.map(|e| fixed(e.value_pct, 1)), "%");
     let fd = m.flow_duty(name);
-    q(&mut t, "flow duty", fixed(r.flow_duty * PCT, 2), fd.map(|e| fixed(e.value_pct, 1)), "%");
+    q(&mut t, "flow duty", fixed(r.period.flow_duty * PCT, 2), fd.map(|e| fixed(e.value_pct, 1)), "%");
     q(&mut t, "command duty", fixed(case.params.duty * PCT, 1), None, "%");
-    q(&mut t, "control valve duty", fixed(r.control_valve_duty * PCT, 2), None, "%");
+    q(&mut t, "control valve duty", fixed(r.period.control_valve_duty * PCT, 2), None, "%");
     q(&mut t, "verdict (section 4.1)", verdict(r), None, "");
     q(&mut t, "steady state", steady(r), None, "");
     q(&mut t, "validity", validity(r), None, "");
@@ -535,13 +538,13 @@ pub fn figs_4_3_4_7(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
             fig,
             n.to_string(),
             fixed(cases[i].params.duty * PCT, 1),
-            fixed(r.flow_duty * PCT, 2),
+            fixed(r.period.flow_duty * PCT, 2),
             m.flow_duty(n).map_or("-".into(), |e| fixed(e.value_pct, 1)),
             fixed_opt(run.spike.map(|p| p * MPA), 3),
-            fixed(r.max_piston_displacement_m * MM, 3),
-            fixed_opt(r.unlock_relative_s.map(|x| x * MS), 2),
+            fixed(r.period.max_piston_displacement_m * MM, 3),
+            fixed_opt(r.period.unlock_relative_s.map(|x| x * MS), 2),
             verdict(r),
-            fixed(r.efficiency * PCT, 2),
+            fixed(r.period.efficiency * PCT, 2),
         ]);
     }
     t.write_csv(&dir.join("summary.csv"))?;
@@ -578,7 +581,7 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         write_profile_csv(&dir.join(format!("trace-{n}.csv")), run)?;
         doc.data.push(rel(id, &format!("trace-{n}.csv")));
     }
-    let label = |n: &str, r: &CycleReport| format!("{n} ({})", verdict(r));
+    let label = |n: &str, r: &RunReport| format!("{n} ({})", verdict(r));
     let panels = vec![
         Panel {
             title: "Piston displacement".into(),
@@ -630,12 +633,12 @@ pub fn fig_4_10(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         t.push(vec![
             n.to_string(),
             fixed(cases[i].params.unlock_distance() * MM, 3),
-            fixed(r.max_piston_displacement_m * MM, 3),
-            fixed_opt(r.unlock_time_s.map(|x| x * MS), 2),
-            fixed_opt(r.reseat_time_s.map(|x| x * MS), 2),
-            fixed(r.peak_switch_pressure_pa * MPA, 3),
-            fixed(r.efficiency * PCT, 2),
-            fixed(r.flow_duty * PCT, 2),
+            fixed(r.period.max_piston_displacement_m * MM, 3),
+            fixed_opt(r.period.unlock_time_s.map(|x| x * MS), 2),
+            fixed_opt(r.period.reseat_time_s.map(|x| x * MS), 2),
+            fixed(r.period.peak_switch_pressure_pa * MPA, 3),
+            fixed(r.period.efficiency * PCT, 2),
+            fixed(r.period.flow_duty * PCT, 2),
             verdict(r),
         ]);
     }
@@ -696,7 +699,7 @@ pub fn table_4_3(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
             s.map_or("-".into(), |s| fixed(s.value_mpa, 2)),
             diff,
             fixed_opt(pk.map(|p| p - cases[i].params.tank_pressure * MPA), 3),
-            fixed(r.peak_switch_pressure_pa * MPA, 3),
+            fixed(r.period.peak_switch_pressure_pa * MPA, 3),
             fixed(cases[i].params.load_pressure * MPA, 2),
         ]);
     }
@@ -753,19 +756,19 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     for (i, (n, o)) in names.iter().zip(outs).enumerate() {
         let r = &o.report;
         let e = m.efficiency(n);
-        let eta = r.efficiency * PCT;
+        let eta = r.period.efficiency * PCT;
         model_v.push(Some(eta));
         meas_v.push(e.map(|e| e.value_pct));
         t.push(vec![
             n.to_string(),
             fixed(cases[i].params.duty * PCT, 1),
-            fixed(r.flow_duty * PCT, 2),
+            fixed(r.period.flow_duty * PCT, 2),
             m.flow_duty(n).map_or("-".into(), |f| fixed(f.value_pct, 1)),
             fixed(eta, 2),
             e.map_or("-".into(), |e| fixed(e.value_pct, 1)),
             e.map_or("-".into(), |e| fixed(eta - e.value_pct, 2)),
-            fixed(r.efficiency_absolute * PCT, 2),
-            fixed(r.efficiency_with_back_flow * PCT, 2),
+            fixed(r.period.efficiency_absolute * PCT, 2),
+            fixed(r.period.efficiency_with_back_flow * PCT, 2),
             verdict(r),
         ]);
     }
@@ -775,7 +778,7 @@ pub fn table_4_5(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
     let at_flow_v = c
         .resolved
         .iter()
-        .map(|r| r.as_ref().and_then(|r| r.found.as_ref().ok()).map(|f| f.report.efficiency * PCT))
+        .map(|r| r.as_ref().and_then(|r| r.found.as_ref().ok()).map(|f| f.report.period.efficiency * PCT))
         .collect();
     let bars = Bars {
         title: "Table 4.5: efficiency (Eq 4.1, tank-referenced), model at both protocols and measured".into(),
@@ -862,9 +865,9 @@ fn protocols(ctx: &Ctx, doc: &mut ItemDoc, id: &str, c: &items::Table45) -> Resu
             m.flow_duty(n).map_or_else(dash, |f| fixed(f.value_pct, 1)),
             e.map_or_else(dash, |e| fixed(e, 1)),
             fixed(cases[i].params.duty * PCT, 1),
-            fixed(r.flow_duty * PCT, 2),
-            fixed(r.efficiency * PCT, 2),
-            e.map_or_else(dash, |e| fixed(r.efficiency * PCT - e, 2)),
+            fixed(r.period.flow_duty * PCT, 2),
+            fixed(r.period.efficiency * PCT, 2),
+            e.map_or_else(dash, |e| fixed(r.period.efficiency * PCT - e, 2)),
             verdict(r),
         ];
         match &resolved[i] {
@@ -881,9 +884,9 @@ fn protocols(ctx: &Ctx, doc: &mut ItemDoc, id: &str, c: &items::Table45) -> Resu
                     let rr = &f.report;
                     row.extend([
                         fixed(f.duty * PCT, 3),
-                        fixed(rr.flow_duty * PCT, 3),
-                        fixed(rr.efficiency * PCT, 2),
-                        e.map_or_else(dash, |e| fixed(rr.efficiency * PCT - e, 2)),
+                        fixed(rr.period.flow_duty * PCT, 3),
+                        fixed(rr.period.efficiency * PCT, 2),
+                        e.map_or_else(dash, |e| fixed(rr.period.efficiency * PCT - e, 2)),
                         verdict(rr),
                         format!("{} runs", f.evaluations),
                     ]);
@@ -966,7 +969,7 @@ pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         "no soft switch: efficiency (%)",
         "throttling at the soft switch's control valve duty (%)",
     ]);
-    let cell = |o: &Result<Outcome, softswitch_core::Error>, f: &dyn Fn(&CycleReport) -> String| match o {
+    let cell = |o: &Result<Outcome, softswitch_core::Error>, f: &dyn Fn(&RunReport) -> String| match o {
         Ok(o) => f(&o.report),
         Err(e) => format!("error: {e}"),
     };
@@ -976,19 +979,23 @@ pub fn fig_4_13(ctx: &Ctx, id: &str) -> Result<ItemDoc> {
         for (j, o) in [ss, none].into_iter().enumerate() {
             if let Ok(o) = o {
                 let r = &o.report;
-                curves[j].push((r.control_valve_duty * PCT, r.flow_duty * PCT, r.efficiency * PCT));
+                curves[j].push((
+                    r.period.control_valve_duty * PCT,
+                    r.period.flow_duty * PCT,
+                    r.period.efficiency * PCT,
+                ));
             }
         }
         t.push(vec![
             fixed(d * PCT, 1),
-            cell(ss, &|r| fixed(r.control_valve_duty * PCT, 2)),
-            cell(ss, &|r| fixed(r.flow_duty * PCT, 2)),
-            cell(ss, &|r| fixed(r.efficiency * PCT, 2)),
+            cell(ss, &|r| fixed(r.period.control_valve_duty * PCT, 2)),
+            cell(ss, &|r| fixed(r.period.flow_duty * PCT, 2)),
+            cell(ss, &|r| fixed(r.period.efficiency * PCT, 2)),
             cell(ss, &|r| verdict(r)),
-            cell(none, &|r| fixed(r.control_valve_duty * PCT, 2)),
-            cell(none, &|r| fixed(r.flow_duty * PCT, 2)),
-            cell(none, &|r| fixed(r.efficiency * PCT, 2)),
-            cell(ss, &|r| fixed(throttling_efficiency(r.control_valve_duty) * PCT, 2)),
+            cell(none, &|r| fixed(r.period.control_valve_duty * PCT, 2)),
+            cell(none, &|r| fixed(r.period.flow_duty * PCT, 2)),
+            cell(none, &|r| fixed(r.period.efficiency * PCT, 2)),
+            cell(ss, &|r| fixed(throttling_efficiency(r.period.control_valve_duty) * PCT, 2)),
         ]);
     }
     t.write_csv(&dir.join("table.csv"))?;

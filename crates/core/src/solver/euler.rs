@@ -9,7 +9,7 @@ use crate::components::volume;
 use crate::components::{AnyShape, Fixed, MAX_NODES, PORTS, Pressures, SPOOL, Shape, node_slot};
 use crate::error::Error;
 use crate::instrument::Meters;
-use crate::metrics::{CycleReport, PeriodAccumulator, StepRecord};
+use crate::metrics::{PeriodAccumulator, PeriodReport, StepRecord};
 use crate::model::{Eval, Model, PerNode};
 use crate::params::Case;
 use crate::periodic::{
@@ -142,7 +142,7 @@ pub fn simulate_with<O: Observer>(case: &Case, obs: &mut O, step_check: bool) ->
     let mut stats = run.stats();
     let mut evidence = SolverEvidence::default();
     if step_check {
-        let (error, steps) = euler_step_error(&model, &done.start, dt, &done.report);
+        let (error, steps) = euler_step_error(&model, &done.start, dt, &done.report.period);
         evidence.euler_step_error = Some(error);
         stats.check_steps = steps;
     }
@@ -265,7 +265,7 @@ impl EulerRun<'_> {
 /// by the step-halving rerun this replaces, at a quarter of its steps); the estimate is the
 /// larger of efficiency's and flow duty's (infinite if the rerun fails: a step within a factor
 /// two of the stability limit is flagged) with the steps the rerun took.
-fn euler_step_error(model: &Model, start: &State, dt: f64, report: &CycleReport) -> (f64, u64) {
+fn euler_step_error(model: &Model, start: &State, dt: f64, report: &PeriodReport) -> (f64, u64) {
     let mut run = EulerRun::new(model, 2.0 * dt, start);
     match run.period(0, &mut NoObserver) {
         Ok(acc) => {

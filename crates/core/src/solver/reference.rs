@@ -11,7 +11,7 @@
 //! 0.01 point of 5e-8 s.
 
 use crate::error::Error;
-use crate::metrics::{CycleReport, Verdict};
+use crate::metrics::{PeriodReport, Verdict};
 use crate::params::{Case, Solver};
 use crate::simulate::{NoObserver, Observer, simulate, simulate_euler_checked};
 
@@ -40,7 +40,7 @@ pub struct Figures {
 
 impl Figures {
     /// The figures of a report.
-    pub fn of(r: &CycleReport) -> Self {
+    pub fn of(r: &PeriodReport) -> Self {
         Figures {
             efficiency: r.efficiency,
             flow_duty: r.flow_duty,
@@ -70,7 +70,7 @@ pub fn euler_fine_with<O: Observer>(case: &Case, dt: f64, obs: &mut O) -> Result
     let mut c = *case;
     c.settings.solver = Solver::Euler;
     c.settings.time_step = dt;
-    simulate_euler_checked(&c, obs, false).map(|o| Figures::of(&o.report))
+    simulate_euler_checked(&c, obs, false).map(|o| Figures::of(&o.report.period))
 }
 
 /// Richardson extrapolation 2 F(dt/2) - F(dt) of the Euler figures (verdict of the finer run).
@@ -79,7 +79,7 @@ pub fn richardson(case: &Case, dt: f64) -> Result<Figures, Error> {
         let mut c = *case;
         c.settings.solver = Solver::Euler;
         c.settings.time_step = dt;
-        simulate(&c).map(|o| Figures::of(&o.report))
+        simulate(&c).map(|o| Figures::of(&o.report.period))
     };
     let coarse = run(dt)?;
     let fine = run(0.5 * dt)?;

@@ -8,7 +8,8 @@ use crate::sweep::exec::{DutyGuess, find_duty};
 use crate::sweep::spec::Target;
 use crate::work::Work;
 use serde::{Deserialize, Serialize};
-use softswitch_core::metrics::{CycleReport, Verdict};
+use softswitch_core::RunReport;
+use softswitch_core::metrics::Verdict;
 use softswitch_core::simulate::{Observer, Sample, simulate_with};
 use softswitch_core::trace::TraceRow;
 
@@ -93,19 +94,19 @@ pub fn run_case(spec: &CalibrateSpec, i: usize, x: &[f64], stop: Stop, memory: O
     match run {
         Ok(out) => {
             w.add(Work::of_run(&out));
-            let r: &CycleReport = &out.report;
+            let r: &RunReport = &out.report;
             // with the instrument model on, the rig's readings are what the measurements are
             // compared with (section 4.1 computes Eq 4.1 and Table 4.3 from them)
-            let (efficiency, flow_duty, spike_pa) = match &r.as_measured {
+            let (efficiency, flow_duty, spike_pa) = match &r.period.as_measured {
                 Some(m) => (m.efficiency, m.flow_duty, Some(m.pressure_spike_pa)),
-                None => (r.efficiency, r.flow_duty, obs.spike.last()),
+                None => (r.period.efficiency, r.period.flow_duty, obs.spike.last()),
             };
             CaseRun {
                 duty: case.params.duty,
                 efficiency,
                 flow_duty,
                 spike_pa,
-                verdict: Some(r.verdict),
+                verdict: Some(r.period.verdict),
                 valid: r.valid,
                 series: obs.series.into_iter().map(|s| s.last).collect(),
                 error: None,
@@ -138,7 +139,7 @@ impl Observer for CalibrationObserver<'_> {
         }
     }
 
-    fn period_done(&mut self, period: u32, report: &CycleReport) {
+    fn period_done(&mut self, period: u32, report: &RunReport) {
         self.spike.period_done(period, report);
         for s in &mut self.series {
             s.period_done();

@@ -3,10 +3,10 @@
 
 use anyhow::anyhow;
 use rayon::prelude::*;
-use softswitch_core::metrics::{CycleReport, Verdict, internal_port_loss, throttling_efficiency};
+use softswitch_core::metrics::{Verdict, internal_port_loss, throttling_efficiency};
 use softswitch_core::preset::Preset;
 use softswitch_core::simulate::Outcome;
-use softswitch_core::{Case, Circuit, Params};
+use softswitch_core::{Case, Circuit, Params, RunReport};
 
 use super::{Inputs, Run, Used, all_cases, plain, traced};
 use crate::StudyError;
@@ -74,7 +74,7 @@ pub struct Fig37 {
     /// The case run (the design preset at 60 % duty).
     pub case: Case,
     /// Its report.
-    pub report: CycleReport,
+    pub report: RunReport,
     /// The designed internal port area (six 2.54 mm holes), m^2.
     pub designed_area: f64,
     /// The loss at the designed area, J per cycle.
@@ -95,7 +95,7 @@ pub fn fig_3_7(inputs: &Inputs) -> Result<Fig37, StudyError> {
     let (rho, cd) = (case.params.density, case.params.discharge_coefficient);
     let hole = 2.54e-3;
     let designed_area = 6.0 * std::f64::consts::PI / 4.0 * hole * hole;
-    let loss = |a: f64| internal_port_loss(&report, rho, cd, a);
+    let loss = |a: f64| internal_port_loss(&report.period, rho, cd, a);
     let mut curve = Vec::new();
     let mut a_mm2 = 10.0;
     while a_mm2 <= 100.0 + 1e-9 {
@@ -204,9 +204,9 @@ pub struct Tally {
 
 impl Tally {
     /// Count case `name`'s run `r` against its measured efficiency `measured` (%, if any).
-    pub fn count(&mut self, r: &CycleReport, measured: Option<f64>, name: &str) {
+    pub fn count(&mut self, r: &RunReport, measured: Option<f64>, name: &str) {
         if let Some(e) = measured {
-            let d = r.efficiency * 100.0 - e;
+            let d = r.period.efficiency * 100.0 - e;
             self.every.push(d);
             if r.valid {
                 self.valid.push(d);
@@ -214,7 +214,7 @@ impl Tally {
                 self.left_out.push(format!("{name} (not valid)"));
             }
         }
-        if r.valid && r.verdict == Verdict::Proper {
+        if r.valid && r.period.verdict == Verdict::Proper {
             self.proper += 1;
         }
     }
@@ -273,8 +273,8 @@ pub fn table_4_5(inputs: &Inputs) -> Result<Table45, StudyError> {
                 Ok(f) => {
                     let rr = &f.report;
                     tally[1].count(rr, e, n);
-                    if rr.verdict != r.verdict {
-                        changed.push((*n, r.verdict, rr.verdict));
+                    if rr.period.verdict != r.period.verdict {
+                        changed.push((*n, r.period.verdict, rr.period.verdict));
                     }
                 }
             },
@@ -339,17 +339,19 @@ pub fn fig_4_13(inputs: &Inputs) -> Result<Fig413, StudyError> {
 
 /// The runs of consecutive command duties where each comparison of soft switch and no soft switch holds.
 fn ranges(points: &[DutyPoint]) -> Vec<(&'static str, Vec<Span>)> {
-    type Better = fn(&CycleReport, &CycleReport) -> Option<f64>;
+    type Better = fn(&RunReport, &RunReport) -> Option<f64>;
     // Each test returns the control valve duty shown for the point when it holds.
     let tests: [(&str, Better); 3] = [
         ("PWM with soft switch above PWM without", |s, n| {
-            (s.efficiency > n.efficiency).then_some(s.control_valve_duty)
+            (s.period.efficiency > n.period.efficiency).then_some(s.period.control_valve_duty)
         }),
         ("throttling above PWM with soft switch", |s, _| {
-            (throttling_efficiency(s.control_valve_duty) > s.efficiency).then_some(s.control_valve_duty)
+            (throttling_efficiency(s.period.control_valve_duty) > s.period.efficiency)
+                .then_some(s.period.control_valve_duty)
         }),
         ("throttling above PWM without soft switch", |_, n| {
-            (throttling_efficiency(n.control_valve_duty) > n.efficiency).then_some(n.control_valve_duty)
+            (throttling_efficiency(n.period.control_valve_duty) > n.period.efficiency)
+                .then_some(n.period.control_valve_duty)
         }),
     ];
     let mut all = Vec::new();

@@ -13,7 +13,7 @@ use std::path::PathBuf;
 
 use rayon::prelude::*;
 use softswitch_core::Case;
-use softswitch_core::metrics::CycleReport;
+use softswitch_core::RunReport;
 use softswitch_core::preset::Preset;
 use softswitch_core::simulate::{Observer, Outcome, Sample, simulate_with};
 use softswitch_core::trace::{TraceRecorder, TraceRow};
@@ -158,7 +158,7 @@ pub struct Run {
 
 impl Run {
     /// The report of the last simulated period.
-    pub fn report(&self) -> &CycleReport {
+    pub fn report(&self) -> &RunReport {
         &self.out.report
     }
 }
@@ -185,7 +185,7 @@ impl Observer for SpikeRecorder {
         self.spike.observe(s);
     }
 
-    fn period_done(&mut self, period: u32, report: &CycleReport) {
+    fn period_done(&mut self, period: u32, report: &RunReport) {
         self.trace.period_done(period, report);
         self.spike.period_done(period, report);
     }

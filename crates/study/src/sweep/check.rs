@@ -108,7 +108,7 @@ struct Row {
 }
 
 /// The `warnings` cell of a report, as in `points.csv`.
-fn warnings_cell(report: &softswitch_core::CycleReport) -> String {
+fn warnings_cell(report: &softswitch_core::RunReport) -> String {
     flatten(&report.warnings).ok().and_then(|f| f.into_iter().next()).map(|(_, v)| v).unwrap_or_default()
 }
 
@@ -133,7 +133,7 @@ fn check_row(plan: &Plan, base: &Case, point: usize, circuit_index: usize) -> Ro
     let result = case.and_then(|c| {
         let out = simulate(&c).map_err(|e| e.to_string())?;
         let reference = euler_fine(&c, REFERENCE_TIME_STEP).map_err(|e| format!("reference: {e}"))?;
-        let f = Figures::of(&out.report);
+        let f = Figures::of(&out.report.period);
         let d = Deviation::of(&f, &reference);
         // outside the bar: is the reference itself converged?
         let second = if d.within_bar() {

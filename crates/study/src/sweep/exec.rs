@@ -11,8 +11,10 @@ use softswitch_core::components::load_path::load_port_area;
 use softswitch_core::metrics::PeriodAccumulator;
 use softswitch_core::params::spec;
 use softswitch_core::simulate::{Clock, simulate_with};
+use softswitch_core::steady::SteadyState;
+use softswitch_core::validity::Warnings;
 use softswitch_core::valve::spool_step;
-use softswitch_core::{Case, Circuit, CycleReport, Model};
+use softswitch_core::{Case, Circuit, Model, RunReport};
 
 /// Columns that come before the report's own: identity, axis values, status.
 pub const STATUS_COLUMN: &str = "status";
@@ -64,7 +66,7 @@ impl Status {
     }
 
     /// The status of a simulated row whose report has this validity.
-    pub fn of_report(report: &CycleReport) -> Status {
+    pub fn of_report(report: &RunReport) -> Status {
         if report.valid { Status::Ok } else { Status::Invalid }
     }
 }
@@ -74,7 +76,7 @@ impl Status {
 const ZERO_OMITTED: [&str; 2] = ["ledger.accumulator_inlet_j", "ledger.pump_leakage_j"];
 
 /// A report flattened into cells, with the ledger lines its JSON leaves out when zero as 0.
-fn flatten_report(report: &CycleReport) -> Result<Vec<(String, String)>, String> {
+fn flatten_report(report: &RunReport) -> Result<Vec<(String, String)>, String> {
     let mut v = flatten(report).map_err(|e| e.to_string())?;
     for col in ZERO_OMITTED {
         if !v.iter().any(|(k, _)| k == col) {
@@ -84,17 +86,28 @@ fn flatten_report(report: &CycleReport) -> Result<Vec<(String, String)>, String>
     Ok(v)
 }
 
-/// Names of the flattened `CycleReport` fields, in declaration order, without the
+/// Names of the flattened `RunReport` fields, in JSON order, without the
 /// optional figure groups (see [`optional_columns`]).
 pub fn report_columns() -> Vec<String> {
     let case = Case::default();
     match Model::new(&case) {
         Ok(model) => {
             let y = model.initial_state();
-            let mut rep = PeriodAccumulator::new(&model, &y).finish(&model, &y);
+            let mut period = PeriodAccumulator::new(&model, &y).finish(&model, &y);
             // every line in its place, those left out when zero included
-            rep.ledger.accumulator_inlet_j = 1.0;
-            rep.ledger.pump_leakage_j = 1.0;
+            period.ledger.accumulator_inlet_j = 1.0;
+            period.ledger.pump_leakage_j = 1.0;
+            // the run's fields at any value: only the names are read
+            let rep = RunReport {
+                period,
+                periods_simulated: 0,
+                steady_state_reached: false,
+                steady_state: SteadyState::default(),
+                valid: false,
+                warnings: Warnings::default(),
+                euler_step_error: None,
+                steps: 0,
+            };
             flatten(&rep).map(|f| f.into_iter().map(|(k, _)| k).collect()).unwrap_or_default()
         }
         Err(_) => Vec::new(),
@@ -263,7 +276,7 @@ fn exact_control_valve_duty(case: &Case) -> Result<f64, String> {
 #[derive(Clone, Debug)]
 pub struct Found {
     /// The report of the run at the duty found (its flow duty is within the target's tolerance).
-    pub report: CycleReport,
+    pub report: RunReport,
     /// The command duty found.
     pub duty: f64,
     /// Runs the search made.
@@ -293,8 +306,8 @@ pub const SLOPE_RANGE: (f64, f64) = (0.25, 4.0);
 /// The flow duty a search aims at: the model's, or with the instrument model on the rig's
 /// reading of it (gear meter over Coriolis volume, [`softswitch_core::instrument`]), since
 /// section 4.1's measured flow duty is that reading.
-pub fn flow_duty_read(report: &CycleReport) -> f64 {
-    report.as_measured.map_or(report.flow_duty, |m| m.flow_duty)
+pub fn flow_duty_read(report: &RunReport) -> f64 {
+    report.period.as_measured.map_or(report.period.flow_duty, |m| m.flow_duty)
 }
 
 /// The command duty whose run gives the target flow duty (as [`flow_duty_read`] reads it),
@@ -467,7 +480,7 @@ pub fn find_duty(
 struct Run {
     at: u64,
     residual: f64,
-    report: CycleReport,
+    report: RunReport,
 }
 
 impl Run {
@@ -785,7 +798,7 @@ mod tests {
         let report = softswitch_core::simulate::simulate(&c).unwrap().report;
         let cells = flatten_report(&report).unwrap();
         let cell = |k: &str| cells.iter().find(|(n, _)| n == k).map(|(_, v)| v.parse::<f64>().unwrap());
-        let m = report.as_measured.unwrap();
+        let m = report.period.as_measured.unwrap();
         assert_eq!(cell("as_measured.efficiency"), Some(m.efficiency));
         assert_eq!(cell("as_measured.pressure_spike_pa"), Some(m.pressure_spike_pa));
         assert!(am.iter().all(|k| cell(k).is_some()), "a column without its cell: {cells:?}");
@@ -796,7 +809,7 @@ mod tests {
         let report = softswitch_core::simulate::simulate(&c).unwrap().report;
         let cells = flatten_report(&report).unwrap();
         let cell = |k: &str| cells.iter().find(|(n, _)| n == k).map(|(_, v)| v.parse::<f64>().unwrap());
-        assert_eq!(cell("load_line.mean_pressure_pa"), Some(report.load_line.unwrap().mean_pressure_pa));
+        assert_eq!(cell("load_line.mean_pressure_pa"), Some(report.period.load_line.unwrap().mean_pressure_pa));
         assert!(ll.iter().all(|k| cell(k).is_some()), "a column without its cell: {cells:?}");
         assert!(cell("as_measured.efficiency").is_none());
     }
@@ -809,9 +822,13 @@ mod tests {
         c.params.rig.instrument.enabled = true;
         let t = Target { tolerance: 2e-5, ..target() };
         let (f, _) = search(&c, &t, None);
-        let m = f.report.as_measured.unwrap();
-        assert!((m.flow_duty - 0.30).abs() <= t.tolerance, "read {} model {}", m.flow_duty, f.report.flow_duty);
-        assert!((f.report.flow_duty - 0.30).abs() > t.tolerance, "the meters read the model's {}", f.report.flow_duty);
+        let m = f.report.period.as_measured.unwrap();
+        assert!((m.flow_duty - 0.30).abs() <= t.tolerance, "read {} model {}", m.flow_duty, f.report.period.flow_duty);
+        assert!(
+            (f.report.period.flow_duty - 0.30).abs() > t.tolerance,
+            "the meters read the model's {}",
+            f.report.period.flow_duty
+        );
     }
 
     /// A search that fails still counts its runs: a flow duty no duty reaches is refused once
@@ -869,8 +886,8 @@ mod tests {
     fn every_start_lands_on_the_same_duty() {
         let (c, t) = (case(), target());
         let (cold, _) = search(&c, &t, None);
-        assert!((cold.report.flow_duty - t.flow_duty).abs() <= t.tolerance);
-        assert!(cold.report.flow_duty >= t.flow_duty - 0.5 * t.tolerance, "{}", cold.report.flow_duty);
+        assert!((cold.report.period.flow_duty - t.flow_duty).abs() <= t.tolerance);
+        assert!(cold.report.period.flow_duty >= t.flow_duty - 0.5 * t.tolerance, "{}", cold.report.period.flow_duty);
         let slope = cold.slope.expect("a cold search makes more than one run");
         assert!((SLOPE_RANGE.0..=SLOPE_RANGE.1).contains(&slope), "{slope}");
         let json = |f: &Found| serde_json::to_string(&f.report).unwrap();
@@ -886,6 +903,11 @@ mod tests {
         let mut below = c;
         below.params.duty = cold.duty - DutyGrid::new(&t).step();
         let r = softswitch_core::simulate::simulate(&below).unwrap().report;
-        assert!(r.flow_duty < t.flow_duty - 0.5 * t.tolerance, "{} at {}", r.flow_duty, below.params.duty);
+        assert!(
+            r.period.flow_duty < t.flow_duty - 0.5 * t.tolerance,
+            "{} at {}",
+            r.period.flow_duty,
+            below.params.duty
+        );
     }
 }

@@ -1,4 +1,4 @@
-//! Flatten any `Serialize` struct (a `CycleReport`) into ordered `(column, text)` pairs, floats
+//! Flatten any `Serialize` struct (a `RunReport`) into ordered `(column, text)` pairs, floats
 //! written deterministically (shortest text that reads back as the same f64).
 //!
 //! Nested structs become dotted names (`ledger.pump_j`), `None` an empty cell, unit enum variants

@@ -278,10 +278,20 @@ mod tests {
         let (last, peaks) = last;
         let r = &periodic.report;
         let rel = |a: f64, b: f64| ((a - b) / b).abs();
-        assert!(rel(last.0, r.energy_pump_j) < 1e-3, "pump {} vs {}", last.0, r.energy_pump_j);
-        assert!(rel(last.1, r.energy_load_j) < 1e-3, "load {} vs {}", last.1, r.energy_load_j);
-        assert!(rel(peaks.0, r.peak_switch_pressure_pa) < 1e-3, "peak {} vs {}", peaks.0, r.peak_switch_pressure_pa);
-        assert!(rel(peaks.1, r.peak_back_pressure_pa) < 1e-3, "peak {} vs {}", peaks.1, r.peak_back_pressure_pa);
+        assert!(rel(last.0, r.period.energy_pump_j) < 1e-3, "pump {} vs {}", last.0, r.period.energy_pump_j);
+        assert!(rel(last.1, r.period.energy_load_j) < 1e-3, "load {} vs {}", last.1, r.period.energy_load_j);
+        assert!(
+            rel(peaks.0, r.period.peak_switch_pressure_pa) < 1e-3,
+            "peak {} vs {}",
+            peaks.0,
+            r.period.peak_switch_pressure_pa
+        );
+        assert!(
+            rel(peaks.1, r.period.peak_back_pressure_pa) < 1e-3,
+            "peak {} vs {}",
+            peaks.1,
+            r.period.peak_back_pressure_pa
+        );
         assert!((st.time() - 3.0 * sched.period).abs() < 1e-12);
         assert!(st.stats().steps > 0 && st.stats().rhs_evals > st.stats().steps);
     }
