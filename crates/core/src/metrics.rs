@@ -1,5 +1,7 @@
 //! Per-period metrics: efficiency (Eq 4.1), flow and valve duty, the energy ledger, peaks,
-//! unlock and reseat events, and the proper-operation verdict of thesis section 4.1.
+//! unlock and reseat events, and the proper-operation verdict of thesis section 4.1, summed by
+//! the [`PeriodAccumulator`] into a [`PeriodReport`]. A leaf: the judges of a period
+//! ([`crate::steady`], [`crate::validity`]) import it, never it them.
 
 use crate::components::{AnyShape, LINES, Line, MAX_RESTRICTIONS, PORTS, Port, Pressures, Shape, node_slot};
 use crate::instrument::{AsMeasured, InstrumentTrack, Meters, Signals};

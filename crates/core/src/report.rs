@@ -145,3 +145,87 @@ fn optional_field<S: serde::ser::SerializeStruct, T: serde::Serialize>(
         None => st.skip_field(key),
     }
 }
+
+#[cfg(all(test, feature = "serde"))]
+mod tests {
+    use super::*;
+    use crate::instrument::AsMeasured;
+    use crate::metrics::{LoadLineReport, PeriodAccumulator, SpoolReport, SwitchReport};
+    use crate::model::Model;
+    use crate::params::Case;
+
+    /// The top-level keys of a JSON object, in the order of its text.
+    struct Keys(Vec<String>);
+
+    impl<'de> serde::Deserialize<'de> for Keys {
+        fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct V;
+            impl<'de> serde::de::Visitor<'de> for V {
+                type Value = Keys;
+                fn expecting(&self, f: &mut core::fmt::Formatter) -> core::fmt::Result {
+                    f.write_str("an object")
+                }
+                fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<Keys, A::Error> {
+                    let mut k = Vec::new();
+                    while let Some((key, _)) = m.next_entry::<String, serde::de::IgnoredAny>()? {
+                        k.push(key);
+                    }
+                    Ok(Keys(k))
+                }
+            }
+            d.deserialize_map(V)
+        }
+    }
+
+    /// The keys of `r`'s JSON object, in order.
+    fn keys(r: &RunReport) -> Vec<String> {
+        let text = serde_json::to_string(r).unwrap();
+        serde_json::from_str::<Keys>(&text).unwrap().0
+    }
+
+    /// A report's JSON keeps the order the goldens pin: the figures, the judgements between
+    /// `lock_flow_cubed_integral` and `period_steps`, `steps`, then the optional figure groups,
+    /// each only when present.
+    #[test]
+    fn the_json_interleaves_figures_and_judgements_in_the_golden_order() {
+        let model = Model::new(&Case::default()).unwrap();
+        let y = model.initial_state();
+        let period = PeriodAccumulator::new(&model, &y).finish(&model, &y);
+        let mut r = RunReport {
+            period,
+            periods_simulated: 1,
+            steady_state_reached: false,
+            steady_state: SteadyState::default(),
+            valid: false,
+            warnings: Warnings::default(),
+            euler_step_error: None,
+            steps: 0,
+        };
+        let head = "efficiency efficiency_absolute efficiency_with_back_flow flow_duty \
+                    flow_duty_with_back_flow control_valve_duty energy_load_j energy_pump_j ledger \
+                    closure_error_fraction volume_pump_m3 volume_load_m3 volume_back_to_load_m3 \
+                    peak_switch_pressure_pa peak_back_pressure_pa max_piston_displacement_m \
+                    max_passive_displacement_m passive_hits_stop unlock_time_s unlock_relative_s \
+                    reseat_time_s hits_stop cavitation_steps verdict failures valve_events \
+                    lock_flow_cubed_integral periods_simulated steady_state_reached steady_state \
+                    valid warnings euler_step_error period_steps steps";
+        let head: Vec<String> = head.split_whitespace().map(String::from).collect();
+        r.period.second_switch = None;
+        r.period.as_measured = None;
+        r.period.load_line = None;
+        r.period.spool = None;
+        assert_eq!(keys(&r), head);
+        r.period.second_switch = Some(SwitchReport::HELD);
+        r.period.as_measured = Some(AsMeasured::default());
+        r.period.load_line = Some(LoadLineReport::default());
+        r.period.spool = Some(SpoolReport::default());
+        let mut all = head.clone();
+        all.extend(["second_switch", "as_measured", "load_line", "spool"].map(String::from));
+        assert_eq!(keys(&r), all);
+        r.period.as_measured = None;
+        r.period.spool = None;
+        let mut some = head;
+        some.extend(["second_switch", "load_line"].map(String::from));
+        assert_eq!(keys(&r), some);
+    }
+}
