@@ -19,7 +19,7 @@
 //!    periods simulated, the whole `SolveStats`), the step control (Euler `time_step_s`, adaptive
 //!    `rtol`/`atol`) and the number of trace rows. Compared **exactly**: an algorithm change shows up
 //!    as a reviewed diff of this file.
-//! 2. `<stem>.report.json`: the `--json` document (flattened `CycleReport` plus stats), minus
+//! 2. `<stem>.report.json`: the `--json` document (flattened `RunReport` plus stats), minus
 //!    `wall_time_s`. Strings, booleans, nulls and whole numbers must match exactly; every float
 //!    must satisfy `|new - old| <= 1e-9 * max(|new|, |old|) + floor`, where the floor is set by
 //!    the field's unit suffix: `_j` 1e-9 J, `_pa` 1e-3 Pa, `_m` 1e-12 m, `_s` 1e-12 s,

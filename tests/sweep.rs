@@ -58,7 +58,7 @@ fn rows_columns_and_plots() {
     assert_eq!(rows.len(), 3 * 3 + 2 * 2);
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("points.json")).unwrap()).unwrap();
     assert_eq!(json.as_array().unwrap().len(), rows.len());
-    // every CycleReport field is a column
+    // every RunReport field is a column
     let mut case = softswitch_core::Case::default();
     case.settings.max_periods = 2;
     let rep = softswitch_core::simulate::simulate(&case).unwrap().report;
