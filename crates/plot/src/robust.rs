@@ -168,7 +168,7 @@ fn shares(study: &Study, sc: &Scored) -> Vec<Vec<f64>> {
 /// covered there, the first axis across.
 fn share_grid<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    win: &softswitch_study::optimize::spec::Window,
+    win: &softswitch_study::window::Window,
     share: &[f64],
 ) -> Result<()>
 where

@@ -21,6 +21,8 @@ pub mod robust;
 pub mod runner;
 pub mod spike;
 pub mod sweep;
+pub mod tables;
+pub mod window;
 pub mod work;
 
 pub use front::{Bar, Front, NoFront};

@@ -24,7 +24,7 @@
 //! Errors name the file, line and key ([`PresetError`]) and stop before anything runs.
 
 use crate::measured::Measured;
-use crate::optimize::spec::{line_of, number};
+use crate::tables::{line_of, number};
 use softswitch_core::Case;
 use softswitch_core::params::{Group, Kind, ParamSpec, spec};
 use softswitch_core::preset::PresetError;

@@ -2,7 +2,7 @@
 //! point code ([`crate::sweep::exec::compute_point`]: the target-flow-duty root finder or the
 //! fixed command duty), in parallel, then reduced in point order (bytes independent of threads).
 
-use super::spec::{Objective, Spec, Variable};
+use super::spec::{Objective, Spec};
 use crate::runner::{Stop, never};
 use crate::sweep::exec::{DutyGuess, SLOPE_COLUMN, Status, compute_point_until, point_case};
 use crate::sweep::flat::fmt_f64;
@@ -10,7 +10,6 @@ use crate::work::Work;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softswitch_core::metrics::unlock_relative;
-use softswitch_core::params::spec;
 use softswitch_core::{Case, Model};
 
 /// The rows (cells) of every window point of one design: `rows[window][point]`.
@@ -106,16 +105,6 @@ fn guess_of(m: Memory) -> DutyGuess {
 /// Cap on a point's margin in the objective: beyond it, deeper inside earns nothing more.
 pub const MARGIN_CAP: f64 = 0.5;
 
-/// A design: the base case with the variables at `x` (key units).
-pub fn design_case(base: &Case, vars: &[Variable], x: &[f64]) -> Result<Case, String> {
-    let mut c = *base;
-    for (v, &xv) in vars.iter().zip(x) {
-        let s = spec(&v.key).ok_or_else(|| format!("unknown key `{}`", v.key))?;
-        (s.set)(&mut c, xv * s.scale);
-    }
-    Ok(c)
-}
-
 /// Run every window point of a design on the current rayon pool, each point's duty search from
 /// `guesses` (as [`run_many_until`]'s; empty: none).
 pub fn run_windows(spec: &Spec, design: &Case, guesses: &[Option<Memory>]) -> WindowRows {
@@ -188,7 +177,7 @@ pub fn runs_of(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Vec<Case> {
                     let Some(ps) = softswitch_core::params::spec(&t.key) else { continue };
                     let nominal = crate::sweep::spec::tidy((ps.get)(design) / ps.scale);
                     let x = crate::robust::sample::map(&t.around(nominal), ui);
-                    crate::robust::with_value(&mut c, &t.key, Some(nominal), x);
+                    crate::robust::sample::with_value(&mut c, &t.key, Some(nominal), x);
                 }
                 c
             })
@@ -198,7 +187,7 @@ pub fn runs_of(spec: &Spec, units: &[Vec<f64>], design: &Case) -> Vec<Case> {
             .map(|sc| {
                 let mut c = *design;
                 for (k, x) in &sc.set {
-                    crate::robust::with_value(&mut c, k, None, *x);
+                    crate::robust::sample::with_value(&mut c, k, None, *x);
                 }
                 c
             })
@@ -277,7 +266,7 @@ pub fn aggregate(spec: &Spec, runs: &[(Score, Vec<Vec<PointScore>>)]) -> Score {
         Objective::Quantile { q, .. } => {
             let mut sorted = v.to_vec();
             sorted.sort_by(f64::total_cmp);
-            crate::robust::report::quantile(&sorted, *q)
+            crate::robust::sample::quantile(&sorted, *q)
         }
         _ => v.iter().copied().fold(f64::INFINITY, f64::min),
     };

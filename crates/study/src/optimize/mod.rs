@@ -12,10 +12,11 @@ pub mod spec;
 
 use crate::UsageError;
 use crate::runner::{Interrupted, Stop};
-use eval::{Score, design_case, evaluate_until};
+use eval::{Score, evaluate_until};
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
 use spec::Spec;
+use spec::design_case;
 use std::collections::HashMap;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -180,7 +181,7 @@ fn read(args: &Args) -> anyhow::Result<(String, softswitch_core::preset::Preset)
     let path = &args.preset;
     let text =
         std::fs::read_to_string(path).map_err(|e| usage(format!("{}: cannot read preset: {e}", path.display())))?;
-    let preset = load_preset_text(path, spec::strip_tables(&text, &["optimize", "tolerances", "wear"]))?;
+    let preset = load_preset_text(path, crate::tables::strip_tables(&text, &["optimize", "tolerances", "wear"]))?;
     Ok((text, preset))
 }
 
@@ -244,7 +245,7 @@ fn load_for(
 }
 
 /// Load the preset at `path` from `stripped`, its text with the study tables commented out
-/// ([`spec::strip_tables`]); the presets it `extends` are read from their files.
+/// ([`crate::tables::strip_tables`]); the presets it `extends` are read from their files.
 pub fn load_preset_text(
     path: &Path,
     stripped: String,

@@ -2,8 +2,9 @@
 //! whatever the thread count and after `--resume`): `history.csv`, `convergence.png/svg`,
 //! `best.toml`, `window-start-<window>.png/svg`, `window-best-<window>.png/svg`, `summary.md`.
 
-use super::eval::{PointScore, Score, WindowRows, cell, design_case, ran, run_many, run_windows, score};
+use super::eval::{PointScore, Score, WindowRows, cell, ran, run_many, run_windows, score};
 use super::spec::Objective;
+use super::spec::design_case;
 use super::{Entry, Header, Problem};
 use crate::runner::{Interrupted, Stop, StopWhen};
 use crate::sweep::exec::point_case;
@@ -102,7 +103,7 @@ pub enum MapKind {
 }
 
 /// How window `w`'s results are shown.
-pub fn map_kind(w: &super::spec::Window) -> MapKind {
+pub fn map_kind(w: &crate::window::Window) -> MapKind {
     match (w.plan.total_points, w.plan.sweeps.first().map_or(0, |s| s.axes.len())) {
         (1, _) => MapKind::Table,
         (_, 1) => MapKind::Line,
@@ -301,7 +302,7 @@ pub fn write_all_until(
                 .iter()
                 .map(|&x| {
                     let mut c = best_design;
-                    crate::robust::with_value(&mut c, &w.key, nominal, x);
+                    crate::robust::sample::with_value(&mut c, &w.key, nominal, x);
                     c
                 })
                 .collect();

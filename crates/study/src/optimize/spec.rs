@@ -37,7 +37,8 @@
 //! other ([`parse_for`]; the architecture comparison of `presets/optimize/architectures.toml`).
 
 use crate::robust::spec::{MAX_DRAWS, Tolerance, Wear, check_key, in_range, parse_tolerances, parse_wear};
-use crate::sweep::spec::{Plan, Source};
+use crate::tables::{line_of, number, strip_tables, tables_text};
+use crate::window::{Window, parse_windows};
 use softswitch_core::Case;
 use softswitch_core::params::{Group, Kind, spec};
 use softswitch_core::preset::{Preset, PresetError, value_to_si};
@@ -58,15 +59,6 @@ pub struct Variable {
     pub hi: f64,
     /// Start value (the preset's, or `start`).
     pub start: f64,
-}
-
-/// One operating window: a one-sweep plan of the base case's circuit (`soft-switch` or `dual`).
-#[derive(Clone, Debug)]
-pub struct Window {
-    /// Name (`[optimize.window.NAME]`).
-    pub name: String,
-    /// The plan of its points (its target flow duty, if any, in `plan.target`).
-    pub plan: Plan,
 }
 
 /// One scenario of the `worst` objective: keys set on the design, key units.
@@ -154,27 +146,6 @@ pub struct Spec {
     pub judges_unlock: bool,
 }
 
-/// Line of the first `needle` after the `[section]` header (or of the header), 1-based.
-pub(crate) fn line_of(text: &str, section: &str, needle: &str) -> Option<usize> {
-    let lines: Vec<&str> = text.lines().collect();
-    let header = format!("[{section}]");
-    let start = lines.iter().position(|l| l.trim_start().starts_with(&header));
-    let from = start.unwrap_or(0);
-    let end = lines
-        .iter()
-        .enumerate()
-        .skip(from + 1)
-        .find(|(_, l)| l.trim_start().starts_with('['))
-        .map(|(i, _)| i)
-        .unwrap_or(lines.len());
-    if !needle.is_empty() {
-        if let Some(i) = (from..end).find(|&i| lines[i].contains(needle)) {
-            return Some(i + 1);
-        }
-    }
-    start.map(|i| i + 1)
-}
-
 /// Line (1-based) of the assignment `key = ..` in the `[section]` table (before its next table).
 fn assignment_line(text: &str, section: &str, key: &str) -> Option<usize> {
     let header = format!("[{section}]");
@@ -204,36 +175,6 @@ fn line_after(text: &str, section: &str, anchor: &str, needle: &str) -> Option<u
 /// the preset loader does not know them.
 pub fn strip_optimize(text: &str) -> String {
     strip_tables(text, &["optimize"])
-}
-
-/// The tables `names` of a file (those it has) as TOML text, empty when it has none: what a
-/// journal header records of them, so a resume with other tables is refused.
-pub fn tables_text(whole: &toml::Table, names: &[&str]) -> String {
-    let recorded: toml::Table = names.iter().filter_map(|k| Some((k.to_string(), whole.get(*k)?.clone()))).collect();
-    if recorded.is_empty() { String::new() } else { toml::to_string(&recorded).unwrap_or_default() }
-}
-
-/// The preset text with every table named in `names` (and its sub-tables, `[NAME.x]`) commented
-/// out, so line numbers stay: the study tables (`[optimize]`, `[tolerances]`, `[wear]`,
-/// `[robust]`) that the preset loader does not know.
-pub fn strip_tables(text: &str, names: &[&str]) -> String {
-    let mut inside = false;
-    let mut out = String::with_capacity(text.len());
-    for l in text.lines() {
-        let t = l.trim_start();
-        if t.starts_with('[') {
-            let name = t.trim_start_matches('[').trim_start();
-            inside = names
-                .iter()
-                .any(|n| name.strip_prefix(n).is_some_and(|r| r.trim_start().starts_with(']') || r.starts_with('.')));
-        }
-        if inside {
-            out.push('#');
-        }
-        out.push_str(l);
-        out.push('\n');
-    }
-    out
 }
 
 /// Line (1-based) of the top-level assignment `key = ..` of a preset text (before any table).
@@ -285,119 +226,6 @@ pub(crate) fn check_circuit(
         (top_level_line(text, "extends"), format!("{why} ({from}, through `extends`)"))
     };
     Err(PresetError { file: file.to_string(), line, key: Some("circuit".into()), message })
-}
-
-pub(crate) fn number(v: &toml::Value) -> Option<f64> {
-    match v {
-        toml::Value::Float(x) => Some(*x),
-        toml::Value::Integer(i) => Some(*i as f64),
-        _ => None,
-    }
-}
-
-/// Read the operating windows `[optimize.window.NAME]` of the `[optimize]` table `opt` of the
-/// file `file` (text `text`), each a one-sweep plan of the base case `base` of `preset`, in the
-/// order of the file. Shared by `optimize` and `robust` (which has no variables).
-pub fn parse_windows(
-    file: &str,
-    text: &str,
-    preset: &Preset,
-    base: &Case,
-    overrides: &[String],
-    opt: &toml::Table,
-) -> Result<Vec<Window>, PresetError> {
-    let err = |section: &str, needle: &str, key: String, message: String| PresetError {
-        file: file.to_string(),
-        line: line_of(text, section, needle),
-        key: Some(key),
-        message,
-    };
-    let sec = "optimize";
-    let circuit = base.circuit.name();
-    let wt = opt.get("window").and_then(|w| w.as_table()).ok_or_else(|| {
-        err(sec, "", "optimize.window".into(), "no operating window: add `[optimize.window.NAME]` with `axes`".into())
-    })?;
-    // The sweep parser finds lines under `[sweep.NAME]`: show it the text with the window headers
-    // renamed (same lines), then name the keys as written.
-    let sweep_text = text.replace("[optimize.window.", "[sweep.");
-    let mut windows = Vec::new();
-    for (name, w) in wt {
-        let wsec = format!("optimize.window.{name}");
-        let w = w.as_table().ok_or_else(|| {
-            err(sec, name, wsec.clone(), "expected a window table `[optimize.window.NAME]` with `axes`".into())
-        })?;
-        let mut stripped = w.clone();
-        let target = stripped.remove("target_flow_duty");
-        let tol = stripped.remove("target_tol");
-        if stripped.contains_key("circuits") {
-            return Err(err(
-                &wsec,
-                "circuits",
-                format!("{wsec}.circuits"),
-                format!(
-                    "a window runs the file's circuit (here `{circuit}`; choose it with `circuit = ..` at \
-                     the top of the file): `circuits` cannot compare others"
-                ),
-            ));
-        }
-        // no `circuits`: the window runs the base case's circuit (the sweep's rule)
-        let target = match target {
-            None => None,
-            Some(v) => match number(&v) {
-                Some(x) if x > 0.0 && x < 1.0 => Some(x),
-                _ => {
-                    return Err(err(
-                        &wsec,
-                        "target_flow_duty",
-                        format!("{wsec}.target_flow_duty"),
-                        format!("allowed 0 < target_flow_duty < 1, found {v}"),
-                    ));
-                }
-            },
-        };
-        let tol = match tol {
-            None => 1e-3,
-            Some(v) => match number(&v) {
-                Some(x) if x > 0.0 && x < 0.1 => x,
-                _ => {
-                    return Err(err(
-                        &wsec,
-                        "target_tol",
-                        format!("{wsec}.target_tol"),
-                        format!("allowed 0 < target_tol < 0.1, found {v}"),
-                    ));
-                }
-            },
-        };
-        let mut one = toml::Table::new();
-        one.insert(name.clone(), toml::Value::Table(stripped));
-        let src = Source { file, text: &sweep_text };
-        crate::sweep::spec::parse(&one, &src, base, &[], None).map_err(|mut e| {
-            e.key = e.key.map(|k| k.replacen("sweep.", "optimize.window.", 1));
-            e.message = e.message.replace("[sweep.NAME]", "[optimize.window.NAME]");
-            if e.key.as_deref().is_some_and(|k| k.ends_with(".set.circuit")) {
-                e.message =
-                    "a window runs the file's circuit: choose it with `circuit = ..` at the top of the file".into();
-            }
-            e
-        })?;
-        let plan = crate::sweep::prepare(&crate::sweep::Request {
-            preset,
-            source: file,
-            base,
-            overrides: overrides.to_vec(),
-            table: Some((one, file.to_string())),
-            only: &[],
-            target_flow_duty: target,
-            target_tol: tol,
-        })
-        .map_err(|e| err(&wsec, "", wsec.clone(), format!("{e:#}")))?;
-        windows.push(Window { name: name.clone(), plan });
-    }
-    windows.sort_by_key(|w| {
-        (line_of(text, &format!("optimize.window.{}", w.name), "").unwrap_or(usize::MAX), w.name.clone())
-    });
-    Ok(windows)
 }
 
 /// The circuit names of the `[optimize.circuit.NAME]` tables of a file, in the file's order
@@ -745,9 +573,8 @@ pub fn parse_for(
         }
         variables.push(Variable { key: key.to_string(), unit: ps.unit, lo: b.0, hi: b.1, start });
     }
-    let start =
-        crate::optimize::eval::design_case(base, &variables, &variables.iter().map(|v| v.start).collect::<Vec<_>>())
-            .map_err(|m| err(sec, "", "optimize.variables".into(), m))?;
+    let start = design_case(base, &variables, &variables.iter().map(|v| v.start).collect::<Vec<_>>())
+        .map_err(|m| err(sec, "", "optimize.variables".into(), m))?;
     // a comparison's circuit draws only the tolerances of parts it has
     let mut filtered = whole.clone();
     if circuit.is_some() {
@@ -914,6 +741,16 @@ fn parse_objective(
     }
 }
 
+/// A design: the base case with the variables at `x` (key units).
+pub fn design_case(base: &Case, vars: &[Variable], x: &[f64]) -> Result<Case, String> {
+    let mut c = *base;
+    for (v, &xv) in vars.iter().zip(x) {
+        let s = spec(&v.key).ok_or_else(|| format!("unknown key `{}`", v.key))?;
+        (s.set)(&mut c, xv * s.scale);
+    }
+    Ok(c)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -924,16 +761,5 @@ mod tests {
         let s = strip_optimize(t);
         assert_eq!(s.lines().count(), t.lines().count());
         assert_eq!(s, "a = 1\n#[optimize]\n#budget = 3\n#[optimize.window.w]\n#axes = []\n[sweep.x]\nb = 2\n");
-    }
-
-    #[test]
-    fn stripping_the_robust_tables_keeps_lookalike_names() {
-        let t =
-            "[tolerances]\na = { uniform = 0.1 }\n[wear]\nkey = \"gap_um\"\n[wearing]\nb = 1\n[robust]\ndraws = 3\n";
-        let s = strip_tables(t, &["tolerances", "wear", "robust"]);
-        assert_eq!(
-            s,
-            "#[tolerances]\n#a = { uniform = 0.1 }\n#[wear]\n#key = \"gap_um\"\n[wearing]\nb = 1\n#[robust]\n#draws = 3\n"
-        );
     }
 }

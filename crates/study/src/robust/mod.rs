@@ -16,8 +16,9 @@ pub mod spec;
 
 use crate::UsageError;
 use crate::optimize::eval::{Memory, WindowRows, run_windows_until, score};
-use crate::optimize::spec::{Spec as EvalSpec, Window};
+use crate::optimize::spec::Spec as EvalSpec;
 use crate::runner::{Interrupted, Stop};
+use crate::window::Window;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
@@ -111,23 +112,12 @@ pub struct Study {
     pub runs: Vec<Run>,
 }
 
-/// The case with key `key` at `x` (key units); the design's own SI value is kept when `x` is its
-/// nominal value, so a zero-width tolerance gives exactly the nominal design.
-pub fn with_value(case: &mut Case, key: &str, nominal: Option<f64>, x: f64) {
-    if nominal == Some(x) {
-        return;
-    }
-    if let Some(s) = key_spec(key) {
-        (s.set)(case, x * s.scale);
-    }
-}
-
 /// Load the preset, its study tables and its windows. Errors are usage errors (exit code 2).
 pub fn load(args: &Args) -> anyhow::Result<Study> {
     let path = &args.preset;
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{file}: cannot read preset: {e}")))?;
-    let stripped = crate::optimize::spec::strip_tables(&text, &["optimize", "tolerances", "wear", "robust"]);
+    let stripped = crate::tables::strip_tables(&text, &["optimize", "tolerances", "wear", "robust"]);
     let preset = crate::optimize::load_preset_text(path, stripped)?;
     let overrides: Vec<String> =
         args.set.iter().cloned().chain(args.solver.assignments().into_iter().map(|(_, s)| s)).collect();
@@ -144,7 +134,7 @@ pub fn load(args: &Args) -> anyhow::Result<Study> {
             let opt = wwhole.get("optimize").and_then(|o| o.as_table()).ok_or_else(|| {
                 usage(format!("--window {wfile}: no [optimize.window.NAME] table (see docs/optimize.md)"))
             })?;
-            crate::optimize::spec::parse_windows(&wfile, &wtext, &preset, &base, &overrides, opt)?
+            crate::window::parse_windows(&wfile, &wtext, &preset, &base, &overrides, opt)?
         }
         None => {
             let Some(opt) = whole.get("optimize").and_then(|o| o.as_table()) else {
@@ -156,13 +146,13 @@ pub fn load(args: &Args) -> anyhow::Result<Study> {
             if let Some(k) = opt.keys().find(|k| *k != "window") {
                 return Err(softswitch_core::preset::PresetError {
                     file: file.clone(),
-                    line: crate::optimize::spec::line_of(&text, "optimize", k),
+                    line: crate::tables::line_of(&text, "optimize", k),
                     key: Some(format!("optimize.{k}")),
                     message: "robust reads only the windows `[optimize.window.NAME]` of an [optimize] table".into(),
                 }
                 .into());
             }
-            crate::optimize::spec::parse_windows(&file, &text, &preset, &base, &overrides, opt)?
+            crate::window::parse_windows(&file, &text, &preset, &base, &overrides, opt)?
         }
     };
     let spec = spec::parse(&file, &text, &whole, &base, &windows)?;
@@ -183,14 +173,14 @@ fn assemble(spec: RobustSpec, windows: Vec<Window>, base: Case, name: &str, draw
     for (b, values) in draws.iter().enumerate() {
         let mut c = base;
         for (t, &x) in spec.tolerances.iter().zip(values) {
-            with_value(&mut c, &t.key, Some(t.nominal), x);
+            sample::with_value(&mut c, &t.key, Some(t.nominal), x);
         }
         runs.push(Run { kind: RunKind::Build(b), case: c });
     }
     for (k, t) in spec.tolerances.iter().enumerate() {
         for (i, (_, x)) in t.edges().iter().enumerate() {
             let mut c = base;
-            with_value(&mut c, &t.key, Some(t.nominal), *x);
+            sample::with_value(&mut c, &t.key, Some(t.nominal), *x);
             runs.push(Run { kind: RunKind::Edge { key: k, case: i }, case: c });
         }
     }
@@ -198,7 +188,7 @@ fn assemble(spec: RobustSpec, windows: Vec<Window>, base: Case, name: &str, draw
         let nominal = key_spec(&w.key).map(|s| crate::sweep::spec::tidy((s.get)(&base) / s.scale));
         for (i, &x) in w.values.iter().enumerate() {
             let mut c = base;
-            with_value(&mut c, &w.key, nominal, x);
+            sample::with_value(&mut c, &w.key, nominal, x);
             runs.push(Run { kind: RunKind::Wear(i), case: c });
         }
     }

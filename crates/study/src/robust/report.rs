@@ -3,6 +3,7 @@
 //! `sensitivity.csv`, `wear.csv` and the plots `coverage-histogram`, `sensitivity-tornado`,
 //! `wear-curve`, `share-<window>` (PNG and SVG).
 
+use super::sample::quantile;
 use super::{RunKind, Study};
 use crate::optimize::eval::{PointScore, Score, WindowRows, cell, score};
 use crate::sweep::flat::fmt_f64;
@@ -19,21 +20,6 @@ fn pct(v: f64) -> String {
 
 fn csv_num(v: f64) -> String {
     if v.is_finite() { fmt_f64(v) } else { String::new() }
-}
-
-/// The `p` quantile (0..1) of sorted values, linear between order statistics (Hyndman and Fan's
-/// type 7, the default of R and numpy).
-pub fn quantile(sorted: &[f64], p: f64) -> f64 {
-    match sorted.len() {
-        0 => f64::NAN,
-        1 => sorted[0],
-        n => {
-            let h = (n - 1) as f64 * p.clamp(0.0, 1.0);
-            let lo = h.floor() as usize;
-            let hi = (lo + 1).min(n - 1);
-            sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
-        }
-    }
 }
 
 /// Ranks from 1, ties given their mean rank.

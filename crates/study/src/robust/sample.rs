@@ -2,7 +2,9 @@
 //! key onto its tolerance, all drawn up front so no draw depends on the thread that runs it.
 
 use super::spec::{Dist, Tolerance};
+use softswitch_core::Case;
 use softswitch_core::params::PARAM_SPECS;
+use softswitch_core::params::spec as key_spec;
 
 /// Largest Sobol dimension `sobol_burley` 0.5 offers (its crate docs: 256 dimensions).
 pub const MAX_DIMENSION: usize = 256;
@@ -128,6 +130,32 @@ pub fn draw(tolerances: &[Tolerance], n: usize, seed: u32) -> Vec<Vec<f64>> {
         .iter()
         .map(|u| tolerances.iter().zip(u).map(|(t, &x)| map(t, x)).collect())
         .collect()
+}
+
+/// The case with key `key` at `x` (key units); the design's own SI value is kept when `x` is its
+/// nominal value, so a zero-width tolerance gives exactly the nominal design.
+pub fn with_value(case: &mut Case, key: &str, nominal: Option<f64>, x: f64) {
+    if nominal == Some(x) {
+        return;
+    }
+    if let Some(s) = key_spec(key) {
+        (s.set)(case, x * s.scale);
+    }
+}
+
+/// The `p` quantile (0..1) of sorted values, linear between order statistics (Hyndman and Fan's
+/// type 7, the default of R and numpy).
+pub fn quantile(sorted: &[f64], p: f64) -> f64 {
+    match sorted.len() {
+        0 => f64::NAN,
+        1 => sorted[0],
+        n => {
+            let h = (n - 1) as f64 * p.clamp(0.0, 1.0);
+            let lo = h.floor() as usize;
+            let hi = (lo + 1).min(n - 1);
+            sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+        }
+    }
 }
 
 #[cfg(test)]

@@ -20,7 +20,8 @@
 //! Keys are those of `softswitch keys` (real-valued circuit keys only); errors name the file,
 //! line and key ([`PresetError`]) and stop before anything runs.
 
-use crate::optimize::spec::{Window, line_of, number};
+use crate::tables::{line_of, number};
+use crate::window::Window;
 use softswitch_core::Case;
 use softswitch_core::params::{Group, Kind, ParamSpec, spec};
 use softswitch_core::preset::{PresetError, value_to_si};
@@ -246,7 +247,7 @@ pub fn parse(
         seed,
         max_peak_switch_pressure_mpa,
         max_piston_travel_mm,
-        text: crate::optimize::spec::tables_text(whole, &["tolerances", "wear", "robust"]),
+        text: crate::tables::tables_text(whole, &["tolerances", "wear", "robust"]),
     })
 }
 
