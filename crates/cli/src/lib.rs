@@ -14,17 +14,17 @@ pub mod simulate_cmd;
 pub mod sweep;
 
 pub use softswitch_plot as plot;
-pub use softswitch_study::{ErrorKind, InvalidResult, UsageError, assigns, load_case, runner};
+pub use softswitch_study::{ErrorKind, InvalidResult, StudyError, UsageError, assigns, load_case, runner};
 
 /// Exit code when a result is not valid.
 pub const EXIT_INVALID: i32 = 4;
 
-/// Exit code for an error, from its [`ErrorKind`]: 2 for bad input, 4 for a result that is not
-/// valid ([`InvalidResult`]), 3 when a sweep finished but some points failed
-/// ([`sweep::PointsFailed`]) or a reference check found rows outside the accuracy bar
+/// Exit code for an error, from its [`ErrorKind`] ([`StudyError::kind`]): 2 for bad input, 4
+/// for a result that is not valid ([`InvalidResult`]), 3 when a sweep finished but some points
+/// failed ([`sweep::PointsFailed`]) or a reference check found rows outside the accuracy bar
 /// ([`sweep::check::OutsideBar`]), 1 otherwise (an interruption too).
-pub fn exit_code(e: &anyhow::Error) -> i32 {
-    match ErrorKind::of(e) {
+pub fn exit_code(e: &StudyError) -> i32 {
+    match e.kind() {
         ErrorKind::BadInput => 2,
         ErrorKind::PointsFailed => sweep::EXIT_POINTS_FAILED,
         ErrorKind::InvalidResult => EXIT_INVALID,

@@ -1,6 +1,7 @@
 //! The `softswitch` binary.
 
 use clap::{Parser, Subcommand};
+use softswitch_cli::StudyError;
 use softswitch_cli::front::Terminal;
 
 #[derive(Parser)]
@@ -41,8 +42,10 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Simulate(a) => softswitch_cli::simulate_cmd::run(&a),
+    // the studies return the engine's typed error; the command line's own commands an anyhow
+    // error, typed here (its kind from its cause)
+    let result: Result<(), StudyError> = match cli.command {
+        Command::Simulate(a) => softswitch_cli::simulate_cmd::run(&a).map_err(StudyError::from),
         Command::Sweep(a) => softswitch_cli::sweep::run(&a.study(), &Terminal),
         Command::Merge(a) if softswitch_cli::robust::merges(&a.dirs) => {
             softswitch_cli::robust::merge(&a.study(), &Terminal)
@@ -51,7 +54,7 @@ fn main() {
         Command::Optimize(a) => softswitch_cli::optimize::run(&a.study(), &Terminal),
         Command::Robust(a) => softswitch_cli::robust::run(&a.study(), &Terminal),
         Command::Calibrate(a) => softswitch_cli::calibrate::run(&a.study(), &Terminal),
-        Command::Reproduce(a) => softswitch_cli::reproduce::run(&a),
+        Command::Reproduce(a) => softswitch_cli::reproduce::run(&a).map_err(StudyError::from),
         Command::Keys => {
             for (k, v) in softswitch_core::preset::key_table() {
                 println!("{k:28} {v}");

@@ -50,11 +50,11 @@ fn input_error(e: impl std::fmt::Display) -> PyErr {
     InputError::new_err(e.to_string())
 }
 
-/// Map an error of the study engine by its kind: bad input is an `InputError`, anything else a
-/// failed run.
-fn cli_error(e: anyhow::Error) -> PyErr {
+/// Map an error of the study engine by its kind ([`softswitch_study::StudyError::kind`]): bad
+/// input is an `InputError`, anything else a failed run.
+fn cli_error(e: softswitch_study::StudyError) -> PyErr {
     let msg = format!("{e:#}");
-    if softswitch_study::ErrorKind::of(&e) == softswitch_study::ErrorKind::BadInput {
+    if e.kind() == softswitch_study::ErrorKind::BadInput {
         InputError::new_err(msg)
     } else {
         SimulationError::new_err(msg)
@@ -331,7 +331,7 @@ impl NativeCase {
         })
         .map_err(cli_error)?;
         let stop = AtomicBool::new(false);
-        let run = || -> anyhow::Result<String> {
+        let run = || -> Result<String, softswitch_study::StudyError> {
             let pool = softswitch_study::runner::pool(threads)?;
             let points: Vec<usize> = (0..plan.total_points).collect();
             let records = sweep::compute_until(&plan, &base, &points, &pool, &|| stop.load(Ordering::Relaxed));
@@ -483,7 +483,7 @@ fn available_parallelism() -> usize {
 /// `InputError` for bad input).
 fn run_study(
     py: Python<'_>,
-    run: impl FnOnce(softswitch_study::runner::Stop) -> anyhow::Result<std::path::PathBuf> + Send,
+    run: impl FnOnce(softswitch_study::runner::Stop) -> Result<std::path::PathBuf, softswitch_study::StudyError> + Send,
 ) -> PyResult<(String, Option<Py<pyo3::exceptions::PyBaseException>>)> {
     let stop = AtomicBool::new(false);
     let (result, raised) = interruptible(py, &stop, || run(&|| stop.load(Ordering::Relaxed)));
@@ -497,7 +497,10 @@ fn run_study(
             v.setattr("total", py.None())?;
             Some(out.clone())
         }
-        Err(err) => match err.downcast_ref::<softswitch_study::runner::Interrupted>() {
+        Err(err) => match err
+            .downcast_ref::<softswitch_study::runner::Interrupted>()
+            .filter(|_| err.kind() == softswitch_study::ErrorKind::Interrupted)
+        {
             Some(i) => {
                 v.setattr("finished", i.finished)?;
                 v.setattr("total", i.total)?;

@@ -73,9 +73,15 @@ pub enum ErrorKind {
 }
 
 impl ErrorKind {
-    /// The kind of an error the engine returned.
+    /// The kind of an error: a [`StudyError`]'s own kind (one a caller wrapped in an
+    /// `anyhow::Error`), else from the type of its cause. [`StudyError`] calls it when made from
+    /// an `anyhow::Error`; a front end reads [`StudyError::kind`].
     pub fn of(e: &anyhow::Error) -> Self {
-        if e.downcast_ref::<sweep::PointsFailed>().is_some() || e.downcast_ref::<sweep::check::OutsideBar>().is_some() {
+        if let Some(s) = e.downcast_ref::<StudyError>() {
+            s.kind
+        } else if e.downcast_ref::<sweep::PointsFailed>().is_some()
+            || e.downcast_ref::<sweep::check::OutsideBar>().is_some()
+        {
             ErrorKind::PointsFailed
         } else if e.downcast_ref::<InvalidResult>().is_some() {
             ErrorKind::InvalidResult
@@ -91,12 +97,15 @@ impl ErrorKind {
     }
 }
 
-/// An error of the engine with its [`ErrorKind`]; it displays as the whole chain of causes.
+/// An error of the engine with its [`ErrorKind`], what every public function a front end calls
+/// returns. It displays as the whole chain of causes, so it reports no `source()` of its own:
+/// wrapped in an `anyhow::Error` (a `?` in code that uses anyhow), it prints the same once, and
+/// keeps its kind ([`ErrorKind::of`]).
 #[derive(Debug, thiserror::Error)]
-#[error("{source:#}")]
+#[error("{inner:#}")]
 pub struct StudyError {
     kind: ErrorKind,
-    source: anyhow::Error,
+    inner: anyhow::Error,
 }
 
 impl StudyError {
@@ -105,15 +114,71 @@ impl StudyError {
         self.kind
     }
 
+    /// The cause of type `T` in the error's chain, if any (for example the
+    /// [`runner::Interrupted`] of an interrupted run, which says how far it got).
+    pub fn downcast_ref<T: fmt::Display + fmt::Debug + Send + Sync + 'static>(&self) -> Option<&T> {
+        self.inner.downcast_ref::<T>()
+    }
+
     /// The error with its causes, for a caller that reports or downcasts it.
     pub fn into_inner(self) -> anyhow::Error {
-        self.source
+        self.inner
     }
 }
 
 impl From<anyhow::Error> for StudyError {
-    fn from(source: anyhow::Error) -> Self {
-        StudyError { kind: ErrorKind::of(&source), source }
+    fn from(inner: anyhow::Error) -> Self {
+        // a StudyError that went through anyhow with nothing added comes back as itself (with a
+        // context added, it is kept whole, of the same kind)
+        if inner.chain().count() == 1 && inner.is::<StudyError>() {
+            match inner.downcast::<StudyError>() {
+                Ok(e) => return e,
+                Err(e) => return StudyError { kind: ErrorKind::of(&e), inner: e },
+            }
+        }
+        StudyError { kind: ErrorKind::of(&inner), inner }
+    }
+}
+
+/// An I/O failure (reading an input, writing an output): [`ErrorKind::Other`].
+impl From<std::io::Error> for StudyError {
+    fn from(e: std::io::Error) -> Self {
+        anyhow::Error::new(e).into()
+    }
+}
+
+/// A failure writing a CSV file: [`ErrorKind::Other`].
+impl From<csv::Error> for StudyError {
+    fn from(e: csv::Error) -> Self {
+        anyhow::Error::new(e).into()
+    }
+}
+
+/// A failure reading or writing JSON (a journal line, a lock file): [`ErrorKind::Other`].
+impl From<serde_json::Error> for StudyError {
+    fn from(e: serde_json::Error) -> Self {
+        anyhow::Error::new(e).into()
+    }
+}
+
+/// A run the caller stopped: [`ErrorKind::Interrupted`].
+impl From<runner::Interrupted> for StudyError {
+    fn from(e: runner::Interrupted) -> Self {
+        anyhow::Error::new(e).into()
+    }
+}
+
+/// Bad input: [`ErrorKind::BadInput`].
+impl From<UsageError> for StudyError {
+    fn from(e: UsageError) -> Self {
+        anyhow::Error::new(e).into()
+    }
+}
+
+/// A preset error (bad file, key or value): [`ErrorKind::BadInput`].
+impl From<softswitch_core::preset::PresetError> for StudyError {
+    fn from(e: softswitch_core::preset::PresetError) -> Self {
+        anyhow::Error::new(e).into()
     }
 }
 
@@ -165,7 +230,7 @@ impl SolverArgs {
 pub fn load_case(
     path: &std::path::Path,
     sets: &[String],
-) -> anyhow::Result<(softswitch_core::preset::Preset, softswitch_core::Case)> {
+) -> Result<(softswitch_core::preset::Preset, softswitch_core::Case), StudyError> {
     let preset = softswitch_core::preset::load(path)?;
     let mut case = preset.case;
     softswitch_core::preset::apply_overrides(&mut case, sets)?;

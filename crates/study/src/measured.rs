@@ -3,6 +3,7 @@
 //! `reproduce` prints them beside the model's numbers; `calibrate` fits to them when a
 //! `[calibrate]` table asks it to (never to the thesis' own model rows, which are not in the file).
 
+use crate::StudyError;
 use anyhow::{Context, Result};
 use serde::Deserialize;
 use std::path::Path;
@@ -81,7 +82,7 @@ pub struct Measured {
 
 impl Measured {
     /// Read and check the data file (every value finite, no case listed twice per table).
-    pub fn load(path: &Path) -> Result<Self> {
+    pub fn load(path: &Path) -> Result<Self, StudyError> {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
         let m: Measured = toml::from_str(&text).with_context(|| format!("malformed {}", path.display()))?;
         let check = |what: &str, cases: Vec<(&str, f64)>| -> Result<()> {

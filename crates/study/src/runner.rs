@@ -1,5 +1,6 @@
 //! Run many cases in parallel with results in input order (same bytes whatever the thread count).
 
+use crate::StudyError;
 use rayon::prelude::*;
 use softswitch_core::simulate::{Outcome, simulate};
 use softswitch_core::{Case, Error};
@@ -36,12 +37,12 @@ pub fn capped(threads: usize) -> usize {
 
 /// Build a rayon pool with `threads` threads (0 = all cores), capped at [`available`]; a count
 /// above it is said once on stderr.
-pub fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool, StudyError> {
     let n = capped(threads);
     if threads > n {
         eprintln!("--threads {threads}: capped at {n}, the available parallelism of this machine");
     }
-    Ok(rayon::ThreadPoolBuilder::new().num_threads(n).build()?)
+    Ok(rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(anyhow::Error::from)?)
 }
 
 /// A caller's request to stop (Ctrl-C in the Python package): asked before each new point, run

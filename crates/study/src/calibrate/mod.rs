@@ -15,6 +15,7 @@ pub mod spec;
 #[cfg(test)]
 mod tests;
 
+use crate::StudyError;
 use crate::UsageError;
 use crate::runner::{Interrupted, Stop};
 use eval::CaseRun;
@@ -136,12 +137,12 @@ fn open_journal(spec: &CalibrateSpec, out: &Path, resume: bool) -> anyhow::Resul
 }
 
 /// Run the calibration of `args`, writing its output folder.
-pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
+pub fn run(args: &Args, front: &dyn crate::Front) -> Result<(), StudyError> {
     run_until(args, &crate::runner::never, front).map(|_| ())
 }
 
 /// [`run`], stopping when `stop` asks (the finished runs stay in the journal for `--resume`).
-pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> anyhow::Result<PathBuf> {
+pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> Result<PathBuf, StudyError> {
     let mut spec = spec::load_with(&args.file, &args.set)?;
     if let Some(p) = args.protocol {
         spec.protocol = p;

@@ -8,6 +8,7 @@
 use super::eval::CaseRun;
 use super::spec::CalibrateSpec;
 use super::{Calibration, fit};
+use crate::StudyError;
 use crate::robust::report::write_csv;
 use anyhow::Result;
 use softswitch_core::metrics::Verdict;
@@ -157,7 +158,7 @@ pub struct PlotData {
 }
 
 /// Write the output folder.
-pub fn write(spec: &CalibrateSpec, cal: &Calibration, out: &Path, front: &dyn crate::Front) -> Result<()> {
+pub fn write(spec: &CalibrateSpec, cal: &Calibration, out: &Path, front: &dyn crate::Front) -> Result<(), StudyError> {
     let st = &cal.statistics;
     let names: Vec<&str> = spec.parameters.iter().map(|p| p.key.as_str()).collect();
 

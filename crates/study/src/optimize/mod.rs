@@ -10,6 +10,7 @@ pub mod eval;
 pub mod report;
 pub mod spec;
 
+use crate::StudyError;
 use crate::UsageError;
 use crate::runner::{Interrupted, Stop};
 use eval::{Score, evaluate_until};
@@ -170,9 +171,9 @@ pub fn build_seed(seed: u64) -> u32 {
 
 /// Load the preset and its `[optimize]` table. Errors are usage errors (exit code 2). A file
 /// comparing circuits (`[optimize.circuit.NAME]`) loads with [`load_all`].
-pub fn load(args: &Args) -> anyhow::Result<Problem> {
+pub fn load(args: &Args) -> Result<Problem, StudyError> {
     let (text, preset) = read(args)?;
-    load_for(args, &text, &preset, None)
+    Ok(load_for(args, &text, &preset, None)?)
 }
 
 /// The file's text and its preset (the study tables commented out), read once for every
@@ -187,7 +188,7 @@ fn read(args: &Args) -> anyhow::Result<(String, softswitch_core::preset::Preset)
 
 /// The problems of a file: one per `[optimize.circuit.NAME]` table, in the file's order, or the
 /// file's single search.
-pub fn load_all(args: &Args) -> anyhow::Result<Vec<Problem>> {
+pub fn load_all(args: &Args) -> Result<Vec<Problem>, StudyError> {
     let file = args.preset.display().to_string();
     let (text, preset) = read(args)?;
     let circuits = spec::circuit_tables(&file, &text)?;
@@ -198,9 +199,10 @@ pub fn load_all(args: &Args) -> anyhow::Result<Vec<Problem>> {
         return Err(usage(format!(
             "--set {o}: {file} compares the circuits of its [optimize.circuit.NAME] tables ({}); each runs its own",
             circuits.join(", ")
-        )));
+        ))
+        .into());
     }
-    circuits.iter().map(|c| load_for(args, &text, &preset, Some(c))).collect()
+    Ok(circuits.iter().map(|c| load_for(args, &text, &preset, Some(c))).collect::<anyhow::Result<_>>()?)
 }
 
 /// Load the problem of the `[optimize.circuit.NAME]` table `circuit` (the file's own search when
@@ -273,7 +275,7 @@ pub fn journal_path(out: &Path) -> PathBuf {
 /// the line number of a last line cut by an interruption. A file that is not this run's journal
 /// (empty, a sweep's, another format version, another run) or whose lines do not check out is
 /// a usage error naming the file, the line and what was expected.
-pub fn read_journal(out: &Path, expected: &str) -> anyhow::Result<(Vec<Entry>, Option<usize>)> {
+pub fn read_journal(out: &Path, expected: &str) -> Result<(Vec<Entry>, Option<usize>), StudyError> {
     let path = journal_path(out);
     let text = std::fs::read_to_string(&path).map_err(|e| usage(format!("{}: cannot read: {e}", path.display())))?;
     let complete = text.ends_with('\n');
@@ -287,12 +289,14 @@ pub fn read_journal(out: &Path, expected: &str) -> anyhow::Result<(Vec<Entry>, O
         ))
     };
     if first.trim().is_empty() {
-        return Err(refuse("the journal is empty (no header line)".into()));
+        return Err(refuse("the journal is empty (no header line)".into()).into());
     }
     let value: serde_json::Value =
         serde_json::from_str(first).map_err(|e| refuse(format!("the first line is not a journal header ({e})")))?;
     if value.get("plan").is_some() {
-        return Err(refuse("this is a sweep journal (written by `softswitch sweep`), not an optimize journal".into()));
+        return Err(
+            refuse("this is a sweep journal (written by `softswitch sweep`), not an optimize journal".into()).into()
+        );
     }
     let header: Header = serde_json::from_value(value.clone()).map_err(|e| {
         match value.get("version").and_then(|v| v.as_u64()).filter(|&v| v != u64::from(JOURNAL_VERSION)) {
@@ -340,7 +344,7 @@ pub fn read_journal(out: &Path, expected: &str) -> anyhow::Result<(Vec<Entry>, O
         if differ.is_empty() {
             differ.push("its header text".into());
         }
-        return Err(refuse(format!("written for a different run: {} differ", differ.join(", "))));
+        return Err(refuse(format!("written for a different run: {} differ", differ.join(", "))).into());
     }
     let mut entries: Vec<Entry> = Vec::new();
     let mut cut = None;
@@ -349,9 +353,9 @@ pub fn read_journal(out: &Path, expected: &str) -> anyhow::Result<(Vec<Entry>, O
         let corrupt = |why: String| usage(format!("{}:{n}: corrupt optimize journal: {why}", path.display()));
         match parse_entry_line(first, l) {
             Ok(e) if e.eval == entries.len() => entries.push(e),
-            Ok(e) => return Err(corrupt(format!("evaluation {} where {} was expected", e.eval, entries.len()))),
+            Ok(e) => return Err(corrupt(format!("evaluation {} where {} was expected", e.eval, entries.len())).into()),
             Err(_) if n == lines.len() && !complete => cut = Some(n),
-            Err(e) => return Err(corrupt(e)),
+            Err(e) => return Err(corrupt(e).into()),
         }
     }
     Ok((entries, cut))
@@ -609,7 +613,7 @@ fn run_compass(ev: &mut Evaluator) -> String {
 
 /// Run `optimize`: the file's search, or each circuit's of a comparison (into `<out>/<circuit>/`)
 /// and then the comparison (`<out>/architectures.md`, `.csv`).
-pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
+pub fn run(args: &Args, front: &dyn crate::Front) -> Result<(), StudyError> {
     run_until(args, &crate::runner::never, front).map(|_| ())
 }
 
@@ -617,7 +621,7 @@ pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
 /// [`Interrupted`] error once stopped, the evaluations finished by then kept in the journal. A
 /// file comparing circuits runs each one's search into `<out>/<circuit>/` and then writes the
 /// comparison (`<out>/architectures.md`, `.csv`).
-pub fn run_until(args: &Args, until: Stop, front: &dyn crate::Front) -> anyhow::Result<PathBuf> {
+pub fn run_until(args: &Args, until: Stop, front: &dyn crate::Front) -> Result<PathBuf, StudyError> {
     let problems = load_all(args)?;
     let name = problems.first().map(|p| p.name.clone()).unwrap_or_default();
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/optimize-{name}")));

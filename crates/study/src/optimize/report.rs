@@ -6,6 +6,7 @@ use super::eval::{PointScore, Score, WindowRows, cell, ran, run_many, run_window
 use super::spec::Objective;
 use super::spec::design_case;
 use super::{Entry, Header, Problem};
+use crate::StudyError;
 use crate::runner::{Interrupted, Stop, StopWhen};
 use crate::sweep::exec::point_case;
 use crate::sweep::flat::fmt_f64;
@@ -257,9 +258,9 @@ pub fn write_all_until(
     quiet: bool,
     until: Stop,
     front: &dyn crate::Front,
-) -> Result<Outcome> {
+) -> Result<Outcome, StudyError> {
     if entries.is_empty() {
-        return Err(anyhow!("no evaluation finished"));
+        return Err(anyhow!("no evaluation finished").into());
     }
     let spec = &p.spec;
     let bi = best_index(entries);
@@ -286,7 +287,7 @@ pub fn write_all_until(
     // builds or scenarios, and the reruns give the nominal figures beside them
     let robust = spec.objective != Objective::Nominal;
     if !robust && (start_score != entries[0].score || best_score != best.score) {
-        return Err(anyhow!("internal error: a rerun design does not give its journaled score"));
+        return Err(anyhow!("internal error: a rerun design does not give its journaled score").into());
     }
     // the best design's wear curve: its nominal values with the wear key at each value
     let wear: Vec<(f64, Score)> = match &spec.wear {
@@ -464,7 +465,7 @@ pub fn loss_breakdown(p: &Problem, rows: &WindowRows) -> Vec<(&'static str, f64)
 /// `<out>/architectures.md` and `architectures.csv`: each circuit of a comparison file at its
 /// own best, side by side (nominal and robust figures, loss breakdown), from the outcomes of
 /// its searches (each in `<out>/<circuit>/`).
-pub fn write_comparison(problems: &[Problem], outcomes: &[Outcome], file: &str, out: &Path) -> Result<()> {
+pub fn write_comparison(problems: &[Problem], outcomes: &[Outcome], file: &str, out: &Path) -> Result<(), StudyError> {
     let Some(first) = problems.first() else { return Ok(()) };
     let spec = &first.spec;
     let q_label = match &spec.objective {

@@ -36,6 +36,7 @@
 //! file search several circuits over the same windows, tolerances and constraints, one after the
 //! other ([`parse_for`]; the architecture comparison of `presets/optimize/architectures.toml`).
 
+use crate::StudyError;
 use crate::robust::spec::{MAX_DRAWS, Tolerance, Wear, check_key, in_range, parse_tolerances, parse_wear};
 use crate::tables::{line_of, number, strip_tables, tables_text};
 use crate::window::{Window, parse_windows};
@@ -230,7 +231,7 @@ pub(crate) fn check_circuit(
 
 /// The circuit names of the `[optimize.circuit.NAME]` tables of a file, in the file's order
 /// (empty when it has none: the file searches its own circuit).
-pub fn circuit_tables(file: &str, text: &str) -> Result<Vec<String>, PresetError> {
+pub fn circuit_tables(file: &str, text: &str) -> Result<Vec<String>, StudyError> {
     let whole = softswitch_core::preset::parse_table(file, text)?;
     let Some(ct) = whole.get("optimize").and_then(|o| o.get("circuit")) else { return Ok(Vec::new()) };
     let bad = |message: String| PresetError {
@@ -250,7 +251,7 @@ pub fn circuit_tables(file: &str, text: &str) -> Result<Vec<String>, PresetError
             message,
         };
         if !t[n].is_table() {
-            return Err(e("expected a table `[optimize.circuit.NAME]` with `variables`".into()));
+            return Err(e("expected a table `[optimize.circuit.NAME]` with `variables`".into()).into());
         }
         match softswitch_core::circuit::Architecture::from_name(n).and_then(|a| a.circuit(0.0)) {
             Some(_) => {}
@@ -258,7 +259,8 @@ pub fn circuit_tables(file: &str, text: &str) -> Result<Vec<String>, PresetError
                 return Err(e(format!(
                     "unknown circuit `{n}`: allowed {}",
                     softswitch_core::circuit::Architecture::names_quoted(true)
-                )));
+                ))
+                .into());
             }
         }
     }
@@ -268,7 +270,7 @@ pub fn circuit_tables(file: &str, text: &str) -> Result<Vec<String>, PresetError
 
 /// Read the `[optimize]` table of the file `file` (text `text`) for the preset `preset`, whose
 /// base case (solver chosen, overrides applied) is `base`.
-pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[String]) -> anyhow::Result<Spec> {
+pub fn parse(file: &str, text: &str, preset: &Preset, base: &Case, overrides: &[String]) -> Result<Spec, StudyError> {
     parse_for(file, text, preset, base, overrides, None)
 }
 
@@ -284,7 +286,7 @@ pub fn parse_for(
     base: &Case,
     overrides: &[String],
     circuit: Option<&str>,
-) -> anyhow::Result<Spec> {
+) -> Result<Spec, StudyError> {
     let err = |section: &str, needle: &str, key: String, message: String| PresetError {
         file: file.to_string(),
         line: line_of(text, section, needle),

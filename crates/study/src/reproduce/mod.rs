@@ -98,7 +98,7 @@ impl Inputs {
 
     /// The rayon pool of [`Inputs::threads`] the items are to run on (`pool.install(|| ...)`).
     pub fn pool(&self) -> Result<rayon::ThreadPool, StudyError> {
-        Ok(crate::runner::pool(self.threads)?)
+        crate::runner::pool(self.threads)
     }
 }
 

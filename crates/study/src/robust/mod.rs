@@ -14,6 +14,7 @@ pub mod report;
 pub mod sample;
 pub mod spec;
 
+use crate::StudyError;
 use crate::UsageError;
 use crate::optimize::eval::{Memory, WindowRows, run_windows_until, score};
 use crate::optimize::spec::Spec as EvalSpec;
@@ -113,7 +114,7 @@ pub struct Study {
 }
 
 /// Load the preset, its study tables and its windows. Errors are usage errors (exit code 2).
-pub fn load(args: &Args) -> anyhow::Result<Study> {
+pub fn load(args: &Args) -> Result<Study, StudyError> {
     let path = &args.preset;
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{file}: cannot read preset: {e}")))?;
@@ -141,7 +142,8 @@ pub fn load(args: &Args) -> anyhow::Result<Study> {
                 return Err(usage(format!(
                     "{file}: no operating window: add `[optimize.window.NAME]` with `axes` (docs/optimize.md), or \
                      give --window FILE"
-                )));
+                ))
+                .into());
             };
             if let Some(k) = opt.keys().find(|k| *k != "window") {
                 return Err(softswitch_core::preset::PresetError {
@@ -158,7 +160,7 @@ pub fn load(args: &Args) -> anyhow::Result<Study> {
     let spec = spec::parse(&file, &text, &whole, &base, &windows)?;
     let draws_n = args.draws.unwrap_or(spec.draws);
     if !(1..=spec::MAX_DRAWS).contains(&draws_n) {
-        return Err(usage(format!("--draws {draws_n}: allowed 1..{}", spec::MAX_DRAWS)));
+        return Err(usage(format!("--draws {draws_n}: allowed 1..{}", spec::MAX_DRAWS)).into());
     }
     let seed = args.seed.unwrap_or(spec.seed);
     Ok(assemble(spec, windows, base, &preset.name, draws_n, seed))
@@ -434,13 +436,13 @@ fn write_journal(out: &Path, header_line: &str, done: &BTreeMap<usize, WindowRow
 }
 
 /// Run `robust`.
-pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
+pub fn run(args: &Args, front: &dyn crate::Front) -> Result<(), StudyError> {
     run_until(args, &crate::runner::never, front).map(|_| ())
 }
 
 /// Run `robust` until `stop()` (the Python package's Ctrl-C): the output folder, or an
 /// [`Interrupted`] error once stopped, the runs finished by then kept in the journal.
-pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> anyhow::Result<PathBuf> {
+pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> Result<PathBuf, StudyError> {
     let started = Instant::now();
     let shard = args.shard.as_deref().map(crate::sweep::parse_shard).transpose().map_err(usage)?;
     let study = load(args)?;
@@ -518,7 +520,7 @@ pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> anyhow::R
     results.extend(rest);
     progress.finish();
     if let Some(e) = io_error.into_inner().ok().flatten() {
-        anyhow::bail!("cannot write the journal in {}: {e}", out.display());
+        return Err(anyhow::anyhow!("cannot write the journal in {}: {e}", out.display()).into());
     }
     if results.len() < todo.len() {
         let finished = done.len() + results.len();
@@ -562,7 +564,7 @@ fn write_outputs(
     front: &dyn crate::Front,
 ) -> anyhow::Result<u64> {
     let rows: Vec<WindowRows> = (0..study.runs.len()).map(|i| done.remove(&i).unwrap_or_default()).collect();
-    report::write_all(study, &rows, out, front)
+    Ok(report::write_all(study, &rows, out, front)?)
 }
 
 /// What run `i` of `study` is, in words (for the merge's errors), e.g. `run 3 (build 2)`.
@@ -625,14 +627,14 @@ pub fn merges(dirs: &[PathBuf]) -> bool {
 /// `softswitch merge` of robust shards: check that the folders' journals are shards of one study
 /// that together hold every run once and none is cut, then write the files (and the journal) of
 /// an unsharded run, the same bytes.
-pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow::Result<()> {
+pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> Result<(), StudyError> {
     crate::sweep::refuse_out_among(&args.dirs, &args.out)?;
     let refuse = |path: &Path, why: String| {
         usage(format!("merge: {}:1: {why}; expected the journal of a `softswitch robust` shard", path.display()))
     };
     let journals: Vec<Journal> = args.dirs.iter().map(|d| open_journal(d, &refuse)).collect::<Result<_, _>>()?;
     let Some(first) = journals.first() else {
-        return Err(usage("merge: no folders given"));
+        return Err(usage("merge: no folders given").into());
     };
     let whole = Header { shard: None, ..first.header.clone() };
     let whole_line = serde_json::to_string(&whole)?;
@@ -645,7 +647,8 @@ pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow
                 "merge: {} belongs to a different robust study than {d0}: {} differ",
                 d.display(),
                 differ.join(", ")
-            )));
+            ))
+            .into());
         }
     }
     for (a, ja) in journals.iter().enumerate() {
@@ -655,7 +658,8 @@ pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow
                 args.dirs[a].display(),
                 args.dirs[a + 1 + b].display(),
                 shard_text(ja.header.shard)
-            )));
+            ))
+            .into());
         }
     }
     let study = rebuild(&whole, &first.path)?;
@@ -668,7 +672,8 @@ pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow
             return Err(usage(format!(
                 "merge: line {n} of {} was cut by an interruption; finish that shard with --resume first",
                 j.path.display()
-            )));
+            ))
+            .into());
         }
         for (r, rows) in entries {
             if let Some(&f) = from.get(&r) {
@@ -679,7 +684,8 @@ pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow
                     shard_text(journals[f].header.shard),
                     args.dirs[i].display(),
                     shard_text(j.header.shard)
-                )));
+                ))
+                .into());
             }
             from.insert(r, i);
             done.insert(r, rows);
@@ -703,7 +709,8 @@ pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow
             missing.len(),
             study.runs.len(),
             first.join(", ")
-        )));
+        ))
+        .into());
     }
     std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.out.display()))?;
     let _lock = crate::sweep::lock::Lock::acquire(&args.out, "merge")?;

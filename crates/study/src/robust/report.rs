@@ -5,6 +5,7 @@
 
 use super::sample::quantile;
 use super::{RunKind, Study};
+use crate::StudyError;
 use crate::optimize::eval::{PointScore, Score, WindowRows, cell, score};
 use crate::sweep::flat::fmt_f64;
 use anyhow::Result;
@@ -126,7 +127,7 @@ fn covered_eff(s: &Score) -> String {
 }
 
 /// Write every output; returns the simulations the runs used (for stderr).
-pub fn write_all(study: &Study, rows: &[WindowRows], out: &Path, front: &dyn crate::Front) -> Result<u64> {
+pub fn write_all(study: &Study, rows: &[WindowRows], out: &Path, front: &dyn crate::Front) -> Result<u64, StudyError> {
     let sc = score_all(study, rows);
     let keys: Vec<&str> = study.spec.tolerances.iter().map(|t| t.key.as_str()).collect();
 

@@ -12,6 +12,7 @@
 use super::exec::{Status, WARNINGS_COLUMN};
 use super::flat::fmt_f64;
 use super::table::{Row, Table};
+use crate::StudyError;
 use anyhow::{Result, anyhow};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -112,7 +113,7 @@ pub fn pct(v: f64, pump: f64) -> f64 {
 
 /// Write `<sweep>.csv` of a breakdown sweep: per simulated row the pump energy, efficiency, flow
 /// duty, and each part and the closure error in J per period and in % of pump energy.
-pub fn write_csv(t: &Table, si: usize, path: &Path) -> Result<()> {
+pub fn write_csv(t: &Table, si: usize, path: &Path) -> Result<(), StudyError> {
     let s = &t.plan.sweeps[si];
     let mut head: Vec<String> = ["sweep", "point", "circuit", "status"].iter().map(|c| c.to_string()).collect();
     head.extend(s.axes.iter().map(|a| a.key.clone()));
@@ -145,7 +146,7 @@ pub fn write_csv(t: &Table, si: usize, path: &Path) -> Result<()> {
         w.write_record(&cells)?;
     }
     let bytes = w.into_inner().map_err(|e| anyhow!("csv: {e}"))?;
-    std::fs::write(path, bytes).map_err(|e| anyhow!("cannot write {}: {e}", path.display()))
+    Ok(std::fs::write(path, bytes).map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?)
 }
 
 /// The summary table of a breakdown sweep: per simulated row its status, efficiency, flow duty
@@ -191,7 +192,7 @@ pub fn summary_table(t: &Table, si: usize) -> String {
 }
 
 /// Write `<sweep>.csv` for every single-point sweep of `t` into `out` ([`write_csv`]).
-pub fn write_csvs(t: &Table, out: &Path) -> Result<()> {
+pub fn write_csvs(t: &Table, out: &Path) -> Result<(), StudyError> {
     for (si, s) in t.plan.sweeps.iter().enumerate() {
         if is_breakdown(s.points) {
             write_csv(t, si, &out.join(csv_name(&s.name)))?;

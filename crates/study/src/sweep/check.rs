@@ -16,6 +16,7 @@ use super::exec::{point_case, with_circuit};
 use super::flat::{flatten, fmt_f64};
 use super::spec::Plan;
 use super::{Args, build_plan, progress, usage};
+use crate::StudyError;
 use rayon::prelude::*;
 use softswitch_core::Case;
 use softswitch_core::simulate::simulate;
@@ -246,9 +247,9 @@ fn summary(plan: &Plan, rows: &[Row], path: &Path) -> anyhow::Result<String> {
 }
 
 /// Run `sweep --check-reference`.
-pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
+pub fn run(args: &Args, front: &dyn crate::Front) -> Result<(), StudyError> {
     if args.target_flow_duty.is_some() || args.shard.is_some() || args.resume {
-        return Err(usage("--check-reference runs alone: without --target-flow-duty, --shard or --resume"));
+        return Err(usage("--check-reference runs alone: without --target-flow-duty, --shard or --resume").into());
     }
     let (plan, base) = build_plan(args)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/check-{}", plan.preset)));
@@ -310,7 +311,7 @@ pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
     }
     let outside = rows.iter().filter(|r| matches!(r.outcome, Outcome::Outside | Outcome::Failed)).count();
     if outside > 0 {
-        return Err(anyhow::Error::new(OutsideBar { outside, rows: rows.len(), csv }));
+        return Err(anyhow::Error::new(OutsideBar { outside, rows: rows.len(), csv }).into());
     }
     Ok(())
 }

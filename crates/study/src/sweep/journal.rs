@@ -5,6 +5,7 @@
 //! journal (`--resume`, `merge`) give the same bytes as results just computed.
 
 use super::spec::Plan;
+use crate::StudyError;
 use crate::UsageError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -60,7 +61,7 @@ pub struct Loaded {
 /// parse, or that is not one point of this plan (and shard) whose rows are that point's, one per
 /// circuit, or that repeats a point, makes the journal corrupt: a usage error (exit code 2)
 /// naming the file and the line.
-pub fn read(dir: &Path) -> anyhow::Result<Loaded> {
+pub fn read(dir: &Path) -> Result<Loaded, StudyError> {
     let p = path(dir);
     let bytes = std::fs::read(&p).map_err(|e| anyhow::anyhow!("cannot open {}: {e}", p.display()))?;
     let mut lines: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
@@ -78,7 +79,7 @@ pub fn read(dir: &Path) -> anyhow::Result<Loaded> {
         )))
     };
     let Some(first) = lines.first() else {
-        return Err(corrupt(1, "the file is empty".into()));
+        return Err(corrupt(1, "the file is empty".into()).into());
     };
     let header_line = String::from_utf8_lossy(first).into_owned();
     let header: Header = serde_json::from_str(&header_line).map_err(|e| {
@@ -111,11 +112,11 @@ pub fn read(dir: &Path) -> anyhow::Result<Loaded> {
                 cut = Some(n);
                 continue;
             }
-            Err(e) => return Err(corrupt(n, format!("not a point record ({e})"))),
+            Err(e) => return Err(corrupt(n, format!("not a point record ({e})")).into()),
         };
         check(&header, &r).map_err(|reason| corrupt(n, reason))?;
         if let Some(m) = line_of.insert(r.point, n) {
-            return Err(corrupt(n, format!("point {} is already on line {m}", r.point)));
+            return Err(corrupt(n, format!("point {} is already on line {m}", r.point)).into());
         }
         records.insert(r.point, r.rows);
     }
@@ -179,7 +180,7 @@ pub struct Writer {
 
 impl Writer {
     /// Start a journal at `dir` with `header_line` and the records already known (resume).
-    pub fn create(dir: &Path, header_line: &str, records: &Records) -> anyhow::Result<Self> {
+    pub fn create(dir: &Path, header_line: &str, records: &Records) -> Result<Self, StudyError> {
         write_sorted(dir, header_line, records)?;
         let p = path(dir);
         let file = OpenOptions::new()
@@ -204,7 +205,7 @@ fn record_line(point: usize, rows: &[Vec<String>]) -> String {
 }
 
 /// Write a whole journal, points in index order (atomically: temporary file, then rename).
-pub fn write_sorted(dir: &Path, header_line: &str, records: &Records) -> anyhow::Result<()> {
+pub fn write_sorted(dir: &Path, header_line: &str, records: &Records) -> Result<(), StudyError> {
     let p = path(dir);
     let tmp = dir.join(format!("{JOURNAL}.tmp"));
     let mut text = String::with_capacity(64 * 1024);

@@ -9,6 +9,7 @@
 //! it over, saying so. A lock written on another host cannot be checked from here: the run
 //! refuses and says which file to delete if nothing runs there any more.
 
+use crate::StudyError;
 use crate::UsageError;
 use serde::{Deserialize, Serialize};
 use std::fs::OpenOptions;
@@ -95,7 +96,7 @@ pub struct Lock {
 impl Lock {
     /// Lock `dir` (which must exist) for `command`, or refuse with a usage error (exit code 2)
     /// naming the lock file and its owner. A lock whose owner is gone is taken over, with a note.
-    pub fn acquire(dir: &Path, command: &str) -> anyhow::Result<Lock> {
+    pub fn acquire(dir: &Path, command: &str) -> Result<Lock, StudyError> {
         let path = dir.join(LOCK);
         let me = Owner::me(command);
         let mut line = serde_json::to_string(&me)?;
@@ -112,12 +113,12 @@ impl Lock {
                     return Ok(lock);
                 }
                 Err(e) if e.kind() == ErrorKind::AlreadyExists => {}
-                Err(e) => anyhow::bail!("cannot create the lock file {}: {e}", path.display()),
+                Err(e) => return Err(anyhow::anyhow!("cannot create the lock file {}: {e}", path.display()).into()),
             }
             let text = match std::fs::read_to_string(&path) {
                 Ok(t) => t,
                 Err(e) if e.kind() == ErrorKind::NotFound => continue, // just released: try again
-                Err(e) => anyhow::bail!("cannot read the lock file {}: {e}", path.display()),
+                Err(e) => return Err(anyhow::anyhow!("cannot read the lock file {}: {e}", path.display()).into()),
             };
             let Ok(owner) = serde_json::from_str::<Owner>(&text) else {
                 return Err(refuse(format!(
@@ -125,7 +126,8 @@ impl Lock {
                      if no softswitch run writes into that folder, delete the file",
                     dir.display(),
                     path.display()
-                )));
+                ))
+                .into());
             };
             let who = format!("`softswitch {}` (pid {} on {})", owner.command, owner.pid, owner.host);
             match owner.liveness() {
@@ -134,7 +136,8 @@ impl Lock {
                         "{} is in use by {who}: it holds {}; wait for it to end or choose another --out",
                         dir.display(),
                         path.display()
-                    )));
+                    ))
+                    .into());
                 }
                 Liveness::Unknown => {
                     return Err(refuse(format!(
@@ -143,7 +146,8 @@ impl Lock {
                         dir.display(),
                         me.host,
                         path.display()
-                    )));
+                    ))
+                    .into());
                 }
                 Liveness::Gone => {
                     // remove it only if it is still the stale lock just read (another run may have
@@ -158,7 +162,7 @@ impl Lock {
                 }
             }
         }
-        Err(refuse(format!("{} is in use: could not take its lock {}", dir.display(), path.display())))
+        Err(refuse(format!("{} is in use: could not take its lock {}", dir.display(), path.display())).into())
     }
 
     /// Path of the lock file.

@@ -18,6 +18,7 @@ pub mod progress;
 pub mod spec;
 pub mod table;
 
+use crate::StudyError;
 use crate::UsageError;
 use journal::{Header, Records};
 use rayon::prelude::*;
@@ -159,7 +160,7 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 
 /// Build the plan of a sweep from the command line: load the preset, read its `[sweep]` table,
 /// check every axis. Errors are usage errors (exit code 2) naming file, line, key and range.
-pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
+pub fn build_plan(args: &Args) -> Result<(Plan, Case), StudyError> {
     let preset = softswitch_core::preset::load(&args.preset)?;
     let mut base = base_case(&preset, &args.set)?;
     args.solver.apply(&mut base)?;
@@ -178,7 +179,7 @@ pub fn build_plan(args: &Args) -> anyhow::Result<(Plan, Case)> {
 
 /// The base case of a sweep: the preset's case with the adaptive solver unless the preset
 /// chooses, then the `--set` overrides (which may choose the solver too).
-pub fn base_case(preset: &softswitch_core::preset::Preset, sets: &[String]) -> anyhow::Result<Case> {
+pub fn base_case(preset: &softswitch_core::preset::Preset, sets: &[String]) -> Result<Case, StudyError> {
     let mut base = preset.case_preferring(softswitch_core::Solver::Adaptive);
     softswitch_core::preset::apply_overrides(&mut base, sets)?;
     Ok(base)
@@ -206,7 +207,7 @@ pub struct Request<'a> {
 
 /// Expand a request into the plan of its points: read the `[sweep]` table and check every axis.
 /// Errors are usage errors naming file, line, key and range.
-pub fn prepare(req: &Request) -> anyhow::Result<Plan> {
+pub fn prepare(req: &Request) -> Result<Plan, StudyError> {
     let preset = req.preset;
     let base = req.base;
     let (table, file_name, text) = match &req.table {
@@ -242,16 +243,17 @@ pub fn prepare(req: &Request) -> anyhow::Result<Plan> {
     let target = match req.target_flow_duty {
         Some(x) => {
             if !(x > 0.0 && x < 1.0) {
-                return Err(usage(format!("--target-flow-duty {x}: allowed 0 < X < 1")));
+                return Err(usage(format!("--target-flow-duty {x}: allowed 0 < X < 1")).into());
             }
             if !(req.target_tol > 0.0 && req.target_tol < 0.1) {
-                return Err(usage(format!("--target-tol {}: allowed 0 < TOL < 0.1", req.target_tol)));
+                return Err(usage(format!("--target-tol {}: allowed 0 < TOL < 0.1", req.target_tol)).into());
             }
             if let Some(s) = sweeps.iter().find(|s| s.axes.iter().any(|a| a.key == "duty")) {
                 return Err(usage(format!(
                     "--target-flow-duty sets the command duty at each point, but sweep `{}` has `duty` as an axis",
                     s.name
-                )));
+                ))
+                .into());
             }
             Some(Target::new(x, req.target_tol))
         }
@@ -316,7 +318,7 @@ fn canonical(header: &Header) -> anyhow::Result<(Header, String)> {
 }
 
 /// Run `sweep`.
-pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
+pub fn run(args: &Args, front: &dyn crate::Front) -> Result<(), StudyError> {
     if args.check_reference {
         return check::run(args, front);
     }
@@ -339,7 +341,8 @@ pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
                 "--resume: {} was written for a different sweep (preset, axes, flags or shard differ); \
                  remove it or choose another --out",
                 journal::path(&out).display()
-            )));
+            ))
+            .into());
         }
         if let Some(n) = loaded.cut {
             eprintln!(
@@ -395,11 +398,11 @@ pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
     });
     progress.finish();
     if let Some(e) = io_error.into_inner().ok().flatten() {
-        anyhow::bail!("cannot write the journal in {}: {e}", out.display());
+        return Err(anyhow::anyhow!("cannot write the journal in {}: {e}", out.display()).into());
     }
     let records = results.into_inner().map_err(|_| anyhow::anyhow!("a worker panicked"))?;
     journal::write_sorted(&out, &header_line, &records)?;
-    finish(plan, &records, &out, args.x_axis, shard.is_none(), args.quiet, front)
+    Ok(finish(plan, &records, &out, args.x_axis, shard.is_none(), args.quiet, front)?)
 }
 
 /// Compute `points` on `pool` without a journal (benchmarks, library use).
@@ -468,7 +471,7 @@ fn finish(
 
 /// Refuse a merge `--out` that is one of the shard folders `dirs`: the merged journal would
 /// replace that shard's own (sweep and robust merges).
-pub fn refuse_out_among(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
+pub fn refuse_out_among(dirs: &[PathBuf], out: &Path) -> Result<(), StudyError> {
     let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
         (Ok(x), Ok(y)) => x == y,
         _ => a == b,
@@ -479,13 +482,14 @@ pub fn refuse_out_among(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
              choose another --out",
             out.display(),
             d.display()
-        )));
+        ))
+        .into());
     }
     Ok(())
 }
 
 /// Run `merge`.
-pub fn merge(args: &MergeArgs, front: &dyn crate::Front) -> anyhow::Result<()> {
+pub fn merge(args: &MergeArgs, front: &dyn crate::Front) -> Result<(), StudyError> {
     refuse_out_among(&args.dirs, &args.out)?;
     let mut header_line: Option<String> = None;
     let mut plan: Option<Plan> = None;
@@ -499,7 +503,8 @@ pub fn merge(args: &MergeArgs, front: &dyn crate::Front) -> anyhow::Result<()> {
             return Err(usage(format!(
                 "merge: line {n} of {} was cut by an interruption; finish that shard with --resume first",
                 journal::path(d).display()
-            )));
+            ))
+            .into());
         }
         let whole = Header { plan: loaded.header.plan.clone(), shard: None };
         let (whole, line) = canonical(&whole)?;
@@ -509,7 +514,8 @@ pub fn merge(args: &MergeArgs, front: &dyn crate::Front) -> anyhow::Result<()> {
                     "merge: {} belongs to a different sweep than {}",
                     d.display(),
                     args.dirs[0].display()
-                )));
+                ))
+                .into());
             }
             Some(_) => {}
             None => {
@@ -524,7 +530,8 @@ pub fn merge(args: &MergeArgs, front: &dyn crate::Front) -> anyhow::Result<()> {
                         "merge: point {p} is in {} and in {} with different results",
                         args.dirs[from[&p]].display(),
                         d.display()
-                    )));
+                    ))
+                    .into());
                 }
             }
             from.insert(p, i);
@@ -532,7 +539,7 @@ pub fn merge(args: &MergeArgs, front: &dyn crate::Front) -> anyhow::Result<()> {
         }
     }
     let (Some(plan), Some(header_line)) = (plan, header_line) else {
-        return Err(usage("merge: no folders given"));
+        return Err(usage("merge: no folders given").into());
     };
     let missing: Vec<usize> = (0..plan.total_points).filter(|p| !records.contains_key(p)).collect();
     if !missing.is_empty() {
@@ -542,10 +549,11 @@ pub fn merge(args: &MergeArgs, front: &dyn crate::Front) -> anyhow::Result<()> {
             missing.len(),
             plan.total_points,
             first.join(", ")
-        )));
+        ))
+        .into());
     }
     std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.out.display()))?;
     let _lock = lock::Lock::acquire(&args.out, "merge")?;
     journal::write_sorted(&args.out, &header_line, &records)?;
-    finish(&plan, &records, &args.out, args.x_axis, true, args.quiet, front)
+    Ok(finish(&plan, &records, &args.out, args.x_axis, true, args.quiet, front)?)
 }

@@ -5,19 +5,20 @@ use super::exec::{ERROR_COLUMN, Status, WARNINGS_COLUMN};
 use super::flat::fmt_f64;
 use super::spec::{Plan, SweepDef};
 pub use super::table::{Row, Table};
+use crate::StudyError;
 use softswitch_core::circuit::Architecture;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// Write `points.csv`.
-pub fn write_csv(t: &Table, path: &Path) -> anyhow::Result<()> {
+pub fn write_csv(t: &Table, path: &Path) -> Result<(), StudyError> {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     w.write_record(&t.plan.columns)?;
     for r in &t.rows {
         w.write_record(&r.cells)?;
     }
     let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))?;
-    std::fs::write(path, bytes).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+    Ok(std::fs::write(path, bytes).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?)
 }
 
 /// A cell of column `col` as a JSON value (text columns as strings, empty cells and non-finite
@@ -63,8 +64,8 @@ pub fn json_text(t: &Table) -> String {
 }
 
 /// Write `points.json` ([`json_text`]).
-pub fn write_json(t: &Table, path: &Path) -> anyhow::Result<()> {
-    std::fs::write(path, json_text(t)).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+pub fn write_json(t: &Table, path: &Path) -> Result<(), StudyError> {
+    Ok(std::fs::write(path, json_text(t)).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?)
 }
 
 /// Display value and label of a sweep axis (duty in %, period in ms, shim as unlock distance).
@@ -205,7 +206,7 @@ pub fn warnings_text(cell: &str) -> String {
 /// Write `summary.md`: run settings, the counts of ok, invalid and failed rows, per sweep the best
 /// points and (one-axis sweeps) the crossovers of the curves, both from `ok` rows only, then the
 /// failed and the invalid rows (at most `LISTED_ROWS` of each).
-pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()> {
+pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> Result<(), StudyError> {
     let plan = t.plan;
     let mut s = String::new();
     let failed: Vec<&Row> = t.rows.iter().filter(|r| r.status == Status::Failed).collect();
@@ -395,5 +396,5 @@ pub fn write_summary(t: &Table, x_axis: XAxis, path: &Path) -> anyhow::Result<()
             let _ = writeln!(s, "- ... and {} more (see points.csv)", rows.len() - LISTED_ROWS);
         }
     }
-    std::fs::write(path, s).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+    Ok(std::fs::write(path, s).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?)
 }
