@@ -4,7 +4,7 @@
 
 use super::spec::{Objective, Spec};
 use crate::runner::{Stop, never};
-use crate::sweep::exec::{DutyGuess, SLOPE_COLUMN, Status, compute_point_until, point_case};
+use crate::sweep::exec::{DutyGuess, SLOPE_COLUMN, Status, compute_point_until, point_case, row_cells};
 use crate::sweep::flat::fmt_f64;
 use crate::work::Work;
 use rayon::prelude::*;
@@ -152,7 +152,7 @@ pub fn run_many_until(
                 stop,
                 guesses.get(j).copied().flatten().map(guess_of),
             )
-            .map(|r| r.into_iter().next().unwrap_or_default())
+            .map(|r| r.first().map(|x| row_cells(&spec.windows[w].plan, x)).unwrap_or_default())
         })
         .collect();
     let flat = flat?;

@@ -1,5 +1,6 @@
 //! Running one point: build its case, simulate each circuit (or root-find the duty for a target
-//! flow duty), and turn the results into output cells.
+//! flow duty), giving a typed result per row ([`PointResult`]); [`row_cells`], the writers' one
+//! step, turns a result into the row's output cells.
 
 use super::flat::{FlatError, flatten, fmt_f64};
 use super::spec::{Plan, SweepDef, Target, set_value, tidy};
@@ -607,13 +608,120 @@ fn throttling_cells(case: &Case, f: f64) -> Vec<(String, String)> {
     ]
 }
 
-/// Compute every row of one point: one per circuit, cells in `plan.columns` order.
-pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<Vec<String>> {
+/// The figures of a row that ran: a simulated row's report, or a throttling row's flow fraction
+/// (its reference figures are analytic, from the core's `throttling_efficiency`).
+#[derive(Clone, Debug)]
+pub enum Figures {
+    /// The report of the run (with a target flow duty, of the run at the duty found).
+    Report(Box<CycleReport>),
+    /// A throttling row (not simulated) delivering this fraction of the pump's flow.
+    Throttling(f64),
+}
+
+/// What a row's target-flow-duty search gave (its `target_*` cells).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TargetResult {
+    /// The flow duty asked for.
+    pub flow_duty: f64,
+    /// Runs the search made (`None` for a throttling row, which delivers the target exactly).
+    pub evaluations: Option<u32>,
+    /// Flow duty reached minus the one asked for.
+    pub residual: f64,
+    /// Slope of flow duty over command duty between the search's last two runs (`None`: one run
+    /// landed, or a throttling row), where a later search of the point starts.
+    pub slope: Option<f64>,
+}
+
+/// The result of one row of a point (one circuit), as the compute step gives it: typed, so
+/// only a writer ([`row_cells`], for the journal and the CSV/JSON outputs) turns it into text.
+#[derive(Clone, Debug)]
+pub struct PointResult {
+    /// The point's number in the plan.
+    pub point: usize,
+    /// The row's circuit.
+    pub circuit: Architecture,
+    /// The row's case, at the duty found with a target (`None` when the point's case could not
+    /// be built: its `set` or axis values are out of range).
+    pub case: Option<Case>,
+    /// The command duty a target-flow-duty search found.
+    pub duty_found: Option<f64>,
+    /// Whether the row ran with a valid report, ran with an invalid one, or failed.
+    pub status: Status,
+    /// Why the row failed (`None` unless `status` is `Failed`).
+    pub error: Option<String>,
+    /// The runs a simulated row made, a failed one's too (`None` for a throttling row or a case
+    /// that could not be built).
+    pub work: Option<Work>,
+    /// The row's figures (`None` when it failed).
+    pub figures: Option<Figures>,
+    /// What the target-flow-duty search gave (`None` without a target, or when it failed).
+    pub target: Option<TargetResult>,
+}
+
+/// The cells of a row, in `plan.columns` order: the one place a point's result becomes text
+/// (the journal's records and the `points.csv`/`points.json` rows are these cells).
+pub fn row_cells(plan: &Plan, r: &PointResult) -> Vec<String> {
+    let sweep = plan.locate(r.point).map(|(s, _)| s.name.clone()).unwrap_or_default();
+    let mut cells: Vec<(String, String)> = vec![
+        ("sweep".into(), sweep),
+        ("point".into(), r.point.to_string()),
+        ("circuit".into(), r.circuit.name().into()),
+    ];
+    // parameter columns: the case's value in key units
+    for col in &plan.columns {
+        if let Some(s) = spec(col) {
+            let text = match &r.case {
+                // a throttle at the target flow duty has no command duty
+                Some(_) if col == "duty" && plan.target.is_some() && !r.circuit.simulated() => String::new(),
+                Some(c) if col == "duty" && r.duty_found.is_some() => fmt_f64((s.get)(c) / s.scale),
+                Some(c) => fmt_f64(tidy((s.get)(c) / s.scale)),
+                None => String::new(),
+            };
+            cells.push((col.clone(), text));
+        }
+    }
+    if let Some(c) = &r.case {
+        cells.push((UNLOCK_COLUMN.into(), fmt_f64(tidy(c.params.unlock_distance() * 1e3))));
+    }
+    cells.push((STATUS_COLUMN.into(), r.status.name().into()));
+    cells.push((ERROR_COLUMN.into(), r.error.as_deref().unwrap_or("").replace(['\n', '\r'], " ")));
+    if let Some(w) = &r.work {
+        cells.extend(w.cells());
+    }
+    match (&r.figures, &r.case) {
+        // the compute step checked that the report flattens
+        (Some(Figures::Report(report)), _) => cells.extend(flatten_report(report).unwrap_or_default()),
+        (Some(Figures::Throttling(f)), Some(c)) => cells.extend(throttling_cells(c, *f)),
+        _ => {}
+    }
+    if let Some(t) = &r.target {
+        cells.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
+        if let Some(n) = t.evaluations {
+            cells.push(("target_evaluations".into(), n.to_string()));
+        }
+        cells.push(("target_residual".into(), fmt_f64(t.residual)));
+        if r.circuit.simulated() {
+            cells.push((SLOPE_COLUMN.into(), t.slope.map(fmt_f64).unwrap_or_default()));
+        }
+    }
+    plan.columns
+        .iter()
+        .map(|col| cells.iter().find(|(k, _)| k == col).map(|(_, v)| v.clone()).unwrap_or_default())
+        .collect()
+}
+
+/// The rows of a point's results ([`row_cells`] of each).
+pub fn rows_of(plan: &Plan, results: &[PointResult]) -> Vec<Vec<String>> {
+    results.iter().map(|r| row_cells(plan, r)).collect()
+}
+
+/// Compute every row of one point: one result per circuit.
+pub fn compute_point(plan: &Plan, base: &Case, point: usize) -> Vec<PointResult> {
     compute_point_until(plan, base, point, &crate::runner::never, None).unwrap_or_default()
 }
 
 /// [`compute_point`] whose runs stop once `stop()` is true: `None` when it was asked (the point
-/// may be cut short, so it is dropped, to be run again), else the rows `compute_point` gives.
+/// may be cut short, so it is dropped, to be run again), else the results `compute_point` gives.
 /// With a target flow duty, `guess` is where the duty search starts (`None`: the kinematic start);
 /// the duty found is the same grid crossing from either where flow duty is monotone ([`find_duty`]).
 pub fn compute_point_until(
@@ -622,103 +730,86 @@ pub fn compute_point_until(
     point: usize,
     stop: Stop,
     guess: Option<DutyGuess>,
-) -> Option<Vec<Vec<String>>> {
+) -> Option<Vec<PointResult>> {
     let Some((sweep, local)) = plan.locate(point) else {
         return Some(Vec::new());
     };
     let case = point_case(base, sweep, local);
-    let mut rows = Vec::new();
+    let mut results = Vec::new();
     for &kind in &sweep.circuits {
-        let mut cells: Vec<(String, String)> = vec![
-            ("sweep".into(), sweep.name.clone()),
-            ("point".into(), point.to_string()),
-            ("circuit".into(), kind.name().into()),
-        ];
-        // the report's cells and the row's status (ok or invalid), or why the row failed
-        let mut result: Result<(Vec<(String, String)>, Status), String> = Err(String::new());
+        // the row's figures, target and status (ok or invalid), or why the row failed
+        let mut result: Result<(Figures, Option<TargetResult>, Status), String> = Err(String::new());
         let mut duty_found = None;
         // the runs the row made, kept when it fails
         let work = std::cell::Cell::new(Work::default());
+        // a report the row's columns cannot hold fails the row, with why
+        let report = |r: CycleReport| flatten_report(&r).map(|_| Figures::Report(Box::new(r)));
         if let Ok(case) = &case {
             let c = with_circuit(case, base, kind);
             result = match (kind.simulated(), &plan.target) {
                 // throttling rows are analytic: nothing to check, always ok
                 (false, None) => c.validate().map_err(|e| e.to_string()).and_then(|_| {
                     let f = kinematic_control_valve_duty(&c)?;
-                    Ok((throttling_cells(&c, f), Status::Ok))
+                    Ok((Figures::Throttling(f), None, Status::Ok))
                 }),
                 (false, Some(t)) => c.validate().map_err(|e| e.to_string()).map(|_| {
-                    let mut v = throttling_cells(&c, t.flow_duty);
-                    v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
-                    v.push(("target_residual".into(), fmt_f64(0.0)));
-                    (v, Status::Ok)
+                    let target = TargetResult { flow_duty: t.flow_duty, evaluations: None, residual: 0.0, slope: None };
+                    (Figures::Throttling(t.flow_duty), Some(target), Status::Ok)
                 }),
                 (true, None) => simulate_with(&c, &mut StopWhen(stop)).map_err(|e| e.to_string()).and_then(|o| {
                     work.set(Work::of_run(&o));
-                    let v = flatten_report(&o.report)?;
-                    Ok((v, Status::of_report(&o.report)))
+                    let status = Status::of_report(&o.report);
+                    Ok((report(o.report)?, None, status))
                 }),
                 // the row is the report at the duty found, judged by that report's validity
                 (true, Some(t)) => find_duty(&c, t, stop, guess, &work).and_then(|f| {
                     duty_found = Some(f.duty);
-                    let mut v = flatten_report(&f.report)?;
-                    v.push(("target_flow_duty".into(), fmt_f64(t.flow_duty)));
-                    v.push(("target_evaluations".into(), f.evaluations.to_string()));
-                    v.push(("target_residual".into(), fmt_f64(flow_duty_read(&f.report) - t.flow_duty)));
-                    v.push((SLOPE_COLUMN.into(), f.slope.map(fmt_f64).unwrap_or_default()));
-                    Ok((v, Status::of_report(&f.report)))
+                    let target = TargetResult {
+                        flow_duty: t.flow_duty,
+                        evaluations: Some(f.evaluations),
+                        residual: flow_duty_read(&f.report) - t.flow_duty,
+                        slope: f.slope,
+                    };
+                    let status = Status::of_report(&f.report);
+                    Ok((report(f.report)?, Some(target), status))
                 }),
             };
         }
         let (status, error) = match (&case, &result) {
-            (Err(e), _) | (Ok(_), Err(e)) => (Status::Failed, e.replace(['\n', '\r'], " ")),
-            (Ok(_), Ok((_, status))) => (*status, String::new()),
+            (Err(e), _) | (Ok(_), Err(e)) => (Status::Failed, Some(e.clone())),
+            (Ok(_), Ok((_, _, status))) => (*status, None),
         };
-        // parameter columns: the case's value in key units
-        let value_case = match &case {
-            Ok(c) => {
-                let mut c = *c;
-                if let Some(d) = duty_found {
-                    c.params.duty = d;
-                }
-                Some(c)
+        // the row's case, at the duty found
+        let row_case = case.as_ref().ok().map(|c| {
+            let mut c = *c;
+            if let Some(d) = duty_found {
+                c.params.duty = d;
             }
-            Err(_) => None,
-        };
-        for col in &plan.columns {
-            if let Some(s) = spec(col) {
-                let text = match &value_case {
-                    // a throttle at the target flow duty has no command duty
-                    Some(_) if col == "duty" && plan.target.is_some() && !kind.simulated() => String::new(),
-                    Some(c) if col == "duty" && duty_found.is_some() => fmt_f64((s.get)(c) / s.scale),
-                    Some(c) => fmt_f64(tidy((s.get)(c) / s.scale)),
-                    None => String::new(),
-                };
-                cells.push((col.clone(), text));
-            }
-        }
-        if let Some(c) = &value_case {
-            cells.push((UNLOCK_COLUMN.into(), fmt_f64(tidy(c.params.unlock_distance() * 1e3))));
-        }
-        cells.push((STATUS_COLUMN.into(), status.name().into()));
-        cells.push((ERROR_COLUMN.into(), error));
+            c
+        });
         // every simulated row counts the runs it made, a failed one too (a run that errored
         // before any count: one simulation)
-        if kind.simulated() && case.is_ok() {
+        let work = (kind.simulated() && case.is_ok()).then(|| {
             let w = work.get();
-            cells.extend(if w.simulations > 0 { w } else { Work { simulations: 1, ..w } }.cells());
-        }
-        if let Ok((v, _)) = result {
-            cells.extend(v);
-        }
-        let row = plan
-            .columns
-            .iter()
-            .map(|col| cells.iter().find(|(k, _)| k == col).map(|(_, v)| v.clone()).unwrap_or_default())
-            .collect();
-        rows.push(row);
+            if w.simulations > 0 { w } else { Work { simulations: 1, ..w } }
+        });
+        let (figures, target) = match result {
+            Ok((f, t, _)) => (Some(f), t),
+            Err(_) => (None, None),
+        };
+        results.push(PointResult {
+            point,
+            circuit: kind,
+            case: row_case,
+            duty_found,
+            status,
+            error,
+            work,
+            figures,
+            target,
+        });
     }
-    (!stop()).then_some(rows)
+    (!stop()).then_some(results)
 }
 
 #[cfg(test)]

@@ -382,7 +382,7 @@ pub fn run(args: &Args, front: &dyn crate::Front) -> Result<(), StudyError> {
     let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
     pool.install(|| {
         todo.par_iter().for_each(|&p| {
-            let rows = exec::compute_point(plan, &base, p);
+            let rows = exec::rows_of(plan, &exec::compute_point(plan, &base, p));
             if let Ok(mut w) = writer.lock() {
                 if let Err(e) = w.append(p, &rows) {
                     if let Ok(mut slot) = io_error.lock() {
@@ -424,7 +424,11 @@ pub fn compute_until(
         points
             .par_iter()
             .filter_map(|&p| {
-                if stop() { None } else { exec::compute_point_until(plan, base, p, stop, None).map(|r| (p, r)) }
+                if stop() {
+                    None
+                } else {
+                    exec::compute_point_until(plan, base, p, stop, None).map(|r| (p, exec::rows_of(plan, &r)))
+                }
             })
             .collect::<Vec<_>>()
     })
