@@ -2,9 +2,11 @@
 //! whatever the thread count and after `--resume`): `history.csv`, `convergence.png/svg`,
 //! `best.toml`, `window-start-<window>.png/svg`, `window-best-<window>.png/svg`, `summary.md`.
 
-use super::eval::{PointScore, Score, WindowRows, cell, design_case, ran, run_many, run_windows, score};
+use super::eval::{PointScore, Score, WindowRows, cell, ran, run_many, run_windows, score};
 use super::spec::Objective;
+use super::spec::design_case;
 use super::{Entry, Header, Problem};
+use crate::StudyError;
 use crate::runner::{Interrupted, Stop, StopWhen};
 use crate::sweep::exec::point_case;
 use crate::sweep::flat::fmt_f64;
@@ -102,7 +104,7 @@ pub enum MapKind {
 }
 
 /// How window `w`'s results are shown.
-pub fn map_kind(w: &super::spec::Window) -> MapKind {
+pub fn map_kind(w: &crate::window::Window) -> MapKind {
     match (w.plan.total_points, w.plan.sweeps.first().map_or(0, |s| s.axes.len())) {
         (1, _) => MapKind::Table,
         (_, 1) => MapKind::Line,
@@ -256,9 +258,9 @@ pub fn write_all_until(
     quiet: bool,
     until: Stop,
     front: &dyn crate::Front,
-) -> Result<Outcome> {
+) -> Result<Outcome, StudyError> {
     if entries.is_empty() {
-        return Err(anyhow!("no evaluation finished"));
+        return Err(anyhow!("no evaluation finished").into());
     }
     let spec = &p.spec;
     let bi = best_index(entries);
@@ -285,7 +287,7 @@ pub fn write_all_until(
     // builds or scenarios, and the reruns give the nominal figures beside them
     let robust = spec.objective != Objective::Nominal;
     if !robust && (start_score != entries[0].score || best_score != best.score) {
-        return Err(anyhow!("internal error: a rerun design does not give its journaled score"));
+        return Err(anyhow!("internal error: a rerun design does not give its journaled score").into());
     }
     // the best design's wear curve: its nominal values with the wear key at each value
     let wear: Vec<(f64, Score)> = match &spec.wear {
@@ -301,7 +303,7 @@ pub fn write_all_until(
                 .iter()
                 .map(|&x| {
                     let mut c = best_design;
-                    crate::robust::with_value(&mut c, &w.key, nominal, x);
+                    crate::robust::sample::with_value(&mut c, &w.key, nominal, x);
                     c
                 })
                 .collect();
@@ -463,7 +465,7 @@ pub fn loss_breakdown(p: &Problem, rows: &WindowRows) -> Vec<(&'static str, f64)
 /// `<out>/architectures.md` and `architectures.csv`: each circuit of a comparison file at its
 /// own best, side by side (nominal and robust figures, loss breakdown), from the outcomes of
 /// its searches (each in `<out>/<circuit>/`).
-pub fn write_comparison(problems: &[Problem], outcomes: &[Outcome], file: &str, out: &Path) -> Result<()> {
+pub fn write_comparison(problems: &[Problem], outcomes: &[Outcome], file: &str, out: &Path) -> Result<(), StudyError> {
     let Some(first) = problems.first() else { return Ok(()) };
     let spec = &first.spec;
     let q_label = match &spec.objective {

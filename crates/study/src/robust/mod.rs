@@ -14,10 +14,12 @@ pub mod report;
 pub mod sample;
 pub mod spec;
 
+use crate::StudyError;
 use crate::UsageError;
 use crate::optimize::eval::{Memory, WindowRows, run_windows_until, score};
-use crate::optimize::spec::{Spec as EvalSpec, Window};
+use crate::optimize::spec::Spec as EvalSpec;
 use crate::runner::{Interrupted, Stop};
+use crate::window::Window;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softswitch_core::Case;
@@ -111,23 +113,12 @@ pub struct Study {
     pub runs: Vec<Run>,
 }
 
-/// The case with key `key` at `x` (key units); the design's own SI value is kept when `x` is its
-/// nominal value, so a zero-width tolerance gives exactly the nominal design.
-pub fn with_value(case: &mut Case, key: &str, nominal: Option<f64>, x: f64) {
-    if nominal == Some(x) {
-        return;
-    }
-    if let Some(s) = key_spec(key) {
-        (s.set)(case, x * s.scale);
-    }
-}
-
 /// Load the preset, its study tables and its windows. Errors are usage errors (exit code 2).
-pub fn load(args: &Args) -> anyhow::Result<Study> {
+pub fn load(args: &Args) -> Result<Study, StudyError> {
     let path = &args.preset;
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{file}: cannot read preset: {e}")))?;
-    let stripped = crate::optimize::spec::strip_tables(&text, &["optimize", "tolerances", "wear", "robust"]);
+    let stripped = crate::tables::strip_tables(&text, &["optimize", "tolerances", "wear", "robust"]);
     let preset = crate::optimize::load_preset_text(path, stripped)?;
     let overrides: Vec<String> =
         args.set.iter().cloned().chain(args.solver.assignments().into_iter().map(|(_, s)| s)).collect();
@@ -144,31 +135,32 @@ pub fn load(args: &Args) -> anyhow::Result<Study> {
             let opt = wwhole.get("optimize").and_then(|o| o.as_table()).ok_or_else(|| {
                 usage(format!("--window {wfile}: no [optimize.window.NAME] table (see docs/optimize.md)"))
             })?;
-            crate::optimize::spec::parse_windows(&wfile, &wtext, &preset, &base, &overrides, opt)?
+            crate::window::parse_windows(&wfile, &wtext, &preset, &base, &overrides, opt)?
         }
         None => {
             let Some(opt) = whole.get("optimize").and_then(|o| o.as_table()) else {
                 return Err(usage(format!(
                     "{file}: no operating window: add `[optimize.window.NAME]` with `axes` (docs/optimize.md), or \
                      give --window FILE"
-                )));
+                ))
+                .into());
             };
             if let Some(k) = opt.keys().find(|k| *k != "window") {
                 return Err(softswitch_core::preset::PresetError {
                     file: file.clone(),
-                    line: crate::optimize::spec::line_of(&text, "optimize", k),
+                    line: crate::tables::line_of(&text, "optimize", k),
                     key: Some(format!("optimize.{k}")),
                     message: "robust reads only the windows `[optimize.window.NAME]` of an [optimize] table".into(),
                 }
                 .into());
             }
-            crate::optimize::spec::parse_windows(&file, &text, &preset, &base, &overrides, opt)?
+            crate::window::parse_windows(&file, &text, &preset, &base, &overrides, opt)?
         }
     };
     let spec = spec::parse(&file, &text, &whole, &base, &windows)?;
     let draws_n = args.draws.unwrap_or(spec.draws);
     if !(1..=spec::MAX_DRAWS).contains(&draws_n) {
-        return Err(usage(format!("--draws {draws_n}: allowed 1..{}", spec::MAX_DRAWS)));
+        return Err(usage(format!("--draws {draws_n}: allowed 1..{}", spec::MAX_DRAWS)).into());
     }
     let seed = args.seed.unwrap_or(spec.seed);
     Ok(assemble(spec, windows, base, &preset.name, draws_n, seed))
@@ -183,14 +175,14 @@ fn assemble(spec: RobustSpec, windows: Vec<Window>, base: Case, name: &str, draw
     for (b, values) in draws.iter().enumerate() {
         let mut c = base;
         for (t, &x) in spec.tolerances.iter().zip(values) {
-            with_value(&mut c, &t.key, Some(t.nominal), x);
+            sample::with_value(&mut c, &t.key, Some(t.nominal), x);
         }
         runs.push(Run { kind: RunKind::Build(b), case: c });
     }
     for (k, t) in spec.tolerances.iter().enumerate() {
         for (i, (_, x)) in t.edges().iter().enumerate() {
             let mut c = base;
-            with_value(&mut c, &t.key, Some(t.nominal), *x);
+            sample::with_value(&mut c, &t.key, Some(t.nominal), *x);
             runs.push(Run { kind: RunKind::Edge { key: k, case: i }, case: c });
         }
     }
@@ -198,7 +190,7 @@ fn assemble(spec: RobustSpec, windows: Vec<Window>, base: Case, name: &str, draw
         let nominal = key_spec(&w.key).map(|s| crate::sweep::spec::tidy((s.get)(&base) / s.scale));
         for (i, &x) in w.values.iter().enumerate() {
             let mut c = base;
-            with_value(&mut c, &w.key, nominal, x);
+            sample::with_value(&mut c, &w.key, nominal, x);
             runs.push(Run { kind: RunKind::Wear(i), case: c });
         }
     }
@@ -444,13 +436,13 @@ fn write_journal(out: &Path, header_line: &str, done: &BTreeMap<usize, WindowRow
 }
 
 /// Run `robust`.
-pub fn run(args: &Args, front: &dyn crate::Front) -> anyhow::Result<()> {
+pub fn run(args: &Args, front: &dyn crate::Front) -> Result<(), StudyError> {
     run_until(args, &crate::runner::never, front).map(|_| ())
 }
 
 /// Run `robust` until `stop()` (the Python package's Ctrl-C): the output folder, or an
 /// [`Interrupted`] error once stopped, the runs finished by then kept in the journal.
-pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> anyhow::Result<PathBuf> {
+pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> Result<PathBuf, StudyError> {
     let started = Instant::now();
     let shard = args.shard.as_deref().map(crate::sweep::parse_shard).transpose().map_err(usage)?;
     let study = load(args)?;
@@ -528,7 +520,7 @@ pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> anyhow::R
     results.extend(rest);
     progress.finish();
     if let Some(e) = io_error.into_inner().ok().flatten() {
-        anyhow::bail!("cannot write the journal in {}: {e}", out.display());
+        return Err(anyhow::anyhow!("cannot write the journal in {}: {e}", out.display()).into());
     }
     if results.len() < todo.len() {
         let finished = done.len() + results.len();
@@ -572,7 +564,7 @@ fn write_outputs(
     front: &dyn crate::Front,
 ) -> anyhow::Result<u64> {
     let rows: Vec<WindowRows> = (0..study.runs.len()).map(|i| done.remove(&i).unwrap_or_default()).collect();
-    report::write_all(study, &rows, out, front)
+    Ok(report::write_all(study, &rows, out, front)?)
 }
 
 /// What run `i` of `study` is, in words (for the merge's errors), e.g. `run 3 (build 2)`.
@@ -635,14 +627,14 @@ pub fn merges(dirs: &[PathBuf]) -> bool {
 /// `softswitch merge` of robust shards: check that the folders' journals are shards of one study
 /// that together hold every run once and none is cut, then write the files (and the journal) of
 /// an unsharded run, the same bytes.
-pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow::Result<()> {
+pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> Result<(), StudyError> {
     crate::sweep::refuse_out_among(&args.dirs, &args.out)?;
     let refuse = |path: &Path, why: String| {
         usage(format!("merge: {}:1: {why}; expected the journal of a `softswitch robust` shard", path.display()))
     };
     let journals: Vec<Journal> = args.dirs.iter().map(|d| open_journal(d, &refuse)).collect::<Result<_, _>>()?;
     let Some(first) = journals.first() else {
-        return Err(usage("merge: no folders given"));
+        return Err(usage("merge: no folders given").into());
     };
     let whole = Header { shard: None, ..first.header.clone() };
     let whole_line = serde_json::to_string(&whole)?;
@@ -655,7 +647,8 @@ pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow
                 "merge: {} belongs to a different robust study than {d0}: {} differ",
                 d.display(),
                 differ.join(", ")
-            )));
+            ))
+            .into());
         }
     }
     for (a, ja) in journals.iter().enumerate() {
@@ -665,7 +658,8 @@ pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow
                 args.dirs[a].display(),
                 args.dirs[a + 1 + b].display(),
                 shard_text(ja.header.shard)
-            )));
+            ))
+            .into());
         }
     }
     let study = rebuild(&whole, &first.path)?;
@@ -678,7 +672,8 @@ pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow
             return Err(usage(format!(
                 "merge: line {n} of {} was cut by an interruption; finish that shard with --resume first",
                 j.path.display()
-            )));
+            ))
+            .into());
         }
         for (r, rows) in entries {
             if let Some(&f) = from.get(&r) {
@@ -689,7 +684,8 @@ pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow
                     shard_text(journals[f].header.shard),
                     args.dirs[i].display(),
                     shard_text(j.header.shard)
-                )));
+                ))
+                .into());
             }
             from.insert(r, i);
             done.insert(r, rows);
@@ -713,7 +709,8 @@ pub fn merge(args: &crate::sweep::MergeArgs, front: &dyn crate::Front) -> anyhow
             missing.len(),
             study.runs.len(),
             first.join(", ")
-        )));
+        ))
+        .into());
     }
     std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.out.display()))?;
     let _lock = crate::sweep::lock::Lock::acquire(&args.out, "merge")?;

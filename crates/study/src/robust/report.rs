@@ -3,7 +3,9 @@
 //! `sensitivity.csv`, `wear.csv` and the plots `coverage-histogram`, `sensitivity-tornado`,
 //! `wear-curve`, `share-<window>` (PNG and SVG).
 
+use super::sample::quantile;
 use super::{RunKind, Study};
+use crate::StudyError;
 use crate::optimize::eval::{PointScore, Score, WindowRows, cell, score};
 use crate::sweep::flat::fmt_f64;
 use anyhow::Result;
@@ -19,21 +21,6 @@ fn pct(v: f64) -> String {
 
 fn csv_num(v: f64) -> String {
     if v.is_finite() { fmt_f64(v) } else { String::new() }
-}
-
-/// The `p` quantile (0..1) of sorted values, linear between order statistics (Hyndman and Fan's
-/// type 7, the default of R and numpy).
-pub fn quantile(sorted: &[f64], p: f64) -> f64 {
-    match sorted.len() {
-        0 => f64::NAN,
-        1 => sorted[0],
-        n => {
-            let h = (n - 1) as f64 * p.clamp(0.0, 1.0);
-            let lo = h.floor() as usize;
-            let hi = (lo + 1).min(n - 1);
-            sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
-        }
-    }
 }
 
 /// Ranks from 1, ties given their mean rank.
@@ -140,7 +127,7 @@ fn covered_eff(s: &Score) -> String {
 }
 
 /// Write every output; returns the simulations the runs used (for stderr).
-pub fn write_all(study: &Study, rows: &[WindowRows], out: &Path, front: &dyn crate::Front) -> Result<u64> {
+pub fn write_all(study: &Study, rows: &[WindowRows], out: &Path, front: &dyn crate::Front) -> Result<u64, StudyError> {
     let sc = score_all(study, rows);
     let keys: Vec<&str> = study.spec.tolerances.iter().map(|t| t.key.as_str()).collect();
 
