@@ -15,6 +15,10 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "docs"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
+step "module pairs: no two modules of any crate import each other (issue 22)"
+python3 scripts/module_cycles.py --self-test
+python3 scripts/module_cycles.py
+
 step "no_std core (bare target and wasm32)"
 for target in thumbv7em-none-eabihf wasm32-unknown-unknown; do
   if rustup target list --installed 2>/dev/null | grep -qx "$target"; then
