@@ -48,6 +48,24 @@ pub struct RunReport {
     pub steps: u64,
 }
 
+impl RunReport {
+    /// A period's figures with nothing judged yet: no periods or steps counted, steady state
+    /// not reached, not valid, no warnings (the start a caller fills in, or a report whose
+    /// field names alone are read, as a sweep's column list).
+    pub fn unjudged(period: PeriodReport) -> Self {
+        RunReport {
+            period,
+            periods_simulated: 0,
+            steady_state_reached: false,
+            steady_state: SteadyState::default(),
+            valid: false,
+            warnings: Warnings::default(),
+            euler_step_error: None,
+            steps: 0,
+        }
+    }
+}
+
 #[cfg(feature = "serde")]
 impl serde::Serialize for RunReport {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
@@ -191,16 +209,7 @@ mod tests {
         let model = Model::new(&Case::default()).unwrap();
         let y = model.initial_state();
         let period = PeriodAccumulator::new(&model, &y).finish(&model, &y);
-        let mut r = RunReport {
-            period,
-            periods_simulated: 1,
-            steady_state_reached: false,
-            steady_state: SteadyState::default(),
-            valid: false,
-            warnings: Warnings::default(),
-            euler_step_error: None,
-            steps: 0,
-        };
+        let mut r = RunReport { periods_simulated: 1, ..RunReport::unjudged(period) };
         let head = "efficiency efficiency_absolute efficiency_with_back_flow flow_duty \
                     flow_duty_with_back_flow control_valve_duty energy_load_j energy_pump_j ledger \
                     closure_error_fraction volume_pump_m3 volume_load_m3 volume_back_to_load_m3 \

@@ -609,27 +609,12 @@ fn leading<const N: usize>(y: &[f64; MAX_STATES]) -> Vector<N> {
     v
 }
 
-/// The step's cubic Hermite interpolant at fraction `th` of step `h`, in the first `len`
-/// components (the rest zero).
+/// The step's cubic Hermite interpolant at fraction `th` of step `h`, in the components `slots`
+/// (the rest zero): the whole state's `0..len`, or the nodes' pressures alone for the dense
+/// peaks; each component's value is the same arithmetic either way.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn hermite<const N: usize>(
-    y0: &Vector<N>,
-    f0: &Vector<N>,
-    y1: &Vector<N>,
-    f1: &Vector<N>,
-    h: f64,
-    th: f64,
-    len: usize,
-) -> Vector<N> {
-    hermite_in(y0, f0, y1, f1, h, th, 0..len)
-}
-
-/// [`hermite`] in the components `slots` only (the rest zero): the dense peaks need only the
-/// nodes' pressures, and each component's value is the same arithmetic as the whole vector's.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn hermite_in<const N: usize>(
     y0: &Vector<N>,
     f0: &Vector<N>,
     y1: &Vector<N>,
@@ -1094,7 +1079,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
                     } else if g0[k] >= 0.0 {
                         while (hi - lo) * hs > EVENT_TIME_TOL {
                             let mid = 0.5 * (lo + hi);
-                            let ym = hermite(y, &p0.d, &att.y1, &att.end.d, hs, mid, self.len);
+                            let ym = hermite(y, &p0.d, &att.y1, &att.end.d, hs, mid, 0..self.len);
                             let mut qm = [0.0; MAX_NODES];
                             for (n, qn) in qm.iter_mut().enumerate() {
                                 *qn = p0.q[n] + mid * (att.end.q[n] - p0.q[n]);
@@ -1402,7 +1387,7 @@ impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
             if opts.dense_peaks {
                 let nodes = node_slot(0)..node_slot(n_nodes);
                 for th in [0.25, 0.5, 0.75] {
-                    let ym = hermite_in(&y0, &p0.d, &att.y1, &att.end.d, h_used, th, nodes.clone());
+                    let ym = hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th, nodes.clone());
                     acc.note_pressures(&ym, n_nodes);
                 }
             }
@@ -1454,7 +1439,7 @@ impl<const N: usize> PeriodStepper for AdaptiveRun<'_, N> {
                                 &att.end.d,
                                 h_used,
                                 if th > 0.0 { th } else { 0.0 },
-                                it.len,
+                                0..it.len,
                             );
                             // the prescribed spool moves linearly over a step; the driven
                             // spool keeps the interpolant's value

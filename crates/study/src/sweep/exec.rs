@@ -13,8 +13,6 @@ use softswitch_core::keys::spec;
 use softswitch_core::ledger::{Ledger, Line};
 use softswitch_core::metrics::PeriodAccumulator;
 use softswitch_core::simulate::{Clock, simulate_with};
-use softswitch_core::steady::SteadyState;
-use softswitch_core::validity::Warnings;
 use softswitch_core::valve::spool_step;
 use softswitch_core::{Case, Circuit, Model, RunReport};
 
@@ -104,16 +102,7 @@ pub fn report_columns() -> Vec<String> {
                 *period.ledger.line_mut(line) = 1.0;
             }
             // the run's fields at any value: only the names are read
-            let rep = RunReport {
-                period,
-                periods_simulated: 0,
-                steady_state_reached: false,
-                steady_state: SteadyState::default(),
-                valid: false,
-                warnings: Warnings::default(),
-                euler_step_error: None,
-                steps: 0,
-            };
+            let rep = RunReport::unjudged(period);
             flatten(&rep).map(|f| f.into_iter().map(|(k, _)| k).collect()).unwrap_or_default()
         }
         Err(_) => Vec::new(),

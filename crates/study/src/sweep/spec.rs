@@ -175,23 +175,7 @@ impl Source<'_> {
 
     /// Line of the first occurrence of `needle` after the `[section]` header (or of the header).
     fn line(&self, section: &str, needle: &str) -> Option<usize> {
-        let lines: Vec<&str> = self.text.lines().collect();
-        let header = format!("[{section}]");
-        let start = lines.iter().position(|l| l.trim_start().starts_with(&header));
-        let from = start.unwrap_or(0);
-        let end = lines
-            .iter()
-            .enumerate()
-            .skip(from + 1)
-            .find(|(_, l)| l.trim_start().starts_with('['))
-            .map(|(i, _)| i)
-            .unwrap_or(lines.len());
-        if !needle.is_empty() {
-            if let Some(i) = (from..end).find(|&i| lines[i].contains(needle)) {
-                return Some(i + 1);
-            }
-        }
-        start.map(|i| i + 1)
+        crate::tables::line_of(self.text, section, needle)
     }
 
     fn header_line(&self, section: &str) -> usize {

@@ -192,7 +192,7 @@ impl Stepper {
                 }
             };
             for th in [0.25, 0.5, 0.75] {
-                note(&hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th, it.len));
+                note(&hermite(&y0, &p0.d, &att.y1, &att.end.d, h_used, th, node_slot(0)..node_slot(n_nodes)));
             }
             note(&y1);
             y = y1;
