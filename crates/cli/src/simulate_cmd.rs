@@ -12,6 +12,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use softswitch_core::Case;
 use softswitch_core::RunReport;
+use softswitch_core::metrics::PeriodReport;
 use softswitch_core::simulate::{NoObserver, simulate_with};
 use softswitch_core::trace::{TraceRecorder, TraceRow};
 
@@ -59,8 +60,8 @@ impl Args {
 }
 
 /// Names of the proper-operation criteria that failed (empty when none did).
-pub fn failing_criteria(r: &RunReport) -> Vec<&'static str> {
-    let f = &r.period.failures;
+pub fn failing_criteria(r: &PeriodReport) -> Vec<&'static str> {
+    let f = &r.failures;
     let mut v = Vec::new();
     if f.early_unlock {
         v.push("early unlock");
@@ -228,7 +229,7 @@ pub fn format_table(j: &JsonReport, show_stats: bool) -> String {
             ms(ev.tank_open_s)
         ),
     );
-    let fails = failing_criteria(r);
+    let fails = failing_criteria(&r.period);
     let verdict = if fails.is_empty() {
         r.period.verdict.describe().to_string()
     } else {
@@ -718,7 +719,7 @@ mod tests {
             t.contains("early unlock (before the spool starts moving toward tank) [failing: early unlock, no reseat]"),
             "{t}"
         );
-        assert_eq!(failing_criteria(&d.report), vec!["early unlock", "no reseat"]);
+        assert_eq!(failing_criteria(&d.report.period), vec!["early unlock", "no reseat"]);
     }
 
     #[test]

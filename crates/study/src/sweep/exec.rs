@@ -11,7 +11,7 @@ use softswitch_core::components::SPOOL;
 use softswitch_core::components::load_path::load_port_area;
 use softswitch_core::keys::spec;
 use softswitch_core::ledger::{Ledger, Line};
-use softswitch_core::metrics::PeriodAccumulator;
+use softswitch_core::metrics::{PeriodAccumulator, PeriodReport};
 use softswitch_core::simulate::{Clock, simulate_with};
 use softswitch_core::valve::spool_step;
 use softswitch_core::{Case, Circuit, Model, RunReport};
@@ -318,8 +318,8 @@ pub const SLOPE_RANGE: (f64, f64) = (0.25, 4.0);
 /// The flow duty a search aims at: the model's, or with the instrument model on the rig's
 /// reading of it (gear meter over Coriolis volume, [`softswitch_core::instrument`]), since
 /// section 4.1's measured flow duty is that reading.
-pub fn flow_duty_read(report: &RunReport) -> f64 {
-    report.period.as_measured.map_or(report.period.flow_duty, |m| m.flow_duty)
+pub fn flow_duty_read(period: &PeriodReport) -> f64 {
+    period.as_measured.map_or(period.flow_duty, |m| m.flow_duty)
 }
 
 /// The command duty whose run gives the target flow duty (as [`flow_duty_read`] reads it),
@@ -377,7 +377,7 @@ pub fn find_duty(
         w.add(run.as_ref().map_or(Work { simulations: 1, ..Work::default() }, Work::of_run));
         work.set(w);
         let o = run.map_err(|e| format!("at duty {}: {e}", fmt_f64(d)))?;
-        Ok(Run { at: i, residual: flow_duty_read(&o.report) - target.flow_duty, report: o.report })
+        Ok(Run { at: i, residual: flow_duty_read(&o.report.period) - target.flow_duty, report: o.report })
     };
     let guessed = guess.filter(|g| g.duty.is_finite());
     let start = guessed.map_or_else(|| kinematic_start(case, target), |g| g.duty);
@@ -791,7 +791,7 @@ pub fn compute_point_until(
                     let target = TargetResult {
                         flow_duty: t.flow_duty,
                         evaluations: Some(f.evaluations),
-                        residual: flow_duty_read(&f.report) - t.flow_duty,
+                        residual: flow_duty_read(&f.report.period) - t.flow_duty,
                         slope: f.slope,
                     };
                     let status = Status::of_report(&f.report);
