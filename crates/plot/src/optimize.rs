@@ -104,7 +104,7 @@ fn window_maps(p: &Problem, rows: &WindowRows, stem: &str, what: &str, out: &Pat
             s.title = format!("{what}, window {}", s.title);
         }
         let records: softswitch_study::sweep::journal::Records =
-            rows[w].iter().enumerate().map(|(i, r)| (i, vec![r.clone()])).collect();
+            rows[w].iter().enumerate().map(|(i, r)| (i, vec![r.cells.clone()])).collect();
         let table = softswitch_study::sweep::output::Table::new(&plan, &records);
         crate::sweep::write_all(&table, softswitch_study::sweep::XAxis::ControlValveDuty, out)?;
         if kind == MapKind::Heatmap {

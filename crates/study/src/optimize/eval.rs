@@ -2,9 +2,10 @@
 //! point code ([`crate::sweep::exec::compute_point`]: the target-flow-duty root finder or the
 //! fixed command duty), in parallel, then reduced in point order (bytes independent of threads).
 
+use super::figures::{PointRow, RowFigures};
 use super::spec::{Objective, Spec};
 use crate::runner::{Stop, never};
-use crate::sweep::exec::{DutyGuess, SLOPE_COLUMN, Status, compute_point_until, point_case, row_cells};
+use crate::sweep::exec::{DutyGuess, Status, compute_point_until, point_case};
 use crate::sweep::flat::fmt_f64;
 use crate::work::Work;
 use rayon::prelude::*;
@@ -12,8 +13,9 @@ use serde::{Deserialize, Serialize};
 use softswitch_core::metrics::unlock_relative;
 use softswitch_core::{Case, Model};
 
-/// The rows (cells) of every window point of one design: `rows[window][point]`.
-pub type WindowRows = Vec<Vec<Vec<String>>>;
+/// The rows of every window point of one design, `rows[window][point]`: typed figures (what
+/// scoring reads) beside the cells (what the writers print).
+pub type WindowRows = Vec<Vec<PointRow>>;
 
 /// What one window point contributed.
 #[derive(Clone, Debug, PartialEq)]
@@ -138,7 +140,7 @@ pub fn run_many_until(
             spec.windows.iter().enumerate().flat_map(move |(w, win)| (0..win.plan.total_points).map(move |p| (d, w, p)))
         })
         .collect();
-    let flat: Option<Vec<Vec<String>>> = jobs
+    let flat: Option<Vec<PointRow>> = jobs
         .par_iter()
         .enumerate()
         .map(|(j, &(d, w, p))| {
@@ -152,7 +154,10 @@ pub fn run_many_until(
                 stop,
                 guesses.get(j).copied().flatten().map(guess_of),
             )
-            .map(|r| r.first().map(|x| row_cells(&spec.windows[w].plan, x)).unwrap_or_default())
+            .map(|r| {
+                let plan = &spec.windows[w].plan;
+                r.first().map_or_else(|| PointRow::from_cells(plan, Vec::new()), |x| PointRow::of_result(plan, x))
+            })
         })
         .collect();
     let flat = flat?;
@@ -316,37 +321,15 @@ pub fn guesses<'a>(z: &[f64], earlier: impl Iterator<Item = (Vec<f64>, &'a [Opti
     }
     best.map(|(_, d)| d.to_vec()).unwrap_or_default()
 }
-/// The cell of column `col` of a row of window `w`.
-pub fn cell<'a>(spec: &Spec, w: usize, row: &'a [String], col: &str) -> &'a str {
-    spec.windows[w]
-        .plan
-        .columns
-        .iter()
-        .position(|c| c == col)
-        .and_then(|i| row.get(i))
-        .map(String::as_str)
-        .unwrap_or("")
-}
-
-/// Whether the point of window `w` ran: its status is `ok` or `invalid` (simulated, a report
-/// with figures), not `failed` (the run errored: no figures).
-pub fn ran(spec: &Spec, w: usize, row: &[String]) -> bool {
-    Status::parse(cell(spec, w, row, "status")) != Status::Failed
-}
-
-fn num(spec: &Spec, w: usize, row: &[String], col: &str) -> Option<f64> {
-    cell(spec, w, row, col).parse::<f64>().ok()
-}
-
-/// Score one point of window `w` of a design.
-pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String]) -> PointScore {
+/// Score one point of window `w` of a design from its typed figures (no cell is read here).
+pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &RowFigures) -> PointScore {
     let plan = &spec.windows[w].plan;
-    let ok = ran(spec, w, row);
-    let work = Work::from_cells(|c| Some(cell(spec, w, row, c)));
+    let ok = row.ran();
+    let work = row.work;
     // a failed row's runs count too (its `work_*` cells; older rows: the evaluations cell)
-    let simulations = match num(spec, w, row, "target_evaluations") {
+    let simulations = match row.target_evaluations {
         _ if work.simulations > 0 => work.simulations,
-        Some(n) => n as u64,
+        Some(n) => n,
         None => u64::from(ok || plan.target.is_none()),
     };
     if !ok {
@@ -363,13 +346,13 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
             work,
         };
     }
-    let valid = Status::parse(cell(spec, w, row, "status")) == Status::Ok && cell(spec, w, row, "valid") == "true";
+    let valid = row.status == Status::Ok && row.valid;
     // without a moving locking soft switch the verdict is `not-applicable`: nothing to judge
-    let proper = !spec.judges_unlock || cell(spec, w, row, "verdict") == "proper";
-    let efficiency = num(spec, w, row, "efficiency");
+    let proper = !spec.judges_unlock || row.verdict == "proper";
+    let efficiency = row.efficiency;
     // the point's case, at the duty found
     let mut case = plan.locate(p).and_then(|(s, local)| point_case(design, s, local).ok()).unwrap_or(*design);
-    if let Some(d) = num(spec, w, row, "duty") {
+    if let Some(d) = row.duty {
         case.params.duty = d;
     }
     // no unlock timing to judge: no margin term
@@ -379,14 +362,15 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
     {
         let sched = model.c.schedule;
         // late limit: the tank port opening, after the spool starts toward tank
-        let late = num(spec, w, row, "valve_events.tank_open_s")
+        let late = row
+            .tank_open_s
             .map(|t| unlock_relative(&sched, t))
             .filter(|l| *l > 0.0)
             .unwrap_or(case.params.tank_transition);
-        margin = match num(spec, w, row, "unlock_relative_s") {
+        margin = match row.unlock_relative_s {
             Some(u) => (u.min(late - u) / (0.5 * late)).clamp(-1.0, 1.0),
             None => {
-                let xmax = num(spec, w, row, "max_piston_displacement_m").unwrap_or(0.0);
+                let xmax = row.max_piston_displacement_m.unwrap_or(0.0);
                 let xu = case.params.unlock_distance();
                 -1.0 - (1.0 - if xu > 0.0 { (xmax / xu).min(1.0) } else { 1.0 })
             }
@@ -399,12 +383,11 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
         }
     }
     let mut violation = 0.0;
-    if let (Some(limit), Some(peak)) = (spec.max_peak_switch_pressure_mpa, num(spec, w, row, "peak_switch_pressure_pa"))
-    {
+    if let (Some(limit), Some(peak)) = (spec.max_peak_switch_pressure_mpa, row.peak_switch_pressure_pa) {
         let gauge = (peak - case.params.tank_pressure) * 1e-6;
         violation += (gauge / limit - 1.0).max(0.0);
     }
-    if let (Some(limit), Some(x)) = (spec.max_piston_travel_mm, num(spec, w, row, "max_piston_displacement_m")) {
+    if let (Some(limit), Some(x)) = (spec.max_piston_travel_mm, row.max_piston_displacement_m) {
         violation += (x * 1e3 / limit - 1.0).max(0.0);
     }
     PointScore {
@@ -416,7 +399,7 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &[String
         margin,
         violation,
         simulations,
-        duty: plan.target.as_ref().and(num(spec, w, row, "duty")).map(|d| (d, num(spec, w, row, SLOPE_COLUMN))),
+        duty: plan.target.as_ref().and(row.duty).map(|d| (d, row.slope)),
         work,
     }
 }
@@ -426,7 +409,7 @@ pub fn score(spec: &Spec, design: &Case, rows: &WindowRows) -> (Score, Vec<Vec<P
     let pts: Vec<Vec<PointScore>> = rows
         .iter()
         .enumerate()
-        .map(|(w, r)| r.iter().enumerate().map(|(p, row)| score_point(spec, design, w, p, row)).collect())
+        .map(|(w, r)| r.iter().enumerate().map(|(p, row)| score_point(spec, design, w, p, &row.figures)).collect())
         .collect();
     (reduce(spec, &pts), pts)
 }

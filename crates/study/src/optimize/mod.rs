@@ -7,6 +7,7 @@
 //! `--resume`; the outputs are written from the journal ([`report`]). See `docs/optimize.md`.
 
 pub mod eval;
+pub mod figures;
 pub mod report;
 pub mod spec;
 

@@ -2,7 +2,8 @@
 //! whatever the thread count and after `--resume`): `history.csv`, `convergence.png/svg`,
 //! `best.toml`, `window-start-<window>.png/svg`, `window-best-<window>.png/svg`, `summary.md`.
 
-use super::eval::{PointScore, Score, WindowRows, cell, ran, run_many, run_windows, score};
+use super::eval::{PointScore, Score, WindowRows, run_many, run_windows, score};
+use super::figures::{RowFigures, ledger_value};
 use super::spec::Objective;
 use super::spec::design_case;
 use super::{Entry, Header, Problem};
@@ -141,7 +142,7 @@ fn window_results(s: &mut String, p: &Problem, start: &WindowRows, best: &Window
                     ("command duty", "duty"),
                     ("peak switched pressure (Pa, absolute)", "peak_switch_pressure_pa"),
                 ] {
-                    let get = |rows: &WindowRows| rows[w].first().map_or("", |r| cell(spec, w, r, col)).to_string();
+                    let get = |rows: &WindowRows| rows[w].first().map_or("", |r| r.cell(&win.plan, col)).to_string();
                     let _ = writeln!(s, "  | {label} | {} | {} |", get(start), get(best));
                 }
             }
@@ -165,9 +166,9 @@ fn recheck(p: &Problem, design: &Case, rows: &WindowRows, stop: Stop) -> Vec<Rec
         rows.iter().enumerate().flat_map(|(w, r)| (0..r.len()).map(move |i| (w, i))).collect();
     jobs.par_iter()
         .map(|&(w, i)| {
-            let row = &rows[w][i];
+            let row = &rows[w][i].figures;
             let plan = &p.spec.windows[w].plan;
-            let verdict = cell(&p.spec, w, row, "verdict").to_string();
+            let verdict = row.verdict.clone();
             let mut r = Recheck {
                 window: w,
                 point: i,
@@ -177,7 +178,7 @@ fn recheck(p: &Problem, design: &Case, rows: &WindowRows, stop: Stop) -> Vec<Rec
                 verdict_reference: String::new(),
                 error: None,
             };
-            if !ran(&p.spec, w, row) {
+            if !row.ran() {
                 r.error = Some("the point's run failed".into());
                 return r;
             }
@@ -185,7 +186,7 @@ fn recheck(p: &Problem, design: &Case, rows: &WindowRows, stop: Stop) -> Vec<Rec
                 r.error = Some("no case".into());
                 return r;
             };
-            if let Ok(d) = cell(&p.spec, w, row, "duty").parse::<f64>() {
+            if let Some(d) = row.duty {
                 case.params.duty = d;
             }
             if stop() {
@@ -194,9 +195,8 @@ fn recheck(p: &Problem, design: &Case, rows: &WindowRows, stop: Stop) -> Vec<Rec
             }
             match euler_fine_with(&case, REFERENCE_TIME_STEP, &mut StopWhen(stop)) {
                 Ok(f) => {
-                    let num = |c: &str| cell(&p.spec, w, row, c).parse::<f64>().unwrap_or(f64::NAN);
-                    r.efficiency_pp = 100.0 * (num("efficiency") - f.efficiency);
-                    r.flow_duty_pp = 100.0 * (num("flow_duty") - f.flow_duty);
+                    r.efficiency_pp = 100.0 * (row.efficiency.unwrap_or(f64::NAN) - f.efficiency);
+                    r.flow_duty_pp = 100.0 * (row.flow_duty.unwrap_or(f64::NAN) - f.flow_duty);
                     r.verdict_reference = f.verdict.name().to_string();
                 }
                 Err(e) => r.error = Some(e.to_string()),
@@ -231,9 +231,9 @@ fn problems(p: &Problem, rows: &WindowRows, pts: &[Vec<PointScore>]) -> Vec<Stri
     for (w, wp) in pts.iter().enumerate() {
         for (i, ps) in wp.iter().enumerate() {
             let what = if !ps.ok {
-                format!("failed: {}", cell(&p.spec, w, &rows[w][i], "error"))
+                format!("failed: {}", rows[w][i].figures.error)
             } else if !ps.valid {
-                format!("not valid (verdict {})", cell(&p.spec, w, &rows[w][i], "verdict"))
+                format!("not valid (verdict {})", rows[w][i].figures.verdict)
             } else if ps.violation > 0.0 {
                 "breaks a constraint".to_string()
             } else {
@@ -391,7 +391,7 @@ pub fn write_all_until(
         evaluations: entries.len(),
         best_eval: bi,
         x: best.x.clone(),
-        breakdown: loss_breakdown(p, &best_rows),
+        breakdown: loss_breakdown(&best_rows),
         robust: robust.then(|| best.score.clone()),
         nominal: best_score,
         wear,
@@ -435,24 +435,21 @@ pub struct Outcome {
 
 /// Where the best design's pump energy goes over the window, by the sweep breakdown's parts
 /// ([`crate::sweep::breakdown::PARTS`]): each part summed over the points that ran and are
-/// valid, in % of their summed pump energy (so a point weighs by its energy), then the closure.
-pub fn loss_breakdown(p: &Problem, rows: &WindowRows) -> Vec<(&'static str, f64)> {
+/// valid, in % of their summed pump energy (so a point weighs by its energy), then the closure;
+/// from the rows' typed ledgers ([`super::figures::RowFigures::ledger`]).
+pub fn loss_breakdown(rows: &WindowRows) -> Vec<(&'static str, f64)> {
     use crate::sweep::breakdown::{CLOSURE, PARTS};
-    let spec = &p.spec;
     let parts: Vec<&crate::sweep::breakdown::Part> = PARTS.iter().chain(std::iter::once(&CLOSURE)).collect();
     let mut sums = vec![0.0; parts.len()];
     let mut pump = 0.0;
-    for (w, r) in rows.iter().enumerate() {
-        for row in r {
-            if !ran(spec, w, row) || cell(spec, w, row, "valid") != "true" {
-                continue;
-            }
-            let num = |c: &str| cell(spec, w, row, c).parse::<f64>().ok();
-            let Some(pj) = num("ledger.pump_j") else { continue };
-            pump += pj;
-            for (k, part) in parts.iter().enumerate() {
-                sums[k] += part.columns.iter().filter_map(|c| num(c)).sum::<f64>();
-            }
+    for row in rows.iter().flatten().map(|r| &r.figures) {
+        if !row.ran() || !row.valid {
+            continue;
+        }
+        let Some(ledger) = &row.ledger else { continue };
+        pump += ledger.pump_j;
+        for (k, part) in parts.iter().enumerate() {
+            sums[k] += part.columns.iter().filter_map(|c| ledger_value(ledger, c)).sum::<f64>();
         }
     }
     parts
@@ -797,14 +794,7 @@ fn summary(
     if passive {
         // informative: a chamber at its stroke stops absorbing flow
         let at_stroke = |rows: &WindowRows| -> usize {
-            rows.iter()
-                .enumerate()
-                .map(|(w, r)| {
-                    r.iter()
-                        .filter(|row| ran(spec, w, row) && cell(spec, w, row, "passive_hits_stop") == "true")
-                        .count()
-                })
-                .sum()
+            rows.iter().flatten().filter(|row| row.figures.ran() && row.figures.passive_hits_stop).count()
         };
         row(
             &mut s,
@@ -836,12 +826,12 @@ fn summary(
     let _ = writeln!(s, "| verdict | start | best |\n|---|---|---|");
     let mut names: Vec<String> = Vec::new();
     let count = |rows: &WindowRows, name: &str| -> usize {
-        rows.iter().enumerate().map(|(w, r)| r.iter().filter(|row| verdict_of(p, w, row) == name).count()).sum()
+        rows.iter().flatten().filter(|row| verdict_of(&row.figures) == name).count()
     };
     for rows in [start.1, best.1] {
-        for (w, r) in rows.iter().enumerate() {
+        for r in rows {
             for row in r {
-                let v = verdict_of(p, w, row);
+                let v = verdict_of(&row.figures);
                 if !names.contains(&v) {
                     names.push(v);
                 }
@@ -929,9 +919,9 @@ fn summary(
     s
 }
 
-fn verdict_of(p: &Problem, w: usize, row: &[String]) -> String {
-    if !ran(&p.spec, w, row) {
+fn verdict_of(row: &RowFigures) -> String {
+    if !row.ran() {
         return "(run failed)".into();
     }
-    cell(&p.spec, w, row, "verdict").to_string()
+    row.verdict.clone()
 }

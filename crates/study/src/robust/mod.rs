@@ -17,6 +17,7 @@ pub mod spec;
 use crate::StudyError;
 use crate::UsageError;
 use crate::optimize::eval::{Memory, WindowRows, run_windows_until, score};
+use crate::optimize::figures::PointRow;
 use crate::optimize::spec::Spec as EvalSpec;
 use crate::runner::{Interrupted, Stop};
 use crate::window::Window;
@@ -310,8 +311,28 @@ fn differences(have: &Header, want: &Header, other: &str) -> Vec<String> {
 pub struct Entry {
     /// Run index (the order of [`Study::runs`]).
     pub run: usize,
-    /// Its window rows (the sweep's cells).
-    pub rows: WindowRows,
+    /// Its window rows as the journal keeps them, the sweep's cells: `rows[window][point]`.
+    pub rows: TextRows,
+}
+
+/// Window rows as text, `rows[window][point][column]`: how a robust journal keeps a run.
+pub type TextRows = Vec<Vec<Vec<String>>>;
+
+/// The text of typed rows (their cells), for the journal.
+fn text_of(rows: &WindowRows) -> TextRows {
+    rows.iter().map(|w| w.iter().map(|r| r.cells.clone()).collect()).collect()
+}
+
+/// The typed rows of a journal's text rows, window `w`'s read against `windows[w]`'s plan by
+/// the one reader of cells ([`PointRow::from_cells`]).
+fn typed_of(windows: &[(String, crate::sweep::spec::Plan)], rows: TextRows) -> WindowRows {
+    rows.into_iter()
+        .enumerate()
+        .map(|(w, r)| match windows.get(w) {
+            Some((_, plan)) => r.into_iter().map(|cells| PointRow::from_cells(plan, cells)).collect(),
+            None => Vec::new(),
+        })
+        .collect()
 }
 
 /// The journal line of a run, with the SHA-256 of the header line and the entry (as optimize's).
@@ -387,7 +408,7 @@ impl Journal {
                     )));
                 }
                 Ok(e) if e.run < runs && !done.contains_key(&e.run) => {
-                    done.insert(e.run, e.rows);
+                    done.insert(e.run, typed_of(&self.header.windows, e.rows));
                 }
                 Ok(e) => return Err(corrupt(format!("run {} is out of range or repeated", e.run))),
                 Err(_) if n == lines.len() && !complete => cut = Some(n),
@@ -426,7 +447,7 @@ fn read_journal(
 fn write_journal(out: &Path, header_line: &str, done: &BTreeMap<usize, WindowRows>) -> anyhow::Result<()> {
     let mut text = format!("{header_line}\n");
     for (run, rows) in done {
-        text.push_str(&entry_line(header_line, &Entry { run: *run, rows: rows.clone() }));
+        text.push_str(&entry_line(header_line, &Entry { run: *run, rows: text_of(rows) }));
         text.push('\n');
     }
     let tmp = out.join("journal.jsonl.tmp");
@@ -485,15 +506,15 @@ pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> Result<Pa
     let pool = crate::runner::pool(args.threads.unwrap_or(0))?;
     let progress = crate::sweep::progress::Progress::labelled(todo.len() as u64, args.quiet, "robust", "runs", front);
     let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
-    // one run: simulated, journaled, read back (canonical: what the outputs use is what the
-    // journal reads back), or None once stopped
+    // one run: simulated and journaled, or None once stopped; its typed figures are those its
+    // journaled cells read back (each number round-trips its cell), so a resumed run's outputs
+    // are the same bytes
     let run = |i: usize, memory: &[Option<Memory>]| -> Option<WindowRows> {
         if stop() {
             return None;
         }
         let rows = run_windows_until(&study.eval, &study.runs[i].case, stop, memory)?;
-        let line = entry_line(&header_line, &Entry { run: i, rows });
-        let back = parse_entry_line(&header_line, &line).map(|e| e.rows).unwrap_or_default();
+        let line = entry_line(&header_line, &Entry { run: i, rows: text_of(&rows) });
         if let Ok(mut j) = journal.lock() {
             if let Err(e) = writeln!(j, "{line}").and_then(|_| j.flush()) {
                 if let Ok(mut slot) = io_error.lock() {
@@ -502,7 +523,7 @@ pub fn run_until(args: &Args, stop: Stop, front: &dyn crate::Front) -> Result<Pa
             }
         }
         progress.inc();
-        Some(back)
+        Some(rows)
     };
     // every other run's duty searches start where the nominal design's found them (the answers
     // are the same grid crossings as from the kinematic start wherever flow duty is monotone,

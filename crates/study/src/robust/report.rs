@@ -6,7 +6,7 @@
 use super::sample::quantile;
 use super::{RunKind, Study};
 use crate::StudyError;
-use crate::optimize::eval::{PointScore, Score, WindowRows, cell, score};
+use crate::optimize::eval::{PointScore, Score, WindowRows, score};
 use crate::sweep::flat::fmt_f64;
 use anyhow::Result;
 use std::fmt::Write as _;
@@ -155,7 +155,7 @@ pub fn write_all(study: &Study, rows: &[WindowRows], out: &Path, front: &dyn cra
         for (w, win) in study.eval.windows.iter().enumerate() {
             let wk = win.plan.axis_keys();
             for (p, row) in rows[i].get(w).map(|v| v.as_slice()).unwrap_or_default().iter().enumerate() {
-                let c = |col: &str| cell(&study.eval, w, row, col).to_string();
+                let c = |col: &str| row.cell(&win.plan, col).to_string();
                 let mut r = vec![b.to_string(), win.name.clone(), p.to_string()];
                 r.extend(axes.iter().map(|k| if wk.contains(k) { c(k) } else { String::new() }));
                 let covered = sc.points[i].get(w).and_then(|v| v.get(p)).is_some_and(|ps| ps.covered);
@@ -347,7 +347,7 @@ fn summary(
                 } else if !ps.valid {
                     invalid += 1;
                 } else {
-                    let v = cell(&study.eval, w, row, "verdict").to_string();
+                    let v = row.figures.verdict.clone();
                     if ps.proper && !ps.covered {
                         over += 1;
                     }

@@ -693,6 +693,20 @@ pub struct PointResult {
     pub target: Option<TargetResult>,
 }
 
+/// The value of parameter column `col` (a key of [`spec`]) of a row, in key units: what its
+/// cell shows (`None`: an empty cell, no case or a throttle's command duty at a target), so a
+/// typed reader of the row gets the cell's number without the text.
+pub fn param_value(plan: &Plan, r: &PointResult, col: &str) -> Option<f64> {
+    let s = spec(col)?;
+    match &r.case {
+        // a throttle at the target flow duty has no command duty
+        Some(_) if col == "duty" && plan.target.is_some() && !r.circuit.simulated() => None,
+        Some(c) if col == "duty" && r.duty_found.is_some() => Some((s.get)(c) / s.scale),
+        Some(c) => Some(tidy((s.get)(c) / s.scale)),
+        None => None,
+    }
+}
+
 /// The cells of a row, in `plan.columns` order: the one place a point's result becomes text
 /// (the journal's records and the `points.csv`/`points.json` rows are these cells).
 pub fn row_cells(plan: &Plan, r: &PointResult) -> Vec<String> {
@@ -704,15 +718,8 @@ pub fn row_cells(plan: &Plan, r: &PointResult) -> Vec<String> {
     ];
     // parameter columns: the case's value in key units
     for col in &plan.columns {
-        if let Some(s) = spec(col) {
-            let text = match &r.case {
-                // a throttle at the target flow duty has no command duty
-                Some(_) if col == "duty" && plan.target.is_some() && !r.circuit.simulated() => String::new(),
-                Some(c) if col == "duty" && r.duty_found.is_some() => fmt_f64((s.get)(c) / s.scale),
-                Some(c) => fmt_f64(tidy((s.get)(c) / s.scale)),
-                None => String::new(),
-            };
-            cells.push((col.clone(), text));
+        if spec(col).is_some() {
+            cells.push((col.clone(), param_value(plan, r, col).map(fmt_f64).unwrap_or_default()));
         }
     }
     if let Some(c) = &r.case {
