@@ -7,7 +7,7 @@ use softswitch_study::sweep::exec::{Status, compute_point, row_cells};
 use softswitch_study::sweep::{Args, XAxis, build_plan};
 use std::path::Path;
 
-fn args(only: &str, target_flow_duty: Option<f64>) -> Args {
+fn args(only: &str, target_flow_duty: Option<f64>, solver: Option<&str>) -> Args {
     Args {
         preset: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/sweep-small.toml"),
         out: None,
@@ -21,7 +21,7 @@ fn args(only: &str, target_flow_duty: Option<f64>) -> Args {
         shard: None,
         quiet: true,
         check_reference: false,
-        solver: Default::default(),
+        solver: softswitch_study::SolverArgs { solver: solver.map(String::from), ..Default::default() },
     }
 }
 
@@ -33,8 +33,11 @@ fn same(a: &RowFigures, b: &RowFigures) -> bool {
 #[test]
 fn figures_of_a_result_are_the_figures_read_from_its_cells() {
     let mut seen = [false; 3];
-    for (only, target) in [("map", None), ("line", None), ("map", Some(0.4)), ("map", Some(0.99))] {
-        let (plan, base) = build_plan(&args(only, target)).unwrap();
+    // ok rows (a report, a throttling row, a target search), invalid ones (the thesis solver
+    // misses the steady-state test on `line`) and failed ones (a target out of reach)
+    let cases = [("map", None, None), ("line", None, None), ("map", Some(0.4), None), ("map", Some(0.99), None)];
+    for (only, target, solver) in cases.into_iter().chain([("line", None, Some("euler"))]) {
+        let (plan, base) = build_plan(&args(only, target, solver)).unwrap();
         for p in 0..plan.total_points.min(3) {
             for r in compute_point(&plan, &base, p) {
                 let typed = RowFigures::of_result(&plan, &r);
@@ -54,5 +57,5 @@ fn figures_of_a_result_are_the_figures_read_from_its_cells() {
             }
         }
     }
-    assert!(seen[0] && seen[2], "ok and failed rows both checked");
+    assert_eq!(seen, [true; 3], "ok, invalid and failed rows all checked");
 }

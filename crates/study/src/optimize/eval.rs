@@ -11,7 +11,7 @@ use crate::work::Work;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softswitch_core::metrics::unlock_relative;
-use softswitch_core::{Case, Model};
+use softswitch_core::{Case, Model, Verdict};
 
 /// The rows of every window point of one design, `rows[window][point]`: typed figures (what
 /// scoring reads) beside the cells (what the writers print).
@@ -348,7 +348,7 @@ pub fn score_point(spec: &Spec, design: &Case, w: usize, p: usize, row: &RowFigu
     }
     let valid = row.status == Status::Ok && row.valid;
     // without a moving locking soft switch the verdict is `not-applicable`: nothing to judge
-    let proper = !spec.judges_unlock || row.verdict == "proper";
+    let proper = !spec.judges_unlock || row.verdict == Some(Verdict::Proper);
     let efficiency = row.efficiency;
     // the point's case, at the duty found
     let mut case = plan.locate(p).and_then(|(s, local)| point_case(design, s, local).ok()).unwrap_or(*design);

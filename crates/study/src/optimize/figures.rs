@@ -8,9 +8,9 @@
 use crate::sweep::exec::{ERROR_COLUMN, Figures, PointResult, SLOPE_COLUMN, STATUS_COLUMN, Status, param_value};
 use crate::sweep::spec::Plan;
 use crate::work::Work;
-use softswitch_core::Ledger;
 use softswitch_core::circuit::throttling_efficiency;
 use softswitch_core::ledger::Line;
+use softswitch_core::{Ledger, Verdict};
 
 /// The figures of one row (one circuit of a window point) that scoring reads: each the value its
 /// cell holds (`None` or empty where the cell is empty).
@@ -22,8 +22,8 @@ pub struct RowFigures {
     pub error: String,
     /// The `valid` cell is `true` (a simulated report that passed every validity check).
     pub valid: bool,
-    /// The `verdict` cell's text (empty for a throttling or failed row).
-    pub verdict: String,
+    /// The `verdict` cell (`None` when empty: a throttling or failed row).
+    pub verdict: Option<Verdict>,
     /// `efficiency`.
     pub efficiency: Option<f64>,
     /// `flow_duty`.
@@ -64,6 +64,20 @@ pub fn ledger_value(l: &Ledger, col: &str) -> Option<f64> {
     }
 }
 
+/// The verdict a `verdict` cell names (`None` for an empty or unknown cell).
+fn verdict_named(cell: &str) -> Option<Verdict> {
+    [
+        Verdict::Proper,
+        Verdict::EarlyUnlock,
+        Verdict::LateUnlock,
+        Verdict::HitsStop,
+        Verdict::NoReseat,
+        Verdict::NotApplicable,
+    ]
+    .into_iter()
+    .find(|v| v.name() == cell)
+}
+
 /// Set ledger column `ledger.<name>` of `l` to `v` (other columns are ignored).
 fn set_ledger(l: &mut Ledger, col: &str, v: f64) {
     let Some(name) = col.strip_prefix("ledger.") else { return };
@@ -88,7 +102,7 @@ impl RowFigures {
             status: r.status,
             error: r.error.as_deref().unwrap_or("").replace(['\n', '\r'], " "),
             valid: false,
-            verdict: String::new(),
+            verdict: None,
             efficiency: None,
             flow_duty: None,
             duty: if has("duty") { param_value(plan, r, "duty") } else { None },
@@ -106,7 +120,7 @@ impl RowFigures {
             (Some(Figures::Report(report)), _) => {
                 let p = &report.period;
                 f.valid = report.valid;
-                f.verdict = p.verdict.name().to_string();
+                f.verdict = Some(p.verdict);
                 f.efficiency = Some(p.efficiency);
                 f.flow_duty = Some(p.flow_duty);
                 f.tank_open_s = p.valve_events.tank_open_s;
@@ -157,7 +171,7 @@ impl RowFigures {
             status: Status::parse(cell(STATUS_COLUMN)),
             error: cell(ERROR_COLUMN).to_string(),
             valid: cell("valid") == "true",
-            verdict: cell("verdict").to_string(),
+            verdict: verdict_named(cell("verdict")),
             efficiency: num("efficiency"),
             flow_duty: num("flow_duty"),
             duty: num("duty"),
@@ -171,6 +185,11 @@ impl RowFigures {
             ledger,
             work: Work::from_cells(|c| Some(cell(c))),
         }
+    }
+
+    /// The `verdict` cell's text: the verdict's name, empty without one.
+    pub fn verdict_name(&self) -> &'static str {
+        self.verdict.map_or("", |v| v.name())
     }
 
     /// The row ran: its status is `ok` or `invalid` (simulated, a report with figures), not

@@ -168,7 +168,7 @@ fn recheck(p: &Problem, design: &Case, rows: &WindowRows, stop: Stop) -> Vec<Rec
         .map(|&(w, i)| {
             let row = &rows[w][i].figures;
             let plan = &p.spec.windows[w].plan;
-            let verdict = row.verdict.clone();
+            let verdict = row.verdict_name().to_string();
             let mut r = Recheck {
                 window: w,
                 point: i,
@@ -233,7 +233,7 @@ fn problems(p: &Problem, rows: &WindowRows, pts: &[Vec<PointScore>]) -> Vec<Stri
             let what = if !ps.ok {
                 format!("failed: {}", rows[w][i].figures.error)
             } else if !ps.valid {
-                format!("not valid (verdict {})", rows[w][i].figures.verdict)
+                format!("not valid (verdict {})", rows[w][i].figures.verdict_name())
             } else if ps.violation > 0.0 {
                 "breaks a constraint".to_string()
             } else {
@@ -923,5 +923,5 @@ fn verdict_of(row: &RowFigures) -> String {
     if !row.ran() {
         return "(run failed)".into();
     }
-    row.verdict.clone()
+    row.verdict_name().to_string()
 }

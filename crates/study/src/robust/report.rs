@@ -347,7 +347,7 @@ fn summary(
                 } else if !ps.valid {
                     invalid += 1;
                 } else {
-                    let v = row.figures.verdict.clone();
+                    let v = row.figures.verdict_name().to_string();
                     if ps.proper && !ps.covered {
                         over += 1;
                     }
