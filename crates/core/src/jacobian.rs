@@ -12,7 +12,7 @@
 //! terms in the order the net inflows sum their flows: the restrictions, then the bodies'
 //! displacement flows.
 
-use crate::components::{Law, MAX_STATES, PORTS, SPOOL, node_slot, port_slot};
+use crate::components::{AnyShape, Fixed, Law, MAX_STATES, PORTS, SPOOL, Shape, node_slot, port_slot};
 use crate::model::{Eval, Model};
 use crate::state::State;
 
@@ -37,7 +37,23 @@ impl Model {
     /// least `y.len` (later rows are left as they are: the solver keeps one matrix and never
     /// reads outside the leading block; columns past `y.len` are zero).
     pub fn jacobian_into<const N: usize>(&self, t: f64, y: &State, e: &Eval, j: &mut [[f64; N]; N]) {
+        // the thesis circuit's counts as constants (as the right-hand side and the Euler step
+        // do), any other circuit's from its lists: the same loops, the same sums
+        if let Some(s) = Fixed::<8, 2, 3>::of(self.system()) {
+            return self.jacobian_into_in(t, y, e, j, s);
+        }
+        self.jacobian_into_in(t, y, e, j, AnyShape)
+    }
+
+    /// [`Model::jacobian_into`] for a system of shape `s`.
+    #[inline(always)]
+    fn jacobian_into_in<const N: usize, S: Shape>(&self, t: f64, y: &State, e: &Eval, j: &mut [[f64; N]; N], s: S) {
         let sys = self.system();
+        let (n_restrictions, n_nodes, n_bodies) = (s.restrictions(sys), s.nodes(sys), s.bodies(sys));
+        let restrictions = &sys.restrictions[..n_restrictions];
+        let meta = &sys.meta[..n_restrictions];
+        let nodes = &sys.nodes[..n_nodes];
+        let bodies = || sys.bodies[..n_bodies].iter().enumerate().map(move |(i, b)| (s.body_slot(sys, i), b));
         let env = &self.c.env;
         let len = y.len;
         assert!(len <= N, "a Jacobian of {len} components does not fit a {N} x {N} matrix");
@@ -48,15 +64,15 @@ impl Model {
         // partial derivatives of each node's net inflow (Eqs 2.12-2.13): the restrictions' ...
         // one row per port: the tank's and the load's collect what leaves the circuit, unused
         let mut dq = [[0.0; N]; PORTS];
-        let p = self.pressures(y);
-        for (i, (r, m)) in sys.restrictions().iter().zip(sys.meta()).enumerate() {
+        let p = self.pressures_in(y, s);
+        for (i, (r, m)) in restrictions.iter().zip(meta).enumerate() {
             for &(slot, d) in r.partials(env, &p, &y.y, e.areas[i]).iter() {
                 dq[m.from.ix()][slot] -= d;
                 dq[m.to.ix()][slot] += d;
             }
         }
         // ... then the bodies' displacement flows
-        for (ix, b) in sys.bodies_with_slots() {
+        for (ix, b) in bodies() {
             if let Some(d) = b.displaces {
                 dq[d.grows][ix + 1] -= d.area;
                 if let Some(s) = d.shrinks {
@@ -66,9 +82,9 @@ impl Model {
         }
 
         // Eqs 2.9-2.13: dP/dt = beta_e(P) / V(x) q (a gas-charged node's modulus in beta_e's place)
-        let q = self.net_inflows(&e.flows, y);
-        let vol = self.volumes(y);
-        for (n, node) in sys.nodes().iter().enumerate() {
+        let q = self.net_inflows_in(&e.flows, y, s);
+        let vol = self.volumes_in(y, s);
+        for (n, node) in nodes.iter().enumerate() {
             let row = node_slot(n);
             let (b, db) = node.modulus_and_slope(y.y[row]);
             let v = vol[n];
@@ -76,7 +92,7 @@ impl Model {
                 j[row][col] = b / v * dq[n][col];
             }
             j[row][row] += db / v * q[n];
-            for (ix, body) in sys.bodies_with_slots() {
+            for (ix, body) in bodies() {
                 if let Some(d) = body.displaces {
                     if d.grows == n {
                         j[row][ix] -= b * d.area / (v * v) * q[n];
@@ -90,7 +106,7 @@ impl Model {
 
         // Eqs 2.25, 2.29-2.34: each moving body (a held body's rows stay zero), with a disc's flow
         // force when that option is on
-        for (ix, body) in sys.bodies_with_slots() {
+        for (ix, body) in bodies() {
             if !body.is_free() {
                 continue;
             }

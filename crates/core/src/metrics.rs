@@ -3,7 +3,7 @@
 //! the [`PeriodAccumulator`] into a [`PeriodReport`]. A leaf: the judges of a period
 //! ([`crate::steady`], [`crate::validity`]) import it, never it them.
 
-use crate::components::{AnyShape, LINES, Line, MAX_RESTRICTIONS, PORTS, Port, Pressures, Shape, node_slot};
+use crate::components::{AnyShape, Fixed, LINES, Line, MAX_RESTRICTIONS, PORTS, Port, Pressures, Shape, node_slot};
 use crate::instrument::{AsMeasured, InstrumentTrack, Meters, Signals};
 use crate::model::{Eval, Model, PerNode};
 use crate::state::State;
@@ -578,11 +578,29 @@ impl Integrals {
         net_inflow: &PerNode,
         clamped: &[bool],
     ) -> Self {
+        // the thesis circuit's counts as constants (as the right-hand side does)
+        if let Some(s) = Fixed::<8, 2, 3>::of(model.system()) {
+            return Self::rates_in(model, y, flows, net_inflow, clamped, s);
+        }
+        Self::rates_in(model, y, flows, net_inflow, clamped, AnyShape)
+    }
+
+    /// [`Integrals::rates`] for a system of shape `s`.
+    #[inline(always)]
+    fn rates_in<S: Shape>(
+        model: &Model,
+        y: &State,
+        flows: &[f64; MAX_RESTRICTIONS],
+        net_inflow: &PerNode,
+        clamped: &[bool],
+        s: S,
+    ) -> Self {
         let sys = model.system();
         let env = &model.c.env;
         let mut out = Integrals::default();
-        let x = restriction_powers(model, &model.pressures(y), flows, &mut out.lines, AnyShape);
-        for (ix, b) in sys.bodies_with_slots() {
+        let x = restriction_powers(model, &model.pressures_in(y, s), flows, &mut out.lines, s);
+        for (i, b) in sys.bodies[..s.bodies(sys)].iter().enumerate() {
+            let ix = s.body_slot(sys, i);
             if let Some(e) = b.energy {
                 let v = y.y[ix + 1];
                 out.lines[Line::ViscousFriction.index()] += e.friction * v * v;
@@ -590,7 +608,7 @@ impl Integrals {
         }
         let mut store = 0.0;
         let mut cav = 0.0;
-        for n in 0..sys.n_nodes {
+        for n in 0..s.nodes(sys) {
             let pn = y.y[node_slot(n)] - env.tank_pressure;
             if clamped[n] {
                 cav += pn * net_inflow[n];

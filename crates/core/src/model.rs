@@ -5,8 +5,8 @@ use crate::circuit::{Components, Roles};
 use crate::components::body::apply_stops;
 use crate::components::volume;
 use crate::components::{
-    AnyShape, Env, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Port, Pressures, Restriction, SPOOL, Shape,
-    System, node_slot,
+    AnyShape, Env, Fixed, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Port, Pressures, Restriction, SPOOL,
+    Shape, System, node_slot,
 };
 use crate::error::Error;
 use crate::math;
@@ -387,18 +387,28 @@ impl Model {
     /// `e`; returns the nodes' net inflows, which the report's rates reuse.
     #[inline]
     pub fn rhs_into(&self, t: f64, y: &State, d: &mut [f64], e: &mut Eval) -> PerNode {
+        if let Some(s) = Fixed::<8, 2, 3>::of(&self.c.system) {
+            return self.rhs_into_in(t, y, d, e, s);
+        }
+        self.rhs_into_in(t, y, d, e, AnyShape)
+    }
+
+    /// [`Model::rhs_into`] for a system of shape `s`.
+    #[inline(always)]
+    pub fn rhs_into_in<S: Shape>(&self, t: f64, y: &State, d: &mut [f64], e: &mut Eval, s: S) -> PerNode {
         let c = &self.c;
         let sys = &c.system;
-        let p = self.pressures(y);
-        self.eval_at(y, &p, e);
-        let q = self.net_inflows(&e.flows, y);
-        let b = self.bulk_moduli(y);
-        let v = self.volumes(y);
+        let p = self.pressures_in(y, s);
+        self.eval_at_in(y, &p, e, s);
+        let q = self.net_inflows_in(&e.flows, y, s);
+        let b = self.bulk_moduli_in(y, s);
+        let v = self.volumes_in(y, s);
         d[SPOOL] = self.spool_velocity(y.y[SPOOL], self.motion(t), &p);
-        for i in 0..sys.n_nodes {
+        for i in 0..s.nodes(sys) {
             d[node_slot(i)] = volume::rate(b[i], v[i], q[i]);
         }
-        for (ix, body) in sys.bodies_with_slots() {
+        for (i, body) in sys.bodies[..s.bodies(sys)].iter().enumerate() {
+            let ix = s.body_slot(sys, i);
             let (x, vel) = (y.y[ix], y.y[ix + 1]);
             d[ix] = if body.is_free() { vel } else { 0.0 };
             d[ix + 1] = body.acceleration(&p, x, vel);
