@@ -956,18 +956,21 @@ impl<'m, const N: usize> Integrator<'m, N> {
     fn events(&self, y: &Vector<N>, q: &PerNode, m: &Modes, sides: &Sides) -> [f64; N_EVENTS] {
         let model = self.model;
         let sys = model.system();
-        let s = state(model, y);
         let mut g = [INACTIVE; N_EVENTS];
-        let body = |contact: Contact, x: f64, max: f64, acc: &dyn Fn() -> f64| -> (f64, f64) {
-            match contact {
-                Contact::Free => (x, max - x),
-                Contact::AtLow => (-acc(), INACTIVE),
-                Contact::AtHigh => (INACTIVE, acc()),
-            }
-        };
+        // the port pressures a body at a stop is pushed by, built once for all of them (the
+        // acceleration of [`Model::acceleration`], from the same pressures)
+        let mut p: Option<crate::components::Pressures> = None;
         for (i, (ix, b)) in sys.bodies_with_slots().enumerate() {
             if b.is_free() {
-                (g[2 * i], g[2 * i + 1]) = body(m.bodies[i], y[ix], b.travel, &|| model.acceleration(i, &s));
+                let x = y[ix];
+                (g[2 * i], g[2 * i + 1]) = match m.bodies[i] {
+                    Contact::Free => (x, b.travel - x),
+                    contact => {
+                        let p = p.get_or_insert_with(|| model.c.env.pressures(y, sys.n_nodes));
+                        let acc = b.acceleration(p, x, y[ix + 1]);
+                        if contact == Contact::AtLow { (-acc, INACTIVE) } else { (INACTIVE, acc) }
+                    }
+                };
             }
         }
         let (edges, n_edges) = &self.edges;
