@@ -30,7 +30,7 @@
 //! rule on its end points for the Rosenbrock formulas, and with the pair's own weights for the
 //! explicit pairs (they do not feed back), see [`Integrals::rates`].
 
-use crate::components::{Law, MAX_BODIES, MAX_NODES, MAX_STATES, SPOOL, node_slot};
+use crate::components::{AnyShape, Fixed, Law, MAX_BODIES, MAX_NODES, MAX_STATES, SPOOL, Shape, node_slot};
 use crate::error::Error;
 use crate::metrics::{Integrals, PeriodAccumulator, SpanRecord};
 use crate::model::{Eval, Model, PerNode};
@@ -268,13 +268,23 @@ impl Modes {
     /// The state components these modes hold fixed (a body on its stop: position and velocity;
     /// a clamped pressure): their derivatives and Jacobian rows are zero.
     fn frozen<const N: usize>(&self, model: &Model) -> [bool; N] {
+        // the thesis circuit's counts as constants (as the right-hand side does)
+        if let Some(s) = Fixed::<8, 2, 3>::of(model.system()) {
+            return self.frozen_in(model, s);
+        }
+        self.frozen_in(model, AnyShape)
+    }
+
+    /// [`Modes::frozen`] for a system of shape `s`.
+    #[inline(always)]
+    fn frozen_in<const N: usize, S: Shape>(&self, model: &Model, s: S) -> [bool; N] {
         let sys = model.system();
         let mut f = [false; N];
-        for n in 0..sys.n_nodes {
+        for n in 0..s.nodes(sys) {
             f[node_slot(n)] = self.clamps[n];
         }
-        for i in 0..sys.n_bodies {
-            let ix = sys.body_slot(i);
+        for i in 0..s.bodies(sys) {
+            let ix = s.body_slot(sys, i);
             f[ix] = self.bodies[i] != Contact::Free;
             f[ix + 1] = self.bodies[i] != Contact::Free;
         }
@@ -954,19 +964,30 @@ impl<'m, const N: usize> Integrator<'m, N> {
     /// The event functions at state `y` (net inflows `q`) in modes `m`; an event fires where
     /// its function becomes negative. Functions are >= 0 in the modes they are built for.
     fn events(&self, y: &Vector<N>, q: &PerNode, m: &Modes, sides: &Sides) -> [f64; N_EVENTS] {
+        // the thesis circuit's counts as constants (as the right-hand side does)
+        if let Some(s) = Fixed::<8, 2, 3>::of(self.model.system()) {
+            return self.events_in(y, q, m, sides, s);
+        }
+        self.events_in(y, q, m, sides, AnyShape)
+    }
+
+    /// [`Integrator::events`] for a system of shape `s`.
+    #[inline(always)]
+    fn events_in<S: Shape>(&self, y: &Vector<N>, q: &PerNode, m: &Modes, sides: &Sides, s: S) -> [f64; N_EVENTS] {
         let model = self.model;
         let sys = model.system();
         let mut g = [INACTIVE; N_EVENTS];
         // the port pressures a body at a stop is pushed by, built once for all of them (the
         // acceleration of [`Model::acceleration`], from the same pressures)
         let mut p: Option<crate::components::Pressures> = None;
-        for (i, (ix, b)) in sys.bodies_with_slots().enumerate() {
+        for (i, b) in sys.bodies[..s.bodies(sys)].iter().enumerate() {
+            let ix = s.body_slot(sys, i);
             if b.is_free() {
                 let x = y[ix];
                 (g[2 * i], g[2 * i + 1]) = match m.bodies[i] {
                     Contact::Free => (x, b.travel - x),
                     contact => {
-                        let p = p.get_or_insert_with(|| model.c.env.pressures(y, sys.n_nodes));
+                        let p = p.get_or_insert_with(|| model.c.env.pressures(y, s.nodes(sys)));
                         let acc = b.acceleration(p, x, y[ix + 1]);
                         if contact == Contact::AtLow { (-acc, INACTIVE) } else { (INACTIVE, acc) }
                     }
@@ -979,7 +1000,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
             g[EV_EDGE + e] = if sides[e] { u } else { -u };
         }
         let floor = model.c.pressure_floor;
-        for n in 0..sys.n_nodes {
+        for n in 0..s.nodes(sys) {
             g[EV_FLOOR + n] = if m.clamps[n] { q[n] } else { y[node_slot(n)] - floor };
         }
         // the driven spool's travel limits: it moves inside [0, x_max] and is held at either end
