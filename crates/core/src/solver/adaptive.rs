@@ -420,6 +420,9 @@ struct Integrator<'m, const N: usize> {
     edges: ([(usize, f64); MAX_EDGES], usize),
     /// Areas and flows of the interior stages, which nothing reads (kept, not copied out).
     scratch: Eval,
+    /// The state a report point is evaluated at: its first `N` components written per point,
+    /// the rest zero from the start (no zeroed state built per point).
+    at: State,
 }
 
 /// A square matrix over the first `N` state components, row-major.
@@ -673,6 +676,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
             len: model.len(),
             edges: edges(model),
             scratch: Eval::default(),
+            at: State::zeros(model.len()),
         }
     }
 
@@ -705,12 +709,14 @@ impl<'m, const N: usize> Integrator<'m, N> {
     #[inline]
     fn point_into_with(&mut self, phase: f64, y: &Vector<N>, m: &Modes, frozen: &[bool; N], p: &mut Point<N>) {
         let model = self.model;
-        let s = state(model, y);
+        self.at.y[..N].copy_from_slice(y);
+        let s = &self.at;
         p.d = [0.0; N];
-        p.eval = Eval::default();
+        // the areas and flows past the circuit's restrictions are never written: zero from
+        // `Point::zero`, so only the circuit's own are (every one of them, by `eval_at`)
         self.stats.rhs_evals += 1;
-        p.q = hybrid_rhs(model, phase, &s, frozen, &mut p.d, &mut p.eval);
-        p.rates = Integrals::rates(model, &s, &p.eval.flows, &p.q, &m.clamps);
+        p.q = hybrid_rhs(model, phase, s, frozen, &mut p.d, &mut p.eval);
+        p.rates = Integrals::rates(model, s, &p.eval.flows, &p.q, &m.clamps);
     }
 
     /// The hybrid right-hand side alone (interior stages, which the report does not sample);
