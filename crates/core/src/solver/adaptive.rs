@@ -597,20 +597,24 @@ fn hybrid_rhs<const N: usize>(
 }
 
 /// The hybrid right-hand side alone at `y` (counted in `stats`; areas and flows into the kept
-/// `scratch`, which nothing reads): [`Integrator::derivative`] on the fields it uses, so a caller
-/// may hold other fields (the Rosenbrock tableau) borrowed meanwhile.
+/// `scratch`, which nothing reads; `y` copied into the kept state `at`, whose tail stays zero):
+/// [`Integrator::derivative`] on the fields it uses, so a caller may hold other fields (the
+/// Rosenbrock tableau) borrowed meanwhile.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn derivative<const N: usize>(
     model: &Model,
     stats: &mut SolveStats,
     scratch: &mut Eval,
+    at: &mut State,
     phase: f64,
     y: &Vector<N>,
     frozen: &[bool; N],
 ) -> Vector<N> {
     let mut d = [0.0; N];
     stats.rhs_evals += 1;
-    hybrid_rhs(model, phase, &state(model, y), frozen, &mut d, scratch);
+    at.y[..N].copy_from_slice(y);
+    hybrid_rhs(model, phase, at, frozen, &mut d, scratch);
     d
 }
 
@@ -723,7 +727,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
     /// their areas and flows go to the kept scratch `Eval`, not copied out.
     #[inline]
     fn derivative(&mut self, phase: f64, y: &Vector<N>, m: &Modes) -> Vector<N> {
-        derivative(self.model, &mut self.stats, &mut self.scratch, phase, y, &m.frozen::<N>(self.model))
+        derivative(self.model, &mut self.stats, &mut self.scratch, &mut self.at, phase, y, &m.frozen::<N>(self.model))
     }
 
     /// One step of length `h` from `y0` with derivative `p0`, with its error estimate.
@@ -850,7 +854,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
                         }
                     }
                 }
-                f = derivative(self.model, &mut self.stats, &mut self.scratch, phase, &yi, &frozen);
+                f = derivative(self.model, &mut self.stats, &mut self.scratch, &mut self.at, phase, &yi, &frozen);
             }
             let mut r = f;
             for (j, uj) in u.iter().enumerate().take(i) {
