@@ -830,7 +830,29 @@ impl<'m, const N: usize> Integrator<'m, N> {
         m: &Modes,
         out: &mut Attempt<N>,
     ) {
-        let len = self.len;
+        // the state's length as the constant N where the model fills the vectors (as in
+        // [`Lu::solve`]): the stage loops get known trip counts, the arithmetic is the same
+        if self.len == N {
+            self.attempt_general_rosenbrock_to::<true>(phase, h, y0, p0, m, out)
+        } else {
+            self.attempt_general_rosenbrock_to::<false>(phase, h, y0, p0, m, out)
+        }
+    }
+
+    /// [`Integrator::attempt_general_rosenbrock`], over the first `N` components when `FULL`
+    /// (then the state's length is `N`).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn attempt_general_rosenbrock_to<const FULL: bool>(
+        &mut self,
+        phase: f64,
+        h: f64,
+        y0: &Vector<N>,
+        p0: &Point<N>,
+        m: &Modes,
+        out: &mut Attempt<N>,
+    ) {
+        let len = if FULL { N } else { self.len };
         let Some(gamma) = self.ros.as_ref().map(|t| t.gamma) else {
             unreachable!("a general Rosenbrock method has a tableau")
         };
