@@ -55,7 +55,9 @@ impl Model {
         let nodes = &sys.nodes[..n_nodes];
         let bodies = || sys.bodies[..n_bodies].iter().enumerate().map(move |(i, b)| (s.body_slot(sys, i), b));
         let env = &self.c.env;
-        let len = y.len;
+        // y.len, from the shape: the thesis shape's constant 9 gives the loops over it known trip
+        // counts
+        let len = s.len(sys);
         assert!(len <= N, "a Jacobian of {len} components does not fit a {N} x {N} matrix");
         for row in j.iter_mut().take(len) {
             *row = [0.0; N];

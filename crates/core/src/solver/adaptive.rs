@@ -743,8 +743,15 @@ impl<'m, const N: usize> Integrator<'m, N> {
     /// Weighted RMS norm of an error vector between states `y0` and `y1`.
     #[inline]
     fn norm(&self, e: &Vector<N>, y0: &Vector<N>, y1: &Vector<N>) -> f64 {
+        // over the constant N where the state fills the vectors (the same sum, in order)
+        if self.len == N { self.norm_to::<true>(e, y0, y1) } else { self.norm_to::<false>(e, y0, y1) }
+    }
+
+    /// [`Integrator::norm`], over the first `N` components when `FULL`.
+    #[inline(always)]
+    fn norm_to<const FULL: bool>(&self, e: &Vector<N>, y0: &Vector<N>, y1: &Vector<N>) -> f64 {
         let mut sum = 0.0;
-        let len = self.len;
+        let len = if FULL { N } else { self.len };
         for n in 0..len {
             let mag = if libm::fabs(y0[n]) > libm::fabs(y1[n]) { libm::fabs(y0[n]) } else { libm::fabs(y1[n]) };
             let sc = self.opts.atol * self.nominal[n] + self.opts.rtol * mag;
