@@ -12,7 +12,8 @@
 //! terms in the order the net inflows sum their flows: the restrictions, then the bodies'
 //! displacement flows.
 
-use crate::components::{AnyShape, Fixed, Law, MAX_STATES, PORTS, SPOOL, Shape, node_slot, port_slot};
+use crate::components::with_shape;
+use crate::components::{Law, MAX_STATES, PORTS, SPOOL, Shape, node_slot, port_slot};
 use crate::model::{Eval, Model};
 use crate::state::State;
 
@@ -37,12 +38,7 @@ impl Model {
     /// least `y.len` (later rows are left as they are: the solver keeps one matrix and never
     /// reads outside the leading block; columns past `y.len` are zero).
     pub fn jacobian_into<const N: usize>(&self, t: f64, y: &State, e: &Eval, j: &mut [[f64; N]; N]) {
-        // the thesis circuit's counts as constants (as the right-hand side and the Euler step
-        // do), any other circuit's from its lists: the same loops, the same sums
-        if let Some(s) = Fixed::<8, 2, 3>::of(self.system()) {
-            return self.jacobian_into_in(t, y, e, j, s);
-        }
-        self.jacobian_into_in(t, y, e, j, AnyShape)
+        with_shape!(self.system(), s => self.jacobian_into_in(t, y, e, j, s))
     }
 
     /// [`Model::jacobian_into`] for a system of shape `s`.

@@ -3,7 +3,8 @@
 //! the [`PeriodAccumulator`] into a [`PeriodReport`]. A leaf: the judges of a period
 //! ([`crate::steady`], [`crate::validity`]) import it, never it them.
 
-use crate::components::{AnyShape, Fixed, LINES, Line, MAX_RESTRICTIONS, PORTS, Port, Pressures, Shape, node_slot};
+use crate::components::with_shape;
+use crate::components::{LINES, Line, MAX_RESTRICTIONS, PORTS, Port, Pressures, Shape, node_slot};
 use crate::instrument::{AsMeasured, InstrumentTrack, Meters, Signals};
 use crate::model::{Eval, Model, PerNode};
 use crate::state::State;
@@ -578,11 +579,7 @@ impl Integrals {
         net_inflow: &PerNode,
         clamped: &[bool],
     ) -> Self {
-        // the thesis circuit's counts as constants (as the right-hand side does)
-        if let Some(s) = Fixed::<8, 2, 3>::of(model.system()) {
-            return Self::rates_in(model, y, flows, net_inflow, clamped, s);
-        }
-        Self::rates_in(model, y, flows, net_inflow, clamped, AnyShape)
+        with_shape!(model.system(), s => Self::rates_in(model, y, flows, net_inflow, clamped, s))
     }
 
     /// [`Integrals::rates`] for a system of shape `s`.

@@ -4,9 +4,10 @@
 use crate::circuit::{Components, Roles};
 use crate::components::body::apply_stops;
 use crate::components::volume;
+use crate::components::with_shape;
 use crate::components::{
-    AnyShape, Env, Fixed, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Port, Pressures, Restriction, SPOOL,
-    Shape, System, node_slot,
+    AnyShape, Env, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Port, Pressures, Restriction, SPOOL, Shape,
+    System, node_slot,
 };
 use crate::error::Error;
 use crate::math;
@@ -387,10 +388,7 @@ impl Model {
     /// `e`; returns the nodes' net inflows, which the report's rates reuse.
     #[inline]
     pub fn rhs_into(&self, t: f64, y: &State, d: &mut [f64], e: &mut Eval) -> PerNode {
-        if let Some(s) = Fixed::<8, 2, 3>::of(&self.c.system) {
-            return self.rhs_into_in(t, y, d, e, s);
-        }
-        self.rhs_into_in(t, y, d, e, AnyShape)
+        with_shape!(&self.c.system, s => self.rhs_into_in(t, y, d, e, s))
     }
 
     /// [`Model::rhs_into`] for a system of shape `s`.

@@ -323,6 +323,28 @@ impl Shape for AnyShape {
     }
 }
 
+/// The thesis circuit's shape: 8 restrictions, 2 nodes, 3 bodies (`presets/baseline.toml` and
+/// every single soft switch preset without rig options), the one the hot loops are compiled
+/// for with constant counts (the crate-internal `with_shape!`).
+pub type ThesisShape = Fixed<8, 2, 3>;
+
+/// Run `$body` with `$s` bound to the shape of `$sys`: [`ThesisShape`] when the system has it
+/// (loops over its lists get constant trip counts), [`AnyShape`] otherwise. Both run the same
+/// code over the same lists, so the results are the same bits; the one place the hot loops
+/// choose their shape.
+macro_rules! with_shape {
+    ($sys:expr, $s:ident => $body:expr) => {
+        match $crate::components::ThesisShape::of($sys) {
+            Some($s) => $body,
+            None => {
+                let $s = $crate::components::AnyShape;
+                $body
+            }
+        }
+    };
+}
+pub(crate) use with_shape;
+
 /// A system of `R` restrictions, `N` nodes and `B` bodies (only used for one that has them:
 /// [`Fixed::of`]).
 #[derive(Clone, Copy, Debug, Default)]

@@ -30,7 +30,8 @@
 //! rule on its end points for the Rosenbrock formulas, and with the pair's own weights for the
 //! explicit pairs (they do not feed back), see [`Integrals::rates`].
 
-use crate::components::{AnyShape, Fixed, Law, MAX_BODIES, MAX_NODES, MAX_STATES, SPOOL, Shape, node_slot};
+use crate::components::with_shape;
+use crate::components::{Law, MAX_BODIES, MAX_NODES, MAX_STATES, SPOOL, Shape, node_slot};
 use crate::error::Error;
 use crate::metrics::{Integrals, PeriodAccumulator, SpanRecord};
 use crate::model::{Eval, Model, PerNode};
@@ -268,11 +269,7 @@ impl Modes {
     /// The state components these modes hold fixed (a body on its stop: position and velocity;
     /// a clamped pressure): their derivatives and Jacobian rows are zero.
     fn frozen<const N: usize>(&self, model: &Model) -> [bool; N] {
-        // the thesis circuit's counts as constants (as the right-hand side does)
-        if let Some(s) = Fixed::<8, 2, 3>::of(model.system()) {
-            return self.frozen_in(model, s);
-        }
-        self.frozen_in(model, AnyShape)
+        with_shape!(model.system(), s => self.frozen_in(model, s))
     }
 
     /// [`Modes::frozen`] for a system of shape `s`.
@@ -1003,11 +1000,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
     /// The event functions at state `y` (net inflows `q`) in modes `m`; an event fires where
     /// its function becomes negative. Functions are >= 0 in the modes they are built for.
     fn events(&self, y: &Vector<N>, q: &PerNode, m: &Modes, sides: &Sides) -> [f64; N_EVENTS] {
-        // the thesis circuit's counts as constants (as the right-hand side does)
-        if let Some(s) = Fixed::<8, 2, 3>::of(self.model.system()) {
-            return self.events_in(y, q, m, sides, s);
-        }
-        self.events_in(y, q, m, sides, AnyShape)
+        with_shape!(self.model.system(), s => self.events_in(y, q, m, sides, s))
     }
 
     /// [`Integrator::events`] for a system of shape `s`.

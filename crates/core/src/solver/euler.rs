@@ -6,7 +6,8 @@
 //! (model-notes). The bodies and nodes are the system's ([`crate::components::System`]).
 
 use crate::components::volume;
-use crate::components::{AnyShape, Fixed, MAX_NODES, PORTS, Pressures, SPOOL, Shape, node_slot};
+use crate::components::with_shape;
+use crate::components::{AnyShape, MAX_NODES, PORTS, Pressures, SPOOL, Shape, node_slot};
 use crate::error::Error;
 use crate::instrument::Meters;
 use crate::metrics::{PeriodAccumulator, PeriodReport, StepRecord};
@@ -173,14 +174,9 @@ impl<'m> EulerRun<'m> {
 impl PeriodStepper for EulerRun<'_> {
     /// Step to the end of the current period, showing every step to `obs`; the period's sums.
     fn period<O: Observer>(&mut self, period: u32, obs: &mut O) -> Result<PeriodAccumulator, Error> {
-        // the step loop compiled for the shape of the thesis' circuit (8 restrictions, 2 nodes,
-        // 3 bodies: presets/baseline.toml and every soft-switch preset without options), and
-        // for any other from the system's counts; the same lists, the same operations
-        let sys = self.model.system();
-        if let Some(s) = Fixed::<8, 2, 3>::of(sys) {
-            return self.period_in(period, obs, s);
-        }
-        self.period_in(period, obs, AnyShape)
+        // the step loop compiled for the thesis circuit's shape, any other from the system's
+        // counts; the same lists, the same operations
+        with_shape!(self.model.system(), s => self.period_in(period, obs, s))
     }
 
     fn state(&self) -> State {
