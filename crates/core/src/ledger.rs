@@ -68,6 +68,25 @@ macro_rules! ledger_lines {
                     $( Line::$line => &mut self.$field, )*
                 }
             }
+
+            /// The field named `name` (a line's or one of the run's own terms, as in the JSON:
+            /// `pump_j`, `stored_change_j`, ...), `None` for any other name.
+            pub fn get(&self, name: &str) -> Option<f64> {
+                match name {
+                    $( stringify!($field) => Some(self.$field), )*
+                    $( stringify!($run) => Some(self.$run), )*
+                    _ => None,
+                }
+            }
+
+            /// The field named `name`, to set (`None` for any other name).
+            pub fn field_mut(&mut self, name: &str) -> Option<&mut f64> {
+                match name {
+                    $( stringify!($field) => Some(&mut self.$field), )*
+                    $( stringify!($run) => Some(&mut self.$run), )*
+                    _ => None,
+                }
+            }
         }
     };
 }
@@ -155,5 +174,20 @@ mod tests {
             assert_eq!(set, [line.name()], "{line:?}");
         }
         assert_eq!(Ledger::OMITTED_WHEN_ZERO, ["accumulator_inlet_j", "pump_leakage_j"]);
+    }
+
+    /// A field found by its name is that field, lines and the run's own terms alike; other
+    /// names are none.
+    #[test]
+    fn a_field_by_name_is_that_field() {
+        let mut l = Ledger::default();
+        *l.field_mut("closure_error_j").unwrap() = 2.0;
+        *l.field_mut("lock_port_j").unwrap() = 3.0;
+        assert_eq!((l.closure_error_j, l.lock_port_j), (2.0, 3.0));
+        assert_eq!(
+            (l.get("closure_error_j"), l.get("lock_port_j"), l.get("pump_j")),
+            (Some(2.0), Some(3.0), Some(0.0))
+        );
+        assert!(l.get("ledger.pump_j").is_none() && l.field_mut("nothing").is_none());
     }
 }

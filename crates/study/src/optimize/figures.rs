@@ -52,16 +52,7 @@ pub struct RowFigures {
 
 /// The value of ledger column `ledger.<name>` (a [`Line`] or one of the run's own terms).
 pub fn ledger_value(l: &Ledger, col: &str) -> Option<f64> {
-    let name = col.strip_prefix("ledger.")?;
-    match name {
-        "stored_change_j" => Some(l.stored_change_j),
-        "cavitation_j" => Some(l.cavitation_j),
-        "closure_error_j" => Some(l.closure_error_j),
-        _ => Line::ALL.iter().find(|line| line.name() == name).map(|&line| {
-            let mut copy = *l;
-            *copy.line_mut(line)
-        }),
-    }
+    l.get(col.strip_prefix("ledger.")?)
 }
 
 /// The verdict a `verdict` cell names (`None` for an empty or unknown cell).
@@ -80,16 +71,8 @@ fn verdict_named(cell: &str) -> Option<Verdict> {
 
 /// Set ledger column `ledger.<name>` of `l` to `v` (other columns are ignored).
 fn set_ledger(l: &mut Ledger, col: &str, v: f64) {
-    let Some(name) = col.strip_prefix("ledger.") else { return };
-    match name {
-        "stored_change_j" => l.stored_change_j = v,
-        "cavitation_j" => l.cavitation_j = v,
-        "closure_error_j" => l.closure_error_j = v,
-        _ => {
-            if let Some(&line) = Line::ALL.iter().find(|line| line.name() == name) {
-                *l.line_mut(line) = v;
-            }
-        }
+    if let Some(f) = col.strip_prefix("ledger.").and_then(|name| l.field_mut(name)) {
+        *f = v;
     }
 }
 
