@@ -58,7 +58,7 @@ impl BulkModulus {
 
     /// Eq 2.10 and its slope: (beta_e, d(beta_e)/dP) at `p`; the slope is zero below the floor,
     /// where [`BulkModulus::at`] is constant. beta_e is bit-identical to [`BulkModulus::at`].
-    #[inline]
+    #[inline(always)]
     pub fn at_and_slope(&self, p: f64) -> (f64, f64) {
         let floored = p <= self.p_floor;
         let (p, x) = self.gas_term(p);

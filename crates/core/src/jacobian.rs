@@ -13,7 +13,10 @@
 //! displacement flows.
 
 use crate::components::with_shape;
-use crate::components::{Law, MAX_STATES, PORTS, SPOOL, Shape, node_slot, port_slot};
+use crate::components::{
+    Env, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Pressures, RestrictionVisitor, SPOOL, Shape, System,
+    node_slot, port_slot,
+};
 use crate::model::{Eval, Model};
 use crate::state::State;
 
@@ -45,11 +48,11 @@ impl Model {
     #[inline(always)]
     fn jacobian_into_in<const N: usize, S: Shape>(&self, t: f64, y: &State, e: &Eval, j: &mut [[f64; N]; N], s: S) {
         let sys = self.system();
-        let (n_restrictions, n_nodes, n_bodies) = (s.restrictions(sys), s.nodes(sys), s.bodies(sys));
-        let restrictions = &sys.restrictions[..n_restrictions];
-        let meta = &sys.meta[..n_restrictions];
+        let (n_nodes, n_bodies) = (s.nodes(sys), s.bodies(sys));
         let nodes = &sys.nodes[..n_nodes];
         let bodies = || sys.bodies[..n_bodies].iter().enumerate().map(move |(i, b)| (s.body_slot(sys, i), b));
+        // each body's displacement, with its nodes from the shape
+        let displacing = || (0..n_bodies).filter_map(move |i| s.displaces(sys, i).map(|d| (s.body_slot(sys, i), d)));
         let env = &self.c.env;
         // y.len, from the shape: the thesis shape's constant 9 gives the loops over it known trip
         // counts
@@ -63,41 +66,40 @@ impl Model {
         // one row per port: the tank's and the load's collect what leaves the circuit, unused
         let mut dq = [[0.0; N]; PORTS];
         let p = self.pressures_in(y, s);
-        for (i, (r, m)) in restrictions.iter().zip(meta).enumerate() {
-            for &(slot, d) in r.partials(env, &p, &y.y, e.areas[i]).iter() {
-                dq[m.from.ix()][slot] -= d;
-                dq[m.to.ix()][slot] += d;
-            }
-        }
+        s.each_restriction(
+            sys,
+            &mut NetInflowPartials { env, p: &p, y: &y.y, areas: &e.areas, sys, shape: s, dq: &mut dq },
+        );
         // ... then the bodies' displacement flows
-        for (ix, b) in bodies() {
-            if let Some(d) = b.displaces {
-                dq[d.grows][ix + 1] -= d.area;
-                if let Some(s) = d.shrinks {
-                    dq[s][ix + 1] += d.area;
-                }
+        for (ix, d) in displacing() {
+            dq[d.grows][ix + 1] -= d.area;
+            if let Some(s) = d.shrinks {
+                dq[s][ix + 1] += d.area;
             }
         }
 
         // Eqs 2.9-2.13: dP/dt = beta_e(P) / V(x) q (a gas-charged node's modulus in beta_e's place)
         let q = self.net_inflows_in(&e.flows, y, s);
         let vol = self.volumes_in(y, s);
-        for (n, node) in nodes.iter().enumerate() {
+        // every node's modulus and slope first, back to back: their chains of divisions are
+        // independent, and the processor overlaps them only when nothing waits on one between
+        let mut moduli = [(0.0, 0.0); MAX_NODES];
+        for (n, (node, m)) in nodes.iter().zip(&mut moduli).enumerate() {
+            *m = node.modulus_and_slope(y.y[node_slot(n)]);
+        }
+        for (n, &(b, db)) in moduli[..n_nodes].iter().enumerate() {
             let row = node_slot(n);
-            let (b, db) = node.modulus_and_slope(y.y[row]);
             let v = vol[n];
             for col in 0..len {
                 j[row][col] = b / v * dq[n][col];
             }
             j[row][row] += db / v * q[n];
-            for (ix, body) in bodies() {
-                if let Some(d) = body.displaces {
-                    if d.grows == n {
-                        j[row][ix] -= b * d.area / (v * v) * q[n];
-                    }
-                    if d.shrinks == Some(n) {
-                        j[row][ix] += b * d.area / (v * v) * q[n];
-                    }
+            for (ix, d) in displacing() {
+                if d.grows == n {
+                    j[row][ix] -= b * d.area / (v * v) * q[n];
+                }
+                if d.shrinks == Some(n) {
+                    j[row][ix] += b * d.area / (v * v) * q[n];
                 }
             }
         }
@@ -144,6 +146,29 @@ impl Model {
                 }
             }
             j[SPOOL][SPOOL] = dv.position;
+        }
+    }
+}
+
+/// Each restriction's partial derivatives into the rows of the net inflows of its two ports
+/// (Eqs 2.12-2.13 differentiated): the Jacobian's visit of the restrictions.
+struct NetInflowPartials<'a, const N: usize, S: Shape> {
+    env: &'a Env,
+    p: &'a Pressures,
+    y: &'a [f64],
+    areas: &'a [f64; MAX_RESTRICTIONS],
+    sys: &'a System,
+    shape: S,
+    dq: &'a mut [[f64; N]; PORTS],
+}
+
+impl<const N: usize, S: Shape> RestrictionVisitor for NetInflowPartials<'_, N, S> {
+    #[inline(always)]
+    fn visit<L: Law>(&mut self, i: usize, r: &L) {
+        let m = self.shape.meta(self.sys, i);
+        for &(slot, d) in r.partials(self.env, self.p, self.y, self.areas[i]).iter() {
+            self.dq[m.from.ix()][slot] -= d;
+            self.dq[m.to.ix()][slot] += d;
         }
     }
 }

@@ -532,7 +532,8 @@ fn restriction_powers<S: Shape>(
         *gi = pi - env.tank_pressure;
     }
     let sys = model.system();
-    for (m, &q) in sys.meta[..s.restrictions(sys)].iter().zip(flows) {
+    for (i, &q) in flows[..s.restrictions(sys)].iter().enumerate() {
+        let m = s.meta(sys, i);
         let power = if m.line == Line::Pump {
             e.pump_abs += p[m.to.ix()] * q;
             e.v_pump += q;

@@ -6,8 +6,8 @@ use crate::components::body::apply_stops;
 use crate::components::volume;
 use crate::components::with_shape;
 use crate::components::{
-    AnyShape, Env, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Port, Pressures, Restriction, SPOOL, Shape,
-    System, node_slot,
+    AnyShape, Env, Law, MAX_NODES, MAX_RESTRICTIONS, MAX_STATES, PORTS, Port, Pressures, Restriction,
+    RestrictionVisitor, SPOOL, Shape, System, node_slot,
 };
 use crate::error::Error;
 use crate::math;
@@ -291,11 +291,7 @@ impl Model {
     #[inline(always)]
     pub fn eval_at_in<S: Shape>(&self, y: &State, p: &Pressures, e: &mut Eval, s: S) {
         let sys = &self.c.system;
-        let env = &self.c.env;
-        let rs = &sys.restrictions[..s.restrictions(sys)];
-        for ((r, a), f) in rs.iter().zip(e.areas.iter_mut()).zip(e.flows.iter_mut()) {
-            (*a, *f) = r.area_and_flow(env, p, &y.y);
-        }
+        s.each_restriction(sys, &mut AreasAndFlows { env: &self.c.env, p, y: &y.y, e });
     }
 
     /// Eqs 2.12-2.13 generalised: every node's net inflow from the restrictions' `flows` (in list
@@ -311,13 +307,14 @@ impl Model {
         let sys = &self.c.system;
         // one entry per port: the tank's and the load's collect what leaves the circuit, unused
         let mut q = [0.0; PORTS];
-        for (m, &f) in sys.meta[..s.restrictions(sys)].iter().zip(flows) {
+        for (i, &f) in flows[..s.restrictions(sys)].iter().enumerate() {
+            let m = s.meta(sys, i);
             q[m.from.ix()] -= f;
             q[m.to.ix()] += f;
         }
-        for (i, b) in sys.bodies[..s.bodies(sys)].iter().enumerate() {
+        for i in 0..s.bodies(sys) {
             let ix = s.body_slot(sys, i);
-            if let Some(d) = b.displaces {
+            if let Some(d) = s.displaces(sys, i) {
                 let qd = d.area * v.y[ix + 1];
                 q[d.grows] -= qd;
                 if let Some(s) = d.shrinks {
@@ -347,7 +344,7 @@ impl Model {
         }
         for (i, b) in sys.bodies[..s.bodies(sys)].iter().enumerate() {
             let ix = s.body_slot(sys, i);
-            if let Some(d) = b.displaces {
+            if let Some(d) = s.displaces(sys, i) {
                 v[d.grows] += d.area * x.y[ix];
                 if let Some(s) = d.shrinks {
                     v[s] += d.area * (b.travel - x.y[ix]);
@@ -385,8 +382,10 @@ impl Model {
     }
 
     /// [`Model::rhs`] into `d` (its first [`Model::len`] components, every one written) and
-    /// `e`; returns the nodes' net inflows, which the report's rates reuse.
-    #[inline]
+    /// `e`; returns the nodes' net inflows, which the report's rates reuse. Kept out of line:
+    /// one copy serves every Rosenbrock stage and the dense output, where a copy inlined at each
+    /// call made the step's code 44 KB and the default sweep about 5 % slower (README, Performance).
+    #[inline(never)]
     pub fn rhs_into(&self, t: f64, y: &State, d: &mut [f64], e: &mut Eval) -> PerNode {
         with_shape!(&self.c.system, s => self.rhs_into_in(t, y, d, e, s))
     }
@@ -496,5 +495,21 @@ impl Model {
             return Err(Error::NonFinite { t, state: self.named(y) });
         }
         Err(Error::Runaway { t, limit, state: self.named(y) })
+    }
+}
+
+/// Each restriction's open area and flow into an [`Eval`] (Eqs 2.5-2.8, 2.14-2.24), the
+/// right-hand side's visit of the restrictions.
+struct AreasAndFlows<'a> {
+    env: &'a Env,
+    p: &'a Pressures,
+    y: &'a [f64],
+    e: &'a mut Eval,
+}
+
+impl RestrictionVisitor for AreasAndFlows<'_> {
+    #[inline(always)]
+    fn visit<L: Law>(&mut self, i: usize, r: &L) {
+        (self.e.areas[i], self.e.flows[i]) = r.area_and_flow(self.env, self.p, self.y);
     }
 }

@@ -125,6 +125,7 @@ impl Law for Inlet {
         crate::orifice::flow_laminar(env.cd * area, env.sqrt_2_rho, dp, env.laminar_pressure, env.sqrt_laminar_pressure)
     }
 
+    #[inline(always)]
     fn partials(&self, env: &Env, p: &Pressures, _y: &[f64], area: f64) -> Partials {
         let dp = p[self.from.ix()] - p[self.to.ix()];
         let d = env.cd

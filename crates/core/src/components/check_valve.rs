@@ -103,6 +103,7 @@ impl Law for CheckValve {
         flow_laminar(env.cd * area, env.sqrt_2_rho, dp, env.laminar_pressure, env.sqrt_laminar_pressure)
     }
 
+    #[inline(always)]
     fn partials(&self, env: &Env, p: &Pressures, _y: &[f64], area: f64) -> Partials {
         let (pl, sp) = (env.laminar_pressure, env.sqrt_laminar_pressure);
         let k = env.sqrt_2_rho;

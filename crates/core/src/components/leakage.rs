@@ -147,6 +147,7 @@ impl super::Law for FrontGap {
         self.geometry.front_flow(y[self.piston], p[self.from.ix()], p[self.to.ix()])
     }
 
+    #[inline(always)]
     fn partials(&self, _env: &super::Env, p: &super::Pressures, y: &[f64], _area: f64) -> super::Partials {
         let (ps, pb, px) = self.geometry.front_flow_partials(y[self.piston], p[self.from.ix()], p[self.to.ix()]);
         let mut d = super::Partials::default();
@@ -171,6 +172,7 @@ impl super::Law for BackGap {
         self.geometry.back_flow(y[self.piston], p[self.from.ix()], env.tank_pressure)
     }
 
+    #[inline(always)]
     fn partials(&self, env: &super::Env, p: &super::Pressures, y: &[f64], _area: f64) -> super::Partials {
         let (pb, px) = self.geometry.back_flow_partials(y[self.piston], p[self.from.ix()], env.tank_pressure);
         let mut d = super::Partials::default();

@@ -69,6 +69,7 @@ impl Law for LoadPath {
         }
     }
 
+    #[inline(always)]
     fn partials(&self, env: &Env, p: &Pressures, _y: &[f64], area: f64) -> Partials {
         let (pl, sp) = (env.laminar_pressure, env.sqrt_laminar_pressure);
         let k = env.sqrt_2_rho;

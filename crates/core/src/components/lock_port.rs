@@ -97,6 +97,7 @@ impl Law for LockPort {
         orifice::flow_laminar(lock_cda, env.sqrt_2_rho, dp, env.laminar_pressure, env.sqrt_laminar_pressure)
     }
 
+    #[inline(always)]
     fn partials(&self, env: &Env, p: &Pressures, y: &[f64], area: f64) -> Partials {
         let (pl, sp) = (env.laminar_pressure, env.sqrt_laminar_pressure);
         let k = env.sqrt_2_rho;

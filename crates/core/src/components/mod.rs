@@ -36,7 +36,7 @@ pub mod relief;
 pub mod tank_port;
 pub mod volume;
 
-use body::Body;
+use body::{Body, Displacement};
 use volume::Volume;
 
 /// Slot of the spool position: the valve's prescribed motion (Eq 4.3) comes first in every layout.
@@ -181,7 +181,9 @@ pub trait Law {
     /// m^3/s.
     fn flow(&self, env: &Env, p: &Pressures, y: &[f64], area: f64) -> f64;
     /// The partial derivatives of [`Law::flow`] (the adaptive solver's Jacobian; on a kink, the
-    /// branch the state is on).
+    /// branch the state is on). Each type's is `#[inline(always)]`, so that the Jacobian's visit
+    /// of a known kind keeps the terms in registers (the default sweep measured faster with it
+    /// than without, README, Performance).
     fn partials(&self, env: &Env, p: &Pressures, y: &[f64], area: f64) -> Partials;
     /// [`Law::area`] and then [`Law::flow`] at that area (one dispatch in the hot loop).
     #[inline(always)]
@@ -251,7 +253,50 @@ macro_rules! restrictions {
                 match self { $(Restriction::$variant(r) => r.edge(),)* }
             }
         }
+
+        $(impl Variant for $ty {
+            #[inline(always)]
+            fn of(r: &Restriction) -> Option<&Self> {
+                match r {
+                    Restriction::$variant(x) => Some(x),
+                    #[allow(unreachable_patterns)]
+                    _ => None,
+                }
+            }
+        })*
     };
+}
+
+/// A restriction type as one variant of [`Restriction`]: the shape that knows a system's kinds
+/// unwraps each restriction to its own type, so the hot loop calls its law directly.
+pub trait Variant: Law + Sized {
+    /// `r`'s own value, if `r` is of this type.
+    fn of(r: &Restriction) -> Option<&Self>;
+}
+
+/// One computation over each restriction of a system, in list order ([`Shape::each_restriction`]):
+/// called with each restriction's own type where the shape knows it, with [`Restriction`]
+/// otherwise (the same law either way, so the same bits).
+pub trait RestrictionVisitor {
+    /// Restriction `i` of the list, `r`.
+    fn visit<L: Law>(&mut self, i: usize, r: &L);
+}
+
+/// [`RestrictionVisitor::visit`] with restriction `i` as type `T` (the kind the shape states,
+/// checked when the shape was chosen; the enum path keeps a wrong kind correct, just slower).
+#[inline(always)]
+fn visit_as<T: Variant, V: RestrictionVisitor>(v: &mut V, rs: &[Restriction], i: usize) {
+    match T::of(&rs[i]) {
+        Some(r) => v.visit(i, r),
+        None => visit_enum(v, rs, i),
+    }
+}
+
+/// The enum path of [`visit_as`], out of the hot loop.
+#[cold]
+#[inline(never)]
+fn visit_enum<V: RestrictionVisitor>(v: &mut V, rs: &[Restriction], i: usize) {
+    v.visit(i, &rs[i]);
 }
 
 restrictions! {
@@ -282,7 +327,7 @@ pub struct Meta {
 }
 
 /// The lengths of a [`System`]'s lists as a hot loop reads them: [`AnyShape`] reads the
-/// system's counts, [`Fixed`] states them as constants, so that the thesis solver's step loop
+/// system's counts, [`ThesisShape`] states them as constants, so that the thesis solver's step loop
 /// can be compiled once per circuit shape (no loop bounds to load, fixed trip counts) while
 /// still looping over the same lists in the same order (the same operations, the same bits).
 pub trait Shape: Copy {
@@ -301,6 +346,25 @@ pub trait Shape: Copy {
     #[inline(always)]
     fn len(self, sys: &System) -> usize {
         1 + self.nodes(sys) + 2 * self.bodies(sys)
+    }
+    /// Restriction `i`'s ports and lines ([`System::meta`]; constants where the shape states
+    /// them, so the sums over ports and lines stay in registers).
+    #[inline(always)]
+    fn meta(self, sys: &System, i: usize) -> Meta {
+        sys.meta[i]
+    }
+    /// How body `i` displaces volume ([`Body::displaces`]; its nodes constant where the shape
+    /// states them).
+    #[inline(always)]
+    fn displaces(self, sys: &System, i: usize) -> Option<Displacement> {
+        sys.bodies[i].displaces
+    }
+    /// Visit each restriction in list order (through the enum, unless the shape knows the kinds).
+    #[inline(always)]
+    fn each_restriction<V: RestrictionVisitor>(self, sys: &System, v: &mut V) {
+        for (i, r) in sys.restrictions[..self.restrictions(sys)].iter().enumerate() {
+            v.visit(i, r);
+        }
     }
 }
 
@@ -323,10 +387,116 @@ impl Shape for AnyShape {
     }
 }
 
-/// The thesis circuit's shape: 8 restrictions, 2 nodes, 3 bodies (`presets/baseline.toml` and
-/// every single soft switch preset without rig options), the one the hot loops are compiled
-/// for with constant counts (the crate-internal `with_shape!`).
-pub type ThesisShape = Fixed<8, 2, 3>;
+/// The thesis circuit's shape: 2 nodes, 3 bodies and 8 restrictions of known kinds, in order
+/// the pump, the valve's load path and tank port, then the soft switch's tank check valve, front
+/// gap, load check valve, lock port and back gap (`presets/baseline.toml` and every single soft
+/// switch preset without rig options). The hot loops are compiled for it with constant counts,
+/// and its restrictions are visited as their own types: direct calls, no jump on the enum's tag
+/// (the crate-internal `with_shape!`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ThesisShape;
+
+/// Lists the thesis shape's restriction kinds once, for [`ThesisShape::of`]'s check and for its
+/// unrolled visit.
+macro_rules! thesis_kinds {
+    ($($ty:ty),* $(,)?) => {
+        impl ThesisShape {
+            /// How many restrictions the thesis shape has (one per kind listed).
+            const KINDS: usize = [$(stringify!($ty)),*].len();
+
+            /// This shape, if `sys` has it: its counts, its restrictions' kinds, ports and lines,
+            /// and the nodes its bodies displace.
+            pub fn of(sys: &System) -> Option<Self> {
+                let counts = sys.n_restrictions == Self::KINDS && sys.n_nodes == 2 && sys.n_bodies == 3;
+                let mut i = 0;
+                let kinds = counts && [$({
+                    i += 1;
+                    <$ty as Variant>::of(&sys.restrictions[i - 1]).is_some()
+                }),*].iter().all(|&k| k);
+                let ports = kinds
+                    && sys.meta[..Self::KINDS] == THESIS_META
+                    && sys.bodies[..3].iter().zip(THESIS_DISPLACES).all(|(b, d)| {
+                        b.displaces.map(|x| (x.grows, x.shrinks)) == d
+                    });
+                ports.then_some(ThesisShape)
+            }
+
+            /// Visit the restrictions, each as its own type (unrolled).
+            #[inline(always)]
+            fn visit_each<V: RestrictionVisitor>(sys: &System, v: &mut V) {
+                let rs = &sys.restrictions[..Self::KINDS];
+                let mut i = 0;
+                $(
+                    visit_as::<$ty, V>(v, rs, i);
+                    i += 1;
+                )*
+                let _ = i;
+            }
+        }
+    };
+}
+
+thesis_kinds!(
+    pump::Pump,
+    load_path::LoadPath,
+    tank_port::TankPort,
+    check_valve::CheckValve,
+    leakage::FrontGap,
+    check_valve::CheckValve,
+    lock_port::LockPort,
+    leakage::BackGap,
+);
+
+/// The thesis shape's switched volume and back volume.
+const SWITCHED: Port = Port::node(0);
+const BACK: Port = Port::node(1);
+
+/// The thesis shape's restriction ports and lines, in list order (as its components declare
+/// them: [`Law::ports`], [`Law::line`], [`Law::delivers`]).
+const THESIS_META: [Meta; 8] = [
+    Meta { from: Port::TANK, to: SWITCHED, line: Line::Pump, delivers: None },
+    Meta { from: SWITCHED, to: Port::LOAD, line: Line::ValveLoadPath, delivers: Some(Line::Load) },
+    Meta { from: SWITCHED, to: Port::TANK, line: Line::ValveTankPort, delivers: None },
+    Meta { from: Port::TANK, to: BACK, line: Line::BackCheckValves, delivers: None },
+    Meta { from: SWITCHED, to: BACK, line: Line::PistonLeakage, delivers: None },
+    Meta { from: BACK, to: Port::LOAD, line: Line::BackCheckValves, delivers: Some(Line::LoadViaBackCv) },
+    Meta { from: BACK, to: Port::TANK, line: Line::LockPort, delivers: None },
+    Meta { from: BACK, to: Port::TANK, line: Line::PistonLeakage, delivers: None },
+];
+
+/// The nodes the thesis shape's bodies displace (grows, shrinks): the locking piston's front
+/// faces the switched volume and its rear the back volume; the discs displace nothing.
+const THESIS_DISPLACES: [Option<(usize, Option<usize>)>; 3] = [Some((0, Some(1))), None, None];
+
+impl Shape for ThesisShape {
+    #[inline(always)]
+    fn meta(self, _: &System, i: usize) -> Meta {
+        THESIS_META[i]
+    }
+    #[inline(always)]
+    fn displaces(self, sys: &System, i: usize) -> Option<Displacement> {
+        match (THESIS_DISPLACES[i], sys.bodies[i].displaces) {
+            (Some((grows, shrinks)), Some(d)) => Some(Displacement { area: d.area, grows, shrinks }),
+            _ => None,
+        }
+    }
+    #[inline(always)]
+    fn restrictions(self, _: &System) -> usize {
+        Self::KINDS
+    }
+    #[inline(always)]
+    fn nodes(self, _: &System) -> usize {
+        2
+    }
+    #[inline(always)]
+    fn bodies(self, _: &System) -> usize {
+        3
+    }
+    #[inline(always)]
+    fn each_restriction<V: RestrictionVisitor>(self, sys: &System, v: &mut V) {
+        Self::visit_each(sys, v)
+    }
+}
 
 /// Run `$body` with `$s` bound to the shape of `$sys`: [`ThesisShape`] when the system has it
 /// (loops over its lists get constant trip counts), [`AnyShape`] otherwise. Both run the same
@@ -334,7 +504,7 @@ pub type ThesisShape = Fixed<8, 2, 3>;
 /// choose their shape.
 macro_rules! with_shape {
     ($sys:expr, $s:ident => $body:expr) => {
-        match $crate::components::ThesisShape::of($sys) {
+        match $sys.thesis_shape() {
             Some($s) => $body,
             None => {
                 let $s = $crate::components::AnyShape;
@@ -344,33 +514,6 @@ macro_rules! with_shape {
     };
 }
 pub(crate) use with_shape;
-
-/// A system of `R` restrictions, `N` nodes and `B` bodies (only used for one that has them:
-/// [`Fixed::of`]).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Fixed<const R: usize, const N: usize, const B: usize>;
-
-impl<const R: usize, const N: usize, const B: usize> Fixed<R, N, B> {
-    /// This shape, if `sys` has it.
-    pub fn of(sys: &System) -> Option<Self> {
-        (sys.n_restrictions == R && sys.n_nodes == N && sys.n_bodies == B).then_some(Fixed)
-    }
-}
-
-impl<const R: usize, const N: usize, const B: usize> Shape for Fixed<R, N, B> {
-    #[inline(always)]
-    fn restrictions(self, _: &System) -> usize {
-        R
-    }
-    #[inline(always)]
-    fn nodes(self, _: &System) -> usize {
-        N
-    }
-    #[inline(always)]
-    fn bodies(self, _: &System) -> usize {
-        B
-    }
-}
 
 /// What a circuit is made of: nodes, bodies and restrictions, each list in the order the
 /// layout and every sum follow.
@@ -390,6 +533,9 @@ pub struct System {
     pub n_restrictions: usize,
     /// Each restriction's ports and lines.
     pub meta: [Meta; MAX_RESTRICTIONS],
+    /// Whether the system has the [`ThesisShape`], found as each component is added (the hot
+    /// loops ask on every call).
+    thesis: bool,
 }
 
 impl System {
@@ -403,7 +549,14 @@ impl System {
             restrictions: [Restriction::Pump(pump::Pump { to: Port::TANK, flow: 0.0 }); MAX_RESTRICTIONS],
             n_restrictions: 0,
             meta: [Meta { from: Port::TANK, to: Port::TANK, line: Line::Pump, delivers: None }; MAX_RESTRICTIONS],
+            thesis: false,
         }
+    }
+
+    /// The [`ThesisShape`], if the system has it (as found when its last component was added).
+    #[inline(always)]
+    pub fn thesis_shape(&self) -> Option<ThesisShape> {
+        self.thesis.then_some(ThesisShape)
     }
 
     /// Add a node; its port.
@@ -412,6 +565,7 @@ impl System {
         assert!(self.n_bodies == 0, "nodes are added before bodies (the layout puts them first)");
         self.nodes[self.n_nodes] = v;
         self.n_nodes += 1;
+        self.thesis = ThesisShape::of(self).is_some();
         Port::node(self.n_nodes - 1)
     }
 
@@ -421,6 +575,7 @@ impl System {
         assert!(self.n_bodies < MAX_BODIES, "a circuit has at most {MAX_BODIES} bodies");
         self.bodies[self.n_bodies] = b;
         self.n_bodies += 1;
+        self.thesis = ThesisShape::of(self).is_some();
         self.body_slot(self.n_bodies - 1)
     }
 
@@ -431,6 +586,7 @@ impl System {
         let (from, to) = r.ports();
         self.meta[self.n_restrictions] = Meta { from, to, line: r.line(), delivers: r.delivers() };
         self.n_restrictions += 1;
+        self.thesis = ThesisShape::of(self).is_some();
     }
 
     /// The position slot of body `i` (velocity: the next slot).

@@ -20,6 +20,7 @@ impl Law for Pump {
     fn flow(&self, _env: &Env, _p: &Pressures, _y: &[f64], _area: f64) -> f64 {
         self.flow
     }
+    #[inline(always)]
     fn partials(&self, _env: &Env, _p: &Pressures, _y: &[f64], _area: f64) -> Partials {
         Partials::default()
     }

@@ -38,6 +38,7 @@ impl Law for PumpLeakage {
         flow(self.coefficient, p[self.from.ix()], env.tank_pressure)
     }
 
+    #[inline(always)]
     fn partials(&self, _env: &Env, _p: &Pressures, _y: &[f64], _area: f64) -> Partials {
         let mut d = Partials::default();
         d.push(port_slot(self.from), self.coefficient);

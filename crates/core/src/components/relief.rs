@@ -44,6 +44,7 @@ impl Law for Relief {
     fn flow(&self, env: &Env, p: &Pressures, _y: &[f64], _area: f64) -> f64 {
         flow(self.gain, p[self.from.ix()], env.tank_pressure, self.crack)
     }
+    #[inline(always)]
     fn partials(&self, env: &Env, p: &Pressures, _y: &[f64], _area: f64) -> Partials {
         let mut d = Partials::default();
         d.push(port_slot(self.from), flow_slope(self.gain, p[self.from.ix()], env.tank_pressure, self.crack));

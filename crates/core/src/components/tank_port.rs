@@ -74,6 +74,7 @@ impl Law for TankPort {
         crate::orifice::flow_laminar(env.cd * area, env.sqrt_2_rho, dp, env.laminar_pressure, env.sqrt_laminar_pressure)
     }
 
+    #[inline(always)]
     fn partials(&self, env: &Env, p: &Pressures, _y: &[f64], area: f64) -> Partials {
         let dp = p[self.from.ix()] - env.tank_pressure;
         let slope = math::signed_sqrt_laminar_slope(dp, env.laminar_pressure, env.sqrt_laminar_pressure);

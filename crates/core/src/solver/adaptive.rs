@@ -760,7 +760,9 @@ impl<'m, const N: usize> Integrator<'m, N> {
 
     /// Jacobian of the hybrid right-hand side at `y0` (whose derivative is `p0`), into
     /// `self.jac`: the analytic [`Model::jacobian`] with the rows of held components zeroed, or
-    /// forward differences.
+    /// forward differences. Kept out of line, with each restriction's partials inlined into it
+    /// (see [`crate::components::Law::partials`]), away from the step's own code.
+    #[inline(never)]
     fn jacobian(&mut self, phase: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) {
         if !self.opts.analytic_jacobian {
             self.jac = self.jacobian_fd(phase, y0, p0, m);
