@@ -365,9 +365,18 @@ impl Model {
     #[inline(always)]
     pub fn bulk_moduli_in<S: Shape>(&self, y: &State, s: S) -> PerNode {
         let sys = &self.c.system;
+        let nodes = &sys.nodes[..s.nodes(sys)];
         let mut b = [0.0; MAX_NODES];
-        for (i, n) in sys.nodes[..s.nodes(sys)].iter().enumerate() {
-            b[i] = n.modulus(y.y[node_slot(i)]);
+        if nodes.iter().all(|n| matches!(n.law, volume::Compliance::Oil)) {
+            // oil alone (the thesis' chambers): Eq 2.10 for every node in one short loop, whose
+            // chains of divisions the processor runs side by side
+            for (i, n) in nodes.iter().enumerate() {
+                b[i] = n.bulk.at(y.y[node_slot(i)]);
+            }
+        } else {
+            for (i, n) in nodes.iter().enumerate() {
+                b[i] = n.modulus(y.y[node_slot(i)]);
+            }
         }
         b
     }
