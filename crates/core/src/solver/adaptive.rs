@@ -917,6 +917,9 @@ impl<'m, const N: usize> Integrator<'m, N> {
 
     /// One Rosenbrock 2(3) step (ode23s, autonomous within a segment so the time-derivative term
     /// vanishes); the report's integrals by the trapezoidal rule on the step's end points.
+    /// Out of line, as [`Integrator::attempt_explicit`]: a method other than the default keeps
+    /// its code away from the default's step.
+    #[inline(never)]
     fn attempt_rosenbrock(&mut self, phase: f64, h: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) -> Attempt<N> {
         let len = self.len;
         const D: f64 = 1.0 / (2.0 + core::f64::consts::SQRT_2);
@@ -956,6 +959,7 @@ impl<'m, const N: usize> Integrator<'m, N> {
     }
 
     /// One embedded explicit Runge-Kutta step; the integrals with the same weights.
+    #[inline(never)]
     fn attempt_explicit(&mut self, phase: f64, h: f64, y0: &Vector<N>, p0: &Point<N>, m: &Modes) -> Attempt<N> {
         let len = self.len;
         let tab = self.tab;
