@@ -387,50 +387,90 @@ impl Shape for AnyShape {
     }
 }
 
-/// The thesis circuit's shape: 2 nodes, 3 bodies and 8 restrictions of known kinds, in order
-/// the pump, the valve's load path and tank port, then the soft switch's tank check valve, front
-/// gap, load check valve, lock port and back gap (`presets/baseline.toml` and every single soft
-/// switch preset without rig options). The hot loops are compiled for it with constant counts,
-/// and its restrictions are visited as their own types: direct calls, no jump on the enum's tag
-/// (the crate-internal `with_shape!`).
+/// The thesis circuit's shape, and the shapes that add one component to it: 2 nodes, the
+/// locking piston and the two discs, and 8 restrictions of known kinds, in order the pump, the
+/// valve's load path and tank port, then the soft switch's tank check valve, front gap, load
+/// check valve, lock port and back gap (`presets/baseline.toml`, and the locked, no-switch and
+/// check-valve circuits, without rig options); with `PASSIVE`, the passive piston as a fourth
+/// body (the passive and dual circuits); with `RELIEF`, the relief valve on the switched volume
+/// as a ninth restriction (the relief circuit; no circuit has both, and the hot loops are not
+/// compiled for that). The hot loops are compiled for each with constant
+/// counts, and its restrictions are visited as their own types (direct calls, no jump on the
+/// enum's tag) with their ports, lines and displaced nodes as constants (the crate-internal
+/// `with_shape!`).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct ThesisShape;
+pub struct Thesis<const PASSIVE: bool, const RELIEF: bool>;
 
-/// Lists the thesis shape's restriction kinds once, for [`ThesisShape::of`]'s check and for its
-/// unrolled visit.
+/// The thesis circuit's own shape ([`Thesis`] without the passive piston or the relief valve).
+pub type ThesisShape = Thesis<false, false>;
+
+/// The shape a system was found to have as its components were added ([`System::shape`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KnownShape {
+    /// [`Thesis<false, false>`].
+    Thesis,
+    /// [`Thesis<true, false>`].
+    Passive,
+    /// [`Thesis<false, true>`].
+    Relief,
+    /// None of them: the hot loops read the system's lists ([`AnyShape`]).
+    Other,
+}
+
+impl KnownShape {
+    /// The shape of `sys`.
+    fn of(sys: &System) -> Self {
+        if Thesis::<false, false>::has(sys) {
+            KnownShape::Thesis
+        } else if Thesis::<true, false>::has(sys) {
+            KnownShape::Passive
+        } else if Thesis::<false, true>::has(sys) {
+            KnownShape::Relief
+        } else {
+            KnownShape::Other
+        }
+    }
+}
+
+/// Lists the thesis shape's restriction kinds once, for [`Thesis`]'s check and for its unrolled
+/// visit.
 macro_rules! thesis_kinds {
     ($($ty:ty),* $(,)?) => {
-        impl ThesisShape {
-            /// How many restrictions the thesis shape has (one per kind listed).
+        impl<const PASSIVE: bool, const RELIEF: bool> Thesis<PASSIVE, RELIEF> {
+            /// How many restrictions the thesis circuit has (one per kind listed).
             const KINDS: usize = [$(stringify!($ty)),*].len();
+            /// How many restrictions this shape has.
+            const RESTRICTIONS: usize = Self::KINDS + RELIEF as usize;
+            /// How many bodies this shape has.
+            const BODIES: usize = 3 + PASSIVE as usize;
 
-            /// This shape, if `sys` has it: its counts, its restrictions' kinds, ports and lines,
-            /// and the nodes its bodies displace.
-            pub fn of(sys: &System) -> Option<Self> {
-                let counts = sys.n_restrictions == Self::KINDS && sys.n_nodes == 2 && sys.n_bodies == 3;
+            /// Whether `sys` has this shape: its counts, its restrictions' kinds, ports and
+            /// lines, and the nodes its bodies displace.
+            fn has(sys: &System) -> bool {
+                let counts = sys.n_restrictions == Self::RESTRICTIONS && sys.n_nodes == 2 && sys.n_bodies == Self::BODIES;
                 let mut i = 0;
                 let kinds = counts && [$({
                     i += 1;
                     <$ty as Variant>::of(&sys.restrictions[i - 1]).is_some()
-                }),*].iter().all(|&k| k);
-                let ports = kinds
-                    && sys.meta[..Self::KINDS] == THESIS_META
-                    && sys.bodies[..3].iter().zip(THESIS_DISPLACES).all(|(b, d)| {
-                        b.displaces.map(|x| (x.grows, x.shrinks)) == d
-                    });
-                ports.then_some(ThesisShape)
+                }),*].iter().all(|&k| k)
+                    && (!RELIEF || <relief::Relief as Variant>::of(&sys.restrictions[Self::KINDS]).is_some());
+                kinds
+                    && (0..Self::RESTRICTIONS).all(|i| sys.meta[i] == Self::META[i])
+                    && (0..Self::BODIES).all(|i| sys.bodies[i].displaces.map(|x| (x.grows, x.shrinks)) == Self::DISPLACES[i])
             }
 
             /// Visit the restrictions, each as its own type (unrolled).
             #[inline(always)]
             fn visit_each<V: RestrictionVisitor>(sys: &System, v: &mut V) {
-                let rs = &sys.restrictions[..Self::KINDS];
+                let rs = &sys.restrictions[..Self::RESTRICTIONS];
                 let mut i = 0;
                 $(
                     visit_as::<$ty, V>(v, rs, i);
                     i += 1;
                 )*
-                let _ = i;
+                if RELIEF {
+                    visit_as::<relief::Relief, V>(v, rs, i);
+                }
             }
         }
     };
@@ -451,38 +491,43 @@ thesis_kinds!(
 const SWITCHED: Port = Port::node(0);
 const BACK: Port = Port::node(1);
 
-/// The thesis shape's restriction ports and lines, in list order (as its components declare
-/// them: [`Law::ports`], [`Law::line`], [`Law::delivers`]).
-const THESIS_META: [Meta; 8] = [
-    Meta { from: Port::TANK, to: SWITCHED, line: Line::Pump, delivers: None },
-    Meta { from: SWITCHED, to: Port::LOAD, line: Line::ValveLoadPath, delivers: Some(Line::Load) },
-    Meta { from: SWITCHED, to: Port::TANK, line: Line::ValveTankPort, delivers: None },
-    Meta { from: Port::TANK, to: BACK, line: Line::BackCheckValves, delivers: None },
-    Meta { from: SWITCHED, to: BACK, line: Line::PistonLeakage, delivers: None },
-    Meta { from: BACK, to: Port::LOAD, line: Line::BackCheckValves, delivers: Some(Line::LoadViaBackCv) },
-    Meta { from: BACK, to: Port::TANK, line: Line::LockPort, delivers: None },
-    Meta { from: BACK, to: Port::TANK, line: Line::PistonLeakage, delivers: None },
-];
+impl<const PASSIVE: bool, const RELIEF: bool> Thesis<PASSIVE, RELIEF> {
+    /// The restriction ports and lines, in list order (as the components declare them:
+    /// [`Law::ports`], [`Law::line`], [`Law::delivers`]): the thesis circuit's, then the relief
+    /// valve's.
+    const META: [Meta; 9] = [
+        Meta { from: Port::TANK, to: SWITCHED, line: Line::Pump, delivers: None },
+        Meta { from: SWITCHED, to: Port::LOAD, line: Line::ValveLoadPath, delivers: Some(Line::Load) },
+        Meta { from: SWITCHED, to: Port::TANK, line: Line::ValveTankPort, delivers: None },
+        Meta { from: Port::TANK, to: BACK, line: Line::BackCheckValves, delivers: None },
+        Meta { from: SWITCHED, to: BACK, line: Line::PistonLeakage, delivers: None },
+        Meta { from: BACK, to: Port::LOAD, line: Line::BackCheckValves, delivers: Some(Line::LoadViaBackCv) },
+        Meta { from: BACK, to: Port::TANK, line: Line::LockPort, delivers: None },
+        Meta { from: BACK, to: Port::TANK, line: Line::PistonLeakage, delivers: None },
+        Meta { from: SWITCHED, to: Port::TANK, line: Line::ReliefValve, delivers: None },
+    ];
 
-/// The nodes the thesis shape's bodies displace (grows, shrinks): the locking piston's front
-/// faces the switched volume and its rear the back volume; the discs displace nothing.
-const THESIS_DISPLACES: [Option<(usize, Option<usize>)>; 3] = [Some((0, Some(1))), None, None];
+    /// The nodes the bodies displace (grows, shrinks): the locking piston's front faces the
+    /// switched volume and its rear the back volume; the discs displace nothing; the passive
+    /// piston's front faces the switched volume, its rear the tank.
+    const DISPLACES: [Option<(usize, Option<usize>)>; 4] = [Some((0, Some(1))), None, None, Some((0, None))];
+}
 
-impl Shape for ThesisShape {
+impl<const PASSIVE: bool, const RELIEF: bool> Shape for Thesis<PASSIVE, RELIEF> {
     #[inline(always)]
     fn meta(self, _: &System, i: usize) -> Meta {
-        THESIS_META[i]
+        Self::META[i]
     }
     #[inline(always)]
     fn displaces(self, sys: &System, i: usize) -> Option<Displacement> {
-        match (THESIS_DISPLACES[i], sys.bodies[i].displaces) {
+        match (Self::DISPLACES[i], sys.bodies[i].displaces) {
             (Some((grows, shrinks)), Some(d)) => Some(Displacement { area: d.area, grows, shrinks }),
             _ => None,
         }
     }
     #[inline(always)]
     fn restrictions(self, _: &System) -> usize {
-        Self::KINDS
+        Self::RESTRICTIONS
     }
     #[inline(always)]
     fn nodes(self, _: &System) -> usize {
@@ -490,7 +535,7 @@ impl Shape for ThesisShape {
     }
     #[inline(always)]
     fn bodies(self, _: &System) -> usize {
-        3
+        Self::BODIES
     }
     #[inline(always)]
     fn each_restriction<V: RestrictionVisitor>(self, sys: &System, v: &mut V) {
@@ -498,15 +543,26 @@ impl Shape for ThesisShape {
     }
 }
 
-/// Run `$body` with `$s` bound to the shape of `$sys`: [`ThesisShape`] when the system has it
-/// (loops over its lists get constant trip counts), [`AnyShape`] otherwise. Both run the same
-/// code over the same lists, so the results are the same bits; the one place the hot loops
-/// choose their shape.
+/// Run `$body` with `$s` bound to the shape of `$sys`: a [`Thesis`] shape when the system has
+/// one (loops over its lists get constant trip counts and direct calls), [`AnyShape`] otherwise.
+/// All run the same code over the same lists, so the results are the same bits; the one place
+/// the hot loops choose their shape.
 macro_rules! with_shape {
     ($sys:expr, $s:ident => $body:expr) => {
-        match $sys.thesis_shape() {
-            Some($s) => $body,
-            None => {
+        match $sys.shape() {
+            $crate::components::KnownShape::Thesis => {
+                let $s = $crate::components::Thesis::<false, false>;
+                $body
+            }
+            $crate::components::KnownShape::Passive => {
+                let $s = $crate::components::Thesis::<true, false>;
+                $body
+            }
+            $crate::components::KnownShape::Relief => {
+                let $s = $crate::components::Thesis::<false, true>;
+                $body
+            }
+            $crate::components::KnownShape::Other => {
                 let $s = $crate::components::AnyShape;
                 $body
             }
@@ -533,9 +589,9 @@ pub struct System {
     pub n_restrictions: usize,
     /// Each restriction's ports and lines.
     pub meta: [Meta; MAX_RESTRICTIONS],
-    /// Whether the system has the [`ThesisShape`], found as each component is added (the hot
-    /// loops ask on every call).
-    thesis: bool,
+    /// The shape the system has, found as each component is added (the hot loops ask on every
+    /// call).
+    shape: KnownShape,
 }
 
 impl System {
@@ -549,14 +605,19 @@ impl System {
             restrictions: [Restriction::Pump(pump::Pump { to: Port::TANK, flow: 0.0 }); MAX_RESTRICTIONS],
             n_restrictions: 0,
             meta: [Meta { from: Port::TANK, to: Port::TANK, line: Line::Pump, delivers: None }; MAX_RESTRICTIONS],
-            thesis: false,
+            shape: KnownShape::Other,
         }
     }
 
-    /// The [`ThesisShape`], if the system has it (as found when its last component was added).
+    /// The shape the system has (as found when its last component was added).
     #[inline(always)]
+    pub fn shape(&self) -> KnownShape {
+        self.shape
+    }
+
+    /// The [`ThesisShape`], if the system has it.
     pub fn thesis_shape(&self) -> Option<ThesisShape> {
-        self.thesis.then_some(ThesisShape)
+        (self.shape == KnownShape::Thesis).then_some(Thesis)
     }
 
     /// Add a node; its port.
@@ -565,7 +626,7 @@ impl System {
         assert!(self.n_bodies == 0, "nodes are added before bodies (the layout puts them first)");
         self.nodes[self.n_nodes] = v;
         self.n_nodes += 1;
-        self.thesis = ThesisShape::of(self).is_some();
+        self.shape = KnownShape::of(self);
         Port::node(self.n_nodes - 1)
     }
 
@@ -575,7 +636,7 @@ impl System {
         assert!(self.n_bodies < MAX_BODIES, "a circuit has at most {MAX_BODIES} bodies");
         self.bodies[self.n_bodies] = b;
         self.n_bodies += 1;
-        self.thesis = ThesisShape::of(self).is_some();
+        self.shape = KnownShape::of(self);
         self.body_slot(self.n_bodies - 1)
     }
 
@@ -586,7 +647,7 @@ impl System {
         let (from, to) = r.ports();
         self.meta[self.n_restrictions] = Meta { from, to, line: r.line(), delivers: r.delivers() };
         self.n_restrictions += 1;
-        self.thesis = ThesisShape::of(self).is_some();
+        self.shape = KnownShape::of(self);
     }
 
     /// The position slot of body `i` (velocity: the next slot).
