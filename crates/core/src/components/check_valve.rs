@@ -91,6 +91,10 @@ impl Law for CheckValve {
     fn ports(&self) -> (Port, Port) {
         (self.from, self.to)
     }
+    #[inline(always)]
+    fn at_ports(&self, from: Port, to: Port) -> Self {
+        Self { from, to, ..*self }
+    }
 
     #[inline(always)]
     fn area(&self, y: &[f64]) -> f64 {

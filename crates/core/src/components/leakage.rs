@@ -141,6 +141,10 @@ impl super::Law for FrontGap {
     fn ports(&self) -> (super::Port, super::Port) {
         (self.from, self.to)
     }
+    #[inline(always)]
+    fn at_ports(&self, from: super::Port, to: super::Port) -> Self {
+        Self { from, to, ..*self }
+    }
 
     #[inline(always)]
     fn flow(&self, _env: &super::Env, p: &super::Pressures, y: &[f64], _area: f64) -> f64 {
@@ -165,6 +169,10 @@ impl super::Law for FrontGap {
 impl super::Law for BackGap {
     fn ports(&self) -> (super::Port, super::Port) {
         (self.from, super::Port::TANK)
+    }
+    #[inline(always)]
+    fn at_ports(&self, from: super::Port, _to: super::Port) -> Self {
+        Self { from, ..*self }
     }
 
     #[inline(always)]

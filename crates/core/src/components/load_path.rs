@@ -46,6 +46,10 @@ impl Law for LoadPath {
     fn ports(&self) -> (Port, Port) {
         (self.from, self.to)
     }
+    #[inline(always)]
+    fn at_ports(&self, from: Port, to: Port) -> Self {
+        Self { from, to, ..*self }
+    }
 
     /// The valve's load port area (also in the check-valve circuit, where the valve only opens
     /// and closes the tank path but its load port still defines the control valve duty).

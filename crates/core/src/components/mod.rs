@@ -172,6 +172,15 @@ impl Partials {
 pub trait Law {
     /// The ports it connects; its flow is positive from the first to the second.
     fn ports(&self) -> (Port, Port);
+    /// A copy connecting `from` and `to` instead, for the ports it has (a port it always
+    /// connects, such as the tank, stays): the shape that states a restriction's ports hands
+    /// its law a copy at those constants (the same ports, [`Thesis`] checked them).
+    fn at_ports(&self, _from: Port, _to: Port) -> Self
+    where
+        Self: Sized + Copy,
+    {
+        *self
+    }
     /// Geometric open area at state `y`, m^2 (not multiplied by Cd; 0 for a restriction without
     /// an opening, such as a leakage gap or the pump).
     fn area(&self, _y: &[f64]) -> f64 {
@@ -282,12 +291,13 @@ pub trait RestrictionVisitor {
     fn visit<L: Law>(&mut self, i: usize, r: &L);
 }
 
-/// [`RestrictionVisitor::visit`] with restriction `i` as type `T` (the kind the shape states,
-/// checked when the shape was chosen; the enum path keeps a wrong kind correct, just slower).
+/// [`RestrictionVisitor::visit`] with restriction `i` as type `T` at the ports of `m` (the kind
+/// and ports the shape states, checked when the shape was chosen; the enum path keeps a wrong
+/// kind correct, just slower).
 #[inline(always)]
-fn visit_as<T: Variant, V: RestrictionVisitor>(v: &mut V, rs: &[Restriction], i: usize) {
+fn visit_as<T: Variant + Copy, V: RestrictionVisitor>(v: &mut V, rs: &[Restriction], i: usize, m: Meta) {
     match T::of(&rs[i]) {
-        Some(r) => v.visit(i, r),
+        Some(r) => v.visit(i, &r.at_ports(m.from, m.to)),
         None => visit_enum(v, rs, i),
     }
 }
@@ -465,11 +475,11 @@ macro_rules! thesis_kinds {
                 let rs = &sys.restrictions[..Self::RESTRICTIONS];
                 let mut i = 0;
                 $(
-                    visit_as::<$ty, V>(v, rs, i);
+                    visit_as::<$ty, V>(v, rs, i, Self::META[i]);
                     i += 1;
                 )*
                 if RELIEF {
-                    visit_as::<relief::Relief, V>(v, rs, i);
+                    visit_as::<relief::Relief, V>(v, rs, i, Self::META[i]);
                 }
             }
         }

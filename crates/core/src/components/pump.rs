@@ -17,6 +17,10 @@ impl Law for Pump {
         (Port::TANK, self.to)
     }
     #[inline(always)]
+    fn at_ports(&self, _from: Port, to: Port) -> Self {
+        Self { to, ..*self }
+    }
+    #[inline(always)]
     fn flow(&self, _env: &Env, _p: &Pressures, _y: &[f64], _area: f64) -> f64 {
         self.flow
     }

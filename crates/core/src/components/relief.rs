@@ -41,6 +41,10 @@ impl Law for Relief {
         (self.from, Port::TANK)
     }
     #[inline(always)]
+    fn at_ports(&self, from: Port, _to: Port) -> Self {
+        Self { from, ..*self }
+    }
+    #[inline(always)]
     fn flow(&self, env: &Env, p: &Pressures, _y: &[f64], _area: f64) -> f64 {
         flow(self.gain, p[self.from.ix()], env.tank_pressure, self.crack)
     }

@@ -56,6 +56,10 @@ impl Law for TankPort {
     fn ports(&self) -> (Port, Port) {
         (self.from, Port::TANK)
     }
+    #[inline(always)]
+    fn at_ports(&self, from: Port, _to: Port) -> Self {
+        Self { from, ..*self }
+    }
 
     #[inline(always)]
     fn area(&self, y: &[f64]) -> f64 {
