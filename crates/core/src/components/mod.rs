@@ -619,7 +619,9 @@ impl System {
         }
     }
 
-    /// The shape the system has (as found when its last component was added).
+    /// The shape the system has (as found when its last component was added: lists edited
+    /// afterwards keep it, and a known shape's hot loops then use its constant ports and lines;
+    /// build a system with the `add` methods, as every circuit does).
     #[inline(always)]
     pub fn shape(&self) -> KnownShape {
         self.shape
