@@ -457,13 +457,14 @@ macro_rules! thesis_kinds {
             /// Whether `sys` has this shape: its counts, its restrictions' kinds, ports and
             /// lines, and the nodes its bodies displace.
             fn has(sys: &System) -> bool {
-                let counts = sys.n_restrictions == Self::RESTRICTIONS && sys.n_nodes == 2 && sys.n_bodies == Self::BODIES;
+                let rs = &sys.restrictions;
+                let mut kinds = sys.n_restrictions == Self::RESTRICTIONS && sys.n_nodes == 2 && sys.n_bodies == Self::BODIES;
                 let mut i = 0;
-                let kinds = counts && [$({
+                $(
+                    kinds = kinds && <$ty as Variant>::of(&rs[i]).is_some();
                     i += 1;
-                    <$ty as Variant>::of(&sys.restrictions[i - 1]).is_some()
-                }),*].iter().all(|&k| k)
-                    && (!RELIEF || <relief::Relief as Variant>::of(&sys.restrictions[Self::KINDS]).is_some());
+                )*
+                kinds = kinds && (!RELIEF || <relief::Relief as Variant>::of(&rs[i]).is_some());
                 kinds
                     && (0..Self::RESTRICTIONS).all(|i| sys.meta[i] == Self::META[i])
                     && (0..Self::BODIES).all(|i| sys.bodies[i].displaces.map(|x| (x.grows, x.shrinks)) == Self::DISPLACES[i])
@@ -625,11 +626,6 @@ impl System {
     #[inline(always)]
     pub fn shape(&self) -> KnownShape {
         self.shape
-    }
-
-    /// The [`ThesisShape`], if the system has it.
-    pub fn thesis_shape(&self) -> Option<ThesisShape> {
-        (self.shape == KnownShape::Thesis).then_some(Thesis)
     }
 
     /// Add a node; its port.
